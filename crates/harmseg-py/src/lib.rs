@@ -1,0 +1,531 @@
+//! `harmseg_rs._core`: the PyO3 binding of the `harmseg` library. Thin: it converts numpy arrays
+//! to plain vectors, releases the GIL while Rust computes, and turns every `HarmsegError` into the
+//! Python exception `harmseg_rs.HarmsegError` (a `ValueError`). The Python package
+//! `python/harmseg_rs` wraps sparse results into scipy matrices.
+
+use harmseg::{self as hs, FieldSolver, Formulation, HarmsegError, Params, WeightKind};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, IntoPyArray};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+create_exception!(_core, PyHarmsegError, PyValueError, "Every bad input to harmseg: the message names the problem.");
+
+fn err(e: HarmsegError) -> PyErr {
+    PyHarmsegError::new_err(e.to_string())
+}
+fn bad(msg: String) -> PyErr {
+    PyHarmsegError::new_err(msg)
+}
+
+/// `numpy.asarray(x, dtype=float64)` as an (n,3) array, else HarmsegError.
+fn points_from(py: Python<'_>, x: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[f64; 3]>> {
+    let np = py.import("numpy")?;
+    let a = np
+        .call_method1("asarray", (x, np.getattr("float64")?))
+        .map_err(|e| bad(format!("{what} must be an (n, 3) array of numbers: {e}")))?;
+    let a = np.call_method1("ascontiguousarray", (a,))?;
+    let arr = a.cast::<numpy::PyArrayDyn<f64>>().map_err(|e| bad(format!("{what}: {e}")))?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 3 {
+        return Err(bad(format!("{what} must have shape (n, 3), got {shape:?}")));
+    }
+    let ro = arr.readonly();
+    let s = ro.as_slice().map_err(|e| bad(format!("{what}: {e}")))?;
+    Ok(s.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+/// An integer array of shape (m,3) -> faces, else HarmsegError.
+fn faces_from(py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<Vec<[usize; 3]>> {
+    let np = py.import("numpy")?;
+    let a = np.call_method1("asarray", (x,)).map_err(|e| bad(format!("faces must be an (m, 3) integer array: {e}")))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    let size: usize = a.getattr("size")?.extract()?;
+    if !(kind == "i" || kind == "u" || size == 0) {
+        return Err(bad(format!("faces must be integers, got dtype kind '{kind}'")));
+    }
+    let a = np.call_method1("ascontiguousarray", (a, np.getattr("int64")?))?;
+    let arr = a.cast::<numpy::PyArrayDyn<i64>>().map_err(|e| bad(format!("faces: {e}")))?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 3 {
+        return Err(bad(format!("faces must have shape (m, 3) (triangles), got {shape:?}")));
+    }
+    let ro = arr.readonly();
+    let s = ro.as_slice().map_err(|e| bad(format!("faces: {e}")))?;
+    s.chunks_exact(3)
+        .enumerate()
+        .map(|(f, c)| {
+            let mut t = [0usize; 3];
+            for k in 0..3 {
+                if c[k] < 0 {
+                    return Err(bad(format!("invalid mesh: face {f} has negative vertex index {}", c[k])));
+                }
+                t[k] = c[k] as usize;
+            }
+            Ok(t)
+        })
+        .collect()
+}
+
+fn index_list(x: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
+    let v: Vec<i64> = x
+        .extract()
+        .or_else(|_| x.call_method0("tolist").and_then(|l| l.extract()))
+        .map_err(|_| bad(format!("invalid stroke: {what} must be a sequence of vertex ids (integers)")))?;
+    v.into_iter()
+        .map(|i| {
+            usize::try_from(i).map_err(|_| bad(format!("invalid stroke: {what} has negative vertex id {i}")))
+        })
+        .collect()
+}
+
+fn strokes_from(x: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<usize>>> {
+    let list: Vec<Bound<'_, PyAny>> = x
+        .try_iter()
+        .map_err(|_| bad("invalid stroke: strokes must be a list of strokes (each a list of vertex ids)".into()))?
+        .collect::<PyResult<_>>()?;
+    list.iter().enumerate().map(|(i, s)| index_list(s, &format!("stroke {i}"))).collect()
+}
+
+fn params(kind: &str, sigma: f64, formulation: &str, weight: f64) -> PyResult<(WeightKind, Formulation)> {
+    if !sigma.is_finite() {
+        return Err(bad(format!("invalid parameter: sigma must be finite, got {sigma}")));
+    }
+    Ok((WeightKind::parse(kind, sigma).map_err(err)?, Formulation::parse(formulation, weight).map_err(err)?))
+}
+
+fn arr2<'py>(py: Python<'py>, rows: &[[f64; 3]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let a = PyArray1::from_vec(py, flat).reshape([rows.len(), 3])?;
+    Ok(a)
+}
+fn readonly<'py, T>(a: Bound<'py, T>) -> PyResult<Bound<'py, T>> {
+    a.as_any().call_method1("setflags", (false,))?;
+    Ok(a)
+}
+fn labels_arr<'py>(py: Python<'py>, l: &[usize]) -> Bound<'py, PyArray1<i64>> {
+    l.iter().map(|&x| x as i64).collect::<Vec<_>>().into_pyarray(py)
+}
+
+/// A validated triangle mesh.
+#[pyclass(name = "Mesh", module = "harmseg_rs", frozen)]
+struct PyMesh {
+    inner: Arc<hs::Mesh>,
+    solvers: Mutex<HashMap<String, Arc<FieldSolver>>>,
+}
+
+impl PyMesh {
+    fn wrap(m: hs::Mesh) -> Self {
+        PyMesh { inner: Arc::new(m), solvers: Mutex::new(HashMap::new()) }
+    }
+    /// The cached solver for these parameters (assembly + symbolic analysis once per mesh).
+    fn solver(&self, kind: WeightKind, f: Formulation) -> hs::Result<Arc<FieldSolver>> {
+        let key = format!("{kind:?}/{f:?}");
+        if let Some(s) = self.solvers.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+            return Ok(s.clone());
+        }
+        let s = Arc::new(FieldSolver::new(&self.inner, kind, f)?);
+        self.solvers.lock().unwrap_or_else(|p| p.into_inner()).insert(key, s.clone());
+        Ok(s)
+    }
+}
+
+#[pymethods]
+impl PyMesh {
+    #[new]
+    fn new(py: Python<'_>, vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let v = points_from(py, vertices, "vertices")?;
+        let f = faces_from(py, faces)?;
+        let m = py.detach(|| hs::Mesh::new(v, f)).map_err(err)?;
+        Ok(PyMesh::wrap(m))
+    }
+    /// Reads an OBJ, OFF, PLY or STL file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let m = py.detach(|| hs::Mesh::load(&path)).map_err(err)?;
+        Ok(PyMesh::wrap(m))
+    }
+    /// Writes OBJ, OFF or PLY (by extension), atomically.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| self.inner.save(&path)).map_err(err)
+    }
+    #[getter]
+    fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        readonly(arr2(py, self.inner.vertices())?)
+    }
+    #[getter]
+    fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let flat: Vec<i64> = self.inner.faces().iter().flatten().map(|&x| x as i64).collect();
+        readonly(PyArray1::from_vec(py, flat).reshape([self.inner.n_faces(), 3])?)
+    }
+    #[getter]
+    fn n_vertices(&self) -> usize {
+        self.inner.n_vertices()
+    }
+    #[getter]
+    fn n_faces(&self) -> usize {
+        self.inner.n_faces()
+    }
+    /// Number of edge-connected components.
+    #[getter]
+    fn n_components(&self) -> usize {
+        self.inner.n_components()
+    }
+    /// Number of boundary edges (0 for a closed mesh).
+    #[getter]
+    fn n_boundary_edges(&self) -> usize {
+        self.inner.n_boundary_edges()
+    }
+    fn __repr__(&self) -> String {
+        format!("Mesh(n_vertices={}, n_faces={})", self.inner.n_vertices(), self.inner.n_faces())
+    }
+}
+
+/// One component of a level set.
+#[pyclass(name = "Isoline", module = "harmseg_rs", frozen)]
+struct PyIsoline {
+    #[pyo3(get)]
+    value: f64,
+    points: Vec<[f64; 3]>,
+    #[pyo3(get)]
+    closed: bool,
+    #[pyo3(get)]
+    length: f64,
+    #[pyo3(get)]
+    component: usize,
+    #[pyo3(get)]
+    faces: Vec<usize>,
+}
+
+#[pymethods]
+impl PyIsoline {
+    /// (k, 3) crossing points in chain order (a loop does not repeat its first point).
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        readonly(arr2(py, &self.points)?)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Isoline(value={}, component={}, closed={}, length={}, points={})",
+            self.value,
+            self.component,
+            if self.closed { "True" } else { "False" },
+            self.length,
+            self.points.len()
+        )
+    }
+}
+
+impl From<hs::Isoline> for PyIsoline {
+    fn from(l: hs::Isoline) -> Self {
+        PyIsoline { value: l.value, points: l.points, closed: l.closed, length: l.length, component: l.component, faces: l.faces }
+    }
+}
+
+/// A cut: labels, the field, and the candidates' table.
+#[pyclass(name = "Segmentation", module = "harmseg_rs", frozen)]
+struct PySegmentation {
+    inner: hs::Segmentation,
+}
+
+#[pymethods]
+impl PySegmentation {
+    /// (m,) int64 face labels, 0-based, contiguous.
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        labels_arr(py, &self.inner.labels)
+    }
+    /// 0-based index of the chosen candidate.
+    #[getter]
+    fn chosen(&self) -> usize {
+        self.inner.chosen
+    }
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.values.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.radii.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn centreness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.centreness.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn concavity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.concavity.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn score<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.score.clone().into_pyarray(py)
+    }
+    /// (n,) float64 field (0 outside the part that was cut, for a Segmenter's cut).
+    #[getter]
+    fn field<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.field.clone().into_pyarray(py)
+    }
+    /// The value of the chosen isoline.
+    #[getter]
+    fn tau(&self) -> f64 {
+        self.inner.values[self.inner.chosen]
+    }
+    /// The chosen level set's components that cross a stroke path.
+    #[getter]
+    fn cut(&self) -> Vec<PyIsoline> {
+        self.inner.cut.iter().cloned().map(PyIsoline::from).collect()
+    }
+    #[getter]
+    fn n_parts(&self) -> usize {
+        self.inner.labels.iter().max().map_or(0, |m| m + 1)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Segmentation(n_parts={}, chosen={}, tau={}, n_candidates={})",
+            self.n_parts(),
+            self.inner.chosen,
+            self.tau(),
+            self.inner.values.len()
+        )
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn make_params(
+    n_isolines: usize,
+    formulation: &str,
+    weight: f64,
+    kind: &str,
+    sigma: f64,
+    t: Option<f64>,
+    score_sigma: f64,
+) -> PyResult<Params> {
+    let (kind, formulation) = params(kind, sigma, formulation, weight)?;
+    Ok(Params { n_isolines, kind, formulation, t, score_sigma })
+}
+
+/// Successive cuts on one mesh, factorizations cached.
+#[pyclass(name = "Segmenter", module = "harmseg_rs")]
+struct PySegmenter {
+    inner: hs::Segmenter,
+}
+
+#[pymethods]
+impl PySegmenter {
+    #[new]
+    #[pyo3(signature = (mesh, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        mesh: &PyMesh,
+        n_isolines: usize,
+        formulation: &str,
+        weight: f64,
+        kind: &str,
+        sigma: f64,
+        t: Option<f64>,
+        score_sigma: f64,
+    ) -> PyResult<Self> {
+        let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma)?;
+        Ok(PySegmenter { inner: hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)? })
+    }
+    /// Cuts the part holding `stroke` (>= 2 vertex ids) and applies the cut.
+    fn add_stroke(&mut self, py: Python<'_>, stroke: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
+        let s = index_list(stroke, "stroke")?;
+        let inner = &mut self.inner;
+        let seg = py.detach(|| inner.add_stroke(&s)).map_err(err)?;
+        Ok(PySegmentation { inner: seg })
+    }
+    /// One cut constrained by several strokes in the same part, applied.
+    fn add_strokes(&mut self, py: Python<'_>, strokes: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
+        let s = strokes_from(strokes)?;
+        let inner = &mut self.inner;
+        let seg = py.detach(|| inner.add_strokes(&s)).map_err(err)?;
+        Ok(PySegmentation { inner: seg })
+    }
+    /// The cut a stroke would make, not applied.
+    fn propose(&mut self, py: Python<'_>, strokes: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
+        let s = strokes_from(strokes)?;
+        let inner = &mut self.inner;
+        let seg = py.detach(|| inner.propose(&s)).map_err(err)?;
+        Ok(PySegmentation { inner: seg })
+    }
+    /// Applies a cut returned by `propose`.
+    fn accept(&mut self, seg: &PySegmentation) -> PyResult<()> {
+        self.inner.accept(&seg.inner).map_err(err)
+    }
+    fn undo(&mut self) -> bool {
+        self.inner.undo()
+    }
+    fn redo(&mut self) -> bool {
+        self.inner.redo()
+    }
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        labels_arr(py, self.inner.labels())
+    }
+    #[getter]
+    fn n_parts(&self) -> usize {
+        self.inner.n_parts()
+    }
+}
+
+#[pyfunction]
+fn vertex_normals<'py>(py: Python<'py>, mesh: &PyMesh) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = py.detach(|| hs::vertex_normals(&mesh.inner));
+    arr2(py, &n)
+}
+
+/// Returns (data, indices, indptr, n) of the CSR weight matrix.
+#[pyfunction]
+#[pyo3(signature = (mesh, kind="concavity", sigma=0.5))]
+fn edge_weights_csr<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    kind: &str,
+    sigma: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, usize)> {
+    let (k, _) = params(kind, sigma, "dirichlet", 1.0)?;
+    let w = py.detach(|| hs::edge_weights(&mesh.inner, k)).map_err(err)?;
+    Ok(csr_parts(py, w))
+}
+
+#[pyfunction]
+#[pyo3(signature = (mesh, kind="concavity", sigma=0.5))]
+fn laplacian_csr<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    kind: &str,
+    sigma: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, usize)> {
+    let (k, _) = params(kind, sigma, "dirichlet", 1.0)?;
+    let l = py.detach(|| hs::laplacian(&mesh.inner, k)).map_err(err)?;
+    Ok(csr_parts(py, l))
+}
+
+type CsrParts<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, usize);
+fn csr_parts(py: Python<'_>, m: nalgebra_sparse::CsrMatrix<f64>) -> CsrParts<'_> {
+    let n = m.nrows();
+    let (offs, cols, vals) = m.disassemble();
+    (
+        vals.into_pyarray(py),
+        cols.into_iter().map(|x| x as i64).collect::<Vec<_>>().into_pyarray(py),
+        offs.into_iter().map(|x| x as i64).collect::<Vec<_>>().into_pyarray(py),
+        n,
+    )
+}
+
+#[pyfunction]
+fn stroke_path<'py>(py: Python<'py>, mesh: &PyMesh, stroke: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let s = index_list(stroke, "stroke")?;
+    let p = py.detach(|| hs::stroke_path(&mesh.inner, &s)).map_err(err)?;
+    Ok(labels_arr(py, &p))
+}
+
+#[pyfunction]
+#[pyo3(signature = (mesh, strokes, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5))]
+fn harmonic_field<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    strokes: &Bound<'py, PyAny>,
+    formulation: &str,
+    weight: f64,
+    kind: &str,
+    sigma: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let s = strokes_from(strokes)?;
+    let (k, f) = params(kind, sigma, formulation, weight)?;
+    let u = py
+        .detach(|| -> hs::Result<Vec<f64>> {
+            hs::strokes::validate_strokes(&mesh.inner, &s)?;
+            mesh.solver(k, f)?.solve(&hs::field::stroke_constraints(&s))
+        })
+        .map_err(err)?;
+    Ok(u.into_pyarray(py))
+}
+
+#[pyfunction]
+fn isolines(py: Python<'_>, mesh: &PyMesh, u: &Bound<'_, PyAny>, values: &Bound<'_, PyAny>) -> PyResult<Vec<PyIsoline>> {
+    let np = py.import("numpy")?;
+    let u: Vec<f64> = np
+        .call_method1("asarray", (u, np.getattr("float64")?))?
+        .call_method0("ravel")?
+        .call_method0("tolist")?
+        .extract()?;
+    let values: Vec<f64> = np
+        .call_method1("atleast_1d", (np.call_method1("asarray", (values, np.getattr("float64")?))?,))?
+        .call_method0("ravel")?
+        .call_method0("tolist")?
+        .extract()?;
+    let lines = py.detach(|| hs::isolines::isolines_many(&mesh.inner, &u, &values)).map_err(err)?;
+    Ok(lines.into_iter().map(PyIsoline::from).collect())
+}
+
+#[pyfunction]
+#[pyo3(signature = (radii, t=None, sigma=2.0))]
+#[allow(clippy::type_complexity)]
+fn score_isolines<'py>(
+    py: Python<'py>,
+    radii: Vec<f64>,
+    t: Option<f64>,
+    sigma: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let s = hs::score_isolines(&radii, t, sigma).map_err(err)?;
+    Ok((s.centreness.into_pyarray(py), s.concavity.into_pyarray(py), s.score.into_pyarray(py)))
+}
+
+#[pyfunction]
+#[pyo3(signature = (mesh, strokes, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0))]
+#[allow(clippy::too_many_arguments)]
+fn segment(
+    py: Python<'_>,
+    mesh: &PyMesh,
+    strokes: &Bound<'_, PyAny>,
+    n_isolines: usize,
+    formulation: &str,
+    weight: f64,
+    kind: &str,
+    sigma: f64,
+    t: Option<f64>,
+    score_sigma: f64,
+) -> PyResult<PySegmentation> {
+    let s = strokes_from(strokes)?;
+    let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma)?;
+    let seg = py.detach(|| hs::segment(&mesh.inner, &s, &p)).map_err(err)?;
+    Ok(PySegmentation { inner: seg })
+}
+
+#[pyfunction]
+fn read_seg<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let l = py.detach(|| hs::io::read_seg(&path)).map_err(err)?;
+    Ok(labels_arr(py, &l))
+}
+
+#[pyfunction]
+fn write_seg(py: Python<'_>, path: PathBuf, labels: &Bound<'_, PyAny>) -> PyResult<()> {
+    let l = index_list(labels, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+    py.detach(|| hs::io::write_seg(&path, &l)).map_err(err)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("HarmsegError", m.py().get_type::<PyHarmsegError>())?;
+    m.add_class::<PyMesh>()?;
+    m.add_class::<PyIsoline>()?;
+    m.add_class::<PySegmentation>()?;
+    m.add_class::<PySegmenter>()?;
+    m.add_function(wrap_pyfunction!(vertex_normals, m)?)?;
+    m.add_function(wrap_pyfunction!(edge_weights_csr, m)?)?;
+    m.add_function(wrap_pyfunction!(laplacian_csr, m)?)?;
+    m.add_function(wrap_pyfunction!(stroke_path, m)?)?;
+    m.add_function(wrap_pyfunction!(harmonic_field, m)?)?;
+    m.add_function(wrap_pyfunction!(isolines, m)?)?;
+    m.add_function(wrap_pyfunction!(score_isolines, m)?)?;
+    m.add_function(wrap_pyfunction!(segment, m)?)?;
+    m.add_function(wrap_pyfunction!(read_seg, m)?)?;
+    m.add_function(wrap_pyfunction!(write_seg, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,1062 @@
+//! Mesh file I/O: reading triangle meshes (OBJ, OFF, PLY, STL), writing meshes (OBJ, OFF, PLY),
+//! writing PLY with per-face colours, reading and writing face-label `.seg` files, and atomic file
+//! replacement.
+//!
+//! Everything here works on plain arrays: vertices `Vec<[f64; 3]>` and triangles
+//! `Vec<[usize; 3]>` with 0-based vertex indices. Nothing is validated beyond what is needed to
+//! parse the file (an index that is negative or not a number is a parse error, an index past the
+//! last vertex is not checked here: the mesh constructor checks that). Polygons are
+//! fan-triangulated: a face `(v0, v1, ..., vk)` becomes `(v0, v1, v2), (v0, v2, v3), ...`.
+//!
+//! Every error names the file: a file that cannot be opened, read or written gives
+//! [`HarmsegError::Io`], a file whose contents are not a valid file of its format gives
+//! [`HarmsegError::Parse`] (with a line number where the format is text), and an extension that
+//! names no supported format gives [`HarmsegError::UnsupportedFormat`]. No function here panics
+//! on any file contents.
+//!
+//! Every writer replaces its target atomically (see [`write_atomic`]): a reader never sees a
+//! half-written file, and a failed write leaves the previous file untouched.
+
+use std::collections::HashMap;
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Cursor, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use ply_rs_bw::parser::{Parser as PlyParser, Reader as PlyReader};
+use ply_rs_bw::ply::{
+    Addable, BeginList, ElementDef, Encoding, Header, PropertyAccess, PropertyAccessResult,
+    PropertyDef, PropertyType, ScalarType,
+};
+use ply_rs_bw::writer::Writer as PlyWriter;
+
+use crate::error::{HarmsegError, Result};
+
+/// Vertices and triangles, the result of every mesh reader.
+type MeshArrays = (Vec<[f64; 3]>, Vec<[usize; 3]>);
+
+const READ_FORMATS: &str = "obj, off, ply, stl";
+const WRITE_FORMATS: &str = "obj, off, ply";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Obj,
+    Off,
+    Ply,
+    Stl,
+}
+
+/// The format named by the path's extension (case-insensitive).
+fn format_of(path: &Path, writing: bool) -> Result<Format> {
+    let supported = if writing { WRITE_FORMATS } else { READ_FORMATS };
+    let unsupported = |message: String| HarmsegError::UnsupportedFormat {
+        path: path.to_path_buf(),
+        message,
+    };
+    let Some(ext) = path.extension() else {
+        return Err(unsupported(format!(
+            "the file name has no extension; supported formats: {supported}"
+        )));
+    };
+    let ext = ext.to_string_lossy().to_ascii_lowercase();
+    let format = match ext.as_str() {
+        "obj" => Format::Obj,
+        "off" => Format::Off,
+        "ply" => Format::Ply,
+        "stl" if !writing => Format::Stl,
+        "stl" => {
+            return Err(unsupported(format!(
+                "writing STL is not supported; supported formats for writing: {supported}"
+            )))
+        }
+        _ => {
+            return Err(unsupported(format!(
+                "unknown extension '.{ext}'; supported formats: {supported}"
+            )))
+        }
+    };
+    Ok(format)
+}
+
+/// Reads a triangle mesh; the format is chosen by the extension (case-insensitive): `obj`, `off`,
+/// `ply` or `stl`.
+///
+/// Returns the vertex positions and the triangles (0-based vertex indices). Polygons are
+/// fan-triangulated (`(v0, vi, vi+1)`). Nothing is validated beyond parsing: an index past the
+/// last vertex, a degenerate triangle or an unused vertex is left for the mesh constructor.
+///
+/// * **OBJ**: `v x y z` lines (extra columns such as `w` or colours are ignored) and `f` lines
+///   whose entries may be `v`, `v/vt`, `v//vn` or `v/vt/vn`; only the position index is used, so
+///   vertices are exactly the file's `v` lines, in file order, never split at texture or normal
+///   seams nor at `o`/`g`/`usemtl` boundaries. Negative (relative) indices are resolved.
+///   Faces with fewer than 3 vertices (points, lines) and all other statements (`vt`, `vn`,
+///   `l`, `p`, `g`, `usemtl`, `mtllib`, ...) are ignored; material files are never opened.
+///   Coordinates are parsed as `f64`, so a file written by [`write_mesh`] reads back exactly.
+/// * **OFF**: header `OFF` (also `COFF`, `NOFF`, `STOFF`, ... : extra vertex columns are
+///   ignored), `#` comments and blank lines allowed, the counts line `nv nf [ne]` (which may also
+///   follow `OFF` on the header line), `nv` vertex lines, `nf` face lines `k i j l ...`
+///   (0-based; `k >= 3`; trailing colour values ignored).
+/// * **PLY** (ASCII, binary little- and big-endian): element `vertex` with scalar properties
+///   `x`, `y`, `z` of any numeric type, in any order, among any others; element `face` with an
+///   integer list property `vertex_indices` or `vertex_index`. Other elements are skipped.
+/// * **STL** (ASCII and binary): vertices with exactly equal coordinates are welded (`-0.0`
+///   counts as `0.0`), in order of first appearance, so the result is an indexed mesh. STL
+///   stores `f32`, which is converted exactly to `f64`.
+///
+/// # Errors
+/// [`HarmsegError::UnsupportedFormat`] for an unknown extension, [`HarmsegError::Io`] when the
+/// file cannot be read, [`HarmsegError::Parse`] when its contents are malformed (including a
+/// negative vertex index or a face with fewer than 3 vertices in OFF or PLY).
+#[allow(clippy::type_complexity)] // the plain-array signature is the point
+pub fn read_mesh(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[usize; 3]>)> {
+    let format = format_of(path, false)?;
+    let bytes = fs::read(path).map_err(|e| HarmsegError::io(path, e))?;
+    match format {
+        Format::Obj => parse_obj(path, &text_of(&bytes)),
+        Format::Off => parse_off(path, &text_of(&bytes)),
+        Format::Ply => parse_ply(path, &bytes),
+        Format::Stl => parse_stl(path, bytes),
+    }
+}
+
+/// Writes a triangle mesh; the format is chosen by the extension (case-insensitive):
+///
+/// * `obj`: `v x y z` lines then `f a b c` lines (1-based indices);
+/// * `off`: `OFF`, `nv nf 0`, vertex lines `x y z`, face lines `3 i j k`;
+/// * `ply`: **binary little-endian** PLY 1.0, vertex properties `double x, y, z`, faces
+///   `list uchar int vertex_indices`.
+///
+/// Text formats print coordinates with Rust's shortest round-trip `f64` formatting and PLY
+/// stores them as `f64`, so [`read_mesh`] gives back exactly the same numbers. The file is
+/// replaced atomically ([`write_atomic`]). Nothing is validated (indices are written as given).
+///
+/// # Errors
+/// [`HarmsegError::UnsupportedFormat`] for an extension other than `obj`, `off`, `ply` (STL is
+/// read-only), [`HarmsegError::InvalidMesh`] for a PLY whose vertex index does not fit the
+/// 32-bit `int` of the format, [`HarmsegError::Io`] when writing fails.
+pub fn write_mesh(path: &Path, vertices: &[[f64; 3]], faces: &[[usize; 3]]) -> Result<()> {
+    match format_of(path, true)? {
+        Format::Obj => write_atomic(path, |w| write_obj_to(w, vertices, faces)),
+        Format::Off => write_atomic(path, |w| write_off_to(w, vertices, faces)),
+        Format::Ply => write_ply_impl(path, vertices, faces, None),
+        // `format_of(.., true)` never returns Stl.
+        Format::Stl => Err(HarmsegError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            message: format!("writing STL is not supported; supported formats: {WRITE_FORMATS}"),
+        }),
+    }
+}
+
+/// Writes a binary little-endian PLY with per-face colours: vertices `double x, y, z`, faces
+/// `list uchar int vertex_indices` followed by `uchar red, green, blue` (`colors[i]` is the
+/// colour of face `i`). The extension of `path` is not checked. The file is replaced atomically.
+///
+/// # Errors
+/// [`HarmsegError::InvalidParameter`] when `colors.len() != faces.len()`,
+/// [`HarmsegError::InvalidMesh`] for a vertex index that does not fit the 32-bit `int` of the
+/// format, [`HarmsegError::Io`] when writing fails.
+pub fn write_ply_with_face_colors(
+    path: &Path,
+    vertices: &[[f64; 3]],
+    faces: &[[usize; 3]],
+    colors: &[[u8; 3]],
+) -> Result<()> {
+    if colors.len() != faces.len() {
+        return Err(HarmsegError::InvalidParameter(format!(
+            "writing '{}': {} face colors given for {} faces",
+            path.display(),
+            colors.len(),
+            faces.len()
+        )));
+    }
+    write_ply_impl(path, vertices, faces, Some(colors))
+}
+
+/// Reads a face-label `.seg` file: one non-negative integer per line, line `i` (counting from
+/// 0) is the label of face `i`. Surrounding whitespace and `\r\n` line ends are accepted, and so
+/// are blank lines at the end of the file; a blank line between labels is an error.
+///
+/// # Errors
+/// [`HarmsegError::Io`] when the file cannot be read, [`HarmsegError::Parse`] naming the
+/// (1-based) line of the first entry that is not a non-negative integer.
+pub fn read_seg(path: &Path) -> Result<Vec<usize>> {
+    let bytes = fs::read(path).map_err(|e| HarmsegError::io(path, e))?;
+    let text = text_of(&bytes);
+    let mut labels = Vec::with_capacity(text.len() / 2 + 1);
+    let mut first_blank: Option<usize> = None;
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i + 1;
+        let entry = line.trim();
+        if entry.is_empty() {
+            first_blank.get_or_insert(line_no);
+            continue;
+        }
+        if let Some(blank) = first_blank {
+            return Err(HarmsegError::parse(
+                path,
+                format!("line {blank}: empty line (expected one label per face)"),
+            ));
+        }
+        let label = entry.parse::<usize>().map_err(|_| {
+            HarmsegError::parse(
+                path,
+                format!("line {line_no}: expected a non-negative integer label, found '{entry}'"),
+            )
+        })?;
+        labels.push(label);
+    }
+    Ok(labels)
+}
+
+/// Writes a face-label `.seg` file: one label per line, in face order, each line ending with a
+/// newline (an empty slice gives an empty file). The file is replaced atomically.
+///
+/// # Errors
+/// [`HarmsegError::Io`] when writing fails.
+pub fn write_seg(path: &Path, labels: &[usize]) -> Result<()> {
+    write_atomic(path, |w| {
+        for label in labels {
+            writeln!(w, "{label}")?;
+        }
+        Ok(())
+    })
+}
+
+/// Writes a file atomically: `write` fills a new temporary file in the same directory as `path`
+/// (unique name `.<file name>.<pid>.<counter>.<nanos>.tmp`, created exclusively, buffered),
+/// which is then flushed, `fsync`ed and renamed over `path` (the directory is `fsync`ed too, on
+/// Unix). Readers see either the old file or the complete new one. When `write` returns an error
+/// (or panics), or any step fails, the temporary file is removed and `path` is left untouched.
+///
+/// # Errors
+/// [`HarmsegError::Io`] naming `path`, with the error of `write` or of the failing step.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<()> {
+    let io_err = |e: io::Error| HarmsegError::io(path, e);
+    let Some(file_name) = path.file_name() else {
+        return Err(io_err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "the path names no file",
+        )));
+    };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let (tmp_path, file) = create_temp_file(&dir, &file_name.to_string_lossy()).map_err(io_err)?;
+    // Removes the temporary file on every early return (and on a panic in `write`).
+    let mut guard = TempGuard {
+        path: Some(tmp_path),
+    };
+    let result = (|| -> io::Result<()> {
+        let mut out = BufWriter::new(file);
+        write(&mut out)?;
+        let file = out.into_inner().map_err(io::IntoInnerError::into_error)?;
+        file.sync_all()?;
+        drop(file);
+        if let Some(tmp) = guard.path.as_deref() {
+            fs::rename(tmp, path)?;
+        }
+        Ok(())
+    })();
+    result.map_err(io_err)?;
+    guard.path = None; // renamed: nothing to clean up
+    sync_dir(&dir);
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Atomic write helpers
+// ---------------------------------------------------------------------------------------------
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Creates a new, unique temporary file in `dir` (exclusive create, retried on a name clash).
+fn create_temp_file(dir: &Path, file_name: &str) -> io::Result<(PathBuf, File)> {
+    let pid = std::process::id();
+    let mut last_err = None;
+    for _ in 0..64 {
+        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let nanos = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.subsec_nanos())
+            .unwrap_or(0);
+        let tmp = dir.join(format!(".{file_name}.{pid}.{n}.{nanos:09}.tmp"));
+        match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(file) => return Ok((tmp, file)),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last_err = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last_err.unwrap_or_else(|| {
+        io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            "no unique temporary file name found",
+        )
+    }))
+}
+
+/// Removes the temporary file it holds when dropped.
+struct TempGuard {
+    path: Option<PathBuf>,
+}
+
+impl Drop for TempGuard {
+    fn drop(&mut self) {
+        if let Some(p) = self.path.take() {
+            let _ = fs::remove_file(p);
+        }
+    }
+}
+
+/// Makes a rename durable (best effort: errors are ignored).
+fn sync_dir(dir: &Path) {
+    #[cfg(unix)]
+    {
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Text helpers
+// ---------------------------------------------------------------------------------------------
+
+/// The file as text: invalid UTF-8 (only possible in comments or names that matter to no
+/// parser here) is replaced, a leading byte order mark is dropped.
+fn text_of(bytes: &[u8]) -> std::borrow::Cow<'_, str> {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    String::from_utf8_lossy(bytes)
+}
+
+/// A token for an error message, shortened if long.
+fn shown(token: &str) -> String {
+    if token.chars().count() > 40 {
+        let short: String = token.chars().take(40).collect();
+        format!("{short}...")
+    } else {
+        token.to_string()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// OBJ
+// ---------------------------------------------------------------------------------------------
+
+fn parse_obj(path: &Path, text: &str) -> Result<MeshArrays> {
+    let err = |line: usize, msg: String| HarmsegError::parse(path, format!("line {line}: {msg}"));
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    let mut faces: Vec<[usize; 3]> = Vec::new();
+    let mut polygon: Vec<usize> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i + 1;
+        let mut tokens = line.split_ascii_whitespace();
+        match tokens.next() {
+            Some("v") => {
+                let mut p = [0.0f64; 3];
+                for (axis, slot) in p.iter_mut().enumerate() {
+                    let tok = tokens
+                        .next()
+                        .filter(|t| !t.starts_with('#'))
+                        .ok_or_else(|| {
+                            err(
+                                line_no,
+                                format!(
+                                    "vertex {}: expected 3 coordinates, found {axis}",
+                                    vertices.len() + 1
+                                ),
+                            )
+                        })?;
+                    *slot = tok.parse::<f64>().map_err(|_| {
+                        err(
+                            line_no,
+                            format!(
+                                "vertex {}: invalid coordinate '{}'",
+                                vertices.len() + 1,
+                                shown(tok)
+                            ),
+                        )
+                    })?;
+                }
+                vertices.push(p);
+            }
+            Some("f") => {
+                polygon.clear();
+                for tok in tokens {
+                    if tok.starts_with('#') {
+                        break;
+                    }
+                    let pos = tok.split('/').next().unwrap_or("");
+                    let index: i64 = pos.parse().map_err(|_| {
+                        err(line_no, format!("invalid face vertex '{}'", shown(tok)))
+                    })?;
+                    let resolved = if index > 0 {
+                        usize::try_from(index - 1).ok()
+                    } else if index < 0 {
+                        // Relative: -1 is the last vertex defined so far.
+                        let back = usize::try_from(index.unsigned_abs()).ok();
+                        back.and_then(|b| vertices.len().checked_sub(b))
+                    } else {
+                        return Err(err(
+                            line_no,
+                            "vertex index 0 is invalid (OBJ indices start at 1)".to_string(),
+                        ));
+                    };
+                    let Some(v) = resolved else {
+                        return Err(err(
+                            line_no,
+                            format!(
+                                "vertex index {index} is before the first vertex ({} so far)",
+                                vertices.len()
+                            ),
+                        ));
+                    };
+                    polygon.push(v);
+                }
+                // Points and lines (fewer than 3 vertices) are ignored.
+                for k in 2..polygon.len() {
+                    faces.push([polygon[0], polygon[k - 1], polygon[k]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok((vertices, faces))
+}
+
+fn write_obj_to(w: &mut dyn Write, vertices: &[[f64; 3]], faces: &[[usize; 3]]) -> io::Result<()> {
+    for [x, y, z] in vertices {
+        writeln!(w, "v {x} {y} {z}")?;
+    }
+    for &[a, b, c] in faces {
+        // u128: no overflow even for usize::MAX.
+        writeln!(w, "f {} {} {}", a as u128 + 1, b as u128 + 1, c as u128 + 1)?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// OFF
+// ---------------------------------------------------------------------------------------------
+
+/// The lines of a text file that hold data: `#` comments cut off, blank lines skipped, each with
+/// its 1-based line number.
+struct DataLines<'a> {
+    lines: std::iter::Enumerate<std::str::Lines<'a>>,
+}
+
+impl<'a> DataLines<'a> {
+    fn new(text: &'a str) -> Self {
+        DataLines {
+            lines: text.lines().enumerate(),
+        }
+    }
+}
+
+impl<'a> Iterator for DataLines<'a> {
+    type Item = (usize, &'a str);
+    fn next(&mut self) -> Option<Self::Item> {
+        for (i, line) in self.lines.by_ref() {
+            let data = match line.find('#') {
+                Some(p) => &line[..p],
+                None => line,
+            };
+            if !data.trim_ascii().is_empty() {
+                return Some((i + 1, data));
+            }
+        }
+        None
+    }
+}
+
+/// `OFF` and its variants with optional per-vertex data (`ST`, `C`, `N` prefixes, in any
+/// combination); the extra vertex columns are ignored.
+fn is_off_keyword(token: &str) -> bool {
+    match token.strip_suffix("OFF") {
+        Some(prefix) => prefix.chars().all(|c| matches!(c, 'S' | 'T' | 'C' | 'N')),
+        None => false,
+    }
+}
+
+fn parse_off(path: &Path, text: &str) -> Result<MeshArrays> {
+    let err = |line: usize, msg: String| HarmsegError::parse(path, format!("line {line}: {msg}"));
+    let eof = |msg: String| HarmsegError::parse(path, format!("unexpected end of file: {msg}"));
+    let mut lines = DataLines::new(text);
+
+    // Header, possibly followed by the counts on the same line.
+    let (header_line, header) = lines
+        .next()
+        .ok_or_else(|| eof("expected the 'OFF' header".to_string()))?;
+    let mut tokens = header.split_ascii_whitespace();
+    let keyword = tokens.next().unwrap_or("");
+    if !is_off_keyword(keyword) {
+        if keyword.len() > 3 && keyword.ends_with("OFF") {
+            return Err(HarmsegError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                message: format!(
+                    "OFF variant '{}' is not supported (only 3D OFF)",
+                    shown(keyword)
+                ),
+            });
+        }
+        return Err(err(
+            header_line,
+            format!("expected the 'OFF' header, found '{}'", shown(keyword)),
+        ));
+    }
+    let rest: Vec<&str> = tokens.collect();
+    if rest.first() == Some(&"BINARY") {
+        return Err(HarmsegError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            message: "binary OFF is not supported".to_string(),
+        });
+    }
+    let (count_line, counts) = if rest.is_empty() {
+        let (l, c) = lines
+            .next()
+            .ok_or_else(|| eof("expected the counts line 'nVertices nFaces nEdges'".to_string()))?;
+        (l, c.split_ascii_whitespace().collect::<Vec<_>>())
+    } else {
+        (header_line, rest)
+    };
+    let count = |k: usize, what: &str| -> Result<usize> {
+        let tok = counts.get(k).ok_or_else(|| {
+            err(
+                count_line,
+                format!("expected 'nVertices nFaces nEdges', the {what} count is missing"),
+            )
+        })?;
+        tok.parse::<usize>()
+            .map_err(|_| err(count_line, format!("invalid {what} count '{}'", shown(tok))))
+    };
+    let nv = count(0, "vertex")?;
+    let nf = count(1, "face")?;
+
+    // Never trust the counts for allocation: a line takes at least 6 bytes ("0 0 0\n").
+    let mut vertices: Vec<[f64; 3]> = Vec::with_capacity(nv.min(text.len() / 6 + 1));
+    for i in 0..nv {
+        let (line_no, line) = lines
+            .next()
+            .ok_or_else(|| eof(format!("expected {nv} vertices, found {i}")))?;
+        let mut tokens = line.split_ascii_whitespace();
+        let mut p = [0.0f64; 3];
+        for (axis, slot) in p.iter_mut().enumerate() {
+            let tok = tokens.next().ok_or_else(|| {
+                err(
+                    line_no,
+                    format!("vertex {i}: expected 3 coordinates, found {axis}"),
+                )
+            })?;
+            *slot = tok.parse::<f64>().map_err(|_| {
+                err(
+                    line_no,
+                    format!("vertex {i}: invalid coordinate '{}'", shown(tok)),
+                )
+            })?;
+        }
+        vertices.push(p);
+    }
+
+    let mut faces: Vec<[usize; 3]> = Vec::with_capacity(nf.min(text.len() / 8 + 1));
+    for f in 0..nf {
+        let (line_no, line) = lines
+            .next()
+            .ok_or_else(|| eof(format!("expected {nf} faces, found {f}")))?;
+        let mut tokens = line.split_ascii_whitespace();
+        let k_tok = tokens.next().unwrap_or("");
+        let k: usize = k_tok.parse().map_err(|_| {
+            err(
+                line_no,
+                format!("face {f}: invalid vertex count '{}'", shown(k_tok)),
+            )
+        })?;
+        if k < 3 {
+            return Err(err(
+                line_no,
+                format!("face {f} has {k} vertices, at least 3 are needed"),
+            ));
+        }
+        let mut index = |j: usize| -> Result<usize> {
+            let tok = tokens.next().ok_or_else(|| {
+                err(
+                    line_no,
+                    format!("face {f}: expected {k} vertex indices, found {j}"),
+                )
+            })?;
+            let v: i64 = tok.parse().map_err(|_| {
+                err(
+                    line_no,
+                    format!("face {f}: invalid vertex index '{}'", shown(tok)),
+                )
+            })?;
+            usize::try_from(v)
+                .map_err(|_| err(line_no, format!("face {f}: negative vertex index {v}")))
+        };
+        let first = index(0)?;
+        let mut prev = index(1)?;
+        for j in 2..k {
+            let next = index(j)?;
+            faces.push([first, prev, next]);
+            prev = next;
+        }
+    }
+    Ok((vertices, faces))
+}
+
+fn write_off_to(w: &mut dyn Write, vertices: &[[f64; 3]], faces: &[[usize; 3]]) -> io::Result<()> {
+    writeln!(w, "OFF")?;
+    writeln!(w, "{} {} 0", vertices.len(), faces.len())?;
+    for [x, y, z] in vertices {
+        writeln!(w, "{x} {y} {z}")?;
+    }
+    for [a, b, c] in faces {
+        writeln!(w, "3 {a} {b} {c}")?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLY
+// ---------------------------------------------------------------------------------------------
+
+/// A PLY vertex as read: only `x`, `y`, `z` are kept, of any scalar type.
+#[derive(Default)]
+struct PlyVertexIn {
+    p: [f64; 3],
+}
+
+impl PlyVertexIn {
+    fn set(&mut self, name: &str, value: f64) -> PropertyAccessResult {
+        let axis = match name {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => return PropertyAccessResult::Ignored,
+        };
+        self.p[axis] = value;
+        PropertyAccessResult::Set
+    }
+}
+
+impl PropertyAccess for PlyVertexIn {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_char(&mut self, name: &str, value: i8) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_uchar(&mut self, name: &str, value: u8) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_short(&mut self, name: &str, value: i16) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_ushort(&mut self, name: &str, value: u16) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_int(&mut self, name: &str, value: i32) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_uint(&mut self, name: &str, value: u32) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_float(&mut self, name: &str, value: f32) -> PropertyAccessResult {
+        self.set(name, f64::from(value))
+    }
+    fn set_double(&mut self, name: &str, value: f64) -> PropertyAccessResult {
+        self.set(name, value)
+    }
+}
+
+fn is_index_list(name: &str) -> bool {
+    name == "vertex_indices" || name == "vertex_index"
+}
+
+/// A PLY face as read: the vertex index list (any integer type); a negative index is kept
+/// aside for the error message.
+#[derive(Default)]
+struct PlyFaceIn {
+    indices: Vec<u32>,
+    negative: Option<i64>,
+}
+
+impl PlyFaceIn {
+    fn set_signed<T: Copy + Into<i64>>(
+        &mut self,
+        name: &str,
+        values: &[T],
+    ) -> PropertyAccessResult {
+        if !is_index_list(name) {
+            return PropertyAccessResult::Ignored;
+        }
+        self.indices.clear();
+        for &v in values {
+            let v: i64 = v.into();
+            match u32::try_from(v) {
+                Ok(u) => self.indices.push(u),
+                Err(_) => {
+                    self.negative.get_or_insert(v);
+                    self.indices.push(0);
+                }
+            }
+        }
+        PropertyAccessResult::Set
+    }
+    fn set_unsigned<T: Copy + Into<u32>>(
+        &mut self,
+        name: &str,
+        values: &[T],
+    ) -> PropertyAccessResult {
+        if !is_index_list(name) {
+            return PropertyAccessResult::Ignored;
+        }
+        self.indices.clear();
+        self.indices.extend(values.iter().map(|&v| v.into()));
+        PropertyAccessResult::Set
+    }
+}
+
+impl PropertyAccess for PlyFaceIn {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn begin_list_uint(&mut self, name: &str, _len: usize) -> BeginList<'_, u32> {
+        if is_index_list(name) {
+            BeginList::Fill(&mut self.indices)
+        } else {
+            BeginList::UseSetter
+        }
+    }
+    fn begin_list_float(&mut self, name: &str, _len: usize) -> BeginList<'_, f32> {
+        if is_index_list(name) {
+            BeginList::UnsupportedType
+        } else {
+            BeginList::UseSetter
+        }
+    }
+    fn begin_list_double(&mut self, name: &str, _len: usize) -> BeginList<'_, f64> {
+        if is_index_list(name) {
+            BeginList::UnsupportedType
+        } else {
+            BeginList::UseSetter
+        }
+    }
+    fn set_list_char(&mut self, name: &str, value: Vec<i8>) -> PropertyAccessResult {
+        self.set_signed(name, &value)
+    }
+    fn set_list_uchar(&mut self, name: &str, value: Vec<u8>) -> PropertyAccessResult {
+        self.set_unsigned(name, &value)
+    }
+    fn set_list_short(&mut self, name: &str, value: Vec<i16>) -> PropertyAccessResult {
+        self.set_signed(name, &value)
+    }
+    fn set_list_ushort(&mut self, name: &str, value: Vec<u16>) -> PropertyAccessResult {
+        self.set_unsigned(name, &value)
+    }
+    fn set_list_int(&mut self, name: &str, value: Vec<i32>) -> PropertyAccessResult {
+        self.set_signed(name, &value)
+    }
+    fn set_list_uint(&mut self, name: &str, value: Vec<u32>) -> PropertyAccessResult {
+        self.set_unsigned(name, &value)
+    }
+}
+
+/// An element of no interest: read (to move past it) and dropped.
+struct PlySkip;
+
+impl PropertyAccess for PlySkip {
+    fn new() -> Self {
+        PlySkip
+    }
+}
+
+fn is_integer(t: &ScalarType) -> bool {
+    !matches!(t, ScalarType::Float | ScalarType::Double)
+}
+
+/// Checks the header has what [`parse_ply`] needs.
+fn check_ply_header(path: &Path, header: &Header) -> Result<()> {
+    let vertex = header
+        .elements
+        .get("vertex")
+        .ok_or_else(|| HarmsegError::parse(path, "the PLY header declares no 'vertex' element"))?;
+    for axis in ["x", "y", "z"] {
+        match vertex.properties.get(axis).map(|p| &p.data_type) {
+            Some(PropertyType::Scalar(_)) => {}
+            Some(PropertyType::List(..)) => {
+                return Err(HarmsegError::parse(
+                    path,
+                    format!("the PLY vertex property '{axis}' is a list, expected a number"),
+                ))
+            }
+            None => {
+                return Err(HarmsegError::parse(
+                    path,
+                    format!("the PLY 'vertex' element has no property '{axis}'"),
+                ))
+            }
+        }
+    }
+    let face = header
+        .elements
+        .get("face")
+        .ok_or_else(|| HarmsegError::parse(path, "the PLY header declares no 'face' element"))?;
+    let list = face
+        .properties
+        .iter()
+        .find(|(name, _)| is_index_list(name))
+        .map(|(_, p)| &p.data_type);
+    match list {
+        Some(PropertyType::List(_, item)) if is_integer(item) => Ok(()),
+        Some(_) => Err(HarmsegError::parse(
+            path,
+            "the PLY face property 'vertex_indices' must be a list of integers",
+        )),
+        None => Err(HarmsegError::parse(
+            path,
+            "the PLY 'face' element has no list property 'vertex_indices' or 'vertex_index'",
+        )),
+    }
+}
+
+fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshArrays> {
+    // ply_rs_bw's messages span several lines (with tabs): make them one line.
+    let ply_err = |e: ply_rs_bw::parser::ParseError| {
+        let message = e
+            .to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        HarmsegError::parse(path, message)
+    };
+    let mut reader = PlyReader::new(Cursor::new(bytes));
+    let header = PlyParser::<PlySkip>::new()
+        .read_header(&mut reader)
+        .map_err(ply_err)?;
+    check_ply_header(path, &header)?;
+
+    let mut vertices: Option<Vec<[f64; 3]>> = None;
+    let mut face_lists: Option<Vec<PlyFaceIn>> = None;
+    for (name, element) in &header.elements {
+        if vertices.is_some() && face_lists.is_some() {
+            break; // the rest of the file is of no interest
+        }
+        match name.as_str() {
+            "vertex" => {
+                let read = PlyParser::<PlyVertexIn>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(ply_err)?;
+                vertices = Some(read.into_iter().map(|v| v.p).collect());
+            }
+            "face" => {
+                let read = PlyParser::<PlyFaceIn>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(ply_err)?;
+                face_lists = Some(read);
+            }
+            _ => {
+                PlyParser::<PlySkip>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(ply_err)?;
+            }
+        }
+    }
+    // `check_ply_header` made sure both elements exist, so both were read.
+    let vertices = vertices.unwrap_or_default();
+    let face_lists = face_lists.unwrap_or_default();
+
+    let mut faces = Vec::with_capacity(face_lists.len());
+    for (f, face) in face_lists.iter().enumerate() {
+        if let Some(v) = face.negative {
+            return Err(HarmsegError::parse(
+                path,
+                format!("face {f}: negative vertex index {v}"),
+            ));
+        }
+        let idx = &face.indices;
+        if idx.len() < 3 {
+            return Err(HarmsegError::parse(
+                path,
+                format!("face {f} has {} vertices, at least 3 are needed", idx.len()),
+            ));
+        }
+        for k in 2..idx.len() {
+            faces.push([idx[0] as usize, idx[k - 1] as usize, idx[k] as usize]);
+        }
+    }
+    Ok((vertices, faces))
+}
+
+/// A vertex as written: `double x, y, z`.
+struct PlyVertexOut([f64; 3]);
+
+impl PropertyAccess for PlyVertexOut {
+    fn new() -> Self {
+        PlyVertexOut([0.0; 3])
+    }
+    fn get_double(&self, name: &str) -> Option<f64> {
+        match name {
+            "x" => Some(self.0[0]),
+            "y" => Some(self.0[1]),
+            "z" => Some(self.0[2]),
+            _ => None,
+        }
+    }
+}
+
+/// A face as written: `list uchar int vertex_indices` and, optionally, `uchar red, green, blue`.
+struct PlyFaceOut {
+    indices: [i32; 3],
+    rgb: [u8; 3],
+}
+
+impl PropertyAccess for PlyFaceOut {
+    fn new() -> Self {
+        PlyFaceOut {
+            indices: [0; 3],
+            rgb: [0; 3],
+        }
+    }
+    fn get_list_int(&self, name: &str) -> Option<&[i32]> {
+        (name == "vertex_indices").then_some(&self.indices[..])
+    }
+    fn get_uchar(&self, name: &str) -> Option<u8> {
+        match name {
+            "red" => Some(self.rgb[0]),
+            "green" => Some(self.rgb[1]),
+            "blue" => Some(self.rgb[2]),
+            _ => None,
+        }
+    }
+}
+
+fn write_ply_impl(
+    path: &Path,
+    vertices: &[[f64; 3]],
+    faces: &[[usize; 3]],
+    colors: Option<&[[u8; 3]]>,
+) -> Result<()> {
+    // The format stores indices as 32-bit signed ints: check before touching the file system.
+    let mut faces_i32 = Vec::with_capacity(faces.len());
+    for (f, face) in faces.iter().enumerate() {
+        let mut out = [0i32; 3];
+        for (slot, &v) in out.iter_mut().zip(face) {
+            *slot = i32::try_from(v).map_err(|_| {
+                HarmsegError::InvalidMesh(format!(
+                    "writing '{}': face {f} has vertex index {v}, too large for a PLY int",
+                    path.display()
+                ))
+            })?;
+        }
+        faces_i32.push(out);
+    }
+
+    let mut header = Header::new();
+    header.encoding = Encoding::BinaryLittleEndian;
+    let mut vertex_def = ElementDef::new("vertex".to_string());
+    vertex_def.count = vertices.len();
+    for axis in ["x", "y", "z"] {
+        vertex_def.properties.add(PropertyDef::new(
+            axis.to_string(),
+            PropertyType::Scalar(ScalarType::Double),
+        ));
+    }
+    let mut face_def = ElementDef::new("face".to_string());
+    face_def.count = faces.len();
+    face_def.properties.add(PropertyDef::new(
+        "vertex_indices".to_string(),
+        PropertyType::List(ScalarType::UChar, ScalarType::Int),
+    ));
+    if colors.is_some() {
+        for channel in ["red", "green", "blue"] {
+            face_def.properties.add(PropertyDef::new(
+                channel.to_string(),
+                PropertyType::Scalar(ScalarType::UChar),
+            ));
+        }
+    }
+    header.elements.add(vertex_def.clone());
+    header.elements.add(face_def.clone());
+
+    write_atomic(path, |w| {
+        let mut w = w;
+        PlyWriter::<PlySkip>::new().write_header(&mut w, &header)?;
+        let vertex_writer = PlyWriter::<PlyVertexOut>::new();
+        for v in vertices {
+            vertex_writer.write_little_endian_element(&mut w, &PlyVertexOut(*v), &vertex_def)?;
+        }
+        let face_writer = PlyWriter::<PlyFaceOut>::new();
+        for (f, indices) in faces_i32.iter().enumerate() {
+            let rgb = colors.and_then(|c| c.get(f).copied()).unwrap_or([0; 3]);
+            let face = PlyFaceOut {
+                indices: *indices,
+                rgb,
+            };
+            face_writer.write_little_endian_element(&mut w, &face, &face_def)?;
+        }
+        Ok(())
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// STL
+// ---------------------------------------------------------------------------------------------
+
+fn parse_stl(path: &Path, mut bytes: Vec<u8>) -> Result<MeshArrays> {
+    // A binary STL is 84 + 50 n bytes, n being the u32 at offset 80. Some exporters start the
+    // 80-byte header of a binary file with "solid ", which would make stl_io take it for ASCII:
+    // the header means nothing, so blank that word out.
+    let binary_size = bytes.len() >= 84 && {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]);
+        84 + 50 * u64::from(n) == bytes.len() as u64
+    };
+    if binary_size {
+        if bytes.starts_with(b"solid") {
+            bytes[..5].copy_from_slice(b"     ");
+        }
+    } else if bytes.starts_with(b"solid") && matches!(bytes.get(5), Some(b'\n' | b'\r' | b'\t')) {
+        // ASCII STL with an unnamed solid ("solid\n"): stl_io wants "solid " (with a space).
+        bytes.insert(5, b' ');
+    }
+
+    if bytes.len() < 84 && !bytes.starts_with(b"solid") {
+        return Err(HarmsegError::parse(
+            path,
+            format!(
+                "invalid STL: not ASCII (no 'solid' line) and {} bytes is too short for binary STL",
+                bytes.len()
+            ),
+        ));
+    }
+    let stl_err = |e: io::Error| HarmsegError::parse(path, format!("invalid STL: {e}"));
+    let mut cursor = Cursor::new(bytes.as_slice());
+    let triangles = stl_io::create_stl_reader(&mut cursor).map_err(stl_err)?;
+
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    let mut faces: Vec<[usize; 3]> = Vec::new();
+    let mut index_of: HashMap<[u32; 3], usize> = HashMap::new();
+    for triangle in triangles {
+        let triangle = triangle.map_err(stl_err)?;
+        let mut face = [0usize; 3];
+        for (slot, vertex) in face.iter_mut().zip(triangle.vertices.iter()) {
+            // Weld exactly equal coordinates: hash the bit patterns, with -0.0 taken as 0.0.
+            let c = vertex.0.map(|x| if x == 0.0 { 0.0f32 } else { x });
+            let next = vertices.len();
+            let index = *index_of.entry(c.map(f32::to_bits)).or_insert(next);
+            if index == next {
+                vertices.push(c.map(f64::from));
+            }
+            *slot = index;
+        }
+        faces.push(face);
+    }
+    Ok((vertices, faces))
+}

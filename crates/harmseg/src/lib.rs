@@ -1,0 +1,38 @@
+//! harmseg: interactive mesh segmentation from cross-boundary strokes.
+//!
+//! The method is Lian et al.'s "A semi-automatic 3D mesh segmentation based on cross-boundary
+//! strokes", made exact by `METHOD.md`. One module per step, named after it:
+//! [`normals`] (METHOD 1), [`weights`] (2), [`laplacian`] (3), [`field`] (4), [`strokes`] and
+//! [`isolines`] (5), [`select`] (6), [`segment`] (7). [`mesh`] validates input, [`io`] reads and
+//! writes files.
+//!
+//! ```no_run
+//! use harmseg::{Mesh, Params, segment};
+//! let mesh = Mesh::load("161.off")?;
+//! let seg = segment(&mesh, &[vec![12, 3400]], &Params::default())?;
+//! println!("{} faces on the start side", seg.labels.iter().filter(|&&l| l == 1).count());
+//! # Ok::<(), harmseg::HarmsegError>(())
+//! ```
+
+pub mod error;
+pub mod field;
+pub mod io;
+pub mod isolines;
+pub mod laplacian;
+pub mod mesh;
+pub mod normals;
+pub mod segment;
+pub mod select;
+pub mod strokes;
+pub mod weights;
+
+pub use error::{HarmsegError, Result};
+pub use field::{harmonic_field, FieldSolver, Formulation};
+pub use isolines::{isolines, Isoline};
+pub use laplacian::laplacian;
+pub use mesh::Mesh;
+pub use normals::vertex_normals;
+pub use segment::{segment, Params, Segmentation, Segmenter};
+pub use select::{score_isolines, Scores};
+pub use strokes::stroke_path;
+pub use weights::{edge_weights, WeightKind};

@@ -1,0 +1,311 @@
+//! The triangle mesh: validated arrays plus the topology every later step needs (edges, the
+//! one-ring `N(i)` of METHOD.md's notation, edge-connected components).
+//!
+//! Validation rules are listed in `docs/CHOICES.md`; each failure is a
+//! [`HarmsegError::InvalidMesh`] whose message names the face or vertex.
+
+use crate::error::{HarmsegError, Result};
+use std::collections::HashSet;
+use std::path::Path;
+
+/// No face on this side of an edge (a boundary edge).
+pub const NO_FACE: usize = usize::MAX;
+
+/// A validated, manifold-edged triangle mesh with its topology.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    vertices: Vec<[f64; 3]>,
+    faces: Vec<[usize; 3]>,
+    /// Undirected edges `(a, b)`, `a < b`, sorted.
+    edges: Vec<[usize; 2]>,
+    /// The one or two faces of each edge; the second is [`NO_FACE`] on a boundary edge.
+    edge_faces: Vec<[usize; 2]>,
+    /// Edge ids of each face: (f0,f1), (f1,f2), (f2,f0).
+    face_edges: Vec<[usize; 3]>,
+    /// CSR one-ring: neighbours of `i` are `nbrs[nbr_offsets[i]..nbr_offsets[i+1]]`, sorted.
+    nbr_offsets: Vec<usize>,
+    nbrs: Vec<usize>,
+    /// Edge id of each one-ring entry.
+    nbr_edges: Vec<usize>,
+    face_component: Vec<usize>,
+    vertex_component: Vec<usize>,
+    n_components: usize,
+}
+
+impl Mesh {
+    /// Builds and validates a mesh from `(n,3)` vertices and `(m,3)` faces (0-based indices).
+    ///
+    /// Errors: an index out of range, a non-finite coordinate, a face repeating a vertex, a face of
+    /// zero area, a duplicate face, an edge shared by more than two faces, a vertex no face uses,
+    /// an empty mesh.
+    pub fn new(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>) -> Result<Self> {
+        let n = vertices.len();
+        let bad = |msg: String| Err(HarmsegError::InvalidMesh(msg));
+        if n == 0 || faces.is_empty() {
+            return bad(format!("the mesh is empty ({} vertices, {} faces)", n, faces.len()));
+        }
+        for (i, v) in vertices.iter().enumerate() {
+            if !v.iter().all(|c| c.is_finite()) {
+                return bad(format!("vertex {i} has a non-finite coordinate ({}, {}, {})", v[0], v[1], v[2]));
+            }
+        }
+        let mut used = vec![false; n];
+        let mut seen = HashSet::with_capacity(faces.len());
+        for (f, t) in faces.iter().enumerate() {
+            for &v in t {
+                if v >= n {
+                    return bad(format!("face {f} has vertex index {v} out of range (the mesh has {n} vertices)"));
+                }
+            }
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                return bad(format!("face {f} is degenerate: it repeats a vertex ({}, {}, {})", t[0], t[1], t[2]));
+            }
+            let c = cross(sub(vertices[t[1]], vertices[t[0]]), sub(vertices[t[2]], vertices[t[0]]));
+            if dot(c, c) == 0.0 {
+                return bad(format!("face {f} is degenerate: it has zero area (vertices {}, {}, {})", t[0], t[1], t[2]));
+            }
+            let mut key = *t;
+            key.sort_unstable();
+            if !seen.insert(key) {
+                return bad(format!("face {f} duplicates an earlier face (vertices {}, {}, {})", t[0], t[1], t[2]));
+            }
+            for &v in t {
+                used[v] = true;
+            }
+        }
+        if let Some(v) = used.iter().position(|u| !u) {
+            return bad(format!("vertex {v} is used by no face (unreferenced vertex); remove unreferenced vertices first"));
+        }
+
+        // Edges: sort the 3m half-edges by their undirected key.
+        let mut half: Vec<(usize, usize, usize, usize)> = Vec::with_capacity(3 * faces.len());
+        for (f, t) in faces.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                half.push((a.min(b), a.max(b), f, k));
+            }
+        }
+        half.sort_unstable();
+        let mut edges = Vec::with_capacity(half.len() / 2 + 1);
+        let mut edge_faces = Vec::with_capacity(half.len() / 2 + 1);
+        let mut face_edges = vec![[0usize; 3]; faces.len()];
+        let mut i = 0;
+        while i < half.len() {
+            let (a, b) = (half[i].0, half[i].1);
+            let mut j = i;
+            while j < half.len() && half[j].0 == a && half[j].1 == b {
+                j += 1;
+            }
+            if j - i > 2 {
+                let fs: Vec<String> = half[i..j].iter().map(|h| h.2.to_string()).collect();
+                return bad(format!("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", j - i, fs.join(", ")));
+            }
+            let e = edges.len();
+            edges.push([a, b]);
+            edge_faces.push([half[i].2, if j - i == 2 { half[i + 1].2 } else { NO_FACE }]);
+            for h in &half[i..j] {
+                face_edges[h.2][h.3] = e;
+            }
+            i = j;
+        }
+
+        // One-ring CSR, sorted by neighbour id.
+        let mut deg = vec![0usize; n + 1];
+        for &[a, b] in &edges {
+            deg[a] += 1;
+            deg[b] += 1;
+        }
+        let mut nbr_offsets = vec![0usize; n + 1];
+        for v in 0..n {
+            nbr_offsets[v + 1] = nbr_offsets[v] + deg[v];
+        }
+        let mut fill = nbr_offsets.clone();
+        let mut nbrs = vec![0usize; 2 * edges.len()];
+        let mut nbr_edges = vec![0usize; 2 * edges.len()];
+        // Edges are sorted by (a, b): pushing b into a's list is sorted; a into b's list also comes
+        // in increasing a. Interleave both by a stable two-pass fill.
+        for (e, &[a, b]) in edges.iter().enumerate() {
+            nbrs[fill[b]] = a;
+            nbr_edges[fill[b]] = e;
+            fill[b] += 1;
+        }
+        for (e, &[a, b]) in edges.iter().enumerate() {
+            nbrs[fill[a]] = b;
+            nbr_edges[fill[a]] = e;
+            fill[a] += 1;
+        }
+        // Neighbours below v come first (from the first pass, increasing), then above (increasing).
+
+        // Components: union-find over faces through shared edges.
+        let mut parent: Vec<usize> = (0..faces.len()).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for ef in &edge_faces {
+            if ef[1] != NO_FACE {
+                let (ra, rb) = (find(&mut parent, ef[0]), find(&mut parent, ef[1]));
+                if ra != rb {
+                    parent[ra.max(rb)] = ra.min(rb);
+                }
+            }
+        }
+        let mut face_component = vec![usize::MAX; faces.len()];
+        let mut root_id = vec![usize::MAX; faces.len()];
+        let mut n_components = 0;
+        for f in 0..faces.len() {
+            let r = find(&mut parent, f);
+            if root_id[r] == usize::MAX {
+                root_id[r] = n_components;
+                n_components += 1;
+            }
+            face_component[f] = root_id[r];
+        }
+        let mut vertex_component = vec![usize::MAX; n];
+        for (f, t) in faces.iter().enumerate() {
+            for &v in t {
+                let c = face_component[f];
+                if vertex_component[v] == usize::MAX {
+                    vertex_component[v] = c;
+                } else if vertex_component[v] != c {
+                    // Two edge-connected pieces meet at a single vertex (a "bow tie").
+                    return bad(format!(
+                        "vertex {v} is non-manifold: pieces of the surface meet only at this vertex"
+                    ));
+                }
+            }
+        }
+        Ok(Mesh {
+            vertices,
+            faces,
+            edges,
+            edge_faces,
+            face_edges,
+            nbr_offsets,
+            nbrs,
+            nbr_edges,
+            face_component,
+            vertex_component,
+            n_components,
+        })
+    }
+
+    /// Reads a mesh file (OBJ, OFF, PLY, STL; by extension) and validates it.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let (v, f) = crate::io::read_mesh(path)?;
+        Mesh::new(v, f).map_err(|e| match e {
+            HarmsegError::InvalidMesh(m) => HarmsegError::InvalidMesh(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// Writes the mesh (OBJ, OFF or PLY by extension), atomically.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        crate::io::write_mesh(path.as_ref(), &self.vertices, &self.faces)
+    }
+
+    pub fn vertices(&self) -> &[[f64; 3]] {
+        &self.vertices
+    }
+    pub fn faces(&self) -> &[[usize; 3]] {
+        &self.faces
+    }
+    pub fn n_vertices(&self) -> usize {
+        self.vertices.len()
+    }
+    pub fn n_faces(&self) -> usize {
+        self.faces.len()
+    }
+    /// Undirected edges `(a, b)` with `a < b`, sorted.
+    pub fn edges(&self) -> &[[usize; 2]] {
+        &self.edges
+    }
+    /// The faces of each edge; the second is [`NO_FACE`] on a boundary edge.
+    pub fn edge_faces(&self) -> &[[usize; 2]] {
+        &self.edge_faces
+    }
+    /// Edge ids of a face's sides (f0,f1), (f1,f2), (f2,f0).
+    pub fn face_edges(&self) -> &[[usize; 3]] {
+        &self.face_edges
+    }
+    /// `N(i)`: the neighbours of vertex `i`, sorted by id.
+    pub fn neighbours(&self, i: usize) -> &[usize] {
+        &self.nbrs[self.nbr_offsets[i]..self.nbr_offsets[i + 1]]
+    }
+    /// Edge ids aligned with [`Mesh::neighbours`].
+    pub fn neighbour_edges(&self, i: usize) -> &[usize] {
+        &self.nbr_edges[self.nbr_offsets[i]..self.nbr_offsets[i + 1]]
+    }
+    /// CSR offsets of the one-ring (length n+1), aligned with [`Mesh::neighbours`].
+    pub fn neighbour_offsets(&self) -> &[usize] {
+        &self.nbr_offsets
+    }
+    pub fn face_component(&self) -> &[usize] {
+        &self.face_component
+    }
+    pub fn vertex_component(&self) -> &[usize] {
+        &self.vertex_component
+    }
+    pub fn n_components(&self) -> usize {
+        self.n_components
+    }
+    /// Number of boundary edges (edges with one face).
+    pub fn n_boundary_edges(&self) -> usize {
+        self.edge_faces.iter().filter(|f| f[1] == NO_FACE).count()
+    }
+    /// Faces that share an edge with face `f`.
+    pub fn face_neighbours(&self, f: usize) -> impl Iterator<Item = usize> + '_ {
+        self.face_edges[f].iter().filter_map(move |&e| {
+            let [a, b] = self.edge_faces[e];
+            let o = if a == f { b } else { a };
+            (o != NO_FACE).then_some(o)
+        })
+    }
+    /// Edge id of `(a, b)` if it is an edge.
+    pub fn edge_id(&self, a: usize, b: usize) -> Option<usize> {
+        let nb = self.neighbours(a);
+        nb.binary_search(&b).ok().map(|k| self.neighbour_edges(a)[k])
+    }
+
+    /// The sub-mesh made of `faces` (ids into this mesh, increasing), with its vertices renumbered in
+    /// increasing original id. Returns it with the map from its vertex ids to this mesh's.
+    pub fn submesh(&self, faces: &[usize]) -> Result<(Mesh, Vec<usize>)> {
+        let mut map = vec![usize::MAX; self.vertices.len()];
+        for &f in faces {
+            for &v in &self.faces[f] {
+                map[v] = 0;
+            }
+        }
+        let mut to_full = Vec::new();
+        for (v, m) in map.iter_mut().enumerate() {
+            if *m == 0 {
+                *m = to_full.len();
+                to_full.push(v);
+            }
+        }
+        let verts = to_full.iter().map(|&v| self.vertices[v]).collect();
+        let fs = faces.iter().map(|&f| self.faces[f].map(|v| map[v])).collect();
+        Ok((Mesh::new(verts, fs)?, to_full))
+    }
+}
+
+#[inline]
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+#[inline]
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}

@@ -1,0 +1,411 @@
+//! The cut: candidate isolines that cross every stroke, the chosen one, the binary cut, and
+//! successive multi-part cuts on the part that holds each stroke (METHOD.md sections 5-7; the
+//! open choices are in `docs/CHOICES.md`).
+
+use crate::error::{HarmsegError, Result};
+use crate::field::{stroke_constraints, FieldSolver, Formulation};
+use crate::isolines::{candidate_values, level_set, Isoline};
+use crate::mesh::{Mesh, NO_FACE};
+use crate::select::score_isolines;
+use crate::strokes::{stroke_path_edges, validate_strokes};
+use crate::weights::WeightKind;
+use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+
+/// The method's parameters, with the paper's defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// Number of candidate isolines N (15).
+    pub n_isolines: usize,
+    pub kind: WeightKind,
+    pub formulation: Formulation,
+    /// Centre of the centre-ness term; `None` means N'/2 over the N' candidates.
+    pub t: Option<f64>,
+    /// Sigma of the concavity kernel f(k) (2).
+    pub score_sigma: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            n_isolines: 15,
+            kind: WeightKind::default(),
+            formulation: Formulation::default(),
+            t: None,
+            score_sigma: 2.0,
+        }
+    }
+}
+
+impl Params {
+    fn validate(&self) -> Result<()> {
+        if self.n_isolines == 0 || self.n_isolines > 10_000 {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "n_isolines must be between 1 and 10000, got {}",
+                self.n_isolines
+            )));
+        }
+        self.kind.validate()?;
+        self.formulation.validate()
+    }
+}
+
+/// One cut: the labels, the field and the candidates' table (the paper's Table 1).
+#[derive(Debug, Clone)]
+pub struct Segmentation {
+    /// One label per face, 0-based and contiguous.
+    pub labels: Vec<usize>,
+    /// 0-based index of the chosen candidate.
+    pub chosen: usize,
+    /// Value tau of each candidate (levels that cross no stroke are dropped).
+    pub values: Vec<f64>,
+    pub radii: Vec<f64>,
+    pub centreness: Vec<f64>,
+    pub concavity: Vec<f64>,
+    pub score: Vec<f64>,
+    /// The field, one value per vertex (0 outside the part that was cut).
+    pub field: Vec<f64>,
+    /// The chosen level set's components that cross a stroke path.
+    pub cut: Vec<Isoline>,
+}
+
+/// The binary cut on one (sub)mesh.
+struct BinaryCut {
+    start_side: Vec<bool>,
+    seg: Segmentation,
+}
+
+fn binary_cut(
+    mesh: &Mesh,
+    solver: &FieldSolver,
+    strokes: &[Vec<usize>],
+    params: &Params,
+    is_cut_edge: &dyn Fn(usize) -> bool,
+) -> Result<BinaryCut> {
+    params.validate()?;
+    validate_strokes(mesh, strokes)?;
+    let u = solver.solve(&stroke_constraints(strokes))?;
+    let mut edge_strokes: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (s, st) in strokes.iter().enumerate() {
+        for e in stroke_path_edges(mesh, st)? {
+            edge_strokes.entry(e).or_default().push(s);
+        }
+    }
+    let mut values = Vec::new();
+    let mut radii = Vec::new();
+    let mut cuts: Vec<Vec<Isoline>> = Vec::new();
+    for tau in candidate_values(params.n_isolines) {
+        let mut crossed = vec![false; strokes.len()];
+        let mut length = 0.0;
+        let mut counted = Vec::new();
+        for comp in level_set(mesh, &u, tau) {
+            if !comp.closed {
+                let (a, b) = (comp.edges[0], comp.edges[comp.edges.len() - 1]);
+                if is_cut_edge(a) || is_cut_edge(b) {
+                    continue;
+                }
+            }
+            let mut hits = false;
+            for e in &comp.edges {
+                if let Some(ss) = edge_strokes.get(e) {
+                    hits = true;
+                    for &s in ss {
+                        crossed[s] = true;
+                    }
+                }
+            }
+            if hits {
+                length += comp.length;
+                counted.push(comp);
+            }
+        }
+        if crossed.iter().all(|&c| c) {
+            values.push(tau);
+            radii.push(length / (2.0 * std::f64::consts::PI));
+            cuts.push(counted);
+        }
+    }
+    if values.is_empty() {
+        return Err(HarmsegError::Failed(format!(
+            "none of the {} isolines crosses every stroke's path; draw the stroke across the boundary, \
+             from well inside one part to well inside the other",
+            params.n_isolines
+        )));
+    }
+    let sc = score_isolines(&radii, params.t, params.score_sigma)?;
+    let tau = values[sc.chosen];
+
+    // Start side: faces with mean value >= tau connected through such faces to a stroke start.
+    let faces = mesh.faces();
+    let high: Vec<bool> = faces.iter().map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
+    let mut is_start = vec![false; mesh.n_vertices()];
+    for st in strokes {
+        is_start[st[0]] = true;
+    }
+    let mut start_side = vec![false; faces.len()];
+    let mut queue = VecDeque::new();
+    for (f, t) in faces.iter().enumerate() {
+        if high[f] && t.iter().any(|&v| is_start[v]) {
+            start_side[f] = true;
+            queue.push_back(f);
+        }
+    }
+    while let Some(f) = queue.pop_front() {
+        for g in mesh.face_neighbours(f) {
+            if high[g] && !start_side[g] {
+                start_side[g] = true;
+                queue.push_back(g);
+            }
+        }
+    }
+    let n_start = start_side.iter().filter(|&&s| s).count();
+    if n_start == 0 || n_start == faces.len() {
+        return Err(HarmsegError::Failed(format!(
+            "the chosen isoline (u = {tau}) leaves one side of the cut empty"
+        )));
+    }
+    let labels = start_side.iter().map(|&s| s as usize).collect();
+    Ok(BinaryCut {
+        start_side,
+        seg: Segmentation {
+            labels,
+            chosen: sc.chosen,
+            values,
+            radii,
+            centreness: sc.centreness,
+            concavity: sc.concavity,
+            score: sc.score,
+            field: u,
+            cut: cuts.swap_remove(sc.chosen),
+        },
+    })
+}
+
+/// One binary cut of the whole mesh with all `strokes` constraining one field (METHOD.md 4-7).
+/// Labels: 1 on the strokes' start side, 0 on the end side.
+pub fn segment(mesh: &Mesh, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
+    params.validate()?;
+    validate_strokes(mesh, strokes)?;
+    let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
+    Ok(binary_cut(mesh, &solver, strokes, params, &|_| false)?.seg)
+}
+
+/// A connected piece of one part, as a submesh with its solver.
+struct Region {
+    faces: Vec<usize>,
+    mesh: Arc<Mesh>,
+    /// Submesh vertex id -> full mesh vertex id.
+    to_full: Vec<usize>,
+    solver: FieldSolver,
+    cut_edge: Vec<bool>,
+}
+
+/// Successive cuts on one mesh (METHOD.md 7): each stroke cuts the part that holds it, the field
+/// computed on that part alone. Factorizations are cached per part and parameters, so a stroke
+/// redrawn on the same part, or after an undo, only refactors numerically.
+pub struct Segmenter {
+    mesh: Arc<Mesh>,
+    pub params: Params,
+    labels: Vec<usize>,
+    n_parts: usize,
+    undo_stack: Vec<(Vec<usize>, usize)>,
+    redo_stack: Vec<(Vec<usize>, usize)>,
+    cache: HashMap<(Vec<usize>, String), Arc<Region>>,
+}
+
+impl Segmenter {
+    pub fn new(mesh: Arc<Mesh>, params: Params) -> Result<Self> {
+        params.validate()?;
+        let m = mesh.n_faces();
+        Ok(Segmenter {
+            mesh,
+            params,
+            labels: vec![0; m],
+            n_parts: 1,
+            undo_stack: Vec::new(),
+            redo_stack: Vec::new(),
+            cache: HashMap::new(),
+        })
+    }
+
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        &self.mesh
+    }
+    /// Current labels, one per face, 0-based and contiguous.
+    pub fn labels(&self) -> &[usize] {
+        &self.labels
+    }
+    pub fn n_parts(&self) -> usize {
+        self.n_parts
+    }
+
+    fn region(&mut self, faces: Vec<usize>) -> Result<Arc<Region>> {
+        let key = (faces, format!("{:?}/{:?}", self.params.kind, self.params.formulation));
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(r.clone());
+        }
+        let full = &self.mesh;
+        let (mesh, to_full) = if key.0.len() == full.n_faces() {
+            (full.clone(), (0..full.n_vertices()).collect())
+        } else {
+            let (m, map) = full.submesh(&key.0)?;
+            (Arc::new(m), map)
+        };
+        let cut_edge = mesh
+            .edges()
+            .iter()
+            .zip(mesh.edge_faces())
+            .map(|(&[a, b], ef)| {
+                ef[1] == NO_FACE
+                    && full
+                        .edge_id(to_full[a], to_full[b])
+                        .is_some_and(|e| full.edge_faces()[e][1] != NO_FACE)
+            })
+            .collect();
+        let solver = FieldSolver::new(&mesh, self.params.kind, self.params.formulation)?;
+        let r = Arc::new(Region { faces: key.0.clone(), mesh, to_full, solver, cut_edge });
+        self.cache.insert(key, r.clone());
+        Ok(r)
+    }
+
+    /// Computes the cut one more stroke would make, without applying it.
+    pub fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
+        self.params.validate()?;
+        let full = self.mesh.clone();
+        validate_strokes(&full, strokes)?;
+        let faces = full.faces();
+        // The part: the lowest label whose faces use both ends of the first stroke.
+        let (p, q) = (strokes[0][0], *strokes[0].last().unwrap_or(&strokes[0][0]));
+        let labels_at = |v: usize| -> Vec<usize> {
+            let mut l: Vec<usize> =
+                faces.iter().enumerate().filter(|(_, t)| t.contains(&v)).map(|(f, _)| self.labels[f]).collect();
+            l.sort_unstable();
+            l.dedup();
+            l
+        };
+        let (lp, lq) = (labels_at(p), labels_at(q));
+        let part = *lp.iter().find(|l| lq.contains(l)).ok_or_else(|| {
+            HarmsegError::InvalidStroke(format!(
+                "the stroke's ends lie in different parts (vertex {p} in part(s) {lp:?}, vertex {q} in part(s) {lq:?}); \
+                 a stroke cuts the one part that holds both of its ends"
+            ))
+        })?;
+        // The region: the edge-connected piece of that part that uses p.
+        let mut in_region = vec![false; faces.len()];
+        let mut queue: VecDeque<usize> = VecDeque::new();
+        for (f, t) in faces.iter().enumerate() {
+            if self.labels[f] == part && t.contains(&p) {
+                in_region[f] = true;
+                queue.push_back(f);
+            }
+        }
+        while let Some(f) = queue.pop_front() {
+            for g in full.face_neighbours(f) {
+                if !in_region[g] && self.labels[g] == part {
+                    in_region[g] = true;
+                    queue.push_back(g);
+                }
+            }
+        }
+        let region_faces: Vec<usize> = (0..faces.len()).filter(|&f| in_region[f]).collect();
+        let region = self.region(region_faces)?;
+        let mut to_sub = HashMap::with_capacity(region.to_full.len());
+        for (s, &v) in region.to_full.iter().enumerate() {
+            to_sub.insert(v, s);
+        }
+        let sub_strokes = strokes
+            .iter()
+            .map(|st| {
+                st.iter()
+                    .map(|v| {
+                        to_sub.get(v).copied().ok_or_else(|| {
+                            HarmsegError::InvalidStroke(format!(
+                                "stroke vertex {v} is not on the connected piece of part {part} that holds the stroke's start {p}"
+                            ))
+                        })
+                    })
+                    .collect::<Result<Vec<usize>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let cut = binary_cut(&region.mesh, &region.solver, &sub_strokes, &self.params, &|e| region.cut_edge[e])?;
+        let mut labels = self.labels.clone();
+        for (sf, &s) in cut.start_side.iter().enumerate() {
+            if s {
+                labels[region.faces[sf]] = self.n_parts;
+            }
+        }
+        let mut field = vec![0.0; full.n_vertices()];
+        for (s, &v) in region.to_full.iter().enumerate() {
+            field[v] = cut.seg.field[s];
+        }
+        let cut_lines = cut
+            .seg
+            .cut
+            .into_iter()
+            .map(|mut line| {
+                line.faces = line.faces.iter().map(|&f| region.faces[f]).collect();
+                line.edges = line
+                    .edges
+                    .iter()
+                    .map(|&e| {
+                        let [a, b] = region.mesh.edges()[e];
+                        full.edge_id(region.to_full[a], region.to_full[b]).unwrap_or(usize::MAX)
+                    })
+                    .collect();
+                line
+            })
+            .collect();
+        Ok(Segmentation { labels, field, cut: cut_lines, ..cut.seg })
+    }
+
+    /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
+    pub fn accept(&mut self, seg: &Segmentation) -> Result<()> {
+        if seg.labels.len() != self.labels.len() {
+            return Err(HarmsegError::InvalidParameter("the segmentation is for another mesh".into()));
+        }
+        let n_parts = seg.labels.iter().max().map_or(0, |m| m + 1);
+        let old = std::mem::replace(&mut self.labels, seg.labels.clone());
+        self.undo_stack.push((old, self.n_parts));
+        self.redo_stack.clear();
+        self.n_parts = n_parts;
+        Ok(())
+    }
+
+    /// Cuts the part holding `stroke` and applies the cut.
+    pub fn add_stroke(&mut self, stroke: &[usize]) -> Result<Segmentation> {
+        self.add_strokes(&[stroke.to_vec()])
+    }
+
+    /// One cut constrained by several strokes (all in the same part), applied.
+    pub fn add_strokes(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
+        let seg = self.propose(strokes)?;
+        self.accept(&seg)?;
+        Ok(seg)
+    }
+
+    /// Undoes the last cut; false when there is none.
+    pub fn undo(&mut self) -> bool {
+        match self.undo_stack.pop() {
+            Some((labels, n)) => {
+                let cur = std::mem::replace(&mut self.labels, labels);
+                self.redo_stack.push((cur, self.n_parts));
+                self.n_parts = n;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Redoes the last undone cut; false when there is none.
+    pub fn redo(&mut self) -> bool {
+        match self.redo_stack.pop() {
+            Some((labels, n)) => {
+                let cur = std::mem::replace(&mut self.labels, labels);
+                self.undo_stack.push((cur, self.n_parts));
+                self.n_parts = n;
+                true
+            }
+            None => false,
+        }
+    }
+}

@@ -1,0 +1,710 @@
+//! Tests of `harmseg::io`: mesh formats, `.seg` files, atomic writes, error kinds.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use harmseg::error::HarmsegError;
+use harmseg::io::*;
+
+/// A fresh, empty folder for one test.
+fn test_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("harmseg-io-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn cleanup(dir: &Path) {
+    let _ = fs::remove_dir_all(dir);
+}
+
+fn file_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// An octahedron with coordinates that are not exact in f32 or in short decimal form.
+fn octahedron() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let s = 1.0 / 3.0;
+    let vertices = vec![
+        [1.0 + s, 0.1, -0.2],
+        [-1.0 - s, 1e-17, 0.3],
+        [0.7, 123_456_789.123_456_79, std::f64::consts::PI],
+        [-0.0, -2.0 / 7.0, 1e-300],
+        [0.0, 0.0, 1.0e15 + 0.5],
+        [5e-324, -std::f64::consts::E, -1.0],
+    ];
+    let faces = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    (vertices, faces)
+}
+
+fn assert_exact(a: &[[f64; 3]], b: &[[f64; 3]]) {
+    assert_eq!(a.len(), b.len());
+    for (i, (p, q)) in a.iter().zip(b).enumerate() {
+        for k in 0..3 {
+            assert_eq!(
+                p[k].to_bits(),
+                q[k].to_bits(),
+                "vertex {i} axis {k}: {} vs {}",
+                p[k],
+                q[k]
+            );
+        }
+    }
+}
+
+fn expect_parse(result: harmseg::error::Result<impl std::fmt::Debug>, path: &Path, needle: &str) {
+    match result {
+        Err(e @ HarmsegError::Parse { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains(&path.display().to_string()),
+                "message names no path: {msg}"
+            );
+            assert!(msg.contains(needle), "message lacks '{needle}': {msg}");
+        }
+        other => panic!("expected a Parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn round_trip_obj_off_ply() {
+    let dir = test_dir("round-trip");
+    let (v, f) = octahedron();
+    for ext in ["obj", "off", "ply", "OBJ", "Ply"] {
+        let path = dir.join(format!("octa.{ext}"));
+        write_mesh(&path, &v, &f).unwrap();
+        let (v2, f2) = read_mesh(&path).unwrap();
+        assert_exact(&v, &v2);
+        assert_eq!(f, f2, "faces differ for .{ext}");
+    }
+    assert_eq!(
+        file_names(&dir).len(),
+        5,
+        "temporary files left: {:?}",
+        file_names(&dir)
+    );
+    cleanup(&dir);
+}
+
+#[test]
+fn written_text_formats_look_right() {
+    let dir = test_dir("text-formats");
+    let v = vec![[0.0, 0.5, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.25]];
+    let f = vec![[0, 1, 2]];
+    let obj = dir.join("t.obj");
+    write_mesh(&obj, &v, &f).unwrap();
+    assert_eq!(
+        fs::read_to_string(&obj).unwrap(),
+        "v 0 0.5 1\nv 1 0 0\nv 0 1 0.25\nf 1 2 3\n"
+    );
+    let off = dir.join("t.off");
+    write_mesh(&off, &v, &f).unwrap();
+    assert_eq!(
+        fs::read_to_string(&off).unwrap(),
+        "OFF\n3 1 0\n0 0.5 1\n1 0 0\n0 1 0.25\n3 0 1 2\n"
+    );
+    let ply = dir.join("t.ply");
+    write_mesh(&ply, &v, &f).unwrap();
+    let bytes = fs::read(&ply).unwrap();
+    let header = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\n\
+                  property double y\nproperty double z\nelement face 1\n\
+                  property list uchar int vertex_indices\nend_header\n";
+    assert!(
+        bytes.starts_with(header.as_bytes()),
+        "{}",
+        String::from_utf8_lossy(&bytes)
+    );
+    assert_eq!(bytes.len(), header.len() + 3 * 24 + 1 + 12);
+    cleanup(&dir);
+}
+
+#[test]
+fn ply_with_face_colors() {
+    let dir = test_dir("ply-colors");
+    let (v, f) = octahedron();
+    let colors: Vec<[u8; 3]> = (0..f.len() as u8).map(|i| [i, 255 - i, 7]).collect();
+    let path = dir.join("colored.ply");
+    write_ply_with_face_colors(&path, &v, &f, &colors).unwrap();
+    let bytes = fs::read(&path).unwrap();
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(text.contains(
+        "property list uchar int vertex_indices\nproperty uchar red\nproperty uchar green\n\
+         property uchar blue\nend_header\n"
+    ));
+    // Each face: count byte, 3 ints, 3 colour bytes; the last face is at the end of the file.
+    let last = &bytes[bytes.len() - 16..];
+    assert_eq!(last[0], 3);
+    assert_eq!(&last[13..], &[7, 248, 7]);
+    // It still reads as a mesh (the colours are ignored).
+    let (v2, f2) = read_mesh(&path).unwrap();
+    assert_exact(&v, &v2);
+    assert_eq!(f, f2);
+    // Colour count must match the face count, and nothing is written then.
+    let bad = dir.join("bad.ply");
+    let err = write_ply_with_face_colors(&bad, &v, &f, &colors[1..]).unwrap_err();
+    assert!(matches!(err, HarmsegError::InvalidParameter(_)), "{err:?}");
+    assert!(!bad.exists());
+    cleanup(&dir);
+}
+
+const ASCII_PLY: &str = "ply\n\
+format ascii 1.0\n\
+comment extra property, y before x, a quad\n\
+element vertex 5\n\
+property float y\n\
+property float x\n\
+property uchar intensity\n\
+property float z\n\
+element face 2\n\
+property list uchar int vertex_indices\n\
+end_header\n\
+0 0 10 0\n\
+0 1 20 0\n\
+1 1 30 0\n\
+1 0 40 0\n\
+0.5 0.5 50 1.5\n\
+3 0 1 4\n\
+4 0 1 2 3\n";
+
+#[test]
+fn ascii_ply_reading() {
+    let dir = test_dir("ascii-ply");
+    let path = dir.join("quad.ply");
+    fs::write(&path, ASCII_PLY).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_eq!(
+        v,
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.5, 0.5, 1.5]
+        ]
+    );
+    assert_eq!(f, vec![[0, 1, 4], [0, 1, 2], [0, 2, 3]]);
+    cleanup(&dir);
+}
+
+fn push_f64(out: &mut Vec<u8>, x: f64, big: bool) {
+    out.extend_from_slice(&if big {
+        x.to_be_bytes()
+    } else {
+        x.to_le_bytes()
+    });
+}
+
+#[test]
+fn binary_little_endian_ply_reading() {
+    let dir = test_dir("binary-le-ply");
+    // double x y z + float confidence; faces: list uchar uint vertex_index, then an extra
+    // element 'edge' that must be skipped.
+    let mut bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\n\
+property double x\nproperty double y\nproperty double z\nproperty float confidence\n\
+element face 2\nproperty list uchar uint vertex_index\n\
+element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n"
+        .to_vec();
+    let pts = [
+        [0.1, 0.2, 0.3],
+        [1.0 / 3.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 1e-10],
+    ];
+    for p in pts {
+        for x in p {
+            push_f64(&mut bytes, x, false);
+        }
+        bytes.extend_from_slice(&0.5f32.to_le_bytes());
+    }
+    bytes.push(3);
+    for i in [0u32, 1, 2] {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    bytes.push(4);
+    for i in [0u32, 1, 3, 2] {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    bytes.extend_from_slice(&0i32.to_le_bytes());
+    bytes.extend_from_slice(&1i32.to_le_bytes());
+    let path = dir.join("bin.PLY");
+    fs::write(&path, &bytes).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_exact(&v, &pts);
+    assert_eq!(f, vec![[0, 1, 2], [0, 1, 3], [0, 3, 2]]);
+    cleanup(&dir);
+}
+
+#[test]
+fn binary_big_endian_ply_reading() {
+    let dir = test_dir("binary-be-ply");
+    // float coordinates in the order z x y, signed int list with a short count.
+    let mut bytes = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\n\
+property float z\nproperty float x\nproperty float y\n\
+element face 1\nproperty list short int vertex_indices\nend_header\n"
+        .to_vec();
+    for [x, y, z] in [[1.0f32, 2.0, 3.0], [4.0, 5.0, 6.5], [-7.0, 8.0, 9.25]] {
+        for c in [z, x, y] {
+            bytes.extend_from_slice(&c.to_be_bytes());
+        }
+    }
+    bytes.extend_from_slice(&3i16.to_be_bytes());
+    for i in [2i32, 0, 1] {
+        bytes.extend_from_slice(&i.to_be_bytes());
+    }
+    let path = dir.join("be.ply");
+    fs::write(&path, &bytes).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_eq!(v, vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.5], [-7.0, 8.0, 9.25]]);
+    assert_eq!(f, vec![[2, 0, 1]]);
+    cleanup(&dir);
+}
+
+#[test]
+fn ply_errors() {
+    let dir = test_dir("ply-errors");
+    let negative = dir.join("negative.ply");
+    fs::write(&negative, ASCII_PLY.replace("3 0 1 4\n", "3 0 -1 4\n")).unwrap();
+    expect_parse(read_mesh(&negative), &negative, "negative vertex index -1");
+
+    let truncated = dir.join("truncated.ply");
+    fs::write(&truncated, ASCII_PLY.replace("4 0 1 2 3\n", "")).unwrap();
+    expect_parse(read_mesh(&truncated), &truncated, "end of file");
+
+    let no_faces = dir.join("points.ply");
+    let points = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+                  property float z\nend_header\n0 0 0\n";
+    fs::write(&no_faces, points).unwrap();
+    expect_parse(read_mesh(&no_faces), &no_faces, "no 'face' element");
+
+    let not_ply = dir.join("garbage.ply");
+    fs::write(&not_ply, [0xffu8, 0, 1, 2, 3]).unwrap();
+    expect_parse(read_mesh(&not_ply), &not_ply, "");
+
+    let two = dir.join("two.ply");
+    fs::write(&two, ASCII_PLY.replace("3 0 1 4\n", "2 0 1\n")).unwrap();
+    expect_parse(read_mesh(&two), &two, "face 0 has 2 vertices");
+    cleanup(&dir);
+}
+
+/// A tetrahedron's four faces, each with its three corners (12 corners, 4 distinct points).
+fn tetra_corners() -> [[[f32; 3]; 3]; 4] {
+    let a = [0.0, 0.0, 0.0];
+    let b = [1.0, 0.0, 0.0];
+    let c = [0.0, 1.0, 0.0];
+    let d = [0.1, 0.2, 1.0];
+    [[a, c, b], [a, b, d], [b, c, d], [c, a, d]]
+}
+
+fn check_tetra(v: &[[f64; 3]], f: &[[usize; 3]]) {
+    assert_eq!(v.len(), 4, "{v:?}");
+    assert_eq!(f, &[[0, 1, 2], [0, 2, 3], [2, 1, 3], [1, 0, 3]]);
+    assert_eq!(v[0], [0.0, 0.0, 0.0]);
+    assert_eq!(v[1], [0.0, 1.0, 0.0]);
+    assert_eq!(v[2], [1.0, 0.0, 0.0]);
+    assert_eq!(v[3], [f64::from(0.1f32), f64::from(0.2f32), 1.0]);
+}
+
+#[test]
+fn ascii_stl_is_welded() {
+    let dir = test_dir("ascii-stl");
+    let mut text = String::from("solid tetra\n");
+    for tri in tetra_corners() {
+        text.push_str("  facet normal 0 0 0\n    outer loop\n");
+        for p in tri {
+            text.push_str(&format!("      vertex {} {} {}\n", p[0], p[1], p[2]));
+        }
+        text.push_str("    endloop\n  endfacet\n");
+    }
+    text.push_str("endsolid tetra\n");
+    let path = dir.join("tetra.stl");
+    fs::write(&path, &text).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    check_tetra(&v, &f);
+
+    // An unnamed solid ("solid" alone on its line) and -0.0 welded with 0.0.
+    let unnamed = dir.join("unnamed.stl");
+    let text2 =
+        text.replacen("solid tetra\n", "solid\n", 1)
+            .replacen("vertex 0 0 0", "vertex -0 0 -0", 1);
+    fs::write(&unnamed, text2).unwrap();
+    let (v, f) = read_mesh(&unnamed).unwrap();
+    check_tetra(&v, &f);
+    assert!(
+        v[0].iter().all(|x| x.to_bits() == 0),
+        "-0.0 not read as 0.0: {:?}",
+        v[0]
+    );
+    cleanup(&dir);
+}
+
+#[test]
+fn binary_stl_is_welded() {
+    let dir = test_dir("binary-stl");
+    // The header starts with "solid " as some exporters write it: still binary.
+    let mut bytes = vec![b' '; 80];
+    bytes[..12].copy_from_slice(b"solid tetra ");
+    bytes.extend_from_slice(&4u32.to_le_bytes());
+    for tri in tetra_corners() {
+        bytes.extend_from_slice(&[0u8; 12]);
+        for p in tri {
+            for c in p {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        bytes.extend_from_slice(&[0u8; 2]);
+    }
+    let path = dir.join("tetra.STL");
+    fs::write(&path, &bytes).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    check_tetra(&v, &f);
+
+    let truncated = dir.join("truncated.stl");
+    fs::write(&truncated, &bytes[..bytes.len() - 10]).unwrap();
+    expect_parse(read_mesh(&truncated), &truncated, "STL");
+    cleanup(&dir);
+}
+
+#[test]
+fn obj_quad_and_uv_seam_stay_welded() {
+    let dir = test_dir("obj");
+    let text = "# a quad and a triangle, split into groups and materials, with uv seams\n\
+mtllib missing.mtl\n\
+o thing\n\
+v 0 0 0\n\
+v 1 0 0\n\
+v 1 1 0\n\
+v 0 1 0\n\
+v 2 0 0 1\n\
+vt 0 0\n\
+vt 1 0\n\
+vt 1 1\n\
+vt 0 1\n\
+vt 0.5 0.5\n\
+vn 0 0 1\n\
+g left\n\
+usemtl red\n\
+f 1/5/1 2/4/1 3/3/1 4/2/1\n\
+g right\n\
+usemtl blue\n\
+s 1\n\
+f 2/1/1 5/2/1 3/1/1 # different uv indices for shared positions\n\
+f -4//1 -1//1 -3//1\n\
+l 1 2\n\
+f 1\n";
+    let path = dir.join("seam.obj");
+    fs::write(&path, text).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_eq!(v.len(), 5, "one vertex per 'v' line");
+    assert_eq!(
+        v,
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [2.0, 0.0, 0.0]
+        ]
+    );
+    assert_eq!(f, vec![[0, 1, 2], [0, 2, 3], [1, 4, 2], [1, 4, 2]]);
+
+    let zero = dir.join("zero.obj");
+    fs::write(&zero, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n").unwrap();
+    expect_parse(read_mesh(&zero), &zero, "line 4");
+    let bad = dir.join("bad.obj");
+    fs::write(&bad, "v 0 0 0\nv 1 x 0\n").unwrap();
+    expect_parse(read_mesh(&bad), &bad, "line 2");
+    let before = dir.join("before.obj");
+    fs::write(&before, "v 0 0 0\nf -1 -2 -3\n").unwrap();
+    expect_parse(read_mesh(&before), &before, "line 2");
+    cleanup(&dir);
+}
+
+#[test]
+fn off_with_comments_and_quad() {
+    let dir = test_dir("off");
+    let text = "OFF # header\n\
+# a comment line\n\
+\n\
+5 3 0\n\
+0 0 0\n\
+1 0 0 255 0 0   # extra columns are ignored\n\
+\n\
+1 1 0\n\
+0 1 0\n\
+0.5 0.5 1e-3\n\
+4 0 1 2 3\n\
+3 0 1 4 # comment\n\
+5 0 1 2 3 4 10 20 30\n";
+    let path = dir.join("quad.Off");
+    fs::write(&path, text).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_eq!(
+        v,
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.5, 0.5, 1e-3]
+        ]
+    );
+    assert_eq!(
+        f,
+        vec![
+            [0, 1, 2],
+            [0, 2, 3],
+            [0, 1, 4],
+            [0, 1, 2],
+            [0, 2, 3],
+            [0, 3, 4]
+        ]
+    );
+
+    // Counts on the header line, CRLF line ends, COFF.
+    let crlf = dir.join("crlf.off");
+    fs::write(
+        &crlf,
+        "COFF 3 1 0\r\n0 0 0 1 1 1 1\r\n1 0 0 1 1 1 1\r\n0 1 0 1 1 1 1\r\n3 2 1 0\r\n",
+    )
+    .unwrap();
+    let (v, f) = read_mesh(&crlf).unwrap();
+    assert_eq!(v.len(), 3);
+    assert_eq!(f, vec![[2, 1, 0]]);
+
+    // Indices past the last vertex are the mesh constructor's business, not a panic here.
+    let past = dir.join("past.off");
+    fs::write(&past, "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 99\n").unwrap();
+    assert_eq!(read_mesh(&past).unwrap().1, vec![[0, 1, 99]]);
+    cleanup(&dir);
+}
+
+#[test]
+fn off_errors() {
+    let dir = test_dir("off-errors");
+    let good = "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n";
+    let cases: &[(&str, String, &str)] = &[
+        (
+            "truncated",
+            good[..good.len() - 8].to_string(),
+            "expected 2 faces, found 1",
+        ),
+        (
+            "truncated-vertices",
+            "OFF\n4 2 0\n0 0 0\n1 0".to_string(),
+            "line 4",
+        ),
+        (
+            "negative",
+            good.replace("3 0 1 3", "3 0 -1 3"),
+            "negative vertex index -1",
+        ),
+        (
+            "bad-number",
+            good.replace("0 1 0\n", "0 1 zero\n"),
+            "line 5",
+        ),
+        ("bad-index", good.replace("3 0 1 3", "3 0 1 3.5"), "line 8"),
+        (
+            "short-face",
+            good.replace("3 0 1 3", "3 0 1"),
+            "face 1: expected 3 vertex indices",
+        ),
+        (
+            "two-gon",
+            good.replace("3 0 1 3", "2 0 1"),
+            "face 1 has 2 vertices",
+        ),
+        ("no-header", good.replacen("OFF", "PLY", 1), "line 1"),
+        ("bad-count", good.replace("4 2 0", "4 two 0"), "line 2"),
+        ("empty", String::new(), "end of file"),
+    ];
+    for (name, text, needle) in cases {
+        let path = dir.join(format!("{name}.off"));
+        fs::write(&path, text).unwrap();
+        expect_parse(read_mesh(&path), &path, needle);
+    }
+    cleanup(&dir);
+}
+
+#[test]
+fn seg_round_trip_and_errors() {
+    let dir = test_dir("seg");
+    let labels = vec![0usize, 3, 1, 1, 2, 0, 12345];
+    let path = dir.join("labels.seg");
+    write_seg(&path, &labels).unwrap();
+    let text = fs::read_to_string(&path).unwrap();
+    assert_eq!(text, "0\n3\n1\n1\n2\n0\n12345\n");
+    assert_eq!(read_seg(&path).unwrap(), labels);
+
+    let crlf = dir.join("crlf.seg");
+    fs::write(&crlf, "1\r\n 2 \r\n0\r\n\r\n").unwrap();
+    assert_eq!(read_seg(&crlf).unwrap(), vec![1, 2, 0]);
+
+    let bad = dir.join("bad.seg");
+    fs::write(&bad, "0\n1\n1.5\n2\n").unwrap();
+    expect_parse(read_seg(&bad), &bad, "line 3");
+    let negative = dir.join("negative.seg");
+    fs::write(&negative, "0\n-1\n").unwrap();
+    expect_parse(read_seg(&negative), &negative, "line 2");
+    let gap = dir.join("gap.seg");
+    fs::write(&gap, "0\n\n1\n").unwrap();
+    expect_parse(read_seg(&gap), &gap, "line 2");
+
+    let empty = dir.join("empty.seg");
+    write_seg(&empty, &[]).unwrap();
+    assert_eq!(read_seg(&empty).unwrap(), Vec::<usize>::new());
+    cleanup(&dir);
+}
+
+#[test]
+fn error_kinds() {
+    let dir = test_dir("error-kinds");
+    let missing = dir.join("missing.off");
+    match read_mesh(&missing) {
+        Err(e @ HarmsegError::Io { .. }) => {
+            assert!(e.to_string().contains("missing.off"), "{e}")
+        }
+        other => panic!("expected Io, got {other:?}"),
+    }
+    assert!(matches!(
+        read_seg(&dir.join("missing.seg")),
+        Err(HarmsegError::Io { .. })
+    ));
+
+    let (v, f) = octahedron();
+    for name in ["mesh.xyz", "mesh", "mesh.stl"] {
+        let path = dir.join(name);
+        fs::write(&path, "solid x\nendsolid x\n").unwrap();
+        match write_mesh(&path, &v, &f) {
+            Err(e @ HarmsegError::UnsupportedFormat { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains(name) && msg.contains("obj, off, ply"), "{msg}");
+            }
+            other => panic!("expected UnsupportedFormat for {name}, got {other:?}"),
+        }
+    }
+    let xyz = dir.join("mesh.xyz");
+    match read_mesh(&xyz) {
+        Err(e @ HarmsegError::UnsupportedFormat { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("mesh.xyz") && msg.contains("obj, off, ply, stl"),
+                "{msg}"
+            );
+        }
+        other => panic!("expected UnsupportedFormat, got {other:?}"),
+    }
+    // Writing into a folder that does not exist: Io naming the path.
+    let nowhere = dir.join("no-such-folder").join("m.off");
+    match write_mesh(&nowhere, &v, &f) {
+        Err(e @ HarmsegError::Io { .. }) => assert!(e.to_string().contains("m.off"), "{e}"),
+        other => panic!("expected Io, got {other:?}"),
+    }
+    cleanup(&dir);
+}
+
+#[test]
+fn write_atomic_replaces_or_leaves_untouched() {
+    let dir = test_dir("atomic");
+    let path = dir.join("data.txt");
+    write_atomic(&path, |w| w.write_all(b"first\n")).unwrap();
+    assert_eq!(fs::read_to_string(&path).unwrap(), "first\n");
+    write_atomic(&path, |w| w.write_all(b"second\n")).unwrap();
+    assert_eq!(fs::read_to_string(&path).unwrap(), "second\n");
+    assert_eq!(file_names(&dir), vec!["data.txt".to_string()]);
+
+    let err = write_atomic(&path, |w| {
+        w.write_all(b"partial garbage")?;
+        Err(std::io::Error::other("closure failed"))
+    })
+    .unwrap_err();
+    match &err {
+        HarmsegError::Io { path: p, source } => {
+            assert_eq!(p, &path);
+            assert!(source.to_string().contains("closure failed"));
+        }
+        other => panic!("expected Io, got {other:?}"),
+    }
+    assert_eq!(fs::read_to_string(&path).unwrap(), "second\n");
+    assert_eq!(
+        file_names(&dir),
+        vec!["data.txt".to_string()],
+        "temporary file left behind"
+    );
+
+    // A panic in the closure leaves no temporary file either.
+    let caught = std::panic::catch_unwind(|| {
+        let _ = write_atomic(&path, |_| panic!("boom"));
+    });
+    assert!(caught.is_err());
+    assert_eq!(fs::read_to_string(&path).unwrap(), "second\n");
+    assert_eq!(file_names(&dir), vec!["data.txt".to_string()]);
+
+    cleanup(&dir);
+}
+
+#[test]
+fn larger_off_parses() {
+    // A 200x200 grid: 40k vertices, 80k faces (sanity check of the streaming OFF reader).
+    let dir = test_dir("grid");
+    let n = 200usize;
+    let mut v = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            v.push([i as f64 * 0.01, j as f64 / 3.0, ((i * j) as f64).sqrt()]);
+        }
+    }
+    let mut f = Vec::new();
+    for i in 0..n - 1 {
+        for j in 0..n - 1 {
+            let a = i * n + j;
+            f.push([a, a + 1, a + n]);
+            f.push([a + 1, a + n + 1, a + n]);
+        }
+    }
+    let path = dir.join("grid.off");
+    write_mesh(&path, &v, &f).unwrap();
+    let (v2, f2) = read_mesh(&path).unwrap();
+    assert_exact(&v, &v2);
+    assert_eq!(f, f2);
+    cleanup(&dir);
+}
+
+#[test]
+fn psb_teddy_if_available() {
+    let root = match std::env::var_os("HARMSEG_PSB") {
+        Some(p) => PathBuf::from(p),
+        None => PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/data/psb"
+        )),
+    };
+    if !root.is_dir() {
+        println!(
+            "skipped psb_teddy_if_available: PSB data folder {} is absent (set HARMSEG_PSB)",
+            root.display()
+        );
+        return;
+    }
+    let (v, f) = read_mesh(&root.join("off/161.off")).unwrap();
+    assert_eq!(v.len(), 13826);
+    assert_eq!(f.len(), 27648);
+    let seg = root.join("seg/161/161_0.seg");
+    if seg.is_file() {
+        assert_eq!(read_seg(&seg).unwrap().len(), 27648);
+    }
+}

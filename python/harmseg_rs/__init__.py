@@ -1,0 +1,78 @@
+"""harmseg_rs: split a triangle mesh into parts from cross-boundary strokes.
+
+A thin, typed layer over the native module ``harmseg_rs._core`` (Rust). Arrays in, arrays out:
+vertices are ``(n, 3)`` float64, faces ``(m, 3)`` integers, labels 0-based and contiguous.
+Every bad input raises :class:`HarmsegError`, a :class:`ValueError`.
+
+>>> import harmseg_rs as hs
+>>> mesh = hs.Mesh.load("161.off")                      # doctest: +SKIP
+>>> seg = hs.segment(mesh, [[head_vertex, body_vertex]])  # doctest: +SKIP
+>>> seg.labels                                          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Literal
+
+from . import _core
+from ._core import (
+    HarmsegError,
+    Isoline,
+    Mesh,
+    Segmentation,
+    Segmenter,
+    harmonic_field,
+    isolines,
+    read_seg,
+    score_isolines,
+    segment,
+    stroke_path,
+    vertex_normals,
+    write_seg,
+)
+
+if TYPE_CHECKING:
+    import scipy.sparse
+
+__all__ = [
+    "HarmsegError",
+    "Isoline",
+    "Mesh",
+    "Segmentation",
+    "Segmenter",
+    "edge_weights",
+    "harmonic_field",
+    "isolines",
+    "laplacian",
+    "read_seg",
+    "score_isolines",
+    "segment",
+    "stroke_path",
+    "vertex_normals",
+    "write_seg",
+]
+
+__version__: str = _core.__version__
+
+WeightKind = Literal["uniform", "cotangent", "concavity"]
+
+
+def _csr(parts: tuple) -> "scipy.sparse.csr_matrix":
+    import scipy.sparse
+
+    data, indices, indptr, n = parts
+    return scipy.sparse.csr_matrix((data, indices, indptr), shape=(n, n))
+
+
+def edge_weights(mesh: Mesh, kind: WeightKind = "concavity", sigma: float = 0.5) -> "scipy.sparse.csr_matrix":
+    """The weight matrix ``W`` with ``W[i, j] = w_ij`` for every edge (METHOD.md section 2).
+
+    ``concavity`` (the default) is not symmetric; ``cotangent`` equals minus libigl's cotmatrix.
+    """
+    return _csr(_core.edge_weights_csr(mesh, kind, sigma))
+
+
+def laplacian(mesh: Mesh, kind: WeightKind = "concavity", sigma: float = 0.5) -> "scipy.sparse.csr_matrix":
+    """The row-normalized Laplacian ``L = I - D^-1 W`` (METHOD.md section 3); rows sum to 0."""
+    return _csr(_core.laplacian_csr(mesh, kind, sigma))
+
