@@ -365,3 +365,22 @@ def test_flat_vertex_normals_zero_alpha():
     V, F = meshes.grid_plane(4, 4)
     W = hs.edge_weights(hs.Mesh(V, F), kind="concavity")
     assert np.all(np.isfinite(W.data))
+
+
+def test_segmenter_stroke_across_parts():
+    """After a cut, a stroke whose ends lie in different parts is an InvalidStroke; the state is kept."""
+    n_around, n_along = 10, 21
+    V, F = meshes.tube(n_around, n_along, 0.5, 6.0)
+    mesh = hs.Mesh(V, F)
+    top = (n_along - 1) * n_around
+    s = hs.Segmenter(mesh)
+    s.add_stroke([top, 0])
+    assert s.n_parts == 2
+    before = np.asarray(s.labels).copy()
+    # the top ring is on the start side, the bottom ring on the end side
+    assert np.all(before[np.any(F == top + 5, axis=1)] == 1)
+    assert np.all(before[np.any(F == 5, axis=1)] == 0)
+    _raises(["part", "region", "component"], s.add_stroke, [top + 5, 5])
+    assert s.n_parts == 2
+    assert np.array_equal(np.asarray(s.labels), before)
+    assert s.redo() is False

@@ -23,6 +23,7 @@ pub mod mesh;
 pub mod normals;
 pub mod segment;
 pub mod select;
+pub mod shapes;
 pub mod strokes;
 pub mod weights;
 
