@@ -729,6 +729,7 @@ def _segment_core(V, F, strokes, n_isolines, formulation, W, kind, sigma, t, sco
         "field": u,
         "cut": cands[chosen][2],
         "paths": paths,
+        "_mesh": (V, F),
     }
 
 
@@ -739,7 +740,7 @@ def segment(V, F, strokes, n_isolines=15, formulation="least_squares", W=1000.0,
     Returns a dict: labels ((m,) int64, 1 = start side, 0 = end side), chosen (0-based index
     into the candidate arrays), values, lengths, radii, centreness, concavity, score (each (N',)),
     field ((n,)), cut (the chosen level set's counting components crossing a path, dicts as in
-    :func:`isolines`), paths (stroke paths).
+    :func:`isolines`), paths (stroke paths), _mesh ((V, F) the cut ran on).
     """
     return _segment_core(V, F, strokes, n_isolines, formulation, W, kind, sigma, t, score_sigma)
 

@@ -410,16 +410,46 @@ def test_score_random(seed, t, sigma):
 # METHOD 5-7: segment
 # ----------------------------------------------------------------------------------------------
 
+TIE = 1e-12
+
+
+def check_chosen(seg, want, what, full=None):
+    """``seg.chosen`` must be the reference's. Exception: when several candidates' scores tie
+    with the smallest to within TIE (rounding noise, e.g. equal rings of a cylinder, where the
+    two sides' summation orders give scores of +-1e-16 around 0), any tied index is accepted,
+    and the labels expected are the reference's binary cut at the binding's chosen value.
+    Returns the labels to expect (full-mesh labels when ``full`` = (labels_before, face_ids,
+    new_label) of a successive step)."""
+    chosen = int(seg.chosen)
+    if chosen == want["chosen"]:
+        return want["labels"]
+    sc = np.asarray(want["score"])
+    tied = np.flatnonzero(sc <= sc.min() + TIE)
+    assert chosen in tied, (f"{what}: chosen {chosen} (score {sc[chosen]!r}), reference "
+                            f"{want['chosen']} (score {sc[want['chosen']]!r})")
+    V, F = want["_mesh"]
+    top = ref.Topology(F, len(V))
+    starts = [p[0] for p in want["paths"]]
+    mask = ref._binary_cut(F, want["field"] if full is None else want["sub_field"],
+                           want["values"][chosen], starts, top)
+    if full is None:
+        return mask.astype(np.int64)
+    before, fids, new_label = full
+    out = before.copy()
+    out[fids[mask]] = new_label
+    return out
+
+
 def compare_segmentation(seg, want, what):
     assert_close(seg.values, want["values"], TOL_SCORE, f"{what} values")
     assert_close(seg.radii, want["radii"], TOL_SCORE, f"{what} radii")
     assert_close(seg.centreness, want["centreness"], TOL_SCORE, f"{what} centreness")
     assert_close(seg.concavity, want["concavity"], TOL_SCORE, f"{what} concavity")
     assert_close(seg.score, want["score"], TOL_SCORE, f"{what} score")
-    assert int(seg.chosen) == want["chosen"], f"{what}: chosen {seg.chosen}, reference {want['chosen']}"
+    want_labels = check_chosen(seg, want, what)
     labels = np.asarray(seg.labels)
     assert labels.dtype == np.int64
-    diff = np.flatnonzero(labels != want["labels"])
+    diff = np.flatnonzero(labels != want_labels)
     assert len(diff) == 0, (f"{what}: {len(diff)} labels differ, first faces {diff[:10].tolist()} "
                             f"(got {labels[diff[:10]].tolist()})")
     assert rel_diff(seg.field, want["field"]) <= TOL_FIELD, f"{what} field"
@@ -519,6 +549,8 @@ def test_segmenter(case, n_strokes):
     s = hs.Segmenter(case.mesh, n_isolines=15, formulation="least_squares", weight=1000.0,
                      kind="concavity", sigma=0.5, score_sigma=2.0)
     for k, stroke in enumerate(strokes):
+        if k == len(steps) and err is None:
+            break
         if k == len(steps):
             assert err is not None
             with pytest.raises(hs.HarmsegError):
@@ -527,14 +559,19 @@ def test_segmenter(case, n_strokes):
         seg = s.add_stroke(stroke)
         want = steps[k]
         what = f"{case.name} stroke {k} {stroke}"
+        before = steps[k - 1]["labels"] if k else np.zeros(len(case.F), dtype=np.int64)
+        want_labels = check_chosen(seg, want, what, (before, want["face_ids"], k + 1))
+        if int(seg.chosen) != want["chosen"]:
+            # a rounding tie was broken differently: later reference steps no longer apply
+            steps = steps[:k + 1]
+            err = None
         got_labels = np.asarray(seg.labels)
-        diff = np.flatnonzero(got_labels != want["labels"])
+        diff = np.flatnonzero(got_labels != want_labels)
         assert len(diff) == 0, (f"{what}: {len(diff)} labels differ, first faces {diff[:10].tolist()}"
                                 f" got {got_labels[diff[:10]].tolist()} "
-                                f"reference {want['labels'][diff[:10]].tolist()}")
-        assert np.array_equal(np.asarray(s.labels), want["labels"])
+                                f"reference {want_labels[diff[:10]].tolist()}")
+        assert np.array_equal(np.asarray(s.labels), want_labels)
         assert s.n_parts == k + 2
-        assert int(seg.chosen) == want["chosen"], what
         assert_close(seg.values, want["values"], TOL_SCORE, f"{what} values")
         assert_close(seg.radii, want["radii"], TOL_SCORE, f"{what} radii")
         assert_close(seg.score, want["score"], TOL_SCORE, f"{what} score")

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs everything harmseg needs (into ./.venv) and runs every test: cargo test, then the
+# wheel built with maturin and pytest. The README's quick start and .ci/run both call this.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+PY=${PYTHON:-python3}
+VENV=${HARMSEG_VENV:-$PWD/.venv}
+if [ ! -x "$VENV/bin/python" ]; then
+  "$PY" -m venv "$VENV" || { apt-get update -qq && apt-get install -y -qq python3-venv && "$PY" -m venv "$VENV"; }
+fi
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.5,<2" numpy scipy libigl pytest
+
+echo "== cargo test (library and viewer)"
+cargo test --release --workspace --exclude harmseg-py
+
+echo "== build and install the wheel"
+VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH" maturin develop --release -q
+
+echo "== pytest"
+set +e
+"$VENV/bin/python" -m pytest tests -q "$@"
+rc=$?
+set -e
+if [ "$rc" -eq 5 ]; then
+  echo "pytest collected no tests: that is a failure" >&2
+  exit 1
+fi
+exit "$rc"
