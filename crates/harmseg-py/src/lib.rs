@@ -12,9 +12,11 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+mod metrics;
+
 create_exception!(_core, PyHarmsegError, PyValueError, "Every bad input to harmseg: the message names the problem.");
 
-fn err(e: HarmsegError) -> PyErr {
+pub(crate) fn err(e: HarmsegError) -> PyErr {
     PyHarmsegError::new_err(e.to_string())
 }
 fn bad(msg: String) -> PyErr {
@@ -526,6 +528,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(segment, m)?)?;
     m.add_function(wrap_pyfunction!(read_seg, m)?)?;
     m.add_function(wrap_pyfunction!(write_seg, m)?)?;
+    metrics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -14,13 +14,16 @@
 //! # Ok::<(), harmseg::HarmsegError>(())
 //! ```
 
+pub mod boundary;
 pub mod error;
 pub mod field;
 pub mod io;
 pub mod isolines;
 pub mod laplacian;
 pub mod mesh;
+pub mod metrics;
 pub mod normals;
+pub mod refine;
 pub mod segment;
 pub mod select;
 pub mod shapes;

@@ -1,0 +1,6 @@
+//! (being written) Python bindings of `harmseg::metrics`.
+use pyo3::prelude::*;
+
+pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}
