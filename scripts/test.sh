@@ -11,6 +11,9 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.5,<2" numpy scipy libigl pytest
 
+# System packages the viewer's tests need (lavapipe, Xvfb); the script is the viewer's own.
+if [ -f crates/harmseg-viewer/install-deps.sh ]; then bash crates/harmseg-viewer/install-deps.sh; fi
+
 echo "== cargo test (library and viewer)"
 cargo test --release --workspace --exclude harmseg-py
 

@@ -19,6 +19,7 @@ isolines(V, F, u, tau)              METHOD 5, level-set components (dicts)
 isoline_values(n)                   tau_i = i / (n + 1)
 score(radii, t=None, sigma=2.0)     METHOD 6 -> (centreness, concavity, score)
 segment(V, F, strokes, ...)         METHOD 5-7, one binary cut (dict)
+segment_from_field(V, F, strokes, u, ...)  the same on a given field
 successive(V, F, list_of_strokes, ...)  CHOICES "Successive cuts" (Segmenter)
 
 Errors are raised as :class:`ReferenceError_` subclasses ``InvalidStroke`` and ``Failed``
@@ -696,12 +697,15 @@ def _binary_cut(F, u, tau, starts, top):
 
 
 def _segment_core(V, F, strokes, n_isolines, formulation, W, kind, sigma, t, score_sigma,
-                  cut_edges=frozenset()):
+                  cut_edges=frozenset(), field=None):
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     strokes, _ = _validate_strokes(V, F, strokes)
     top = Topology(F, len(V))
-    u = harmonic_field(V, F, strokes, formulation, W, kind, sigma)
+    if field is None:
+        u = harmonic_field(V, F, strokes, formulation, W, kind, sigma)
+    else:
+        u = np.asarray(field, dtype=np.float64)
     graph = _Graph(V, F, top)
     paths = [stroke_path(V, F, s, graph).tolist() for s in strokes]
     values = isoline_values(n_isolines)
@@ -743,6 +747,13 @@ def segment(V, F, strokes, n_isolines=15, formulation="least_squares", W=1000.0,
     :func:`isolines`), paths (stroke paths), _mesh ((V, F) the cut ran on).
     """
     return _segment_core(V, F, strokes, n_isolines, formulation, W, kind, sigma, t, score_sigma)
+
+
+def segment_from_field(V, F, strokes, u, n_isolines=15, t=None, score_sigma=2.0):
+    """:func:`segment` on a given field ``u`` (isolines, candidates, scoring and the binary cut
+    only), e.g. to check the rest of the pipeline on another implementation's field."""
+    return _segment_core(V, F, strokes, n_isolines, None, None, None, None, t, score_sigma,
+                         field=u)
 
 
 # ----------------------------------------------------------------------------------------------

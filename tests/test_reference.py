@@ -455,6 +455,15 @@ def compare_segmentation(seg, want, what):
     assert rel_diff(seg.field, want["field"]) <= TOL_FIELD, f"{what} field"
 
 
+def compare_on_own_field(seg, V, F, strokes, what, n_isolines=15, t=None, score_sigma=2.0):
+    """Isolines, candidates, scores, chosen and labels of the reference run on the binding's
+    own field: equal to 1e-9 / exactly, whatever the two linear solvers' rounding (a field
+    difference of ~1e-10, the least-squares system's conditioning limit, can move radii by a
+    few 1e-9 on some meshes)."""
+    own = ref.segment_from_field(V, F, strokes, np.asarray(seg.field), n_isolines, t, score_sigma)
+    compare_segmentation(seg, own, what + " (on its own field)")
+
+
 @pytest.mark.parametrize("formulation", ["least_squares", "dirichlet"])
 def test_segment(case, formulation):
     want = ref_segment(case, formulation)
@@ -464,6 +473,7 @@ def test_segment(case, formulation):
         return
     seg = hs.segment(case.mesh, case.strokes, n_isolines=15, formulation=formulation,
                      weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0)
+    compare_on_own_field(seg, case.V, case.F, case.strokes, f"{case.name} {formulation}")
     compare_segmentation(seg, want, f"{case.name} {formulation}")
     # the chosen cut: the counting components crossing a stroke path
     assert len(seg.cut) == len(want["cut"])
@@ -656,3 +666,51 @@ def test_reference_isolines_analytic():
         assert len(c) == 1 and c[0]["closed"]
         assert abs(c[0]["length"] - 2 * n * np.sin(np.pi / n)) <= 1e-12
         assert len(c[0]["points"]) == 2 * n  # one crossing per ring edge and per diagonal
+
+
+@pytest.mark.parametrize("mid", ["1", "41", "82"])
+@pytest.mark.parametrize("formulation", ["least_squares", "dirichlet"])
+def test_segment_benchmark_axes(psb, mid, formulation):
+    """Strokes between the extremes along each axis: field to 1e-8 and, on the binding's own
+    field, identical candidates, chosen and labels (1e-9 for the numbers)."""
+    V, F = meshes.load_off(psb / "off" / f"{mid}.off")
+    mesh = hs.Mesh(V, F)
+    for ax in range(3):
+        strokes = [extremes(V, ax)]
+        what = f"{mid} axis {ax} {formulation} {strokes}"
+        try:
+            u = ref.harmonic_field(V, F, strokes, formulation)
+        except ref.ReferenceError_:
+            with pytest.raises(hs.HarmsegError):
+                hs.harmonic_field(mesh, strokes, formulation=formulation)
+            continue
+        assert rel_diff(hs.harmonic_field(mesh, strokes, formulation=formulation), u) <= TOL_FIELD, what
+        try:
+            ref.segment_from_field(V, F, strokes, u)
+        except ref.ReferenceError_:
+            with pytest.raises(hs.HarmsegError):
+                hs.segment(mesh, strokes, formulation=formulation)
+            continue
+        seg = hs.segment(mesh, strokes, formulation=formulation)
+        compare_on_own_field(seg, V, F, strokes, what)
+
+
+def test_field_shared_start(gen_case):
+    """A vertex starting two strokes is penalized twice (least squares), fixed once (dirichlet)."""
+    s = gen_case.strokes[0]
+    nb = ref.Topology(gen_case.F, len(gen_case.V)).neighbours()
+    strokes = [s, [s[0], int(nb[s[1]][0])]]
+    for form in ["least_squares", "dirichlet"]:
+        got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, formulation=form))
+        want = ref.harmonic_field(gen_case.V, gen_case.F, strokes, form)
+        assert rel_diff(got, want) <= TOL_FIELD, form
+    # a small W makes the double penalty visible (~1e-4 with W = 10, ~5e-9 with W = 1000)
+    got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, weight=10.0))
+    want = ref.field_least_squares(gen_case.V, gen_case.F, strokes, W=10.0)
+    assert rel_diff(got, want) <= TOL_FIELD
+    want = ref_segment(gen_case, "least_squares", "concavity", strokes)
+    if isinstance(want, ref.ReferenceError_):
+        with pytest.raises(hs.HarmsegError):
+            hs.segment(gen_case.mesh, strokes)
+    else:
+        compare_segmentation(hs.segment(gen_case.mesh, strokes), want, f"{gen_case.name} shared start")

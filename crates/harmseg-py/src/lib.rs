@@ -114,8 +114,8 @@ fn labels_arr<'py>(py: Python<'py>, l: &[usize]) -> Bound<'py, PyArray1<i64>> {
 
 /// A validated triangle mesh.
 #[pyclass(name = "Mesh", module = "harmseg_rs", frozen)]
-struct PyMesh {
-    inner: Arc<hs::Mesh>,
+pub(crate) struct PyMesh {
+    pub(crate) inner: Arc<hs::Mesh>,
     solvers: Mutex<HashMap<String, Arc<FieldSolver>>>,
 }
 

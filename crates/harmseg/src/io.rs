@@ -351,82 +351,68 @@ fn shown(token: &str) -> String {
 // OBJ
 // ---------------------------------------------------------------------------------------------
 
+/// OBJ through tobj (`single_index: false`, so vertices are welded by position index and never
+/// split at UV or normal seams; `use_f64`, so coordinates are exact; polygons fan-triangulated).
+/// tobj numbers each model's vertices by first use and copies shared vertices into every
+/// `o`/`g`/`usemtl` group, so the file's own order is restored afterwards: vertex ids follow the
+/// file's `v` lines, and vertices with identical coordinates are welded into the first one.
 fn parse_obj(path: &Path, text: &str) -> Result<MeshArrays> {
-    let err = |line: usize, msg: String| HarmsegError::parse(path, format!("line {line}: {msg}"));
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    // tobj rejects inline comments and faces of fewer than 3 vertices: drop both first (points
+    // and lines are not surface).
+    let cleaned: String = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or(""))
+        .filter(|l| {
+            let mut t = l.split_ascii_whitespace();
+            t.next() != Some("f") || t.count() >= 3
+        })
+        .flat_map(|l| [l, "\n"])
+        .collect();
+    let text = cleaned.as_str();
+    let mut reader = io::BufReader::new(text.as_bytes());
+    // Materials are never needed: a missing .mtl must not fail the load.
+    let (models, _materials) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+        .map_err(|e| HarmsegError::parse(path, format!("OBJ: {e}")))?;
+    let key = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+    // The file's vertex order: `v` lines, identical positions welded to their first occurrence.
     let mut vertices: Vec<[f64; 3]> = Vec::new();
-    let mut faces: Vec<[usize; 3]> = Vec::new();
-    let mut polygon: Vec<usize> = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line_no = i + 1;
-        let mut tokens = line.split_ascii_whitespace();
-        match tokens.next() {
-            Some("v") => {
-                let mut p = [0.0f64; 3];
-                for (axis, slot) in p.iter_mut().enumerate() {
-                    let tok = tokens
-                        .next()
-                        .filter(|t| !t.starts_with('#'))
-                        .ok_or_else(|| {
-                            err(
-                                line_no,
-                                format!(
-                                    "vertex {}: expected 3 coordinates, found {axis}",
-                                    vertices.len() + 1
-                                ),
-                            )
-                        })?;
-                    *slot = tok.parse::<f64>().map_err(|_| {
-                        err(
-                            line_no,
-                            format!(
-                                "vertex {}: invalid coordinate '{}'",
-                                vertices.len() + 1,
-                                shown(tok)
-                            ),
-                        )
-                    })?;
-                }
-                vertices.push(p);
-            }
-            Some("f") => {
-                polygon.clear();
-                for tok in tokens {
-                    if tok.starts_with('#') {
-                        break;
-                    }
-                    let pos = tok.split('/').next().unwrap_or("");
-                    let index: i64 = pos.parse().map_err(|_| {
-                        err(line_no, format!("invalid face vertex '{}'", shown(tok)))
-                    })?;
-                    let resolved = if index > 0 {
-                        usize::try_from(index - 1).ok()
-                    } else if index < 0 {
-                        // Relative: -1 is the last vertex defined so far.
-                        let back = usize::try_from(index.unsigned_abs()).ok();
-                        back.and_then(|b| vertices.len().checked_sub(b))
-                    } else {
-                        return Err(err(
-                            line_no,
-                            "vertex index 0 is invalid (OBJ indices start at 1)".to_string(),
-                        ));
-                    };
-                    let Some(v) = resolved else {
-                        return Err(err(
-                            line_no,
-                            format!(
-                                "vertex index {index} is before the first vertex ({} so far)",
-                                vertices.len()
-                            ),
-                        ));
-                    };
-                    polygon.push(v);
-                }
-                // Points and lines (fewer than 3 vertices) are ignored.
-                for k in 2..polygon.len() {
-                    faces.push([polygon[0], polygon[k - 1], polygon[k]]);
-                }
-            }
-            _ => {}
+    let mut id_of: HashMap<[u64; 3], usize> = HashMap::new();
+    for line in text.lines() {
+        let mut t = line.split_ascii_whitespace();
+        if t.next() != Some("v") {
+            continue;
+        }
+        let mut p = [0.0f64; 3];
+        for c in &mut p {
+            *c = t.next().and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
+        }
+        id_of.entry(key(p)).or_insert_with(|| {
+            vertices.push(p);
+            vertices.len() - 1
+        });
+    }
+    let mut faces = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        let id = |i: u32| -> Result<usize> {
+            let i = i as usize;
+            let p = m
+                .positions
+                .get(3 * i..3 * i + 3)
+                .ok_or_else(|| HarmsegError::parse(path, format!("OBJ: face index {i} has no position")))?;
+            id_of.get(&key([p[0], p[1], p[2]])).copied().ok_or_else(|| {
+                HarmsegError::parse(path, format!("OBJ: a face uses a vertex that no 'v' line defines ({p:?})"))
+            })
+        };
+        for t in m.indices.chunks_exact(3) {
+            faces.push([id(t[0])?, id(t[1])?, id(t[2])?]);
         }
     }
     Ok((vertices, faces))

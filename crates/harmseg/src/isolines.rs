@@ -66,10 +66,10 @@ pub(crate) fn level_set(mesh: &Mesh, u: &[f64], tau: f64) -> Vec<Isoline> {
     let edges = mesh.edges();
     let ef = mesh.edge_faces();
     let fe = mesh.face_edges();
-    let above = |i: usize| u[i] >= tau;
+    let above: Vec<bool> = u.iter().map(|&x| x >= tau).collect();
     let crossed = |e: usize| {
         let [a, b] = edges[e];
-        above(a) != above(b)
+        above[a] != above[b]
     };
     let point = |e: usize| {
         let [a, b] = edges[e];
@@ -79,8 +79,13 @@ pub(crate) fn level_set(mesh: &Mesh, u: &[f64], tau: f64) -> Vec<Isoline> {
     };
     // The two crossed edges of a straddling face.
     let face_crossed = |f: usize| -> Option<[usize; 2]> {
-        let c: Vec<usize> = fe[f].iter().copied().filter(|&e| crossed(e)).collect();
-        (c.len() == 2).then(|| [c[0], c[1]])
+        let t = mesh.faces()[f];
+        let n_above = above[t[0]] as u8 + above[t[1]] as u8 + above[t[2]] as u8;
+        if n_above == 0 || n_above == 3 {
+            return None;
+        }
+        let [e0, e1, e2] = fe[f];
+        Some(if !crossed(e0) { [e1, e2] } else if !crossed(e1) { [e0, e2] } else { [e0, e1] })
     };
     let other_face = |e: usize, f: usize| {
         let [a, b] = ef[e];

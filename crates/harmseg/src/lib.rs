@@ -16,6 +16,7 @@
 
 pub mod boundary;
 pub mod error;
+pub mod export;
 pub mod field;
 pub mod io;
 pub mod isolines;
@@ -25,6 +26,7 @@ pub mod metrics;
 pub mod normals;
 pub mod refine;
 pub mod segment;
+pub mod session;
 pub mod select;
 pub mod shapes;
 pub mod strokes;
@@ -36,7 +38,7 @@ pub use isolines::{isolines, Isoline};
 pub use laplacian::laplacian;
 pub use mesh::Mesh;
 pub use normals::vertex_normals;
-pub use segment::{segment, Params, Segmentation, Segmenter};
+pub use segment::{segment, Boundary, Params, Segmentation, Segmenter};
 pub use select::{score_isolines, Scores};
 pub use strokes::stroke_path;
 pub use weights::{edge_weights, WeightKind};

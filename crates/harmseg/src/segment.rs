@@ -50,6 +50,17 @@ impl Params {
     }
 }
 
+/// What happens to the boundary of each accepted cut (METHOD.md 8).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Boundary {
+    /// The cut as the isoline rule gives it (METHOD.md 7).
+    #[default]
+    AsCut,
+    /// Density enhancement for `levels` levels, then the minimum-cut labelling (METHOD.md 8.1-8.2);
+    /// the labels are carried back to the original faces by majority of area.
+    Optimize { levels: usize, eta: f64, lambda: f64 },
+}
+
 /// One cut: the labels, the field and the candidates' table (the paper's Table 1).
 #[derive(Debug, Clone)]
 pub struct Segmentation {
@@ -67,6 +78,8 @@ pub struct Segmentation {
     pub field: Vec<f64>,
     /// The chosen level set's components that cross a stroke path.
     pub cut: Vec<Isoline>,
+    /// The strokes that made this cut (vertex ids of the mesh it was asked on).
+    pub strokes: Vec<Vec<usize>>,
 }
 
 /// The binary cut on one (sub)mesh.
@@ -177,6 +190,7 @@ fn binary_cut(
             score: sc.score,
             field: u,
             cut: cuts.swap_remove(sc.chosen),
+            strokes: strokes.to_vec(),
         },
     })
 }
@@ -206,10 +220,14 @@ struct Region {
 pub struct Segmenter {
     mesh: Arc<Mesh>,
     pub params: Params,
+    /// Applied to every proposed cut.
+    pub boundary: Boundary,
     labels: Vec<usize>,
     n_parts: usize,
-    undo_stack: Vec<(Vec<usize>, usize)>,
-    redo_stack: Vec<(Vec<usize>, usize)>,
+    /// The strokes of each accepted cut, in order.
+    cuts: Vec<Vec<Vec<usize>>>,
+    undo_stack: Vec<(Vec<usize>, usize, Vec<Vec<usize>>)>,
+    redo_stack: Vec<(Vec<usize>, usize, Vec<Vec<usize>>)>,
     cache: HashMap<(Vec<usize>, String), Arc<Region>>,
 }
 
@@ -220,8 +238,10 @@ impl Segmenter {
         Ok(Segmenter {
             mesh,
             params,
+            boundary: Boundary::AsCut,
             labels: vec![0; m],
             n_parts: 1,
+            cuts: Vec::new(),
             undo_stack: Vec::new(),
             redo_stack: Vec::new(),
             cache: HashMap::new(),
@@ -237,6 +257,17 @@ impl Segmenter {
     }
     pub fn n_parts(&self) -> usize {
         self.n_parts
+    }
+    /// The strokes of every accepted cut, in order (what a session file stores).
+    pub fn cuts(&self) -> &[Vec<Vec<usize>>] {
+        &self.cuts
+    }
+    /// Whether there is a cut to undo / to redo.
+    pub fn can_undo(&self) -> bool {
+        !self.undo_stack.is_empty()
+    }
+    pub fn can_redo(&self) -> bool {
+        !self.redo_stack.is_empty()
     }
 
     fn region(&mut self, faces: Vec<usize>) -> Result<Arc<Region>> {
@@ -355,7 +386,7 @@ impl Segmenter {
                 line
             })
             .collect();
-        Ok(Segmentation { labels, field, cut: cut_lines, ..cut.seg })
+        Ok(Segmentation { labels, field, cut: cut_lines, strokes: strokes.to_vec(), ..cut.seg })
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
@@ -365,7 +396,9 @@ impl Segmenter {
         }
         let n_parts = seg.labels.iter().max().map_or(0, |m| m + 1);
         let old = std::mem::replace(&mut self.labels, seg.labels.clone());
-        self.undo_stack.push((old, self.n_parts));
+        let strokes = self.cuts.last().cloned().unwrap_or_default();
+        self.undo_stack.push((old, self.n_parts, strokes));
+        self.cuts.push(seg.strokes.clone());
         self.redo_stack.clear();
         self.n_parts = n_parts;
         Ok(())
@@ -386,9 +419,10 @@ impl Segmenter {
     /// Undoes the last cut; false when there is none.
     pub fn undo(&mut self) -> bool {
         match self.undo_stack.pop() {
-            Some((labels, n)) => {
+            Some((labels, n, _)) => {
                 let cur = std::mem::replace(&mut self.labels, labels);
-                self.redo_stack.push((cur, self.n_parts));
+                let strokes = self.cuts.pop().unwrap_or_default();
+                self.redo_stack.push((cur, self.n_parts, strokes));
                 self.n_parts = n;
                 true
             }
@@ -399,9 +433,10 @@ impl Segmenter {
     /// Redoes the last undone cut; false when there is none.
     pub fn redo(&mut self) -> bool {
         match self.redo_stack.pop() {
-            Some((labels, n)) => {
+            Some((labels, n, strokes)) => {
                 let cur = std::mem::replace(&mut self.labels, labels);
-                self.undo_stack.push((cur, self.n_parts));
+                self.undo_stack.push((cur, self.n_parts, Vec::new()));
+                self.cuts.push(strokes);
                 self.n_parts = n;
                 true
             }

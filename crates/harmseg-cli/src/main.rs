@@ -1,0 +1,252 @@
+//! `harmseg`: the command line over the harmseg library.
+//!
+//!     harmseg segment MESH --stroke A B [--stroke C D ...] [--refine N | --exact] -o OUTDIR
+//!     harmseg info MESH
+//!     harmseg replay SESSION.json -o OUTDIR
+//!
+//! Errors go to stderr with a non-zero exit code.
+
+use clap::{Args, Parser, Subcommand};
+use harmseg::export::{label_colors, write_colored_ply, write_parts};
+use harmseg::session::Session;
+use harmseg::{Boundary, Formulation, HarmsegError, Mesh, Params, Segmentation, Segmenter, WeightKind};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+
+#[derive(Parser)]
+#[command(name = "harmseg", version, about = "Segment triangle meshes from cross-boundary strokes")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Cut a mesh with one or more strokes (each stroke cuts the part that holds it) and write the
+    /// labels, the parts and a session file.
+    Segment(SegmentArgs),
+    /// Print a mesh's counts, components, boundary and bounding box.
+    Info {
+        /// OBJ, OFF, PLY or STL file.
+        mesh: PathBuf,
+    },
+    /// Re-run a saved session and write its outputs again.
+    Replay {
+        /// A session.json written by `harmseg segment`.
+        session: PathBuf,
+        /// Output folder.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Format of the part meshes.
+        #[arg(long, default_value = "obj", value_parser = ["obj", "ply", "off"])]
+        format: String,
+    },
+}
+
+#[derive(Args)]
+struct SegmentArgs {
+    /// OBJ, OFF, PLY or STL file.
+    mesh: PathBuf,
+    /// A stroke: its start and end (and optional points between), each a vertex id or an `x,y,z`
+    /// point snapped to the nearest vertex. The start side is cut off. Repeat for more cuts.
+    #[arg(long = "stroke", num_args = 2.., value_name = "POINT", required = true, action = clap::ArgAction::Append)]
+    strokes: Vec<String>,
+    /// The `--stroke` values grouped by occurrence (filled from the matches, not a flag).
+    #[arg(skip)]
+    groups: Vec<Vec<String>>,
+    /// Output folder (created if missing).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Optimize each cut's boundary: density enhancement with N levels, then the minimum cut.
+    #[arg(long, value_name = "N", conflicts_with = "exact")]
+    refine: Option<usize>,
+    /// Split the triangles along the chosen isoline so the part boundary is the isoline.
+    #[arg(long)]
+    exact: bool,
+    /// Edge weights.
+    #[arg(long, default_value = "concavity", value_parser = ["uniform", "cotangent", "concavity"])]
+    kind: String,
+    /// Mix of the concavity weights' normal and curvature terms.
+    #[arg(long, default_value_t = 0.5)]
+    sigma: f64,
+    /// Field formulation.
+    #[arg(long, default_value = "least_squares", value_parser = ["least_squares", "dirichlet"])]
+    formulation: String,
+    /// Constraint weight W of the least-squares field.
+    #[arg(long, default_value_t = 1000.0)]
+    weight: f64,
+    /// Number of candidate isolines.
+    #[arg(long, default_value_t = 15)]
+    isolines: usize,
+    /// eta of the boundary energy (with --refine).
+    #[arg(long, default_value_t = 0.5)]
+    eta: f64,
+    /// lambda of the boundary energy (with --refine).
+    #[arg(long, default_value_t = 1.0)]
+    lambda: f64,
+    /// Format of the part meshes.
+    #[arg(long, default_value = "obj", value_parser = ["obj", "ply", "off"])]
+    format: String,
+}
+
+fn main() -> ExitCode {
+    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
+        Ok(c) => c,
+        Err(e) => e.exit(),
+    };
+    let r = match cli.command {
+        Command::Segment(mut a) => {
+            // clap keeps each --stroke occurrence's values together: one stroke per occurrence.
+            a.groups = matches
+                .subcommand_matches("segment")
+                .and_then(|m| m.get_occurrences::<String>("strokes"))
+                .map(|occ| occ.map(|o| o.cloned().collect()).collect())
+                .unwrap_or_default();
+            segment(a)
+        }
+        Command::Info { mesh } => info(&mesh),
+        Command::Replay { session, output, format } => replay(&session, &output, &format),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("harmseg: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// A vertex id, or `x,y,z` snapped to the nearest vertex.
+fn resolve_point(mesh: &Mesh, s: &str) -> harmseg::Result<usize> {
+    if let Ok(v) = s.parse::<usize>() {
+        if v >= mesh.n_vertices() {
+            return Err(HarmsegError::InvalidStroke(format!(
+                "vertex id {v} is out of range (the mesh has {} vertices)",
+                mesh.n_vertices()
+            )));
+        }
+        return Ok(v);
+    }
+    let c: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
+        HarmsegError::InvalidStroke(format!("'{s}' is neither a vertex id nor an x,y,z point"))
+    })?;
+    if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
+        return Err(HarmsegError::InvalidStroke(format!("'{s}' is not an x,y,z point of three finite numbers")));
+    }
+    let d = |p: &[f64; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+    let v = mesh.vertices();
+    Ok((0..v.len()).min_by(|&a, &b| d(&v[a]).total_cmp(&d(&v[b]))).unwrap_or(0))
+}
+
+fn print_table(seg: &Segmentation) {
+    println!("  line      value     radius  centre-ness   concavity       score");
+    for i in 0..seg.values.len() {
+        println!(
+            "{} {:4}  {:9.4}  {:9.5}  {:11.6}  {:10.6}  {:10.6}",
+            if i == seg.chosen { '*' } else { ' ' },
+            i + 1,
+            seg.values[i],
+            seg.radii[i],
+            seg.centreness[i],
+            seg.concavity[i],
+            seg.score[i]
+        );
+    }
+}
+
+fn write_outputs(mesh: &Mesh, labels: &[usize], dir: &Path, format: &str) -> harmseg::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| HarmsegError::Io { path: dir.to_path_buf(), source: e })?;
+    harmseg::io::write_seg(&dir.join("labels.seg"), labels)?;
+    write_colored_ply(mesh, labels, &dir.join("colored.ply"))?;
+    write_parts(mesh, labels, dir, format)
+}
+
+fn print_parts(labels: &[usize]) {
+    let k = labels.iter().max().map_or(0, |m| m + 1);
+    let pal = label_colors(k);
+    println!("{k} parts:");
+    for p in 0..k {
+        let n = labels.iter().filter(|&&l| l == p).count();
+        println!("  part {p}: {n} faces (colour #{:02x}{:02x}{:02x})", pal[p][0], pal[p][1], pal[p][2]);
+    }
+}
+
+fn segment(a: SegmentArgs) -> harmseg::Result<()> {
+    let mesh = Arc::new(Mesh::load(&a.mesh)?);
+    let strokes = a
+        .groups
+        .iter()
+        .map(|s| s.iter().map(|p| resolve_point(&mesh, p)).collect::<harmseg::Result<Vec<_>>>())
+        .collect::<harmseg::Result<Vec<_>>>()?;
+    let params = Params {
+        n_isolines: a.isolines,
+        kind: WeightKind::parse(&a.kind, a.sigma)?,
+        formulation: Formulation::parse(&a.formulation, a.weight)?,
+        ..Params::default()
+    };
+    let mut s = Segmenter::new(mesh.clone(), params)?;
+    if let Some(levels) = a.refine {
+        s.boundary = Boundary::Optimize { levels, eta: a.eta, lambda: a.lambda };
+    }
+    if a.exact {
+        return Err(HarmsegError::InvalidParameter("--exact is not available yet".into()));
+    }
+    println!("{}: {} vertices, {} faces", a.mesh.display(), mesh.n_vertices(), mesh.n_faces());
+    for (i, st) in strokes.iter().enumerate() {
+        let seg = s.add_stroke(st)?;
+        println!("\nstroke {} ({} -> {}): isoline {} of {} chosen, u = {}", i + 1, st[0], st[st.len() - 1], seg.chosen + 1, seg.values.len(), seg.values[seg.chosen]);
+        print_table(&seg);
+    }
+    let files = write_outputs(&mesh, s.labels(), &a.output, &a.format)?;
+    let mesh_path = std::fs::canonicalize(&a.mesh).map_err(|e| HarmsegError::Io { path: a.mesh.clone(), source: e })?;
+    Session::from_segmenter(&mesh_path, &s)?.save(&a.output.join("session.json"))?;
+    println!();
+    print_parts(s.labels());
+    println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", a.output.display(), files.len());
+    Ok(())
+}
+
+fn info(path: &Path) -> harmseg::Result<()> {
+    let (v, f) = harmseg::io::read_mesh(path)?;
+    println!("{}", path.display());
+    println!("vertices: {}", v.len());
+    println!("faces: {}", f.len());
+    // Report what validation thinks, but keep going for the counts it can give.
+    match Mesh::new(v.clone(), f) {
+        Ok(m) => {
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for p in m.vertices() {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+            println!("edges: {}", m.edges().len());
+            println!("components: {}", m.n_components());
+            println!("boundary edges: {}", m.n_boundary_edges());
+            println!("non-manifold edges: 0");
+            println!("euler characteristic: {}", m.n_vertices() as i64 - m.edges().len() as i64 + m.n_faces() as i64);
+            println!("bounding box: [{}, {}, {}] .. [{}, {}, {}]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+            println!("valid: yes");
+            Ok(())
+        }
+        Err(e) => {
+            println!("valid: no");
+            Err(e)
+        }
+    }
+}
+
+fn replay(session: &Path, out: &Path, format: &str) -> harmseg::Result<()> {
+    let sess = Session::load(session)?;
+    let s = sess.replay(session)?;
+    let files = write_outputs(s.mesh(), s.labels(), out, format)?;
+    sess.save(&out.join("session.json"))?;
+    println!("replayed {} cuts of {}", sess.cuts.len(), session.display());
+    print_parts(s.labels());
+    println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", out.display(), files.len());
+    Ok(())
+}
