@@ -1,0 +1,117 @@
+//! The real `harmseg` binary, end to end: a good run and the bad inputs, each with a clear
+//! message on stderr and a non-zero exit code.
+
+use harmseg::shapes::tube;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_harmseg"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("harmseg-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A capped tube with a neck at z = 2, written as OFF; returns its path and its two apex ids.
+fn neck_mesh(dir: &Path) -> (PathBuf, usize, usize) {
+    let m = tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp());
+    let p = dir.join("neck.off");
+    m.save(&p).unwrap();
+    (p, m.n_vertices() - 1, m.n_vertices() - 2)
+}
+
+fn run(cmd: &mut Command) -> (Output, String, String) {
+    let o = cmd.output().expect("the binary runs");
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    (o, out, err)
+}
+
+#[test]
+fn segment_writes_labels_parts_and_a_session_that_replays() {
+    let d = scratch("good");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let out = d.join("out");
+    let (o, stdout, stderr) =
+        run(bin().args(["segment"]).arg(&mesh).args(["--stroke", &top.to_string(), &bottom.to_string(), "-o"]).arg(&out));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(stdout.contains("2 parts"), "{stdout}");
+    assert!(stdout.contains("centre-ness"), "the score table is printed: {stdout}");
+    let labels = harmseg::io::read_seg(&out.join("labels.seg")).unwrap();
+    let m = harmseg::Mesh::load(&mesh).unwrap();
+    assert_eq!(labels.len(), m.n_faces());
+    // Each part file holds exactly that part's faces.
+    for p in 0..2 {
+        let (_, f) = harmseg::io::read_mesh(&out.join(format!("part_{p}.obj"))).unwrap();
+        assert_eq!(f.len(), labels.iter().filter(|&&l| l == p).count());
+    }
+    let (v, f) = harmseg::io::read_mesh(&out.join("colored.ply")).unwrap();
+    assert_eq!((v.len(), f.len()), (m.n_vertices(), m.n_faces()));
+    // Replay gives the same labels.
+    let out2 = d.join("replayed");
+    let (o, _, stderr) = run(bin().arg("replay").arg(out.join("session.json")).arg("-o").arg(&out2));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert_eq!(harmseg::io::read_seg(&out2.join("labels.seg")).unwrap(), labels);
+}
+
+#[test]
+fn points_snap_to_the_nearest_vertex() {
+    let d = scratch("points");
+    let (mesh, _, _) = neck_mesh(&d);
+    let (o, stdout, stderr) = run(bin()
+        .arg("segment")
+        .arg(&mesh)
+        .args(["--stroke", "0,0,4.4", "0,0,-0.4", "-o"])
+        .arg(d.join("out")));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(stdout.contains("2 parts"));
+}
+
+#[test]
+fn info_reports_counts() {
+    let d = scratch("info");
+    let (mesh, _, _) = neck_mesh(&d);
+    let (o, stdout, _) = run(bin().arg("info").arg(&mesh));
+    assert!(o.status.success());
+    for want in ["vertices: 1466", "faces: 2928", "components: 1", "boundary edges: 0", "euler characteristic: 2"] {
+        assert!(stdout.contains(want), "missing '{want}' in {stdout}");
+    }
+}
+
+fn expect_failure(args: &[&str], mesh: Option<&Path>, words: &[&str]) {
+    let mut c = bin();
+    c.arg(args[0]);
+    if let Some(m) = mesh {
+        c.arg(m);
+    }
+    c.args(&args[1..]);
+    let (o, _, stderr) = run(&mut c);
+    assert!(!o.status.success(), "{args:?} should fail");
+    assert_ne!(o.status.code(), Some(0));
+    for w in words {
+        assert!(stderr.to_lowercase().contains(&w.to_lowercase()), "{args:?}: stderr lacks '{w}': {stderr}");
+    }
+}
+
+#[test]
+fn bad_input_gives_a_clear_message_and_a_non_zero_exit() {
+    let d = scratch("bad");
+    let (mesh, top, _) = neck_mesh(&d);
+    let out = d.join("out");
+    let out = out.to_str().unwrap();
+    expect_failure(&["segment", "--stroke", "1", "2", "-o", out], Some(&d.join("missing.off")), &["missing.off", "no such file"]);
+    expect_failure(&["segment", "--stroke", "1", "99999", "-o", out], Some(&mesh), &["99999", "out of range"]);
+    let t = top.to_string();
+    expect_failure(&["segment", "--stroke", &t, &t, "-o", out], Some(&mesh), &["same vertex"]);
+    expect_failure(&["segment", "--stroke", "1,2", "3", "-o", out], Some(&mesh), &["x,y,z"]);
+    let garbage = d.join("garbage.off");
+    std::fs::write(&garbage, "OFF\n3 1 0\n0 0 0\n1 0 0\n").unwrap();
+    expect_failure(&["info"], Some(&garbage), &["garbage.off"]);
+    expect_failure(&["replay", "-o", out], Some(&d.join("nope.json")), &["nope.json"]);
+    // clap's own usage errors are non-zero too.
+    expect_failure(&["segment", "-o", out], Some(&mesh), &["--stroke"]);
+}
