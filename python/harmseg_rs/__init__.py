@@ -30,6 +30,7 @@ from ._core import (
     vertex_normals,
     write_seg,
 )
+from . import metrics
 
 if TYPE_CHECKING:
     import scipy.sparse
@@ -44,6 +45,7 @@ __all__ = [
     "harmonic_field",
     "isolines",
     "laplacian",
+    "metrics",
     "read_seg",
     "score_isolines",
     "segment",
