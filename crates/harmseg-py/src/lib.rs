@@ -511,6 +511,14 @@ fn write_seg(py: Python<'_>, path: PathBuf, labels: &Bound<'_, PyAny>) -> PyResu
     py.detach(|| hs::io::write_seg(&path, &l)).map_err(err)
 }
 
+/// The simulated user's strokes for a human segmentation: (segment, neighbour, [start, end]).
+#[pyfunction]
+fn simulate_strokes(py: Python<'_>, mesh: &PyMesh, labels: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, Vec<usize>)>> {
+    let l = index_list(labels, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+    let s = py.detach(|| hs::simulate::simulate_strokes(&mesh.inner, &l)).map_err(err)?;
+    Ok(s.into_iter().map(|x| (x.segment, x.neighbour, x.stroke)).collect())
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HarmsegError", m.py().get_type::<PyHarmsegError>())?;
@@ -527,6 +535,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(score_isolines, m)?)?;
     m.add_function(wrap_pyfunction!(segment, m)?)?;
     m.add_function(wrap_pyfunction!(read_seg, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_strokes, m)?)?;
     m.add_function(wrap_pyfunction!(write_seg, m)?)?;
     metrics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

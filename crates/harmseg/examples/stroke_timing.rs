@@ -27,6 +27,9 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
 }
 
 fn main() -> Result<()> {
+    if std::env::var("HARMSEG_SEQ").is_ok() {
+        faer::set_global_parallelism(faer::Par::Seq);
+    }
     let mut args = std::env::args().skip(1);
     let path = args.next().expect("usage: stroke_timing MESH [RUNS]");
     let runs: usize = args.next().map_or(5, |r| r.parse().expect("RUNS is a number"));

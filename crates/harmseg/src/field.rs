@@ -8,10 +8,10 @@ use crate::error::{HarmsegError, Result};
 use crate::laplacian::laplacian;
 use crate::mesh::Mesh;
 use crate::weights::{edge_weight_values, WeightKind};
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Mat, Side};
+use faer::{Conj, Mat, Par, Side};
 use nalgebra_sparse::CsrMatrix;
 
 /// Which system defines the field (METHOD.md 4).
@@ -57,6 +57,9 @@ impl Formulation {
     }
 }
 
+/// Meshes with at least this many vertices factor with all threads; smaller ones sequentially.
+pub const PARALLEL_FROM: usize = 100_000;
+
 /// A constraint `u(vertex) = value`.
 pub type Constraint = (usize, f64);
 
@@ -80,7 +83,10 @@ pub struct FieldSolver {
     values: Vec<f64>,
     /// Position of each diagonal entry in `values`.
     diag: Vec<usize>,
-    symbolic: SymbolicLlt<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    /// Threads for the numeric factorization: sequential below [`PARALLEL_FROM`] vertices,
+    /// where the supernodes are too small for threads to pay (see docs/BENCHMARKS.md).
+    par: Par,
     /// Lowest vertex of each connected component, and each vertex's component.
     component_root: Vec<usize>,
     vertex_component: Vec<usize>,
@@ -143,8 +149,10 @@ impl FieldSolver {
             }
         }
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower)
+        // AMD ordering (faer's default), elimination tree, supernodes: once per mesh.
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
             .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        let par = if n >= PARALLEL_FROM { Par::rayon(0) } else { Par::Seq };
         let mut component_root = vec![usize::MAX; mesh.n_components()];
         for (v, &c) in mesh.vertex_component().iter().enumerate() {
             if component_root[c] == usize::MAX {
@@ -158,6 +166,7 @@ impl FieldSolver {
             values,
             diag,
             symbolic,
+            par,
             component_root,
             vertex_component: mesh.vertex_component().to_vec(),
         })
@@ -245,13 +254,21 @@ impl FieldSolver {
             }
         }
         let mat = SparseColMatRef::new(self.pattern.as_ref(), &vals);
-        let llt = Llt::try_new_with_symbolic(self.symbolic.clone(), mat, Side::Lower).map_err(|e| {
-            HarmsegError::Failed(format!(
-                "the field's system is not positive definite ({e:?}); with cotangent weights and the \
-                 dirichlet formulation this happens on meshes with very obtuse triangles"
-            ))
-        })?;
-        llt.solve_in_place(rhs.as_mut());
+        let oom = |_| HarmsegError::Failed("out of memory for the Cholesky factor".into());
+        let mut factor = vec![0.0f64; self.symbolic.len_val()];
+        let mut buf = MemBuffer::try_new(self.symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default()))
+            .map_err(oom)?;
+        let llt = self
+            .symbolic
+            .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), self.par, MemStack::new(&mut buf), Default::default())
+            .map_err(|e| {
+                HarmsegError::Failed(format!(
+                    "the field's system is not positive definite ({e:?}); with cotangent weights and the \
+                     dirichlet formulation this happens on meshes with very obtuse triangles"
+                ))
+            })?;
+        let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(1, self.par)).map_err(oom)?;
+        llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), self.par, MemStack::new(&mut buf));
         let u: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
         if let Some(i) = u.iter().position(|x| !x.is_finite()) {
             return Err(HarmsegError::Failed(format!("the field is not finite at vertex {i}")));

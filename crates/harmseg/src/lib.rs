@@ -29,6 +29,7 @@ pub mod segment;
 pub mod session;
 pub mod select;
 pub mod shapes;
+pub mod simulate;
 pub mod strokes;
 pub mod weights;
 
