@@ -19,6 +19,7 @@ from ._core import (
     HarmsegError,
     Isoline,
     Mesh,
+    Refinement,
     Segmentation,
     Segmenter,
     harmonic_field,
@@ -29,6 +30,8 @@ from ._core import (
     simulate_strokes,
     stroke_path,
     vertex_normals,
+    write_colored_ply,
+    write_parts,
     write_seg,
 )
 from . import metrics
@@ -40,6 +43,7 @@ __all__ = [
     "HarmsegError",
     "Isoline",
     "Mesh",
+    "Refinement",
     "Segmentation",
     "Segmenter",
     "edge_weights",
@@ -53,6 +57,8 @@ __all__ = [
     "simulate_strokes",
     "stroke_path",
     "vertex_normals",
+    "write_colored_ply",
+    "write_parts",
     "write_seg",
 ]
 

@@ -54,6 +54,20 @@ class Isoline:
     @property
     def faces(self) -> list[int]: ...
 
+class Refinement:
+    """A cut's boundary after optimization or the exact split (METHOD.md 8)."""
+
+    @property
+    def mesh(self) -> Mesh: ...
+    @property
+    def labels(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def field(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def parent_face(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def original_labels(self) -> npt.NDArray[np.int64]: ...
+
 class Segmentation:
     """A cut: labels, the field and the candidate isolines' table (the paper's Table 1)."""
 
@@ -79,6 +93,14 @@ class Segmentation:
     def cut(self) -> list[Isoline]: ...
     @property
     def n_parts(self) -> int: ...
+    @property
+    def strokes(self) -> list[list[int]]: ...
+    @property
+    def refinement(self) -> Optional[Refinement]: ...
+    def optimize_boundary(self, levels: int = 1, eta: float = 0.5, lam: float = 1.0) -> Refinement:
+        """Density enhancement and the minimum-cut boundary (METHOD.md 8.1-8.2)."""
+    def split_exact(self) -> Refinement:
+        """Split the triangles along the chosen isoline (METHOD.md 8.3)."""
 
 class Segmenter:
     """Successive cuts on one mesh, each on the part that holds the stroke; factorizations cached."""
@@ -93,7 +115,16 @@ class Segmenter:
         sigma: float = 0.5,
         t: Optional[float] = None,
         score_sigma: float = 2.0,
+        boundary: Literal["as_cut", "optimize", "exact"] = "as_cut",
+        levels: int = 1,
+        eta: float = 0.5,
+        lam: float = 1.0,
     ) -> None: ...
+    @property
+    def cuts(self) -> list[list[list[int]]]: ...
+    def save_session(self, path: _Path, mesh_path: _Path) -> None: ...
+    @staticmethod
+    def load_session(path: _Path) -> Segmenter: ...
     def add_stroke(self, stroke: _Stroke) -> Segmentation: ...
     def add_strokes(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
     def propose(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
@@ -147,3 +178,16 @@ def metrics_consistency_error(
 def metrics_evaluate(mesh: Mesh, test: npt.ArrayLike, human: npt.ArrayLike) -> dict[str, Optional[float]]: ...
 def simulate_strokes(mesh: Mesh, labels: npt.ArrayLike) -> list[tuple[int, int, list[int]]]:
     """Strokes a user would draw to reproduce a segmentation: (segment, neighbour, [start, end])."""
+def write_parts(mesh: Mesh, labels: npt.ArrayLike, directory: _Path, ext: Literal["obj", "ply", "off"] = "obj") -> list[str]: ...
+def write_colored_ply(mesh: Mesh, labels: npt.ArrayLike, path: _Path) -> None: ...
+def boundary_min_cut(
+    mesh: Mesh,
+    field: Sequence[float],
+    tau: float,
+    band: Sequence[bool],
+    start_side: Sequence[bool],
+    eta: float = 0.5,
+    lam: float = 1.0,
+) -> tuple[list[int], list[float], list[float], list[tuple[int, int, float]], float, list[bool]]:
+    """The METHOD.md 8.2 labelling problem on a band and its exact minimum."""
+def refinement_band(mesh: Mesh, field: Sequence[float], tau: float) -> list[bool]: ...

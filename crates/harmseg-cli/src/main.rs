@@ -59,9 +59,12 @@ struct SegmentArgs {
     #[arg(short, long)]
     output: PathBuf,
     /// Optimize each cut's boundary: density enhancement with N levels, then the minimum cut.
+    /// Labels are carried back to the original faces; with one stroke the refined mesh and its
+    /// parts are written to OUTDIR/refined too.
     #[arg(long, value_name = "N", conflicts_with = "exact")]
     refine: Option<usize>,
-    /// Split the triangles along the chosen isoline so the part boundary is the isoline.
+    /// Split the triangles along the chosen isoline so the part boundary is the isoline (written
+    /// to OUTDIR/refined with one stroke; labels carried back to the original faces).
     #[arg(long)]
     exact: bool,
     /// Edge weights.
@@ -191,15 +194,23 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
         s.boundary = Boundary::Optimize { levels, eta: a.eta, lambda: a.lambda };
     }
     if a.exact {
-        return Err(HarmsegError::InvalidParameter("--exact is not available yet".into()));
+        s.boundary = Boundary::Exact;
     }
     println!("{}: {} vertices, {} faces", a.mesh.display(), mesh.n_vertices(), mesh.n_faces());
+    let mut last = None;
     for (i, st) in strokes.iter().enumerate() {
         let seg = s.add_stroke(st)?;
         println!("\nstroke {} ({} -> {}): isoline {} of {} chosen, u = {}", i + 1, st[0], st[st.len() - 1], seg.chosen + 1, seg.values.len(), seg.values[seg.chosen]);
         print_table(&seg);
+        last = Some(seg);
     }
     let files = write_outputs(&mesh, s.labels(), &a.output, &a.format)?;
+    // With one cut, its refined mesh is the whole mesh: write it and its parts too.
+    if let (1, Some(r)) = (strokes.len(), last.as_ref().and_then(|g| g.refinement.clone())) {
+        let dir = a.output.join("refined");
+        let n = write_outputs(&r.mesh, &r.labels, &dir, &a.format)?.len();
+        println!("refined mesh: {} vertices, {} faces; wrote {} with its labels and {n} parts", r.mesh.n_vertices(), r.mesh.n_faces(), dir.display());
+    }
     let mesh_path = std::fs::canonicalize(&a.mesh).map_err(|e| HarmsegError::Io { path: a.mesh.clone(), source: e })?;
     Session::from_segmenter(&mesh_path, &s)?.save(&a.output.join("session.json"))?;
     println!();

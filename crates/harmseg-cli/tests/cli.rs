@@ -115,3 +115,38 @@ fn bad_input_gives_a_clear_message_and_a_non_zero_exit() {
     // clap's own usage errors are non-zero too.
     expect_failure(&["segment", "-o", out], Some(&mesh), &["--stroke"]);
 }
+
+#[test]
+fn refine_and_exact_write_the_refined_mesh() {
+    let d = scratch("refine");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let m = harmseg::Mesh::load(&mesh).unwrap();
+    for flag in [vec!["--refine", "1"], vec!["--exact"]] {
+        let out = d.join(flag[0].trim_start_matches('-'));
+        let (o, stdout, stderr) = run(bin()
+            .arg("segment")
+            .arg(&mesh)
+            .args(["--stroke", &top.to_string(), &bottom.to_string()])
+            .args(&flag)
+            .arg("-o")
+            .arg(&out));
+        assert!(o.status.success(), "{flag:?}: {stderr}");
+        assert!(stdout.contains("refined mesh"), "{stdout}");
+        let (v, f) = harmseg::io::read_mesh(&out.join("refined/colored.ply")).unwrap();
+        // (The exact split may add nothing where the isoline runs through a ring of vertices.)
+        assert!(v.len() >= m.n_vertices() && f.len() >= m.n_faces());
+        if flag[0] == "--refine" {
+            assert!(f.len() > m.n_faces());
+        }
+        assert_eq!(harmseg::io::read_seg(&out.join("refined/labels.seg")).unwrap().len(), f.len());
+        assert_eq!(harmseg::io::read_seg(&out.join("labels.seg")).unwrap().len(), m.n_faces());
+        // The session replays to the same labels, boundary mode included.
+        let (o, _, stderr) = run(bin().arg("replay").arg(out.join("session.json")).arg("-o").arg(out.join("again")));
+        assert!(o.status.success(), "{stderr}");
+        assert_eq!(
+            harmseg::io::read_seg(&out.join("again/labels.seg")).unwrap(),
+            harmseg::io::read_seg(&out.join("labels.seg")).unwrap()
+        );
+    }
+    expect_failure(&["segment", "--stroke", "1", "2", "--refine", "1", "--exact", "-o", "x"], Some(&mesh), &["cannot be used"]);
+}

@@ -284,6 +284,27 @@ impl PySegmentation {
     fn n_parts(&self) -> usize {
         self.inner.labels.iter().max().map_or(0, |m| m + 1)
     }
+    /// The strokes that made this cut.
+    #[getter]
+    fn strokes(&self) -> Vec<Vec<usize>> {
+        self.inner.strokes.clone()
+    }
+    /// The optimized or exactly split boundary, when the Segmenter was asked for one.
+    #[getter]
+    fn refinement(&self, py: Python<'_>) -> PyResult<Option<PyRefinement>> {
+        self.inner.refinement.clone().map(|r| wrap_refinement(py, r)).transpose()
+    }
+    /// Density enhancement and the minimum-cut boundary (METHOD.md 8.1-8.2).
+    #[pyo3(signature = (levels=1, eta=0.5, lam=1.0))]
+    fn optimize_boundary(&self, py: Python<'_>, levels: usize, eta: f64, lam: f64) -> PyResult<PyRefinement> {
+        let r = py.detach(|| self.inner.optimize_boundary(levels, eta, lam)).map_err(err)?;
+        wrap_refinement(py, Arc::new(r))
+    }
+    /// Splits the triangles along the chosen isoline (METHOD.md 8.3).
+    fn split_exact(&self, py: Python<'_>) -> PyResult<PyRefinement> {
+        let r = py.detach(|| self.inner.split_exact()).map_err(err)?;
+        wrap_refinement(py, Arc::new(r))
+    }
     fn __repr__(&self) -> String {
         format!(
             "Segmentation(n_parts={}, chosen={}, tau={}, n_candidates={})",
@@ -292,6 +313,61 @@ impl PySegmentation {
             self.tau(),
             self.inner.values.len()
         )
+    }
+}
+
+/// A cut's boundary after optimization or the exact split (METHOD.md 8).
+#[pyclass(name = "Refinement", module = "harmseg_rs", frozen)]
+struct PyRefinement {
+    inner: Arc<hs::Refinement>,
+    mesh: Py<PyMesh>,
+}
+
+#[pymethods]
+impl PyRefinement {
+    /// The refined mesh of the part that was cut (the whole mesh for a first cut).
+    #[getter]
+    fn mesh(&self, py: Python<'_>) -> Py<PyMesh> {
+        self.mesh.clone_ref(py)
+    }
+    /// (m',) int64 labels of the refined faces.
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        labels_arr(py, &self.inner.labels)
+    }
+    /// (n',) float64 field on the refined mesh.
+    #[getter]
+    fn field<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.field.clone().into_pyarray(py)
+    }
+    /// (m',) int64: the original face each refined face lies in.
+    #[getter]
+    fn parent_face<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        labels_arr(py, &self.inner.parent_face)
+    }
+    /// (m,) int64 labels of the original mesh (majority of area).
+    #[getter]
+    fn original_labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        labels_arr(py, &self.inner.original_labels)
+    }
+    fn __repr__(&self) -> String {
+        format!("Refinement(n_vertices={}, n_faces={})", self.inner.mesh.n_vertices(), self.inner.mesh.n_faces())
+    }
+}
+
+fn wrap_refinement(py: Python<'_>, r: Arc<hs::Refinement>) -> PyResult<PyRefinement> {
+    let mesh = Py::new(py, PyMesh::wrap(r.mesh.clone()))?;
+    Ok(PyRefinement { inner: r, mesh })
+}
+
+fn boundary_from(boundary: &str, levels: usize, eta: f64, lam: f64) -> PyResult<hs::Boundary> {
+    match boundary {
+        "as_cut" => Ok(hs::Boundary::AsCut),
+        "optimize" => Ok(hs::Boundary::Optimize { levels, eta, lambda: lam }),
+        "exact" => Ok(hs::Boundary::Exact),
+        other => Err(bad(format!(
+            "invalid parameter: unknown boundary '{other}' (expected 'as_cut', 'optimize' or 'exact')"
+        ))),
     }
 }
 
@@ -318,7 +394,7 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0))]
+    #[pyo3(signature = (mesh, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, boundary="as_cut", levels=1, eta=0.5, lam=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -329,9 +405,31 @@ impl PySegmenter {
         sigma: f64,
         t: Option<f64>,
         score_sigma: f64,
+        boundary: &str,
+        levels: usize,
+        eta: f64,
+        lam: f64,
     ) -> PyResult<Self> {
         let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma)?;
-        Ok(PySegmenter { inner: hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)? })
+        let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
+        inner.boundary = boundary_from(boundary, levels, eta, lam)?;
+        Ok(PySegmenter { inner })
+    }
+    /// The strokes of every accepted cut, in order.
+    #[getter]
+    fn cuts(&self) -> Vec<Vec<Vec<usize>>> {
+        self.inner.cuts().to_vec()
+    }
+    /// Saves the session (mesh path and hash, parameters, strokes, labels) as JSON, atomically.
+    fn save_session(&self, py: Python<'_>, path: PathBuf, mesh_path: PathBuf) -> PyResult<()> {
+        let inner = &self.inner;
+        py.detach(|| hs::session::Session::from_segmenter(&mesh_path, inner)?.save(&path)).map_err(err)
+    }
+    /// Loads a session file and replays it: the Segmenter with the same cuts and labels.
+    #[staticmethod]
+    fn load_session(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let s = py.detach(|| hs::session::Session::load(&path)?.replay(&path)).map_err(err)?;
+        Ok(PySegmenter { inner: s })
     }
     /// Cuts the part holding `stroke` (>= 2 vertex ids) and applies the cut.
     fn add_stroke(&mut self, py: Python<'_>, stroke: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
@@ -511,6 +609,55 @@ fn write_seg(py: Python<'_>, path: PathBuf, labels: &Bound<'_, PyAny>) -> PyResu
     py.detach(|| hs::io::write_seg(&path, &l)).map_err(err)
 }
 
+/// Writes each part as `dir/part_<k>.<ext>` (obj, ply or off); returns the paths.
+#[pyfunction]
+#[pyo3(signature = (mesh, labels, directory, ext="obj"))]
+fn write_parts(py: Python<'_>, mesh: &PyMesh, labels: &Bound<'_, PyAny>, directory: PathBuf, ext: &str) -> PyResult<Vec<PathBuf>> {
+    let l = index_list(labels, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+    py.detach(|| hs::export::write_parts(&mesh.inner, &l, &directory, ext)).map_err(err)
+}
+
+/// Writes the whole mesh as PLY with one colour per face from its label.
+#[pyfunction]
+fn write_colored_ply(py: Python<'_>, mesh: &PyMesh, labels: &Bound<'_, PyAny>, path: PathBuf) -> PyResult<()> {
+    let l = index_list(labels, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+    py.detach(|| hs::export::write_colored_ply(&mesh.inner, &l, &path)).map_err(err)
+}
+
+/// The labelling problem of METHOD.md 8.2 on a band, and its exact minimum: returns
+/// (faces, cost_start, cost_end, pairs (k, l, weight), min_energy, start labels of the band faces).
+#[pyfunction]
+#[pyo3(signature = (mesh, field, tau, band, start_side, eta=0.5, lam=1.0))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn boundary_min_cut(
+    py: Python<'_>,
+    mesh: &PyMesh,
+    field: Vec<f64>,
+    tau: f64,
+    band: Vec<bool>,
+    start_side: Vec<bool>,
+    eta: f64,
+    lam: f64,
+) -> PyResult<(Vec<usize>, Vec<f64>, Vec<f64>, Vec<(usize, usize, f64)>, f64, Vec<bool>)> {
+    let (g, labels, e) = py
+        .detach(|| -> hs::Result<_> {
+            let g = hs::boundary::boundary_graph(&mesh.inner, &field, tau, &band, &start_side, eta, lam)?;
+            let (labels, e) = hs::boundary::min_cut(&g);
+            Ok((g, labels, e))
+        })
+        .map_err(err)?;
+    Ok((g.faces, g.cost_start, g.cost_end, g.pairs, e, labels))
+}
+
+/// The band of METHOD.md 8.1 around the level set `u = tau` (one flag per face).
+#[pyfunction]
+fn refinement_band(mesh: &PyMesh, field: Vec<f64>, tau: f64) -> PyResult<Vec<bool>> {
+    if field.len() != mesh.inner.n_vertices() {
+        return Err(bad(format!("the field has {} values for {} vertices", field.len(), mesh.inner.n_vertices())));
+    }
+    Ok(hs::refine::band(&mesh.inner, &field, tau))
+}
+
 /// The simulated user's strokes for a human segmentation: (segment, neighbour, [start, end]).
 #[pyfunction]
 fn simulate_strokes(py: Python<'_>, mesh: &PyMesh, labels: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, Vec<usize>)>> {
@@ -536,6 +683,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(segment, m)?)?;
     m.add_function(wrap_pyfunction!(read_seg, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_strokes, m)?)?;
+    m.add_function(wrap_pyfunction!(write_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(boundary_min_cut, m)?)?;
+    m.add_function(wrap_pyfunction!(refinement_band, m)?)?;
+    m.add_function(wrap_pyfunction!(write_colored_ply, m)?)?;
+    m.add_class::<PyRefinement>()?;
     m.add_function(wrap_pyfunction!(write_seg, m)?)?;
     metrics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -34,7 +34,7 @@ fn main() -> Result<()> {
     let path = args.next().expect("usage: stroke_timing MESH [RUNS]");
     let runs: usize = args.next().map_or(5, |r| r.parse().expect("RUNS is a number"));
     let (t_load, mesh) = time(1, || Mesh::load(&path));
-    let mesh = mesh?;
+    let mesh = std::sync::Arc::new(mesh?);
     let v = mesh.vertices();
     let n = v.len() as f64;
     let c = v.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);

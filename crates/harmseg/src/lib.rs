@@ -39,7 +39,7 @@ pub use isolines::{isolines, Isoline};
 pub use laplacian::laplacian;
 pub use mesh::Mesh;
 pub use normals::vertex_normals;
-pub use segment::{segment, Boundary, Params, Segmentation, Segmenter};
+pub use segment::{segment, Boundary, Params, Refinement, Segmentation, Segmenter};
 pub use select::{score_isolines, Scores};
 pub use strokes::stroke_path;
 pub use weights::{edge_weights, WeightKind};

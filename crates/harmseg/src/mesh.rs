@@ -309,3 +309,9 @@ pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 pub(crate) fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
+
+/// Distance between two points.
+#[inline]
+pub fn norm_of(a: [f64; 3], b: [f64; 3]) -> f64 {
+    norm(sub(a, b))
+}

@@ -21,7 +21,7 @@
 //! ```
 
 use crate::error::{HarmsegError, Result};
-use crate::mesh::{cross, norm, sub, Mesh, NO_FACE};
+use crate::mesh::{cross, dot, norm, sub, Mesh, NO_FACE};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -467,4 +467,51 @@ pub fn evaluate(mesh: &Mesh, test: &[usize], human: &[usize]) -> Result<Scores> 
         gce_area,
         lce_area,
     })
+}
+
+/// How closely a part boundary follows an isoline (the paper's Fig. 7 claim, measured): the mean
+/// distance from the midpoints of the boundary edges (edges whose two faces have different labels)
+/// to the isoline polylines, and the ratio of the boundary's length to the isolines' length.
+/// Returns `None` when there is no boundary edge or no isoline.
+pub fn boundary_fit(mesh: &Mesh, labels: &[usize], isolines: &[crate::Isoline]) -> Result<Option<(f64, f64)>> {
+    if labels.len() != mesh.n_faces() {
+        return Err(HarmsegError::InvalidParameter(format!(
+            "{} labels for a mesh of {} faces",
+            labels.len(),
+            mesh.n_faces()
+        )));
+    }
+    let mut segs = Vec::new();
+    for l in isolines {
+        for w in l.points.windows(2) {
+            segs.push((w[0], w[1]));
+        }
+        if l.closed && l.points.len() > 1 {
+            segs.push((l.points[l.points.len() - 1], l.points[0]));
+        }
+    }
+    let iso_len: f64 = isolines.iter().map(|l| l.length).sum();
+    let dist = |p: [f64; 3], a: [f64; 3], b: [f64; 3]| {
+        let ab = sub(b, a);
+        let ap = sub(p, a);
+        let l2 = dot(ab, ab);
+        let t = if l2 > 0.0 { (dot(ap, ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        norm(sub(ap, [t * ab[0], t * ab[1], t * ab[2]]))
+    };
+    let v = mesh.vertices();
+    let (mut sum, mut n, mut len) = (0.0, 0usize, 0.0);
+    for (e, ef) in mesh.edge_faces().iter().enumerate() {
+        if ef[1] == NO_FACE || labels[ef[0]] == labels[ef[1]] {
+            continue;
+        }
+        let [a, b] = mesh.edges()[e];
+        let mid = [(v[a][0] + v[b][0]) / 2.0, (v[a][1] + v[b][1]) / 2.0, (v[a][2] + v[b][2]) / 2.0];
+        sum += segs.iter().map(|&(p, q)| dist(mid, p, q)).fold(f64::INFINITY, f64::min);
+        n += 1;
+        len += norm(sub(v[a], v[b]));
+    }
+    if n == 0 || segs.is_empty() || iso_len <= 0.0 {
+        return Ok(None);
+    }
+    Ok(Some((sum / n as f64, len / iso_len)))
 }

@@ -8,6 +8,7 @@ use crate::isolines::{candidate_values, level_set, Isoline};
 use crate::mesh::{Mesh, NO_FACE};
 use crate::select::score_isolines;
 use crate::strokes::{stroke_path_edges, validate_strokes};
+use crate::refine::{band, labels_to_parent, refine_band, split_exact, Refined};
 use crate::weights::WeightKind;
 use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
@@ -59,6 +60,64 @@ pub enum Boundary {
     /// Density enhancement for `levels` levels, then the minimum-cut labelling (METHOD.md 8.1-8.2);
     /// the labels are carried back to the original faces by majority of area.
     Optimize { levels: usize, eta: f64, lambda: f64 },
+    /// Split the triangles along the chosen isoline (METHOD.md 8.3); the labels are carried back
+    /// to the original faces by majority of area.
+    Exact,
+}
+
+impl Boundary {
+    fn validate(&self) -> Result<()> {
+        if let Boundary::Optimize { eta, lambda, levels } = *self {
+            if !(0.0..=1.0).contains(&eta) {
+                return Err(HarmsegError::InvalidParameter(format!("eta must lie in [0, 1], got {eta}")));
+            }
+            if !(lambda.is_finite() && lambda >= 0.0) {
+                return Err(HarmsegError::InvalidParameter(format!("lambda must be >= 0 and finite, got {lambda}")));
+            }
+            if levels > 8 {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "levels = {levels} would multiply the band's faces by 4^{levels}; use at most 8"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A cut's boundary after optimization or the exact split: the refined mesh of the part that was
+/// cut (the whole mesh for a first cut), its labels, and the labels carried back to the original
+/// faces.
+#[derive(Debug, Clone)]
+pub struct Refinement {
+    /// The refined mesh: the original vertices of the cut part first, new vertices appended.
+    pub mesh: Mesh,
+    /// One label per refined face (the cut's new label on the start side, the part's label on the
+    /// other).
+    pub labels: Vec<usize>,
+    /// The field on the refined mesh.
+    pub field: Vec<f64>,
+    /// For each refined face, the face of the full original mesh it lies in.
+    pub parent_face: Vec<usize>,
+    /// Labels on the full original mesh: each face takes the label covering most of its area.
+    pub original_labels: Vec<usize>,
+}
+
+/// What a cut was computed on, kept so its boundary can be optimized or split afterwards.
+#[derive(Debug)]
+struct CutContext {
+    /// The (sub)mesh the field lives on, with its field and the chosen value.
+    mesh: Arc<Mesh>,
+    field: Vec<f64>,
+    tau: f64,
+    /// Stroke starts, ids of `mesh`.
+    starts: Vec<usize>,
+    /// The faces of the chosen isoline's counted components (ids of `mesh`).
+    cut_faces: Vec<usize>,
+    /// Full-mesh face id of each face of `mesh`.
+    to_full_face: Vec<usize>,
+    /// Full-mesh labels before the cut, and the label of the start side.
+    base_labels: Vec<usize>,
+    new_label: usize,
 }
 
 /// One cut: the labels, the field and the candidates' table (the paper's Table 1).
@@ -80,6 +139,9 @@ pub struct Segmentation {
     pub cut: Vec<Isoline>,
     /// The strokes that made this cut (vertex ids of the mesh it was asked on).
     pub strokes: Vec<Vec<usize>>,
+    /// The optimized or exactly split boundary, when the Segmenter's [`Boundary`] asks for one.
+    pub refinement: Option<Arc<Refinement>>,
+    ctx: Option<Arc<CutContext>>,
 }
 
 /// The binary cut on one (sub)mesh.
@@ -89,7 +151,7 @@ struct BinaryCut {
 }
 
 fn binary_cut(
-    mesh: &Mesh,
+    mesh: &Arc<Mesh>,
     solver: &FieldSolver,
     strokes: &[Vec<usize>],
     params: &Params,
@@ -148,29 +210,10 @@ fn binary_cut(
     let sc = score_isolines(&radii, params.t, params.score_sigma)?;
     let tau = values[sc.chosen];
 
-    // Start side: faces with mean value >= tau connected through such faces to a stroke start.
     let faces = mesh.faces();
     let high: Vec<bool> = faces.iter().map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
-    let mut is_start = vec![false; mesh.n_vertices()];
-    for st in strokes {
-        is_start[st[0]] = true;
-    }
-    let mut start_side = vec![false; faces.len()];
-    let mut queue = VecDeque::new();
-    for (f, t) in faces.iter().enumerate() {
-        if high[f] && t.iter().any(|&v| is_start[v]) {
-            start_side[f] = true;
-            queue.push_back(f);
-        }
-    }
-    while let Some(f) = queue.pop_front() {
-        for g in mesh.face_neighbours(f) {
-            if high[g] && !start_side[g] {
-                start_side[g] = true;
-                queue.push_back(g);
-            }
-        }
-    }
+    let starts: Vec<usize> = strokes.iter().map(|st| st[0]).collect();
+    let start_side = connected_to_starts(mesh, &high, &starts);
     let n_start = start_side.iter().filter(|&&s| s).count();
     if n_start == 0 || n_start == faces.len() {
         return Err(HarmsegError::Failed(format!(
@@ -178,6 +221,17 @@ fn binary_cut(
         )));
     }
     let labels = start_side.iter().map(|&s| s as usize).collect();
+    let cut_lines = cuts.swap_remove(sc.chosen);
+    let ctx = CutContext {
+        mesh: mesh.clone(),
+        field: u.clone(),
+        tau,
+        starts,
+        cut_faces: cut_lines.iter().flat_map(|l| l.faces.iter().copied()).collect(),
+        to_full_face: (0..mesh.n_faces()).collect(),
+        base_labels: vec![0; mesh.n_faces()],
+        new_label: 1,
+    };
     Ok(BinaryCut {
         start_side,
         seg: Segmentation {
@@ -189,15 +243,121 @@ fn binary_cut(
             concavity: sc.concavity,
             score: sc.score,
             field: u,
-            cut: cuts.swap_remove(sc.chosen),
+            cut: cut_lines,
             strokes: strokes.to_vec(),
+            refinement: None,
+            ctx: Some(Arc::new(ctx)),
         },
     })
 }
 
+/// The faces with `high[f]` connected through such faces to a face that uses a stroke start
+/// (METHOD.md 7's start side).
+fn connected_to_starts(mesh: &Mesh, high: &[bool], starts: &[usize]) -> Vec<bool> {
+    let faces = mesh.faces();
+    let mut is_start = vec![false; mesh.n_vertices()];
+    for &p in starts {
+        is_start[p] = true;
+    }
+    let mut side = vec![false; faces.len()];
+    let mut queue = VecDeque::new();
+    for (f, t) in faces.iter().enumerate() {
+        if high[f] && t.iter().any(|&v| is_start[v]) {
+            side[f] = true;
+            queue.push_back(f);
+        }
+    }
+    while let Some(f) = queue.pop_front() {
+        for g in mesh.face_neighbours(f) {
+            if high[g] && !side[g] {
+                side[g] = true;
+                queue.push_back(g);
+            }
+        }
+    }
+    side
+}
+
+impl CutContext {
+    /// Labels of the full mesh from a start side on a refined (sub)mesh.
+    fn finish(&self, r: Refined, start: Vec<bool>) -> Refinement {
+        let part_label = |sub_face: usize| self.base_labels[self.to_full_face[sub_face]];
+        let labels: Vec<usize> =
+            start.iter().zip(&r.parent_face).map(|(&s, &p)| if s { self.new_label } else { part_label(p) }).collect();
+        let on_sub = labels_to_parent(&r, &labels, self.mesh.n_faces());
+        let mut original_labels = self.base_labels.clone();
+        for (sf, &l) in on_sub.iter().enumerate() {
+            original_labels[self.to_full_face[sf]] = l;
+        }
+        let parent_face = r.parent_face.iter().map(|&p| self.to_full_face[p]).collect();
+        Refinement { mesh: r.mesh, labels, field: r.field, parent_face, original_labels }
+    }
+
+    /// METHOD.md 8.1-8.2 on this cut.
+    fn optimize(&self, levels: usize, eta: f64, lambda: f64) -> Result<Refinement> {
+        Boundary::Optimize { levels, eta, lambda }.validate()?;
+        let r = refine_band(&self.mesh, &self.field, self.tau, levels)?;
+        let m = &r.mesh;
+        let high: Vec<bool> =
+            m.faces().iter().map(|t| (r.field[t[0]] + r.field[t[1]] + r.field[t[2]]) / 3.0 >= self.tau).collect();
+        let side = connected_to_starts(m, &high, &self.starts);
+        // The energy's band: the band of the refined mesh, kept to the neighbourhood of the
+        // chosen isoline's components (a loop elsewhere must not pull faces across).
+        let mut near = vec![false; self.mesh.n_faces()];
+        let mut near_vertex = vec![false; self.mesh.n_vertices()];
+        for &f in &self.cut_faces {
+            for &v in &self.mesh.faces()[f] {
+                near_vertex[v] = true;
+            }
+        }
+        for (f, t) in self.mesh.faces().iter().enumerate() {
+            near[f] = t.iter().any(|&v| near_vertex[v]);
+        }
+        let mut b = band(m, &r.field, self.tau);
+        for (f, x) in b.iter_mut().enumerate() {
+            *x &= near[r.parent_face[f]];
+        }
+        let opt = crate::boundary::optimize_boundary(m, &r.field, self.tau, &b, &side, eta, lambda)?;
+        // Keep the start side connected to the strokes' starts.
+        let start = connected_to_starts(m, &opt, &self.starts);
+        if !start.iter().any(|&x| x) || start.iter().all(|&x| x) {
+            return Err(HarmsegError::Failed("the optimized boundary leaves one side empty".into()));
+        }
+        Ok(self.finish(r, start))
+    }
+
+    /// METHOD.md 8.3 on this cut.
+    fn exact(&self) -> Result<Refinement> {
+        let (r, above) = split_exact(&self.mesh, &self.field, self.tau)?;
+        let start = connected_to_starts(&r.mesh, &above, &self.starts);
+        Ok(self.finish(r, start))
+    }
+}
+
+impl Segmentation {
+    /// Density enhancement (`levels`, default 1) and the minimum-cut boundary (METHOD.md 8.1-8.2,
+    /// `eta` = 0.5, `lambda` = 1 by default).
+    pub fn optimize_boundary(&self, levels: usize, eta: f64, lambda: f64) -> Result<Refinement> {
+        self.context()?.optimize(levels, eta, lambda)
+    }
+
+    /// Splits the triangles along the chosen isoline, so the part boundary is the isoline
+    /// (METHOD.md 8.3).
+    pub fn split_exact(&self) -> Result<Refinement> {
+        self.context()?.exact()
+    }
+
+    fn context(&self) -> Result<&CutContext> {
+        self.ctx.as_deref().ok_or_else(|| {
+            HarmsegError::InvalidParameter("this segmentation carries no field to refine (it was built by hand)".into())
+        })
+    }
+}
+
 /// One binary cut of the whole mesh with all `strokes` constraining one field (METHOD.md 4-7).
-/// Labels: 1 on the strokes' start side, 0 on the end side.
-pub fn segment(mesh: &Mesh, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
+/// Labels: 1 on the strokes' start side, 0 on the end side. The result keeps what
+/// [`Segmentation::optimize_boundary`] and [`Segmentation::split_exact`] need.
+pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
     let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
@@ -302,6 +462,7 @@ impl Segmenter {
     /// Computes the cut one more stroke would make, without applying it.
     pub fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
         self.params.validate()?;
+        self.boundary.validate()?;
         let full = self.mesh.clone();
         validate_strokes(&full, strokes)?;
         let faces = full.faces();
@@ -358,12 +519,36 @@ impl Segmenter {
                     .collect::<Result<Vec<usize>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let cut = binary_cut(&region.mesh, &region.solver, &sub_strokes, &self.params, &|e| region.cut_edge[e])?;
-        let mut labels = self.labels.clone();
-        for (sf, &s) in cut.start_side.iter().enumerate() {
-            if s {
-                labels[region.faces[sf]] = self.n_parts;
+        let mut cut = binary_cut(&region.mesh, &region.solver, &sub_strokes, &self.params, &|e| region.cut_edge[e])?;
+        // The context in full-mesh terms, so refinement labels land on the right faces.
+        let ctx = match cut.seg.ctx.take() {
+            Some(c) => Arc::new(CutContext {
+                to_full_face: region.faces.clone(),
+                base_labels: self.labels.clone(),
+                new_label: self.n_parts,
+                ..Arc::try_unwrap(c).map_err(|_| HarmsegError::Failed("internal: shared cut context".into()))?
+            }),
+            None => return Err(HarmsegError::Failed("internal: cut without context".into())),
+        };
+        let refinement = match self.boundary {
+            Boundary::AsCut => None,
+            Boundary::Optimize { levels, eta, lambda } => Some(Arc::new(ctx.optimize(levels, eta, lambda)?)),
+            Boundary::Exact => Some(Arc::new(ctx.exact()?)),
+        };
+        let labels = match &refinement {
+            Some(r) => r.original_labels.clone(),
+            None => {
+                let mut labels = self.labels.clone();
+                for (sf, &s) in cut.start_side.iter().enumerate() {
+                    if s {
+                        labels[region.faces[sf]] = self.n_parts;
+                    }
+                }
+                labels
             }
+        };
+        if !labels.contains(&self.n_parts) {
+            return Err(HarmsegError::Failed("the optimized cut leaves the new part empty".into()));
         }
         let mut field = vec![0.0; full.n_vertices()];
         for (s, &v) in region.to_full.iter().enumerate() {
@@ -386,7 +571,15 @@ impl Segmenter {
                 line
             })
             .collect();
-        Ok(Segmentation { labels, field, cut: cut_lines, strokes: strokes.to_vec(), ..cut.seg })
+        Ok(Segmentation {
+            labels,
+            field,
+            cut: cut_lines,
+            strokes: strokes.to_vec(),
+            refinement,
+            ctx: Some(ctx),
+            ..cut.seg
+        })
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).

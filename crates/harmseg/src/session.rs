@@ -37,7 +37,7 @@ pub struct SessionParams {
     pub weight: f64,
     pub t: Option<f64>,
     pub score_sigma: f64,
-    /// `as_cut` or `optimize`.
+    /// `as_cut`, `optimize` or `exact`.
     pub boundary: String,
     pub levels: usize,
     pub eta: f64,
@@ -58,6 +58,7 @@ impl SessionParams {
         let (boundary, levels, eta, lambda) = match b {
             Boundary::AsCut => ("as_cut", 1, 0.5, 1.0),
             Boundary::Optimize { levels, eta, lambda } => ("optimize", levels, eta, lambda),
+            Boundary::Exact => ("exact", 1, 0.5, 1.0),
         };
         SessionParams {
             n_isolines: p.n_isolines,
@@ -85,9 +86,10 @@ impl SessionParams {
         let b = match self.boundary.as_str() {
             "as_cut" => Boundary::AsCut,
             "optimize" => Boundary::Optimize { levels: self.levels, eta: self.eta, lambda: self.lambda },
+            "exact" => Boundary::Exact,
             other => {
                 return Err(HarmsegError::InvalidParameter(format!(
-                    "unknown boundary mode '{other}' (expected 'as_cut' or 'optimize')"
+                    "unknown boundary mode '{other}' (expected 'as_cut', 'optimize' or 'exact')"
                 )))
             }
         };

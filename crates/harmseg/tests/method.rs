@@ -11,8 +11,8 @@ use std::sync::Arc;
 const KINDS: [WeightKind; 3] = [WeightKind::Uniform, WeightKind::Cotangent, WeightKind::Concavity { sigma: 0.5 }];
 
 /// A capped tube with a narrow neck at z = 2 (radius 1 -> 0.45).
-fn neck_tube() -> Mesh {
-    tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp())
+fn neck_tube() -> Arc<Mesh> {
+    Arc::new(tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp()))
 }
 fn top(m: &Mesh) -> usize {
     m.n_vertices() - 1
@@ -23,7 +23,7 @@ fn bottom(m: &Mesh) -> usize {
 
 #[test]
 fn laplacian_rows_sum_to_zero() {
-    for m in [neck_tube(), grid_plane(7, 5, 2.0, 1.0)] {
+    for m in [neck_tube(), Arc::new(grid_plane(7, 5, 2.0, 1.0))] {
         for k in KINDS {
             let l = laplacian(&m, k).unwrap();
             for (i, row) in l.row_iter().enumerate() {
@@ -260,7 +260,7 @@ fn bad_strokes_are_typed_errors() {
     let off = v.len();
     v.extend(a.vertices().iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
     f.extend(a.faces().iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
-    let two = Mesh::new(v, f).unwrap();
+    let two = Arc::new(Mesh::new(v, f).unwrap());
     assert_eq!(two.n_components(), 2);
     match segment(&two, &[vec![0, off + 3]], &p) {
         Err(HarmsegError::InvalidStroke(msg)) => assert!(msg.contains("different connected components")),
@@ -283,7 +283,7 @@ fn bad_strokes_are_typed_errors() {
 #[test]
 fn a_stroke_no_isoline_crosses_fails_cleanly() {
     // Two neighbouring vertices: the field jumps between them, so at most a few levels cross.
-    let m = grid_plane(6, 6, 1.0, 1.0);
+    let m = Arc::new(grid_plane(6, 6, 1.0, 1.0));
     let r = segment(&m, &[vec![0, 1]], &Params { n_isolines: 3, ..Params::default() });
     match r {
         Ok(seg) => assert!(seg.labels.iter().any(|&l| l == 1) && seg.labels.iter().any(|&l| l == 0)),
