@@ -3,12 +3,14 @@
 //! The method is Lian et al.'s "A semi-automatic 3D mesh segmentation based on cross-boundary
 //! strokes", made exact by `METHOD.md`. One module per step, named after it:
 //! [`normals`] (METHOD 1), [`weights`] (2), [`laplacian`] (3), [`field`] (4), [`strokes`] and
-//! [`isolines`] (5), [`select`] (6), [`segment`] (7). [`mesh`] validates input, [`io`] reads and
-//! writes files.
+//! [`isolines`] (5), [`select`] (6), [`segment`] (7), [`refine`] and [`boundary`] (8),
+//! [`metrics`] (9). [`mesh`] validates input, [`io`] reads and writes files, [`export`] and
+//! [`session`] get results out, [`simulate`] plays the user for evaluation.
 //!
 //! ```no_run
 //! use harmseg::{Mesh, Params, segment};
-//! let mesh = Mesh::load("161.off")?;
+//! use std::sync::Arc;
+//! let mesh = Arc::new(Mesh::load("161.off")?);
 //! let seg = segment(&mesh, &[vec![12, 3400]], &Params::default())?;
 //! println!("{} faces on the start side", seg.labels.iter().filter(|&&l| l == 1).count());
 //! # Ok::<(), harmseg::HarmsegError>(())
