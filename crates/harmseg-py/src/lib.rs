@@ -456,6 +456,24 @@ impl PySegmenter {
     fn accept(&mut self, seg: &PySegmentation) -> PyResult<()> {
         self.inner.accept(&seg.inner).map_err(err)
     }
+    /// Plays the simulated user of docs/EVALUATION.md to reproduce a human segmentation on this
+    /// Segmenter's mesh. Returns (labels, strokes, failed, skipped): strokes as
+    /// (segment, neighbour, [start, end]).
+    fn reproduce<'py>(
+        &mut self,
+        py: Python<'py>,
+        human: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<i64>>, Vec<(usize, usize, Vec<usize>)>, usize, usize)> {
+        let h = index_list(human, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+        let inner = &mut self.inner;
+        let r = py.detach(|| hs::simulate::reproduce(inner, &h)).map_err(err)?;
+        let strokes = r.strokes.into_iter().map(|x| (x.segment, x.neighbour, x.stroke)).collect();
+        Ok((labels_arr(py, &r.labels), strokes, r.failed, r.skipped))
+    }
+    /// Back to one part with no history; cached factorizations are kept.
+    fn reset(&mut self) {
+        self.inner.reset()
+    }
     fn undo(&mut self) -> bool {
         self.inner.undo()
     }

@@ -1,63 +1,47 @@
-//! harmseg-viewer: placeholder until the egui/wgpu viewer (issue 4) lands.
+//! `harmseg-viewer [MESH | SESSION.json] [--screenshot OUT.png] [--demo-cut]`
 //!
-//! `cargo run --release -p harmseg-viewer [MESH]` loads MESH (or a generated sample: a capped tube
-//! with a neck), cuts it with one stroke from end to end, and prints the cut's table.
+//! Opens the viewer on MESH (OBJ, OFF, PLY, STL), a saved session, or, with no argument, the
+//! generated teddy. `--screenshot OUT.png` saves a PNG of the window once the mesh is shown and
+//! quits; `--demo-cut` first cuts the sample's head off with a stroke from head to body.
 
-use harmseg::{segment, shapes, Mesh, Params};
+use harmseg_viewer::StartOptions;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screenshot OUT.png] [--demo-cut]";
+
 fn main() -> ExitCode {
-    println!("harmseg-viewer: the interactive viewer is not built yet (placeholder).");
-    println!("This run cuts a mesh with one stroke and prints the result instead.\n");
-    let mesh = match std::env::args().nth(1) {
-        Some(path) => match Mesh::load(&path) {
-            Ok(m) => m,
-            Err(e) => {
-                eprintln!("error: {e}");
+    let mut start = StartOptions::default();
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return ExitCode::SUCCESS;
+            }
+            "--screenshot" => match args.next() {
+                Some(p) => start.screenshot = Some(PathBuf::from(p)),
+                None => {
+                    eprintln!("--screenshot needs a path\n{USAGE}");
+                    return ExitCode::FAILURE;
+                }
+            },
+            "--demo-cut" => start.demo_cut = true,
+            s if s.starts_with("--") => {
+                eprintln!("unknown option {s}\n{USAGE}");
                 return ExitCode::FAILURE;
             }
-        },
-        None => {
-            println!("No mesh given: using the generated sample (a capped tube with a neck at z = 2).");
-            shapes::tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp())
-        }
-    };
-    // Stroke: between the two vertices farthest apart along the longest bounding-box axis.
-    let v = mesh.vertices();
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in v {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
+            _ if start.path.is_none() => start.path = Some(PathBuf::from(a)),
+            _ => {
+                eprintln!("only one mesh can be given\n{USAGE}");
+                return ExitCode::FAILURE;
+            }
         }
     }
-    let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
-    let by = |a: &usize, b: &usize| v[*a][axis].total_cmp(&v[*b][axis]);
-    let p = (0..v.len()).max_by(by).unwrap_or(0);
-    let q = (0..v.len()).min_by(by).unwrap_or(0);
-    println!("{} vertices, {} faces; stroke from vertex {p} to vertex {q}", mesh.n_vertices(), mesh.n_faces());
-    match segment(&mesh, &[vec![p, q]], &Params::default()) {
-        Ok(seg) => {
-            println!("\n  line      value     radius  centre-ness   concavity       score");
-            for i in 0..seg.values.len() {
-                println!(
-                    "{} {:4}  {:9.4}  {:9.5}  {:11.6}  {:10.6}  {:10.6}",
-                    if i == seg.chosen { '*' } else { ' ' },
-                    i + 1,
-                    seg.values[i],
-                    seg.radii[i],
-                    seg.centreness[i],
-                    seg.concavity[i],
-                    seg.score[i]
-                );
-            }
-            let start = seg.labels.iter().filter(|&&l| l == 1).count();
-            println!("\nstart side: {start} faces; end side: {} faces", seg.labels.len() - start);
-            ExitCode::SUCCESS
-        }
+    match harmseg_viewer::run(start) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("harmseg-viewer: {e}");
             ExitCode::FAILURE
         }
     }

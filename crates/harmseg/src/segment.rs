@@ -609,6 +609,16 @@ impl Segmenter {
         Ok(seg)
     }
 
+    /// Back to one part with no history, keeping the cached factorizations (so the next first
+    /// cut on the whole mesh only refactors numerically).
+    pub fn reset(&mut self) {
+        self.labels.iter_mut().for_each(|l| *l = 0);
+        self.n_parts = 1;
+        self.cuts.clear();
+        self.undo_stack.clear();
+        self.redo_stack.clear();
+    }
+
     /// Undoes the last cut; false when there is none.
     pub fn undo(&mut self) -> bool {
         match self.undo_stack.pop() {

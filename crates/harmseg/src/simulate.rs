@@ -59,13 +59,9 @@ fn distances(mesh: &Mesh, sources: &[usize], allowed: &[bool]) -> Vec<f64> {
     d
 }
 
-/// The strokes that reproduce `labels` (one label per face, contiguous), in the order they are
-/// drawn. See `docs/EVALUATION.md` for the protocol.
-pub fn simulate_strokes(mesh: &Mesh, labels: &[usize]) -> Result<Vec<SimulatedStroke>> {
-    let k = check_labels(mesh, labels)?;
-    let n = mesh.n_vertices();
+/// Areas of the segments and the shared boundary length between each pair.
+fn segment_geometry(mesh: &Mesh, labels: &[usize], k: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
     let vx = mesh.vertices();
-    // Areas and shared boundary lengths between segments.
     let mut area = vec![0.0; k];
     for (f, t) in mesh.faces().iter().enumerate() {
         area[labels[f]] += 0.5 * norm(crate::mesh::cross(sub(vx[t[1]], vx[t[0]]), sub(vx[t[2]], vx[t[0]])));
@@ -83,57 +79,134 @@ pub fn simulate_strokes(mesh: &Mesh, labels: &[usize]) -> Result<Vec<SimulatedSt
             shared[b][a] += len;
         }
     }
-    // Which segments touch each vertex.
-    let mut touches: Vec<Vec<usize>> = vec![Vec::new(); n];
+    (area, shared)
+}
+
+/// One stroke from inside the faces `s_faces` to inside the faces `n_faces` (both sets of face
+/// flags): start at the vertex of `s` deepest from its border, end in `n` at least that deep from
+/// the shared border (or as deep as `n` allows), nearest to the start.
+fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool]) -> Option<Vec<usize>> {
+    let n = mesh.n_vertices();
+    let vx = mesh.vertices();
+    let mut in_s = vec![false; n];
+    let mut in_other_than_s = vec![false; n];
+    let mut in_n = vec![false; n];
+    let mut in_other_than_n = vec![false; n];
     for (f, t) in mesh.faces().iter().enumerate() {
         for &v in t {
-            if !touches[v].contains(&labels[f]) {
-                touches[v].push(labels[f]);
-            }
+            if s_faces[f] { in_s[v] = true } else { in_other_than_s[v] = true }
+            if n_faces[f] { in_n[v] = true } else { in_other_than_n[v] = true }
         }
     }
+    let s_border: Vec<usize> = (0..n).filter(|&v| in_s[v] && in_other_than_s[v]).collect();
+    let ds = distances(mesh, &s_border, &in_s);
+    let start = (0..n)
+        .filter(|&v| in_s[v] && !in_other_than_s[v] && ds[v].is_finite())
+        .max_by(|&a, &b| ds[a].total_cmp(&ds[b]).then(b.cmp(&a)))?;
+    let depth = ds[start];
+    let n_border: Vec<usize> = (0..n).filter(|&v| in_n[v] && in_s[v]).collect();
+    if n_border.is_empty() {
+        return None;
+    }
+    let dn = distances(mesh, &n_border, &in_n);
+    let interior = |v: usize| in_n[v] && !in_other_than_n[v] && dn[v].is_finite();
+    let max_depth = (0..n).filter(|&v| interior(v)).map(|v| dn[v]).fold(0.0, f64::max);
+    let want = depth.min(max_depth);
+    let d2 = |v: usize| norm(sub(vx[v], vx[start]));
+    let end = (0..n)
+        .filter(|&v| interior(v) && dn[v] >= want)
+        .min_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)))?;
+    (end != start).then(|| vec![start, end])
+}
+
+/// The strokes that reproduce `labels` (one label per face, contiguous) on an untouched mesh, in
+/// the order they are drawn: the first step of the protocol of `docs/EVALUATION.md` for every
+/// segment, as if every earlier cut had been perfect.
+pub fn simulate_strokes(mesh: &Mesh, labels: &[usize]) -> Result<Vec<SimulatedStroke>> {
+    let k = check_labels(mesh, labels)?;
+    let (area, shared) = segment_geometry(mesh, labels, k);
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| area[a].total_cmp(&area[b]).then(a.cmp(&b)));
     let mut remaining = vec![true; k];
     let mut out = Vec::new();
     for &s in order.iter().take(k.saturating_sub(1)) {
-        // The still-attached neighbour sharing the longest boundary.
-        let Some(nb) = (0..k)
-            .filter(|&j| j != s && remaining[j] && shared[s][j] > 0.0)
-            .max_by(|&a, &b| shared[s][a].total_cmp(&shared[s][b]).then(b.cmp(&a)))
-        else {
-            continue;
-        };
+        let Some(nb) = best_neighbour(&shared, &remaining, s) else { continue };
         remaining[s] = false;
-        // Start: the vertex of s deepest from s's boundary (along edges inside s).
-        let in_s: Vec<bool> = touches.iter().map(|t| t.contains(&s)).collect();
-        let s_border: Vec<usize> = (0..n).filter(|&v| in_s[v] && touches[v].len() > 1).collect();
-        let ds = distances(mesh, &s_border, &in_s);
-        let start = (0..n)
-            .filter(|&v| in_s[v] && ds[v].is_finite())
-            .max_by(|&a, &b| ds[a].total_cmp(&ds[b]).then(b.cmp(&a)));
-        let Some(start) = start else { continue };
-        let depth = ds[start];
-        // End: inside the neighbour, at least as deep from the shared boundary as the start is
-        // (or as deep as the neighbour allows), nearest to the start.
-        let in_n: Vec<bool> = touches.iter().map(|t| t.contains(&nb)).collect();
-        let n_border: Vec<usize> = (0..n).filter(|&v| in_n[v] && touches[v].contains(&s)).collect();
-        let dn = distances(mesh, &n_border, &in_n);
-        let interior = |v: usize| in_n[v] && touches[v].len() == 1 && dn[v].is_finite();
-        let max_depth = (0..n).filter(|&v| interior(v)).map(|v| dn[v]).fold(0.0, f64::max);
-        let want = depth.min(max_depth);
-        let dist_to_start = |v: usize| norm(sub(vx[v], vx[start]));
-        let end = (0..n)
-            .filter(|&v| interior(v) && dn[v] >= want)
-            .min_by(|&a, &b| dist_to_start(a).total_cmp(&dist_to_start(b)).then(a.cmp(&b)));
-        let Some(end) = end else { continue };
-        if end == start {
-            continue;
+        let s_faces: Vec<bool> = labels.iter().map(|&l| l == s).collect();
+        let n_faces: Vec<bool> = labels.iter().map(|&l| l == nb).collect();
+        if let Some(stroke) = place_stroke(mesh, &s_faces, &n_faces) {
+            out.push(SimulatedStroke { segment: s, neighbour: nb, stroke });
         }
-        out.push(SimulatedStroke { segment: s, neighbour: nb, stroke: vec![start, end] });
     }
     if k > 1 && out.is_empty() {
         return Err(HarmsegError::Failed("no stroke could be placed for this segmentation".into()));
     }
     Ok(out)
+}
+
+/// The still-attached neighbour of `s` sharing the longest boundary with it (ties: lower label).
+fn best_neighbour(shared: &[Vec<f64>], remaining: &[bool], s: usize) -> Option<usize> {
+    (0..shared.len())
+        .filter(|&j| j != s && remaining[j] && shared[s][j] > 0.0)
+        .max_by(|&a, &b| shared[s][a].total_cmp(&shared[s][b]).then(b.cmp(&a)))
+}
+
+/// The outcome of [`reproduce`].
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    /// The labels the simulated user's cuts gave.
+    pub labels: Vec<usize>,
+    /// The strokes that were drawn, in order (including those whose cut failed).
+    pub strokes: Vec<SimulatedStroke>,
+    /// How many strokes gave no cut (the method's error), and how many segments got no stroke.
+    pub failed: usize,
+    pub skipped: usize,
+}
+
+/// Plays the simulated user of `docs/EVALUATION.md` against `segmenter`: segments are cut off
+/// one at a time, smallest first, each stroke placed inside the current part that holds most of
+/// the segment, so it always lies in one part.
+pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Reproduction> {
+    let mesh = segmenter.mesh().clone();
+    let k = check_labels(&mesh, human)?;
+    let (area, shared) = segment_geometry(&mesh, human, k);
+    let mut order: Vec<usize> = (0..k).collect();
+    order.sort_by(|&a, &b| area[a].total_cmp(&area[b]).then(a.cmp(&b)));
+    let face_area: Vec<f64> = mesh
+        .faces()
+        .iter()
+        .map(|t| {
+            let v = mesh.vertices();
+            0.5 * norm(crate::mesh::cross(sub(v[t[1]], v[t[0]]), sub(v[t[2]], v[t[0]])))
+        })
+        .collect();
+    let mut remaining = vec![true; k];
+    let (mut strokes, mut failed, mut skipped) = (Vec::new(), 0, 0);
+    for &s in order.iter().take(k.saturating_sub(1)) {
+        let Some(nb) = best_neighbour(&shared, &remaining, s) else {
+            skipped += 1;
+            continue;
+        };
+        remaining[s] = false;
+        // The current part holding most of s.
+        let cur = segmenter.labels();
+        let mut by_part = vec![0.0; segmenter.n_parts()];
+        for f in 0..human.len() {
+            if human[f] == s {
+                by_part[cur[f]] += face_area[f];
+            }
+        }
+        let part = (0..by_part.len()).max_by(|&a, &b| by_part[a].total_cmp(&by_part[b]).then(b.cmp(&a))).unwrap_or(0);
+        let s_faces: Vec<bool> = (0..human.len()).map(|f| human[f] == s && cur[f] == part).collect();
+        let n_faces: Vec<bool> = (0..human.len()).map(|f| human[f] == nb && cur[f] == part).collect();
+        let Some(stroke) = place_stroke(&mesh, &s_faces, &n_faces) else {
+            skipped += 1;
+            continue;
+        };
+        if segmenter.add_stroke(&stroke).is_err() {
+            failed += 1;
+        }
+        strokes.push(SimulatedStroke { segment: s, neighbour: nb, stroke });
+    }
+    Ok(Reproduction { labels: segmenter.labels().to_vec(), strokes, failed, skipped })
 }

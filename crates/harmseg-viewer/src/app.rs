@@ -1,0 +1,865 @@
+//! The egui app: the 3D view, the side panel, keys and mouse, dialogs, quitting.
+
+use crate::render::{GpuView, ViewOptions};
+use crate::state::{FormulationChoice, KindChoice, ViewerState, BOUNDARY_OPTIMIZATION_AVAILABLE};
+use eframe::egui::{self, Color32, Key, Modifiers, PointerButton, Pos2, Rect, RichText, Sense, ViewportCommand};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How the viewer starts.
+#[derive(Debug, Clone, Default)]
+pub struct StartOptions {
+    /// A mesh (OBJ, OFF, PLY, STL) or session (.json) to open; the sample when `None`.
+    pub path: Option<PathBuf>,
+    /// Take a screenshot of the window to this PNG once the mesh is shown, then quit.
+    pub screenshot: Option<PathBuf>,
+    /// Before the screenshot, cut the sample's head off with a stroke from head to body.
+    pub demo_cut: bool,
+}
+
+/// The keys and mouse bindings, as the help window lists them.
+pub const BINDINGS: &[(&str, &str)] = &[
+    ("Left-drag on the surface", "draw a stroke (release: the cut is computed)"),
+    ("Shift + left-drag", "add a stroke to the proposed cut"),
+    ("Left-drag off the surface, right-drag", "orbit"),
+    ("Middle-drag, Shift + right-drag", "pan"),
+    ("Wheel", "zoom"),
+    ("Double-click", "centre the view on the point"),
+    ("Enter / Esc", "accept / discard the proposed cut"),
+    ("Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y)", "undo / redo strokes and cuts"),
+    ("F / R", "fit to view / reset the view"),
+    ("W / C / I", "wireframe / field colormap / candidate isolines"),
+    ("Ctrl+O / Ctrl+S", "open / save the session"),
+];
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Drag {
+    None,
+    Stroke { add: bool },
+    Orbit,
+    Pan,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum DialogKind {
+    Open,
+    ExportSeg,
+    ExportParts,
+    SaveSession,
+    Screenshot,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Script {
+    /// Waiting for the mesh.
+    Load,
+    /// Waiting for the demo cut's proposal.
+    Cut,
+    /// Counting frames before the screenshot.
+    Frames(u32),
+    /// Screenshot requested.
+    Shot,
+    Done,
+}
+
+/// The viewer app.
+pub struct ViewerApp {
+    pub state: ViewerState,
+    pub view: ViewOptions,
+    gpu: Option<GpuView>,
+    /// Where the 3D view was drawn last frame (points).
+    view_rect: Option<Rect>,
+    drag: Drag,
+    last_pointer: Option<Pos2>,
+    dialog_tx: Sender<(DialogKind, Option<PathBuf>)>,
+    dialog_rx: Receiver<(DialogKind, Option<PathBuf>)>,
+    dialog_open: bool,
+    /// Screenshot requested, to be saved here.
+    screenshot_to: Option<PathBuf>,
+    confirm_quit: bool,
+    allow_close: bool,
+    start: StartOptions,
+    script: Script,
+    script_started: Instant,
+    show_help: bool,
+    /// Path field for open/save without a native dialog.
+    pub path_text: String,
+    rename: Option<(usize, String)>,
+    /// The last screenshot saved (path), for tests.
+    pub last_screenshot: Option<PathBuf>,
+    last_title: String,
+}
+
+impl ViewerApp {
+    pub fn new(cc: &eframe::CreationContext<'_>, start: StartOptions) -> ViewerApp {
+        let ctx = cc.egui_ctx.clone();
+        let mut state = ViewerState::new(Arc::new(move || ctx.request_repaint()));
+        let gpu = cc.wgpu_render_state.as_ref().map(GpuView::new);
+        match &start.path {
+            Some(p) => state.open_path(p),
+            None => state.open_sample(),
+        }
+        let (dialog_tx, dialog_rx) = channel();
+        ViewerApp {
+            state,
+            view: ViewOptions::default(),
+            gpu,
+            view_rect: None,
+            drag: Drag::None,
+            last_pointer: None,
+            dialog_tx,
+            dialog_rx,
+            dialog_open: false,
+            screenshot_to: None,
+            confirm_quit: false,
+            allow_close: false,
+            start,
+            script: Script::Load,
+            script_started: Instant::now(),
+            show_help: false,
+            path_text: String::new(),
+            rename: None,
+            last_screenshot: None,
+            last_title: String::new(),
+        }
+    }
+
+    /// The GPU view (None without a wgpu render state).
+    pub fn gpu(&self) -> Option<&GpuView> {
+        self.gpu.as_ref()
+    }
+
+    /// Where a world point is on screen (points), using the last frame's view rectangle.
+    pub fn screen_pos(&self, p: [f64; 3]) -> Option<Pos2> {
+        let r = self.view_rect?;
+        let (x, y) = self.state.camera.project(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32), r.aspect_ratio())?;
+        Some(Pos2::new(r.min.x + x * r.width(), r.min.y + y * r.height()))
+    }
+
+    /// The 3D view's rectangle (points) in the last frame.
+    pub fn view_rect(&self) -> Option<Rect> {
+        self.view_rect
+    }
+
+    fn ray_at(&self, pos: Pos2) -> Option<crate::bvh::Ray> {
+        let r = self.view_rect?;
+        let x = (pos.x - r.min.x) / r.width();
+        let y = (pos.y - r.min.y) / r.height();
+        Some(self.state.camera.ray(x, y, r.aspect_ratio()))
+    }
+
+    /// Requests a screenshot of the window, saved as PNG to `path`.
+    pub fn request_screenshot(&mut self, ctx: &egui::Context, path: PathBuf) {
+        self.screenshot_to = Some(path);
+        ctx.send_viewport_cmd(ViewportCommand::Screenshot(egui::UserData::default()));
+    }
+
+    fn file_dialog(&mut self, kind: DialogKind) {
+        if self.dialog_open {
+            return;
+        }
+        self.dialog_open = true;
+        let tx = self.dialog_tx.clone();
+        let stem = self
+            .state
+            .data
+            .as_ref()
+            .and_then(|d| d.path.as_ref())
+            .and_then(|p| p.file_stem())
+            .map_or("teddy".to_string(), |s| s.to_string_lossy().to_string());
+        std::thread::spawn(move || {
+            let d = rfd::FileDialog::new();
+            let path = match kind {
+                DialogKind::Open => d
+                    .add_filter("Meshes and sessions", &["obj", "off", "ply", "stl", "json"])
+                    .add_filter("All files", &["*"])
+                    .pick_file(),
+                DialogKind::ExportSeg => d.add_filter("Labels", &["seg"]).set_file_name(format!("{stem}.seg")).save_file(),
+                DialogKind::ExportParts => d
+                    .add_filter("PLY with face colors", &["ply"])
+                    .add_filter("One OBJ per part", &["obj"])
+                    .set_file_name(format!("{stem}_parts.ply"))
+                    .save_file(),
+                DialogKind::SaveSession => {
+                    d.add_filter("Session", &["json"]).set_file_name(format!("{stem}_session.json")).save_file()
+                }
+                DialogKind::Screenshot => {
+                    d.add_filter("PNG", &["png"]).set_file_name(format!("{stem}.png")).save_file()
+                }
+            };
+            let _ = tx.send((kind, path));
+        });
+    }
+
+    fn run_file_action(&mut self, ctx: &egui::Context, kind: DialogKind, path: PathBuf) {
+        let r = match kind {
+            DialogKind::Open => {
+                self.state.open_path(&path);
+                Ok(())
+            }
+            DialogKind::ExportSeg => self.state.export_seg(&path),
+            DialogKind::ExportParts => self.state.export_parts(&path).map(|_| ()),
+            DialogKind::SaveSession => self.state.save_session(&path),
+            DialogKind::Screenshot => {
+                self.request_screenshot(ctx, path);
+                Ok(())
+            }
+        };
+        if let Err(e) = r {
+            self.state.error = Some(e);
+        }
+    }
+
+    fn handle_keys(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let (redo, undo) = ctx.input_mut(|i| {
+            let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z) || i.consume_key(Modifiers::COMMAND, Key::Y);
+            let undo = i.consume_key(Modifiers::COMMAND, Key::Z);
+            (redo, undo)
+        });
+        if redo {
+            self.state.redo();
+        }
+        if undo {
+            self.state.undo();
+        }
+        let pressed = |k: Key| ctx.input_mut(|i| i.consume_key(Modifiers::NONE, k));
+        if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::O)) {
+            self.file_dialog(DialogKind::Open);
+        }
+        if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::S)) {
+            match self.state.session_path.clone() {
+                Some(p) => {
+                    if let Err(e) = self.state.save_session(&p) {
+                        self.state.error = Some(e);
+                    }
+                }
+                None => self.file_dialog(DialogKind::SaveSession),
+            }
+        }
+        if pressed(Key::Enter) {
+            self.state.accept();
+        }
+        if pressed(Key::Escape) && !self.confirm_quit {
+            self.state.discard();
+        }
+        if pressed(Key::F) {
+            if let Some(d) = &self.state.data {
+                let (c, r) = (d.center, d.radius);
+                self.state.camera.fit(c, r);
+            }
+        }
+        if pressed(Key::R) {
+            self.state.camera.reset();
+        }
+        if pressed(Key::W) {
+            self.view.wireframe = !self.view.wireframe;
+        }
+        if pressed(Key::C) {
+            self.view.show_field = !self.view.show_field;
+        }
+        if pressed(Key::I) {
+            self.view.show_candidates = !self.view.show_candidates;
+        }
+    }
+
+    fn handle_close(&mut self, ctx: &egui::Context) {
+        if ctx.input(|i| i.viewport().close_requested()) && self.state.dirty && !self.allow_close {
+            ctx.send_viewport_cmd(ViewportCommand::CancelClose);
+            self.confirm_quit = true;
+        }
+        if !self.confirm_quit {
+            return;
+        }
+        let modal = egui::Modal::new(egui::Id::new("confirm quit")).show(ctx, |ui| {
+            ui.heading("Quit without saving?");
+            ui.label("The accepted cuts are not saved (no labels, parts or session written since the last cut).");
+            ui.add_space(8.0);
+            ui.horizontal(|ui| {
+                if ui.button("Save session…").clicked() {
+                    self.confirm_quit = false;
+                    self.file_dialog(DialogKind::SaveSession);
+                }
+                if ui.button("Quit without saving").clicked() {
+                    self.confirm_quit = false;
+                    self.allow_close = true;
+                    ui.ctx().send_viewport_cmd(ViewportCommand::Close);
+                }
+                if ui.button("Cancel").clicked() {
+                    self.confirm_quit = false;
+                }
+            });
+        });
+        if modal.should_close() {
+            self.confirm_quit = false;
+        }
+    }
+
+    /// Whether the quit dialog is showing.
+    pub fn confirming_quit(&self) -> bool {
+        self.confirm_quit
+    }
+
+    fn handle_screenshot_events(&mut self, ctx: &egui::Context) {
+        let shots: Vec<Arc<egui::ColorImage>> = ctx.input(|i| {
+            i.raw
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    egui::Event::Screenshot { image, .. } => Some(image.clone()),
+                    _ => None,
+                })
+                .collect()
+        });
+        for img in shots {
+            let Some(path) = self.screenshot_to.take() else { continue };
+            match save_png(&img, &path) {
+                Ok(()) => {
+                    self.state.status = format!("screenshot saved to {}", path.display());
+                    self.last_screenshot = Some(path);
+                }
+                Err(e) => self.state.error = Some(e),
+            }
+            if self.script == Script::Shot {
+                self.script = Script::Done;
+                if self.state.error.is_some() {
+                    eprintln!("harmseg-viewer: {}", self.state.error.as_deref().unwrap_or(""));
+                    std::process::exit(2);
+                }
+                self.allow_close = true;
+                ctx.send_viewport_cmd(ViewportCommand::Close);
+            }
+        }
+    }
+
+    /// The scripted run of `--screenshot` (and `--demo-cut`).
+    fn run_script(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.start.screenshot.clone() else { return };
+        if self.script_started.elapsed() > Duration::from_secs(300) {
+            eprintln!("harmseg-viewer: the scripted screenshot did not finish in 300 s");
+            std::process::exit(3);
+        }
+        ctx.request_repaint();
+        match self.script {
+            Script::Load => {
+                if self.state.busy() {
+                    return;
+                }
+                if self.state.data.is_none() {
+                    eprintln!("harmseg-viewer: {}", self.state.error.as_deref().unwrap_or("no mesh"));
+                    std::process::exit(2);
+                }
+                if self.start.demo_cut {
+                    demo_stroke(&mut self.state);
+                    self.script = Script::Cut;
+                } else {
+                    self.script = Script::Frames(3);
+                }
+            }
+            Script::Cut => {
+                if !self.state.busy() {
+                    if !self.state.accept() {
+                        eprintln!("harmseg-viewer: the demo cut failed: {}", self.state.error.as_deref().unwrap_or(""));
+                        std::process::exit(2);
+                    }
+                    self.state.dirty = false;
+                    self.script = Script::Frames(3);
+                }
+            }
+            Script::Frames(0) => {
+                self.script = Script::Shot;
+                self.request_screenshot(ctx, path);
+            }
+            Script::Frames(n) => self.script = Script::Frames(n - 1),
+            Script::Shot | Script::Done => {}
+        }
+    }
+
+    fn view_ui(&mut self, ui: &mut egui::Ui) {
+        let rect = ui.available_rect_before_wrap();
+        let resp = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.view_rect = Some(rect);
+        let ctx = ui.ctx().clone();
+        let ppp = ctx.pixels_per_point();
+
+        // Mouse.
+        let (mods, press_origin, latest, scroll, zoom) = ctx.input(|i| {
+            (i.modifiers, i.pointer.press_origin(), i.pointer.latest_pos(), i.smooth_scroll_delta.y, i.zoom_delta())
+        });
+        if resp.drag_started() {
+            let origin = press_origin.or(latest).unwrap_or(rect.center());
+            self.drag = if resp.dragged_by(PointerButton::Primary) && !mods.alt {
+                match self.ray_at(origin).and_then(|r| self.state.pick(&r)) {
+                    Some(hit) if self.state.data.is_some() && !self.state.is_loading() => {
+                        self.state.begin_stroke(&hit);
+                        Drag::Stroke { add: mods.shift }
+                    }
+                    _ => Drag::Orbit,
+                }
+            } else if resp.dragged_by(PointerButton::Middle) || (resp.dragged_by(PointerButton::Secondary) && mods.shift) {
+                Drag::Pan
+            } else {
+                Drag::Orbit
+            };
+            self.last_pointer = Some(origin);
+        }
+        if resp.dragged() {
+            let delta = resp.drag_delta();
+            match self.drag {
+                Drag::Stroke { .. } => {
+                    if let (Some(prev), Some(cur)) = (self.last_pointer, latest) {
+                        // Sample the segment every few pixels so fast strokes stay on the surface.
+                        let n = ((cur - prev).length() / 4.0).ceil().max(1.0) as usize;
+                        for k in 1..=n {
+                            let p = prev + (cur - prev) * (k as f32 / n as f32);
+                            if let Some(hit) = self.ray_at(p).and_then(|r| self.state.pick(&r)) {
+                                self.state.extend_stroke(&hit);
+                            }
+                        }
+                        self.last_pointer = Some(cur);
+                    }
+                }
+                Drag::Orbit => self.state.camera.orbit(delta.x, delta.y),
+                Drag::Pan => self.state.camera.pan(delta.x, delta.y, rect.height()),
+                Drag::None => {}
+            }
+        }
+        if resp.drag_stopped() {
+            if let Drag::Stroke { add } = self.drag {
+                self.state.end_stroke(add);
+            }
+            self.drag = Drag::None;
+            self.last_pointer = None;
+        }
+        if resp.double_clicked() {
+            if let Some(hit) = latest.and_then(|p| self.ray_at(p)).and_then(|r| self.state.pick(&r)) {
+                self.state.camera.target = Vec3::from_array(hit.point);
+            }
+        }
+        if resp.hovered() {
+            if scroll != 0.0 {
+                self.state.camera.zoom(scroll / 50.0);
+            }
+            if zoom != 1.0 {
+                self.state.camera.zoom(zoom.ln() * 10.0);
+            }
+        }
+
+        // The GPU view.
+        let size = [(rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32];
+        let tex = match &mut self.gpu {
+            Some(g) if size[0] > 0 && size[1] > 0 => g.render(&self.state, &self.view, size, ppp),
+            _ => None,
+        };
+        let painter = ui.painter_at(rect);
+        match tex {
+            Some(id) => {
+                painter.image(id, rect, Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)), Color32::WHITE);
+            }
+            None => {
+                painter.rect_filled(rect, 0.0, Color32::from_rgb(28, 30, 36));
+                painter.text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    "no GPU renderer (wgpu) available",
+                    egui::FontId::proportional(16.0),
+                    Color32::LIGHT_GRAY,
+                );
+            }
+        }
+
+        // Overlays: progress, errors, hints.
+        let mut overlay = ui.new_child(egui::UiBuilder::new().max_rect(rect.shrink(10.0)));
+        if let Some(msg) = self.state.busy_message() {
+            egui::Frame::popup(overlay.style()).show(&mut overlay, |ui| {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(msg);
+                });
+            });
+            ctx.request_repaint_after(Duration::from_millis(50));
+        }
+        if let Some(e) = self.gpu.as_ref().and_then(|g| g.upload_error.clone()) {
+            egui::Frame::popup(overlay.style()).fill(Color32::from_rgb(90, 24, 24)).show(&mut overlay, |ui| {
+                ui.label(RichText::new(e).color(Color32::WHITE));
+            });
+        }
+        if let Some(err) = self.state.error.clone() {
+            let mut close = false;
+            egui::Frame::popup(overlay.style()).fill(Color32::from_rgb(90, 24, 24)).show(&mut overlay, |ui| {
+                ui.set_max_width(rect.width() * 0.7);
+                ui.horizontal_wrapped(|ui| {
+                    ui.label(RichText::new(format!("Error: {err}")).color(Color32::WHITE));
+                    if ui.button("Dismiss").clicked() {
+                        close = true;
+                    }
+                });
+            });
+            if close {
+                self.state.error = None;
+            }
+        }
+        if self.state.data.is_some() && self.state.n_parts() <= 1 && self.state.proposal().is_none() && !self.state.busy() {
+            painter.text(
+                rect.center_bottom() + egui::vec2(0.0, -14.0),
+                egui::Align2::CENTER_BOTTOM,
+                "Left-drag across a boundary on the surface to cut; right-drag orbits, wheel zooms; F1 for help",
+                egui::FontId::proportional(13.0),
+                Color32::from_gray(200),
+            );
+        }
+    }
+
+    fn panel_ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            ui.heading("harmseg");
+            if let Some(d) = &self.state.data {
+                ui.label(format!(
+                    "{}: {} vertices, {} faces",
+                    d.name,
+                    d.mesh.n_vertices(),
+                    d.mesh.n_faces()
+                ));
+            }
+            ui.separator();
+
+            egui::CollapsingHeader::new("File").default_open(true).show(ui, |ui| {
+                ui.horizontal_wrapped(|ui| {
+                    if ui.button("Open…").on_hover_text("Ctrl+O: a mesh (OBJ, OFF, PLY, STL) or a session (.json)").clicked() {
+                        self.file_dialog(DialogKind::Open);
+                    }
+                    if ui.button("Sample").on_hover_text("the generated teddy").clicked() {
+                        self.state.open_sample();
+                    }
+                });
+                ui.label("Export:");
+                ui.horizontal_wrapped(|ui| {
+                    if ui.button("Labels (.seg)…").clicked() {
+                        self.file_dialog(DialogKind::ExportSeg);
+                    }
+                    if ui.button("Parts (.ply/.obj)…").clicked() {
+                        self.file_dialog(DialogKind::ExportParts);
+                    }
+                    if ui.button("Session (.json)…").on_hover_text("Ctrl+S").clicked() {
+                        self.file_dialog(DialogKind::SaveSession);
+                    }
+                    if ui.button("Screenshot (.png)…").clicked() {
+                        self.file_dialog(DialogKind::Screenshot);
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("Path:");
+                    ui.add(egui::TextEdit::singleline(&mut self.path_text).hint_text("file path (no dialog)").desired_width(180.0));
+                });
+                ui.horizontal_wrapped(|ui| {
+                    let p = PathBuf::from(self.path_text.trim());
+                    let ok = !self.path_text.trim().is_empty();
+                    for (label, kind) in [
+                        ("Open path", DialogKind::Open),
+                        ("Save .seg", DialogKind::ExportSeg),
+                        ("Save parts", DialogKind::ExportParts),
+                        ("Save session", DialogKind::SaveSession),
+                        ("Save PNG", DialogKind::Screenshot),
+                    ] {
+                        if ui.add_enabled(ok, egui::Button::new(label).small()).clicked() {
+                            self.run_file_action(&ctx, kind, p.clone());
+                        }
+                    }
+                });
+            });
+
+            egui::CollapsingHeader::new("View").default_open(true).show(ui, |ui| {
+                ui.horizontal_wrapped(|ui| {
+                    ui.checkbox(&mut self.view.wireframe, "wireframe (W)");
+                    ui.checkbox(&mut self.view.show_field, "field colormap (C)");
+                    ui.checkbox(&mut self.view.show_candidates, "candidate isolines (I)");
+                });
+                ui.horizontal(|ui| {
+                    if ui.button("Fit (F)").clicked() {
+                        if let Some(d) = &self.state.data {
+                            let (c, r) = (d.center, d.radius);
+                            self.state.camera.fit(c, r);
+                        }
+                    }
+                    if ui.button("Reset (R)").clicked() {
+                        self.state.camera.reset();
+                    }
+                    if ui.button("Help (F1)").clicked() {
+                        self.show_help = !self.show_help;
+                    }
+                });
+            });
+
+            egui::CollapsingHeader::new("Parameters").default_open(true).show(ui, |ui| {
+                let before = self.state.params.clone();
+                let p = &mut self.state.params;
+                egui::Grid::new("params").num_columns(2).show(ui, |ui| {
+                    ui.label("weights");
+                    egui::ComboBox::from_id_salt("kind")
+                        .selected_text(format!("{:?}", p.kind).to_lowercase())
+                        .show_ui(ui, |ui| {
+                            ui.selectable_value(&mut p.kind, KindChoice::Concavity, "concavity");
+                            ui.selectable_value(&mut p.kind, KindChoice::Cotangent, "cotangent");
+                            ui.selectable_value(&mut p.kind, KindChoice::Uniform, "uniform");
+                        });
+                    ui.end_row();
+                    ui.label("sigma");
+                    ui.add_enabled(p.kind == KindChoice::Concavity, egui::Slider::new(&mut p.sigma, 0.0..=1.0))
+                        .on_hover_text("mix of the normal and curvature terms of the concavity weights");
+                    ui.end_row();
+                    ui.label("formulation");
+                    egui::ComboBox::from_id_salt("formulation")
+                        .selected_text(match p.formulation {
+                            FormulationChoice::LeastSquares => "least squares",
+                            FormulationChoice::Dirichlet => "dirichlet",
+                        })
+                        .show_ui(ui, |ui| {
+                            ui.selectable_value(&mut p.formulation, FormulationChoice::LeastSquares, "least squares");
+                            ui.selectable_value(&mut p.formulation, FormulationChoice::Dirichlet, "dirichlet");
+                        });
+                    ui.end_row();
+                    ui.label("W");
+                    ui.add_enabled(
+                        p.formulation == FormulationChoice::LeastSquares,
+                        egui::DragValue::new(&mut p.weight).range(1e-3..=1e9).speed(10.0),
+                    )
+                    .on_hover_text("weight of the stroke constraints");
+                    ui.end_row();
+                    ui.label("isolines");
+                    ui.add(egui::Slider::new(&mut p.n_isolines, 1..=60));
+                    ui.end_row();
+                    ui.label("score sigma");
+                    ui.add(egui::Slider::new(&mut p.score_sigma, 0.1..=10.0));
+                    ui.end_row();
+                    ui.label("boundary");
+                    ui.add_enabled(BOUNDARY_OPTIMIZATION_AVAILABLE, egui::Checkbox::new(&mut p.optimize_boundary, "optimize boundary"))
+                        .on_disabled_hover_text("boundary optimization is not in the library yet (issue 3)");
+                    ui.end_row();
+                    ui.label("levels");
+                    ui.add_enabled(
+                        BOUNDARY_OPTIMIZATION_AVAILABLE && p.optimize_boundary,
+                        egui::Slider::new(&mut p.boundary_levels, 1..=8),
+                    )
+                    .on_disabled_hover_text("boundary optimization is not in the library yet (issue 3)");
+                    ui.end_row();
+                });
+                if self.state.params != before {
+                    self.state.params_changed();
+                }
+            });
+
+            egui::CollapsingHeader::new("Cut").default_open(true).show(ui, |ui| {
+                ui.horizontal_wrapped(|ui| {
+                    let has = self.state.proposal().is_some() && !self.state.is_solving();
+                    if ui.add_enabled(has, egui::Button::new("Accept (Enter)")).clicked() {
+                        self.state.accept();
+                    }
+                    if ui.add_enabled(has, egui::Button::new("Discard (Esc)")).clicked() {
+                        self.state.discard();
+                    }
+                    if ui.add_enabled(self.state.can_undo(), egui::Button::new("Undo")).clicked() {
+                        self.state.undo();
+                    }
+                    if ui.add_enabled(self.state.can_redo(), egui::Button::new("Redo")).clicked() {
+                        self.state.redo();
+                    }
+                });
+                self.candidates_ui(ui);
+            });
+
+            egui::CollapsingHeader::new("Parts").default_open(true).show(ui, |ui| self.parts_ui(ui));
+        });
+    }
+
+    fn candidates_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(p) = self.state.proposal() else {
+            ui.label(RichText::new("No proposed cut: draw a stroke.").weak());
+            return;
+        };
+        let s = &p.seg;
+        let (chosen, row) = (s.chosen, p.row);
+        let mut clicked = None;
+        ui.label(format!("Candidates ({} isolines cross the strokes); * = chosen:", s.values.len()));
+        egui::Grid::new("candidates").striped(true).num_columns(6).show(ui, |ui| {
+            for h in ["line", "value", "radius", "centre-ness", "concavity", "score"] {
+                ui.label(RichText::new(h).strong());
+            }
+            ui.end_row();
+            for i in 0..s.values.len() {
+                let text = format!("{}{}", if i == chosen { "*" } else { " " }, i + 1);
+                let mut t = RichText::new(text).monospace();
+                if i == chosen {
+                    t = t.strong().color(Color32::from_rgb(255, 120, 110));
+                }
+                if ui.selectable_label(i == row, t).on_hover_text("preview this isoline as the cut").clicked() {
+                    clicked = Some(i);
+                }
+                for v in [s.values[i], s.radii[i], s.centreness[i], s.concavity[i], s.score[i]] {
+                    ui.label(RichText::new(format!("{v:.4}")).monospace());
+                }
+                ui.end_row();
+            }
+        });
+        if let Some(i) = clicked {
+            self.state.select_row(i);
+        }
+    }
+
+    fn parts_ui(&mut self, ui: &mut egui::Ui) {
+        let counts = self.state.part_face_counts();
+        let mut vis_change = None;
+        let mut rename_done = None;
+        egui::Grid::new("parts").striped(true).num_columns(4).show(ui, |ui| {
+            for h in ["", "name", "faces", "visible"] {
+                ui.label(RichText::new(h).strong());
+            }
+            ui.end_row();
+            for (l, count) in counts.iter().enumerate() {
+                let c = crate::palette::part_color_u8(l);
+                let (r, _) = ui.allocate_exact_size(egui::vec2(14.0, 14.0), Sense::hover());
+                ui.painter().rect_filled(r, 3.0, Color32::from_rgb(c[0], c[1], c[2]));
+                let name = self.state.parts.get(l).map_or(String::new(), |p| p.name.clone());
+                match &mut self.rename {
+                    Some((rl, text)) if *rl == l => {
+                        let resp = ui.text_edit_singleline(text);
+                        if resp.lost_focus() {
+                            rename_done = Some((l, text.clone()));
+                        } else {
+                            resp.request_focus();
+                        }
+                    }
+                    _ => {
+                        if ui.selectable_label(false, &name).on_hover_text("click to rename").clicked() {
+                            self.rename = Some((l, name.clone()));
+                        }
+                    }
+                }
+                ui.label(count.to_string());
+                let mut vis = self.state.part_visible(l);
+                if ui.checkbox(&mut vis, "").changed() {
+                    vis_change = Some((l, vis));
+                }
+                ui.end_row();
+            }
+        });
+        if let Some((l, v)) = vis_change {
+            self.state.set_part_visible(l, v);
+        }
+        if let Some((l, name)) = rename_done {
+            if let Some(p) = self.state.parts.get_mut(l) {
+                if !name.trim().is_empty() {
+                    p.name = name.trim().to_string();
+                }
+            }
+            self.rename = None;
+        }
+    }
+
+    fn help_ui(&mut self, ctx: &egui::Context) {
+        if ctx.input_mut(|i| i.consume_key(Modifiers::NONE, Key::F1)) {
+            self.show_help = !self.show_help;
+        }
+        let mut open = self.show_help;
+        egui::Window::new("Keys and mouse").open(&mut open).resizable(false).show(ctx, |ui| {
+            egui::Grid::new("help").num_columns(2).striped(true).show(ui, |ui| {
+                for (k, v) in BINDINGS {
+                    ui.label(RichText::new(*k).strong());
+                    ui.label(*v);
+                    ui.end_row();
+                }
+            });
+        });
+        self.show_help = open;
+    }
+}
+
+/// The demo stroke on the sample: from the front of the head to the front of the belly.
+pub fn demo_stroke(state: &mut ViewerState) {
+    let Some(d) = &state.data else { return };
+    let m = d.mesh.clone();
+    let a = nearest_vertex(&m, [0.0, 1.62, 0.7]);
+    let b = nearest_vertex(&m, [0.0, 0.2, 0.75]);
+    let path = harmseg::stroke_path(&m, &[a, b]).unwrap_or_else(|_| vec![a, b]);
+    state.add_stroke_vertices(&path, false);
+}
+
+/// The vertex closest to a point.
+pub fn nearest_vertex(m: &harmseg::Mesh, p: [f64; 3]) -> usize {
+    let d2 = |v: &[f64; 3]| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2);
+    (0..m.n_vertices()).min_by(|&a, &b| d2(&m.vertices()[a]).total_cmp(&d2(&m.vertices()[b]))).unwrap_or(0)
+}
+
+/// Writes an egui screenshot as PNG (atomically).
+pub fn save_png(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
+    let [w, h] = img.size;
+    let mut rgba = Vec::with_capacity(w * h * 4);
+    for c in &img.pixels {
+        let [r, g, b, a] = c.to_srgba_unmultiplied();
+        rgba.extend_from_slice(&[r, g, b, a]);
+    }
+    let buf = image::RgbaImage::from_raw(w as u32, h as u32, rgba).ok_or("bad screenshot size")?;
+    let mut bytes = Vec::new();
+    buf.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).map_err(|e| e.to_string())?;
+    harmseg::io::write_atomic(path, |w| w.write_all(&bytes)).map_err(|e| e.to_string())
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.state.poll();
+        while let Ok((kind, path)) = self.dialog_rx.try_recv() {
+            self.dialog_open = false;
+            match path {
+                Some(p) => self.run_file_action(&ctx, kind, p),
+                None => {
+                    self.state.status =
+                        "no file chosen (if no dialog appeared, type a path in the panel's Path field)".into()
+                }
+            }
+        }
+        // Drag and drop.
+        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        if let Some(p) = dropped.into_iter().next() {
+            self.state.open_path(&p);
+        }
+        self.handle_screenshot_events(&ctx);
+        self.handle_keys(&ctx);
+        self.handle_close(&ctx);
+        self.help_ui(&ctx);
+
+        let title = format!(
+            "harmseg viewer: {}{}",
+            self.state.data.as_ref().map_or("loading", |d| d.name.as_str()),
+            if self.state.dirty { " *" } else { "" }
+        );
+        if title != self.last_title {
+            self.last_title = title.clone();
+            ctx.send_viewport_cmd(ViewportCommand::Title(title));
+        }
+
+        egui::Panel::bottom("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(format!("{} parts", self.state.n_parts()));
+                ui.separator();
+                if self.state.busy() {
+                    ui.spinner();
+                }
+                ui.label(&self.state.status);
+                if let Some(g) = &self.gpu {
+                    ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                        ui.label(RichText::new(&g.adapter_info).weak().small());
+                    });
+                }
+            });
+        });
+        egui::Panel::right("panel").default_size(360.0).show(ui, |ui| self.panel_ui(ui));
+        egui::CentralPanel::no_frame().show(ui, |ui| self.view_ui(ui));
+        self.run_script(&ctx);
+    }
+}

@@ -1,0 +1,1134 @@
+//! The viewer's state and logic, with no GPU and no window: the mesh, the strokes, the proposed and
+//! accepted cuts, the undo history, the worker jobs, sessions and exports. The egui app
+//! ([`crate::app`]) draws it and feeds it input; tests drive it directly too.
+
+use crate::bvh::{Bvh, Hit, Ray};
+use crate::camera::Camera;
+use crate::palette;
+use crate::session::{CutFile, PartFile, SessionFile};
+use glam::Vec3;
+use harmseg::{Formulation, Mesh, Params, Segmentation, Segmenter, WeightKind};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Whether the library has boundary optimization yet (issue 3). The panel shows the checkbox
+/// disabled until it does.
+pub const BOUNDARY_OPTIMIZATION_AVAILABLE: bool = false;
+
+/// The weight kinds the panel offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KindChoice {
+    Uniform,
+    Cotangent,
+    Concavity,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FormulationChoice {
+    LeastSquares,
+    Dirichlet,
+}
+
+/// The parameters as the panel edits them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UiParams {
+    pub kind: KindChoice,
+    /// Sigma of the concavity weights (mix of the normal and curvature terms), in [0, 1].
+    pub sigma: f64,
+    pub formulation: FormulationChoice,
+    /// The constraint weight W of the least-squares formulation.
+    pub weight: f64,
+    pub n_isolines: usize,
+    /// Sigma of the concavity kernel of the score.
+    pub score_sigma: f64,
+    /// Boundary optimization (wired once the library has it).
+    pub optimize_boundary: bool,
+    pub boundary_levels: usize,
+}
+
+impl Default for UiParams {
+    fn default() -> Self {
+        UiParams {
+            kind: KindChoice::Concavity,
+            sigma: 0.5,
+            formulation: FormulationChoice::LeastSquares,
+            weight: 1000.0,
+            n_isolines: 15,
+            score_sigma: 2.0,
+            optimize_boundary: false,
+            boundary_levels: 3,
+        }
+    }
+}
+
+impl UiParams {
+    // `..Params::default()` keeps this compiling when the library adds parameters.
+    #[allow(clippy::needless_update)]
+    pub fn to_params(&self) -> Params {
+        Params {
+            n_isolines: self.n_isolines,
+            kind: match self.kind {
+                KindChoice::Uniform => WeightKind::Uniform,
+                KindChoice::Cotangent => WeightKind::Cotangent,
+                KindChoice::Concavity => WeightKind::Concavity { sigma: self.sigma },
+            },
+            formulation: match self.formulation {
+                FormulationChoice::LeastSquares => Formulation::LeastSquares { weight: self.weight },
+                FormulationChoice::Dirichlet => Formulation::Dirichlet,
+            },
+            t: None,
+            score_sigma: self.score_sigma,
+            ..Params::default()
+        }
+    }
+}
+
+/// A loaded mesh with what the viewer precomputes for it.
+pub struct MeshData {
+    pub mesh: Arc<Mesh>,
+    pub bvh: Arc<Bvh>,
+    pub normals: Vec<[f32; 3]>,
+    /// CSR vertex -> faces.
+    vf_offsets: Vec<u32>,
+    vf: Vec<u32>,
+    /// File name (or "sample teddy").
+    pub name: String,
+    /// The file it came from; `None` for the generated sample.
+    pub path: Option<PathBuf>,
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl MeshData {
+    pub fn new(mesh: Mesh, name: String, path: Option<PathBuf>) -> MeshData {
+        let bvh = Bvh::new(mesh.vertices(), mesh.faces());
+        let normals = harmseg::vertex_normals(&mesh).iter().map(|n| n.map(|c| c as f32)).collect();
+        let n = mesh.n_vertices();
+        let mut vf_offsets = vec![0u32; n + 1];
+        for t in mesh.faces() {
+            for &v in t {
+                vf_offsets[v + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            vf_offsets[i + 1] += vf_offsets[i];
+        }
+        let mut fill = vf_offsets.clone();
+        let mut vf = vec![0u32; 3 * mesh.n_faces()];
+        for (f, t) in mesh.faces().iter().enumerate() {
+            for &v in t {
+                vf[fill[v] as usize] = f as u32;
+                fill[v] += 1;
+            }
+        }
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for p in mesh.vertices() {
+            let p = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let center = 0.5 * (lo + hi);
+        let radius = (0.5 * (hi - lo).length()).max(1e-6);
+        MeshData { mesh: Arc::new(mesh), bvh: Arc::new(bvh), normals, vf_offsets, vf, name, path, center, radius }
+    }
+
+    /// Faces that use vertex `v`.
+    pub fn vertex_faces(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
+        self.vf[self.vf_offsets[v] as usize..self.vf_offsets[v + 1] as usize].iter().map(|&f| f as usize)
+    }
+
+    /// The mesh vertex nearest to a hit (the face's corner with the largest weight).
+    pub fn hit_vertex(&self, hit: &Hit) -> usize {
+        let t = self.mesh.faces()[hit.face];
+        let k = (0..3).max_by(|&a, &b| hit.bary[a].total_cmp(&hit.bary[b])).unwrap_or(0);
+        t[k]
+    }
+}
+
+/// One stroke: the mesh vertices it went through and the surface points it was drawn at.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Stroke {
+    pub vertices: Vec<usize>,
+    pub points: Vec<[f32; 3]>,
+}
+
+impl Stroke {
+    /// The vertex list handed to the library: consecutive duplicates removed, at most 32
+    /// vertices evenly spaced along the stroke (first and last kept).
+    pub fn for_library(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = Vec::with_capacity(self.vertices.len());
+        for &x in &self.vertices {
+            if v.last() != Some(&x) {
+                v.push(x);
+            }
+        }
+        const MAX: usize = 32;
+        if v.len() > MAX {
+            let n = v.len();
+            let mut out: Vec<usize> = (0..MAX).map(|i| v[i * (n - 1) / (MAX - 1)]).collect();
+            out.dedup();
+            v = out;
+        }
+        v
+    }
+}
+
+/// A proposed cut, previewed until it is accepted or discarded.
+#[derive(Debug, Clone)]
+pub struct Proposal {
+    pub strokes: Vec<Stroke>,
+    pub params: UiParams,
+    pub seg: Segmentation,
+    /// The label of the part the cut splits, and the label its start side gets.
+    pub part: usize,
+    pub new_label: usize,
+    /// Line segments of each candidate isoline (one list per row of the table).
+    pub candidate_segments: Vec<Vec<[[f32; 3]; 2]>>,
+    /// The selected row (the chosen one until the user clicks another).
+    pub row: usize,
+    /// Labels if the selected row's isoline is the cut.
+    pub labels: Vec<usize>,
+}
+
+/// One accepted cut, as a session stores it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CutRecord {
+    pub strokes: Vec<Vec<usize>>,
+    pub params: UiParams,
+    pub row: usize,
+}
+
+/// A part's name and visibility.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartInfo {
+    pub name: String,
+    pub visible: bool,
+}
+
+#[derive(Debug, Clone)]
+enum Action {
+    /// The pending strokes changed (a stroke was drawn).
+    Stroke { before: Vec<Stroke>, after: Vec<Stroke> },
+    /// A proposal was discarded (Esc).
+    Discard { proposal: Arc<Proposal> },
+    /// A proposal was accepted.
+    Accept { proposal: Arc<Proposal>, cut: CutRecord, part: PartInfo },
+}
+
+/// Everything a worker thread sends back.
+pub enum JobOutput {
+    Proposal(Box<Proposal>),
+    Loaded(Box<Loaded>),
+}
+
+/// A mesh (and possibly a replayed session) loaded on a worker.
+pub struct Loaded {
+    pub data: MeshData,
+    pub segmenter: Segmenter,
+    pub cuts: Vec<CutRecord>,
+    pub parts: Vec<PartInfo>,
+    pub params: UiParams,
+    pub session_path: Option<PathBuf>,
+}
+
+enum JobMsg {
+    Progress(String),
+    Done(Result<JobOutput, String>),
+}
+
+struct Job {
+    id: u64,
+    what: String,
+    progress: String,
+    started: Instant,
+    rx: Receiver<JobMsg>,
+}
+
+/// Reports progress from a worker.
+#[derive(Clone)]
+pub struct Progress {
+    tx: Sender<JobMsg>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl Progress {
+    pub fn report(&self, msg: impl Into<String>) {
+        let _ = self.tx.send(JobMsg::Progress(msg.into()));
+        (self.wake)();
+    }
+}
+
+/// What the last change touched, for the renderer to re-upload only that.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Generations {
+    pub mesh: u64,
+    pub labels: u64,
+    pub palette: u64,
+    pub field: u64,
+    pub lines: u64,
+}
+
+/// The whole viewer state.
+pub struct ViewerState {
+    pub data: Option<MeshData>,
+    segmenter: Option<Arc<Mutex<Segmenter>>>,
+    labels: Vec<usize>,
+    n_parts: usize,
+    pub parts: Vec<PartInfo>,
+    cuts: Vec<CutRecord>,
+    pub params: UiParams,
+    /// Strokes of the pending proposal (computed or being computed).
+    pending: Vec<Stroke>,
+    proposal: Option<Arc<Proposal>>,
+    /// The stroke being drawn.
+    pub drawing: Option<Stroke>,
+    undo_stack: Vec<Action>,
+    redo_stack: Vec<Action>,
+    propose_job: Option<Job>,
+    load_job: Option<Job>,
+    next_job: u64,
+    /// Unsaved accepted cuts.
+    pub dirty: bool,
+    /// The last error, shown until dismissed.
+    pub error: Option<String>,
+    /// A one-line status message.
+    pub status: String,
+    pub camera: Camera,
+    pub gen: Generations,
+    /// The session file this state was saved to or loaded from.
+    pub session_path: Option<PathBuf>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+    /// How long the last solve took.
+    pub last_solve: Option<Duration>,
+}
+
+impl Default for ViewerState {
+    fn default() -> Self {
+        ViewerState::new(Arc::new(|| {}))
+    }
+}
+
+fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+impl ViewerState {
+    /// `wake` is called from worker threads when they have news (the app passes
+    /// `ctx.request_repaint`).
+    pub fn new(wake: Arc<dyn Fn() + Send + Sync>) -> ViewerState {
+        ViewerState {
+            data: None,
+            segmenter: None,
+            labels: Vec::new(),
+            n_parts: 0,
+            parts: Vec::new(),
+            cuts: Vec::new(),
+            params: UiParams::default(),
+            pending: Vec::new(),
+            proposal: None,
+            drawing: None,
+            undo_stack: Vec::new(),
+            redo_stack: Vec::new(),
+            propose_job: None,
+            load_job: None,
+            next_job: 1,
+            dirty: false,
+            error: None,
+            status: String::new(),
+            camera: Camera::default(),
+            gen: Generations::default(),
+            session_path: None,
+            wake,
+            last_solve: None,
+        }
+    }
+
+    // ---- queries -------------------------------------------------------------------------
+
+    pub fn mesh(&self) -> Option<&Arc<Mesh>> {
+        self.data.as_ref().map(|d| &d.mesh)
+    }
+    /// Accepted labels, one per face.
+    pub fn labels(&self) -> &[usize] {
+        &self.labels
+    }
+    pub fn n_parts(&self) -> usize {
+        self.n_parts
+    }
+    pub fn cuts(&self) -> &[CutRecord] {
+        &self.cuts
+    }
+    pub fn proposal(&self) -> Option<&Proposal> {
+        self.proposal.as_deref()
+    }
+    pub fn pending_strokes(&self) -> &[Stroke] {
+        &self.pending
+    }
+    /// Labels to show: the proposal's preview if there is one.
+    pub fn display_labels(&self) -> &[usize] {
+        match &self.proposal {
+            Some(p) => &p.labels,
+            None => &self.labels,
+        }
+    }
+    /// Number of labels the display uses.
+    pub fn display_label_count(&self) -> usize {
+        match &self.proposal {
+            Some(p) => p.new_label + 1,
+            None => self.n_parts,
+        }
+    }
+    pub fn is_solving(&self) -> bool {
+        self.propose_job.is_some()
+    }
+    pub fn is_loading(&self) -> bool {
+        self.load_job.is_some()
+    }
+    pub fn busy(&self) -> bool {
+        self.is_solving() || self.is_loading()
+    }
+    /// What the worker is doing, with its progress and elapsed time.
+    pub fn busy_message(&self) -> Option<String> {
+        let j = self.load_job.as_ref().or(self.propose_job.as_ref())?;
+        let secs = j.started.elapsed().as_secs_f32();
+        Some(if j.progress.is_empty() {
+            format!("{} ({secs:.1} s)", j.what)
+        } else {
+            format!("{}: {} ({secs:.1} s)", j.what, j.progress)
+        })
+    }
+    pub fn can_undo(&self) -> bool {
+        !self.undo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
+    }
+    pub fn can_redo(&self) -> bool {
+        !self.redo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
+    }
+    /// Part colors for the labels in display (the preview's new part included).
+    pub fn part_color(&self, label: usize) -> [f32; 3] {
+        palette::part_color(label)
+    }
+    pub fn part_visible(&self, label: usize) -> bool {
+        self.parts.get(label).is_none_or(|p| p.visible)
+    }
+    /// Face counts per accepted label.
+    pub fn part_face_counts(&self) -> Vec<usize> {
+        let mut c = vec![0usize; self.n_parts];
+        for &l in &self.labels {
+            if l < c.len() {
+                c[l] += 1;
+            }
+        }
+        c
+    }
+
+    // ---- picking -------------------------------------------------------------------------
+
+    /// Casts a ray against the visible faces.
+    pub fn pick(&self, ray: &Ray) -> Option<Hit> {
+        let d = self.data.as_ref()?;
+        let labels = self.display_labels();
+        let all_visible = self.parts.iter().all(|p| p.visible);
+        if all_visible {
+            d.bvh.cast(ray)
+        } else {
+            d.bvh.cast_filtered(ray, &|f| !self.part_visible(labels.get(f).copied().unwrap_or(0)))
+        }
+    }
+
+    // ---- jobs ----------------------------------------------------------------------------
+
+    fn spawn<F>(&mut self, what: &str, f: F) -> Job
+    where
+        F: FnOnce(&Progress) -> Result<JobOutput, String> + Send + 'static,
+    {
+        let (tx, rx) = channel();
+        let id = self.next_job;
+        self.next_job += 1;
+        let progress = Progress { tx: tx.clone(), wake: self.wake.clone() };
+        let wake = self.wake.clone();
+        std::thread::Builder::new()
+            .name(format!("harmseg-{what}"))
+            .spawn(move || {
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&progress)))
+                    .unwrap_or_else(|p| Err(format!("internal error: {}", panic_message(p))));
+                let _ = tx.send(JobMsg::Done(r));
+                wake();
+            })
+            .expect("spawning a worker thread");
+        Job { id, what: what.to_string(), progress: String::new(), started: Instant::now(), rx }
+    }
+
+    /// Applies what the workers sent. Call once per frame.
+    pub fn poll(&mut self) {
+        for slot in 0..2 {
+            let job = if slot == 0 { &mut self.load_job } else { &mut self.propose_job };
+            let Some(j) = job.as_mut() else { continue };
+            let mut done = None;
+            while let Ok(msg) = j.rx.try_recv() {
+                match msg {
+                    JobMsg::Progress(p) => j.progress = p,
+                    JobMsg::Done(r) => done = Some(r),
+                }
+            }
+            if done.is_none() {
+                // A worker that vanished without a result (cannot happen with catch_unwind).
+                if let Err(std::sync::mpsc::TryRecvError::Disconnected) = j.rx.try_recv() {
+                    done = Some(Err("the worker thread stopped unexpectedly".into()));
+                }
+            }
+            if let Some(r) = done {
+                let elapsed = j.started.elapsed();
+                let _id = j.id;
+                *job = None;
+                match r {
+                    Ok(JobOutput::Proposal(p)) => {
+                        self.last_solve = Some(elapsed);
+                        self.status = format!(
+                            "cut proposed in {:.0} ms: Enter accepts, Esc discards",
+                            elapsed.as_secs_f64() * 1e3
+                        );
+                        self.set_proposal(Some(Arc::new(*p)));
+                    }
+                    Ok(JobOutput::Loaded(l)) => self.install(*l),
+                    Err(e) => {
+                        if slot == 1 {
+                            // The stroke gave no cut: it stays in the history (undo removes it).
+                            self.set_proposal(None);
+                        }
+                        self.status = String::new();
+                        self.error = Some(e);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Blocks until no job runs (tests and scripted runs), up to `timeout`.
+    pub fn wait_idle(&mut self, timeout: Duration) -> bool {
+        let t0 = Instant::now();
+        while self.busy() {
+            if t0.elapsed() > timeout {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+            self.poll();
+        }
+        true
+    }
+
+    fn set_proposal(&mut self, p: Option<Arc<Proposal>>) {
+        self.proposal = p;
+        self.gen.labels += 1;
+        self.gen.palette += 1;
+        self.gen.field += 1;
+        self.gen.lines += 1;
+    }
+
+    // ---- loading -------------------------------------------------------------------------
+
+    /// Starts loading the generated sample.
+    pub fn open_sample(&mut self) {
+        let params = self.params.clone();
+        let job = self.spawn("generating the sample", move |pr| {
+            pr.report("polygonizing");
+            let mesh = crate::sample::teddy();
+            pr.report("building the BVH");
+            let data = MeshData::new(mesh, "sample teddy".into(), None);
+            fresh(data, params)
+        });
+        self.load_job = Some(job);
+    }
+
+    /// Starts loading a mesh file (OBJ, OFF, PLY, STL) or a session (.json). On failure the
+    /// current mesh stays and the error is shown.
+    pub fn open_path(&mut self, path: &Path) {
+        let path = path.to_path_buf();
+        let is_session = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        let params = self.params.clone();
+        let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into());
+        let job = self.spawn(&format!("opening {name}"), move |pr| {
+            if is_session {
+                load_session(&path, pr)
+            } else {
+                pr.report("reading and validating");
+                let mesh = Mesh::load(&path).map_err(|e| e.to_string())?;
+                pr.report(format!("building the BVH ({} faces)", mesh.n_faces()));
+                let data = MeshData::new(mesh, name, Some(path.clone()));
+                fresh(data, params)
+            }
+        });
+        self.load_job = Some(job);
+    }
+
+    /// Installs a loaded mesh, replacing the current one.
+    fn install(&mut self, l: Loaded) {
+        let camera = Camera::looking_at(l.data.center, l.data.radius);
+        self.status = format!(
+            "{}: {} vertices, {} faces",
+            l.data.name,
+            l.data.mesh.n_vertices(),
+            l.data.mesh.n_faces()
+        );
+        self.labels = l.segmenter.labels().to_vec();
+        self.n_parts = l.segmenter.n_parts();
+        self.parts = l.parts;
+        self.cuts = l.cuts;
+        self.params = l.params;
+        self.segmenter = Some(Arc::new(Mutex::new(l.segmenter)));
+        self.data = Some(l.data);
+        self.session_path = l.session_path;
+        self.pending.clear();
+        self.drawing = None;
+        self.undo_stack.clear();
+        self.redo_stack.clear();
+        self.propose_job = None;
+        self.dirty = false;
+        self.camera = camera;
+        self.gen.mesh += 1;
+        self.set_proposal(None);
+    }
+
+    // ---- strokes and cuts ----------------------------------------------------------------
+
+    /// Starts a stroke at a surface hit.
+    pub fn begin_stroke(&mut self, hit: &Hit) {
+        let Some(d) = &self.data else { return };
+        let v = d.hit_vertex(hit);
+        self.drawing = Some(Stroke { vertices: vec![v], points: vec![hit.point] });
+        self.gen.lines += 1;
+    }
+
+    /// Extends the stroke being drawn.
+    pub fn extend_stroke(&mut self, hit: &Hit) {
+        let Some(d) = &self.data else { return };
+        let v = d.hit_vertex(hit);
+        if let Some(s) = &mut self.drawing {
+            if s.vertices.last() != Some(&v) {
+                s.vertices.push(v);
+            }
+            s.points.push(hit.point);
+            self.gen.lines += 1;
+        }
+    }
+
+    /// Ends the stroke being drawn; with `add` it joins the pending strokes (one cut constrained
+    /// by several strokes), otherwise it replaces them. Starts the solve.
+    pub fn end_stroke(&mut self, add: bool) {
+        let Some(s) = self.drawing.take() else { return };
+        self.gen.lines += 1;
+        let lib = s.for_library();
+        if lib.len() < 2 || lib[0] == lib[lib.len() - 1] {
+            self.status = "stroke too short: drag from inside one part to inside another".into();
+            return;
+        }
+        let before = self.pending.clone();
+        let mut after = if add && self.proposal.is_some() { before.clone() } else { Vec::new() };
+        after.push(s);
+        self.push_action(Action::Stroke { before, after: after.clone() });
+        self.set_pending(after);
+    }
+
+    /// A whole stroke through the given vertices (for scripted use and tests).
+    pub fn add_stroke_vertices(&mut self, vertices: &[usize], add: bool) {
+        let Some(d) = &self.data else { return };
+        let pts = vertices
+            .iter()
+            .map(|&v| d.mesh.vertices()[v].map(|c| c as f32))
+            .collect();
+        self.drawing = Some(Stroke { vertices: vertices.to_vec(), points: pts });
+        self.end_stroke(add);
+    }
+
+    fn push_action(&mut self, a: Action) {
+        self.undo_stack.push(a);
+        self.redo_stack.clear();
+    }
+
+    /// Sets the pending strokes and (re)computes their proposal.
+    fn set_pending(&mut self, strokes: Vec<Stroke>) {
+        self.pending = strokes;
+        self.error = None;
+        if self.pending.is_empty() {
+            self.propose_job = None;
+            self.set_proposal(None);
+            return;
+        }
+        self.start_propose();
+    }
+
+    fn start_propose(&mut self) {
+        let (Some(seg), Some(d)) = (&self.segmenter, &self.data) else { return };
+        let seg = seg.clone();
+        let mesh = d.mesh.clone();
+        let strokes = self.pending.clone();
+        let params = self.params.clone();
+        let labels = self.labels.clone();
+        let n_parts = self.n_parts;
+        self.gen.lines += 1;
+        let job = self.spawn("solving the field", move |pr| {
+            pr.report("factorizing and solving");
+            let lib: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
+            let seg = {
+                let mut s = seg.lock().map_err(|_| "the segmenter is poisoned".to_string())?;
+                s.params = params.to_params();
+                s.propose(&lib).map_err(|e| e.to_string())?
+            };
+            pr.report("isolines");
+            Ok(JobOutput::Proposal(Box::new(build_proposal(&mesh, &labels, n_parts, strokes, params, seg))))
+        });
+        self.propose_job = Some(job);
+    }
+
+    /// Re-solves the pending strokes with the current parameters (after a parameter change).
+    pub fn params_changed(&mut self) {
+        if !self.pending.is_empty() {
+            self.start_propose();
+        }
+    }
+
+    /// Previews another candidate isoline of the proposal as the cut.
+    pub fn select_row(&mut self, row: usize) {
+        let Some(p) = &self.proposal else { return };
+        if row >= p.seg.values.len() || row == p.row {
+            return;
+        }
+        let Some(d) = &self.data else { return };
+        let mut p = (**p).clone();
+        p.labels = labels_for_row(d, &self.labels, &p, row);
+        p.row = row;
+        self.set_proposal(Some(Arc::new(p)));
+    }
+
+    /// Accepts the proposal (Enter). Returns false when there is none (or it is still solving).
+    pub fn accept(&mut self) -> bool {
+        if self.is_solving() {
+            self.status = "still solving: accept when the cut is shown".into();
+            return false;
+        }
+        let (Some(p), Some(seg)) = (self.proposal.clone(), self.segmenter.clone()) else { return false };
+        let mut accepted = p.seg.clone();
+        accepted.labels = p.labels.clone();
+        let r = seg.lock().map_err(|_| "the segmenter is poisoned".to_string()).and_then(|mut s| {
+            s.accept(&accepted).map_err(|e| e.to_string())?;
+            Ok((s.labels().to_vec(), s.n_parts()))
+        });
+        match r {
+            Ok((labels, n)) => {
+                let cut = CutRecord {
+                    strokes: p.strokes.iter().map(|s| s.for_library()).collect(),
+                    params: p.params.clone(),
+                    row: p.row,
+                };
+                let part = PartInfo { name: format!("part {}", n - 1), visible: true };
+                self.labels = labels;
+                self.n_parts = n;
+                self.cuts.push(cut.clone());
+                self.parts.push(part.clone());
+                self.push_action(Action::Accept { proposal: p, cut, part });
+                self.pending.clear();
+                self.dirty = true;
+                self.status = format!("cut accepted: {n} parts");
+                self.set_proposal(None);
+                true
+            }
+            Err(e) => {
+                self.error = Some(e);
+                false
+            }
+        }
+    }
+
+    /// Discards the proposal (Esc).
+    pub fn discard(&mut self) -> bool {
+        if let Some(p) = self.proposal.clone() {
+            self.push_action(Action::Discard { proposal: p });
+            self.pending.clear();
+            self.propose_job = None;
+            self.set_proposal(None);
+            self.status = "cut discarded".into();
+            true
+        } else if self.propose_job.is_some() || !self.pending.is_empty() {
+            let before = std::mem::take(&mut self.pending);
+            self.push_action(Action::Stroke { before, after: Vec::new() });
+            self.propose_job = None;
+            self.set_proposal(None);
+            true
+        } else {
+            false
+        }
+    }
+
+    fn restore_proposal(&mut self, p: Arc<Proposal>) {
+        self.pending = p.strokes.clone();
+        self.propose_job = None;
+        self.set_proposal(Some(p));
+    }
+
+    /// Undoes the last stroke, discard or cut (Ctrl+Z).
+    pub fn undo(&mut self) -> bool {
+        if !self.can_undo() {
+            return false;
+        }
+        let Some(a) = self.undo_stack.pop() else { return false };
+        match &a {
+            Action::Stroke { before, .. } => {
+                let before = before.clone();
+                self.set_pending(before);
+            }
+            Action::Discard { proposal } => self.restore_proposal(proposal.clone()),
+            Action::Accept { proposal, .. } => {
+                let proposal = proposal.clone();
+                if !self.segmenter_step(false) {
+                    self.undo_stack.push(a);
+                    return false;
+                }
+                self.cuts.pop();
+                self.parts.pop();
+                self.dirty = true;
+                self.restore_proposal(proposal);
+            }
+        }
+        self.redo_stack.push(a);
+        self.status = format!("undone: {} parts", self.n_parts);
+        true
+    }
+
+    /// Redoes the last undone action (Ctrl+Shift+Z).
+    pub fn redo(&mut self) -> bool {
+        if !self.can_redo() {
+            return false;
+        }
+        let Some(a) = self.redo_stack.pop() else { return false };
+        match &a {
+            Action::Stroke { after, .. } => {
+                let after = after.clone();
+                self.set_pending(after);
+            }
+            Action::Discard { .. } => {
+                self.pending.clear();
+                self.propose_job = None;
+                self.set_proposal(None);
+            }
+            Action::Accept { cut, part, .. } => {
+                let (cut, part) = (cut.clone(), part.clone());
+                if !self.segmenter_step(true) {
+                    self.redo_stack.push(a);
+                    return false;
+                }
+                self.cuts.push(cut);
+                self.parts.push(part);
+                self.pending.clear();
+                self.propose_job = None;
+                self.dirty = true;
+                self.set_proposal(None);
+            }
+        }
+        self.undo_stack.push(a);
+        self.status = format!("redone: {} parts", self.n_parts);
+        true
+    }
+
+    /// Segmenter undo (`redo` false) or redo; mirrors its labels.
+    fn segmenter_step(&mut self, redo: bool) -> bool {
+        if self.is_solving() {
+            // The worker holds the segmenter: drop its (now stale) result first.
+            self.propose_job = None;
+        }
+        let Some(seg) = self.segmenter.clone() else { return false };
+        let Ok(mut s) = seg.lock() else { return false };
+        let ok = if redo { s.redo() } else { s.undo() };
+        if ok {
+            self.labels = s.labels().to_vec();
+            self.n_parts = s.n_parts();
+            self.gen.labels += 1;
+        }
+        ok
+    }
+
+    pub fn set_part_visible(&mut self, label: usize, visible: bool) {
+        if let Some(p) = self.parts.get_mut(label) {
+            p.visible = visible;
+            self.gen.palette += 1;
+        }
+    }
+
+    // ---- saving --------------------------------------------------------------------------
+
+    /// Writes the accepted labels as a `.seg` file.
+    pub fn export_seg(&mut self, path: &Path) -> Result<(), String> {
+        harmseg::io::write_seg(path, &self.labels).map_err(|e| e.to_string())?;
+        self.dirty = false;
+        self.status = format!("labels written to {}", path.display());
+        Ok(())
+    }
+
+    /// Writes the parts: a `.ply` with one color per face, or (any other extension, e.g.
+    /// `.obj`) one mesh file per part named `<stem>_<label>_<name>.<ext>`.
+    pub fn export_parts(&mut self, path: &Path) -> Result<Vec<PathBuf>, String> {
+        let d = self.data.as_ref().ok_or("no mesh")?;
+        let m = &d.mesh;
+        let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+        if ext == "ply" {
+            let colors: Vec<[u8; 3]> = self.labels.iter().map(|&l| palette::part_color_u8(l)).collect();
+            harmseg::io::write_ply_with_face_colors(path, m.vertices(), m.faces(), &colors)
+                .map_err(|e| e.to_string())?;
+            self.status = format!("parts written to {}", path.display());
+            return Ok(vec![path.to_path_buf()]);
+        }
+        let stem = path.file_stem().map_or("part".into(), |s| s.to_string_lossy().to_string());
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let mut out = Vec::new();
+        for label in 0..self.n_parts {
+            let faces: Vec<[usize; 3]> =
+                m.faces().iter().zip(&self.labels).filter(|(_, &l)| l == label).map(|(t, _)| *t).collect();
+            let mut map = vec![usize::MAX; m.n_vertices()];
+            let mut verts = Vec::new();
+            let faces: Vec<[usize; 3]> = faces
+                .iter()
+                .map(|t| {
+                    t.map(|v| {
+                        if map[v] == usize::MAX {
+                            map[v] = verts.len();
+                            verts.push(m.vertices()[v]);
+                        }
+                        map[v]
+                    })
+                })
+                .collect();
+            let name: String = self.parts.get(label).map_or(String::new(), |p| {
+                p.name.chars().map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' }).collect()
+            });
+            let file = dir.join(format!("{stem}_{label}_{name}.{}", if ext.is_empty() { "obj" } else { &ext }));
+            harmseg::io::write_mesh(&file, &verts, &faces).map_err(|e| e.to_string())?;
+            out.push(file);
+        }
+        self.status = format!("{} parts written next to {}", out.len(), path.display());
+        Ok(out)
+    }
+
+    /// The session as JSON: mesh path, the accepted cuts (strokes, parameters, row), parts.
+    pub fn session(&self) -> SessionFile {
+        SessionFile {
+            format: "harmseg-session".into(),
+            version: 1,
+            mesh: self.data.as_ref().and_then(|d| d.path.as_ref()).map(|p| {
+                std::fs::canonicalize(p).unwrap_or_else(|_| p.clone()).display().to_string()
+            }),
+            params: self.params.clone(),
+            cuts: self
+                .cuts
+                .iter()
+                .map(|c| CutFile { strokes: c.strokes.clone(), params: c.params.clone(), row: c.row })
+                .collect(),
+            parts: self.parts.iter().map(|p| PartFile { name: p.name.clone(), visible: p.visible }).collect(),
+        }
+    }
+
+    pub fn save_session(&mut self, path: &Path) -> Result<(), String> {
+        let json = serde_json::to_string_pretty(&self.session()).map_err(|e| e.to_string())?;
+        harmseg::io::write_atomic(path, |w| w.write_all(json.as_bytes())).map_err(|e| e.to_string())?;
+        self.dirty = false;
+        self.session_path = Some(path.to_path_buf());
+        self.status = format!("session saved to {}", path.display());
+        Ok(())
+    }
+}
+
+/// A fresh state for a loaded mesh.
+fn fresh(data: MeshData, params: UiParams) -> Result<JobOutput, String> {
+    let segmenter = Segmenter::new(data.mesh.clone(), params.to_params()).map_err(|e| e.to_string())?;
+    Ok(JobOutput::Loaded(Box::new(Loaded {
+        data,
+        segmenter,
+        cuts: Vec::new(),
+        parts: vec![PartInfo { name: "part 0".into(), visible: true }],
+        params,
+        session_path: None,
+    })))
+}
+
+/// Loads a session: its mesh, then replays its cuts.
+fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
+    pr.report("reading the session");
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read '{}': {e}", path.display()))?;
+    let s: SessionFile =
+        serde_json::from_str(&text).map_err(|e| format!("'{}' is not a harmseg session: {e}", path.display()))?;
+    if s.format != "harmseg-session" {
+        return Err(format!("'{}' is not a harmseg session (format '{}')", path.display(), s.format));
+    }
+    let data = match &s.mesh {
+        None => MeshData::new(crate::sample::teddy(), "sample teddy".into(), None),
+        Some(m) => {
+            let mut mp = PathBuf::from(m);
+            if mp.is_relative() {
+                if let Some(dir) = path.parent() {
+                    mp = dir.join(mp);
+                }
+            }
+            pr.report("reading the mesh");
+            let mesh = Mesh::load(&mp).map_err(|e| e.to_string())?;
+            let name = mp.file_name().map_or_else(|| mp.display().to_string(), |n| n.to_string_lossy().into());
+            MeshData::new(mesh, name, Some(mp))
+        }
+    };
+    let mut segmenter = Segmenter::new(data.mesh.clone(), s.params.to_params()).map_err(|e| e.to_string())?;
+    let mut cuts = Vec::new();
+    for (i, c) in s.cuts.iter().enumerate() {
+        pr.report(format!("replaying cut {} of {}", i + 1, s.cuts.len()));
+        segmenter.params = c.params.to_params();
+        let seg = segmenter.propose(&c.strokes).map_err(|e| format!("replaying cut {}: {e}", i + 1))?;
+        let labels = segmenter.labels().to_vec();
+        let n_parts = segmenter.n_parts();
+        let strokes: Vec<Stroke> = c
+            .strokes
+            .iter()
+            .map(|v| Stroke { vertices: v.clone(), points: Vec::new() })
+            .collect();
+        let p = build_proposal(&data.mesh, &labels, n_parts, strokes, c.params.clone(), seg);
+        let mut accepted = p.seg.clone();
+        accepted.labels = if c.row != p.row && c.row < p.seg.values.len() {
+            labels_for_row_mesh(&data, &labels, &p, c.row)
+        } else {
+            p.labels.clone()
+        };
+        segmenter.accept(&accepted).map_err(|e| e.to_string())?;
+        cuts.push(CutRecord { strokes: c.strokes.clone(), params: c.params.clone(), row: c.row });
+    }
+    let n = segmenter.n_parts();
+    let mut parts: Vec<PartInfo> =
+        s.parts.iter().map(|p| PartInfo { name: p.name.clone(), visible: p.visible }).take(n).collect();
+    while parts.len() < n {
+        parts.push(PartInfo { name: format!("part {}", parts.len()), visible: true });
+    }
+    segmenter.params = s.params.to_params();
+    Ok(JobOutput::Loaded(Box::new(Loaded {
+        data,
+        segmenter,
+        cuts,
+        parts,
+        params: s.params,
+        session_path: Some(path.to_path_buf()),
+    })))
+}
+
+/// Builds the proposal from the library's segmentation: the part it cut, the candidates' line
+/// segments inside that part.
+fn build_proposal(
+    mesh: &Mesh,
+    labels: &[usize],
+    n_parts: usize,
+    strokes: Vec<Stroke>,
+    params: UiParams,
+    seg: Segmentation,
+) -> Proposal {
+    // The cut part: the old label of the faces the cut relabels.
+    let part = seg
+        .labels
+        .iter()
+        .zip(labels)
+        .find(|(n, o)| n != o)
+        .map_or(0, |(_, &o)| o);
+    let faces = mesh.faces();
+    let v = mesh.vertices();
+    let u = &seg.field;
+    // The region: the part's faces, where the field was solved (in the edge-connected piece
+    // holding the stroke; faces of other pieces have u = 0 and give no crossings).
+    let mut candidate_segments: Vec<Vec<[[f32; 3]; 2]>> = vec![Vec::new(); seg.values.len()];
+    for (f, t) in faces.iter().enumerate() {
+        if labels[f] != part {
+            continue;
+        }
+        let uf = [u[t[0]], u[t[1]], u[t[2]]];
+        let (lo, hi) = (uf[0].min(uf[1]).min(uf[2]), uf[0].max(uf[1]).max(uf[2]));
+        for (k, &tau) in seg.values.iter().enumerate() {
+            if tau < lo || tau > hi || lo == hi {
+                continue;
+            }
+            let mut pts: Vec<[f32; 3]> = Vec::with_capacity(2);
+            for e in 0..3 {
+                let (a, b) = (e, (e + 1) % 3);
+                let (ua, ub) = (uf[a], uf[b]);
+                if (ua < tau) != (ub < tau) {
+                    let s = (tau - ua) / (ub - ua);
+                    let (pa, pb) = (v[t[a]], v[t[b]]);
+                    pts.push([
+                        (pa[0] + s * (pb[0] - pa[0])) as f32,
+                        (pa[1] + s * (pb[1] - pa[1])) as f32,
+                        (pa[2] + s * (pb[2] - pa[2])) as f32,
+                    ]);
+                }
+            }
+            if pts.len() == 2 {
+                candidate_segments[k].push([pts[0], pts[1]]);
+            }
+        }
+    }
+    let row = seg.chosen;
+    Proposal {
+        strokes,
+        params,
+        labels: seg.labels.clone(),
+        seg,
+        part,
+        new_label: n_parts,
+        candidate_segments,
+        row,
+    }
+}
+
+fn labels_for_row(d: &MeshData, labels: &[usize], p: &Proposal, row: usize) -> Vec<usize> {
+    if row == p.seg.chosen {
+        return p.seg.labels.clone();
+    }
+    labels_for_row_mesh(d, labels, p, row)
+}
+
+/// The labels if candidate `row` were the cut: faces of the part with mean field >= tau,
+/// connected through such faces to a face at a stroke's start, get the new label.
+fn labels_for_row_mesh(d: &MeshData, labels: &[usize], p: &Proposal, row: usize) -> Vec<usize> {
+    let tau = p.seg.values[row];
+    let mesh = &d.mesh;
+    let u = &p.seg.field;
+    let faces = mesh.faces();
+    let high = |f: usize| {
+        let t = faces[f];
+        labels[f] == p.part && (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
+    };
+    let mut out = labels.to_vec();
+    let mut seen = vec![false; faces.len()];
+    let mut queue = std::collections::VecDeque::new();
+    for s in &p.strokes {
+        let lib = s.for_library();
+        let Some(&start) = lib.first() else { continue };
+        for f in d.vertex_faces(start) {
+            if high(f) && !seen[f] {
+                seen[f] = true;
+                queue.push_back(f);
+            }
+        }
+    }
+    while let Some(f) = queue.pop_front() {
+        out[f] = p.new_label;
+        for g in mesh.face_neighbours(f) {
+            if !seen[g] && high(g) {
+                seen[g] = true;
+                queue.push_back(g);
+            }
+        }
+    }
+    if out.iter().all(|&l| l != p.new_label) {
+        // Nothing above tau touches the start: keep the chosen labels rather than an empty part.
+        return p.seg.labels.clone();
+    }
+    out
+}

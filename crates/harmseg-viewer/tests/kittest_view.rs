@@ -1,0 +1,295 @@
+//! The app in egui_kittest, rendered with wgpu (lavapipe on CI): the scenario, the quit
+//! prompt, a screenshot, and snapshot images of the view.
+//!
+//! Rendering failures fail these tests: the harness is built with `.wgpu()`, which panics when no
+//! adapter is found, and the app must have created its GPU view.
+
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
+use eframe::egui::{self, Key, Modifiers, Pos2};
+use harmseg_viewer::sample::landmarks;
+use harmseg_viewer::{StartOptions, ViewerApp};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+const SIZE: [f32; 2] = [1100.0, 700.0];
+
+fn harness() -> Harness<'static, ViewerApp> {
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_eframe(|cc| ViewerApp::new(cc, StartOptions::default()));
+    wait_idle(&mut h);
+    let app = h.state();
+    let gpu = app.gpu().expect("the app has no wgpu render state: rendering is broken");
+    println!("adapter: {}", gpu.adapter_info);
+    assert!(app.state.mesh().is_some(), "the sample did not load: {:?}", app.state.error);
+    h
+}
+
+/// Steps until the worker is idle (and a few frames more).
+fn wait_idle(h: &mut Harness<'static, ViewerApp>) {
+    let t0 = Instant::now();
+    loop {
+        h.step();
+        if !h.state().state.busy() {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(180), "the worker did not finish");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.step();
+    h.step();
+}
+
+fn ctrl() -> Modifiers {
+    Modifiers { ctrl: true, command: true, ..Modifiers::NONE }
+}
+
+/// Drags with the left button from `a` to `b` in `n` moves.
+fn drag(h: &mut Harness<'static, ViewerApp>, a: Pos2, b: Pos2, n: usize) {
+    h.hover_at(a);
+    h.step();
+    h.drag_at(a);
+    h.step();
+    for k in 1..=n {
+        h.hover_at(a + (b - a) * (k as f32 / n as f32));
+        h.step();
+    }
+    h.drop_at(b);
+    h.step();
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn head_and_body(app: &ViewerApp, labels: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let m = app.state.mesh().unwrap();
+    let v = m.vertices();
+    let (mut head, mut body) = (Vec::new(), Vec::new());
+    for (f, t) in m.faces().iter().enumerate() {
+        let c = [0, 1, 2].map(|k| (v[t[0]][k] + v[t[1]][k] + v[t[2]][k]) / 3.0);
+        if dist(c, landmarks::HEAD) < landmarks::HEAD_RADIUS + 0.05 && c[1] > landmarks::NECK_Y + 0.2 {
+            head.push(labels[f]);
+        }
+        if c[1].abs() < 0.4 && dist(c, landmarks::BODY) < 1.0 {
+            body.push(labels[f]);
+        }
+    }
+    (head, body)
+}
+
+fn snapshot_options() -> SnapshotOptions {
+    // Per-pixel tolerance above the default (0.6) for software rasterizers of other Mesa
+    // versions (edge anti-aliasing, shading rounding), and a small budget of pixels.
+    SnapshotOptions::new().threshold(2.0).max_failed_pixels(1500)
+}
+
+/// Hides what changes from run to run or machine to machine: the status bar (timings, adapter).
+fn mask_status(h: &mut Harness<'static, ViewerApp>) {
+    h.mask(egui::Rect::from_min_max(Pos2::new(0.0, SIZE[1] - 28.0), Pos2::new(SIZE[0], SIZE[1])));
+}
+
+#[test]
+fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
+    let mut h = harness();
+    assert_eq!(h.state().state.n_parts(), 1);
+    let n_faces = h.state().state.mesh().unwrap().n_faces();
+    h.state_mut().view.show_candidates = true;
+    mask_status(&mut h);
+    let mut results = egui_kittest::SnapshotResults::new();
+    results.add(h.try_snapshot_options("sample_start", &snapshot_options()));
+
+    // Drag from the head to the body.
+    let a = h.state().screen_pos(landmarks::HEAD).expect("head on screen");
+    let b = h.state().screen_pos([0.0, 0.15, 0.0]).expect("body on screen");
+    let rect = h.state().view_rect().unwrap();
+    assert!(rect.contains(a) && rect.contains(b), "{a:?} {b:?} {rect:?}");
+    drag(&mut h, a, b, 12);
+    assert!(h.state().state.drawing.is_none(), "the stroke ended");
+    assert!(h.state().state.is_solving() || h.state().state.proposal().is_some(), "status: {}", h.state().state.status);
+    // The UI keeps running while the worker solves.
+    let frames_before = h.state().gpu().unwrap().frames_rendered;
+    wait_idle(&mut h);
+    assert!(h.state().gpu().unwrap().frames_rendered > frames_before);
+    let app = h.state();
+    assert!(app.state.error.is_none(), "{:?}", app.state.error);
+    let p = app.state.proposal().expect("a cut is proposed");
+    assert!(p.labels.iter().any(|&l| l == p.new_label));
+    // The candidates' table is shown, with the chosen line marked.
+    assert!(h.query_by_label(&format!("*{}", p.seg.chosen + 1)).is_some(), "chosen row in the table");
+    mask_status(&mut h);
+    results.add(h.try_snapshot_options("proposed_cut", &snapshot_options()));
+
+    // Enter accepts: two parts, the head's faces in one.
+    h.key_press(Key::Enter);
+    h.step();
+    let app = h.state();
+    assert_eq!(app.state.n_parts(), 2);
+    let (head, body) = head_and_body(app, app.state.labels());
+    assert!(head.len() > 300);
+    assert!(head.iter().all(|&l| l == head[0]), "all head faces in one part");
+    assert!(body.iter().all(|&l| l != head[0]), "the body is in the other part");
+    assert!(h.query_by_label("part 1").is_some(), "the parts list shows the new part");
+    h.step();
+    mask_status(&mut h);
+    results.add(h.try_snapshot_options("after_cut", &snapshot_options()));
+
+    // Undo gives one part, redo two.
+    h.key_press_modifiers(ctrl(), Key::Z);
+    h.step();
+    assert_eq!(h.state().state.n_parts(), 1, "undo");
+    h.key_press_modifiers(ctrl() | Modifiers::SHIFT, Key::Z);
+    h.step();
+    assert_eq!(h.state().state.n_parts(), 2, "redo");
+
+    // A corrupt file, dropped on the window: an error in the UI, the mesh stays.
+    let dir = std::env::temp_dir().join(format!("harmseg-kittest-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("corrupt.off");
+    std::fs::write(&bad, "OFF\n3 1 0\n0 0 0\nnot numbers\n").unwrap();
+    h.input_mut().dropped_files.push(Arc::new(Dropped(bad.clone())));
+    h.step();
+    wait_idle(&mut h);
+    let app = h.state();
+    assert!(app.state.error.is_some());
+    assert!(h.query_by_label_contains("Error: cannot parse").is_some(), "the error is shown in the UI");
+    assert_eq!(h.state().state.mesh().unwrap().n_faces(), n_faces, "the mesh is kept");
+    assert_eq!(h.state().state.n_parts(), 2, "the cuts are kept");
+    h.get_by_label("Dismiss").click();
+    h.step();
+    h.step();
+    assert!(h.state().state.error.is_none());
+
+    // A screenshot through the panel's path field.
+    let png = dir.join("shot.png");
+    h.state_mut().path_text = png.display().to_string();
+    h.step();
+    h.get_by_label("Save PNG").click();
+    for _ in 0..4 {
+        h.step();
+    }
+    let img = image::open(&png).expect("the screenshot was written").to_rgba8();
+    assert_eq!((img.width(), img.height()), (SIZE[0] as u32, SIZE[1] as u32));
+    results.unwrap();
+}
+
+#[test]
+fn quitting_with_unsaved_cuts_asks() {
+    let mut h = harness();
+    harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
+    wait_idle(&mut h);
+    h.key_press(Key::Enter);
+    h.step();
+    assert!(h.state().state.dirty);
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
+    h.step();
+    let cancel = h
+        .output()
+        .viewport_output
+        .get(&egui::ViewportId::ROOT)
+        .is_some_and(|v| v.commands.contains(&egui::ViewportCommand::CancelClose));
+    assert!(cancel, "the close was cancelled");
+    h.step();
+    assert!(h.state().confirming_quit());
+    assert!(h.query_by_label("Quit without saving?").is_some());
+    h.get_by_label("Cancel").click();
+    h.step();
+    h.step();
+    assert!(!h.state().confirming_quit());
+}
+
+#[test]
+fn wireframe_and_field_views_render() {
+    let mut h = harness();
+    harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
+    wait_idle(&mut h);
+    h.key_press(Key::W);
+    h.key_press(Key::C);
+    h.step();
+    h.step();
+    assert!(h.state().view.wireframe && h.state().view.show_field);
+    let img = h.state().gpu().unwrap().read_back().expect("read back the view");
+    // The field colormap's ends (dark purple and yellow) both show.
+    let (mut dark, mut yellow) = (0, 0);
+    for p in img.pixels() {
+        let [r, g, b, _] = p.0;
+        if r > 150 && g > 140 && b < 90 {
+            yellow += 1;
+        }
+        if b > r && b > 40 && g < 60 && r < 90 {
+            dark += 1;
+        }
+    }
+    assert!(yellow > 500 && dark > 500, "field colors: {yellow} yellow, {dark} dark");
+    mask_status(&mut h);
+    let r = h.try_snapshot_options("field_wireframe", &snapshot_options());
+    let mut results = egui_kittest::SnapshotResults::new();
+    results.add(r);
+    results.unwrap();
+}
+
+#[derive(Debug)]
+struct Dropped(PathBuf);
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn camera_orbits_pans_and_zooms() {
+    let mut h = harness();
+    let rect = h.state().view_rect().unwrap();
+    let cam0 = h.state().state.camera.clone();
+    // Left-drag off the surface orbits.
+    let a = rect.min + egui::vec2(30.0, 30.0);
+    drag(&mut h, a, a + egui::vec2(120.0, 40.0), 6);
+    let cam1 = h.state().state.camera.clone();
+    assert!(h.state().state.drawing.is_none() && h.state().state.pending_strokes().is_empty(), "no stroke off the surface");
+    assert!((cam1.yaw - cam0.yaw).abs() > 0.3 && (cam1.pitch - cam0.pitch).abs() > 0.1, "orbit: {cam0:?} -> {cam1:?}");
+    // The wheel zooms.
+    h.hover_at(rect.center());
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 200.0),
+        phase: egui::TouchPhase::Move,
+        modifiers: Modifiers::NONE,
+    });
+    for _ in 0..10 {
+        h.step();
+    }
+    let cam2 = h.state().state.camera.clone();
+    assert!(cam2.distance < cam1.distance * 0.9, "zoom: {} -> {}", cam1.distance, cam2.distance);
+    // Middle-drag pans.
+    let c = rect.center();
+    h.event(egui::Event::PointerButton { pos: c, button: egui::PointerButton::Middle, pressed: true, modifiers: Modifiers::NONE });
+    for k in 1..=6 {
+        h.event(egui::Event::PointerMoved(c + egui::vec2(10.0 * k as f32, 0.0)));
+    }
+    h.event(egui::Event::PointerButton {
+        pos: c + egui::vec2(60.0, 0.0),
+        button: egui::PointerButton::Middle,
+        pressed: false,
+        modifiers: Modifiers::NONE,
+    });
+    h.step();
+    let cam3 = h.state().state.camera.clone();
+    assert!((cam3.target - cam2.target).length() > 1e-3, "pan");
+    // R resets the view.
+    h.key_press(Key::R);
+    h.step();
+    let cam4 = h.state().state.camera.clone();
+    assert_eq!((cam4.yaw, cam4.pitch), (cam0.yaw, cam0.pitch));
+}

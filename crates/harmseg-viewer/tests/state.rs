@@ -1,0 +1,215 @@
+//! The viewer's logic without a GPU or window: strokes, cuts, undo/redo, sessions, exports,
+//! loading errors.
+
+use harmseg_viewer::app::demo_stroke;
+use harmseg_viewer::sample::landmarks;
+use harmseg_viewer::ViewerState;
+use std::path::PathBuf;
+use std::time::Duration;
+
+const T: Duration = Duration::from_secs(120);
+
+fn sample_state() -> ViewerState {
+    let mut s = ViewerState::default();
+    s.open_sample();
+    assert!(s.wait_idle(T), "the sample did not load");
+    assert!(s.error.is_none(), "{:?}", s.error);
+    s
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("harmseg-viewer-test-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Labels of faces near the head centre and near the body centre.
+fn head_and_body_labels(s: &ViewerState, labels: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let m = s.mesh().unwrap();
+    let v = m.vertices();
+    let (mut head, mut body) = (Vec::new(), Vec::new());
+    for (f, t) in m.faces().iter().enumerate() {
+        let c = [0, 1, 2].map(|k| (v[t[0]][k] + v[t[1]][k] + v[t[2]][k]) / 3.0);
+        if dist(c, landmarks::HEAD) < landmarks::HEAD_RADIUS + 0.05 && c[1] > landmarks::NECK_Y + 0.2 {
+            head.push(labels[f]);
+        }
+        if c[1].abs() < 0.4 && dist(c, landmarks::BODY) < 1.0 {
+            body.push(labels[f]);
+        }
+    }
+    (head, body)
+}
+
+#[test]
+fn stroke_cut_accept_undo_redo() {
+    let mut s = sample_state();
+    assert_eq!(s.n_parts(), 1);
+    demo_stroke(&mut s);
+    assert!(s.is_solving());
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p = s.proposal().expect("a proposal");
+    assert!(p.seg.values.len() >= 2);
+    assert_eq!(p.candidate_segments.len(), p.seg.values.len());
+    assert!(p.candidate_segments.iter().all(|c| !c.is_empty()));
+    assert!(s.accept());
+    assert_eq!(s.n_parts(), 2);
+    let (head, body) = head_and_body_labels(&s, s.labels());
+    assert!(head.len() > 300, "{} head faces", head.len());
+    assert!(head.iter().all(|&l| l == head[0]), "the head is cut");
+    assert!(body.iter().all(|&l| l != head[0]), "the body is on the other side");
+    assert!(s.dirty);
+
+    assert!(s.undo());
+    assert_eq!(s.n_parts(), 1);
+    assert!(s.proposal().is_some(), "undoing the cut shows its proposal again");
+    assert!(s.undo(), "undo the stroke");
+    assert!(s.proposal().is_none());
+    assert!(!s.undo(), "nothing left to undo");
+    assert!(s.redo());
+    assert!(s.wait_idle(T));
+    assert!(s.proposal().is_some(), "redoing the stroke solves it again");
+    assert!(s.redo());
+    assert_eq!(s.n_parts(), 2);
+    assert!(!s.redo());
+}
+
+#[test]
+fn discard_and_another_row() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.discard());
+    assert!(s.proposal().is_none());
+    assert!(s.undo(), "undo the discard");
+    let p = s.proposal().expect("the proposal is back");
+    let chosen = p.seg.chosen;
+    let other = if chosen + 1 < p.seg.values.len() { chosen + 1 } else { chosen - 1 };
+    let before = p.labels.clone();
+    s.select_row(other);
+    let p = s.proposal().unwrap();
+    assert_eq!(p.row, other);
+    assert_ne!(p.labels, before, "another isoline gives other labels");
+    let expected = p.labels.clone();
+    assert!(s.accept());
+    assert_eq!(s.labels(), &expected[..]);
+    assert_eq!(s.cuts()[0].row, other);
+}
+
+#[test]
+fn session_round_trip_and_exports() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    let chosen = s.proposal().unwrap().seg.chosen;
+    s.select_row(if chosen > 0 { chosen - 1 } else { chosen + 1 });
+    assert!(s.accept());
+    s.parts[1].name = "head".into();
+    let labels = s.labels().to_vec();
+
+    let seg = tmp("teddy.seg");
+    s.export_seg(&seg).unwrap();
+    assert!(!s.dirty);
+    assert_eq!(harmseg::io::read_seg(&seg).unwrap(), labels);
+
+    let ply = tmp("teddy_parts.ply");
+    s.export_parts(&ply).unwrap();
+    let (v, f) = harmseg::io::read_mesh(&ply).unwrap();
+    assert_eq!((v.len(), f.len()), (s.mesh().unwrap().n_vertices(), labels.len()));
+    let objs = s.export_parts(&tmp("teddy_parts.obj")).unwrap();
+    assert_eq!(objs.len(), 2);
+    let total: usize = objs.iter().map(|p| harmseg::io::read_mesh(p).unwrap().1.len()).sum();
+    assert_eq!(total, labels.len());
+    assert!(objs[1].to_string_lossy().contains("head"));
+
+    let session = tmp("teddy_session.json");
+    s.save_session(&session).unwrap();
+    let mut r = ViewerState::default();
+    r.open_path(&session);
+    assert!(r.wait_idle(T));
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.labels(), &labels[..], "the session reopens with its cuts");
+    assert_eq!(r.n_parts(), 2);
+    assert_eq!(r.parts[1].name, "head");
+    assert_eq!(r.cuts(), s.cuts());
+}
+
+#[test]
+fn bad_files_show_an_error_and_keep_the_mesh() {
+    let mut s = sample_state();
+    let n = s.mesh().unwrap().n_faces();
+    let cases: Vec<(&str, &[u8])> = vec![
+        ("corrupt.off", b"OFF\n3 1 0\n0 0 0\nfoo bar\n"),
+        ("empty.obj", b""),
+        ("nan.off", b"OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n"),
+        ("degenerate.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n"),
+        ("binary.stl", &[0u8; 90]),
+        ("garbage.ply", b"ply\nformat ascii 1.0\nelement vertex 99\nend_header\n1 2\n"),
+        ("noext", b"hello"),
+        ("session.json", b"{\"format\": 3}"),
+    ];
+    for (name, bytes) in cases {
+        let p = tmp(name);
+        std::fs::write(&p, bytes).unwrap();
+        s.error = None;
+        s.open_path(&p);
+        assert!(s.wait_idle(T));
+        assert!(s.error.is_some(), "{name}: no error shown");
+        assert_eq!(s.mesh().unwrap().n_faces(), n, "{name}: the mesh was replaced");
+    }
+    s.open_path(&tmp("does-not-exist.obj"));
+    assert!(s.wait_idle(T));
+    assert!(s.error.as_deref().unwrap().contains("does-not-exist"));
+}
+
+#[test]
+fn a_stroke_that_gives_no_cut_shows_an_error() {
+    let mut s = sample_state();
+    // Two neighbouring vertices: too short to cross any isoline... or ends coincide.
+    let m = s.mesh().unwrap().clone();
+    let a = 0;
+    let b = m.neighbours(a)[0];
+    s.add_stroke_vertices(&[a, b], false);
+    assert!(s.wait_idle(T));
+    // Either a proposal (tiny cut) or an error, but never a crash; then a real stroke works.
+    if s.proposal().is_none() {
+        assert!(s.error.is_some());
+    }
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.proposal().is_some(), "{:?}", s.error);
+}
+
+#[test]
+fn a_second_stroke_cuts_a_further_part() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.accept());
+    // From the right hand to the chest: cuts the arm off the body part.
+    let m = s.mesh().unwrap().clone();
+    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
+    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let path = harmseg::stroke_path(&m, &[hand, chest]).unwrap();
+    s.add_stroke_vertices(&path, false);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p = s.proposal().unwrap();
+    assert_eq!(p.part, 0, "the stroke cuts the body part");
+    assert!(s.accept());
+    assert_eq!(s.n_parts(), 3);
+    let counts = s.part_face_counts();
+    assert!(counts.iter().all(|&c| c > 200), "{counts:?}");
+    // The head (part 1) is untouched by the second cut.
+    let (head, _) = head_and_body_labels(&s, s.labels());
+    assert!(head.iter().all(|&l| l == 1));
+    // The hand is in the new part.
+    let hand_face = (0..m.n_faces()).find(|&f| m.faces()[f].contains(&hand)).unwrap();
+    assert_eq!(s.labels()[hand_face], 2);
+    assert!(s.undo());
+    assert_eq!(s.n_parts(), 2);
+}
