@@ -64,5 +64,14 @@ fn main() -> Result<()> {
     println!("15 level sets            {t:8.2}");
     let (t, _) = time(runs, || segment(&mesh, &strokes, &Params::default()));
     println!("segment (first stroke)   {t:8.2}");
+    let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
+    seg.propose(&strokes)?;
+    let (t, _) = time(runs, || seg.propose(&strokes));
+    println!("propose (later stroke)   {t:8.2}");
+    let (t, d) = time(runs, || FieldSolver::new(&mesh, WeightKind::Cotangent, Formulation::Dirichlet));
+    println!("dirichlet: assembly + symbolic {t:8.2}");
+    let d = d?;
+    let (t, _) = time(runs, || d.solve(&stroke_constraints(&strokes)));
+    println!("dirichlet: numeric + solve     {t:8.2}");
     Ok(())
 }

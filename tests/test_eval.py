@@ -1,0 +1,74 @@
+"""The stroke simulator and the evaluation harness (docs/EVALUATION.md)."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import harmseg_rs as hs
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_simulator_is_deterministic_and_places_strokes_inside_segments(psb):
+    mesh = hs.Mesh.load(psb / "off" / "161.off")
+    human = hs.read_seg(psb / "seg" / "161" / "161_0.seg")
+    a = hs.simulate_strokes(mesh, human)
+    b = hs.simulate_strokes(mesh, human)
+    assert a == b
+    assert len(a) == human.max()  # one stroke per segment but the largest
+    F = mesh.faces
+    for seg, nb, (start, end) in a:
+        # The start is inside its segment (every face around it has that label), the end inside
+        # the neighbour.
+        assert set(human[np.any(F == start, axis=1)]) == {seg}
+        assert set(human[np.any(F == end, axis=1)]) == {nb}
+    areas = [np.linalg.norm(np.cross(*(mesh.vertices[F[human == s]][:, 1:] - mesh.vertices[F[human == s]][:, :1]).transpose(1, 0, 2)), axis=1).sum() for s, _, _ in a]
+    assert areas == sorted(areas), "smallest segment first"
+
+
+def test_reproduce_is_deterministic_and_close_on_the_teddy(psb):
+    mesh = hs.Mesh.load(psb / "off" / "161.off")
+    human = hs.read_seg(psb / "seg" / "161" / "161_0.seg")
+    s = hs.Segmenter(mesh)
+    l1, st1, f1, k1 = s.reproduce(human)
+    s.reset()
+    assert s.n_parts == 1
+    l2, st2, f2, k2 = s.reproduce(human)
+    np.testing.assert_array_equal(l1, l2)
+    assert st1 == st2 and (f1, k1) == (f2, k2)
+    assert s.n_parts == l1.max() + 1 == len(st1) - f1 + 1
+    # The teddy's 8 parts come out close to the human's.
+    assert hs.metrics.rand_index_error(l1, human) < 0.1
+
+
+def test_eval_end_to_end_on_two_models(tmp_path, psb):
+    cmd = [sys.executable, str(ROOT / "benchmarks" / "eval.py"), "--psb", str(psb), "--models", "341,161",
+           "--variants", "paper,optimized", "--max-segs", "2", "--jobs", "2"]
+    outs = []
+    for run in ("a", "b"):
+        out = tmp_path / run
+        p = subprocess.run(cmd + ["--out", str(out)], capture_output=True, text=True, timeout=600)
+        assert p.returncode == 0, p.stderr
+        outs.append(out)
+    for name in ("results.csv", "models.csv", "categories.csv", "summary.md"):
+        assert (outs[0] / name).read_text().replace("\r", "") != ""
+    rows = list(csv.DictReader(open(outs[0] / "results.csv")))
+    assert len(rows) == 2 * 2 * 2  # models x segmentations x variants
+    assert {r["variant"] for r in rows} == {"paper", "optimized"}
+    for r in rows:
+        assert 0.0 <= float(r["rand_index_error"]) <= 1.0
+    # The same numbers on every run (timings aside).
+    strip = lambda p: [{k: v for k, v in r.items() if k != "seconds"} for r in csv.DictReader(open(p))]
+    assert strip(outs[0] / "results.csv") == strip(outs[1] / "results.csv")
+    assert (outs[0] / "summary.md").read_text() == (outs[1] / "summary.md").read_text()
+    # The model score is the mean over its human segmentations.
+    models = list(csv.DictReader(open(outs[0] / "models.csv")))
+    m161 = next(r for r in models if r["model"] == "161" and r["variant"] == "paper")
+    ri = [float(r["rand_index_error"]) for r in rows if r["model"] == "161" and r["variant"] == "paper"]
+    assert float(m161["rand_index_error"]) == pytest.approx(np.mean(ri), abs=1e-12)
