@@ -1,7 +1,7 @@
 //! The egui app: the 3D view, the side panel, keys and mouse, dialogs, quitting.
 
 use crate::render::{GpuView, ViewOptions};
-use crate::state::{FormulationChoice, KindChoice, ViewerState, BOUNDARY_OPTIMIZATION_AVAILABLE};
+use crate::state::{FormulationChoice, KindChoice, ViewerState};
 use eframe::egui::{self, Color32, Key, Modifiers, PointerButton, Pos2, Rect, RichText, Sense, ViewportCommand};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -22,7 +22,10 @@ pub struct StartOptions {
 
 /// The keys and mouse bindings, as the help window lists them.
 pub const BINDINGS: &[(&str, &str)] = &[
-    ("Left-drag on the surface", "draw a stroke (release: the cut is computed)"),
+    (
+        "Left-drag on the surface",
+        "draw a stroke (release: the cut is computed)",
+    ),
     ("Shift + left-drag", "add a stroke to the proposed cut"),
     ("Left-drag off the surface, right-drag", "orbit"),
     ("Middle-drag, Shift + right-drag", "pan"),
@@ -70,6 +73,8 @@ pub struct ViewerApp {
     pub state: ViewerState,
     pub view: ViewOptions,
     gpu: Option<GpuView>,
+    /// Why there is no GPU view, if there is none.
+    pub gpu_error: Option<String>,
     /// Where the 3D view was drawn last frame (points).
     view_rect: Option<Rect>,
     drag: Drag,
@@ -97,7 +102,17 @@ impl ViewerApp {
     pub fn new(cc: &eframe::CreationContext<'_>, start: StartOptions) -> ViewerApp {
         let ctx = cc.egui_ctx.clone();
         let mut state = ViewerState::new(Arc::new(move || ctx.request_repaint()));
-        let gpu = cc.wgpu_render_state.as_ref().map(GpuView::new);
+        let (gpu, gpu_error) = match cc.wgpu_render_state.as_ref().map(GpuView::new) {
+            Some(Ok(g)) => (Some(g), None),
+            Some(Err(e)) => (None, Some(e)),
+            None => (
+                None,
+                Some("no wgpu render state (the app was not started with the wgpu renderer)".to_string()),
+            ),
+        };
+        if let Some(e) = &gpu_error {
+            eprintln!("harmseg-viewer: no 3D view: {e}");
+        }
         match &start.path {
             Some(p) => state.open_path(p),
             None => state.open_sample(),
@@ -107,6 +122,7 @@ impl ViewerApp {
             state,
             view: ViewOptions::default(),
             gpu,
+            gpu_error,
             view_rect: None,
             drag: Drag::None,
             last_pointer: None,
@@ -135,7 +151,10 @@ impl ViewerApp {
     /// Where a world point is on screen (points), using the last frame's view rectangle.
     pub fn screen_pos(&self, p: [f64; 3]) -> Option<Pos2> {
         let r = self.view_rect?;
-        let (x, y) = self.state.camera.project(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32), r.aspect_ratio())?;
+        let (x, y) = self
+            .state
+            .camera
+            .project(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32), r.aspect_ratio())?;
         Some(Pos2::new(r.min.x + x * r.width(), r.min.y + y * r.height()))
     }
 
@@ -177,18 +196,23 @@ impl ViewerApp {
                     .add_filter("Meshes and sessions", &["obj", "off", "ply", "stl", "json"])
                     .add_filter("All files", &["*"])
                     .pick_file(),
-                DialogKind::ExportSeg => d.add_filter("Labels", &["seg"]).set_file_name(format!("{stem}.seg")).save_file(),
+                DialogKind::ExportSeg => d
+                    .add_filter("Labels", &["seg"])
+                    .set_file_name(format!("{stem}.seg"))
+                    .save_file(),
                 DialogKind::ExportParts => d
                     .add_filter("PLY with face colors", &["ply"])
                     .add_filter("One OBJ per part", &["obj"])
                     .set_file_name(format!("{stem}_parts.ply"))
                     .save_file(),
-                DialogKind::SaveSession => {
-                    d.add_filter("Session", &["json"]).set_file_name(format!("{stem}_session.json")).save_file()
-                }
-                DialogKind::Screenshot => {
-                    d.add_filter("PNG", &["png"]).set_file_name(format!("{stem}.png")).save_file()
-                }
+                DialogKind::SaveSession => d
+                    .add_filter("Session", &["json"])
+                    .set_file_name(format!("{stem}_session.json"))
+                    .save_file(),
+                DialogKind::Screenshot => d
+                    .add_filter("PNG", &["png"])
+                    .set_file_name(format!("{stem}.png"))
+                    .save_file(),
             };
             let _ = tx.send((kind, path));
         });
@@ -218,7 +242,8 @@ impl ViewerApp {
             return;
         }
         let (redo, undo) = ctx.input_mut(|i| {
-            let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z) || i.consume_key(Modifiers::COMMAND, Key::Y);
+            let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z)
+                || i.consume_key(Modifiers::COMMAND, Key::Y);
             let undo = i.consume_key(Modifiers::COMMAND, Key::Z);
             (redo, undo)
         });
@@ -317,7 +342,9 @@ impl ViewerApp {
                 .collect()
         });
         for img in shots {
-            let Some(path) = self.screenshot_to.take() else { continue };
+            let Some(path) = self.screenshot_to.take() else {
+                continue;
+            };
             match save_png(&img, &path) {
                 Ok(()) => {
                     self.state.status = format!("screenshot saved to {}", path.display());
@@ -339,7 +366,9 @@ impl ViewerApp {
 
     /// The scripted run of `--screenshot` (and `--demo-cut`).
     fn run_script(&mut self, ctx: &egui::Context) {
-        let Some(path) = self.start.screenshot.clone() else { return };
+        let Some(path) = self.start.screenshot.clone() else {
+            return;
+        };
         if self.script_started.elapsed() > Duration::from_secs(300) {
             eprintln!("harmseg-viewer: the scripted screenshot did not finish in 300 s");
             std::process::exit(3);
@@ -354,6 +383,10 @@ impl ViewerApp {
                     eprintln!("harmseg-viewer: {}", self.state.error.as_deref().unwrap_or("no mesh"));
                     std::process::exit(2);
                 }
+                if let Some(e) = &self.gpu_error {
+                    eprintln!("harmseg-viewer: cannot take a screenshot without the 3D view: {e}");
+                    std::process::exit(4);
+                }
                 if self.start.demo_cut {
                     demo_stroke(&mut self.state);
                     self.script = Script::Cut;
@@ -364,7 +397,10 @@ impl ViewerApp {
             Script::Cut => {
                 if !self.state.busy() {
                     if !self.state.accept() {
-                        eprintln!("harmseg-viewer: the demo cut failed: {}", self.state.error.as_deref().unwrap_or(""));
+                        eprintln!(
+                            "harmseg-viewer: the demo cut failed: {}",
+                            self.state.error.as_deref().unwrap_or("")
+                        );
                         std::process::exit(2);
                     }
                     self.state.dirty = false;
@@ -389,7 +425,13 @@ impl ViewerApp {
 
         // Mouse.
         let (mods, press_origin, latest, scroll, zoom) = ctx.input(|i| {
-            (i.modifiers, i.pointer.press_origin(), i.pointer.latest_pos(), i.smooth_scroll_delta.y, i.zoom_delta())
+            (
+                i.modifiers,
+                i.pointer.press_origin(),
+                i.pointer.latest_pos(),
+                i.smooth_scroll_delta.y,
+                i.zoom_delta(),
+            )
         });
         if resp.drag_started() {
             let origin = press_origin.or(latest).unwrap_or(rect.center());
@@ -401,7 +443,9 @@ impl ViewerApp {
                     }
                     _ => Drag::Orbit,
                 }
-            } else if resp.dragged_by(PointerButton::Middle) || (resp.dragged_by(PointerButton::Secondary) && mods.shift) {
+            } else if resp.dragged_by(PointerButton::Middle)
+                || (resp.dragged_by(PointerButton::Secondary) && mods.shift)
+            {
                 Drag::Pan
             } else {
                 Drag::Orbit
@@ -451,7 +495,10 @@ impl ViewerApp {
         }
 
         // The GPU view.
-        let size = [(rect.width() * ppp).round() as u32, (rect.height() * ppp).round() as u32];
+        let size = [
+            (rect.width() * ppp).round() as u32,
+            (rect.height() * ppp).round() as u32,
+        ];
         let tex = match &mut self.gpu {
             Some(g) if size[0] > 0 && size[1] > 0 => g.render(&self.state, &self.view, size, ppp),
             _ => None,
@@ -459,15 +506,24 @@ impl ViewerApp {
         let painter = ui.painter_at(rect);
         match tex {
             Some(id) => {
-                painter.image(id, rect, Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)), Color32::WHITE);
+                painter.image(
+                    id,
+                    rect,
+                    Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                    Color32::WHITE,
+                );
             }
             None => {
                 painter.rect_filled(rect, 0.0, Color32::from_rgb(28, 30, 36));
+                let msg = format!(
+                    "no 3D view: {}",
+                    self.gpu_error.as_deref().unwrap_or("no GPU renderer (wgpu) available")
+                );
                 painter.text(
                     rect.center(),
                     egui::Align2::CENTER_CENTER,
-                    "no GPU renderer (wgpu) available",
-                    egui::FontId::proportional(16.0),
+                    msg,
+                    egui::FontId::proportional(14.0),
                     Color32::LIGHT_GRAY,
                 );
             }
@@ -485,26 +541,34 @@ impl ViewerApp {
             ctx.request_repaint_after(Duration::from_millis(50));
         }
         if let Some(e) = self.gpu.as_ref().and_then(|g| g.upload_error.clone()) {
-            egui::Frame::popup(overlay.style()).fill(Color32::from_rgb(90, 24, 24)).show(&mut overlay, |ui| {
-                ui.label(RichText::new(e).color(Color32::WHITE));
-            });
+            egui::Frame::popup(overlay.style())
+                .fill(Color32::from_rgb(90, 24, 24))
+                .show(&mut overlay, |ui| {
+                    ui.label(RichText::new(e).color(Color32::WHITE));
+                });
         }
         if let Some(err) = self.state.error.clone() {
             let mut close = false;
-            egui::Frame::popup(overlay.style()).fill(Color32::from_rgb(90, 24, 24)).show(&mut overlay, |ui| {
-                ui.set_max_width(rect.width() * 0.7);
-                ui.horizontal_wrapped(|ui| {
-                    ui.label(RichText::new(format!("Error: {err}")).color(Color32::WHITE));
-                    if ui.button("Dismiss").clicked() {
-                        close = true;
-                    }
+            egui::Frame::popup(overlay.style())
+                .fill(Color32::from_rgb(90, 24, 24))
+                .show(&mut overlay, |ui| {
+                    ui.set_max_width(rect.width() * 0.7);
+                    ui.horizontal_wrapped(|ui| {
+                        ui.label(RichText::new(format!("Error: {err}")).color(Color32::WHITE));
+                        if ui.button("Dismiss").clicked() {
+                            close = true;
+                        }
+                    });
                 });
-            });
             if close {
                 self.state.error = None;
             }
         }
-        if self.state.data.is_some() && self.state.n_parts() <= 1 && self.state.proposal().is_none() && !self.state.busy() {
+        if self.state.data.is_some()
+            && self.state.n_parts() <= 1
+            && self.state.proposal().is_none()
+            && !self.state.busy()
+        {
             painter.text(
                 rect.center_bottom() + egui::vec2(0.0, -14.0),
                 egui::Align2::CENTER_BOTTOM,
@@ -531,7 +595,11 @@ impl ViewerApp {
 
             egui::CollapsingHeader::new("File").default_open(true).show(ui, |ui| {
                 ui.horizontal_wrapped(|ui| {
-                    if ui.button("Open…").on_hover_text("Ctrl+O: a mesh (OBJ, OFF, PLY, STL) or a session (.json)").clicked() {
+                    if ui
+                        .button("Open…")
+                        .on_hover_text("Ctrl+O: a mesh (OBJ, OFF, PLY, STL) or a session (.json)")
+                        .clicked()
+                    {
                         self.file_dialog(DialogKind::Open);
                     }
                     if ui.button("Sample").on_hover_text("the generated teddy").clicked() {
@@ -555,7 +623,11 @@ impl ViewerApp {
                 });
                 ui.horizontal(|ui| {
                     ui.label("Path:");
-                    ui.add(egui::TextEdit::singleline(&mut self.path_text).hint_text("file path (no dialog)").desired_width(180.0));
+                    ui.add(
+                        egui::TextEdit::singleline(&mut self.path_text)
+                            .hint_text("file path (no dialog)")
+                            .desired_width(180.0),
+                    );
                 });
                 ui.horizontal_wrapped(|ui| {
                     let p = PathBuf::from(self.path_text.trim());
@@ -596,63 +668,69 @@ impl ViewerApp {
                 });
             });
 
-            egui::CollapsingHeader::new("Parameters").default_open(true).show(ui, |ui| {
-                let before = self.state.params.clone();
-                let p = &mut self.state.params;
-                egui::Grid::new("params").num_columns(2).show(ui, |ui| {
-                    ui.label("weights");
-                    egui::ComboBox::from_id_salt("kind")
-                        .selected_text(format!("{:?}", p.kind).to_lowercase())
-                        .show_ui(ui, |ui| {
-                            ui.selectable_value(&mut p.kind, KindChoice::Concavity, "concavity");
-                            ui.selectable_value(&mut p.kind, KindChoice::Cotangent, "cotangent");
-                            ui.selectable_value(&mut p.kind, KindChoice::Uniform, "uniform");
-                        });
-                    ui.end_row();
-                    ui.label("sigma");
-                    ui.add_enabled(p.kind == KindChoice::Concavity, egui::Slider::new(&mut p.sigma, 0.0..=1.0))
+            egui::CollapsingHeader::new("Parameters")
+                .default_open(true)
+                .show(ui, |ui| {
+                    let before = self.state.params.clone();
+                    let p = &mut self.state.params;
+                    egui::Grid::new("params").num_columns(2).show(ui, |ui| {
+                        ui.label("weights");
+                        egui::ComboBox::from_id_salt("kind")
+                            .selected_text(format!("{:?}", p.kind).to_lowercase())
+                            .show_ui(ui, |ui| {
+                                ui.selectable_value(&mut p.kind, KindChoice::Concavity, "concavity");
+                                ui.selectable_value(&mut p.kind, KindChoice::Cotangent, "cotangent");
+                                ui.selectable_value(&mut p.kind, KindChoice::Uniform, "uniform");
+                            });
+                        ui.end_row();
+                        ui.label("sigma");
+                        ui.add_enabled(
+                            p.kind == KindChoice::Concavity,
+                            egui::Slider::new(&mut p.sigma, 0.0..=1.0),
+                        )
                         .on_hover_text("mix of the normal and curvature terms of the concavity weights");
-                    ui.end_row();
-                    ui.label("formulation");
-                    egui::ComboBox::from_id_salt("formulation")
-                        .selected_text(match p.formulation {
-                            FormulationChoice::LeastSquares => "least squares",
-                            FormulationChoice::Dirichlet => "dirichlet",
-                        })
-                        .show_ui(ui, |ui| {
-                            ui.selectable_value(&mut p.formulation, FormulationChoice::LeastSquares, "least squares");
-                            ui.selectable_value(&mut p.formulation, FormulationChoice::Dirichlet, "dirichlet");
-                        });
-                    ui.end_row();
-                    ui.label("W");
-                    ui.add_enabled(
-                        p.formulation == FormulationChoice::LeastSquares,
-                        egui::DragValue::new(&mut p.weight).range(1e-3..=1e9).speed(10.0),
-                    )
-                    .on_hover_text("weight of the stroke constraints");
-                    ui.end_row();
-                    ui.label("isolines");
-                    ui.add(egui::Slider::new(&mut p.n_isolines, 1..=60));
-                    ui.end_row();
-                    ui.label("score sigma");
-                    ui.add(egui::Slider::new(&mut p.score_sigma, 0.1..=10.0));
-                    ui.end_row();
-                    ui.label("boundary");
-                    ui.add_enabled(BOUNDARY_OPTIMIZATION_AVAILABLE, egui::Checkbox::new(&mut p.optimize_boundary, "optimize boundary"))
-                        .on_disabled_hover_text("boundary optimization is not in the library yet (issue 3)");
-                    ui.end_row();
-                    ui.label("levels");
-                    ui.add_enabled(
-                        BOUNDARY_OPTIMIZATION_AVAILABLE && p.optimize_boundary,
-                        egui::Slider::new(&mut p.boundary_levels, 1..=8),
-                    )
-                    .on_disabled_hover_text("boundary optimization is not in the library yet (issue 3)");
-                    ui.end_row();
+                        ui.end_row();
+                        ui.label("formulation");
+                        egui::ComboBox::from_id_salt("formulation")
+                            .selected_text(match p.formulation {
+                                FormulationChoice::LeastSquares => "least squares",
+                                FormulationChoice::Dirichlet => "dirichlet",
+                            })
+                            .show_ui(ui, |ui| {
+                                ui.selectable_value(
+                                    &mut p.formulation,
+                                    FormulationChoice::LeastSquares,
+                                    "least squares",
+                                );
+                                ui.selectable_value(&mut p.formulation, FormulationChoice::Dirichlet, "dirichlet");
+                            });
+                        ui.end_row();
+                        ui.label("W");
+                        ui.add_enabled(
+                            p.formulation == FormulationChoice::LeastSquares,
+                            egui::DragValue::new(&mut p.weight).range(1e-3..=1e9).speed(10.0),
+                        )
+                        .on_hover_text("weight of the stroke constraints");
+                        ui.end_row();
+                        ui.label("isolines");
+                        ui.add(egui::Slider::new(&mut p.n_isolines, 1..=60));
+                        ui.end_row();
+                        ui.label("score sigma");
+                        ui.add(egui::Slider::new(&mut p.score_sigma, 0.1..=10.0));
+                        ui.end_row();
+                        ui.label("boundary");
+                        ui.checkbox(&mut p.optimize_boundary, "optimize boundary")
+                            .on_hover_text("density enhancement, then the minimum-cut boundary (METHOD.md 8.1-8.2)");
+                        ui.end_row();
+                        ui.label("levels");
+                        ui.add_enabled(p.optimize_boundary, egui::Slider::new(&mut p.boundary_levels, 0..=4))
+                            .on_hover_text("levels of 1-to-4 refinement of the band around the cut");
+                        ui.end_row();
+                    });
+                    if self.state.params != before {
+                        self.state.params_changed();
+                    }
                 });
-                if self.state.params != before {
-                    self.state.params_changed();
-                }
-            });
 
             egui::CollapsingHeader::new("Cut").default_open(true).show(ui, |ui| {
                 ui.horizontal_wrapped(|ui| {
@@ -663,17 +741,25 @@ impl ViewerApp {
                     if ui.add_enabled(has, egui::Button::new("Discard (Esc)")).clicked() {
                         self.state.discard();
                     }
-                    if ui.add_enabled(self.state.can_undo(), egui::Button::new("Undo")).clicked() {
+                    if ui
+                        .add_enabled(self.state.can_undo(), egui::Button::new("Undo"))
+                        .clicked()
+                    {
                         self.state.undo();
                     }
-                    if ui.add_enabled(self.state.can_redo(), egui::Button::new("Redo")).clicked() {
+                    if ui
+                        .add_enabled(self.state.can_redo(), egui::Button::new("Redo"))
+                        .clicked()
+                    {
                         self.state.redo();
                     }
                 });
                 self.candidates_ui(ui);
             });
 
-            egui::CollapsingHeader::new("Parts").default_open(true).show(ui, |ui| self.parts_ui(ui));
+            egui::CollapsingHeader::new("Parts")
+                .default_open(true)
+                .show(ui, |ui| self.parts_ui(ui));
         });
     }
 
@@ -685,27 +771,37 @@ impl ViewerApp {
         let s = &p.seg;
         let (chosen, row) = (s.chosen, p.row);
         let mut clicked = None;
-        ui.label(format!("Candidates ({} isolines cross the strokes); * = chosen:", s.values.len()));
-        egui::Grid::new("candidates").striped(true).num_columns(6).show(ui, |ui| {
-            for h in ["line", "value", "radius", "centre-ness", "concavity", "score"] {
-                ui.label(RichText::new(h).strong());
-            }
-            ui.end_row();
-            for i in 0..s.values.len() {
-                let text = format!("{}{}", if i == chosen { "*" } else { " " }, i + 1);
-                let mut t = RichText::new(text).monospace();
-                if i == chosen {
-                    t = t.strong().color(Color32::from_rgb(255, 120, 110));
-                }
-                if ui.selectable_label(i == row, t).on_hover_text("preview this isoline as the cut").clicked() {
-                    clicked = Some(i);
-                }
-                for v in [s.values[i], s.radii[i], s.centreness[i], s.concavity[i], s.score[i]] {
-                    ui.label(RichText::new(format!("{v:.4}")).monospace());
+        ui.label(format!(
+            "Candidates ({} isolines cross the strokes); * = chosen:",
+            s.values.len()
+        ));
+        egui::Grid::new("candidates")
+            .striped(true)
+            .num_columns(6)
+            .show(ui, |ui| {
+                for h in ["line", "value", "radius", "centre-ness", "concavity", "score"] {
+                    ui.label(RichText::new(h).strong());
                 }
                 ui.end_row();
-            }
-        });
+                for i in 0..s.values.len() {
+                    let text = format!("{}{}", if i == chosen { "*" } else { " " }, i + 1);
+                    let mut t = RichText::new(text).monospace();
+                    if i == chosen {
+                        t = t.strong().color(Color32::from_rgb(255, 120, 110));
+                    }
+                    if ui
+                        .selectable_label(i == row, t)
+                        .on_hover_text("preview this isoline as the cut")
+                        .clicked()
+                    {
+                        clicked = Some(i);
+                    }
+                    for v in [s.values[i], s.radii[i], s.centreness[i], s.concavity[i], s.score[i]] {
+                        ui.label(RichText::new(format!("{v:.4}")).monospace());
+                    }
+                    ui.end_row();
+                }
+            });
         if let Some(i) = clicked {
             self.state.select_row(i);
         }
@@ -735,7 +831,11 @@ impl ViewerApp {
                         }
                     }
                     _ => {
-                        if ui.selectable_label(false, &name).on_hover_text("click to rename").clicked() {
+                        if ui
+                            .selectable_label(false, &name)
+                            .on_hover_text("click to rename")
+                            .clicked()
+                        {
                             self.rename = Some((l, name.clone()));
                         }
                     }
@@ -766,15 +866,18 @@ impl ViewerApp {
             self.show_help = !self.show_help;
         }
         let mut open = self.show_help;
-        egui::Window::new("Keys and mouse").open(&mut open).resizable(false).show(ctx, |ui| {
-            egui::Grid::new("help").num_columns(2).striped(true).show(ui, |ui| {
-                for (k, v) in BINDINGS {
-                    ui.label(RichText::new(*k).strong());
-                    ui.label(*v);
-                    ui.end_row();
-                }
+        egui::Window::new("Keys and mouse")
+            .open(&mut open)
+            .resizable(false)
+            .show(ctx, |ui| {
+                egui::Grid::new("help").num_columns(2).striped(true).show(ui, |ui| {
+                    for (k, v) in BINDINGS {
+                        ui.label(RichText::new(*k).strong());
+                        ui.label(*v);
+                        ui.end_row();
+                    }
+                });
             });
-        });
         self.show_help = open;
     }
 }
@@ -792,7 +895,9 @@ pub fn demo_stroke(state: &mut ViewerState) {
 /// The vertex closest to a point.
 pub fn nearest_vertex(m: &harmseg::Mesh, p: [f64; 3]) -> usize {
     let d2 = |v: &[f64; 3]| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2);
-    (0..m.n_vertices()).min_by(|&a, &b| d2(&m.vertices()[a]).total_cmp(&d2(&m.vertices()[b]))).unwrap_or(0)
+    (0..m.n_vertices())
+        .min_by(|&a, &b| d2(&m.vertices()[a]).total_cmp(&d2(&m.vertices()[b])))
+        .unwrap_or(0)
 }
 
 /// Writes an egui screenshot as PNG (atomically).
@@ -805,7 +910,8 @@ pub fn save_png(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
     }
     let buf = image::RgbaImage::from_raw(w as u32, h as u32, rgba).ok_or("bad screenshot size")?;
     let mut bytes = Vec::new();
-    buf.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).map_err(|e| e.to_string())?;
+    buf.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(|e| e.to_string())?;
     harmseg::io::write_atomic(path, |w| w.write_all(&bytes)).map_err(|e| e.to_string())
 }
 
@@ -858,7 +964,9 @@ impl eframe::App for ViewerApp {
                 }
             });
         });
-        egui::Panel::right("panel").default_size(360.0).show(ui, |ui| self.panel_ui(ui));
+        egui::Panel::right("panel")
+            .default_size(360.0)
+            .show(ui, |ui| self.panel_ui(ui));
         egui::CentralPanel::no_frame().show(ui, |ui| self.view_ui(ui));
         self.run_script(&ctx);
     }

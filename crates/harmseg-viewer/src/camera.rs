@@ -116,7 +116,8 @@ impl Camera {
 
     /// Zooms by `steps` (positive: closer).
     pub fn zoom(&mut self, steps: f32) {
-        self.distance = (self.distance * (-steps * 0.1).exp()).clamp(self.scene_radius * 0.05, self.scene_radius * 50.0);
+        self.distance =
+            (self.distance * (-steps * 0.1).exp()).clamp(self.scene_radius * 0.05, self.scene_radius * 50.0);
     }
 
     /// The ray through a point given in normalized view coordinates (`x`, `y` in [0, 1], y down).

@@ -35,9 +35,5 @@ pub fn native_options() -> eframe::NativeOptions {
 
 /// Runs the viewer window until it is closed.
 pub fn run(start: StartOptions) -> eframe::Result {
-    eframe::run_native(
-        "harmseg viewer",
-        native_options(),
-        Box::new(move |cc| Ok(Box::new(ViewerApp::new(cc, start)))),
-    )
+    eframe::run_native("harmseg viewer", native_options(), Box::new(move |cc| Ok(Box::new(ViewerApp::new(cc, start)))))
 }

@@ -239,13 +239,24 @@ pub struct GpuView {
 }
 
 impl GpuView {
-    pub fn new(rs: &egui_wgpu::RenderState) -> GpuView {
+    /// Creates the pipelines; fails (with a message) on a device without storage buffers in
+    /// vertex shaders (e.g. the GL backend's downlevel limits).
+    pub fn new(rs: &egui_wgpu::RenderState) -> Result<GpuView, String> {
         let device = rs.device.clone();
         let info = rs.adapter.get_info();
         let adapter_info = format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type);
+        let limits = device.limits();
+        if limits.max_storage_buffers_per_shader_stage < 6 {
+            return Err(format!(
+                "the GPU device ({adapter_info}) allows {} storage buffers per shader stage; the 3D view needs 6 \
+                 (use a Vulkan, Metal or DX12 driver, e.g. Mesa's lavapipe: mesa-vulkan-drivers)",
+                limits.max_storage_buffers_per_shader_stage
+            ));
+        }
         let f_color = rs.adapter.get_texture_format_features(COLOR_FORMAT);
         let f_depth = rs.adapter.get_texture_format_features(DEPTH_FORMAT);
-        let samples = if f_color.flags.sample_count_supported(4) && f_depth.flags.sample_count_supported(4) { 4 } else { 1 };
+        let samples =
+            if f_color.flags.sample_count_supported(4) && f_depth.flags.sample_count_supported(4) { 4 } else { 1 };
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("harmseg view shader"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -363,7 +374,7 @@ impl GpuView {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        GpuView {
+        Ok(GpuView {
             device,
             queue: rs.queue.clone(),
             renderer: rs.renderer.clone(),
@@ -381,7 +392,7 @@ impl GpuView {
             adapter_info,
             frames_rendered: 0,
             upload_error: None,
-        }
+        })
     }
 
     fn storage_init(&self, label: &str, bytes: &[u8]) -> wgpu::Buffer {
@@ -537,7 +548,9 @@ impl GpuView {
             "harmseg view color",
             COLOR_FORMAT,
             1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
             &[wgpu::TextureFormat::Rgba8Unorm],
         );
         let msaa = (self.samples > 1).then(|| {
@@ -569,7 +582,13 @@ impl GpuView {
 
     /// Renders the view for a `size` (physical pixels) target if anything changed; returns the
     /// egui texture to show.
-    pub fn render(&mut self, state: &ViewerState, opts: &ViewOptions, size: [u32; 2], ppp: f32) -> Option<egui::TextureId> {
+    pub fn render(
+        &mut self,
+        state: &ViewerState,
+        opts: &ViewOptions,
+        size: [u32; 2],
+        ppp: f32,
+    ) -> Option<egui::TextureId> {
         let size = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
         self.sync(state, opts, ppp);
         self.ensure_targets(size);
@@ -598,7 +617,8 @@ impl GpuView {
         };
         self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
         let t = self.targets.as_ref()?;
-        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("harmseg view") });
+        let mut enc =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("harmseg view") });
         {
             let bg = opts.background.map(|c| srgb_to_linear(c) as f64);
             let (view, resolve_target) = match &t.msaa {

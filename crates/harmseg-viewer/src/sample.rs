@@ -115,7 +115,8 @@ pub fn surface_nets(sdf: &dyn Fn(V3) -> f64, origin: V3, hi: V3, h: f64) -> (Vec
         ((hi[2] - origin[2]) / h).ceil() as usize + 1,
     ];
     let pid = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
-    let pos = |i: usize, j: usize, k: usize| [origin[0] + h * i as f64, origin[1] + h * j as f64, origin[2] + h * k as f64];
+    let pos =
+        |i: usize, j: usize, k: usize| [origin[0] + h * i as f64, origin[1] + h * j as f64, origin[2] + h * k as f64];
     let mut val = vec![0.0; n[0] * n[1] * n[2]];
     for k in 0..n[2] {
         for j in 0..n[1] {

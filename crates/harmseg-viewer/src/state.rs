@@ -13,10 +13,6 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// Whether the library has boundary optimization yet (issue 3). The panel shows the checkbox
-/// disabled until it does.
-pub const BOUNDARY_OPTIMIZATION_AVAILABLE: bool = false;
-
 /// The weight kinds the panel offers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -45,7 +41,7 @@ pub struct UiParams {
     pub n_isolines: usize,
     /// Sigma of the concavity kernel of the score.
     pub score_sigma: f64,
-    /// Boundary optimization (wired once the library has it).
+    /// Boundary optimization of every cut (METHOD.md 8.1-8.2), with its density levels.
     pub optimize_boundary: bool,
     pub boundary_levels: usize,
 }
@@ -60,12 +56,25 @@ impl Default for UiParams {
             n_isolines: 15,
             score_sigma: 2.0,
             optimize_boundary: false,
-            boundary_levels: 3,
+            boundary_levels: 1,
         }
     }
 }
 
 impl UiParams {
+    /// The library's boundary mode for these settings.
+    pub fn boundary(&self) -> harmseg::Boundary {
+        if self.optimize_boundary {
+            harmseg::Boundary::Optimize {
+                levels: self.boundary_levels,
+                eta: 0.5,
+                lambda: 1.0,
+            }
+        } else {
+            harmseg::Boundary::AsCut
+        }
+    }
+
     // `..Params::default()` keeps this compiling when the library adds parameters.
     #[allow(clippy::needless_update)]
     pub fn to_params(&self) -> Params {
@@ -106,7 +115,10 @@ pub struct MeshData {
 impl MeshData {
     pub fn new(mesh: Mesh, name: String, path: Option<PathBuf>) -> MeshData {
         let bvh = Bvh::new(mesh.vertices(), mesh.faces());
-        let normals = harmseg::vertex_normals(&mesh).iter().map(|n| n.map(|c| c as f32)).collect();
+        let normals = harmseg::vertex_normals(&mesh)
+            .iter()
+            .map(|n| n.map(|c| c as f32))
+            .collect();
         let n = mesh.n_vertices();
         let mut vf_offsets = vec![0u32; n + 1];
         for t in mesh.faces() {
@@ -133,12 +145,24 @@ impl MeshData {
         }
         let center = 0.5 * (lo + hi);
         let radius = (0.5 * (hi - lo).length()).max(1e-6);
-        MeshData { mesh: Arc::new(mesh), bvh: Arc::new(bvh), normals, vf_offsets, vf, name, path, center, radius }
+        MeshData {
+            mesh: Arc::new(mesh),
+            bvh: Arc::new(bvh),
+            normals,
+            vf_offsets,
+            vf,
+            name,
+            path,
+            center,
+            radius,
+        }
     }
 
     /// Faces that use vertex `v`.
     pub fn vertex_faces(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
-        self.vf[self.vf_offsets[v] as usize..self.vf_offsets[v + 1] as usize].iter().map(|&f| f as usize)
+        self.vf[self.vf_offsets[v] as usize..self.vf_offsets[v + 1] as usize]
+            .iter()
+            .map(|&f| f as usize)
     }
 
     /// The mesh vertex nearest to a hit (the face's corner with the largest weight).
@@ -216,7 +240,11 @@ enum Action {
     /// A proposal was discarded (Esc).
     Discard { proposal: Arc<Proposal> },
     /// A proposal was accepted.
-    Accept { proposal: Arc<Proposal>, cut: CutRecord, part: PartInfo },
+    Accept {
+        proposal: Arc<Proposal>,
+        cut: CutRecord,
+        part: PartInfo,
+    },
 }
 
 /// Everything a worker thread sends back.
@@ -441,7 +469,8 @@ impl ViewerState {
         if all_visible {
             d.bvh.cast(ray)
         } else {
-            d.bvh.cast_filtered(ray, &|f| !self.part_visible(labels.get(f).copied().unwrap_or(0)))
+            d.bvh
+                .cast_filtered(ray, &|f| !self.part_visible(labels.get(f).copied().unwrap_or(0)))
         }
     }
 
@@ -454,7 +483,10 @@ impl ViewerState {
         let (tx, rx) = channel();
         let id = self.next_job;
         self.next_job += 1;
-        let progress = Progress { tx: tx.clone(), wake: self.wake.clone() };
+        let progress = Progress {
+            tx: tx.clone(),
+            wake: self.wake.clone(),
+        };
         let wake = self.wake.clone();
         std::thread::Builder::new()
             .name(format!("harmseg-{what}"))
@@ -465,13 +497,23 @@ impl ViewerState {
                 wake();
             })
             .expect("spawning a worker thread");
-        Job { id, what: what.to_string(), progress: String::new(), started: Instant::now(), rx }
+        Job {
+            id,
+            what: what.to_string(),
+            progress: String::new(),
+            started: Instant::now(),
+            rx,
+        }
     }
 
     /// Applies what the workers sent. Call once per frame.
     pub fn poll(&mut self) {
         for slot in 0..2 {
-            let job = if slot == 0 { &mut self.load_job } else { &mut self.propose_job };
+            let job = if slot == 0 {
+                &mut self.load_job
+            } else {
+                &mut self.propose_job
+            };
             let Some(j) = job.as_mut() else { continue };
             let mut done = None;
             while let Ok(msg) = j.rx.try_recv() {
@@ -555,7 +597,9 @@ impl ViewerState {
         let path = path.to_path_buf();
         let is_session = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
         let params = self.params.clone();
-        let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into());
+        let name = path
+            .file_name()
+            .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into());
         let job = self.spawn(&format!("opening {name}"), move |pr| {
             if is_session {
                 load_session(&path, pr)
@@ -604,7 +648,10 @@ impl ViewerState {
     pub fn begin_stroke(&mut self, hit: &Hit) {
         let Some(d) = &self.data else { return };
         let v = d.hit_vertex(hit);
-        self.drawing = Some(Stroke { vertices: vec![v], points: vec![hit.point] });
+        self.drawing = Some(Stroke {
+            vertices: vec![v],
+            points: vec![hit.point],
+        });
         self.gen.lines += 1;
     }
 
@@ -632,9 +679,16 @@ impl ViewerState {
             return;
         }
         let before = self.pending.clone();
-        let mut after = if add && self.proposal.is_some() { before.clone() } else { Vec::new() };
+        let mut after = if add && self.proposal.is_some() {
+            before.clone()
+        } else {
+            Vec::new()
+        };
         after.push(s);
-        self.push_action(Action::Stroke { before, after: after.clone() });
+        self.push_action(Action::Stroke {
+            before,
+            after: after.clone(),
+        });
         self.set_pending(after);
     }
 
@@ -645,7 +699,10 @@ impl ViewerState {
             .iter()
             .map(|&v| d.mesh.vertices()[v].map(|c| c as f32))
             .collect();
-        self.drawing = Some(Stroke { vertices: vertices.to_vec(), points: pts });
+        self.drawing = Some(Stroke {
+            vertices: vertices.to_vec(),
+            points: pts,
+        });
         self.end_stroke(add);
     }
 
@@ -667,7 +724,9 @@ impl ViewerState {
     }
 
     fn start_propose(&mut self) {
-        let (Some(seg), Some(d)) = (&self.segmenter, &self.data) else { return };
+        let (Some(seg), Some(d)) = (&self.segmenter, &self.data) else {
+            return;
+        };
         let seg = seg.clone();
         let mesh = d.mesh.clone();
         let strokes = self.pending.clone();
@@ -681,10 +740,13 @@ impl ViewerState {
             let seg = {
                 let mut s = seg.lock().map_err(|_| "the segmenter is poisoned".to_string())?;
                 s.params = params.to_params();
+                s.boundary = params.boundary();
                 s.propose(&lib).map_err(|e| e.to_string())?
             };
             pr.report("isolines");
-            Ok(JobOutput::Proposal(Box::new(build_proposal(&mesh, &labels, n_parts, strokes, params, seg))))
+            Ok(JobOutput::Proposal(Box::new(build_proposal(
+                &mesh, &labels, n_parts, strokes, params, seg,
+            ))))
         });
         self.propose_job = Some(job);
     }
@@ -715,13 +777,18 @@ impl ViewerState {
             self.status = "still solving: accept when the cut is shown".into();
             return false;
         }
-        let (Some(p), Some(seg)) = (self.proposal.clone(), self.segmenter.clone()) else { return false };
+        let (Some(p), Some(seg)) = (self.proposal.clone(), self.segmenter.clone()) else {
+            return false;
+        };
         let mut accepted = p.seg.clone();
         accepted.labels = p.labels.clone();
-        let r = seg.lock().map_err(|_| "the segmenter is poisoned".to_string()).and_then(|mut s| {
-            s.accept(&accepted).map_err(|e| e.to_string())?;
-            Ok((s.labels().to_vec(), s.n_parts()))
-        });
+        let r = seg
+            .lock()
+            .map_err(|_| "the segmenter is poisoned".to_string())
+            .and_then(|mut s| {
+                s.accept(&accepted).map_err(|e| e.to_string())?;
+                Ok((s.labels().to_vec(), s.n_parts()))
+            });
         match r {
             Ok((labels, n)) => {
                 let cut = CutRecord {
@@ -729,7 +796,10 @@ impl ViewerState {
                     params: p.params.clone(),
                     row: p.row,
                 };
-                let part = PartInfo { name: format!("part {}", n - 1), visible: true };
+                let part = PartInfo {
+                    name: format!("part {}", n - 1),
+                    visible: true,
+                };
                 self.labels = labels;
                 self.n_parts = n;
                 self.cuts.push(cut.clone());
@@ -759,7 +829,10 @@ impl ViewerState {
             true
         } else if self.propose_job.is_some() || !self.pending.is_empty() {
             let before = std::mem::take(&mut self.pending);
-            self.push_action(Action::Stroke { before, after: Vec::new() });
+            self.push_action(Action::Stroke {
+                before,
+                after: Vec::new(),
+            });
             self.propose_job = None;
             self.set_proposal(None);
             true
@@ -844,7 +917,9 @@ impl ViewerState {
             // The worker holds the segmenter: drop its (now stale) result first.
             self.propose_job = None;
         }
-        let Some(seg) = self.segmenter.clone() else { return false };
+        let Some(seg) = self.segmenter.clone() else {
+            return false;
+        };
         let Ok(mut s) = seg.lock() else { return false };
         let ok = if redo { s.redo() } else { s.undo() };
         if ok {
@@ -877,7 +952,10 @@ impl ViewerState {
     pub fn export_parts(&mut self, path: &Path) -> Result<Vec<PathBuf>, String> {
         let d = self.data.as_ref().ok_or("no mesh")?;
         let m = &d.mesh;
-        let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_lowercase())
+            .unwrap_or_default();
         if ext == "ply" {
             let colors: Vec<[u8; 3]> = self.labels.iter().map(|&l| palette::part_color_u8(l)).collect();
             harmseg::io::write_ply_with_face_colors(path, m.vertices(), m.faces(), &colors)
@@ -885,12 +963,19 @@ impl ViewerState {
             self.status = format!("parts written to {}", path.display());
             return Ok(vec![path.to_path_buf()]);
         }
-        let stem = path.file_stem().map_or("part".into(), |s| s.to_string_lossy().to_string());
+        let stem = path
+            .file_stem()
+            .map_or("part".into(), |s| s.to_string_lossy().to_string());
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut out = Vec::new();
         for label in 0..self.n_parts {
-            let faces: Vec<[usize; 3]> =
-                m.faces().iter().zip(&self.labels).filter(|(_, &l)| l == label).map(|(t, _)| *t).collect();
+            let faces: Vec<[usize; 3]> = m
+                .faces()
+                .iter()
+                .zip(&self.labels)
+                .filter(|(_, &l)| l == label)
+                .map(|(t, _)| *t)
+                .collect();
             let mut map = vec![usize::MAX; m.n_vertices()];
             let mut verts = Vec::new();
             let faces: Vec<[usize; 3]> = faces
@@ -906,9 +991,15 @@ impl ViewerState {
                 })
                 .collect();
             let name: String = self.parts.get(label).map_or(String::new(), |p| {
-                p.name.chars().map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' }).collect()
+                p.name
+                    .chars()
+                    .map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' })
+                    .collect()
             });
-            let file = dir.join(format!("{stem}_{label}_{name}.{}", if ext.is_empty() { "obj" } else { &ext }));
+            let file = dir.join(format!(
+                "{stem}_{label}_{name}.{}",
+                if ext.is_empty() { "obj" } else { &ext }
+            ));
             harmseg::io::write_mesh(&file, &verts, &faces).map_err(|e| e.to_string())?;
             out.push(file);
         }
@@ -922,15 +1013,29 @@ impl ViewerState {
             format: "harmseg-session".into(),
             version: 1,
             mesh: self.data.as_ref().and_then(|d| d.path.as_ref()).map(|p| {
-                std::fs::canonicalize(p).unwrap_or_else(|_| p.clone()).display().to_string()
+                std::fs::canonicalize(p)
+                    .unwrap_or_else(|_| p.clone())
+                    .display()
+                    .to_string()
             }),
             params: self.params.clone(),
             cuts: self
                 .cuts
                 .iter()
-                .map(|c| CutFile { strokes: c.strokes.clone(), params: c.params.clone(), row: c.row })
+                .map(|c| CutFile {
+                    strokes: c.strokes.clone(),
+                    params: c.params.clone(),
+                    row: c.row,
+                })
                 .collect(),
-            parts: self.parts.iter().map(|p| PartFile { name: p.name.clone(), visible: p.visible }).collect(),
+            parts: self
+                .parts
+                .iter()
+                .map(|p| PartFile {
+                    name: p.name.clone(),
+                    visible: p.visible,
+                })
+                .collect(),
         }
     }
 
@@ -951,7 +1056,10 @@ fn fresh(data: MeshData, params: UiParams) -> Result<JobOutput, String> {
         data,
         segmenter,
         cuts: Vec::new(),
-        parts: vec![PartInfo { name: "part 0".into(), visible: true }],
+        parts: vec![PartInfo {
+            name: "part 0".into(),
+            visible: true,
+        }],
         params,
         session_path: None,
     })))
@@ -964,7 +1072,11 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
     let s: SessionFile =
         serde_json::from_str(&text).map_err(|e| format!("'{}' is not a harmseg session: {e}", path.display()))?;
     if s.format != "harmseg-session" {
-        return Err(format!("'{}' is not a harmseg session (format '{}')", path.display(), s.format));
+        return Err(format!(
+            "'{}' is not a harmseg session (format '{}')",
+            path.display(),
+            s.format
+        ));
     }
     let data = match &s.mesh {
         None => MeshData::new(crate::sample::teddy(), "sample teddy".into(), None),
@@ -977,7 +1089,9 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
             }
             pr.report("reading the mesh");
             let mesh = Mesh::load(&mp).map_err(|e| e.to_string())?;
-            let name = mp.file_name().map_or_else(|| mp.display().to_string(), |n| n.to_string_lossy().into());
+            let name = mp
+                .file_name()
+                .map_or_else(|| mp.display().to_string(), |n| n.to_string_lossy().into());
             MeshData::new(mesh, name, Some(mp))
         }
     };
@@ -986,13 +1100,19 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
     for (i, c) in s.cuts.iter().enumerate() {
         pr.report(format!("replaying cut {} of {}", i + 1, s.cuts.len()));
         segmenter.params = c.params.to_params();
-        let seg = segmenter.propose(&c.strokes).map_err(|e| format!("replaying cut {}: {e}", i + 1))?;
+        segmenter.boundary = c.params.boundary();
+        let seg = segmenter
+            .propose(&c.strokes)
+            .map_err(|e| format!("replaying cut {}: {e}", i + 1))?;
         let labels = segmenter.labels().to_vec();
         let n_parts = segmenter.n_parts();
         let strokes: Vec<Stroke> = c
             .strokes
             .iter()
-            .map(|v| Stroke { vertices: v.clone(), points: Vec::new() })
+            .map(|v| Stroke {
+                vertices: v.clone(),
+                points: Vec::new(),
+            })
             .collect();
         let p = build_proposal(&data.mesh, &labels, n_parts, strokes, c.params.clone(), seg);
         let mut accepted = p.seg.clone();
@@ -1002,13 +1122,27 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
             p.labels.clone()
         };
         segmenter.accept(&accepted).map_err(|e| e.to_string())?;
-        cuts.push(CutRecord { strokes: c.strokes.clone(), params: c.params.clone(), row: c.row });
+        cuts.push(CutRecord {
+            strokes: c.strokes.clone(),
+            params: c.params.clone(),
+            row: c.row,
+        });
     }
     let n = segmenter.n_parts();
-    let mut parts: Vec<PartInfo> =
-        s.parts.iter().map(|p| PartInfo { name: p.name.clone(), visible: p.visible }).take(n).collect();
+    let mut parts: Vec<PartInfo> = s
+        .parts
+        .iter()
+        .map(|p| PartInfo {
+            name: p.name.clone(),
+            visible: p.visible,
+        })
+        .take(n)
+        .collect();
     while parts.len() < n {
-        parts.push(PartInfo { name: format!("part {}", parts.len()), visible: true });
+        parts.push(PartInfo {
+            name: format!("part {}", parts.len()),
+            visible: true,
+        });
     }
     segmenter.params = s.params.to_params();
     Ok(JobOutput::Loaded(Box::new(Loaded {

@@ -4,9 +4,9 @@
 //! Rendering failures fail these tests: the harness is built with `.wgpu()`, which panics when no
 //! adapter is found, and the app must have created its GPU view.
 
+use eframe::egui::{self, Key, Modifiers, Pos2};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
-use eframe::egui::{self, Key, Modifiers, Pos2};
 use harmseg_viewer::sample::landmarks;
 use harmseg_viewer::{StartOptions, ViewerApp};
 use std::path::PathBuf;
@@ -23,7 +23,7 @@ fn harness() -> Harness<'static, ViewerApp> {
         .build_eframe(|cc| ViewerApp::new(cc, StartOptions::default()));
     wait_idle(&mut h);
     let app = h.state();
-    let gpu = app.gpu().expect("the app has no wgpu render state: rendering is broken");
+    let gpu = app.gpu().unwrap_or_else(|| panic!("the app has no GPU view: {:?}", app.gpu_error));
     println!("adapter: {}", gpu.adapter_info);
     assert!(app.state.mesh().is_some(), "the sample did not load: {:?}", app.state.error);
     h
@@ -185,12 +185,7 @@ fn quitting_with_unsaved_cuts_asks() {
     h.key_press(Key::Enter);
     h.step();
     assert!(h.state().state.dirty);
-    h.input_mut()
-        .viewports
-        .entry(egui::ViewportId::ROOT)
-        .or_default()
-        .events
-        .push(egui::ViewportEvent::Close);
+    h.input_mut().viewports.entry(egui::ViewportId::ROOT).or_default().events.push(egui::ViewportEvent::Close);
     h.step();
     let cancel = h
         .output()
@@ -257,7 +252,10 @@ fn camera_orbits_pans_and_zooms() {
     let a = rect.min + egui::vec2(30.0, 30.0);
     drag(&mut h, a, a + egui::vec2(120.0, 40.0), 6);
     let cam1 = h.state().state.camera.clone();
-    assert!(h.state().state.drawing.is_none() && h.state().state.pending_strokes().is_empty(), "no stroke off the surface");
+    assert!(
+        h.state().state.drawing.is_none() && h.state().state.pending_strokes().is_empty(),
+        "no stroke off the surface"
+    );
     assert!((cam1.yaw - cam0.yaw).abs() > 0.3 && (cam1.pitch - cam0.pitch).abs() > 0.1, "orbit: {cam0:?} -> {cam1:?}");
     // The wheel zooms.
     h.hover_at(rect.center());
@@ -274,7 +272,12 @@ fn camera_orbits_pans_and_zooms() {
     assert!(cam2.distance < cam1.distance * 0.9, "zoom: {} -> {}", cam1.distance, cam2.distance);
     // Middle-drag pans.
     let c = rect.center();
-    h.event(egui::Event::PointerButton { pos: c, button: egui::PointerButton::Middle, pressed: true, modifiers: Modifiers::NONE });
+    h.event(egui::Event::PointerButton {
+        pos: c,
+        button: egui::PointerButton::Middle,
+        pressed: true,
+        modifiers: Modifiers::NONE,
+    });
     for k in 1..=6 {
         h.event(egui::Event::PointerMoved(c + egui::vec2(10.0 * k as f32, 0.0)));
     }

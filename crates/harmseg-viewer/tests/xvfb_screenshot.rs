@@ -65,8 +65,14 @@ fn real_binary_under_xvfb_takes_a_screenshot_with_the_mesh_colors() {
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     println!("viewer exited with {status} after {:.1} s", t0.elapsed().as_secs_f64());
-    assert!(status.success(), "the viewer failed: {status}\nstdout:\n{}\nstderr:\n{stderr}", String::from_utf8_lossy(&out.stdout));
-    let img = image::open(&png).unwrap_or_else(|e| panic!("no screenshot at {}: {e}\nstderr:\n{stderr}", png.display())).to_rgba8();
+    assert!(
+        status.success(),
+        "the viewer failed: {status}\nstdout:\n{}\nstderr:\n{stderr}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let img = image::open(&png)
+        .unwrap_or_else(|e| panic!("no screenshot at {}: {e}\nstderr:\n{stderr}", png.display()))
+        .to_rgba8();
     assert!(img.width() >= 640 && img.height() >= 400, "{}x{}", img.width(), img.height());
 
     // Not blank: many distinct colors and a spread of brightness.

@@ -82,40 +82,55 @@ fn segment_geometry(mesh: &Mesh, labels: &[usize], k: usize) -> (Vec<f64>, Vec<V
     (area, shared)
 }
 
-/// One stroke from inside the faces `s_faces` to inside the faces `n_faces` (both sets of face
-/// flags): start at the vertex of `s` deepest from its border, end in `n` at least that deep from
-/// the shared border (or as deep as `n` allows), nearest to the start.
-fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool]) -> Option<Vec<usize>> {
+/// One stroke from inside the faces `s_faces` to inside the faces `n_faces`, both within the faces
+/// `part` (flags per face). Start: the vertex of `s` deepest from its border (ties: lower id); a
+/// segment too thin to have a vertex off its border starts at its deepest border vertex. End: in
+/// `n`, at least as deep from the shared border as the start is from its own (or as deep as `n`
+/// allows), and of those the nearest to the start along mesh edges inside `part`.
+fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) -> Option<Vec<usize>> {
     let n = mesh.n_vertices();
-    let vx = mesh.vertices();
     let mut in_s = vec![false; n];
     let mut in_other_than_s = vec![false; n];
     let mut in_n = vec![false; n];
     let mut in_other_than_n = vec![false; n];
+    let mut in_part = vec![false; n];
     for (f, t) in mesh.faces().iter().enumerate() {
         for &v in t {
             if s_faces[f] { in_s[v] = true } else { in_other_than_s[v] = true }
             if n_faces[f] { in_n[v] = true } else { in_other_than_n[v] = true }
+            if part[f] {
+                in_part[v] = true;
+            }
         }
     }
     let s_border: Vec<usize> = (0..n).filter(|&v| in_s[v] && in_other_than_s[v]).collect();
     let ds = distances(mesh, &s_border, &in_s);
-    let start = (0..n)
-        .filter(|&v| in_s[v] && !in_other_than_s[v] && ds[v].is_finite())
-        .max_by(|&a, &b| ds[a].total_cmp(&ds[b]).then(b.cmp(&a)))?;
+    let deepest = |only_interior: bool| {
+        (0..n)
+            .filter(|&v| in_s[v] && ds[v].is_finite() && (!only_interior || !in_other_than_s[v]))
+            .max_by(|&a, &b| ds[a].total_cmp(&ds[b]).then(b.cmp(&a)))
+    };
+    let start = deepest(true).or_else(|| deepest(false))?;
     let depth = ds[start];
-    let n_border: Vec<usize> = (0..n).filter(|&v| in_n[v] && in_s[v]).collect();
-    if n_border.is_empty() {
+    let interior_n: Vec<usize> = (0..n).filter(|&v| in_n[v] && !in_other_than_n[v]).collect();
+    if interior_n.is_empty() {
         return None;
     }
-    let dn = distances(mesh, &n_border, &in_n);
-    let interior = |v: usize| in_n[v] && !in_other_than_n[v] && dn[v].is_finite();
-    let max_depth = (0..n).filter(|&v| interior(v)).map(|v| dn[v]).fold(0.0, f64::max);
-    let want = depth.min(max_depth);
-    let d2 = |v: usize| norm(sub(vx[v], vx[start]));
-    let end = (0..n)
-        .filter(|&v| interior(v) && dn[v] >= want)
-        .min_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)))?;
+    // Depth inside n from the border it shares with s (if they touch).
+    let n_border: Vec<usize> = (0..n).filter(|&v| in_n[v] && in_s[v]).collect();
+    let candidates: Vec<usize> = if n_border.is_empty() {
+        interior_n
+    } else {
+        let dn = distances(mesh, &n_border, &in_n);
+        let max_depth = interior_n.iter().map(|&v| dn[v]).filter(|d| d.is_finite()).fold(0.0, f64::max);
+        let want = depth.min(max_depth);
+        interior_n.into_iter().filter(|&v| dn[v].is_finite() && dn[v] >= want).collect()
+    };
+    let from_start = distances(mesh, &[start], &in_part);
+    let end = candidates
+        .into_iter()
+        .filter(|&v| from_start[v].is_finite())
+        .min_by(|&a, &b| from_start[a].total_cmp(&from_start[b]).then(a.cmp(&b)))?;
     (end != start).then(|| vec![start, end])
 }
 
@@ -134,7 +149,7 @@ pub fn simulate_strokes(mesh: &Mesh, labels: &[usize]) -> Result<Vec<SimulatedSt
         remaining[s] = false;
         let s_faces: Vec<bool> = labels.iter().map(|&l| l == s).collect();
         let n_faces: Vec<bool> = labels.iter().map(|&l| l == nb).collect();
-        if let Some(stroke) = place_stroke(mesh, &s_faces, &n_faces) {
+        if let Some(stroke) = place_stroke(mesh, &s_faces, &n_faces, &vec![true; labels.len()]) {
             out.push(SimulatedStroke { segment: s, neighbour: nb, stroke });
         }
     }
@@ -199,7 +214,8 @@ pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Re
         let part = (0..by_part.len()).max_by(|&a, &b| by_part[a].total_cmp(&by_part[b]).then(b.cmp(&a))).unwrap_or(0);
         let s_faces: Vec<bool> = (0..human.len()).map(|f| human[f] == s && cur[f] == part).collect();
         let n_faces: Vec<bool> = (0..human.len()).map(|f| human[f] == nb && cur[f] == part).collect();
-        let Some(stroke) = place_stroke(&mesh, &s_faces, &n_faces) else {
+        let part_faces: Vec<bool> = cur.iter().map(|&l| l == part).collect();
+        let Some(stroke) = place_stroke(&mesh, &s_faces, &n_faces, &part_faces) else {
             skipped += 1;
             continue;
         };
