@@ -44,6 +44,8 @@ VARIANTS = {
     "isolines30": {"n_isolines": 30},
     "optimized": {"boundary": "optimize", "levels": 1},
     "exact": {"boundary": "exact"},
+    "interior": {"exclude_ends": True},
+    "cotangent_interior": {"kind": "cotangent", "exclude_ends": True},
 }
 METRICS = ["rand_index_error", "hd", "rm", "rf", "cd", "gce", "lce", "gce_area", "lce_area"]
 

@@ -380,9 +380,10 @@ fn make_params(
     sigma: f64,
     t: Option<f64>,
     score_sigma: f64,
+    exclude_ends: bool,
 ) -> PyResult<Params> {
     let (kind, formulation) = params(kind, sigma, formulation, weight)?;
-    Ok(Params { n_isolines, kind, formulation, t, score_sigma })
+    Ok(Params { n_isolines, kind, formulation, t, score_sigma, exclude_ends })
 }
 
 /// Successive cuts on one mesh, factorizations cached.
@@ -394,7 +395,7 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, boundary="as_cut", levels=1, eta=0.5, lam=1.0))]
+    #[pyo3(signature = (mesh, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -409,8 +410,9 @@ impl PySegmenter {
         levels: usize,
         eta: f64,
         lam: f64,
+        exclude_ends: bool,
     ) -> PyResult<Self> {
-        let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma)?;
+        let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
         inner.boundary = boundary_from(boundary, levels, eta, lam)?;
         Ok(PySegmenter { inner })
@@ -595,7 +597,7 @@ fn score_isolines<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (mesh, strokes, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0))]
+#[pyo3(signature = (mesh, strokes, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, exclude_ends=false))]
 #[allow(clippy::too_many_arguments)]
 fn segment(
     py: Python<'_>,
@@ -608,9 +610,10 @@ fn segment(
     sigma: f64,
     t: Option<f64>,
     score_sigma: f64,
+    exclude_ends: bool,
 ) -> PyResult<PySegmentation> {
     let s = strokes_from(strokes)?;
-    let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma)?;
+    let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
     let seg = py.detach(|| hs::segment(&mesh.inner, &s, &p)).map_err(err)?;
     Ok(PySegmentation { inner: seg })
 }

@@ -24,6 +24,10 @@ pub struct Params {
     pub t: Option<f64>,
     /// Sigma of the concavity kernel f(k) (2).
     pub score_sigma: f64,
+    /// Beyond the paper: never choose the first or last candidate. Their concavity uses clamped
+    /// neighbours (METHOD.md 6), which makes a radius that merely grows towards the stroke's middle
+    /// look concave at the ends (docs/eval/summary.md, variant `interior`). Default false.
+    pub exclude_ends: bool,
 }
 
 impl Default for Params {
@@ -34,6 +38,7 @@ impl Default for Params {
             formulation: Formulation::default(),
             t: None,
             score_sigma: 2.0,
+            exclude_ends: false,
         }
     }
 }
@@ -207,7 +212,10 @@ fn binary_cut(
             params.n_isolines
         )));
     }
-    let sc = score_isolines(&radii, params.t, params.score_sigma)?;
+    let mut sc = score_isolines(&radii, params.t, params.score_sigma)?;
+    if params.exclude_ends && values.len() >= 3 {
+        sc.chosen = (1..values.len() - 1).fold(1, |b, i| if sc.score[i] < sc.score[b] { i } else { b });
+    }
     let tau = values[sc.chosen];
 
     let faces = mesh.faces();

@@ -37,6 +37,8 @@ pub struct SessionParams {
     pub weight: f64,
     pub t: Option<f64>,
     pub score_sigma: f64,
+    #[serde(default)]
+    pub exclude_ends: bool,
     /// `as_cut`, `optimize` or `exact`.
     pub boundary: String,
     pub levels: usize,
@@ -68,6 +70,7 @@ impl SessionParams {
             weight,
             t: p.t,
             score_sigma: p.score_sigma,
+            exclude_ends: p.exclude_ends,
             boundary: boundary.into(),
             levels,
             eta,
@@ -82,6 +85,7 @@ impl SessionParams {
             formulation: Formulation::parse(&self.formulation, self.weight)?,
             t: self.t,
             score_sigma: self.score_sigma,
+            exclude_ends: self.exclude_ends,
         };
         let b = match self.boundary.as_str() {
             "as_cut" => Boundary::AsCut,
