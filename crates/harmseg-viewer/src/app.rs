@@ -86,6 +86,9 @@ pub struct ViewerApp {
     screenshot_to: Option<PathBuf>,
     confirm_quit: bool,
     allow_close: bool,
+    /// An open (a path, or `None` for the sample) waiting for the user to confirm dropping
+    /// unsaved cuts.
+    pending_open: Option<Option<PathBuf>>,
     start: StartOptions,
     script: Script,
     script_started: Instant,
@@ -131,6 +134,7 @@ impl ViewerApp {
             dialog_open: false,
             screenshot_to: None,
             confirm_quit: false,
+            pending_open: None,
             allow_close: false,
             start,
             script: Script::Load,
@@ -221,7 +225,7 @@ impl ViewerApp {
     fn run_file_action(&mut self, ctx: &egui::Context, kind: DialogKind, path: PathBuf) {
         let r = match kind {
             DialogKind::Open => {
-                self.state.open_path(&path);
+                self.request_open(Some(path.clone()));
                 Ok(())
             }
             DialogKind::ExportSeg => self.state.export_seg(&path),
@@ -323,6 +327,66 @@ impl ViewerApp {
         if modal.should_close() {
             self.confirm_quit = false;
         }
+    }
+
+    /// Opens a mesh (or the sample with `None`), asking first when accepted cuts are unsaved.
+    pub fn request_open(&mut self, target: Option<PathBuf>) {
+        if self.state.dirty {
+            self.pending_open = Some(target);
+        } else {
+            self.open_now(target);
+        }
+    }
+
+    fn open_now(&mut self, target: Option<PathBuf>) {
+        match target {
+            Some(p) => self.state.open_path(&p),
+            None => self.state.open_sample(),
+        }
+    }
+
+    fn handle_pending_open(&mut self, ctx: &egui::Context) {
+        if self.pending_open.is_none() {
+            return;
+        }
+        let mut choice = None;
+        let modal = egui::Modal::new(egui::Id::new("confirm open")).show(ctx, |ui| {
+            ui.heading("Open another mesh without saving?");
+            ui.label("The accepted cuts are not saved (no labels, parts or session written since the last cut).");
+            ui.add_space(8.0);
+            ui.horizontal(|ui| {
+                if ui.button("Save session…").clicked() {
+                    choice = Some(0);
+                }
+                if ui.button("Open without saving").clicked() {
+                    choice = Some(1);
+                }
+                if ui.button("Cancel").clicked() {
+                    choice = Some(2);
+                }
+            });
+        });
+        if modal.should_close() && choice.is_none() {
+            choice = Some(2);
+        }
+        match choice {
+            Some(0) => {
+                self.pending_open = None;
+                self.file_dialog(DialogKind::SaveSession);
+            }
+            Some(1) => {
+                if let Some(t) = self.pending_open.take() {
+                    self.open_now(t);
+                }
+            }
+            Some(_) => self.pending_open = None,
+            None => {}
+        }
+    }
+
+    /// Whether the open-without-saving dialog is showing.
+    pub fn confirming_open(&self) -> bool {
+        self.pending_open.is_some()
     }
 
     /// Whether the quit dialog is showing.
@@ -603,7 +667,7 @@ impl ViewerApp {
                         self.file_dialog(DialogKind::Open);
                     }
                     if ui.button("Sample").on_hover_text("the generated teddy").clicked() {
-                        self.state.open_sample();
+                        self.request_open(None);
                     }
                 });
                 ui.label("Export:");
@@ -932,11 +996,12 @@ impl eframe::App for ViewerApp {
         // Drag and drop.
         let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
         if let Some(p) = dropped.into_iter().next() {
-            self.state.open_path(&p);
+            self.request_open(Some(p));
         }
         self.handle_screenshot_events(&ctx);
         self.handle_keys(&ctx);
         self.handle_close(&ctx);
+        self.handle_pending_open(&ctx);
         self.help_ui(&ctx);
 
         let title = format!(

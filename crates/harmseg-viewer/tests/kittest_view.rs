@@ -153,6 +153,16 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     std::fs::write(&bad, "OFF\n3 1 0\n0 0 0\nnot numbers\n").unwrap();
     h.input_mut().dropped_files.push(Arc::new(Dropped(bad.clone())));
     h.step();
+    // The cuts are unsaved: opening asks first; Cancel keeps everything.
+    assert!(h.state().confirming_open(), "opening with unsaved cuts asks first");
+    h.get_by_label("Cancel").click();
+    h.step();
+    assert!(!h.state().confirming_open());
+    assert!(h.state().state.error.is_none());
+    h.input_mut().dropped_files.push(Arc::new(Dropped(bad.clone())));
+    h.step();
+    h.get_by_label("Open without saving").click();
+    h.step();
     wait_idle(&mut h);
     let app = h.state();
     assert!(app.state.error.is_some());
