@@ -17,6 +17,7 @@
 //! ```
 
 pub mod boundary;
+mod dijkstra;
 pub mod error;
 pub mod export;
 pub mod field;

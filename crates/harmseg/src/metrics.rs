@@ -20,10 +20,9 @@
 //! # Ok::<(), harmseg::HarmsegError>(())
 //! ```
 
+use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{cross, dot, norm, sub, Mesh, NO_FACE};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 /// Every score of one test segmentation against one human segmentation (METHOD.md 9).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -242,54 +241,14 @@ fn cut_vertices(mesh: &Mesh, l: &[usize]) -> Vec<bool> {
     cut
 }
 
-#[derive(PartialEq)]
-struct Entry(f64, usize);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Entry {
-    // Reversed: BinaryHeap is a max-heap, we pop the smallest distance first.
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
-    }
-}
-
-/// Multi-source Dijkstra along mesh edges (Euclidean lengths): the distance of every vertex to
-/// the nearest source; `f64::INFINITY` where no source is reachable.
-fn distances_to(mesh: &Mesh, sources: &[bool], lengths: &[f64]) -> Vec<f64> {
-    let mut d = vec![f64::INFINITY; mesh.n_vertices()];
-    let mut heap = BinaryHeap::new();
-    for (v, _) in sources.iter().enumerate().filter(|(_, &s)| s) {
-        d[v] = 0.0;
-        heap.push(Entry(0.0, v));
-    }
-    while let Some(Entry(dv, v)) = heap.pop() {
-        if dv > d[v] {
-            continue;
-        }
-        for (&u, &e) in mesh.neighbours(v).iter().zip(mesh.neighbour_edges(v)) {
-            let du = dv + lengths[e];
-            if du < d[u] {
-                d[u] = du;
-                heap.push(Entry(du, u));
-            }
-        }
-    }
-    d
-}
-
 fn cd_checked(mesh: &Mesh, a: &[usize], b: &[usize], areas: &[f64]) -> Option<f64> {
     let (ca, cb) = (cut_vertices(mesh, a), cut_vertices(mesh, b));
     let (na, nb) = (ca.iter().filter(|&&c| c).count(), cb.iter().filter(|&&c| c).count());
     if na == 0 || nb == 0 {
         return None;
     }
-    let v = mesh.vertices();
-    let lengths: Vec<f64> = mesh.edges().iter().map(|&[p, q]| norm(sub(v[p], v[q]))).collect();
-    let (da, db) = (distances_to(mesh, &ca, &lengths), distances_to(mesh, &cb, &lengths));
+    let sources = |c: &[bool]| -> Vec<usize> { (0..c.len()).filter(|&x| c[x]).collect() };
+    let (da, db) = (distances(mesh, &sources(&ca), None), distances(mesh, &sources(&cb), None));
     let mut s = Sum::default();
     for x in 0..mesh.n_vertices() {
         if ca[x] {

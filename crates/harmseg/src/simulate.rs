@@ -3,11 +3,10 @@
 //!
 //! Deterministic: it depends only on the mesh and the labels.
 
+use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
 use crate::export::check_labels;
 use crate::mesh::{norm, sub, Mesh, NO_FACE};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 /// One simulated stroke: cut `segment` off, drawn from inside it to inside `neighbour`.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,47 +15,6 @@ pub struct SimulatedStroke {
     pub neighbour: usize,
     /// `[start, end]`: start inside `segment`, end inside `neighbour`.
     pub stroke: Vec<usize>,
-}
-
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
-    }
-}
-
-/// Multi-source Dijkstra along mesh edges, restricted to vertices with `allowed[v]`.
-fn distances(mesh: &Mesh, sources: &[usize], allowed: &[bool]) -> Vec<f64> {
-    let v = mesh.vertices();
-    let mut d = vec![f64::INFINITY; v.len()];
-    let mut heap = BinaryHeap::new();
-    for &s in sources {
-        d[s] = 0.0;
-        heap.push(Item(0.0, s));
-    }
-    while let Some(Item(dx, x)) = heap.pop() {
-        if dx > d[x] {
-            continue;
-        }
-        for &y in mesh.neighbours(x) {
-            if !allowed[y] {
-                continue;
-            }
-            let nd = dx + norm(sub(v[y], v[x]));
-            if nd < d[y] {
-                d[y] = nd;
-                heap.push(Item(nd, y));
-            }
-        }
-    }
-    d
 }
 
 /// Areas of the segments and the shared boundary length between each pair.
@@ -104,7 +62,7 @@ fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) 
         }
     }
     let s_border: Vec<usize> = (0..n).filter(|&v| in_s[v] && in_other_than_s[v]).collect();
-    let ds = distances(mesh, &s_border, &in_s);
+    let ds = distances(mesh, &s_border, Some(&in_s));
     let deepest = |only_interior: bool| {
         (0..n)
             .filter(|&v| in_s[v] && ds[v].is_finite() && (!only_interior || !in_other_than_s[v]))
@@ -121,12 +79,12 @@ fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) 
     let candidates: Vec<usize> = if n_border.is_empty() {
         interior_n
     } else {
-        let dn = distances(mesh, &n_border, &in_n);
+        let dn = distances(mesh, &n_border, Some(&in_n));
         let max_depth = interior_n.iter().map(|&v| dn[v]).filter(|d| d.is_finite()).fold(0.0, f64::max);
         let want = depth.min(max_depth);
         interior_n.into_iter().filter(|&v| dn[v].is_finite() && dn[v] >= want).collect()
     };
-    let from_start = distances(mesh, &[start], &in_part);
+    let from_start = distances(mesh, &[start], Some(&in_part));
     let end = candidates
         .into_iter()
         .filter(|&v| from_start[v].is_finite())

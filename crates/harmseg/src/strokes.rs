@@ -1,9 +1,9 @@
 //! Strokes: validation and the path a stroke draws along the surface (METHOD.md sections 4-5;
 //! the Dijkstra rules are in `docs/CHOICES.md`).
 
+use crate::dijkstra::MinItem as Item;
 use crate::error::{HarmsegError, Result};
 use crate::mesh::Mesh;
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// Checks every stroke: at least two vertices, all in range and on one connected component,
@@ -46,21 +46,6 @@ pub fn validate_strokes(mesh: &Mesh, strokes: &[Vec<usize>]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    // Reversed, so that BinaryHeap pops the smallest (distance, vertex id) first.
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
-    }
 }
 
 /// Shortest path along mesh edges from `a` to `b` (inclusive), Euclidean edge lengths.
