@@ -48,9 +48,25 @@ fn main() -> Result<()> {
     println!("load + validate          {t_load:8.2}");
     let (t, _) = time(runs, || laplacian(&mesh, kind));
     println!("weights + Laplacian      {t:8.2}");
+    let l = laplacian(&mesh, kind)?;
+    let (t, ltl) = time(runs, || &l.transpose() * &l);
+    println!("L^T L product            {t:8.2}");
+    {
+        // AMD alone on the system's pattern (the first part of the symbolic analysis).
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::{linalg::amd, SymbolicSparseColMatRef};
+        let nn = ltl.nrows();
+        let pat = SymbolicSparseColMatRef::new_checked(nn, nn, ltl.row_offsets(), None, ltl.col_indices());
+        let (t, _) = time(runs, || {
+            let (mut p, mut pi) = (vec![0usize; nn], vec![0usize; nn]);
+            let mut buf = MemBuffer::new(amd::order_scratch::<usize>(nn, ltl.nnz()));
+            amd::order(&mut p, &mut pi, pat, Default::default(), MemStack::new(&mut buf)).map(|_| p)
+        });
+        println!("AMD ordering alone       {t:8.2}   (part of the symbolic analysis below)");
+    }
     let (t, solver) = time(runs, || FieldSolver::new(&mesh, kind, form));
     let solver = solver?;
-    println!("assembly + symbolic      {t:8.2}   (includes the Laplacian)");
+    println!("assembly + symbolic      {t:8.2}   (includes the Laplacian, L^T L and AMD)");
     let (t, u) = time(runs, || solver.solve(&stroke_constraints(&strokes)));
     let u = u?;
     println!("numeric factor + solve   {t:8.2}");
