@@ -199,10 +199,7 @@ def main() -> int:
     def cell(r, key):
         if "error" in r:
             return "n/a"
-        t = r[key]
-        s = f"{t * 1e3:.0f}" if t < 10 else f"{t:.1f} s".replace(" s", "e3")
-        s = f"{t * 1e3:,.0f}"
-        return s + ("" if r[f"runs_{key}"] > 1 else " (1 run)")
+        return f"{r[key] * 1e3:,.0f}" + ("" if r[f"runs_{key}"] > 1 else " (1 run)")
 
     lines = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} "
              f"{platform.python_version()}. Median of {args.runs} runs; times in ms, peak memory in MiB.", ""]
