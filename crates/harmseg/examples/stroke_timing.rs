@@ -2,9 +2,9 @@
 //!
 //!     cargo run --release -p harmseg --example stroke_timing -- MESH.off [RUNS]
 //!
-//! Stroke: top-most vertex (largest y) to the vertex nearest the centroid (the head-to-body stroke
-//! on the teddy), close to
-//! `benchmarks/bench_speed.py`. Prints the median of RUNS (default 5) for each step.
+//! Stroke: top-most vertex (largest y) to the vertex nearest the centroid (head to body on the
+//! teddy, like the first stroke of `benchmarks/bench_speed.py`). Prints the median of RUNS
+//! (default 5) for each step.
 
 use harmseg::field::stroke_constraints;
 use harmseg::isolines::{candidate_values, isolines};
