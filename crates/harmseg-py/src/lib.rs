@@ -506,7 +506,7 @@ fn edge_weights_csr<'py>(
     mesh: &PyMesh,
     kind: &str,
     sigma: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, usize)> {
+) -> PyResult<CsrParts<'py>> {
     let (k, _) = params(kind, sigma, "dirichlet", 1.0)?;
     let w = py.detach(|| hs::edge_weights(&mesh.inner, k)).map_err(err)?;
     Ok(csr_parts(py, w))
@@ -519,7 +519,7 @@ fn laplacian_csr<'py>(
     mesh: &PyMesh,
     kind: &str,
     sigma: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>, usize)> {
+) -> PyResult<CsrParts<'py>> {
     let (k, _) = params(kind, sigma, "dirichlet", 1.0)?;
     let l = py.detach(|| hs::laplacian(&mesh.inner, k)).map_err(err)?;
     Ok(csr_parts(py, l))

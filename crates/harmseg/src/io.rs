@@ -362,7 +362,6 @@ fn parse_obj(path: &Path, text: &str) -> Result<MeshArrays> {
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     // tobj rejects inline comments and faces of fewer than 3 vertices: drop both first (points
     // and lines are not surface).
