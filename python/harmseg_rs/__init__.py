@@ -77,7 +77,8 @@ def _csr(parts: tuple) -> "scipy.sparse.csr_matrix":
 def edge_weights(mesh: Mesh, kind: WeightKind = "concavity", sigma: float = 0.5) -> "scipy.sparse.csr_matrix":
     """The weight matrix ``W`` with ``W[i, j] = w_ij`` for every edge (METHOD.md section 2).
 
-    ``concavity`` (the default) is not symmetric; ``cotangent`` equals minus libigl's cotmatrix.
+    ``concavity`` (the default) is not symmetric. ``cotangent`` equals libigl's ``cotmatrix`` off the
+    diagonal (so ``D - W`` is minus ``cotmatrix``).
     """
     return _csr(_core.edge_weights_csr(mesh, kind, sigma))
 
