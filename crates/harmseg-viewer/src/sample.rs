@@ -63,6 +63,25 @@ pub mod landmarks {
     pub const LEFT_FOOT: [f64; 3] = [-0.45, -1.35, 0.3];
 }
 
+/// Faces of `mesh` (the sample) well inside the head and well inside the body, by their centroids:
+/// what tests check a head-to-body cut against.
+pub fn head_and_body_faces(mesh: &Mesh) -> (Vec<usize>, Vec<usize>) {
+    let dist =
+        |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let v = mesh.vertices();
+    let (mut head, mut body) = (Vec::new(), Vec::new());
+    for (f, t) in mesh.faces().iter().enumerate() {
+        let c = [0, 1, 2].map(|k| (v[t[0]][k] + v[t[1]][k] + v[t[2]][k]) / 3.0);
+        if dist(c, landmarks::HEAD) < landmarks::HEAD_RADIUS + 0.05 && c[1] > landmarks::NECK_Y + 0.2 {
+            head.push(f);
+        }
+        if c[1].abs() < 0.4 && dist(c, landmarks::BODY) < 1.0 {
+            body.push(f);
+        }
+    }
+    (head, body)
+}
+
 /// Signed distance (approximately) to the teddy: negative inside.
 pub fn teddy_sdf(p: V3) -> f64 {
     use landmarks::*;
@@ -115,8 +134,13 @@ pub fn surface_nets(sdf: &dyn Fn(V3) -> f64, origin: V3, hi: V3, h: f64) -> (Vec
         ((hi[2] - origin[2]) / h).ceil() as usize + 1,
     ];
     let pid = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
-    let pos =
-        |i: usize, j: usize, k: usize| [origin[0] + h * i as f64, origin[1] + h * j as f64, origin[2] + h * k as f64];
+    let pos = |i: usize, j: usize, k: usize| {
+        [
+            origin[0] + h * i as f64,
+            origin[1] + h * j as f64,
+            origin[2] + h * k as f64,
+        ]
+    };
     let mut val = vec![0.0; n[0] * n[1] * n[2]];
     for k in 0..n[2] {
         for j in 0..n[1] {
@@ -134,10 +158,30 @@ pub fn surface_nets(sdf: &dyn Fn(V3) -> f64, origin: V3, hi: V3, h: f64) -> (Vec
     let cid = |i: usize, j: usize, k: usize| (k * c[1] + j) * c[0] + i;
     let mut cell_vertex = vec![usize::MAX; c[0] * c[1] * c[2]];
     let mut verts: Vec<V3> = Vec::new();
-    const CORNERS: [[usize; 3]; 8] =
-        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]];
-    const EDGES: [[usize; 2]; 12] =
-        [[0, 1], [2, 3], [4, 5], [6, 7], [0, 2], [1, 3], [4, 6], [5, 7], [0, 4], [1, 5], [2, 6], [3, 7]];
+    const CORNERS: [[usize; 3]; 8] = [
+        [0, 0, 0],
+        [1, 0, 0],
+        [0, 1, 0],
+        [1, 1, 0],
+        [0, 0, 1],
+        [1, 0, 1],
+        [0, 1, 1],
+        [1, 1, 1],
+    ];
+    const EDGES: [[usize; 2]; 12] = [
+        [0, 1],
+        [2, 3],
+        [4, 5],
+        [6, 7],
+        [0, 2],
+        [1, 3],
+        [4, 6],
+        [5, 7],
+        [0, 4],
+        [1, 5],
+        [2, 6],
+        [3, 7],
+    ];
     for k in 0..c[2] {
         for j in 0..c[1] {
             for i in 0..c[0] {

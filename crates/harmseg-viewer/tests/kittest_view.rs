@@ -23,9 +23,15 @@ fn harness() -> Harness<'static, ViewerApp> {
         .build_eframe(|cc| ViewerApp::new(cc, StartOptions::default()));
     wait_idle(&mut h);
     let app = h.state();
-    let gpu = app.gpu().unwrap_or_else(|| panic!("the app has no GPU view: {:?}", app.gpu_error));
+    let gpu = app
+        .gpu()
+        .unwrap_or_else(|| panic!("the app has no GPU view: {:?}", app.gpu_error));
     println!("adapter: {}", gpu.adapter_info);
-    assert!(app.state.mesh().is_some(), "the sample did not load: {:?}", app.state.error);
+    assert!(
+        app.state.mesh().is_some(),
+        "the sample did not load: {:?}",
+        app.state.error
+    );
     h
 }
 
@@ -45,7 +51,11 @@ fn wait_idle(h: &mut Harness<'static, ViewerApp>) {
 }
 
 fn ctrl() -> Modifiers {
-    Modifiers { ctrl: true, command: true, ..Modifiers::NONE }
+    Modifiers {
+        ctrl: true,
+        command: true,
+        ..Modifiers::NONE
+    }
 }
 
 /// Drags with the left button from `a` to `b` in `n` moves.
@@ -62,24 +72,12 @@ fn drag(h: &mut Harness<'static, ViewerApp>, a: Pos2, b: Pos2, n: usize) {
     h.step();
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 fn head_and_body(app: &ViewerApp, labels: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let m = app.state.mesh().unwrap();
-    let v = m.vertices();
-    let (mut head, mut body) = (Vec::new(), Vec::new());
-    for (f, t) in m.faces().iter().enumerate() {
-        let c = [0, 1, 2].map(|k| (v[t[0]][k] + v[t[1]][k] + v[t[2]][k]) / 3.0);
-        if dist(c, landmarks::HEAD) < landmarks::HEAD_RADIUS + 0.05 && c[1] > landmarks::NECK_Y + 0.2 {
-            head.push(labels[f]);
-        }
-        if c[1].abs() < 0.4 && dist(c, landmarks::BODY) < 1.0 {
-            body.push(labels[f]);
-        }
-    }
-    (head, body)
+    let (head, body) = harmseg_viewer::sample::head_and_body_faces(app.state.mesh().unwrap());
+    (
+        head.iter().map(|&f| labels[f]).collect(),
+        body.iter().map(|&f| labels[f]).collect(),
+    )
 }
 
 fn snapshot_options() -> SnapshotOptions {
@@ -90,7 +88,10 @@ fn snapshot_options() -> SnapshotOptions {
 
 /// Hides what changes from run to run or machine to machine: the status bar (timings, adapter).
 fn mask_status(h: &mut Harness<'static, ViewerApp>) {
-    h.mask(egui::Rect::from_min_max(Pos2::new(0.0, SIZE[1] - 28.0), Pos2::new(SIZE[0], SIZE[1])));
+    h.mask(egui::Rect::from_min_max(
+        Pos2::new(0.0, SIZE[1] - 28.0),
+        Pos2::new(SIZE[0], SIZE[1]),
+    ));
 }
 
 #[test]
@@ -110,7 +111,11 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     assert!(rect.contains(a) && rect.contains(b), "{a:?} {b:?} {rect:?}");
     drag(&mut h, a, b, 12);
     assert!(h.state().state.drawing.is_none(), "the stroke ended");
-    assert!(h.state().state.is_solving() || h.state().state.proposal().is_some(), "status: {}", h.state().state.status);
+    assert!(
+        h.state().state.is_solving() || h.state().state.proposal().is_some(),
+        "status: {}",
+        h.state().state.status
+    );
     // The UI keeps running while the worker solves.
     let frames_before = h.state().gpu().unwrap().frames_rendered;
     wait_idle(&mut h);
@@ -120,7 +125,10 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     let p = app.state.proposal().expect("a cut is proposed");
     assert!(p.labels.iter().any(|&l| l == p.new_label));
     // The candidates' table is shown, with the chosen line marked.
-    assert!(h.query_by_label(&format!("*{}", p.seg.chosen + 1)).is_some(), "chosen row in the table");
+    assert!(
+        h.query_by_label(&format!("*{}", p.seg.chosen + 1)).is_some(),
+        "chosen row in the table"
+    );
     mask_status(&mut h);
     results.add(h.try_snapshot_options("proposed_cut", &snapshot_options()));
 
@@ -133,7 +141,10 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     assert!(head.len() > 300);
     assert!(head.iter().all(|&l| l == head[0]), "all head faces in one part");
     assert!(body.iter().all(|&l| l != head[0]), "the body is in the other part");
-    assert!(h.query_by_label("part 1").is_some(), "the parts list shows the new part");
+    assert!(
+        h.query_by_label("part 1").is_some(),
+        "the parts list shows the new part"
+    );
     h.step();
     mask_status(&mut h);
     results.add(h.try_snapshot_options("after_cut", &snapshot_options()));
@@ -166,7 +177,10 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     wait_idle(&mut h);
     let app = h.state();
     assert!(app.state.error.is_some());
-    assert!(h.query_by_label_contains("Error: cannot parse").is_some(), "the error is shown in the UI");
+    assert!(
+        h.query_by_label_contains("Error: cannot parse").is_some(),
+        "the error is shown in the UI"
+    );
     assert_eq!(h.state().state.mesh().unwrap().n_faces(), n_faces, "the mesh is kept");
     assert_eq!(h.state().state.n_parts(), 2, "the cuts are kept");
     h.get_by_label("Dismiss").click();
@@ -195,7 +209,12 @@ fn quitting_with_unsaved_cuts_asks() {
     h.key_press(Key::Enter);
     h.step();
     assert!(h.state().state.dirty);
-    h.input_mut().viewports.entry(egui::ViewportId::ROOT).or_default().events.push(egui::ViewportEvent::Close);
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
     h.step();
     let cancel = h
         .output()
@@ -266,7 +285,10 @@ fn camera_orbits_pans_and_zooms() {
         h.state().state.drawing.is_none() && h.state().state.pending_strokes().is_empty(),
         "no stroke off the surface"
     );
-    assert!((cam1.yaw - cam0.yaw).abs() > 0.3 && (cam1.pitch - cam0.pitch).abs() > 0.1, "orbit: {cam0:?} -> {cam1:?}");
+    assert!(
+        (cam1.yaw - cam0.yaw).abs() > 0.3 && (cam1.pitch - cam0.pitch).abs() > 0.1,
+        "orbit: {cam0:?} -> {cam1:?}"
+    );
     // The wheel zooms.
     h.hover_at(rect.center());
     h.event(egui::Event::MouseWheel {
@@ -279,7 +301,12 @@ fn camera_orbits_pans_and_zooms() {
         h.step();
     }
     let cam2 = h.state().state.camera.clone();
-    assert!(cam2.distance < cam1.distance * 0.9, "zoom: {} -> {}", cam1.distance, cam2.distance);
+    assert!(
+        cam2.distance < cam1.distance * 0.9,
+        "zoom: {} -> {}",
+        cam1.distance,
+        cam2.distance
+    );
     // Middle-drag pans.
     let c = rect.center();
     h.event(egui::Event::PointerButton {

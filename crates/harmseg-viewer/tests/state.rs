@@ -2,7 +2,6 @@
 //! loading errors.
 
 use harmseg_viewer::app::demo_stroke;
-use harmseg_viewer::sample::landmarks;
 use harmseg_viewer::ViewerState;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -23,25 +22,13 @@ fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 /// Labels of faces near the head centre and near the body centre.
 fn head_and_body_labels(s: &ViewerState, labels: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let m = s.mesh().unwrap();
-    let v = m.vertices();
-    let (mut head, mut body) = (Vec::new(), Vec::new());
-    for (f, t) in m.faces().iter().enumerate() {
-        let c = [0, 1, 2].map(|k| (v[t[0]][k] + v[t[1]][k] + v[t[2]][k]) / 3.0);
-        if dist(c, landmarks::HEAD) < landmarks::HEAD_RADIUS + 0.05 && c[1] > landmarks::NECK_Y + 0.2 {
-            head.push(labels[f]);
-        }
-        if c[1].abs() < 0.4 && dist(c, landmarks::BODY) < 1.0 {
-            body.push(labels[f]);
-        }
-    }
-    (head, body)
+    let (head, body) = harmseg_viewer::sample::head_and_body_faces(s.mesh().unwrap());
+    (
+        head.iter().map(|&f| labels[f]).collect(),
+        body.iter().map(|&f| labels[f]).collect(),
+    )
 }
 
 #[test]
@@ -88,7 +75,11 @@ fn discard_and_another_row() {
     assert!(s.undo(), "undo the discard");
     let p = s.proposal().expect("the proposal is back");
     let chosen = p.seg.chosen;
-    let other = if chosen + 1 < p.seg.values.len() { chosen + 1 } else { chosen - 1 };
+    let other = if chosen + 1 < p.seg.values.len() {
+        chosen + 1
+    } else {
+        chosen - 1
+    };
     let before = p.labels.clone();
     s.select_row(other);
     let p = s.proposal().unwrap();
@@ -148,7 +139,10 @@ fn bad_files_show_an_error_and_keep_the_mesh() {
         ("nan.off", b"OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n"),
         ("degenerate.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n"),
         ("binary.stl", &[0u8; 90]),
-        ("garbage.ply", b"ply\nformat ascii 1.0\nelement vertex 99\nend_header\n1 2\n"),
+        (
+            "garbage.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 99\nend_header\n1 2\n",
+        ),
         ("noext", b"hello"),
         ("session.json", b"{\"format\": 3}"),
     ];
