@@ -310,6 +310,12 @@ pub(crate) fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The area of each face of `mesh`: half the norm of `(v1 - v0) x (v2 - v0)`.
+pub fn face_areas(mesh: &Mesh) -> Vec<f64> {
+    let v = mesh.vertices();
+    mesh.faces().iter().map(|t| 0.5 * norm(cross(sub(v[t[1]], v[t[0]]), sub(v[t[2]], v[t[0]])))).collect()
+}
+
 /// Distance between two points.
 #[inline]
 pub fn norm_of(a: [f64; 3], b: [f64; 3]) -> f64 {

@@ -22,7 +22,7 @@
 
 use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
-use crate::mesh::{cross, dot, norm, sub, Mesh, NO_FACE};
+use crate::mesh::{dot, face_areas, norm, sub, Mesh, NO_FACE};
 
 /// Every score of one test segmentation against one human segmentation (METHOD.md 9).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -187,15 +187,6 @@ impl Table {
         let g = |v: Vec<Sum>| v.into_iter().map(Sum::get).collect::<Vec<f64>>();
         (g(sa), g(sb), g(sc))
     }
-}
-
-/// Face areas `|(v1 - v0) x (v2 - v0)| / 2`.
-fn face_areas(mesh: &Mesh) -> Vec<f64> {
-    let v = mesh.vertices();
-    mesh.faces()
-        .iter()
-        .map(|t| 0.5 * norm(cross(sub(v[t[1]], v[t[0]]), sub(v[t[2]], v[t[0]]))))
-        .collect()
 }
 
 /// `avgRadius` of METHOD.md 9: the area-weighted mean distance from the face centroids to the

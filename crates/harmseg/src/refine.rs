@@ -19,6 +19,7 @@
 //!   corner, see [`split_exact`]); crossings within [`SNAP_TOLERANCE`] (edge parameter) of a vertex
 //!   snap to it.
 
+pub use crate::mesh::face_areas;
 use crate::error::{HarmsegError, Result};
 use crate::isolines::check_field;
 use crate::mesh::{cross, dot, sub, Mesh};
@@ -475,18 +476,6 @@ pub fn split_exact(mesh: &Mesh, u: &[f64], tau: f64) -> Result<(Refined, Vec<boo
     }
     let mesh = Mesh::new(vertices, new_faces)?;
     Ok((Refined { mesh, field, parent_face: parent }, side))
-}
-
-/// The area of each face of `mesh`: half the norm of `(v1 - v0) x (v2 - v0)`.
-pub fn face_areas(mesh: &Mesh) -> Vec<f64> {
-    let v = mesh.vertices();
-    mesh.faces()
-        .iter()
-        .map(|t| {
-            let c = cross(sub(v[t[1]], v[t[0]]), sub(v[t[2]], v[t[0]]));
-            0.5 * dot(c, c).sqrt()
-        })
-        .collect()
 }
 
 /// Carries labels on a [`Refined`]'s faces back to the original faces: each original face gets

@@ -6,7 +6,7 @@
 use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
 use crate::export::check_labels;
-use crate::mesh::{norm, sub, Mesh, NO_FACE};
+use crate::mesh::{face_areas, norm, sub, Mesh, NO_FACE};
 
 /// One simulated stroke: cut `segment` off, drawn from inside it to inside `neighbour`.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,11 +18,11 @@ pub struct SimulatedStroke {
 }
 
 /// Areas of the segments and the shared boundary length between each pair.
-fn segment_geometry(mesh: &Mesh, labels: &[usize], k: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+fn segment_geometry(mesh: &Mesh, labels: &[usize], k: usize, face_area: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
     let vx = mesh.vertices();
     let mut area = vec![0.0; k];
-    for (f, t) in mesh.faces().iter().enumerate() {
-        area[labels[f]] += 0.5 * norm(crate::mesh::cross(sub(vx[t[1]], vx[t[0]]), sub(vx[t[2]], vx[t[0]])));
+    for (f, &a) in face_area.iter().enumerate() {
+        area[labels[f]] += a;
     }
     let mut shared = vec![vec![0.0f64; k]; k];
     for (e, ef) in mesh.edge_faces().iter().enumerate() {
@@ -97,7 +97,7 @@ fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) 
 /// segment, as if every earlier cut had been perfect.
 pub fn simulate_strokes(mesh: &Mesh, labels: &[usize]) -> Result<Vec<SimulatedStroke>> {
     let k = check_labels(mesh, labels)?;
-    let (area, shared) = segment_geometry(mesh, labels, k);
+    let (area, shared) = segment_geometry(mesh, labels, k, &face_areas(mesh));
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| area[a].total_cmp(&area[b]).then(a.cmp(&b)));
     let mut remaining = vec![true; k];
@@ -142,17 +142,10 @@ pub struct Reproduction {
 pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Reproduction> {
     let mesh = segmenter.mesh().clone();
     let k = check_labels(&mesh, human)?;
-    let (area, shared) = segment_geometry(&mesh, human, k);
+    let face_area = face_areas(&mesh);
+    let (area, shared) = segment_geometry(&mesh, human, k, &face_area);
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| area[a].total_cmp(&area[b]).then(a.cmp(&b)));
-    let face_area: Vec<f64> = mesh
-        .faces()
-        .iter()
-        .map(|t| {
-            let v = mesh.vertices();
-            0.5 * norm(crate::mesh::cross(sub(v[t[1]], v[t[0]]), sub(v[t[2]], v[t[0]])))
-        })
-        .collect();
     let mut remaining = vec![true; k];
     let (mut strokes, mut failed, mut skipped) = (Vec::new(), 0, 0);
     for &s in order.iter().take(k.saturating_sub(1)) {
