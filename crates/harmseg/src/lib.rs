@@ -17,6 +17,7 @@
 //! ```
 
 pub mod boundary;
+pub mod cache;
 mod dijkstra;
 pub mod error;
 pub mod export;
@@ -27,7 +28,9 @@ pub mod laplacian;
 pub mod mesh;
 pub mod metrics;
 pub mod normals;
+pub mod progress;
 pub mod refine;
+pub mod repair;
 pub mod segment;
 pub mod session;
 pub mod select;
@@ -37,12 +40,15 @@ pub mod strokes;
 pub mod weights;
 
 pub use error::{HarmsegError, Result};
-pub use field::{harmonic_field, FieldSolver, Formulation};
+pub use field::{harmonic_field, FieldSolver, Formulation, FormulationKind, SolveMethod, SymbolicSystem};
+pub use progress::Progress;
 pub use isolines::{isolines, Isoline};
 pub use laplacian::laplacian;
 pub use mesh::Mesh;
+pub use repair::{LoadOptions, Origin, RepairReport};
 pub use normals::vertex_normals;
 pub use segment::{segment, Boundary, Params, Refinement, Segmentation, Segmenter};
+pub use cache::default_budget;
 pub use select::{score_isolines, Scores};
 pub use strokes::stroke_path;
 pub use weights::{edge_weights, WeightKind};

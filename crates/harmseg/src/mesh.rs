@@ -5,8 +5,10 @@
 //! [`HarmsegError::InvalidMesh`] whose message names the face or vertex.
 
 use crate::error::{HarmsegError, Result};
+use crate::repair::{LoadOptions, Origin, RepairReport, NONE};
 use std::collections::HashSet;
 use std::path::Path;
+use std::sync::Arc;
 
 /// No face on this side of an edge (a boundary edge).
 pub const NO_FACE: usize = usize::MAX;
@@ -30,6 +32,8 @@ pub struct Mesh {
     face_component: Vec<usize>,
     vertex_component: Vec<usize>,
     n_components: usize,
+    /// The file this mesh was repaired from, when it differs from it (see [`crate::repair`]).
+    origin: Option<Arc<Origin>>,
 }
 
 impl Mesh {
@@ -190,14 +194,122 @@ impl Mesh {
             face_component,
             vertex_component,
             n_components,
+            origin: None,
         })
     }
 
-    /// Reads a mesh file (OBJ, OFF, PLY, STL; by extension) and validates it.
+    /// Builds a mesh from a file's vertices and triangles with the repairs of [`crate::repair`]
+    /// (or, with `opts.strict`, [`Mesh::new`]'s validation). The result keeps the file's arrays
+    /// and the maps to them ([`Mesh::origin`]) whenever it differs from them.
+    pub fn from_arrays(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions) -> Result<Self> {
+        crate::repair::repair(vertices, faces, opts)
+    }
+
+    pub(crate) fn set_origin(&mut self, origin: Origin) {
+        self.origin = Some(Arc::new(origin));
+    }
+
+    /// The file this mesh was repaired from; `None` when the mesh is the file's triangles as
+    /// they are (the maps are then the identity).
+    pub fn origin(&self) -> Option<&Arc<Origin>> {
+        self.origin.as_ref()
+    }
+
+    /// What the repair changed (all zero, but `components`, when nothing).
+    pub fn repairs(&self) -> RepairReport {
+        match &self.origin {
+            Some(o) => o.report,
+            None => RepairReport { components: self.n_components, ..Default::default() },
+        }
+    }
+
+    /// Number of triangles in the file (what every label array counts).
+    pub fn n_file_faces(&self) -> usize {
+        self.origin.as_ref().map_or(self.faces.len(), |o| o.file_faces.len())
+    }
+
+    /// Number of vertices in the file (what stroke vertex ids count).
+    pub fn n_file_vertices(&self) -> usize {
+        self.origin.as_ref().map_or(self.vertices.len(), |o| o.file_vertices.len())
+    }
+
+    /// The file's vertices (this mesh's own when it is the file as it is).
+    pub fn file_vertices(&self) -> &[[f64; 3]] {
+        self.origin.as_ref().map_or(&self.vertices, |o| &o.file_vertices)
+    }
+
+    /// The file's triangles, in file order (a k-gon gives k-2 triangles in fan order).
+    pub fn file_faces(&self) -> &[[usize; 3]] {
+        self.origin.as_ref().map_or(&self.faces, |o| &o.file_faces)
+    }
+
+    /// One label per file triangle from one label per face of this mesh; set-aside triangles
+    /// take their neighbour's label.
+    pub fn labels_to_file(&self, labels: &[usize]) -> Vec<usize> {
+        match &self.origin {
+            Some(o) => o.labels_to_file(labels),
+            None => labels.to_vec(),
+        }
+    }
+
+    /// One value per file vertex from one per vertex of this mesh; a file vertex no face uses
+    /// gets `fill`.
+    pub fn vertex_values_to_file(&self, values: &[f64], fill: f64) -> Vec<f64> {
+        match &self.origin {
+            Some(o) => o.vertex_to_mesh.iter().map(|&v| if v == NONE { fill } else { values[v] }).collect(),
+            None => values.to_vec(),
+        }
+    }
+
+    /// This mesh's vertex for a file vertex id (the first copy of a split vertex).
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidStroke`] when the id is out of range or names a vertex no
+    /// triangle uses.
+    pub fn vertex_from_file(&self, v: usize) -> Result<usize> {
+        let n = self.n_file_vertices();
+        if v >= n {
+            return Err(HarmsegError::InvalidStroke(format!(
+                "vertex {v} is out of range (the mesh has {n} vertices)"
+            )));
+        }
+        match &self.origin {
+            None => Ok(v),
+            Some(o) => match o.vertex_to_mesh[v] {
+                NONE => Err(HarmsegError::InvalidStroke(format!(
+                    "vertex {v} is used by no face of the mesh (the repair dropped it)"
+                ))),
+                m => Ok(m),
+            },
+        }
+    }
+
+    /// Strokes in file vertex ids -> strokes in this mesh's ids.
+    pub fn strokes_from_file(&self, strokes: &[Vec<usize>]) -> Result<Vec<Vec<usize>>> {
+        strokes.iter().map(|s| s.iter().map(|&v| self.vertex_from_file(v)).collect()).collect()
+    }
+
+    /// The file vertex of one of this mesh's vertices.
+    pub fn vertex_to_file(&self, v: usize) -> usize {
+        self.origin.as_ref().map_or(v, |o| o.vertex_to_file[v])
+    }
+
+    /// The file triangle of one of this mesh's faces.
+    pub fn face_to_file(&self, f: usize) -> usize {
+        self.origin.as_ref().map_or(f, |o| o.face_to_file[f])
+    }
+
+    /// Reads a mesh file (OBJ, OFF, PLY, STL, glTF/GLB; by extension) and repairs it
+    /// ([`LoadOptions::default`]: weld, repair, report in [`Mesh::repairs`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        Mesh::load_with(path, &LoadOptions::default())
+    }
+
+    /// Reads a mesh file with the given options (`strict` refuses every defect).
+    pub fn load_with(path: impl AsRef<Path>, opts: &LoadOptions) -> Result<Self> {
         let path = path.as_ref();
         let (v, f) = crate::io::read_mesh(path)?;
-        Mesh::new(v, f).map_err(|e| match e {
+        Mesh::from_arrays(v, f, opts).map_err(|e| match e {
             HarmsegError::InvalidMesh(m) => HarmsegError::InvalidMesh(format!("{}: {m}", path.display())),
             other => other,
         })

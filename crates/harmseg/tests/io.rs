@@ -309,6 +309,19 @@ fn tetra_corners() -> [[[f32; 3]; 3]; 4] {
     [[a, c, b], [a, b, d], [b, c, d], [c, a, d]]
 }
 
+/// STL is read as the file stores it (three vertices per triangle) and welded by the load's
+/// repair into the tetrahedron.
+fn check_stl_tetra(path: &Path) {
+    let (v, f) = read_mesh(path).unwrap();
+    assert_eq!((v.len(), f.len()), (12, 4), "STL is read as a triangle soup");
+    assert_eq!(f[1], [3, 4, 5]);
+    let mesh = harmseg::Mesh::load(path).unwrap();
+    check_tetra(mesh.vertices(), mesh.faces());
+    assert_eq!(mesh.repairs().welded_vertices, 8);
+    let soup = harmseg::Mesh::load_with(path, &harmseg::LoadOptions { strict: false, weld: false }).unwrap();
+    assert_eq!((soup.n_vertices(), soup.n_components()), (12, 4), "weld off keeps the file's topology");
+}
+
 fn check_tetra(v: &[[f64; 3]], f: &[[usize; 3]]) {
     assert_eq!(v.len(), 4, "{v:?}");
     assert_eq!(f, &[[0, 1, 2], [0, 2, 3], [2, 1, 3], [1, 0, 3]]);
@@ -319,7 +332,7 @@ fn check_tetra(v: &[[f64; 3]], f: &[[usize; 3]]) {
 }
 
 #[test]
-fn ascii_stl_is_welded() {
+fn ascii_stl_reads_as_soup_and_loads_welded() {
     let dir = test_dir("ascii-stl");
     let mut text = String::from("solid tetra\n");
     for tri in tetra_corners() {
@@ -332,8 +345,7 @@ fn ascii_stl_is_welded() {
     text.push_str("endsolid tetra\n");
     let path = dir.join("tetra.stl");
     fs::write(&path, &text).unwrap();
-    let (v, f) = read_mesh(&path).unwrap();
-    check_tetra(&v, &f);
+    check_stl_tetra(&path);
 
     // An unnamed solid ("solid" alone on its line) and -0.0 welded with 0.0.
     let unnamed = dir.join("unnamed.stl");
@@ -341,18 +353,12 @@ fn ascii_stl_is_welded() {
         text.replacen("solid tetra\n", "solid\n", 1)
             .replacen("vertex 0 0 0", "vertex -0 0 -0", 1);
     fs::write(&unnamed, text2).unwrap();
-    let (v, f) = read_mesh(&unnamed).unwrap();
-    check_tetra(&v, &f);
-    assert!(
-        v[0].iter().all(|x| x.to_bits() == 0),
-        "-0.0 not read as 0.0: {:?}",
-        v[0]
-    );
+    check_stl_tetra(&unnamed);
     cleanup(&dir);
 }
 
 #[test]
-fn binary_stl_is_welded() {
+fn binary_stl_reads_as_soup_and_loads_welded() {
     let dir = test_dir("binary-stl");
     // The header starts with "solid " as some exporters write it: still binary.
     let mut bytes = vec![b' '; 80];
@@ -369,8 +375,7 @@ fn binary_stl_is_welded() {
     }
     let path = dir.join("tetra.STL");
     fs::write(&path, &bytes).unwrap();
-    let (v, f) = read_mesh(&path).unwrap();
-    check_tetra(&v, &f);
+    check_stl_tetra(&path);
 
     let truncated = dir.join("truncated.stl");
     fs::write(&truncated, &bytes[..bytes.len() - 10]).unwrap();
@@ -694,6 +699,12 @@ fn psb_teddy_if_available() {
         )),
     };
     if !root.is_dir() {
+        // Under CI the data is there: its absence is a failure, not a skip.
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "PSB data folder {} is absent under CI=true (set HARMSEG_PSB)",
+            root.display()
+        );
         println!(
             "skipped psb_teddy_if_available: PSB data folder {} is absent (set HARMSEG_PSB)",
             root.display()

@@ -17,7 +17,6 @@
 //! Every writer replaces its target atomically (see [`write_atomic`]): a reader never sees a
 //! half-written file, and a failed write leaves the previous file untouched.
 
-use std::collections::HashMap;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Cursor, Write};
 use std::path::{Path, PathBuf};
@@ -33,10 +32,12 @@ use ply_rs_bw::writer::Writer as PlyWriter;
 
 use crate::error::{HarmsegError, Result};
 
+mod gltf;
+
 /// Vertices and triangles, the result of every mesh reader.
 type MeshArrays = (Vec<[f64; 3]>, Vec<[usize; 3]>);
 
-const READ_FORMATS: &str = "obj, off, ply, stl";
+const READ_FORMATS: &str = "obj, off, ply, stl, gltf, glb";
 const WRITE_FORMATS: &str = "obj, off, ply";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,6 +46,7 @@ enum Format {
     Off,
     Ply,
     Stl,
+    Gltf,
 }
 
 /// The format named by the path's extension (case-insensitive).
@@ -65,6 +67,7 @@ fn format_of(path: &Path, writing: bool) -> Result<Format> {
         "off" => Format::Off,
         "ply" => Format::Ply,
         "stl" if !writing => Format::Stl,
+        "gltf" | "glb" if !writing => Format::Gltf,
         "stl" => {
             return Err(unsupported(format!(
                 "writing STL is not supported; supported formats for writing: {supported}"
@@ -80,16 +83,16 @@ fn format_of(path: &Path, writing: bool) -> Result<Format> {
 }
 
 /// Reads a triangle mesh; the format is chosen by the extension (case-insensitive): `obj`, `off`,
-/// `ply` or `stl`.
+/// `ply`, `stl`, `gltf` or `glb`.
 ///
 /// Returns the vertex positions and the triangles (0-based vertex indices). Polygons are
 /// fan-triangulated (`(v0, vi, vi+1)`). Nothing is validated beyond parsing: an index past the
 /// last vertex, a degenerate triangle or an unused vertex is left for the mesh constructor.
 ///
-/// * **OBJ**: `v x y z` lines (extra columns such as `w` or colours are ignored) and `f` lines
-///   whose entries may be `v`, `v/vt`, `v//vn` or `v/vt/vn`; only the position index is used, so
-///   vertices are exactly the file's `v` lines, in file order, never split at texture or normal
-///   seams nor at `o`/`g`/`usemtl` boundaries. Negative (relative) indices are resolved.
+/// * **OBJ** (through tobj): `v x y z` lines (extra columns such as `w` or colours are ignored)
+///   and `f` lines of any number of entries `v`, `v/vt`, `v//vn` or `v/vt/vn`; only the position
+///   index is used, so vertices are exactly the file's `v` lines, in file order, never split at
+///   texture or normal seams nor at `o`/`g`/`usemtl` boundaries. Negative (relative) indices are resolved.
 ///   Faces with fewer than 3 vertices (points, lines) and all other statements (`vt`, `vn`,
 ///   `l`, `p`, `g`, `usemtl`, `mtllib`, ...) are ignored; material files are never opened.
 ///   Coordinates are parsed as `f64`, so a file written by [`write_mesh`] reads back exactly.
@@ -100,9 +103,14 @@ fn format_of(path: &Path, writing: bool) -> Result<Format> {
 /// * **PLY** (ASCII, binary little- and big-endian): element `vertex` with scalar properties
 ///   `x`, `y`, `z` of any numeric type, in any order, among any others; element `face` with an
 ///   integer list property `vertex_indices` or `vertex_index`. Other elements are skipped.
-/// * **STL** (ASCII and binary): vertices with exactly equal coordinates are welded (`-0.0`
-///   counts as `0.0`), in order of first appearance, so the result is an indexed mesh. STL
-///   stores `f32`, which is converted exactly to `f64`.
+/// * **STL** (ASCII and binary): three vertices per triangle, as the file stores them (the
+///   repair welds them, [`crate::repair`]). STL stores `f32`, converted exactly to `f64`.
+/// * **glTF 2.0** (`.gltf` with embedded or external buffers, `.glb`): every triangle primitive
+///   (triangles, strips and fans) of every node of the default scene (or of every scene's nodes
+///   when there is no default), node transforms applied; primitives follow in node order.
+///
+/// Nothing is welded here: vertices are the file's own, in file order (OBJ, OFF, PLY) or in
+/// order of appearance (STL, glTF). [`crate::repair`] welds and repairs.
 ///
 /// # Errors
 /// [`HarmsegError::UnsupportedFormat`] for an unknown extension, [`HarmsegError::Io`] when the
@@ -117,6 +125,7 @@ pub fn read_mesh(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[usize; 3]>)> {
         Format::Off => parse_off(path, &text_of(&bytes)),
         Format::Ply => parse_ply(path, &bytes),
         Format::Stl => parse_stl(path, bytes),
+        Format::Gltf => gltf::parse_gltf(path, &bytes),
     }
 }
 
@@ -140,8 +149,8 @@ pub fn write_mesh(path: &Path, vertices: &[[f64; 3]], faces: &[[usize; 3]]) -> R
         Format::Obj => write_atomic(path, |w| write_obj_to(w, vertices, faces)),
         Format::Off => write_atomic(path, |w| write_off_to(w, vertices, faces)),
         Format::Ply => write_ply_impl(path, vertices, faces, None),
-        // `format_of(.., true)` never returns Stl.
-        Format::Stl => Err(HarmsegError::UnsupportedFormat {
+        // `format_of(.., true)` never returns Stl or Gltf.
+        Format::Stl | Format::Gltf => Err(HarmsegError::UnsupportedFormat {
             path: path.to_path_buf(),
             message: format!("writing STL is not supported; supported formats: {WRITE_FORMATS}"),
         }),
@@ -351,11 +360,12 @@ fn shown(token: &str) -> String {
 // OBJ
 // ---------------------------------------------------------------------------------------------
 
-/// OBJ through tobj (`single_index: false`, so vertices are welded by position index and never
-/// split at UV or normal seams; `use_f64`, so coordinates are exact; polygons fan-triangulated).
-/// tobj numbers each model's vertices by first use and copies shared vertices into every
-/// `o`/`g`/`usemtl` group, so the file's own order is restored afterwards: vertex ids follow the
-/// file's `v` lines, and vertices with identical coordinates are welded into the first one.
+/// OBJ through tobj (`single_index: false`, so vertices are never split at UV or normal seams;
+/// `use_f64`, so coordinates are exact; n-gons fan-triangulated; `o`/`g`/`usemtl` groups and
+/// negative indices as tobj reads them). Vertex ids are the file's `v` lines, in file order,
+/// nothing welded (welding is the repair's, [`crate::repair`]). tobj numbers each group's
+/// vertices by first use, so every `v` line is handed to it with its own line number as its
+/// colour, which comes back with each group's vertices.
 fn parse_obj(path: &Path, text: &str) -> Result<MeshArrays> {
     let opts = tobj::LoadOptions {
         triangulate: true,
@@ -363,55 +373,89 @@ fn parse_obj(path: &Path, text: &str) -> Result<MeshArrays> {
         ignore_points: true,
         ignore_lines: true,
     };
-    // tobj rejects inline comments and faces of fewer than 3 vertices: drop both first (points
-    // and lines are not surface).
-    let cleaned: String = text
-        .lines()
-        .map(|l| l.split('#').next().unwrap_or(""))
-        .filter(|l| {
-            let mut t = l.split_ascii_whitespace();
-            t.next() != Some("f") || t.count() >= 3
-        })
-        .flat_map(|l| [l, "\n"])
-        .collect();
-    let text = cleaned.as_str();
-    let mut reader = io::BufReader::new(text.as_bytes());
+    // What tobj reads: comments cut (tobj rejects inline ones), faces of fewer than 3 vertices
+    // dropped (points and lines are not surface), face entries reduced to the position index,
+    // texture and normal lines dropped, each `v` line given its id as its colour.
+    let mut cleaned = String::with_capacity(text.len() + text.len() / 4);
+    let mut n_v = 0usize;
+    for line in text.lines() {
+        let l = line.split('#').next().unwrap_or("");
+        let mut t = l.split_ascii_whitespace();
+        match t.next() {
+            Some("v") => {
+                cleaned.push('v');
+                for c in t.by_ref().take(3) {
+                    cleaned.push(' ');
+                    cleaned.push_str(c);
+                }
+                cleaned.push_str(&format!(" {n_v} 0 0\n"));
+                n_v += 1;
+            }
+            Some("f") => {
+                let entries: Vec<&str> = t.map(|e| e.split('/').next().unwrap_or(e)).collect();
+                if entries.len() >= 3 {
+                    cleaned.push('f');
+                    for e in entries {
+                        cleaned.push(' ');
+                        cleaned.push_str(e);
+                    }
+                    cleaned.push('\n');
+                }
+            }
+            Some("vt" | "vn" | "vp" | "l" | "p") | None => {}
+            Some(_) => {
+                cleaned.push_str(l);
+                cleaned.push('\n');
+            }
+        }
+    }
+    let mut reader = io::BufReader::new(cleaned.as_bytes());
     // Materials are never needed: a missing .mtl must not fail the load.
     let (models, _materials) = tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
         .map_err(|e| HarmsegError::parse(path, format!("OBJ: {e}")))?;
-    let key = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
-    // The file's vertex order: `v` lines, identical positions welded to their first occurrence.
-    let mut vertices: Vec<[f64; 3]> = Vec::new();
-    let mut id_of: HashMap<[u64; 3], usize> = HashMap::new();
-    for line in text.lines() {
-        let mut t = line.split_ascii_whitespace();
-        if t.next() != Some("v") {
-            continue;
-        }
-        let mut p = [0.0f64; 3];
-        for c in &mut p {
-            *c = t.next().and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
-        }
-        id_of.entry(key(p)).or_insert_with(|| {
-            vertices.push(p);
-            vertices.len() - 1
-        });
-    }
+    drop(cleaned);
+    let mut vertices = vec![[0.0f64; 3]; n_v];
     let mut faces = Vec::new();
     for model in &models {
         let m = &model.mesh;
-        let id = |i: u32| -> Result<usize> {
-            let i = i as usize;
-            let p = m
-                .positions
-                .get(3 * i..3 * i + 3)
-                .ok_or_else(|| HarmsegError::parse(path, format!("OBJ: face index {i} has no position")))?;
-            id_of.get(&key([p[0], p[1], p[2]])).copied().ok_or_else(|| {
-                HarmsegError::parse(path, format!("OBJ: a face uses a vertex that no 'v' line defines ({p:?})"))
-            })
-        };
+        let mut file_id = Vec::with_capacity(m.positions.len() / 3);
+        for (k, p) in m.positions.chunks_exact(3).enumerate() {
+            let id = m.vertex_color.get(3 * k).copied().unwrap_or(-1.0);
+            if !(id >= 0.0 && (id as usize) < n_v) {
+                return Err(HarmsegError::parse(path, "OBJ: a face uses a vertex that no 'v' line defines"));
+            }
+            let id = id as usize;
+            vertices[id] = [p[0], p[1], p[2]];
+            file_id.push(id);
+        }
         for t in m.indices.chunks_exact(3) {
+            let id = |i: u32| {
+                file_id.get(i as usize).copied().ok_or_else(|| HarmsegError::parse(path, format!("OBJ: face index {i} has no position")))
+            };
             faces.push([id(t[0])?, id(t[1])?, id(t[2])?]);
+        }
+    }
+    // `v` lines no face uses never reach tobj's groups: read their positions here.
+    let mut used = vec![false; n_v];
+    for t in &faces {
+        for &v in t {
+            used[v] = true;
+        }
+    }
+    if used.iter().any(|u| !u) {
+        let mut k = 0;
+        for line in text.lines() {
+            let mut t = line.split('#').next().unwrap_or("").split_ascii_whitespace();
+            if t.next() == Some("v") {
+                if !used[k] {
+                    let mut p = [0.0f64; 3];
+                    for c in &mut p {
+                        *c = t.next().and_then(|x| x.parse().ok()).unwrap_or(f64::NAN);
+                    }
+                    vertices[k] = p;
+                }
+                k += 1;
+            }
         }
     }
     Ok((vertices, faces))
@@ -1025,23 +1069,16 @@ fn parse_stl(path: &Path, mut bytes: Vec<u8>) -> Result<MeshArrays> {
     let mut cursor = Cursor::new(bytes.as_slice());
     let triangles = stl_io::create_stl_reader(&mut cursor).map_err(stl_err)?;
 
+    // STL stores no topology: three vertices per triangle (welding is the repair's).
     let mut vertices: Vec<[f64; 3]> = Vec::new();
     let mut faces: Vec<[usize; 3]> = Vec::new();
-    let mut index_of: HashMap<[u32; 3], usize> = HashMap::new();
     for triangle in triangles {
         let triangle = triangle.map_err(stl_err)?;
-        let mut face = [0usize; 3];
-        for (slot, vertex) in face.iter_mut().zip(triangle.vertices.iter()) {
-            // Weld exactly equal coordinates: hash the bit patterns, with -0.0 taken as 0.0.
-            let c = vertex.0.map(|x| if x == 0.0 { 0.0f32 } else { x });
-            let next = vertices.len();
-            let index = *index_of.entry(c.map(f32::to_bits)).or_insert(next);
-            if index == next {
-                vertices.push(c.map(f64::from));
-            }
-            *slot = index;
+        let base = vertices.len();
+        for vertex in triangle.vertices.iter() {
+            vertices.push(vertex.0.map(f64::from));
         }
-        faces.push(face);
+        faces.push([base, base + 1, base + 2]);
     }
     Ok((vertices, faces))
 }

@@ -1,0 +1,647 @@
+//! Repair on load: what turns the triangles of a real file into the clean, manifold [`Mesh`] the
+//! method needs (METHOD.md works on a manifold triangle mesh; this module is what gets one from
+//! what users have), and the maps between the file and the repaired mesh.
+//!
+//! The repairs, in order (each one counted in [`RepairReport`]):
+//! 1. **weld** vertices at exactly the same position (`-0.0` = `0.0`), when [`LoadOptions::weld`]
+//!    is set (the default): STL stores no topology, and OBJ/PLY/glTF exporters split vertices at
+//!    UV and normal seams;
+//! 2. **set aside** triangles that repeat a vertex, that have (numerically) zero area — twice the
+//!    area at most [`NEEDLE_RATIO`] times the squared longest side, which covers needles — and
+//!    triangles with the same three vertices as an earlier one. They stay out of the operator and
+//!    take their label from a neighbour (the face they duplicate, else the operator face that
+//!    shares most of their vertices);
+//! 3. **drop** vertices that no remaining triangle uses;
+//! 4. **split non-manifold edges** into manifold sheets: the triangles around an edge of more than
+//!    two are paired, each with the next one that runs the edge the other way (so that two
+//!    consistently oriented sheets stay sheets), and unpaired ones get their own copy of the edge;
+//! 5. **split non-manifold vertices**: a vertex gets one copy per fan of triangles (triangles
+//!    connected around it through shared edges), as trimesh, libigl and MeshLab do;
+//! 6. **orient** the triangles of each component consistently where the surface allows it
+//!    (breadth-first over shared edges; the orientation of the majority of a component's
+//!    triangles is kept); a non-orientable component (a Möbius strip) is counted and left as is.
+//!
+//! Several components are kept: each stroke acts on its own component (the Segmenter cuts the
+//! connected piece of the part that holds the stroke), the others keep their part.
+//!
+//! With [`LoadOptions::strict`] nothing is repaired: the file's triangles (welded if asked) must
+//! pass [`Mesh::new`]'s validation, which refuses every defect above with a message naming it.
+
+use crate::error::{HarmsegError, Result};
+use crate::mesh::{cross, dot, sub, Mesh};
+use std::collections::HashMap;
+
+/// No counterpart (a file vertex no operator face uses, a set-aside file triangle).
+pub const NONE: usize = usize::MAX;
+
+/// Twice a triangle's area at most this times its squared longest side makes it degenerate
+/// (a zero-area or needle triangle, whose cotangents and normal are not defined numerically).
+pub const NEEDLE_RATIO: f64 = 1e-10;
+
+/// How a file becomes a [`Mesh`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Refuse every defect instead of repairing it (today's validation, [`Mesh::new`]).
+    pub strict: bool,
+    /// Weld vertices at exactly the same position, in every format (default true). Off keeps
+    /// the file's topology: vertices the file keeps apart stay apart.
+    pub weld: bool,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions { strict: false, weld: true }
+    }
+}
+
+impl LoadOptions {
+    /// Today's refusals, with welding: `LoadOptions { strict: true, weld: true }`.
+    pub fn strict() -> Self {
+        LoadOptions { strict: true, weld: true }
+    }
+}
+
+/// What the repair changed, one count per kind of repair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub struct RepairReport {
+    /// File vertices merged into an earlier vertex at exactly the same position.
+    pub welded_vertices: usize,
+    /// File vertices (not welded into another) that no triangle of the repaired mesh uses:
+    /// unreferenced in the file, or used only by set-aside triangles. Dropped.
+    pub unreferenced_vertices: usize,
+    /// Triangles repeating a vertex or of (numerically) zero area: kept out of the operator,
+    /// labelled from a neighbour.
+    pub degenerate_faces: usize,
+    /// Triangles with the same vertices as an earlier one: kept out, labelled as that one.
+    pub duplicate_faces: usize,
+    /// Edges shared by more than two triangles, split into manifold sheets.
+    pub non_manifold_edges: usize,
+    /// Vertices where several fans of triangles meet, split into one copy per fan (beyond
+    /// the copies that the edge splits make).
+    pub non_manifold_vertices: usize,
+    /// Triangles re-oriented to agree with their neighbours.
+    pub flipped_faces: usize,
+    /// Components that cannot be oriented consistently (left as they are).
+    pub non_orientable_components: usize,
+    /// Edge-connected components of the repaired mesh.
+    pub components: usize,
+}
+
+impl RepairReport {
+    /// Whether anything was changed (welding, dropping, setting aside, splitting or flipping).
+    pub fn changed(&self) -> bool {
+        self.welded_vertices
+            + self.unreferenced_vertices
+            + self.degenerate_faces
+            + self.duplicate_faces
+            + self.non_manifold_edges
+            + self.non_manifold_vertices
+            + self.flipped_faces
+            > 0
+    }
+
+    /// `(name, count)` for every repair, in the order of the module docs.
+    pub fn entries(&self) -> [(&'static str, usize); 9] {
+        [
+            ("welded_vertices", self.welded_vertices),
+            ("unreferenced_vertices", self.unreferenced_vertices),
+            ("degenerate_faces", self.degenerate_faces),
+            ("duplicate_faces", self.duplicate_faces),
+            ("non_manifold_edges", self.non_manifold_edges),
+            ("non_manifold_vertices", self.non_manifold_vertices),
+            ("flipped_faces", self.flipped_faces),
+            ("non_orientable_components", self.non_orientable_components),
+            ("components", self.components),
+        ]
+    }
+}
+
+impl std::fmt::Display for RepairReport {
+    /// `"nothing repaired"` or the non-zero repairs, e.g. `"2 duplicate faces, 1 flipped face"`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut parts = Vec::new();
+        for (name, n) in self.entries() {
+            if n > 0 && name != "components" {
+                let name = name.replace('_', " ");
+                let name = if n == 1 { name.replacen("vertices", "vertex", 1).replacen("faces", "face", 1).replacen("edges", "edge", 1).replacen("components", "component", 1) } else { name };
+                parts.push(format!("{n} {name}"));
+            }
+        }
+        if parts.is_empty() {
+            write!(f, "nothing repaired")
+        } else {
+            write!(f, "{}", parts.join(", "))
+        }
+    }
+}
+
+/// The file a [`Mesh`] was made from, and the maps between the two.
+///
+/// "File triangles" are the file's faces fan-triangulated in file order (a k-gon
+/// `(v0..vk-1)` gives `(v0, vi, vi+1)`, k-2 triangles); "file vertices" are the file's vertices in
+/// file order. Every label array a user sees has one entry per file triangle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Origin {
+    /// The file's vertices, in file order.
+    pub file_vertices: Vec<[f64; 3]>,
+    /// The file's triangles, in file order, with file vertex ids.
+    pub file_faces: Vec<[usize; 3]>,
+    /// File vertex -> mesh vertex ([`NONE`] when dropped; the first copy when split).
+    pub vertex_to_mesh: Vec<usize>,
+    /// Mesh vertex -> file vertex.
+    pub vertex_to_file: Vec<usize>,
+    /// File triangle -> mesh face ([`NONE`] when set aside).
+    pub face_to_mesh: Vec<usize>,
+    /// Mesh face -> file triangle.
+    pub face_to_file: Vec<usize>,
+    /// File triangle -> the mesh face whose label it takes: itself, or for a set-aside triangle
+    /// its neighbour ([`NONE`] for an isolated set-aside triangle, which takes label 0).
+    pub label_source: Vec<usize>,
+    pub report: RepairReport,
+}
+
+impl Origin {
+    /// One label per file triangle from one label per mesh face.
+    pub fn labels_to_file(&self, labels: &[usize]) -> Vec<usize> {
+        self.label_source.iter().map(|&f| if f == NONE { 0 } else { labels.get(f).copied().unwrap_or(0) }).collect()
+    }
+}
+
+/// Builds the repaired mesh from a file's vertices and triangles (see the module docs).
+///
+/// # Errors
+/// [`HarmsegError::InvalidMesh`] for a file with no triangles (a point cloud), an index out of
+/// range, a non-finite coordinate on a vertex some triangle uses, and a file whose every
+/// triangle is degenerate; in strict mode, every defect [`Mesh::new`] refuses.
+pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions) -> Result<Mesh> {
+    let bad = |m: String| Err(HarmsegError::InvalidMesh(m));
+    let n = vertices.len();
+    if faces.is_empty() {
+        return bad(if n > 0 {
+            format!("the mesh has {n} vertices but no faces (a point cloud?); harmseg segments triangle surfaces")
+        } else {
+            "the mesh is empty (no vertices, no faces)".to_string()
+        });
+    }
+    for (f, t) in faces.iter().enumerate() {
+        if let Some(&v) = t.iter().find(|&&v| v >= n) {
+            return bad(format!("face {f} has vertex index {v} out of range (the mesh has {n} vertices)"));
+        }
+    }
+    // 1. Weld: rep[v] is the first vertex at v's position.
+    let mut rep: Vec<usize> = (0..n).collect();
+    let mut welded = 0;
+    if opts.weld {
+        let key = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+        let mut first: HashMap<[u64; 3], usize> = HashMap::with_capacity(n);
+        for (v, p) in vertices.iter().enumerate() {
+            let r = *first.entry(key(*p)).or_insert(v);
+            if r != v {
+                rep[v] = r;
+                welded += 1;
+            }
+        }
+    }
+    if opts.strict {
+        let mut used = vec![NONE; n];
+        let mut out_v = Vec::new();
+        let mut vertex_to_file = Vec::new();
+        // Welding renumbers only when it merged something; keep the file's unreferenced
+        // vertices so that strict validation still refuses them.
+        for v in 0..n {
+            if rep[v] == v {
+                used[v] = out_v.len();
+                out_v.push(vertices[v]);
+                vertex_to_file.push(v);
+            }
+        }
+        let out_f: Vec<[usize; 3]> = faces.iter().map(|t| t.map(|v| used[rep[v]])).collect();
+        let mut mesh = Mesh::new(out_v, out_f)?;
+        if welded > 0 {
+            let m = faces.len();
+            let report = RepairReport { welded_vertices: welded, components: mesh.n_components(), ..Default::default() };
+            let vertex_to_mesh = (0..n).map(|v| used[rep[v]]).collect();
+            mesh.set_origin(Origin {
+                file_vertices: vertices,
+                file_faces: faces,
+                vertex_to_mesh,
+                vertex_to_file,
+                face_to_mesh: (0..m).collect(),
+                face_to_file: (0..m).collect(),
+                label_source: (0..m).collect(),
+                report,
+            });
+        }
+        return Ok(mesh);
+    }
+    let mut report = RepairReport { welded_vertices: welded, ..Default::default() };
+    let mut referenced = vec![false; n];
+    for t in &faces {
+        for &v in t {
+            referenced[v] = true;
+        }
+    }
+    for (v, p) in vertices.iter().enumerate() {
+        if referenced[v] && !p.iter().all(|c| c.is_finite()) {
+            return bad(format!("vertex {v} has a non-finite coordinate ({}, {}, {})", p[0], p[1], p[2]));
+        }
+    }
+
+    // 2. Set aside degenerate and duplicate triangles.
+    let m = faces.len();
+    let rfaces: Vec<[usize; 3]> = faces.iter().map(|t| t.map(|v| rep[v])).collect();
+    let mut active = vec![true; m];
+    let mut duplicate_of = vec![NONE; m];
+    let mut seen: HashMap<[usize; 3], usize> = HashMap::with_capacity(m);
+    for (f, t) in rfaces.iter().enumerate() {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || is_needle(&vertices, t) {
+            active[f] = false;
+            report.degenerate_faces += 1;
+            continue;
+        }
+        let mut key = *t;
+        key.sort_unstable();
+        match seen.get(&key) {
+            Some(&g) => {
+                active[f] = false;
+                duplicate_of[f] = g;
+                report.duplicate_faces += 1;
+            }
+            None => {
+                seen.insert(key, f);
+            }
+        }
+    }
+    drop(seen);
+    let act: Vec<usize> = (0..m).filter(|&f| active[f]).collect();
+    if act.is_empty() {
+        return bad(format!("all {m} faces are degenerate (zero area, or a repeated vertex)"));
+    }
+    let tris: Vec<[usize; 3]> = act.iter().map(|&f| rfaces[f]).collect();
+    let mut in_operator = vec![false; n];
+    for t in &tris {
+        for &v in t {
+            in_operator[v] = true;
+        }
+    }
+    report.unreferenced_vertices = (0..n).filter(|&v| rep[v] == v && !in_operator[v]).count();
+
+    // 4-5. Split non-manifold edges and vertices: corners joined across paired edges; each class
+    // of corners becomes one vertex.
+    let k = tris.len();
+    let mut isolated = vec![false; 3 * k];
+    let (mut out_v_of_corner, mut n_out);
+    let mut first_pass = true;
+    loop {
+        let pairs = pair_edges(&tris, if first_pass { Some(&mut report.non_manifold_edges) } else { None });
+        first_pass = false;
+        let mut uf = UnionFind::new(3 * k);
+        for &(f, kf, g, kg) in &pairs {
+            // Side kf of f runs tris[f][kf] -> tris[f][kf+1]; the same edge in g.
+            for end in 0..2 {
+                let v = tris[f][(kf + end) % 3];
+                let cf = 3 * f + (kf + end) % 3;
+                let cg = 3 * g + if tris[g][kg] == v { kg } else { (kg + 1) % 3 };
+                if !isolated[cf] && !isolated[cg] {
+                    uf.union(cf, cg);
+                }
+            }
+        }
+        // Number the classes: by vertex id, then by first corner.
+        let mut corners_of: Vec<(usize, usize)> = (0..3 * k).map(|c| (tris[c / 3][c % 3], c)).collect();
+        corners_of.sort_unstable();
+        out_v_of_corner = vec![NONE; 3 * k];
+        let mut class_id: HashMap<usize, usize> = HashMap::new();
+        n_out = 0;
+        let mut i = 0;
+        while i < corners_of.len() {
+            let v = corners_of[i].0;
+            class_id.clear();
+            while i < corners_of.len() && corners_of[i].0 == v {
+                let c = corners_of[i].1;
+                let root = uf.find(c);
+                let id = *class_id.entry(root).or_insert_with(|| {
+                    n_out += 1;
+                    n_out - 1
+                });
+                out_v_of_corner[c] = id;
+                i += 1;
+            }
+        }
+        // Any edge still shared by more than two triangles: detach the extra triangles' corners.
+        let mut groups: HashMap<[usize; 2], Vec<usize>> = HashMap::new();
+        let mut again = false;
+        for f in 0..k {
+            for s in 0..3 {
+                let (a, b) = (out_v_of_corner[3 * f + s], out_v_of_corner[3 * f + (s + 1) % 3]);
+                groups.entry([a.min(b), a.max(b)]).or_default().push(3 * f + s);
+            }
+        }
+        for sides in groups.values() {
+            if sides.len() > 2 {
+                for &c in &sides[2..] {
+                    let (f, s) = (c / 3, c % 3);
+                    for corner in [3 * f + s, 3 * f + (s + 1) % 3] {
+                        if !isolated[corner] {
+                            isolated[corner] = true;
+                            again = true;
+                        }
+                    }
+                }
+            }
+        }
+        if !again {
+            break;
+        }
+    }
+    // Vertex copies beyond those the edge splits explain: count vertices with several fans.
+    let mut copies = vec![0usize; n];
+    {
+        let mut seen_out = vec![false; n_out];
+        for c in 0..3 * k {
+            let o = out_v_of_corner[c];
+            if !seen_out[o] {
+                seen_out[o] = true;
+                copies[tris[c / 3][c % 3]] += 1;
+            }
+        }
+    }
+    report.non_manifold_vertices = copies.iter().filter(|&&c| c > 1).count();
+    if report.non_manifold_edges > 0 {
+        // Vertices on split edges get copies from the edge split itself: count only the others.
+        let mut on_split = vec![false; n];
+        for_each_nonmanifold_edge(&tris, |a, b| {
+            on_split[a] = true;
+            on_split[b] = true;
+        });
+        report.non_manifold_vertices = (0..n).filter(|&v| copies[v] > 1 && !on_split[v]).count();
+    }
+    let mut out_f: Vec<[usize; 3]> = (0..k).map(|f| [0, 1, 2].map(|s| out_v_of_corner[3 * f + s])).collect();
+
+    // 6. Orientation, per component, over the edges now shared by exactly two triangles.
+    let adj = face_adjacency(&out_f);
+    let mut flip = vec![false; k];
+    let mut visited = vec![false; k];
+    let mut n_components = 0;
+    let mut queue = std::collections::VecDeque::new();
+    for start in 0..k {
+        if visited[start] {
+            continue;
+        }
+        n_components += 1;
+        visited[start] = true;
+        queue.push_back(start);
+        let mut members = vec![start];
+        let mut orientable = true;
+        while let Some(f) = queue.pop_front() {
+            for s in 0..3 {
+                let (g, same_direction) = adj[3 * f + s];
+                if g == NONE {
+                    continue;
+                }
+                // Consistent when the two run the edge in opposite directions.
+                let want = flip[f] ^ same_direction;
+                if !visited[g] {
+                    visited[g] = true;
+                    flip[g] = want;
+                    members.push(g);
+                    queue.push_back(g);
+                } else if flip[g] != want {
+                    orientable = false;
+                }
+            }
+        }
+        if !orientable {
+            report.non_orientable_components += 1;
+            for &f in &members {
+                flip[f] = false;
+            }
+            continue;
+        }
+        let flipped = members.iter().filter(|&&f| flip[f]).count();
+        if 2 * flipped > members.len() {
+            for &f in &members {
+                flip[f] = !flip[f];
+            }
+        }
+    }
+    for (f, t) in out_f.iter_mut().enumerate() {
+        if flip[f] {
+            t.swap(1, 2);
+            report.flipped_faces += 1;
+        }
+    }
+    report.components = n_components;
+
+    // Output vertices, and the maps.
+    let mut vertex_to_file = vec![NONE; n_out];
+    for c in 0..3 * k {
+        let o = out_v_of_corner[c];
+        if vertex_to_file[o] == NONE {
+            vertex_to_file[o] = tris[c / 3][c % 3];
+        }
+    }
+    let out_v: Vec<[f64; 3]> = vertex_to_file.iter().map(|&v| vertices[v]).collect();
+    let mut vertex_to_mesh = vec![NONE; n];
+    for (o, &v) in vertex_to_file.iter().enumerate().rev() {
+        vertex_to_mesh[v] = o;
+    }
+    for v in 0..n {
+        if rep[v] != v {
+            vertex_to_mesh[v] = vertex_to_mesh[rep[v]];
+        }
+    }
+    let mut face_to_mesh = vec![NONE; m];
+    for (o, &f) in act.iter().enumerate() {
+        face_to_mesh[f] = o;
+    }
+    let label_source = label_sources(&rfaces, &face_to_mesh, &duplicate_of, &vertex_to_mesh, &out_f);
+    let mut mesh = Mesh::new(out_v, out_f).map_err(|e| match e {
+        HarmsegError::InvalidMesh(msg) => HarmsegError::InvalidMesh(format!("the repaired mesh is still invalid: {msg}")),
+        other => other,
+    })?;
+    if !report.changed() {
+        // Nothing changed: the mesh is the file, ids and all.
+        return Ok(mesh);
+    }
+    mesh.set_origin(Origin {
+        file_vertices: vertices,
+        file_faces: faces,
+        vertex_to_mesh,
+        vertex_to_file,
+        face_to_mesh,
+        face_to_file: act,
+        label_source,
+        report,
+    });
+    Ok(mesh)
+}
+
+/// Twice the area at most [`NEEDLE_RATIO`] times the squared longest side.
+fn is_needle(v: &[[f64; 3]], t: &[usize; 3]) -> bool {
+    let (a, b, c) = (v[t[0]], v[t[1]], v[t[2]]);
+    let cr = cross(sub(b, a), sub(c, a));
+    let area2 = dot(cr, cr).sqrt();
+    let l2 = dot(sub(b, a), sub(b, a)).max(dot(sub(c, b), sub(c, b))).max(dot(sub(a, c), sub(a, c)));
+    !(area2 > NEEDLE_RATIO * l2)
+}
+
+/// Pairs the sides of triangles that share an edge: `(f, side_f, g, side_g)`. An edge of two
+/// triangles pairs them; around an edge of more (counted into `non_manifold`), each triangle is
+/// paired with the next unpaired one that runs the edge the other way.
+fn pair_edges(tris: &[[usize; 3]], non_manifold: Option<&mut usize>) -> Vec<(usize, usize, usize, usize)> {
+    let mut half: Vec<(usize, usize, usize, usize)> = Vec::with_capacity(3 * tris.len());
+    for (f, t) in tris.iter().enumerate() {
+        for s in 0..3 {
+            let (a, b) = (t[s], t[(s + 1) % 3]);
+            half.push((a.min(b), a.max(b), f, s));
+        }
+    }
+    half.sort_unstable();
+    let mut pairs = Vec::with_capacity(half.len() / 2);
+    let mut count = 0;
+    let mut i = 0;
+    while i < half.len() {
+        let mut j = i;
+        while j < half.len() && half[j].0 == half[i].0 && half[j].1 == half[i].1 {
+            j += 1;
+        }
+        let group = &half[i..j];
+        if group.len() == 2 {
+            pairs.push((group[0].2, group[0].3, group[1].2, group[1].3));
+        } else if group.len() > 2 {
+            count += 1;
+            let forward = |h: &(usize, usize, usize, usize)| tris[h.2][h.3] == h.0;
+            let mut used = vec![false; group.len()];
+            for x in 0..group.len() {
+                if used[x] {
+                    continue;
+                }
+                if let Some(y) = (x + 1..group.len()).find(|&y| !used[y] && forward(&group[y]) != forward(&group[x])) {
+                    used[x] = true;
+                    used[y] = true;
+                    pairs.push((group[x].2, group[x].3, group[y].2, group[y].3));
+                }
+            }
+        }
+        i = j;
+    }
+    if let Some(c) = non_manifold {
+        *c = count;
+    }
+    pairs
+}
+
+fn for_each_nonmanifold_edge(tris: &[[usize; 3]], mut f: impl FnMut(usize, usize)) {
+    let mut count: HashMap<[usize; 2], usize> = HashMap::new();
+    for t in tris {
+        for s in 0..3 {
+            let (a, b) = (t[s], t[(s + 1) % 3]);
+            *count.entry([a.min(b), a.max(b)]).or_default() += 1;
+        }
+    }
+    for (e, c) in count {
+        if c > 2 {
+            f(e[0], e[1]);
+        }
+    }
+}
+
+/// For each side `3f + s`: the other triangle on that edge (if exactly two share it) and whether
+/// it runs the edge in the same direction.
+fn face_adjacency(tris: &[[usize; 3]]) -> Vec<(usize, bool)> {
+    let mut half: Vec<(usize, usize, usize)> = Vec::with_capacity(3 * tris.len());
+    for (f, t) in tris.iter().enumerate() {
+        for s in 0..3 {
+            let (a, b) = (t[s], t[(s + 1) % 3]);
+            half.push((a.min(b), a.max(b), 3 * f + s));
+        }
+    }
+    half.sort_unstable();
+    let mut adj = vec![(NONE, false); 3 * tris.len()];
+    let mut i = 0;
+    while i < half.len() {
+        let mut j = i;
+        while j < half.len() && half[j].0 == half[i].0 && half[j].1 == half[i].1 {
+            j += 1;
+        }
+        if j - i == 2 {
+            let (x, y) = (half[i].2, half[i + 1].2);
+            let fwd = |c: usize| tris[c / 3][c % 3] == half[i].0;
+            let same = fwd(x) == fwd(y);
+            adj[x] = (y / 3, same);
+            adj[y] = (x / 3, same);
+        }
+        i = j;
+    }
+    adj
+}
+
+/// The mesh face each file triangle takes its label from.
+fn label_sources(
+    rfaces: &[[usize; 3]],
+    face_to_mesh: &[usize],
+    duplicate_of: &[usize],
+    vertex_to_mesh: &[usize],
+    out_f: &[[usize; 3]],
+) -> Vec<usize> {
+    let needs_vertex_faces = face_to_mesh.iter().zip(duplicate_of).any(|(&m, &d)| m == NONE && d == NONE);
+    let mut vf: HashMap<usize, Vec<usize>> = HashMap::new();
+    if needs_vertex_faces {
+        for (o, t) in out_f.iter().enumerate() {
+            for &v in t {
+                vf.entry(v).or_default().push(o);
+            }
+        }
+    }
+    rfaces
+        .iter()
+        .enumerate()
+        .map(|(f, t)| {
+            if face_to_mesh[f] != NONE {
+                return face_to_mesh[f];
+            }
+            if duplicate_of[f] != NONE {
+                return face_to_mesh[duplicate_of[f]];
+            }
+            // The operator face sharing most vertices with this one (lowest id on ties).
+            let mut count: Vec<(usize, usize)> = Vec::new();
+            for &v in t {
+                let mv = vertex_to_mesh[v];
+                if mv == NONE {
+                    continue;
+                }
+                for &o in vf.get(&mv).map(Vec::as_slice).unwrap_or(&[]) {
+                    match count.iter_mut().find(|(g, _)| *g == o) {
+                        Some(e) => e.1 += 1,
+                        None => count.push((o, 1)),
+                    }
+                }
+            }
+            count.iter().max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0))).map_or(NONE, |e| e.0)
+        })
+        .collect()
+}
+
+struct UnionFind {
+    parent: Vec<usize>,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind { parent: (0..n).collect() }
+    }
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.parent[x] != x {
+            self.parent[x] = self.parent[self.parent[x]];
+            x = self.parent[x];
+        }
+        x
+    }
+    fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            self.parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+}
