@@ -35,6 +35,9 @@ pub enum HarmsegError {
     /// one side empty, the linear system is not positive definite, ...).
     #[error("segmentation failed: {0}")]
     Failed(String),
+    /// The work was cancelled through [`crate::progress::Progress::cancel`].
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// Shorthand used across the crate.

@@ -1,18 +1,39 @@
 //! The harmonic field constrained by the strokes' ends (METHOD.md section 4, the paper's eq. 1-3).
 //!
-//! [`FieldSolver`] assembles the system once per mesh and weight kind and keeps faer's symbolic
-//! Cholesky analysis (AMD ordering, elimination tree, supernodes). The sparsity pattern does not
-//! depend on the strokes, so each later solve on the same mesh only refactors numerically.
+//! [`FieldSolver`] assembles the system once per mesh and weight kind, keeps faer's symbolic
+//! Cholesky analysis (AMD ordering, elimination tree, supernodes) and, once factored, the numeric
+//! Cholesky factor of a stroke-independent *base* matrix. Each stroke is then a low-rank update of
+//! that factor (see [`SolveMethod::Update`]): one multi-column triangular solve with one column per
+//! constrained vertex (plus one per component's pinned vertex) and a small dense system. The fresh
+//! direct path (add the penalties, refactor, solve) stays available as [`SolveMethod::Fresh`].
+//!
+//! The base matrices (METHOD.md 4), with `mu` the mean diagonal of the assembled matrix and `r_k`
+//! the lowest vertex of component `k`:
+//! * least squares: `B = L^T L + mu sum_k e_rk e_rk^T`; the stroke system is
+//!   `A = B + Q S Q^T`, `Q` the columns `e_c` of the constrained vertices and of the pinned
+//!   vertices `r_k` of the components holding a constraint, `S = W^2` at constraints, `-mu` at
+//!   pinned vertices (both at a pinned constrained vertex). With `Z = B^-1 Q`, `G = Q^T Z`, the
+//!   field is `u = Z w` with `(S^-1 + G) w = S^-1 beta`, `beta = W^2 x` (Woodbury). `mu` does
+//!   not depend on W, so one factor serves every W.
+//! * dirichlet: `K = L' + mu sum_k e_rk e_rk^T`; the constrained problem is the bordered system
+//!   `(K - mu R R^T) u + E lambda = 0`, `E^T u = x` (`R`: pinned vertices that are not
+//!   constrained), solved through `Z = K^-1 [E R]` and its small Schur complement.
+//!
+//! Both finish with iterative refinement against the sparse system itself, so the field equals a
+//! fresh direct solve to ~1e-10 relative (tests/update.rs).
 
 use crate::error::{HarmsegError, Result};
 use crate::laplacian::laplacian;
+use crate::progress::Progress;
 use crate::mesh::Mesh;
 use crate::weights::{edge_weight_values, WeightKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use nalgebra_sparse::CsrMatrix;
+use std::sync::{Arc, OnceLock};
 
 /// Which system defines the field (METHOD.md 4).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +50,35 @@ impl Default for Formulation {
     }
 }
 
+/// The formulation without its parameter: what the system's pattern and factor depend on
+/// (the least-squares weight W enters only the per-stroke update).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FormulationKind {
+    LeastSquares,
+    Dirichlet,
+}
+
+/// How [`FieldSolver::solve`] solves a stroke's system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SolveMethod {
+    /// Factor the stroke-independent base matrix once, then each stroke is a low-rank update
+    /// (exact to rounding; the default).
+    #[default]
+    Update,
+    /// The fresh direct path: add the strokes' penalties (or eliminate the fixed vertices), factor
+    /// numerically and solve, every time (the reference for tests and comparisons).
+    Fresh,
+}
+
 impl Formulation {
+    /// The formulation's kind (what the factor depends on).
+    pub fn kind(&self) -> FormulationKind {
+        match self {
+            Formulation::LeastSquares { .. } => FormulationKind::LeastSquares,
+            Formulation::Dirichlet => FormulationKind::Dirichlet,
+        }
+    }
+
     /// Parses `least_squares` (with `weight`) or `dirichlet`.
     pub fn parse(name: &str, weight: f64) -> Result<Self> {
         let f = match name {
@@ -72,34 +121,94 @@ pub fn stroke_constraints(strokes: &[Vec<usize>]) -> Vec<Constraint> {
         .collect()
 }
 
-/// An assembled field system for one mesh, weight kind and formulation, with its cached symbolic
-/// factorization.
+/// The stroke-independent structure of a field system: its sparsity pattern (symmetric, full,
+/// CSC), the position of each diagonal entry and faer's symbolic Cholesky analysis (AMD ordering,
+/// elimination tree, supernodes). It depends on the mesh and the formulation's kind only (METHOD.md
+/// 4: `L^T L` couples each vertex with its two-ring, `L'` with its one-ring, whatever the weights),
+/// so solvers of several weight kinds on one part share it.
+#[derive(Debug)]
+pub struct SymbolicSystem {
+    kind: FormulationKind,
+    pattern: SymbolicSparseColMat<usize>,
+    diag: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+}
+
+impl SymbolicSystem {
+    pub fn kind(&self) -> FormulationKind {
+        self.kind
+    }
+    pub fn n(&self) -> usize {
+        self.diag.len()
+    }
+    /// Entries of the Cholesky factor.
+    pub fn factor_len(&self) -> usize {
+        self.symbolic.len_val()
+    }
+    /// Approximate heap size in bytes (pattern, diagonal positions, ordering and supernodes).
+    pub fn bytes(&self) -> usize {
+        let n = self.n();
+        8 * (self.pattern.row_idx().len() + 2 * n + 1) + 8 * 6 * n + self.symbolic.len_val()
+    }
+}
+
+/// The numeric Cholesky factor of the stroke-independent base matrix (see the module's doc).
+#[derive(Debug)]
+struct BaseFactor {
+    l: Vec<f64>,
+    /// The penalty on each component's pinned vertex.
+    mu: f64,
+}
+
+/// An assembled field system for one mesh, weight kind and formulation, with its symbolic
+/// analysis and, once [`FieldSolver::factorize`] ran (or the first stroke was solved), the numeric
+/// factor every later stroke reuses (METHOD.md 4).
 #[derive(Debug)]
 pub struct FieldSolver {
     n: usize,
     formulation: Formulation,
-    /// The system's pattern (symmetric, full, CSC) and its stroke-independent values.
-    pattern: SymbolicSparseColMat<usize>,
+    sym: Arc<SymbolicSystem>,
+    /// The system's stroke-independent values, on `sym`'s pattern.
     values: Vec<f64>,
-    /// Position of each diagonal entry in `values`.
-    diag: Vec<usize>,
-    symbolic: SymbolicCholesky<usize>,
-    /// Threads for the numeric factorization: sequential below [`PARALLEL_FROM`] vertices,
-    /// where the supernodes are too small for threads to pay (see docs/BENCHMARKS.md).
+    /// Threads for the numeric factorization and the solves: sequential below [`PARALLEL_FROM`]
+    /// vertices, where the supernodes are too small for threads to pay (see docs/BENCHMARKS.md).
     par: Par,
     /// Lowest vertex of each connected component, and each vertex's component.
     component_root: Vec<usize>,
     vertex_component: Vec<usize>,
+    method: SolveMethod,
+    /// `None` inside: the base matrix is not positive definite (possible with cotangent weights),
+    /// so every stroke takes the fresh path.
+    base: OnceLock<Option<BaseFactor>>,
+}
+
+fn oom<E>(_: E) -> HarmsegError {
+    HarmsegError::Failed("out of memory for the Cholesky factor".into())
 }
 
 impl FieldSolver {
     /// Assembles the system and runs the symbolic analysis (AMD ordering).
     pub fn new(mesh: &Mesh, kind: WeightKind, formulation: Formulation) -> Result<Self> {
+        Self::with_symbolic(mesh, kind, formulation, None, &Progress::none())
+    }
+
+    /// [`FieldSolver::new`] reusing a symbolic analysis of the same mesh and formulation kind when
+    /// its pattern matches (it does for every weight kind), reporting "weights", "assembly" and
+    /// "ordering" to `progress`.
+    pub fn with_symbolic(
+        mesh: &Mesh,
+        kind: WeightKind,
+        formulation: Formulation,
+        symbolic: Option<&Arc<SymbolicSystem>>,
+        progress: &Progress,
+    ) -> Result<Self> {
         formulation.validate()?;
         let n = mesh.n_vertices();
+        progress.stage("weights", 0.0)?;
         let (col_ptr, row_idx, values) = match formulation {
             Formulation::LeastSquares { .. } => {
                 let l = laplacian(mesh, kind)?;
+                progress.stage("assembly", 0.0)?;
                 let ltl: CsrMatrix<f64> = &l.transpose() * &l;
                 // L^T L is symmetric: its CSR arrays are also its CSC arrays.
                 let (o, c, v) = ltl.disassemble();
@@ -107,6 +216,7 @@ impl FieldSolver {
             }
             Formulation::Dirichlet => {
                 let w = edge_weight_values(mesh, kind)?;
+                progress.stage("assembly", 0.0)?;
                 let offs = mesh.neighbour_offsets();
                 // W' = (W + W^T)/2: find w_ji for each entry (i, j) via the edge's other slot.
                 let mut col_ptr = Vec::with_capacity(n + 1);
@@ -137,21 +247,34 @@ impl FieldSolver {
                 (col_ptr, row_idx, vals)
             }
         };
-        let mut diag = vec![usize::MAX; n];
-        for j in 0..n {
-            for p in col_ptr[j]..col_ptr[j + 1] {
-                if row_idx[p] == j {
-                    diag[j] = p;
+        progress.check()?;
+        let reuse = symbolic.filter(|s| {
+            s.kind == formulation.kind() && s.pattern.col_ptr() == col_ptr.as_slice() && s.pattern.row_idx() == row_idx.as_slice()
+        });
+        let sym = match reuse {
+            Some(s) => s.clone(),
+            None => {
+                let mut diag = vec![usize::MAX; n];
+                for j in 0..n {
+                    for p in col_ptr[j]..col_ptr[j + 1] {
+                        if row_idx[p] == j {
+                            diag[j] = p;
+                        }
+                    }
+                    if diag[j] == usize::MAX {
+                        return Err(HarmsegError::Failed(format!("internal: no diagonal entry for vertex {j}")));
+                    }
                 }
+                let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+                progress.stage("ordering", 0.0)?;
+                // AMD ordering (faer's default), elimination tree, supernodes: once per mesh.
+                let symbolic =
+                    factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+                        .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+                Arc::new(SymbolicSystem { kind: formulation.kind(), pattern, diag, symbolic })
             }
-            if diag[j] == usize::MAX {
-                return Err(HarmsegError::Failed(format!("internal: no diagonal entry for vertex {j}")));
-            }
-        }
-        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        // AMD ordering (faer's default), elimination tree, supernodes: once per mesh.
-        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
-            .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        };
+        progress.stage("ordering", 1.0)?;
         let par = if n >= PARALLEL_FROM { Par::rayon(0) } else { Par::Seq };
         let mut component_root = vec![usize::MAX; mesh.n_components()];
         for (v, &c) in mesh.vertex_component().iter().enumerate() {
@@ -162,13 +285,13 @@ impl FieldSolver {
         Ok(FieldSolver {
             n,
             formulation,
-            pattern,
+            sym,
             values,
-            diag,
-            symbolic,
             par,
             component_root,
             vertex_component: mesh.vertex_component().to_vec(),
+            method: SolveMethod::default(),
+            base: OnceLock::new(),
         })
     }
 
@@ -178,18 +301,114 @@ impl FieldSolver {
     pub fn n_vertices(&self) -> usize {
         self.n
     }
+    /// The shared symbolic analysis.
+    pub fn symbolic(&self) -> &Arc<SymbolicSystem> {
+        &self.sym
+    }
+    pub fn method(&self) -> SolveMethod {
+        self.method
+    }
+    /// Chooses between the low-rank update (default) and the fresh direct path.
+    pub fn set_method(&mut self, method: SolveMethod) {
+        self.method = method;
+    }
+    /// Whether the base factor is built (so a stroke costs only the update).
+    pub fn is_factored(&self) -> bool {
+        matches!(self.base.get(), Some(Some(_)))
+    }
 
-    /// Solves for the field under `constraints` (numeric factorization + two triangular solves).
+    /// Approximate heap size in bytes of what this solver owns (values, component maps and the
+    /// base factor once built; the shared [`SymbolicSystem`] is counted on its own).
+    pub fn bytes(&self) -> usize {
+        let f = match self.base.get() {
+            Some(Some(b)) => b.l.len(),
+            _ => 0,
+        };
+        8 * (self.values.len() + self.component_root.len() + self.vertex_component.len() + f)
+    }
+
+    /// Bytes the base factor takes (or will take) once built.
+    pub fn factor_bytes(&self) -> usize {
+        8 * self.sym.symbolic.len_val()
+    }
+
+    /// Builds the numeric factor of the base matrix now (METHOD.md 4; see the module's doc), so the
+    /// next stroke is a low-rank update. Returns false when the base matrix is not positive
+    /// definite (strokes then take the fresh path). Reports "factorization".
+    pub fn factorize(&self, progress: &Progress) -> Result<bool> {
+        Ok(self.base_factor(progress)?.is_some())
+    }
+
+    fn base_factor(&self, progress: &Progress) -> Result<Option<&BaseFactor>> {
+        if let Some(b) = self.base.get() {
+            return Ok(b.as_ref());
+        }
+        progress.stage("factorization", 0.0)?;
+        let sym = &self.sym;
+        let mut vals = self.values.clone();
+        let mu = sym.diag.iter().map(|&p| vals[p].abs()).sum::<f64>() / self.n.max(1) as f64;
+        let mu = if mu > 0.0 && mu.is_finite() { mu } else { 1.0 };
+        for &r in &self.component_root {
+            vals[sym.diag[r]] += mu;
+        }
+        let mat = SparseColMatRef::new(sym.pattern.as_ref(), &vals);
+        let mut l = Vec::new();
+        l.try_reserve_exact(sym.symbolic.len_val()).map_err(oom)?;
+        l.resize(sym.symbolic.len_val(), 0.0);
+        let mut buf =
+            MemBuffer::try_new(sym.symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default())).map_err(oom)?;
+        let ok = sym
+            .symbolic
+            .factorize_numeric_llt(&mut l, mat, Side::Lower, Default::default(), self.par, MemStack::new(&mut buf), Default::default())
+            .is_ok();
+        drop(vals);
+        let _ = self.base.set(if ok { Some(BaseFactor { l, mu }) } else { None });
+        progress.stage("factorization", 1.0)?;
+        Ok(self.base.get().and_then(|b| b.as_ref()))
+    }
+
+    /// Solves for the field under `constraints` with the solver's formulation.
     ///
-    /// A component holding no constraint has its lowest vertex pinned to 0, so the field is 0 there.
+    /// A component holding no constraint has the field 0 (its lowest vertex is pinned to 0).
     /// Errors: a vertex out of range, a vertex constrained to two different values, no constraint,
     /// a system that is not positive definite.
     pub fn solve(&self, constraints: &[Constraint]) -> Result<Vec<f64>> {
+        self.solve_with(constraints, self.formulation, &Progress::none())
+    }
+
+    /// [`FieldSolver::solve`] for another formulation of the same kind (a least-squares solver
+    /// serves every W: the factor does not depend on it), reporting "factorization" (the first
+    /// time) and "solve".
+    pub fn solve_with(&self, constraints: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+        formulation.validate()?;
+        if formulation.kind() != self.formulation.kind() {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "this solver is assembled for {:?}, not {:?}",
+                self.formulation.kind(),
+                formulation.kind()
+            )));
+        }
+        let cons = self.check_constraints(constraints)?;
+        let u = match self.method {
+            SolveMethod::Fresh => self.solve_fresh(&cons, formulation, progress)?,
+            SolveMethod::Update => match self.base_factor(progress)? {
+                Some(base) => self.solve_update(base, &cons, formulation, progress)?,
+                None => self.solve_fresh(&cons, formulation, progress)?,
+            },
+        };
+        if let Some(i) = u.iter().position(|x| !x.is_finite()) {
+            return Err(HarmsegError::Failed(format!("the field is not finite at vertex {i}")));
+        }
+        Ok(u)
+    }
+
+    /// The constraints checked and without repeats.
+    fn check_constraints(&self, constraints: &[Constraint]) -> Result<Vec<Constraint>> {
         if constraints.is_empty() {
             return Err(HarmsegError::InvalidStroke("the field needs at least one stroke".into()));
         }
         let n = self.n;
-        let mut fixed: Vec<Option<f64>> = vec![None; n];
+        let mut out: Vec<Constraint> = Vec::with_capacity(constraints.len());
         for &(v, x) in constraints {
             if v >= n {
                 return Err(HarmsegError::InvalidStroke(format!(
@@ -199,18 +418,196 @@ impl FieldSolver {
             if !x.is_finite() {
                 return Err(HarmsegError::InvalidStroke(format!("vertex {v} is constrained to {x}")));
             }
-            match fixed[v] {
-                Some(y) if y != x => {
+            match out.iter().find(|c| c.0 == v) {
+                Some(&(_, y)) if y != x => {
                     return Err(HarmsegError::InvalidStroke(format!(
                         "vertex {v} is both a stroke start (u = 1) and a stroke end (u = 0)"
                     )))
                 }
-                _ => fixed[v] = Some(x),
+                Some(_) => {}
+                None => out.push((v, x)),
             }
         }
-        let mut all: Vec<Constraint> = constraints.to_vec();
+        Ok(out)
+    }
+
+    fn llt_solve(&self, l: &[f64], rhs: faer::MatMut<'_, f64>) -> Result<()> {
+        let llt = LltRef::new(&self.sym.symbolic, l);
+        let mut buf = MemBuffer::try_new(self.sym.symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), self.par)).map_err(oom)?;
+        llt.solve_in_place_with_conj(Conj::No, rhs, self.par, MemStack::new(&mut buf));
+        Ok(())
+    }
+
+    /// `y = A u` with the assembled (symmetric, full) matrix.
+    fn matvec(&self, u: &[f64]) -> Vec<f64> {
+        let cp = self.sym.pattern.col_ptr();
+        let ri = self.sym.pattern.row_idx();
+        let mut y = vec![0.0; self.n];
+        for j in 0..self.n {
+            let mut acc = 0.0;
+            for p in cp[j]..cp[j + 1] {
+                acc += self.values[p] * u[ri[p]];
+            }
+            // Symmetric: row j of A is column j.
+            y[j] = acc;
+        }
+        y
+    }
+
+    /// The low-rank update on the base factor (see the module's doc), with iterative refinement.
+    fn solve_update(&self, base: &BaseFactor, cons: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+        let n = self.n;
+        let mu = base.mu;
+        progress.stage("solve", 0.0)?;
         let mut covered = vec![false; self.component_root.len()];
-        for &(v, _) in constraints {
+        for &(v, _) in cons {
+            covered[self.vertex_component[v]] = true;
+        }
+        let nc = cons.len();
+        let mut q: Vec<usize> = cons.iter().map(|c| c.0).collect();
+        for (c, &r) in self.component_root.iter().enumerate() {
+            if covered[c] && !cons.iter().any(|x| x.0 == r) {
+                q.push(r);
+            }
+        }
+        let k = q.len();
+        let is_root = |v: usize| self.component_root[self.vertex_component[v]] == v;
+        // Z = K^-1 Q: one multi-column solve.
+        let mut z = Mat::<f64>::zeros(n, k);
+        for (j, &v) in q.iter().enumerate() {
+            z[(v, j)] = 1.0;
+        }
+        self.llt_solve(&base.l, z.as_mut())?;
+        progress.check()?;
+        let g = Mat::<f64>::from_fn(k, k, |i, j| z[(q[i], j)]);
+        let zmul = |w: &[f64], out: &mut [f64]| {
+            for (j, &wj) in w.iter().enumerate() {
+                if wj != 0.0 {
+                    let col = z.col(j);
+                    for (o, zi) in out.iter_mut().zip(col.iter()) {
+                        *o += wj * zi;
+                    }
+                }
+            }
+        };
+        let max_refine = 3;
+        match formulation {
+            Formulation::LeastSquares { weight } => {
+                let w2 = weight * weight;
+                // A = B + Q S Q^T.
+                let s: Vec<f64> = q
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &v)| (if j < nc { w2 } else { 0.0 }) - if is_root(v) { mu } else { 0.0 })
+                    .collect();
+                let m = Mat::<f64>::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 } + s[i] * g[(i, j)]);
+                let lu = m.full_piv_lu();
+                // b = Q beta; u = Z w with (I + S G) w = beta.
+                let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * cons[j].1 } else { 0.0 });
+                lu.solve_in_place(w.as_mut());
+                let wv: Vec<f64> = (0..k).map(|j| w[(j, 0)]).collect();
+                let mut u = vec![0.0; n];
+                zmul(&wv, &mut u);
+                // Iterative refinement on A u = b.
+                let mut bnorm = 0.0f64;
+                for &(_, x) in cons {
+                    bnorm = bnorm.max((w2 * x).abs());
+                }
+                for _ in 0..max_refine {
+                    let mut r = self.matvec(&u);
+                    for &(v, x) in cons {
+                        r[v] += w2 * u[v] - w2 * x;
+                    }
+                    for x in r.iter_mut() {
+                        *x = -*x;
+                    }
+                    let rnorm = r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                    if rnorm <= 1e-15 * bnorm.max(1.0) {
+                        break;
+                    }
+                    progress.check()?;
+                    let mut sm = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
+                    self.llt_solve(&base.l, sm.as_mut())?;
+                    let mut y = Mat::<f64>::from_fn(k, 1, |j, _| s[j] * sm[(q[j], 0)]);
+                    lu.solve_in_place(y.as_mut());
+                    let yv: Vec<f64> = (0..k).map(|j| -y[(j, 0)]).collect();
+                    let mut d: Vec<f64> = (0..n).map(|i| sm[(i, 0)]).collect();
+                    zmul(&yv, &mut d);
+                    let (mut dn, mut un) = (0.0f64, 0.0f64);
+                    for (ui, di) in u.iter_mut().zip(&d) {
+                        *ui += di;
+                        dn = dn.max(di.abs());
+                        un = un.max(ui.abs());
+                    }
+                    if dn <= 1e-14 * un {
+                        break;
+                    }
+                }
+                Ok(u)
+            }
+            Formulation::Dirichlet => {
+                // (K - mu R R^T) u + E lambda = 0, E^T u = x; u = Z D z, H z = t.
+                let d: Vec<f64> = (0..k).map(|j| if j < nc { -1.0 } else { mu }).collect();
+                let h = Mat::<f64>::from_fn(k, k, |i, j| g[(i, j)] * d[j] - if i == j && i >= nc { 1.0 } else { 0.0 });
+                let lu = h.full_piv_lu();
+                let mut t = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { cons[j].1 } else { 0.0 });
+                lu.solve_in_place(t.as_mut());
+                let dz: Vec<f64> = (0..k).map(|j| d[j] * t[(j, 0)]).collect();
+                let mut u = vec![0.0; n];
+                zmul(&dz, &mut u);
+                let mut fixed = vec![false; n];
+                for &(v, x) in cons {
+                    u[v] = x;
+                    fixed[v] = true;
+                }
+                let scale = self.sym.diag.iter().fold(0.0f64, |a, &p| a.max(self.values[p].abs()));
+                for _ in 0..max_refine {
+                    let mut r = self.matvec(&u);
+                    let mut rnorm = 0.0f64;
+                    for (i, x) in r.iter_mut().enumerate() {
+                        *x = if fixed[i] { 0.0 } else { -*x };
+                        rnorm = rnorm.max(x.abs());
+                    }
+                    if rnorm <= 1e-15 * scale.max(1.0) {
+                        break;
+                    }
+                    progress.check()?;
+                    let mut sm = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
+                    self.llt_solve(&base.l, sm.as_mut())?;
+                    let mut y = Mat::<f64>::from_fn(k, 1, |j, _| -sm[(q[j], 0)]);
+                    lu.solve_in_place(y.as_mut());
+                    let dy: Vec<f64> = (0..k).map(|j| d[j] * y[(j, 0)]).collect();
+                    let mut delta: Vec<f64> = (0..n).map(|i| sm[(i, 0)]).collect();
+                    zmul(&dy, &mut delta);
+                    let (mut dn, mut un) = (0.0f64, 0.0f64);
+                    for (i, (ui, di)) in u.iter_mut().zip(&delta).enumerate() {
+                        if !fixed[i] {
+                            *ui += di;
+                        }
+                        dn = dn.max(di.abs());
+                        un = un.max(ui.abs());
+                    }
+                    if dn <= 1e-14 * un {
+                        break;
+                    }
+                }
+                Ok(u)
+            }
+        }
+    }
+
+    /// The fresh direct path: the strokes' penalties added (least squares) or the fixed vertices
+    /// eliminated (dirichlet), numeric factorization and two triangular solves.
+    fn solve_fresh(&self, cons: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+        let n = self.n;
+        let sym = &self.sym;
+        let mut fixed: Vec<Option<f64>> = vec![None; n];
+        let mut all: Vec<Constraint> = cons.to_vec();
+        for &(v, x) in cons {
+            fixed[v] = Some(x);
+        }
+        let mut covered = vec![false; self.component_root.len()];
+        for &(v, _) in cons {
             covered[self.vertex_component[v]] = true;
         }
         for (c, &r) in self.component_root.iter().enumerate() {
@@ -219,20 +616,20 @@ impl FieldSolver {
                 fixed[r] = Some(0.0);
             }
         }
-
+        progress.stage("factorization", 0.0)?;
         let mut vals = self.values.clone();
         let mut rhs = Mat::<f64>::zeros(n, 1);
-        match self.formulation {
+        match formulation {
             Formulation::LeastSquares { weight } => {
                 let w2 = weight * weight;
                 for &(v, x) in &all {
-                    vals[self.diag[v]] += w2;
+                    vals[sym.diag[v]] += w2;
                     rhs[(v, 0)] += w2 * x;
                 }
             }
             Formulation::Dirichlet => {
-                let cp = self.pattern.col_ptr();
-                let ri = self.pattern.row_idx();
+                let cp = sym.pattern.col_ptr();
+                let ri = sym.pattern.row_idx();
                 for j in 0..n {
                     for p in cp[j]..cp[j + 1] {
                         let i = ri[p];
@@ -253,13 +650,11 @@ impl FieldSolver {
                 }
             }
         }
-        let mat = SparseColMatRef::new(self.pattern.as_ref(), &vals);
-        let oom = |_| HarmsegError::Failed("out of memory for the Cholesky factor".into());
-        let mut factor = vec![0.0f64; self.symbolic.len_val()];
-        let mut buf = MemBuffer::try_new(self.symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default()))
-            .map_err(oom)?;
-        let llt = self
-            .symbolic
+        let mat = SparseColMatRef::new(sym.pattern.as_ref(), &vals);
+        let mut factor = vec![0.0f64; sym.symbolic.len_val()];
+        let mut buf =
+            MemBuffer::try_new(sym.symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default())).map_err(oom)?;
+        sym.symbolic
             .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), self.par, MemStack::new(&mut buf), Default::default())
             .map_err(|e| {
                 HarmsegError::Failed(format!(
@@ -267,13 +662,10 @@ impl FieldSolver {
                      dirichlet formulation this happens on meshes with very obtuse triangles"
                 ))
             })?;
-        let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(1, self.par)).map_err(oom)?;
-        llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), self.par, MemStack::new(&mut buf));
-        let u: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
-        if let Some(i) = u.iter().position(|x| !x.is_finite()) {
-            return Err(HarmsegError::Failed(format!("the field is not finite at vertex {i}")));
-        }
-        Ok(u)
+        drop(vals);
+        progress.stage("solve", 0.0)?;
+        self.llt_solve(&factor, rhs.as_mut())?;
+        Ok((0..n).map(|i| rhs[(i, 0)]).collect())
     }
 }
 
@@ -285,5 +677,8 @@ pub fn harmonic_field(
     formulation: Formulation,
 ) -> Result<Vec<f64>> {
     crate::strokes::validate_strokes(mesh, strokes)?;
-    FieldSolver::new(mesh, kind, formulation)?.solve(&stroke_constraints(strokes))
+    let mut s = FieldSolver::new(mesh, kind, formulation)?;
+    // One stroke only: the fresh path factors once, as the update's base factor would.
+    s.set_method(SolveMethod::Fresh);
+    s.solve(&stroke_constraints(strokes))
 }

@@ -2,8 +2,9 @@
 //! successive multi-part cuts on the part that holds each stroke (METHOD.md sections 5-7; the
 //! open choices are in `docs/CHOICES.md`).
 
+use crate::cache::{default_budget, CacheKey, LruCache, PartKey, WeightKey};
 use crate::error::{HarmsegError, Result};
-use crate::field::{stroke_constraints, FieldSolver, Formulation};
+use crate::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod, SymbolicSystem};
 use crate::isolines::{candidate_values, level_set, Isoline};
 use crate::mesh::{Mesh, NO_FACE};
 use crate::select::score_isolines;
@@ -12,6 +13,8 @@ use crate::refine::{band, labels_to_parent, refine_band, split_exact, Refined};
 use crate::weights::WeightKind;
 use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
+
+pub use crate::progress::Progress;
 
 /// The method's parameters, with the paper's defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,6 +126,12 @@ struct CutContext {
     /// Full-mesh labels before the cut, and the label of the start side.
     base_labels: Vec<usize>,
     new_label: usize,
+    /// What [`Segmenter::rescore`] needs: the strokes in `mesh`'s ids, the parameters that made
+    /// the field, and the part it was computed on (`None` for [`segment`]'s whole-mesh cut).
+    sub_strokes: Vec<Vec<usize>>,
+    kind: WeightKind,
+    formulation: Formulation,
+    region: Option<Arc<Region>>,
 }
 
 /// One cut: the labels, the field and the candidates' table (the paper's Table 1).
@@ -161,10 +170,31 @@ fn binary_cut(
     strokes: &[Vec<usize>],
     params: &Params,
     is_cut_edge: &dyn Fn(usize) -> bool,
+    progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
-    let u = solver.solve(&stroke_constraints(strokes))?;
+    let u = solver.solve_with(&stroke_constraints(strokes), params.formulation, progress)?;
+    cut_from_field(mesh, u, strokes, params, is_cut_edge, progress)
+}
+
+/// METHOD.md 5-7 on a solved field: candidates, scores, the chosen isoline and the binary cut.
+fn cut_from_field(
+    mesh: &Arc<Mesh>,
+    u: Vec<f64>,
+    strokes: &[Vec<usize>],
+    params: &Params,
+    is_cut_edge: &dyn Fn(usize) -> bool,
+    progress: &Progress,
+) -> Result<BinaryCut> {
+    params.validate()?;
+    if u.len() != mesh.n_vertices() {
+        return Err(HarmsegError::InvalidParameter(format!(
+            "the field has {} values for {} vertices",
+            u.len(),
+            mesh.n_vertices()
+        )));
+    }
     let mut edge_strokes: HashMap<usize, Vec<usize>> = HashMap::new();
     for (s, st) in strokes.iter().enumerate() {
         for e in stroke_path_edges(mesh, st)? {
@@ -174,7 +204,9 @@ fn binary_cut(
     let mut values = Vec::new();
     let mut radii = Vec::new();
     let mut cuts: Vec<Vec<Isoline>> = Vec::new();
-    for tau in candidate_values(params.n_isolines) {
+    let taus = candidate_values(params.n_isolines);
+    for (ti, &tau) in taus.iter().enumerate() {
+        progress.stage("isolines", ti as f32 / taus.len() as f32)?;
         let mut crossed = vec![false; strokes.len()];
         let mut length = 0.0;
         let mut counted = Vec::new();
@@ -239,6 +271,10 @@ fn binary_cut(
         to_full_face: (0..mesh.n_faces()).collect(),
         base_labels: vec![0; mesh.n_faces()],
         new_label: 1,
+        sub_strokes: strokes.to_vec(),
+        kind: params.kind,
+        formulation: params.formulation,
+        region: None,
     };
     Ok(BinaryCut {
         start_side,
@@ -368,23 +404,56 @@ impl Segmentation {
 pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
-    let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    Ok(binary_cut(mesh, &solver, strokes, params, &|_| false)?.seg)
+    let mut solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
+    // One stroke: the fresh path factors once, as the update's base factor would.
+    solver.set_method(SolveMethod::Fresh);
+    Ok(binary_cut(mesh, &solver, strokes, params, &|_| false, &Progress::none())?.seg)
 }
 
-/// A connected piece of one part, as a submesh with its solver.
+/// A connected piece of one part, as a submesh (its solvers are cached on their own).
+#[derive(Debug)]
 struct Region {
-    faces: Vec<usize>,
+    key: PartKey,
     mesh: Arc<Mesh>,
     /// Submesh vertex id -> full mesh vertex id.
     to_full: Vec<usize>,
-    solver: FieldSolver,
     cut_edge: Vec<bool>,
 }
 
+impl Region {
+    fn faces(&self) -> &[usize] {
+        &self.key.0
+    }
+    /// Approximate heap size in bytes (a submesh of the full mesh, or only the maps when it is the
+    /// full mesh itself).
+    fn bytes(&self, full: &Arc<Mesh>) -> usize {
+        let own = 8 * (self.key.0.len() + self.to_full.len()) + self.cut_edge.len();
+        if Arc::ptr_eq(&self.mesh, full) {
+            own
+        } else {
+            own + mesh_bytes(&self.mesh)
+        }
+    }
+}
+
+/// Approximate heap size of a mesh: vertices, faces, edges, one-rings and their maps.
+fn mesh_bytes(m: &Mesh) -> usize {
+    m.n_vertices() * (24 + 8 + 8) + m.n_faces() * (24 + 24 + 8) + m.edges().len() * (16 + 16) + 2 * 16 * m.edges().len()
+}
+
+/// Everything the Segmenter caches, as one budget (see [`crate::cache`]).
+#[derive(Clone)]
+enum Cached {
+    Region(Arc<Region>),
+    Symbolic(Arc<SymbolicSystem>),
+    Solver(Arc<FieldSolver>),
+}
+
 /// Successive cuts on one mesh (METHOD.md 7): each stroke cuts the part that holds it, the field
-/// computed on that part alone. Factorizations are cached per part and parameters, so a stroke
-/// redrawn on the same part, or after an undo, only refactors numerically.
+/// computed on that part alone. Each part's numeric factor is kept (in a cache with a byte budget,
+/// [`Segmenter::set_cache_budget`]), so every stroke after the first on a part, or after an undo,
+/// is a low-rank update of it (METHOD.md 4, `field.rs`); [`Segmenter::prepare`] builds it ahead
+/// of the first stroke. `Segmenter` is `Send`: a viewer may keep it on a worker thread.
 pub struct Segmenter {
     mesh: Arc<Mesh>,
     pub params: Params,
@@ -396,7 +465,8 @@ pub struct Segmenter {
     cuts: Vec<Vec<Vec<usize>>>,
     undo_stack: Vec<(Vec<usize>, usize, Vec<Vec<usize>>)>,
     redo_stack: Vec<(Vec<usize>, usize, Vec<Vec<usize>>)>,
-    cache: HashMap<(Vec<usize>, String), Arc<Region>>,
+    cache: LruCache<CacheKey, Cached>,
+    solve_method: SolveMethod,
 }
 
 impl Segmenter {
@@ -412,8 +482,36 @@ impl Segmenter {
             cuts: Vec::new(),
             undo_stack: Vec::new(),
             redo_stack: Vec::new(),
-            cache: HashMap::new(),
+            cache: LruCache::new(default_budget()),
+            solve_method: SolveMethod::default(),
         })
+    }
+
+    /// The cache's byte budget (default: a quarter of the machine's memory); least recently used
+    /// parts are evicted beyond it.
+    pub fn set_cache_budget(&mut self, bytes: usize) {
+        self.cache.set_budget(bytes);
+    }
+    pub fn cache_budget(&self) -> usize {
+        self.cache.budget()
+    }
+    /// Bytes the cache holds now (submeshes, symbolic analyses, factors).
+    pub fn cache_bytes(&self) -> usize {
+        self.cache.bytes()
+    }
+    /// Entries the cache holds now.
+    pub fn cache_len(&self) -> usize {
+        self.cache.len()
+    }
+    /// Low-rank update on a kept factor (default) or the fresh direct path for every stroke.
+    pub fn set_solve_method(&mut self, method: SolveMethod) {
+        if method != self.solve_method {
+            self.solve_method = method;
+            self.cache.clear();
+        }
+    }
+    pub fn solve_method(&self) -> SolveMethod {
+        self.solve_method
     }
 
     pub fn mesh(&self) -> &Arc<Mesh> {
@@ -439,9 +537,9 @@ impl Segmenter {
     }
 
     fn region(&mut self, faces: Vec<usize>) -> Result<Arc<Region>> {
-        let key = (faces, format!("{:?}/{:?}", self.params.kind, self.params.formulation));
-        if let Some(r) = self.cache.get(&key) {
-            return Ok(r.clone());
+        let key = PartKey(faces.into());
+        if let Some(Cached::Region(r)) = self.cache.get(&CacheKey::Region(key.clone())) {
+            return Ok(r);
         }
         let full = &self.mesh;
         let (mesh, to_full) = if key.0.len() == full.n_faces() {
@@ -461,14 +559,149 @@ impl Segmenter {
                         .is_some_and(|e| full.edge_faces()[e][1] != NO_FACE)
             })
             .collect();
-        let solver = FieldSolver::new(&mesh, self.params.kind, self.params.formulation)?;
-        let r = Arc::new(Region { faces: key.0.clone(), mesh, to_full, solver, cut_edge });
-        self.cache.insert(key, r.clone());
+        let r = Arc::new(Region { key: key.clone(), mesh, to_full, cut_edge });
+        let bytes = r.bytes(&self.mesh);
+        self.cache.insert(CacheKey::Region(key), Cached::Region(r.clone()), bytes);
         Ok(r)
+    }
+
+    /// The region's solver for the current parameters, built (with the symbolic analysis shared
+    /// across weight kinds) and factored if needed.
+    fn solver(&mut self, region: &Region, progress: &Progress) -> Result<Arc<FieldSolver>> {
+        let (kind, formulation) = (self.params.kind, self.params.formulation);
+        let skey = CacheKey::Solver(region.key.clone(), WeightKey::from(kind), formulation.kind());
+        let solver = match self.cache.get(&skey) {
+            Some(Cached::Solver(s)) => s,
+            _ => {
+                let ykey = CacheKey::Symbolic(region.key.clone(), formulation.kind());
+                let sym = match self.cache.get(&ykey) {
+                    Some(Cached::Symbolic(s)) => Some(s),
+                    _ => None,
+                };
+                let mut s = FieldSolver::with_symbolic(&region.mesh, kind, formulation, sym.as_ref(), progress)?;
+                s.set_method(self.solve_method);
+                if sym.is_none() {
+                    let y = s.symbolic().clone();
+                    let b = y.bytes();
+                    self.cache.insert(ykey, Cached::Symbolic(y), b);
+                }
+                let s = Arc::new(s);
+                self.cache.insert(skey.clone(), Cached::Solver(s.clone()), s.bytes() + s.factor_bytes());
+                s
+            }
+        };
+        if self.solve_method == SolveMethod::Update && !solver.is_factored() {
+            solver.factorize(progress)?;
+            self.cache.resize(&skey, solver.bytes());
+        }
+        Ok(solver)
+    }
+
+    /// The edge-connected pieces of part `part`, each as its sorted face list.
+    fn pieces(&self, part: usize) -> Vec<Vec<usize>> {
+        let m = self.mesh.n_faces();
+        let mut seen = vec![false; m];
+        let mut out = Vec::new();
+        for f0 in 0..m {
+            if seen[f0] || self.labels[f0] != part {
+                continue;
+            }
+            seen[f0] = true;
+            let mut piece = vec![f0];
+            let mut queue = VecDeque::from([f0]);
+            while let Some(f) = queue.pop_front() {
+                for g in self.mesh.face_neighbours(f) {
+                    if !seen[g] && self.labels[g] == part {
+                        seen[g] = true;
+                        piece.push(g);
+                        queue.push_back(g);
+                    }
+                }
+            }
+            piece.sort_unstable();
+            out.push(piece);
+        }
+        out
+    }
+
+    /// Works ahead: builds the weights, the assembly, the symbolic analysis and the numeric factor
+    /// of every connected piece of `parts` (all parts when `None`) for the current parameters, so
+    /// the first stroke on each is already a low-rank update (issue 8). Call it when a mesh opens
+    /// and, after [`Segmenter::accept`], for both new parts. Reports each stage to `progress` and
+    /// stops with [`HarmsegError::Cancelled`] when it is cancelled.
+    pub fn prepare(&mut self, parts: Option<&[usize]>, progress: &Progress) -> Result<()> {
+        self.params.validate()?;
+        let parts: Vec<usize> = match parts {
+            Some(p) => p.to_vec(),
+            None => (0..self.n_parts).collect(),
+        };
+        if let Some(&p) = parts.iter().find(|&&p| p >= self.n_parts) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "part {p} does not exist (the mesh has {} parts)",
+                self.n_parts
+            )));
+        }
+        for part in parts {
+            for piece in self.pieces(part) {
+                progress.check()?;
+                let region = self.region(piece)?;
+                self.solver(&region, progress)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Re-scores an existing proposal for parameters that do not change the field (`n_isolines`,
+    /// `score_sigma`, `t`, `exclude_ends`) without solving (METHOD.md 5-7 on the kept field), and
+    /// with the Segmenter's current [`Boundary`]. Errors when `params` would change the field
+    /// (weight kind or formulation).
+    pub fn rescore(&self, seg: &Segmentation, params: &Params) -> Result<Segmentation> {
+        params.validate()?;
+        self.boundary.validate()?;
+        let ctx = seg.context()?;
+        if params.kind != ctx.kind || params.formulation != ctx.formulation {
+            return Err(HarmsegError::InvalidParameter(
+                "the weight kind and the formulation change the field: propose the cut again".into(),
+            ));
+        }
+        let none = Progress::none();
+        match &ctx.region {
+            None => {
+                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &ctx.sub_strokes, params, &|_| false, &none)?;
+                Ok(cut.seg)
+            }
+            Some(region) => {
+                let cut = cut_from_field(
+                    &region.mesh,
+                    ctx.field.clone(),
+                    &ctx.sub_strokes,
+                    params,
+                    &|e| region.cut_edge[e],
+                    &none,
+                )?;
+                finish_proposal(
+                    &self.mesh,
+                    region,
+                    cut,
+                    &seg.strokes,
+                    &ctx.base_labels,
+                    ctx.new_label,
+                    self.boundary,
+                    &none,
+                )
+            }
+        }
     }
 
     /// Computes the cut one more stroke would make, without applying it.
     pub fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
+        self.propose_with(strokes, &Progress::none())
+    }
+
+    /// [`Segmenter::propose`], reporting each stage to `progress` and stopping with
+    /// [`HarmsegError::Cancelled`] when it is cancelled (a cancelled proposal changes nothing but
+    /// the caches).
+    pub fn propose_with(&mut self, strokes: &[Vec<usize>], progress: &Progress) -> Result<Segmentation> {
         self.params.validate()?;
         self.boundary.validate()?;
         let full = self.mesh.clone();
@@ -509,6 +742,7 @@ impl Segmenter {
         }
         let region_faces: Vec<usize> = (0..faces.len()).filter(|&f| in_region[f]).collect();
         let region = self.region(region_faces)?;
+        let solver = self.solver(&region, progress)?;
         let mut to_sub = HashMap::with_capacity(region.to_full.len());
         for (s, &v) in region.to_full.iter().enumerate() {
             to_sub.insert(v, s);
@@ -527,67 +761,8 @@ impl Segmenter {
                     .collect::<Result<Vec<usize>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let mut cut = binary_cut(&region.mesh, &region.solver, &sub_strokes, &self.params, &|e| region.cut_edge[e])?;
-        // The context in full-mesh terms, so refinement labels land on the right faces.
-        let ctx = match cut.seg.ctx.take() {
-            Some(c) => Arc::new(CutContext {
-                to_full_face: region.faces.clone(),
-                base_labels: self.labels.clone(),
-                new_label: self.n_parts,
-                ..Arc::try_unwrap(c).map_err(|_| HarmsegError::Failed("internal: shared cut context".into()))?
-            }),
-            None => return Err(HarmsegError::Failed("internal: cut without context".into())),
-        };
-        let refinement = match self.boundary {
-            Boundary::AsCut => None,
-            Boundary::Optimize { levels, eta, lambda } => Some(Arc::new(ctx.optimize(levels, eta, lambda)?)),
-            Boundary::Exact => Some(Arc::new(ctx.exact()?)),
-        };
-        let labels = match &refinement {
-            Some(r) => r.original_labels.clone(),
-            None => {
-                let mut labels = self.labels.clone();
-                for (sf, &s) in cut.start_side.iter().enumerate() {
-                    if s {
-                        labels[region.faces[sf]] = self.n_parts;
-                    }
-                }
-                labels
-            }
-        };
-        if !labels.contains(&self.n_parts) {
-            return Err(HarmsegError::Failed("the optimized cut leaves the new part empty".into()));
-        }
-        let mut field = vec![0.0; full.n_vertices()];
-        for (s, &v) in region.to_full.iter().enumerate() {
-            field[v] = cut.seg.field[s];
-        }
-        let cut_lines = cut
-            .seg
-            .cut
-            .into_iter()
-            .map(|mut line| {
-                line.faces = line.faces.iter().map(|&f| region.faces[f]).collect();
-                line.edges = line
-                    .edges
-                    .iter()
-                    .map(|&e| {
-                        let [a, b] = region.mesh.edges()[e];
-                        full.edge_id(region.to_full[a], region.to_full[b]).unwrap_or(usize::MAX)
-                    })
-                    .collect();
-                line
-            })
-            .collect();
-        Ok(Segmentation {
-            labels,
-            field,
-            cut: cut_lines,
-            strokes: strokes.to_vec(),
-            refinement,
-            ctx: Some(ctx),
-            ..cut.seg
-        })
+        let cut = binary_cut(&region.mesh, &solver, &sub_strokes, &self.params, &|e| region.cut_edge[e], progress)?;
+        finish_proposal(&full, &region, cut, strokes, &self.labels, self.n_parts, self.boundary, progress)
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
@@ -654,4 +829,83 @@ impl Segmenter {
             None => false,
         }
     }
+}
+
+/// A cut on a region, in full-mesh terms: the context, the refinement the Segmenter's
+/// [`Boundary`] asks for, the labels, the field and the cut lines.
+#[allow(clippy::too_many_arguments)]
+fn finish_proposal(
+    full: &Arc<Mesh>,
+    region: &Arc<Region>,
+    mut cut: BinaryCut,
+    strokes: &[Vec<usize>],
+    base_labels: &[usize],
+    n_parts: usize,
+    boundary: Boundary,
+    progress: &Progress,
+) -> Result<Segmentation> {
+    // The context in full-mesh terms, so refinement labels land on the right faces.
+    let ctx = match cut.seg.ctx.take() {
+        Some(c) => Arc::new(CutContext {
+            to_full_face: region.faces().to_vec(),
+            base_labels: base_labels.to_vec(),
+            new_label: n_parts,
+            region: Some(region.clone()),
+            ..Arc::try_unwrap(c).map_err(|_| HarmsegError::Failed("internal: shared cut context".into()))?
+        }),
+        None => return Err(HarmsegError::Failed("internal: cut without context".into())),
+    };
+    if boundary != Boundary::AsCut {
+        progress.stage("refinement", 0.0)?;
+    }
+    let refinement = match boundary {
+        Boundary::AsCut => None,
+        Boundary::Optimize { levels, eta, lambda } => Some(Arc::new(ctx.optimize(levels, eta, lambda)?)),
+        Boundary::Exact => Some(Arc::new(ctx.exact()?)),
+    };
+    let labels = match &refinement {
+        Some(r) => r.original_labels.clone(),
+        None => {
+            let mut labels = base_labels.to_vec();
+            for (sf, &s) in cut.start_side.iter().enumerate() {
+                if s {
+                    labels[region.faces()[sf]] = n_parts;
+                }
+            }
+            labels
+        }
+    };
+    if !labels.contains(&n_parts) {
+        return Err(HarmsegError::Failed("the optimized cut leaves the new part empty".into()));
+    }
+    let mut field = vec![0.0; full.n_vertices()];
+    for (s, &v) in region.to_full.iter().enumerate() {
+        field[v] = cut.seg.field[s];
+    }
+    let cut_lines = cut
+        .seg
+        .cut
+        .into_iter()
+        .map(|mut line| {
+            line.faces = line.faces.iter().map(|&f| region.faces()[f]).collect();
+            line.edges = line
+                .edges
+                .iter()
+                .map(|&e| {
+                    let [a, b] = region.mesh.edges()[e];
+                    full.edge_id(region.to_full[a], region.to_full[b]).unwrap_or(usize::MAX)
+                })
+                .collect();
+            line
+        })
+        .collect();
+    Ok(Segmentation {
+        labels,
+        field,
+        cut: cut_lines,
+        strokes: strokes.to_vec(),
+        refinement,
+        ctx: Some(ctx),
+        ..cut.seg
+    })
 }
