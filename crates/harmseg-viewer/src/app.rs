@@ -18,6 +18,71 @@ pub struct StartOptions {
     pub screenshot: Option<PathBuf>,
     /// Before the screenshot, cut the sample's head off with a stroke from head to body.
     pub demo_cut: bool,
+    /// Scripted latency run: a stroke along the shortest path between these two vertices, drawn
+    /// `repeat` times once the mesh is shown (and prepared, unless `cold`); each stroke's latency
+    /// from release to the shown proposal, and the frame rate while the worker ran, are printed.
+    pub stroke: Option<(usize, usize)>,
+    pub repeat: usize,
+    /// Draw the first scripted stroke as soon as the mesh is shown, while it is being prepared.
+    pub cold: bool,
+}
+
+impl StartOptions {
+    /// Whether the app runs a script (screenshot or latency run) and quits.
+    pub fn scripted(&self) -> bool {
+        self.screenshot.is_some() || self.stroke.is_some()
+    }
+}
+
+/// Frame times while the worker computes (prepares or solves): the UI's frame rate under load.
+#[derive(Debug, Clone, Default)]
+pub struct FrameStats {
+    last: Option<Instant>,
+    /// Frames drawn while the worker was busy, and their summed and longest intervals.
+    pub busy_frames: usize,
+    pub busy_time: Duration,
+    pub slowest: Duration,
+    /// Over the last second, for the status bar.
+    recent: std::collections::VecDeque<(Instant, Duration)>,
+}
+
+impl FrameStats {
+    fn frame(&mut self, busy: bool) {
+        let now = Instant::now();
+        if let (Some(prev), true) = (self.last, busy) {
+            let dt = now - prev;
+            self.busy_frames += 1;
+            self.busy_time += dt;
+            self.slowest = self.slowest.max(dt);
+            self.recent.push_back((now, dt));
+        }
+        while self.recent.front().is_some_and(|(t, _)| now - *t > Duration::from_secs(1)) {
+            self.recent.pop_front();
+        }
+        self.last = Some(now);
+    }
+
+    /// Mean frames per second over the frames drawn while the worker was busy.
+    pub fn busy_fps(&self) -> Option<f64> {
+        (self.busy_frames > 0).then(|| self.busy_frames as f64 / self.busy_time.as_secs_f64().max(1e-9))
+    }
+
+    /// Frames per second over the last second of busy frames.
+    pub fn recent_fps(&self) -> Option<f64> {
+        let t: Duration = self.recent.iter().map(|r| r.1).sum();
+        (self.recent.len() >= 2).then(|| self.recent.len() as f64 / t.as_secs_f64().max(1e-9))
+    }
+
+    pub fn text(&self) -> String {
+        match self.busy_fps() {
+            Some(f) => format!(
+                "{} frames while the worker ran: {f:.1} fps on average, slowest frame {:.1} ms",
+                self.busy_frames,
+                self.slowest.as_secs_f64() * 1e3
+            ),
+            None => "no frame was drawn while the worker ran".into(),
+        }
+    }
 }
 
 /// The keys and mouse bindings, as the help window lists them.
@@ -59,6 +124,8 @@ enum DialogKind {
 enum Script {
     /// Waiting for the mesh.
     Load,
+    /// Latency run: waiting for the proposal of scripted stroke `i` (0-based).
+    Stroke(usize),
     /// Waiting for the demo cut's proposal.
     Cut,
     /// Counting frames before the screenshot.
@@ -99,6 +166,8 @@ pub struct ViewerApp {
     /// The last screenshot saved (path), for tests.
     pub last_screenshot: Option<PathBuf>,
     last_title: String,
+    /// The frame rate while the worker computes.
+    pub frames: FrameStats,
 }
 
 impl ViewerApp {
@@ -144,6 +213,7 @@ impl ViewerApp {
             rename: None,
             last_screenshot: None,
             last_title: String::new(),
+            frames: FrameStats::default(),
         }
     }
 
@@ -428,19 +498,26 @@ impl ViewerApp {
         }
     }
 
-    /// The scripted run of `--screenshot` (and `--demo-cut`).
+    /// The scripted run of `--screenshot` (and `--demo-cut`), and the latency run of `--stroke`.
     fn run_script(&mut self, ctx: &egui::Context) {
-        let Some(path) = self.start.screenshot.clone() else {
+        if !self.start.scripted() {
             return;
-        };
-        if self.script_started.elapsed() > Duration::from_secs(300) {
-            eprintln!("harmseg-viewer: the scripted screenshot did not finish in 300 s");
+        }
+        if self.script_started.elapsed() > Duration::from_secs(900) {
+            eprintln!("harmseg-viewer: the scripted run did not finish in 900 s");
             std::process::exit(3);
         }
-        ctx.request_repaint();
+        // About 60 frames a second, as a display would draw them (not as fast as possible, which
+        // would take the cores from the worker).
+        ctx.request_repaint_after(Duration::from_millis(16));
         match self.script {
             Script::Load => {
-                if self.state.busy() {
+                let ready = if self.start.cold {
+                    !self.state.is_loading()
+                } else {
+                    !self.state.busy()
+                };
+                if !ready {
                     return;
                 }
                 if self.state.data.is_none() {
@@ -448,14 +525,56 @@ impl ViewerApp {
                     std::process::exit(2);
                 }
                 if let Some(e) = &self.gpu_error {
-                    eprintln!("harmseg-viewer: cannot take a screenshot without the 3D view: {e}");
+                    eprintln!("harmseg-viewer: cannot run the script without the 3D view: {e}");
                     std::process::exit(4);
                 }
-                if self.start.demo_cut {
+                if let Some(d) = self.state.last_prepare {
+                    println!("harmseg-viewer prepared: {:.3} s", d.as_secs_f64());
+                }
+                if let Some((a, b)) = self.start.stroke {
+                    if !self.scripted_stroke(a, b) {
+                        std::process::exit(2);
+                    }
+                    self.script = Script::Stroke(0);
+                } else if self.start.demo_cut {
                     demo_stroke(&mut self.state);
                     self.script = Script::Cut;
                 } else {
                     self.script = Script::Frames(3);
+                }
+            }
+            Script::Stroke(i) => {
+                if self.state.is_solving() {
+                    return;
+                }
+                let Some(l) = self.state.latencies.get(i).copied() else {
+                    if self.state.error.is_some() || self.state.proposal().is_none() {
+                        eprintln!(
+                            "harmseg-viewer: scripted stroke {} gave no cut: {}",
+                            i + 1,
+                            self.state.error.as_deref().unwrap_or("")
+                        );
+                        std::process::exit(2);
+                    }
+                    // The proposal is in; its latency is recorded once the frame is shown.
+                    return;
+                };
+                println!("harmseg-viewer latency: stroke {}: {}", i + 1, l.text());
+                if i + 1 < self.start.repeat.max(1) {
+                    let (a, b) = self.start.stroke.unwrap_or_default();
+                    if !self.scripted_stroke(a, b) {
+                        std::process::exit(2);
+                    }
+                    self.script = Script::Stroke(i + 1);
+                } else {
+                    println!("harmseg-viewer fps: {}", self.frames.text());
+                    if self.start.screenshot.is_some() {
+                        self.script = Script::Frames(3);
+                    } else {
+                        self.script = Script::Done;
+                        self.allow_close = true;
+                        ctx.send_viewport_cmd(ViewportCommand::Close);
+                    }
                 }
             }
             Script::Cut => {
@@ -471,12 +590,34 @@ impl ViewerApp {
                     self.script = Script::Frames(3);
                 }
             }
+            Script::Frames(_) if self.state.busy() => {}
             Script::Frames(0) => {
                 self.script = Script::Shot;
-                self.request_screenshot(ctx, path);
+                if let Some(path) = self.start.screenshot.clone() {
+                    self.request_screenshot(ctx, path);
+                }
             }
             Script::Frames(n) => self.script = Script::Frames(n - 1),
             Script::Shot | Script::Done => {}
+        }
+    }
+
+    /// Draws the scripted stroke from vertex `a` to `b` (along their shortest path).
+    fn scripted_stroke(&mut self, a: usize, b: usize) -> bool {
+        let Some(m) = self.state.mesh().cloned() else { return false };
+        if a >= m.n_vertices() || b >= m.n_vertices() {
+            eprintln!("harmseg-viewer: --stroke {a},{b}: the mesh has {} vertices", m.n_vertices());
+            return false;
+        }
+        match harmseg::stroke_path(&m, &[a, b]) {
+            Ok(path) => {
+                self.state.add_stroke_vertices(&path, false);
+                true
+            }
+            Err(e) => {
+                eprintln!("harmseg-viewer: --stroke {a},{b}: {e}");
+                false
+            }
         }
     }
 
@@ -595,14 +736,23 @@ impl ViewerApp {
 
         // Overlays: progress, errors, hints.
         let mut overlay = ui.new_child(egui::UiBuilder::new().max_rect(rect.shrink(10.0)));
-        if let Some(msg) = self.state.busy_message() {
+        if let Some(a) = self.state.activity() {
             egui::Frame::popup(overlay.style()).show(&mut overlay, |ui| {
+                ui.set_max_width(320.0);
                 ui.horizontal(|ui| {
                     ui.spinner();
-                    ui.label(msg);
+                    ui.label(&a.what);
                 });
+                let stage = if a.stage.is_empty() { "starting" } else { a.stage.as_str() };
+                let text = format!("{stage} ({:.1} s)", a.elapsed.as_secs_f32());
+                let bar = match a.fraction {
+                    Some(f) => egui::ProgressBar::new(f).text(text),
+                    None => egui::ProgressBar::new(0.0).animate(true).text(text),
+                };
+                ui.add(bar.desired_width(300.0));
             });
-            ctx.request_repaint_after(Duration::from_millis(50));
+            // Keep the bar moving (and measure the frame rate under load).
+            ctx.request_repaint_after(Duration::from_millis(16));
         }
         if let Some(e) = self.gpu.as_ref().and_then(|g| g.upload_error.clone()) {
             egui::Frame::popup(overlay.style())
@@ -1022,6 +1172,16 @@ impl eframe::App for ViewerApp {
                     ui.spinner();
                 }
                 ui.label(&self.state.status);
+                if let Some(l) = self.state.last_latency() {
+                    ui.separator();
+                    ui.label(format!("last: {}", l.text())).on_hover_text(
+                        "the viewer's own timing, from the stroke's release to the frame that shows the proposal",
+                    );
+                }
+                if let (true, Some(f)) = (self.state.busy(), self.frames.recent_fps()) {
+                    ui.separator();
+                    ui.label(format!("{f:.0} fps"));
+                }
                 if let Some(g) = &self.gpu {
                     ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                         ui.label(RichText::new(&g.adapter_info).weak().small());
@@ -1033,6 +1193,8 @@ impl eframe::App for ViewerApp {
             .default_size(360.0)
             .show(ui, |ui| self.panel_ui(ui));
         egui::CentralPanel::no_frame().show(ui, |ui| self.view_ui(ui));
+        self.state.frame_shown();
+        self.frames.frame(self.state.is_solving() || self.state.is_preparing());
         self.run_script(&ctx);
     }
 }

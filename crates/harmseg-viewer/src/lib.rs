@@ -14,6 +14,7 @@ pub mod render;
 pub mod sample;
 pub mod session;
 pub mod state;
+pub mod worker;
 
 pub use app::{StartOptions, ViewerApp};
 pub use state::ViewerState;

@@ -7,10 +7,12 @@ use crate::camera::Camera;
 use crate::palette;
 use crate::session::{CutFile, PartFile, SessionFile};
 use glam::Vec3;
+use crate::worker::{Command, JobId, Reply, Worker, WorkerStats};
 use harmseg::{Formulation, Mesh, Params, Segmentation, Segmenter, WeightKind};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The weight kinds the panel offers.
@@ -77,6 +79,19 @@ impl UiParams {
 
     // `..Params::default()` keeps this compiling when the library adds parameters.
     #[allow(clippy::needless_update)]
+    /// Whether `other` gives the same field (weights and formulation): then only the candidates
+    /// and their scores can differ, and a proposal is re-scored without a solve.
+    pub fn same_field(&self, other: &UiParams) -> bool {
+        let (a, b) = (self.to_params(), other.to_params());
+        a.kind == b.kind && a.formulation == b.formulation
+    }
+
+    /// Whether `other` gives the same cut from the same field: the same isolines, scores and
+    /// boundary mode.
+    pub fn same_cut(&self, other: &UiParams) -> bool {
+        self.same_field(other) && self.to_params() == other.to_params() && self.boundary() == other.boundary()
+    }
+
     pub fn to_params(&self) -> Params {
         Params {
             n_isolines: self.n_isolines,
@@ -206,7 +221,8 @@ impl Stroke {
 pub struct Proposal {
     pub strokes: Vec<Stroke>,
     pub params: UiParams,
-    pub seg: Segmentation,
+    /// Shared: the worker accepts it, the UI only reads it (no copy of its arrays per click).
+    pub seg: Arc<Segmentation>,
     /// The label of the part the cut splits, and the label its start side gets.
     pub part: usize,
     pub new_label: usize,
@@ -239,11 +255,13 @@ enum Action {
     Stroke { before: Vec<Stroke>, after: Vec<Stroke> },
     /// A proposal was discarded (Esc).
     Discard { proposal: Arc<Proposal> },
-    /// A proposal was accepted.
+    /// A proposal was accepted: the labels before and after, so undo and redo apply at once.
     Accept {
         proposal: Arc<Proposal>,
         cut: CutRecord,
         part: PartInfo,
+        before: (Arc<Vec<usize>>, usize),
+        after: (Arc<Vec<usize>>, usize),
     },
 }
 
@@ -276,6 +294,87 @@ struct Job {
     rx: Receiver<JobMsg>,
 }
 
+/// What a job of the background worker computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TicketKind {
+    Prepare,
+    Propose,
+    Rescore,
+}
+
+/// A job sent to the background worker, as the UI tracks it.
+struct Ticket {
+    id: JobId,
+    kind: TicketKind,
+    cancel: Arc<AtomicBool>,
+    what: String,
+    stage: String,
+    fraction: Option<f32>,
+    /// When the UI asked for it (the stroke's release for a proposal).
+    issued: Instant,
+    /// Whether the background preparation was done when it was asked for.
+    prepared: bool,
+    /// The proposal it re-scores.
+    base: Option<Arc<Proposal>>,
+}
+
+impl Ticket {
+    fn cancel(&self) {
+        self.cancel.store(true, Ordering::SeqCst);
+    }
+}
+
+/// What is running, for the progress bar.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Activity {
+    /// What the job is ("opening 161.off", "preparing the parts", "solving the field").
+    pub what: String,
+    /// Its current stage ("factorization", ...), empty before the first report.
+    pub stage: String,
+    /// The stage's fraction done, when the stage reports one.
+    pub fraction: Option<f32>,
+    pub elapsed: Duration,
+}
+
+impl Activity {
+    pub fn text(&self) -> String {
+        let secs = self.elapsed.as_secs_f32();
+        match (self.stage.is_empty(), self.fraction) {
+            (true, _) => format!("{} ({secs:.1} s)", self.what),
+            (false, Some(f)) => format!("{}: {} {:.0}% ({secs:.1} s)", self.what, self.stage, 100.0 * f),
+            (false, None) => format!("{}: {} ({secs:.1} s)", self.what, self.stage),
+        }
+    }
+}
+
+/// One measured proposal: from the stroke's release (or the parameter change) to the frame
+/// that shows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Latency {
+    pub kind: TicketKind,
+    /// Release to the shown proposal.
+    pub total: Duration,
+    /// The worker's own time for the job (the rest is waiting behind other jobs, and the frame).
+    pub worker: Duration,
+    /// Whether the part had been prepared in the background when the stroke was released.
+    pub prepared: bool,
+}
+
+impl Latency {
+    pub fn text(&self) -> String {
+        format!(
+            "{} -> shown proposal {:.1} ms (worker {:.1} ms{})",
+            match self.kind {
+                TicketKind::Rescore => "parameter change",
+                _ => "stroke release",
+            },
+            self.total.as_secs_f64() * 1e3,
+            self.worker.as_secs_f64() * 1e3,
+            if self.prepared { ", prepared" } else { ", preparation still running" }
+        )
+    }
+}
+
 /// Reports progress from a worker.
 #[derive(Clone)]
 pub struct Progress {
@@ -303,7 +402,8 @@ pub struct Generations {
 /// The whole viewer state.
 pub struct ViewerState {
     pub data: Option<MeshData>,
-    segmenter: Option<Arc<Mutex<Segmenter>>>,
+    /// The background worker that owns the Segmenter of the open mesh.
+    worker: Option<Worker>,
     labels: Vec<usize>,
     n_parts: usize,
     pub parts: Vec<PartInfo>,
@@ -316,7 +416,8 @@ pub struct ViewerState {
     pub drawing: Option<Stroke>,
     undo_stack: Vec<Action>,
     redo_stack: Vec<Action>,
-    propose_job: Option<Job>,
+    propose_job: Option<Ticket>,
+    prepare_job: Option<Ticket>,
     load_job: Option<Job>,
     next_job: u64,
     /// Unsaved accepted cuts.
@@ -330,8 +431,16 @@ pub struct ViewerState {
     /// The session file this state was saved to or loaded from.
     pub session_path: Option<PathBuf>,
     wake: Arc<dyn Fn() + Send + Sync>,
-    /// How long the last solve took.
+    /// The worker's time for the last proposal.
     pub last_solve: Option<Duration>,
+    /// A proposal published this frame, its latency measured once the frame is shown.
+    latency_pending: Option<(Latency, Instant)>,
+    /// Every measured latency, in order.
+    pub latencies: Vec<Latency>,
+    /// Replies of superseded jobs that were dropped.
+    pub stale_replies: usize,
+    /// How long the last background preparation took.
+    pub last_prepare: Option<Duration>,
 }
 
 impl Default for ViewerState {
@@ -340,7 +449,7 @@ impl Default for ViewerState {
     }
 }
 
-fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+pub(crate) fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
         s.to_string()
     } else if let Some(s) = p.downcast_ref::<String>() {
@@ -356,7 +465,7 @@ impl ViewerState {
     pub fn new(wake: Arc<dyn Fn() + Send + Sync>) -> ViewerState {
         ViewerState {
             data: None,
-            segmenter: None,
+            worker: None,
             labels: Vec::new(),
             n_parts: 0,
             parts: Vec::new(),
@@ -368,6 +477,7 @@ impl ViewerState {
             undo_stack: Vec::new(),
             redo_stack: Vec::new(),
             propose_job: None,
+            prepare_job: None,
             load_job: None,
             next_job: 1,
             dirty: false,
@@ -378,6 +488,10 @@ impl ViewerState {
             session_path: None,
             wake,
             last_solve: None,
+            latency_pending: None,
+            latencies: Vec::new(),
+            stale_replies: 0,
+            last_prepare: None,
         }
     }
 
@@ -422,18 +536,44 @@ impl ViewerState {
     pub fn is_loading(&self) -> bool {
         self.load_job.is_some()
     }
+    /// Whether the parts' factorizations are being prepared in the background.
+    pub fn is_preparing(&self) -> bool {
+        self.prepare_job.is_some()
+    }
+    /// Loading, preparing or solving.
     pub fn busy(&self) -> bool {
-        self.is_solving() || self.is_loading()
+        self.is_solving() || self.is_loading() || self.is_preparing()
+    }
+    /// What runs now, for the progress bar: the load first, then the proposal, then the
+    /// preparation.
+    pub fn activity(&self) -> Option<Activity> {
+        if let Some(j) = &self.load_job {
+            return Some(Activity {
+                what: j.what.clone(),
+                stage: j.progress.clone(),
+                fraction: None,
+                elapsed: j.started.elapsed(),
+            });
+        }
+        let t = self.propose_job.as_ref().or(self.prepare_job.as_ref())?;
+        Some(Activity {
+            what: t.what.clone(),
+            stage: t.stage.clone(),
+            fraction: t.fraction,
+            elapsed: t.issued.elapsed(),
+        })
     }
     /// What the worker is doing, with its progress and elapsed time.
     pub fn busy_message(&self) -> Option<String> {
-        let j = self.load_job.as_ref().or(self.propose_job.as_ref())?;
-        let secs = j.started.elapsed().as_secs_f32();
-        Some(if j.progress.is_empty() {
-            format!("{} ({secs:.1} s)", j.what)
-        } else {
-            format!("{}: {} ({secs:.1} s)", j.what, j.progress)
-        })
+        self.activity().map(|a| a.text())
+    }
+    /// The last measured latency from a stroke's release to its shown proposal.
+    pub fn last_latency(&self) -> Option<&Latency> {
+        self.latencies.last()
+    }
+    /// The worker's counters (solves, re-scores, cancelled jobs, ...).
+    pub fn worker_stats(&self) -> Option<&Arc<WorkerStats>> {
+        self.worker.as_ref().map(|w| &w.stats)
     }
     pub fn can_undo(&self) -> bool {
         !self.undo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
@@ -508,50 +648,157 @@ impl ViewerState {
 
     /// Applies what the workers sent. Call once per frame.
     pub fn poll(&mut self) {
-        for slot in 0..2 {
-            let job = if slot == 0 {
-                &mut self.load_job
-            } else {
-                &mut self.propose_job
-            };
-            let Some(j) = job.as_mut() else { continue };
-            let mut done = None;
-            while let Ok(msg) = j.rx.try_recv() {
-                match msg {
-                    JobMsg::Progress(p) => j.progress = p,
-                    JobMsg::Done(r) => done = Some(r),
-                }
+        self.poll_load();
+        self.poll_worker();
+    }
+
+    fn poll_load(&mut self) {
+        let Some(j) = self.load_job.as_mut() else { return };
+        let mut done = None;
+        while let Ok(msg) = j.rx.try_recv() {
+            match msg {
+                JobMsg::Progress(p) => j.progress = p,
+                JobMsg::Done(r) => done = Some(r),
             }
-            if done.is_none() {
-                // A worker that vanished without a result (cannot happen with catch_unwind).
-                if let Err(std::sync::mpsc::TryRecvError::Disconnected) = j.rx.try_recv() {
-                    done = Some(Err("the worker thread stopped unexpectedly".into()));
-                }
+        }
+        if done.is_none() {
+            // A worker that vanished without a result (cannot happen with catch_unwind).
+            if let Err(std::sync::mpsc::TryRecvError::Disconnected) = j.rx.try_recv() {
+                done = Some(Err("the loading thread stopped unexpectedly".into()));
             }
-            if let Some(r) = done {
-                let elapsed = j.started.elapsed();
-                let _id = j.id;
-                *job = None;
-                match r {
-                    Ok(JobOutput::Proposal(p)) => {
-                        self.last_solve = Some(elapsed);
-                        self.status = format!(
-                            "cut proposed in {:.0} ms: Enter accepts, Esc discards",
-                            elapsed.as_secs_f64() * 1e3
-                        );
-                        self.set_proposal(Some(Arc::new(*p)));
+        }
+        let Some(r) = done else { return };
+        let _id = j.id;
+        self.load_job = None;
+        match r {
+            Ok(JobOutput::Loaded(l)) => self.install(*l),
+            Ok(JobOutput::Proposal(_)) => {}
+            Err(e) => {
+                self.status = String::new();
+                self.error = Some(e);
+            }
+        }
+    }
+
+    fn poll_worker(&mut self) {
+        let mut replies = Vec::new();
+        let mut gone = false;
+        if let Some(w) = &self.worker {
+            loop {
+                match w.rx.try_recv() {
+                    Ok(r) => replies.push(r),
+                    Err(std::sync::mpsc::TryRecvError::Empty) => break,
+                    Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                        gone = true;
+                        break;
                     }
-                    Ok(JobOutput::Loaded(l)) => self.install(*l),
-                    Err(e) => {
-                        if slot == 1 {
-                            // The stroke gave no cut: it stays in the history (undo removes it).
-                            self.set_proposal(None);
-                        }
-                        self.status = String::new();
-                        self.error = Some(e);
+                }
+            }
+        }
+        for r in replies {
+            self.apply_reply(r);
+        }
+        if gone && (self.propose_job.is_some() || self.prepare_job.is_some()) {
+            self.propose_job = None;
+            self.prepare_job = None;
+            self.worker = None;
+            self.error = Some("the background worker stopped; reopen the mesh (the cuts can be saved first)".into());
+        }
+    }
+
+    fn ticket_mut(&mut self, job: JobId) -> Option<&mut Ticket> {
+        if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+            self.propose_job.as_mut()
+        } else if self.prepare_job.as_ref().is_some_and(|t| t.id == job) {
+            self.prepare_job.as_mut()
+        } else {
+            None
+        }
+    }
+
+    fn apply_reply(&mut self, r: Reply) {
+        match r {
+            Reply::Started { job } => {
+                if let Some(t) = self.ticket_mut(job) {
+                    t.stage = "started".into();
+                }
+            }
+            Reply::Progress { job, stage, fraction } => {
+                if let Some(t) = self.ticket_mut(job) {
+                    t.stage = stage;
+                    t.fraction = Some(fraction);
+                }
+            }
+            Reply::Prepared { job, elapsed } => {
+                if self.prepare_job.as_ref().is_some_and(|t| t.id == job) {
+                    self.prepare_job = None;
+                    self.last_prepare = Some(elapsed);
+                    if self.propose_job.is_none() && self.proposal.is_none() {
+                        self.status = format!("parts prepared in {:.2} s: draw a stroke", elapsed.as_secs_f64());
+                    }
+                } else {
+                    self.stale_replies += 1;
+                }
+            }
+            Reply::Proposal { job, proposal, elapsed } => {
+                let Some(t) = self.propose_job.as_ref().filter(|t| t.id == job && !t.cancel.load(Ordering::SeqCst))
+                else {
+                    // A superseded job that finished before it saw its cancel flag.
+                    self.stale_replies += 1;
+                    return;
+                };
+                let lat = Latency {
+                    kind: t.kind,
+                    total: t.issued.elapsed(),
+                    worker: elapsed,
+                    prepared: t.prepared,
+                };
+                let issued = t.issued;
+                self.propose_job = None;
+                self.last_solve = Some(elapsed);
+                self.latency_pending = Some((lat, issued));
+                self.status = format!(
+                    "cut proposed in {:.0} ms: Enter accepts, Esc discards",
+                    lat.total.as_secs_f64() * 1e3
+                );
+                self.set_proposal(Some(Arc::new(*proposal)));
+            }
+            Reply::Cancelled { job } => {
+                // The UI drops a ticket when it cancels it; this one was already forgotten.
+                if self.ticket_mut(job).is_some() {
+                    if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+                        self.propose_job = None;
+                    } else {
+                        self.prepare_job = None;
                     }
                 }
             }
+            Reply::Failed { job: Some(job), error } => {
+                if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+                    // The stroke gave no cut: it stays in the history (undo removes it).
+                    self.propose_job = None;
+                    self.set_proposal(None);
+                    self.status = String::new();
+                    self.error = Some(error);
+                } else if self.prepare_job.as_ref().is_some_and(|t| t.id == job) {
+                    // Not fatal: the first stroke prepares what it needs itself.
+                    self.prepare_job = None;
+                    self.error = Some(error);
+                } else {
+                    self.stale_replies += 1;
+                }
+            }
+            Reply::Failed { job: None, error } => {
+                self.error = Some(format!("{error} (save the session and reopen it if cuts look wrong)"));
+            }
+        }
+    }
+
+    /// Call once a frame has been drawn: completes the latency of a proposal shown in it.
+    pub fn frame_shown(&mut self) {
+        if let Some((mut l, issued)) = self.latency_pending.take() {
+            l.total = issued.elapsed();
+            self.latencies.push(l);
         }
     }
 
@@ -562,9 +809,11 @@ impl ViewerState {
             if t0.elapsed() > timeout {
                 return false;
             }
-            std::thread::sleep(Duration::from_millis(5));
+            std::thread::sleep(Duration::from_millis(2));
             self.poll();
+            self.frame_shown();
         }
+        self.frame_shown();
         true
     }
 
@@ -628,18 +877,89 @@ impl ViewerState {
         self.parts = l.parts;
         self.cuts = l.cuts;
         self.params = l.params;
-        self.segmenter = Some(Arc::new(Mutex::new(l.segmenter)));
+        // The old worker ends after its current command (its jobs are cancelled first).
+        self.cancel_propose();
+        self.cancel_prepare();
+        self.worker = Some(Worker::start(l.segmenter, self.wake.clone()));
         self.data = Some(l.data);
         self.session_path = l.session_path;
         self.pending.clear();
         self.drawing = None;
         self.undo_stack.clear();
         self.redo_stack.clear();
-        self.propose_job = None;
         self.dirty = false;
         self.camera = camera;
         self.gen.mesh += 1;
         self.set_proposal(None);
+        // Work ahead: the first stroke finds its part factored.
+        self.start_prepare(None);
+    }
+
+    // ---- background jobs -----------------------------------------------------------------
+
+    fn ticket(&mut self, kind: TicketKind, what: &str) -> Ticket {
+        let id = self.next_job;
+        self.next_job += 1;
+        Ticket {
+            id,
+            kind,
+            cancel: Arc::new(AtomicBool::new(false)),
+            what: what.to_string(),
+            stage: "waiting".into(),
+            fraction: None,
+            issued: Instant::now(),
+            prepared: self.prepare_job.is_none(),
+            base: None,
+        }
+    }
+
+    fn send(&mut self, c: Command) -> bool {
+        let ok = self.worker.as_ref().is_some_and(|w| w.send(c));
+        if !ok && self.data.is_some() {
+            self.error = Some("the background worker is gone; reopen the mesh (save the session first)".into());
+        }
+        ok
+    }
+
+    /// Cancels the running proposal (its result will never be shown).
+    fn cancel_propose(&mut self) {
+        if let Some(t) = self.propose_job.take() {
+            t.cancel();
+        }
+    }
+
+    fn cancel_prepare(&mut self) {
+        if let Some(t) = self.prepare_job.take() {
+            t.cancel();
+        }
+    }
+
+    /// Starts preparing these parts (all with `None`) in the background, replacing a
+    /// preparation that runs.
+    fn start_prepare(&mut self, parts: Option<Vec<usize>>) {
+        self.cancel_prepare();
+        if self.worker.is_none() {
+            return;
+        }
+        let what = match &parts {
+            None if self.n_parts <= 1 => "preparing the mesh".to_string(),
+            None => "preparing the parts".to_string(),
+            Some(p) => format!(
+                "preparing part{} {}",
+                if p.len() > 1 { "s" } else { "" },
+                p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" and ")
+            ),
+        };
+        let t = self.ticket(TicketKind::Prepare, &what);
+        let c = Command::Prepare {
+            job: t.id,
+            parts,
+            params: self.params.clone(),
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.prepare_job = Some(t);
+        }
     }
 
     // ---- strokes and cuts ----------------------------------------------------------------
@@ -716,45 +1036,80 @@ impl ViewerState {
         self.pending = strokes;
         self.error = None;
         if self.pending.is_empty() {
-            self.propose_job = None;
+            self.cancel_propose();
             self.set_proposal(None);
             return;
         }
         self.start_propose();
     }
 
+    /// Solves the pending strokes on the worker, superseding a proposal that runs.
     fn start_propose(&mut self) {
-        let (Some(seg), Some(d)) = (&self.segmenter, &self.data) else {
+        self.cancel_propose();
+        if self.data.is_none() || self.pending.is_empty() {
             return;
-        };
-        let seg = seg.clone();
-        let mesh = d.mesh.clone();
-        let strokes = self.pending.clone();
-        let params = self.params.clone();
-        let labels = self.labels.clone();
-        let n_parts = self.n_parts;
+        }
         self.gen.lines += 1;
-        let job = self.spawn("solving the field", move |pr| {
-            pr.report("factorizing and solving");
-            let lib: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
-            let seg = {
-                let mut s = seg.lock().map_err(|_| "the segmenter is poisoned".to_string())?;
-                s.params = params.to_params();
-                s.boundary = params.boundary();
-                s.propose(&lib).map_err(|e| e.to_string())?
-            };
-            pr.report("isolines");
-            Ok(JobOutput::Proposal(Box::new(build_proposal(
-                &mesh, &labels, n_parts, strokes, params, seg,
-            ))))
-        });
-        self.propose_job = Some(job);
+        let t = self.ticket(TicketKind::Propose, "solving the field");
+        let c = Command::Propose {
+            job: t.id,
+            strokes: self.pending.clone(),
+            params: self.params.clone(),
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.propose_job = Some(t);
+        }
     }
 
-    /// Re-solves the pending strokes with the current parameters (after a parameter change).
+    /// The proposal's isolines and scores again with the current parameters, without a solve.
+    fn start_rescore(&mut self, base: Arc<Proposal>) {
+        self.cancel_propose();
+        let mut t = self.ticket(TicketKind::Rescore, "re-scoring the candidates");
+        t.base = Some(base.clone());
+        let c = Command::Rescore {
+            job: t.id,
+            base,
+            params: self.params.clone(),
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.propose_job = Some(t);
+        }
+    }
+
+    /// After a parameter change: re-scores the proposal when the field is the same (number of
+    /// isolines, score sigma), otherwise solves the pending strokes again; a changed field also
+    /// prepares the parts again for the new weights.
     pub fn params_changed(&mut self) {
+        // The proposal the pending strokes have (shown, or being re-scored).
+        let base = match &self.propose_job {
+            Some(t) if t.kind == TicketKind::Rescore => t.base.clone(),
+            Some(_) => None,
+            None => self.proposal.clone().filter(|p| p.strokes == self.pending),
+        };
+        let field_changed = match &base {
+            Some(b) => !b.params.same_field(&self.params),
+            None => true,
+        };
+        if let Some(b) = base.filter(|b| b.params.same_field(&self.params) && b.params.boundary() == self.params.boundary())
+        {
+            if b.params.same_cut(&self.params) {
+                // Back to the proposal's own parameters: nothing to compute.
+                self.cancel_propose();
+                if self.proposal.as_ref().is_none_or(|p| !Arc::ptr_eq(p, &b)) {
+                    self.set_proposal(Some(b));
+                }
+            } else {
+                self.start_rescore(b);
+            }
+            return;
+        }
         if !self.pending.is_empty() {
             self.start_propose();
+        }
+        if field_changed && self.pending.is_empty() {
+            self.start_prepare(None);
         }
     }
 
@@ -772,50 +1127,55 @@ impl ViewerState {
     }
 
     /// Accepts the proposal (Enter). Returns false when there is none (or it is still solving).
+    /// The labels change at once; the worker applies the cut after what it is doing, then
+    /// prepares both new parts.
     pub fn accept(&mut self) -> bool {
         if self.is_solving() {
             self.status = "still solving: accept when the cut is shown".into();
             return false;
         }
-        let (Some(p), Some(seg)) = (self.proposal.clone(), self.segmenter.clone()) else {
+        let Some(p) = self.proposal.clone() else {
             return false;
         };
-        let mut accepted = p.seg.clone();
-        accepted.labels = p.labels.clone();
-        let r = seg
-            .lock()
-            .map_err(|_| "the segmenter is poisoned".to_string())
-            .and_then(|mut s| {
-                s.accept(&accepted).map_err(|e| e.to_string())?;
-                Ok((s.labels().to_vec(), s.n_parts()))
-            });
-        match r {
-            Ok((labels, n)) => {
-                let cut = CutRecord {
-                    strokes: p.strokes.iter().map(|s| s.for_library()).collect(),
-                    params: p.params.clone(),
-                    row: p.row,
-                };
-                let part = PartInfo {
-                    name: format!("part {}", n - 1),
-                    visible: true,
-                };
-                self.labels = labels;
-                self.n_parts = n;
-                self.cuts.push(cut.clone());
-                self.parts.push(part.clone());
-                self.push_action(Action::Accept { proposal: p, cut, part });
-                self.pending.clear();
-                self.dirty = true;
-                self.status = format!("cut accepted: {n} parts");
-                self.set_proposal(None);
-                true
-            }
-            Err(e) => {
-                self.error = Some(e);
-                false
-            }
+        if p.labels.len() != self.labels.len() {
+            self.error = Some("the proposal is for another mesh".into());
+            return false;
         }
+        let after = Arc::new(p.labels.clone());
+        let n = after.iter().max().map_or(0, |m| m + 1);
+        if !self.send(Command::Accept {
+            seg: p.seg.clone(),
+            labels: after.clone(),
+        }) {
+            return false;
+        }
+        let before = (Arc::new(std::mem::replace(&mut self.labels, after.to_vec())), self.n_parts);
+        self.n_parts = n;
+        let cut = CutRecord {
+            strokes: p.strokes.iter().map(|s| s.for_library()).collect(),
+            params: p.params.clone(),
+            row: p.row,
+        };
+        let part = PartInfo {
+            name: format!("part {}", n - 1),
+            visible: true,
+        };
+        self.cuts.push(cut.clone());
+        self.parts.push(part.clone());
+        let parts = vec![p.part, p.new_label];
+        self.push_action(Action::Accept {
+            proposal: p,
+            cut,
+            part,
+            before,
+            after: (after, n),
+        });
+        self.pending.clear();
+        self.dirty = true;
+        self.status = format!("cut accepted: {n} parts");
+        self.set_proposal(None);
+        self.start_prepare(Some(parts));
+        true
     }
 
     /// Discards the proposal (Esc).
@@ -823,7 +1183,7 @@ impl ViewerState {
         if let Some(p) = self.proposal.clone() {
             self.push_action(Action::Discard { proposal: p });
             self.pending.clear();
-            self.propose_job = None;
+            self.cancel_propose();
             self.set_proposal(None);
             self.status = "cut discarded".into();
             true
@@ -833,7 +1193,7 @@ impl ViewerState {
                 before,
                 after: Vec::new(),
             });
-            self.propose_job = None;
+            self.cancel_propose();
             self.set_proposal(None);
             true
         } else {
@@ -843,11 +1203,12 @@ impl ViewerState {
 
     fn restore_proposal(&mut self, p: Arc<Proposal>) {
         self.pending = p.strokes.clone();
-        self.propose_job = None;
+        self.cancel_propose();
         self.set_proposal(Some(p));
     }
 
-    /// Undoes the last stroke, discard or cut (Ctrl+Z).
+    /// Undoes the last stroke, discard or cut (Ctrl+Z). Never waits: the document changes at
+    /// once, running work is cancelled, the worker follows.
     pub fn undo(&mut self) -> bool {
         if !self.can_undo() {
             return false;
@@ -859,16 +1220,20 @@ impl ViewerState {
                 self.set_pending(before);
             }
             Action::Discard { proposal } => self.restore_proposal(proposal.clone()),
-            Action::Accept { proposal, .. } => {
-                let proposal = proposal.clone();
-                if !self.segmenter_step(false) {
+            Action::Accept { proposal, before, .. } => {
+                if !self.send(Command::Undo) {
                     self.undo_stack.push(a);
                     return false;
                 }
+                let proposal = proposal.clone();
+                self.labels = before.0.to_vec();
+                self.n_parts = before.1;
+                self.gen.labels += 1;
                 self.cuts.pop();
                 self.parts.pop();
                 self.dirty = true;
-                self.restore_proposal(proposal);
+                self.restore_proposal(proposal.clone());
+                self.start_prepare(Some(vec![proposal.part]));
             }
         }
         self.redo_stack.push(a);
@@ -889,45 +1254,37 @@ impl ViewerState {
             }
             Action::Discard { .. } => {
                 self.pending.clear();
-                self.propose_job = None;
+                self.cancel_propose();
                 self.set_proposal(None);
             }
-            Action::Accept { cut, part, .. } => {
-                let (cut, part) = (cut.clone(), part.clone());
-                if !self.segmenter_step(true) {
+            Action::Accept {
+                proposal,
+                cut,
+                part,
+                after,
+                ..
+            } => {
+                if !self.send(Command::Redo) {
                     self.redo_stack.push(a);
                     return false;
                 }
+                let (cut, part) = (cut.clone(), part.clone());
+                let parts = vec![proposal.part, proposal.new_label];
+                self.labels = after.0.to_vec();
+                self.n_parts = after.1;
+                self.gen.labels += 1;
                 self.cuts.push(cut);
                 self.parts.push(part);
                 self.pending.clear();
-                self.propose_job = None;
+                self.cancel_propose();
                 self.dirty = true;
                 self.set_proposal(None);
+                self.start_prepare(Some(parts));
             }
         }
         self.undo_stack.push(a);
         self.status = format!("redone: {} parts", self.n_parts);
         true
-    }
-
-    /// Segmenter undo (`redo` false) or redo; mirrors its labels.
-    fn segmenter_step(&mut self, redo: bool) -> bool {
-        if self.is_solving() {
-            // The worker holds the segmenter: drop its (now stale) result first.
-            self.propose_job = None;
-        }
-        let Some(seg) = self.segmenter.clone() else {
-            return false;
-        };
-        let Ok(mut s) = seg.lock() else { return false };
-        let ok = if redo { s.redo() } else { s.undo() };
-        if ok {
-            self.labels = s.labels().to_vec();
-            self.n_parts = s.n_parts();
-            self.gen.labels += 1;
-        }
-        ok
     }
 
     pub fn set_part_visible(&mut self, label: usize, visible: bool) {
@@ -1115,7 +1472,7 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
             })
             .collect();
         let p = build_proposal(&data.mesh, &labels, n_parts, strokes, c.params.clone(), seg);
-        let mut accepted = p.seg.clone();
+        let mut accepted = (*p.seg).clone();
         accepted.labels = if c.row != p.row && c.row < p.seg.values.len() {
             labels_for_row_mesh(&data, &labels, &p, c.row)
         } else {
@@ -1157,7 +1514,7 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
 
 /// Builds the proposal from the library's segmentation: the part it cut, the candidates' line
 /// segments inside that part.
-fn build_proposal(
+pub(crate) fn build_proposal(
     mesh: &Mesh,
     labels: &[usize],
     n_parts: usize,
@@ -1212,7 +1569,7 @@ fn build_proposal(
         strokes,
         params,
         labels: seg.labels.clone(),
-        seg,
+        seg: Arc::new(seg),
         part,
         new_label: n_parts,
         candidate_segments,

@@ -1,0 +1,389 @@
+//! The background worker: one long-lived thread per open mesh that owns the [`Segmenter`].
+//!
+//! The UI thread owns the document (labels, parts, cuts, undo and redo, as plain data) and never
+//! waits: it sends [`Command`]s over a channel and reads [`Reply`]s once per frame. The worker
+//! runs the commands in the order they were sent, so its Segmenter follows the document (an undo
+//! applied at once in the UI reaches the worker after whatever it is doing).
+//!
+//! Every job that computes something (prepare, propose, rescore) carries a job id and a cancel
+//! flag. A job whose flag is set is skipped if it has not started, stopped at the library's next
+//! check if it has, and never publishes: its reply is [`Reply::Cancelled`]. The UI also drops any
+//! reply whose id is not the job it is waiting for (a superseded job that finished anyway).
+
+use crate::state::{build_proposal, Proposal, Stroke, UiParams};
+use harmseg::{Segmentation, Segmenter};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Identifies one job of the UI (unique per [`crate::ViewerState`]).
+pub type JobId = u64;
+
+/// What the UI asks of the worker.
+pub enum Command {
+    /// Weights, assembly and factorization of these parts (all parts if `None`) ahead of the
+    /// user's first stroke on them.
+    Prepare {
+        job: JobId,
+        parts: Option<Vec<usize>>,
+        params: UiParams,
+        cancel: Arc<AtomicBool>,
+    },
+    /// The cut the strokes make on the current labels.
+    Propose {
+        job: JobId,
+        strokes: Vec<Stroke>,
+        params: UiParams,
+        cancel: Arc<AtomicBool>,
+    },
+    /// The proposal again with parameters that do not change the field (number of isolines,
+    /// score sigma): new candidates and scores, no solve.
+    Rescore {
+        job: JobId,
+        base: Arc<Proposal>,
+        params: UiParams,
+        cancel: Arc<AtomicBool>,
+    },
+    /// Applies a cut (the proposal's segmentation, with the labels of the accepted row).
+    Accept {
+        seg: Arc<Segmentation>,
+        labels: Arc<Vec<usize>>,
+    },
+    /// The Segmenter's undo / redo of the last cut.
+    Undo,
+    Redo,
+}
+
+/// What the worker sends back.
+pub enum Reply {
+    /// A job started (it may have waited behind others).
+    Started { job: JobId },
+    /// A stage of a job and its fraction done (0..1).
+    Progress { job: JobId, stage: String, fraction: f32 },
+    Prepared { job: JobId, elapsed: Duration },
+    Proposal {
+        job: JobId,
+        proposal: Box<Proposal>,
+        /// The worker's time for the job (solve or re-score, isolines, the proposal's lines).
+        elapsed: Duration,
+    },
+    /// The job was cancelled: no result.
+    Cancelled { job: JobId },
+    /// A job failed (`job` is `None` for accept, undo and redo).
+    Failed { job: Option<JobId>, error: String },
+}
+
+/// Counters of what the worker did, for the UI and tests.
+#[derive(Default, Debug)]
+pub struct WorkerStats {
+    /// Field solves (proposals computed from strokes).
+    pub solves: AtomicUsize,
+    /// Proposals re-scored without a solve.
+    pub rescores: AtomicUsize,
+    /// Preparations run to the end.
+    pub prepares: AtomicUsize,
+    /// Jobs that were cancelled (skipped or stopped): none of them published a result.
+    pub cancelled: AtomicUsize,
+    /// Results sent to the UI.
+    pub published: AtomicUsize,
+    /// Test hook: before each solve the worker waits this many milliseconds (in steps that watch
+    /// the cancel flag), to make a solve slow on a small mesh.
+    pub slow_solve_ms: AtomicU64,
+}
+
+/// The UI's handle on the worker thread. Dropping it cancels nothing by itself (the UI sets the
+/// flags of its jobs), closes the channel, and the thread ends after its current command.
+pub struct Worker {
+    tx: Sender<Command>,
+    pub rx: Receiver<Reply>,
+    pub stats: Arc<WorkerStats>,
+}
+
+impl Worker {
+    /// Starts the worker thread with its Segmenter. `wake` is called after each reply.
+    pub fn start(segmenter: Segmenter, wake: Arc<dyn Fn() + Send + Sync>) -> Worker {
+        let (tx, crx) = channel::<Command>();
+        let (rtx, rx) = channel::<Reply>();
+        let stats = Arc::new(WorkerStats::default());
+        let st = stats.clone();
+        let spawned = std::thread::Builder::new()
+            .name("harmseg-worker".into())
+            .spawn(move || run(segmenter, crx, rtx, st, wake));
+        if let Err(e) = spawned {
+            // No thread: every command goes unanswered; the UI sees the channel closed.
+            eprintln!("harmseg-viewer: cannot start the worker thread: {e}");
+        }
+        Worker { tx, rx, stats }
+    }
+
+    /// Sends a command; false when the worker thread is gone.
+    pub fn send(&self, c: Command) -> bool {
+        self.tx.send(c).is_ok()
+    }
+}
+
+struct Ctx<'a> {
+    tx: &'a Sender<Reply>,
+    wake: &'a (dyn Fn() + Send + Sync),
+}
+
+impl Ctx<'_> {
+    fn send(&self, r: Reply) {
+        let _ = self.tx.send(r);
+        (self.wake)();
+    }
+}
+
+fn run(
+    mut seg: Segmenter,
+    rx: Receiver<Command>,
+    tx: Sender<Reply>,
+    stats: Arc<WorkerStats>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+) {
+    let ctx = Ctx { tx: &tx, wake: &*wake };
+    while let Ok(cmd) = rx.recv() {
+        let job = match &cmd {
+            Command::Prepare { job, .. } | Command::Propose { job, .. } | Command::Rescore { job, .. } => Some(*job),
+            _ => None,
+        };
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| handle(&mut seg, cmd, &ctx, &stats)));
+        if let Err(p) = r {
+            ctx.send(Reply::Failed {
+                job,
+                error: format!("internal error: {}", crate::state::panic_message(p)),
+            });
+        }
+    }
+}
+
+/// Sends progress to the UI at most every 1% or on a new stage.
+struct Reporter<'a> {
+    job: JobId,
+    ctx: &'a Ctx<'a>,
+    last: std::sync::Mutex<(String, f32)>,
+}
+
+impl Reporter<'_> {
+    fn report(&self, stage: &str, fraction: f32) {
+        // Only the worker's own threads touch this lock (the library may report from several).
+        let Ok(mut last) = self.last.lock() else { return };
+        if last.0 == stage && (fraction - last.1).abs() < 0.01 && fraction < 1.0 {
+            return;
+        }
+        *last = (stage.to_string(), fraction);
+        drop(last);
+        self.ctx.send(Reply::Progress {
+            job: self.job,
+            stage: stage.to_string(),
+            fraction: fraction.clamp(0.0, 1.0),
+        });
+    }
+}
+
+fn cancelled(job: JobId, ctx: &Ctx, stats: &WorkerStats) {
+    stats.cancelled.fetch_add(1, Ordering::SeqCst);
+    ctx.send(Reply::Cancelled { job });
+}
+
+fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
+    match cmd {
+        Command::Prepare {
+            job,
+            parts,
+            params,
+            cancel,
+        } => {
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            ctx.send(Reply::Started { job });
+            let t0 = Instant::now();
+            seg.params = params.to_params();
+            let rep = Reporter {
+                job,
+                ctx,
+                last: Default::default(),
+            };
+            let report = |s: &str, f: f32| rep.report(s, f);
+            let pr = lib::Progress {
+                report: &report,
+                cancel: &cancel,
+            };
+            let r = lib::prepare(seg, parts.as_deref(), &pr);
+            if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
+                return cancelled(job, ctx, stats);
+            }
+            match r {
+                Ok(()) => {
+                    stats.prepares.fetch_add(1, Ordering::SeqCst);
+                    stats.published.fetch_add(1, Ordering::SeqCst);
+                    ctx.send(Reply::Prepared {
+                        job,
+                        elapsed: t0.elapsed(),
+                    })
+                }
+                Err(e) => ctx.send(Reply::Failed {
+                    job: Some(job),
+                    error: format!("preparing: {e}"),
+                }),
+            }
+        }
+        Command::Propose {
+            job,
+            strokes,
+            params,
+            cancel,
+        } => {
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            ctx.send(Reply::Started { job });
+            let t0 = Instant::now();
+            let slow = stats.slow_solve_ms.load(Ordering::SeqCst);
+            if slow > 0 {
+                let until = t0 + Duration::from_millis(slow);
+                while Instant::now() < until && !cancel.load(Ordering::SeqCst) {
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+            }
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            seg.params = params.to_params();
+            seg.boundary = params.boundary();
+            let rep = Reporter {
+                job,
+                ctx,
+                last: Default::default(),
+            };
+            let report = |s: &str, f: f32| rep.report(s, f);
+            let pr = lib::Progress {
+                report: &report,
+                cancel: &cancel,
+            };
+            let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
+            stats.solves.fetch_add(1, Ordering::SeqCst);
+            let r = lib::propose_with(seg, &lib_strokes, &pr);
+            if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
+                return cancelled(job, ctx, stats);
+            }
+            match r {
+                Ok(s) => {
+                    rep.report("isolines", 1.0);
+                    let p = build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s);
+                    if cancel.load(Ordering::SeqCst) {
+                        return cancelled(job, ctx, stats);
+                    }
+                    stats.published.fetch_add(1, Ordering::SeqCst);
+                    ctx.send(Reply::Proposal {
+                        job,
+                        proposal: Box::new(p),
+                        elapsed: t0.elapsed(),
+                    })
+                }
+                Err(e) => ctx.send(Reply::Failed {
+                    job: Some(job),
+                    error: e.to_string(),
+                }),
+            }
+        }
+        Command::Rescore {
+            job,
+            base,
+            params,
+            cancel,
+        } => {
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            ctx.send(Reply::Started { job });
+            let t0 = Instant::now();
+            seg.params = params.to_params();
+            seg.boundary = params.boundary();
+            stats.rescores.fetch_add(1, Ordering::SeqCst);
+            let r = lib::rescore(seg, &base.seg, &params.to_params());
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            match r {
+                Ok(s) => {
+                    let p = build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), base.strokes.clone(), params, s);
+                    if cancel.load(Ordering::SeqCst) {
+                        return cancelled(job, ctx, stats);
+                    }
+                    stats.published.fetch_add(1, Ordering::SeqCst);
+                    ctx.send(Reply::Proposal {
+                        job,
+                        proposal: Box::new(p),
+                        elapsed: t0.elapsed(),
+                    })
+                }
+                Err(e) => ctx.send(Reply::Failed {
+                    job: Some(job),
+                    error: e.to_string(),
+                }),
+            }
+        }
+        Command::Accept { seg: s, labels } => {
+            let mut accepted = (*s).clone();
+            accepted.labels = labels.to_vec();
+            if let Err(e) = seg.accept(&accepted) {
+                ctx.send(Reply::Failed {
+                    job: None,
+                    error: format!("accepting the cut on the worker: {e}"),
+                });
+            }
+        }
+        Command::Undo => {
+            if !seg.undo() {
+                ctx.send(Reply::Failed {
+                    job: None,
+                    error: "internal: the worker had no cut to undo".into(),
+                });
+            }
+        }
+        Command::Redo => {
+            if !seg.redo() {
+                ctx.send(Reply::Failed {
+                    job: None,
+                    error: "internal: the worker had no cut to redo".into(),
+                });
+            }
+        }
+    }
+}
+
+/// The library calls of the worker, in one place.
+mod lib {
+    use harmseg::{Params, Result, Segmentation, Segmenter};
+
+    use std::sync::atomic::AtomicBool;
+
+    /// The shape of `harmseg::progress::Progress` (until the library exports it).
+    pub struct Progress<'a> {
+        pub report: &'a (dyn Fn(&str, f32) + Sync),
+        pub cancel: &'a AtomicBool,
+    }
+
+    pub fn is_cancelled(e: &harmseg::HarmsegError) -> bool {
+        e.to_string() == "cancelled"
+    }
+
+    pub fn prepare(seg: &mut Segmenter, parts: Option<&[usize]>, pr: &Progress) -> Result<()> {
+        let _ = (seg, parts);
+        (pr.report)("prepare (not in this library yet)", 1.0);
+        Ok(())
+    }
+
+    pub fn propose_with(seg: &mut Segmenter, strokes: &[Vec<usize>], pr: &Progress) -> Result<Segmentation> {
+        (pr.report)("solve", 0.0);
+        seg.propose(strokes)
+    }
+
+    pub fn rescore(seg: &mut Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {
+        let _ = (base, params);
+        seg.propose(&base.strokes)
+    }
+}
