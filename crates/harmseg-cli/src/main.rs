@@ -1,7 +1,7 @@
 //! `harmseg`: the command line over the harmseg library.
 //!
-//!     harmseg segment MESH --stroke A B [--stroke C D ...] [--refine N | --exact] -o OUTDIR
-//!     harmseg info MESH
+//!     harmseg segment MESH --stroke A B [--stroke C D ...] [--refine N | --exact] [--strict] [--no-weld] -o OUTDIR
+//!     harmseg info MESH [--strict] [--no-weld]
 //!     harmseg replay SESSION.json -o OUTDIR
 //!
 //! Errors go to stderr with a non-zero exit code.
@@ -9,7 +9,7 @@
 use clap::{Args, Parser, Subcommand};
 use harmseg::export::{label_colors, write_colored_ply, write_parts};
 use harmseg::session::Session;
-use harmseg::{Boundary, Formulation, HarmsegError, Mesh, Params, Segmentation, Segmenter, WeightKind};
+use harmseg::{Boundary, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, WeightKind};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -28,8 +28,10 @@ enum Command {
     Segment(SegmentArgs),
     /// Print a mesh's counts, components, boundary and bounding box.
     Info {
-        /// OBJ, OFF, PLY or STL file.
+        /// OBJ, OFF, PLY, STL, glTF or GLB file.
         mesh: PathBuf,
+        #[command(flatten)]
+        load: LoadArgs,
     },
     /// Re-run a saved session and write its outputs again.
     Replay {
@@ -44,12 +46,33 @@ enum Command {
     },
 }
 
+/// How a file becomes a mesh (see the library's `repair` module).
+#[derive(Args, Clone, Copy)]
+struct LoadArgs {
+    /// Refuse a mesh with defects (unreferenced vertices, degenerate or duplicate faces,
+    /// non-manifold edges or vertices) instead of repairing it.
+    #[arg(long)]
+    strict: bool,
+    /// Keep vertices at the same position apart (the file's topology as it is).
+    #[arg(long)]
+    no_weld: bool,
+}
+
+impl LoadArgs {
+    fn options(&self) -> LoadOptions {
+        LoadOptions { strict: self.strict, weld: !self.no_weld }
+    }
+}
+
 #[derive(Args)]
 struct SegmentArgs {
-    /// OBJ, OFF, PLY or STL file.
+    /// OBJ, OFF, PLY, STL, glTF or GLB file.
     mesh: PathBuf,
+    #[command(flatten)]
+    load: LoadArgs,
     /// A stroke: its start and end (and optional points between), each a vertex id or an `x,y,z`
     /// point snapped to the nearest vertex. The start side is cut off. Repeat for more cuts.
+    /// A point may be negative (`--stroke -0.3,1.2,0 5`).
     #[arg(long = "stroke", num_args = 2.., value_name = "POINT", required = true, action = clap::ArgAction::Append)]
     strokes: Vec<String>,
     /// The `--stroke` values grouped by occurrence (filled from the matches, not a flag).
@@ -94,7 +117,16 @@ struct SegmentArgs {
 }
 
 fn main() -> ExitCode {
-    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    // A negative point (`-0.3,1.2,0`, `-1`) is no flag: no flag starts with '-' and a digit or
+    // '.', so such arguments get a leading space that clap does not read as a dash (the point
+    // parser trims it).
+    let args = std::env::args_os().map(|a| match a.to_str() {
+        Some(s) if s.len() > 1 && s.starts_with('-') && s[1..].starts_with(|c: char| c.is_ascii_digit() || c == '.') => {
+            std::ffi::OsString::from(format!(" {s}"))
+        }
+        _ => a,
+    });
+    let matches = <Cli as clap::CommandFactory>::command().get_matches_from(args);
     let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
         Ok(c) => c,
         Err(e) => e.exit(),
@@ -109,7 +141,7 @@ fn main() -> ExitCode {
                 .unwrap_or_default();
             segment(a)
         }
-        Command::Info { mesh } => info(&mesh),
+        Command::Info { mesh, load } => info(&mesh, &load.options()),
         Command::Replay { session, output, format } => replay(&session, &output, &format),
     };
     match r {
@@ -121,16 +153,11 @@ fn main() -> ExitCode {
     }
 }
 
-/// A vertex id, or `x,y,z` snapped to the nearest vertex.
+/// A vertex id of the file, or `x,y,z` snapped to the nearest vertex; the mesh's vertex id.
 fn resolve_point(mesh: &Mesh, s: &str) -> harmseg::Result<usize> {
+    let s = s.trim();
     if let Ok(v) = s.parse::<usize>() {
-        if v >= mesh.n_vertices() {
-            return Err(HarmsegError::InvalidStroke(format!(
-                "vertex id {v} is out of range (the mesh has {} vertices)",
-                mesh.n_vertices()
-            )));
-        }
-        return Ok(v);
+        return mesh.vertex_from_file(v);
     }
     let c: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
         HarmsegError::InvalidStroke(format!("'{s}' is neither a vertex id nor an x,y,z point"))
@@ -161,7 +188,7 @@ fn print_table(seg: &Segmentation) {
 
 fn write_outputs(mesh: &Mesh, labels: &[usize], dir: &Path, format: &str) -> harmseg::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| HarmsegError::Io { path: dir.to_path_buf(), source: e })?;
-    harmseg::io::write_seg(&dir.join("labels.seg"), labels)?;
+    harmseg::io::write_seg(&dir.join("labels.seg"), &harmseg::export::file_labels(mesh, labels)?)?;
     write_colored_ply(mesh, labels, &dir.join("colored.ply"))?;
     write_parts(mesh, labels, dir, format)
 }
@@ -177,7 +204,7 @@ fn print_parts(labels: &[usize]) {
 }
 
 fn segment(a: SegmentArgs) -> harmseg::Result<()> {
-    let mesh = Arc::new(Mesh::load(&a.mesh)?);
+    let mesh = Arc::new(Mesh::load_with(&a.mesh, &a.load.options())?);
     let strokes = a
         .groups
         .iter()
@@ -196,11 +223,15 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     if a.exact {
         s.boundary = Boundary::Exact;
     }
-    println!("{}: {} vertices, {} faces", a.mesh.display(), mesh.n_vertices(), mesh.n_faces());
+    println!("{}: {} vertices, {} faces", a.mesh.display(), mesh.n_file_vertices(), mesh.n_file_faces());
+    if mesh.repairs().changed() {
+        println!("repaired: {}", mesh.repairs());
+    }
     let mut last = None;
     for (i, st) in strokes.iter().enumerate() {
         let seg = s.add_stroke(st)?;
-        println!("\nstroke {} ({} -> {}): isoline {} of {} chosen, u = {}", i + 1, st[0], st[st.len() - 1], seg.chosen + 1, seg.values.len(), seg.values[seg.chosen]);
+        let (p, q) = (mesh.vertex_to_file(st[0]), mesh.vertex_to_file(st[st.len() - 1]));
+        println!("\nstroke {} ({p} -> {q}): isoline {} of {} chosen, u = {}", i + 1, seg.chosen + 1, seg.values.len(), seg.values[seg.chosen]);
         print_table(&seg);
         last = Some(seg);
     }
@@ -214,18 +245,18 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     let mesh_path = std::fs::canonicalize(&a.mesh).map_err(|e| HarmsegError::Io { path: a.mesh.clone(), source: e })?;
     Session::from_segmenter(&mesh_path, &s)?.save(&a.output.join("session.json"))?;
     println!();
-    print_parts(s.labels());
+    print_parts(&mesh.labels_to_file(s.labels()));
     println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", a.output.display(), files.len());
     Ok(())
 }
 
-fn info(path: &Path) -> harmseg::Result<()> {
+fn info(path: &Path, opts: &LoadOptions) -> harmseg::Result<()> {
     let (v, f) = harmseg::io::read_mesh(path)?;
     println!("{}", path.display());
     println!("vertices: {}", v.len());
-    println!("faces: {}", f.len());
-    // Report what validation thinks, but keep going for the counts it can give.
-    match Mesh::new(v.clone(), f) {
+    println!("faces: {} (triangles)", f.len());
+    // Report what the load makes of it (the repairs, or in strict mode the refusal).
+    match Mesh::from_arrays(v, f, opts) {
         Ok(m) => {
             let mut lo = [f64::INFINITY; 3];
             let mut hi = [f64::NEG_INFINITY; 3];
@@ -235,10 +266,17 @@ fn info(path: &Path) -> harmseg::Result<()> {
                     hi[k] = hi[k].max(p[k]);
                 }
             }
+            let r = m.repairs();
+            println!("repairs: {r}");
+            for (name, n) in r.entries() {
+                if name != "components" {
+                    println!("  {}: {n}", name.replace('_', " "));
+                }
+            }
+            println!("repaired mesh: {} vertices, {} faces", m.n_vertices(), m.n_faces());
             println!("edges: {}", m.edges().len());
             println!("components: {}", m.n_components());
             println!("boundary edges: {}", m.n_boundary_edges());
-            println!("non-manifold edges: 0");
             println!("euler characteristic: {}", m.n_vertices() as i64 - m.edges().len() as i64 + m.n_faces() as i64);
             println!("bounding box: [{}, {}, {}] .. [{}, {}, {}]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
             println!("valid: yes");
@@ -257,7 +295,7 @@ fn replay(session: &Path, out: &Path, format: &str) -> harmseg::Result<()> {
     let files = write_outputs(s.mesh(), s.labels(), out, format)?;
     sess.save(&out.join("session.json"))?;
     println!("replayed {} cuts of {}", sess.cuts.len(), session.display());
-    print_parts(s.labels());
+    print_parts(&s.mesh().labels_to_file(s.labels()));
     println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", out.display(), files.len());
     Ok(())
 }

@@ -150,3 +150,68 @@ fn refine_and_exact_write_the_refined_mesh() {
     }
     expect_failure(&["segment", "--stroke", "1", "2", "--refine", "1", "--exact", "-o", "x"], Some(&mesh), &["cannot be used"]);
 }
+
+/// The neck tube with defects: an unreferenced vertex, a duplicate face, a zero-area face.
+fn defective_mesh(dir: &Path) -> (PathBuf, usize, usize) {
+    let m = tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp());
+    let mut v = m.vertices().to_vec();
+    let mut f = m.faces().to_vec();
+    f.push(f[10]);
+    let mid = {
+        let (a, b) = (v[f[0][0]], v[f[0][1]]);
+        [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (a[2] + b[2]) / 2.0]
+    };
+    v.push(mid);
+    f.push([f[0][0], v.len() - 1, f[0][1]]);
+    v.push([9.0, 9.0, 9.0]);
+    let p = dir.join("defects.off");
+    harmseg::io::write_mesh(&p, &v, &f).unwrap();
+    (p, m.n_vertices() - 1, m.n_vertices() - 2)
+}
+
+#[test]
+fn info_reports_repairs_and_strict_refuses() {
+    let d = scratch("repairs");
+    let (mesh, _, _) = defective_mesh(&d);
+    let (o, stdout, stderr) = run(bin().arg("info").arg(&mesh));
+    assert!(o.status.success(), "{stderr}");
+    for want in ["faces: 2930", "unreferenced vertices: 2", "duplicate faces: 1", "degenerate faces: 1", "repaired mesh: 1466 vertices, 2928 faces"] {
+        assert!(stdout.contains(want), "missing '{want}' in {stdout}");
+    }
+    expect_failure(&["info", "--strict"], Some(&mesh), &["invalid mesh"]);
+}
+
+#[test]
+fn labels_of_a_repaired_file_address_its_triangles() {
+    let d = scratch("repaired-labels");
+    let (mesh, top, bottom) = defective_mesh(&d);
+    let out = d.join("out");
+    let (o, stdout, stderr) =
+        run(bin().arg("segment").arg(&mesh).args(["--stroke", &top.to_string(), &bottom.to_string(), "-o"]).arg(&out));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(stdout.contains("repaired:"), "{stdout}");
+    let labels = harmseg::io::read_seg(&out.join("labels.seg")).unwrap();
+    assert_eq!(labels.len(), 2930, "one label per triangle of the file");
+    // The duplicate takes its twin's label.
+    assert_eq!(labels[2928], labels[10]);
+    let (v, f) = harmseg::io::read_mesh(&out.join("colored.ply")).unwrap();
+    assert_eq!((v.len(), f.len()), (1468, 2930), "the export is the file's own triangles");
+    let out2 = d.join("replayed");
+    let (o, _, stderr) = run(bin().arg("replay").arg(out.join("session.json")).arg("-o").arg(&out2));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert_eq!(harmseg::io::read_seg(&out2.join("labels.seg")).unwrap(), labels);
+    expect_failure(&["segment", "--strict", "--stroke", "0", "5", "-o", "x"], Some(&mesh), &["invalid mesh"]);
+}
+
+#[test]
+fn negative_coordinates_are_stroke_points() {
+    let d = scratch("negative");
+    let (mesh, _, _) = neck_mesh(&d);
+    let (o, stdout, stderr) = run(bin()
+        .arg("segment")
+        .arg(&mesh)
+        .args(["--stroke", "-0.1,0,4.4", "-0.1,-0.2,-0.4", "-o"])
+        .arg(d.join("out")));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(stdout.contains("2 parts"), "{stdout}");
+}

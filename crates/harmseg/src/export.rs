@@ -1,20 +1,38 @@
 //! Getting parts out: each part as its own mesh, the whole mesh with per-face colours, and a
 //! distinct colour per label. All writes go through [`crate::io`], so they are atomic.
+//!
+//! Exports address the file: they write the file's vertices and triangles (including the
+//! triangles the repair set aside, [`crate::repair`]), one label per file triangle. Labels may be
+//! given per face of the repaired mesh (what a [`crate::Segmenter`] holds) or per file triangle.
 
 use crate::error::{HarmsegError, Result};
 use crate::io;
 use crate::mesh::Mesh;
 use std::path::{Path, PathBuf};
 
-/// Checks that `labels` has one entry per face and uses every label `0..k-1`; returns `k`.
-pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
-    if labels.len() != mesh.n_faces() {
-        return Err(HarmsegError::InvalidParameter(format!(
-            "{} labels for a mesh of {} faces",
+/// One label per file triangle, from labels per face of `mesh` or already per file triangle.
+///
+/// # Errors
+/// [`HarmsegError::InvalidParameter`] when the count is neither.
+pub fn file_labels(mesh: &Mesh, labels: &[usize]) -> Result<Vec<usize>> {
+    if labels.len() == mesh.n_file_faces() {
+        Ok(labels.to_vec())
+    } else if labels.len() == mesh.n_faces() {
+        Ok(mesh.labels_to_file(labels))
+    } else {
+        Err(HarmsegError::InvalidParameter(format!(
+            "{} labels for a mesh of {} faces ({} triangles in its file)",
             labels.len(),
-            mesh.n_faces()
-        )));
+            mesh.n_faces(),
+            mesh.n_file_faces()
+        )))
     }
+}
+
+/// Checks that `labels` has one entry per face (of the mesh or of its file) and uses every
+/// label `0..k-1`; returns `k`.
+pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
+    file_labels(mesh, labels)?;
     let k = labels.iter().max().map_or(0, |m| m + 1);
     let mut used = vec![false; k];
     for &l in labels {
@@ -29,10 +47,13 @@ pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
     Ok(k)
 }
 
-/// The faces of label `part` as a compact mesh (vertices renumbered in increasing original id).
+/// The file triangles of label `part` as a compact mesh (vertices renumbered in increasing file
+/// id); `labels` as in [`file_labels`] (a wrong count gives an empty part).
 pub fn part_mesh(mesh: &Mesh, labels: &[usize], part: usize) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
-    let mut map = vec![usize::MAX; mesh.n_vertices()];
-    let faces: Vec<&[usize; 3]> = mesh.faces().iter().zip(labels).filter(|(_, &l)| l == part).map(|(f, _)| f).collect();
+    let labels = file_labels(mesh, labels).unwrap_or_default();
+    let mut map = vec![usize::MAX; mesh.n_file_vertices()];
+    let faces: Vec<&[usize; 3]> =
+        mesh.file_faces().iter().zip(&labels).filter(|(_, &l)| l == part).map(|(f, _)| f).collect();
     for f in &faces {
         for &v in f.iter() {
             map[v] = 0;
@@ -42,7 +63,7 @@ pub fn part_mesh(mesh: &Mesh, labels: &[usize], part: usize) -> (Vec<[f64; 3]>, 
     for (v, m) in map.iter_mut().enumerate() {
         if *m == 0 {
             *m = verts.len();
-            verts.push(mesh.vertices()[v]);
+            verts.push(mesh.file_vertices()[v]);
         }
     }
     (verts, faces.iter().map(|f| f.map(|v| map[v])).collect())
@@ -90,7 +111,8 @@ pub fn label_colors(k: usize) -> Vec<[u8; 3]> {
 /// Writes the whole mesh as PLY with a colour per face from its label.
 pub fn write_colored_ply(mesh: &Mesh, labels: &[usize], path: &Path) -> Result<()> {
     let k = check_labels(mesh, labels)?;
+    let labels = &file_labels(mesh, labels)?;
     let pal = label_colors(k);
     let colors: Vec<[u8; 3]> = labels.iter().map(|&l| pal[l]).collect();
-    io::write_ply_with_face_colors(path, mesh.vertices(), mesh.faces(), &colors)
+    io::write_ply_with_face_colors(path, mesh.file_vertices(), mesh.file_faces(), &colors)
 }

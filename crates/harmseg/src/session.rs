@@ -101,7 +101,7 @@ impl SessionParams {
     }
 }
 
-/// One accepted cut: the strokes that made it (vertex ids of the session's mesh).
+/// One accepted cut: the strokes that made it (vertex ids of the mesh file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionCut {
     pub strokes: Vec<Vec<usize>>,
@@ -115,7 +115,7 @@ pub struct Session {
     pub mesh: MeshRef,
     pub params: SessionParams,
     pub cuts: Vec<SessionCut>,
-    /// The labels the cuts gave, one per face; a replay must reproduce them.
+    /// The labels the cuts gave, one per triangle of the file; a replay must reproduce them.
     pub labels: Vec<usize>,
 }
 
@@ -134,12 +134,19 @@ impl Session {
             mesh: MeshRef {
                 path: mesh_path.to_string_lossy().into_owned(),
                 sha256: file_sha256(mesh_path)?,
-                n_vertices: s.mesh().n_vertices(),
-                n_faces: s.mesh().n_faces(),
+                n_vertices: s.mesh().n_file_vertices(),
+                n_faces: s.mesh().n_file_faces(),
             },
             params: SessionParams::new(&s.params, s.boundary),
-            cuts: s.cuts().iter().map(|c| SessionCut { strokes: c.clone() }).collect(),
-            labels: s.labels().to_vec(),
+            // File vertex ids and file triangles, so the session addresses the file itself.
+            cuts: s
+                .cuts()
+                .iter()
+                .map(|c| SessionCut {
+                    strokes: c.iter().map(|st| st.iter().map(|&v| s.mesh().vertex_to_file(v)).collect()).collect(),
+                })
+                .collect(),
+            labels: s.mesh().labels_to_file(s.labels()),
         })
     }
 
@@ -194,9 +201,10 @@ impl Session {
         let mut s = Segmenter::new(mesh, params)?;
         s.boundary = boundary;
         for cut in &self.cuts {
-            s.add_strokes(&cut.strokes)?;
+            let strokes = s.mesh().strokes_from_file(&cut.strokes)?;
+            s.add_strokes(&strokes)?;
         }
-        if s.labels() != self.labels.as_slice() {
+        if s.mesh().labels_to_file(s.labels()) != self.labels {
             return Err(HarmsegError::Failed(
                 "replaying the session's cuts does not reproduce its labels (was it made by another version?)".into(),
             ));
