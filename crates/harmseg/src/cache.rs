@@ -88,9 +88,12 @@ impl<K: Hash + Eq + Clone, V: Clone> LruCache<K, V> {
         self.evict();
     }
 
-    /// Records a new size for `key` (a solver grows once factored), then evicts down to the budget.
+    /// Records a new size for `key` (a solver grows once factored), marks it as just used, then
+    /// evicts down to the budget.
     pub fn resize(&mut self, key: &K, bytes: usize) {
+        self.tick += 1;
         if let Some(e) = self.map.get_mut(key) {
+            e.last_used = self.tick;
             self.bytes = self.bytes - e.bytes + bytes;
             e.bytes = bytes;
         }

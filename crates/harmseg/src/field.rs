@@ -62,11 +62,12 @@ pub enum FormulationKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum SolveMethod {
     /// Factor the stroke-independent base matrix once, then each stroke is a low-rank update
-    /// (exact to rounding; the default).
+    /// (exact to rounding; the Segmenter's default).
     #[default]
     Update,
     /// The fresh direct path: add the strokes' penalties (or eliminate the fixed vertices), factor
-    /// numerically and solve, every time (the reference for tests and comparisons).
+    /// numerically and solve, every time (the reference for tests and comparisons; the default of
+    /// a bare [`FieldSolver`]).
     Fresh,
 }
 
@@ -187,7 +188,10 @@ fn oom<E>(_: E) -> HarmsegError {
 }
 
 impl FieldSolver {
-    /// Assembles the system and runs the symbolic analysis (AMD ordering).
+    /// Assembles the system and runs the symbolic analysis (AMD ordering). A new solver takes the
+    /// fresh direct path ([`SolveMethod::Fresh`], bit for bit what it always gave); call
+    /// `set_method(SolveMethod::Update)` to keep a factor and update it per stroke, as the
+    /// [`crate::Segmenter`] does by default.
     pub fn new(mesh: &Mesh, kind: WeightKind, formulation: Formulation) -> Result<Self> {
         Self::with_symbolic(mesh, kind, formulation, None, &Progress::none())
     }
@@ -290,7 +294,7 @@ impl FieldSolver {
             par,
             component_root,
             vertex_component: mesh.vertex_component().to_vec(),
-            method: SolveMethod::default(),
+            method: SolveMethod::Fresh,
             base: OnceLock::new(),
         })
     }
@@ -308,7 +312,7 @@ impl FieldSolver {
     pub fn method(&self) -> SolveMethod {
         self.method
     }
-    /// Chooses between the low-rank update (default) and the fresh direct path.
+    /// Chooses between the low-rank update and the fresh direct path (the default of a new solver).
     pub fn set_method(&mut self, method: SolveMethod) {
         self.method = method;
     }
@@ -677,8 +681,6 @@ pub fn harmonic_field(
     formulation: Formulation,
 ) -> Result<Vec<f64>> {
     crate::strokes::validate_strokes(mesh, strokes)?;
-    let mut s = FieldSolver::new(mesh, kind, formulation)?;
     // One stroke only: the fresh path factors once, as the update's base factor would.
-    s.set_method(SolveMethod::Fresh);
-    s.solve(&stroke_constraints(strokes))
+    FieldSolver::new(mesh, kind, formulation)?.solve(&stroke_constraints(strokes))
 }

@@ -404,9 +404,8 @@ impl Segmentation {
 pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
-    let mut solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    // One stroke: the fresh path factors once, as the update's base factor would.
-    solver.set_method(SolveMethod::Fresh);
+    // One stroke: the fresh path (a new solver's default) factors once, as the update would.
+    let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
     Ok(binary_cut(mesh, &solver, strokes, params, &|_| false, &Progress::none())?.seg)
 }
 

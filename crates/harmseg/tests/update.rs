@@ -55,7 +55,8 @@ fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn check_fields(mesh: &Mesh, kind: WeightKind, f: Formulation, trials: usize, seed: u64) -> f64 {
-    let update = FieldSolver::new(mesh, kind, f).unwrap();
+    let mut update = FieldSolver::new(mesh, kind, f).unwrap();
+    update.set_method(SolveMethod::Update);
     let mut fresh = FieldSolver::new(mesh, kind, f).unwrap();
     fresh.set_method(SolveMethod::Fresh);
     let mut rng = Rng(seed);
@@ -119,7 +120,8 @@ fn update_equals_fresh_dirichlet_random_strokes() {
 #[test]
 fn one_factor_serves_every_weight() {
     let m = tube(20, 30, 3.0, true, |t| 1.0 + 0.2 * t);
-    let s = FieldSolver::new(&m, WeightKind::default(), Formulation::default()).unwrap();
+    let mut s = FieldSolver::new(&m, WeightKind::default(), Formulation::default()).unwrap();
+    s.set_method(SolveMethod::Update);
     let c = stroke_constraints(&[vec![3, m.n_vertices() - 5]]);
     for w in [1.0, 30.0, 1000.0, 1e4] {
         let f = Formulation::LeastSquares { weight: w };
