@@ -73,26 +73,36 @@ def test_face_repeats_vertex():
     V, F = meshes.tube(6, 3)
     F = F.copy()
     F[4] = [F[4, 0], F[4, 1], F[4, 0]]
-    _raises(["repeat", "degenerate", "duplicate", "same vertex", "twice"], hs.Mesh, V, F)
+    _raises(["repeat", "degenerate", "duplicate", "same vertex", "twice"], hs.Mesh, V, F, strict=True)
+    m = hs.Mesh(V, F)
+    assert m.repairs["degenerate_faces"] == 1 and m.n_faces == len(F) and m.repaired.n_faces == len(F) - 1
 
 
 def test_zero_area_face():
     V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], dtype=np.float64)
     F = np.array([[0, 1, 2], [0, 1, 3]], dtype=np.int64)
-    _raises(["area", "degenerate", "collinear"], hs.Mesh, V, F)
+    _raises(["area", "degenerate", "collinear"], hs.Mesh, V, F, strict=True)
+    m = hs.Mesh(V, F)
+    assert m.repairs["degenerate_faces"] == 1 and m.repairs["unreferenced_vertices"] == 1
+    assert list(m.file_to_repaired_face) == [-1, 0]
 
 
 def test_non_manifold_edge():
     # three triangles on edge (0, 1)
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], dtype=np.float64)
     F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]], dtype=np.int64)
-    _raises(["manifold"], hs.Mesh, V, F)
+    _raises(["manifold"], hs.Mesh, V, F, strict=True)
+    m = hs.Mesh(V, F)
+    assert m.repairs["non_manifold_edges"] == 1 and m.repaired.n_components == 2
 
 
 def test_unreferenced_vertex():
     V, F = _tet()
     V = np.vstack([V, [[5.0, 5.0, 5.0]]])
-    _raises(["unreferenced", "unused", "referenced", "isolated", "no face"], hs.Mesh, V, F)
+    _raises(["unreferenced", "unused", "referenced", "isolated", "no face"], hs.Mesh, V, F, strict=True)
+    m = hs.Mesh(V, F)
+    assert m.repairs["unreferenced_vertices"] == 1 and m.n_vertices == 5 and m.repaired.n_vertices == 4
+    assert list(m.file_to_repaired_vertex) == [0, 1, 2, 3, -1]
 
 
 @pytest.mark.parametrize("shape", [(4, 4), (12,), (4, 2), (2, 2, 3)])

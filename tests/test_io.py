@@ -155,6 +155,11 @@ TET_FACETS = [
 
 
 def _check_tet_soup(mesh):
+    # The file's vertices are STL's three per triangle; the repaired mesh welds them.
+    assert (mesh.n_vertices, mesh.n_faces) == (12, 4)
+    assert mesh.repairs["welded_vertices"] == 8
+    assert mesh.file_to_repaired_vertex.max() == 3
+    mesh = mesh.repaired
     V, F = _arrays(mesh)
     assert mesh.n_vertices == 4
     assert mesh.n_faces == 4

@@ -120,6 +120,10 @@ pub(crate) struct PyMesh {
 }
 
 impl PyMesh {
+    /// Strokes in file vertex ids -> the repaired mesh's ids.
+    fn strokes_in(&self, s: &[Vec<usize>]) -> PyResult<Vec<Vec<usize>>> {
+        self.inner.strokes_from_file(s).map_err(err)
+    }
     fn wrap(m: hs::Mesh) -> Self {
         PyMesh { inner: Arc::new(m), solvers: Mutex::new(HashMap::new()) }
     }
@@ -138,38 +142,89 @@ impl PyMesh {
 #[pymethods]
 impl PyMesh {
     #[new]
-    fn new(py: Python<'_>, vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (vertices, faces, *, strict=false, weld=true))]
+    fn new(py: Python<'_>, vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>, strict: bool, weld: bool) -> PyResult<Self> {
         let v = points_from(py, vertices, "vertices")?;
         let f = faces_from(py, faces)?;
-        let m = py.detach(|| hs::Mesh::new(v, f)).map_err(err)?;
+        let m = py.detach(|| hs::Mesh::from_arrays(v, f, &hs::LoadOptions { strict, weld })).map_err(err)?;
         Ok(PyMesh::wrap(m))
     }
-    /// Reads an OBJ, OFF, PLY or STL file.
+    /// Reads an OBJ, OFF, PLY, STL, glTF or GLB file, repaired unless `strict`.
     #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let m = py.detach(|| hs::Mesh::load(&path)).map_err(err)?;
+    #[pyo3(signature = (path, *, strict=false, weld=true))]
+    fn load(py: Python<'_>, path: PathBuf, strict: bool, weld: bool) -> PyResult<Self> {
+        let m = py.detach(|| hs::Mesh::load_with(&path, &hs::LoadOptions { strict, weld })).map_err(err)?;
         Ok(PyMesh::wrap(m))
     }
-    /// Writes OBJ, OFF or PLY (by extension), atomically.
+    /// Writes the file's vertices and triangles (`vertices`, `faces`) as OBJ, OFF or PLY (by
+    /// extension), atomically; `mesh.repaired.save(path)` writes the repaired mesh.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        py.detach(|| self.inner.save(&path)).map_err(err)
+        let m = &self.inner;
+        py.detach(|| hs::io::write_mesh(&path, m.file_vertices(), m.file_faces())).map_err(err)
     }
+    /// (n, 3) float64: the file's vertices, in file order.
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        readonly(arr2(py, self.inner.vertices())?)
+        readonly(arr2(py, self.inner.file_vertices())?)
     }
+    /// (m, 3) int64: the file's triangles, in file order (a k-gon gives k-2 in fan order).
     #[getter]
     fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
-        let flat: Vec<i64> = self.inner.faces().iter().flatten().map(|&x| x as i64).collect();
-        readonly(PyArray1::from_vec(py, flat).reshape([self.inner.n_faces(), 3])?)
+        let f = self.inner.file_faces();
+        let flat: Vec<i64> = f.iter().flatten().map(|&x| x as i64).collect();
+        readonly(PyArray1::from_vec(py, flat).reshape([f.len(), 3])?)
     }
     #[getter]
     fn n_vertices(&self) -> usize {
-        self.inner.n_vertices()
+        self.inner.n_file_vertices()
     }
     #[getter]
     fn n_faces(&self) -> usize {
-        self.inner.n_faces()
+        self.inner.n_file_faces()
+    }
+    /// What the repair on load changed: a count per repair (all 0 but `components` when nothing).
+    #[getter]
+    fn repairs(&self) -> HashMap<String, usize> {
+        self.inner.repairs().entries().iter().map(|(k, n)| (k.to_string(), *n)).collect()
+    }
+    /// The repaired mesh (what the method runs on) as a mesh of its own; the mesh itself when
+    /// nothing was repaired.
+    #[getter]
+    fn repaired(&self) -> PyMesh {
+        PyMesh::wrap(self.inner.without_origin())
+    }
+    /// (n,) int64: the repaired mesh's vertex for each file vertex (-1 when dropped; the first
+    /// copy when split).
+    #[getter]
+    fn file_to_repaired_vertex<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let m = &self.inner;
+        let map: Vec<i64> = match m.origin() {
+            Some(o) => o.vertex_to_mesh.iter().map(|&v| if v == hs::repair::NONE { -1 } else { v as i64 }).collect(),
+            None => (0..m.n_vertices() as i64).collect(),
+        };
+        map.into_pyarray(py)
+    }
+    /// (m,) int64: the repaired mesh's face for each file triangle (-1 when set aside).
+    #[getter]
+    fn file_to_repaired_face<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let m = &self.inner;
+        let map: Vec<i64> = match m.origin() {
+            Some(o) => o.face_to_mesh.iter().map(|&f| if f == hs::repair::NONE { -1 } else { f as i64 }).collect(),
+            None => (0..m.n_faces() as i64).collect(),
+        };
+        map.into_pyarray(py)
+    }
+    /// (n',) int64: the file vertex of each vertex of the repaired mesh.
+    #[getter]
+    fn repaired_to_file_vertex<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let m = &self.inner;
+        labels_arr(py, &(0..m.n_vertices()).map(|v| m.vertex_to_file(v)).collect::<Vec<_>>())
+    }
+    /// (m',) int64: the file triangle of each face of the repaired mesh.
+    #[getter]
+    fn repaired_to_file_face<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let m = &self.inner;
+        labels_arr(py, &(0..m.n_faces()).map(|f| m.face_to_file(f)).collect::<Vec<_>>())
     }
     /// Number of edge-connected components.
     #[getter]
@@ -182,7 +237,12 @@ impl PyMesh {
         self.inner.n_boundary_edges()
     }
     fn __repr__(&self) -> String {
-        format!("Mesh(n_vertices={}, n_faces={})", self.inner.n_vertices(), self.inner.n_faces())
+        let r = self.inner.repairs();
+        if r.changed() {
+            format!("Mesh(n_vertices={}, n_faces={}, repaired: {r})", self.inner.n_file_vertices(), self.inner.n_file_faces())
+        } else {
+            format!("Mesh(n_vertices={}, n_faces={})", self.inner.n_vertices(), self.inner.n_faces())
+        }
     }
 }
 
@@ -221,9 +281,11 @@ impl PyIsoline {
     }
 }
 
-impl From<hs::Isoline> for PyIsoline {
-    fn from(l: hs::Isoline) -> Self {
-        PyIsoline { value: l.value, points: l.points, closed: l.closed, length: l.length, component: l.component, faces: l.faces }
+impl PyIsoline {
+    /// With its faces as file triangle ids.
+    fn on_file(l: hs::Isoline, m: &hs::Mesh) -> Self {
+        let faces = l.faces.iter().map(|&f| m.face_to_file(f)).collect();
+        PyIsoline { value: l.value, points: l.points, closed: l.closed, length: l.length, component: l.component, faces }
     }
 }
 
@@ -231,14 +293,16 @@ impl From<hs::Isoline> for PyIsoline {
 #[pyclass(name = "Segmentation", module = "harmseg_rs", frozen)]
 struct PySegmentation {
     inner: hs::Segmentation,
+    /// The mesh it was computed on: its arrays are turned into the file's ids on the way out.
+    mesh: Arc<hs::Mesh>,
 }
 
 #[pymethods]
 impl PySegmentation {
-    /// (m,) int64 face labels, 0-based, contiguous.
+    /// (m,) int64 labels, one per triangle of the file, 0-based, contiguous.
     #[getter]
     fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        labels_arr(py, &self.inner.labels)
+        labels_arr(py, &self.mesh.labels_to_file(&self.inner.labels))
     }
     /// 0-based index of the chosen candidate.
     #[getter]
@@ -268,7 +332,7 @@ impl PySegmentation {
     /// (n,) float64 field (0 outside the part that was cut, for a Segmenter's cut).
     #[getter]
     fn field<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.inner.field.clone().into_pyarray(py)
+        self.mesh.vertex_values_to_file(&self.inner.field, 0.0).into_pyarray(py)
     }
     /// The value of the chosen isoline.
     #[getter]
@@ -278,32 +342,32 @@ impl PySegmentation {
     /// The chosen level set's components that cross a stroke path.
     #[getter]
     fn cut(&self) -> Vec<PyIsoline> {
-        self.inner.cut.iter().cloned().map(PyIsoline::from).collect()
+        self.inner.cut.iter().cloned().map(|l| PyIsoline::on_file(l, &self.mesh)).collect()
     }
     #[getter]
     fn n_parts(&self) -> usize {
         self.inner.labels.iter().max().map_or(0, |m| m + 1)
     }
-    /// The strokes that made this cut.
+    /// The strokes that made this cut (file vertex ids).
     #[getter]
     fn strokes(&self) -> Vec<Vec<usize>> {
-        self.inner.strokes.clone()
+        file_strokes(&self.mesh, &self.inner.strokes)
     }
     /// The optimized or exactly split boundary, when the Segmenter was asked for one.
     #[getter]
     fn refinement(&self, py: Python<'_>) -> PyResult<Option<PyRefinement>> {
-        self.inner.refinement.clone().map(|r| wrap_refinement(py, r)).transpose()
+        self.inner.refinement.clone().map(|r| wrap_refinement(py, r, &self.mesh)).transpose()
     }
     /// Density enhancement and the minimum-cut boundary (METHOD.md 8.1-8.2).
     #[pyo3(signature = (levels=1, eta=0.5, lam=1.0))]
     fn optimize_boundary(&self, py: Python<'_>, levels: usize, eta: f64, lam: f64) -> PyResult<PyRefinement> {
         let r = py.detach(|| self.inner.optimize_boundary(levels, eta, lam)).map_err(err)?;
-        wrap_refinement(py, Arc::new(r))
+        wrap_refinement(py, Arc::new(r), &self.mesh)
     }
     /// Splits the triangles along the chosen isoline (METHOD.md 8.3).
     fn split_exact(&self, py: Python<'_>) -> PyResult<PyRefinement> {
         let r = py.detach(|| self.inner.split_exact()).map_err(err)?;
-        wrap_refinement(py, Arc::new(r))
+        wrap_refinement(py, Arc::new(r), &self.mesh)
     }
     fn __repr__(&self) -> String {
         format!(
@@ -321,6 +385,8 @@ impl PySegmentation {
 struct PyRefinement {
     inner: Arc<hs::Refinement>,
     mesh: Py<PyMesh>,
+    /// The mesh that was cut (for labels in the file's triangles).
+    original: Arc<hs::Mesh>,
 }
 
 #[pymethods]
@@ -345,19 +411,24 @@ impl PyRefinement {
     fn parent_face<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
         labels_arr(py, &self.inner.parent_face)
     }
-    /// (m,) int64 labels of the original mesh (majority of area).
+    /// (m,) int64 labels of the original mesh's file triangles (majority of area).
     #[getter]
     fn original_labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        labels_arr(py, &self.inner.original_labels)
+        labels_arr(py, &self.original.labels_to_file(&self.inner.original_labels))
     }
     fn __repr__(&self) -> String {
         format!("Refinement(n_vertices={}, n_faces={})", self.inner.mesh.n_vertices(), self.inner.mesh.n_faces())
     }
 }
 
-fn wrap_refinement(py: Python<'_>, r: Arc<hs::Refinement>) -> PyResult<PyRefinement> {
+fn wrap_refinement(py: Python<'_>, r: Arc<hs::Refinement>, original: &Arc<hs::Mesh>) -> PyResult<PyRefinement> {
     let mesh = Py::new(py, PyMesh::wrap(r.mesh.clone()))?;
-    Ok(PyRefinement { inner: r, mesh })
+    Ok(PyRefinement { inner: r, mesh, original: original.clone() })
+}
+
+/// Strokes in the repaired mesh's ids -> file vertex ids.
+fn file_strokes(m: &hs::Mesh, s: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    s.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
 }
 
 fn boundary_from(boundary: &str, levels: usize, eta: f64, lam: f64) -> PyResult<hs::Boundary> {
@@ -420,7 +491,7 @@ impl PySegmenter {
     /// The strokes of every accepted cut, in order.
     #[getter]
     fn cuts(&self) -> Vec<Vec<Vec<usize>>> {
-        self.inner.cuts().to_vec()
+        self.inner.cuts().iter().map(|c| file_strokes(self.inner.mesh(), c)).collect()
     }
     /// Saves the session (mesh path and hash, parameters, strokes, labels) as JSON, atomically.
     fn save_session(&self, py: Python<'_>, path: PathBuf, mesh_path: PathBuf) -> PyResult<()> {
@@ -435,24 +506,24 @@ impl PySegmenter {
     }
     /// Cuts the part holding `stroke` (>= 2 vertex ids) and applies the cut.
     fn add_stroke(&mut self, py: Python<'_>, stroke: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
-        let s = index_list(stroke, "stroke")?;
+        let s = self.inner.mesh().strokes_from_file(&[index_list(stroke, "stroke")?]).map_err(err)?;
         let inner = &mut self.inner;
-        let seg = py.detach(|| inner.add_stroke(&s)).map_err(err)?;
-        Ok(PySegmentation { inner: seg })
+        let seg = py.detach(|| inner.add_strokes(&s)).map_err(err)?;
+        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
     /// One cut constrained by several strokes in the same part, applied.
     fn add_strokes(&mut self, py: Python<'_>, strokes: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
-        let s = strokes_from(strokes)?;
+        let s = self.inner.mesh().strokes_from_file(&strokes_from(strokes)?).map_err(err)?;
         let inner = &mut self.inner;
         let seg = py.detach(|| inner.add_strokes(&s)).map_err(err)?;
-        Ok(PySegmentation { inner: seg })
+        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
     /// The cut a stroke would make, not applied.
     fn propose(&mut self, py: Python<'_>, strokes: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
-        let s = strokes_from(strokes)?;
+        let s = self.inner.mesh().strokes_from_file(&strokes_from(strokes)?).map_err(err)?;
         let inner = &mut self.inner;
         let seg = py.detach(|| inner.propose(&s)).map_err(err)?;
-        Ok(PySegmentation { inner: seg })
+        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
     /// Applies a cut returned by `propose`.
     fn accept(&mut self, seg: &PySegmentation) -> PyResult<()> {
@@ -467,10 +538,13 @@ impl PySegmenter {
         human: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<i64>>, Vec<(usize, usize, Vec<usize>)>, usize, usize)> {
         let h = index_list(human, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+        let m = self.inner.mesh().clone();
+        let h = m.labels_from_file(&h).map_err(err)?;
         let inner = &mut self.inner;
         let r = py.detach(|| hs::simulate::reproduce(inner, &h)).map_err(err)?;
-        let strokes = r.strokes.into_iter().map(|x| (x.segment, x.neighbour, x.stroke)).collect();
-        Ok((labels_arr(py, &r.labels), strokes, r.failed, r.skipped))
+        let strokes =
+            r.strokes.into_iter().map(|x| (x.segment, x.neighbour, x.stroke.iter().map(|&v| m.vertex_to_file(v)).collect())).collect();
+        Ok((labels_arr(py, &m.labels_to_file(&r.labels)), strokes, r.failed, r.skipped))
     }
     /// Back to one part with no history; cached factorizations are kept.
     fn reset(&mut self) {
@@ -482,9 +556,10 @@ impl PySegmenter {
     fn redo(&mut self) -> bool {
         self.inner.redo()
     }
+    /// (m,) int64 labels, one per triangle of the file.
     #[getter]
     fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        labels_arr(py, self.inner.labels())
+        labels_arr(py, &self.inner.mesh().labels_to_file(self.inner.labels()))
     }
     #[getter]
     fn n_parts(&self) -> usize {
@@ -539,9 +614,9 @@ fn csr_parts(py: Python<'_>, m: nalgebra_sparse::CsrMatrix<f64>) -> CsrParts<'_>
 
 #[pyfunction]
 fn stroke_path<'py>(py: Python<'py>, mesh: &PyMesh, stroke: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let s = index_list(stroke, "stroke")?;
+    let s = mesh.strokes_in(&[index_list(stroke, "stroke")?])?.remove(0);
     let p = py.detach(|| hs::stroke_path(&mesh.inner, &s)).map_err(err)?;
-    Ok(labels_arr(py, &p))
+    Ok(labels_arr(py, &p.iter().map(|&v| mesh.inner.vertex_to_file(v)).collect::<Vec<_>>()))
 }
 
 #[pyfunction]
@@ -555,7 +630,7 @@ fn harmonic_field<'py>(
     kind: &str,
     sigma: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let s = strokes_from(strokes)?;
+    let s = mesh.strokes_in(&strokes_from(strokes)?)?;
     let (k, f) = params(kind, sigma, formulation, weight)?;
     let u = py
         .detach(|| -> hs::Result<Vec<f64>> {
@@ -563,7 +638,7 @@ fn harmonic_field<'py>(
             mesh.solver(k, f)?.solve(&hs::field::stroke_constraints(&s))
         })
         .map_err(err)?;
-    Ok(u.into_pyarray(py))
+    Ok(mesh.inner.vertex_values_to_file(&u, 0.0).into_pyarray(py))
 }
 
 #[pyfunction]
@@ -579,8 +654,9 @@ fn isolines(py: Python<'_>, mesh: &PyMesh, u: &Bound<'_, PyAny>, values: &Bound<
         .call_method0("ravel")?
         .call_method0("tolist")?
         .extract()?;
+    let u = mesh.inner.vertex_values_from_file(&u).map_err(err)?;
     let lines = py.detach(|| hs::isolines::isolines_many(&mesh.inner, &u, &values)).map_err(err)?;
-    Ok(lines.into_iter().map(PyIsoline::from).collect())
+    Ok(lines.into_iter().map(|l| PyIsoline::on_file(l, &mesh.inner)).collect())
 }
 
 #[pyfunction]
@@ -612,10 +688,10 @@ fn segment(
     score_sigma: f64,
     exclude_ends: bool,
 ) -> PyResult<PySegmentation> {
-    let s = strokes_from(strokes)?;
+    let s = mesh.strokes_in(&strokes_from(strokes)?)?;
     let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
     let seg = py.detach(|| hs::segment(&mesh.inner, &s, &p)).map_err(err)?;
-    Ok(PySegmentation { inner: seg })
+    Ok(PySegmentation { inner: seg, mesh: mesh.inner.clone() })
 }
 
 #[pyfunction]
@@ -683,8 +759,10 @@ fn refinement_band(mesh: &PyMesh, field: Vec<f64>, tau: f64) -> PyResult<Vec<boo
 #[pyfunction]
 fn simulate_strokes(py: Python<'_>, mesh: &PyMesh, labels: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, usize, Vec<usize>)>> {
     let l = index_list(labels, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+    let l = mesh.inner.labels_from_file(&l).map_err(err)?;
     let s = py.detach(|| hs::simulate::simulate_strokes(&mesh.inner, &l)).map_err(err)?;
-    Ok(s.into_iter().map(|x| (x.segment, x.neighbour, x.stroke)).collect())
+    let m = &mesh.inner;
+    Ok(s.into_iter().map(|x| (x.segment, x.neighbour, x.stroke.iter().map(|&v| m.vertex_to_file(v)).collect())).collect())
 }
 
 #[pymodule]

@@ -67,19 +67,29 @@ fn areas_from(py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(ro.as_slice().map_err(|e| invalid(format!("areas: {e}")))?.to_vec())
 }
 
+/// Labels per file triangle -> per face of the repaired mesh the metrics run on (set-aside
+/// triangles have no area and no edges, so they drop out).
+fn on_mesh(m: &harmseg::Mesh, l: Vec<usize>) -> PyResult<Vec<usize>> {
+    if m.origin().is_some() {
+        m.labels_from_file(&l).map_err(err)
+    } else {
+        Ok(l)
+    }
+}
+
 /// Cut Discrepancy, or None when either segmentation has no cut.
 #[pyfunction]
 fn metrics_cut_discrepancy(py: Python<'_>, mesh: &PyMesh, a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
-    let (a, b) = (labels_from(py, a, "a")?, labels_from(py, b, "b")?);
     let m = mesh.inner.clone();
+    let (a, b) = (on_mesh(&m, labels_from(py, a, "a")?)?, on_mesh(&m, labels_from(py, b, "b")?)?);
     py.detach(|| hm::cut_discrepancy(&m, &a, &b)).map_err(err)
 }
 
 /// (HD, Rm, Rf) by area; Rm sums over the segments of `human`.
 #[pyfunction]
 fn metrics_hamming(py: Python<'_>, mesh: &PyMesh, test: &Bound<'_, PyAny>, human: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64)> {
-    let (t, h) = (labels_from(py, test, "test")?, labels_from(py, human, "human")?);
     let m = mesh.inner.clone();
+    let (t, h) = (on_mesh(&m, labels_from(py, test, "test")?)?, on_mesh(&m, labels_from(py, human, "human")?)?);
     py.detach(|| hm::hamming(&m, &t, &h)).map_err(err)
 }
 
@@ -113,8 +123,8 @@ fn metrics_evaluate<'py>(
     test: &Bound<'py, PyAny>,
     human: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (t, h) = (labels_from(py, test, "test")?, labels_from(py, human, "human")?);
     let m = mesh.inner.clone();
+    let (t, h) = (on_mesh(&m, labels_from(py, test, "test")?)?, on_mesh(&m, labels_from(py, human, "human")?)?);
     let s = py.detach(|| hm::evaluate(&m, &t, &h)).map_err(err)?;
     let d = PyDict::new(py);
     d.set_item("cd", s.cd)?;

@@ -261,6 +261,47 @@ impl Mesh {
         }
     }
 
+    /// One label per face of this mesh from one per file triangle.
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidParameter`] when `labels` does not have one entry per file triangle.
+    pub fn labels_from_file(&self, labels: &[usize]) -> Result<Vec<usize>> {
+        if labels.len() != self.n_file_faces() {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "{} labels for a mesh whose file has {} triangles",
+                labels.len(),
+                self.n_file_faces()
+            )));
+        }
+        Ok(match &self.origin {
+            Some(o) => o.face_to_file.iter().map(|&f| labels[f]).collect(),
+            None => labels.to_vec(),
+        })
+    }
+
+    /// One value per vertex of this mesh from one per file vertex.
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidParameter`] when `values` does not have one entry per file vertex.
+    pub fn vertex_values_from_file(&self, values: &[f64]) -> Result<Vec<f64>> {
+        if values.len() != self.n_file_vertices() {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "{} values for a mesh whose file has {} vertices",
+                values.len(),
+                self.n_file_vertices()
+            )));
+        }
+        Ok(match &self.origin {
+            Some(o) => o.vertex_to_file.iter().map(|&v| values[v]).collect(),
+            None => values.to_vec(),
+        })
+    }
+
+    /// The same mesh without its [`Mesh::origin`]: the repaired mesh as a file of its own.
+    pub fn without_origin(&self) -> Mesh {
+        Mesh { origin: None, ..self.clone() }
+    }
+
     /// This mesh's vertex for a file vertex id (the first copy of a split vertex).
     ///
     /// # Errors
