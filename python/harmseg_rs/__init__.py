@@ -4,6 +4,10 @@ A thin, typed layer over the native module ``harmseg_rs._core`` (Rust). Arrays i
 vertices are ``(n, 3)`` float64, faces ``(m, 3)`` integers, labels 0-based and contiguous.
 Every bad input raises :class:`HarmsegError`, a :class:`ValueError`.
 
+Meshes are repaired on load (``strict=True`` refuses defects instead). Label arrays, stroke
+vertex ids and fields address the file (``mesh.vertices``, ``mesh.faces``); the sparse operators
+(:func:`edge_weights`, :func:`laplacian`, :func:`vertex_normals`) are those of ``mesh.repaired``.
+
 >>> import harmseg_rs as hs
 >>> mesh = hs.Mesh.load("161.off")                      # doctest: +SKIP
 >>> seg = hs.segment(mesh, [[head_vertex, body_vertex]])  # doctest: +SKIP
@@ -75,7 +79,8 @@ def _csr(parts: tuple) -> "scipy.sparse.csr_matrix":
 
 
 def edge_weights(mesh: Mesh, kind: WeightKind = "concavity", sigma: float = 0.5) -> "scipy.sparse.csr_matrix":
-    """The weight matrix ``W`` with ``W[i, j] = w_ij`` for every edge (METHOD.md section 2).
+    """The weight matrix ``W`` with ``W[i, j] = w_ij`` for every edge (METHOD.md section 2), on
+    ``mesh.repaired``.
 
     ``concavity`` (the default) is not symmetric. ``cotangent`` equals libigl's ``cotmatrix`` off the
     diagonal (so ``D - W`` is minus ``cotmatrix``).
@@ -84,6 +89,7 @@ def edge_weights(mesh: Mesh, kind: WeightKind = "concavity", sigma: float = 0.5)
 
 
 def laplacian(mesh: Mesh, kind: WeightKind = "concavity", sigma: float = 0.5) -> "scipy.sparse.csr_matrix":
-    """The row-normalized Laplacian ``L = I - D^-1 W`` (METHOD.md section 3); rows sum to 0."""
+    """The row-normalized Laplacian ``L = I - D^-1 W`` (METHOD.md section 3) of ``mesh.repaired``;
+    rows sum to 0."""
     return _csr(_core.laplacian_csr(mesh, kind, sigma))
 

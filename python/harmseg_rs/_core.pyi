@@ -17,18 +17,27 @@ class HarmsegError(ValueError):
     """Raised for every bad input; the message names the problem."""
 
 class Mesh:
-    """A validated triangle mesh: (n, 3) float64 vertices and (m, 3) int faces, 0-based."""
+    """A triangle mesh read from a file or arrays, repaired on load unless ``strict``.
 
-    def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike) -> None: ...
+    ``vertices`` and ``faces`` are the file's own (a k-gon gives k-2 triangles in fan order); every
+    label array has one label per file triangle and every stroke names file vertex ids. The method
+    runs on ``repaired`` (welded, degenerate and duplicate triangles set aside, non-manifold edges
+    and vertices split, orientation made consistent); ``repairs`` counts what changed.
+    """
+
+    def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *, strict: bool = False, weld: bool = True) -> None: ...
     @staticmethod
-    def load(path: _Path) -> Mesh:
-        """Read an OBJ, OFF, PLY or STL file."""
+    def load(path: _Path, *, strict: bool = False, weld: bool = True) -> Mesh:
+        """Read an OBJ, OFF, PLY, STL, glTF or GLB file (``strict`` refuses defects, ``weld=False``
+        keeps vertices at the same position apart)."""
     def save(self, path: _Path) -> None:
-        """Write OBJ, OFF or PLY (by extension), atomically."""
+        """Write the file's vertices and triangles as OBJ, OFF or PLY (by extension), atomically."""
     @property
-    def vertices(self) -> npt.NDArray[np.float64]: ...
+    def vertices(self) -> npt.NDArray[np.float64]:
+        """(n, 3) float64: the file's vertices."""
     @property
-    def faces(self) -> npt.NDArray[np.int64]: ...
+    def faces(self) -> npt.NDArray[np.int64]:
+        """(m, 3) int64: the file's triangles."""
     @property
     def n_vertices(self) -> int: ...
     @property
@@ -37,6 +46,24 @@ class Mesh:
     def n_components(self) -> int: ...
     @property
     def n_boundary_edges(self) -> int: ...
+    @property
+    def repairs(self) -> dict[str, int]:
+        """Counts: welded_vertices, unreferenced_vertices, degenerate_faces, duplicate_faces,
+        non_manifold_edges, non_manifold_vertices, flipped_faces, non_orientable_components,
+        components."""
+    @property
+    def repaired(self) -> Mesh:
+        """The repaired mesh (what the method runs on) as a mesh of its own."""
+    @property
+    def file_to_repaired_vertex(self) -> npt.NDArray[np.int64]:
+        """(n,) the repaired vertex of each file vertex (-1 when dropped; the first copy when split)."""
+    @property
+    def file_to_repaired_face(self) -> npt.NDArray[np.int64]:
+        """(m,) the repaired face of each file triangle (-1 when set aside)."""
+    @property
+    def repaired_to_file_vertex(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def repaired_to_file_face(self) -> npt.NDArray[np.int64]: ...
 
 class Isoline:
     """One component of a level set of a field."""
@@ -130,6 +157,27 @@ class Segmenter:
     def add_strokes(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
     def propose(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
     def accept(self, seg: Segmentation) -> None: ...
+    def prepare(self, parts: Optional[Sequence[int]] = None) -> None:
+        """Weights, assembly and factorization of every piece of ``parts`` (all when None) ahead of
+        the first stroke, which is then a low-rank update."""
+    def rescore(
+        self,
+        seg: Segmentation,
+        n_isolines: int = 15,
+        t: Optional[float] = None,
+        score_sigma: float = 2.0,
+        exclude_ends: bool = False,
+    ) -> Segmentation:
+        """Re-score a proposal for parameters that do not change the field, without solving."""
+    @property
+    def cache_bytes(self) -> int: ...
+    @property
+    def cache_budget(self) -> int: ...
+    def set_cache_budget(self, bytes: int) -> None: ...
+    @property
+    def solve_method(self) -> Literal["update", "fresh"]: ...
+    @solve_method.setter
+    def solve_method(self, method: Literal["update", "fresh"]) -> None: ...
     def reproduce(
         self, human: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.int64], list[tuple[int, int, list[int]]], int, int]:
@@ -143,7 +191,8 @@ class Segmenter:
     @property
     def n_parts(self) -> int: ...
 
-def vertex_normals(mesh: Mesh) -> npt.NDArray[np.float64]: ...
+def vertex_normals(mesh: Mesh) -> npt.NDArray[np.float64]:
+    """Per vertex of ``mesh.repaired`` (the file's own when nothing was repaired)."""
 def edge_weights_csr(
     mesh: Mesh, kind: _Kind = "concavity", sigma: float = 0.5
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], int]: ...
