@@ -460,8 +460,8 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
         HarmsegError::InvalidMesh(msg) => HarmsegError::InvalidMesh(format!("the repaired mesh is still invalid: {msg}")),
         other => other,
     })?;
-    if !report.changed() {
-        // Nothing changed: the mesh is the file, ids and all.
+    if !report.changed() && report.non_orientable_components == 0 {
+        // Nothing changed or to report: the mesh is the file, ids and all.
         return Ok(mesh);
     }
     mesh.set_origin(Origin {
