@@ -719,3 +719,45 @@ fn psb_teddy_if_available() {
         assert_eq!(read_seg(&seg).unwrap().len(), 27648);
     }
 }
+
+#[test]
+fn ply_with_extra_properties_list_types_and_polygons() {
+    let dir = test_dir("ply-extra");
+    // Vertex colours and normals, a texture-coordinate list before the index list, type
+    // aliases (uint8/int32/float32), a quad, an extra element after the faces.
+    let text = "ply\nformat ascii 1.0\ncomment extra properties everywhere\n\
+element vertex 5\nproperty float32 nx\nproperty double x\nproperty uint8 red\nproperty float y\nproperty float z\n\
+property list uchar float uv\n\
+element face 2\nproperty list uint8 float32 texcoord\nproperty list uint8 int32 vertex_indices\nproperty uchar flags\n\
+element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n\
+0.5 0 255 0 0 2 0.1 0.2\n0.5 1 0 0 0 0\n0.5 1 1 1 0 1 0.3\n0.5 0 2 1 0 0\n0.5 2 3 0 0 0\n\
+2 0.5 0.5 4 0 1 2 3 7\n6 0 0 0 0 0 0 3 1 4 2 0\n0 1\n";
+    let path = dir.join("extra.ply");
+    fs::write(&path, text).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_eq!(v, vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [2.0, 0.0, 0.0]]);
+    assert_eq!(f, vec![[0, 1, 2], [0, 2, 3], [1, 4, 2]], "the quad is fan-triangulated in file order");
+    cleanup(&dir);
+}
+
+#[test]
+fn obj_ngons_negative_indices_and_groups_address_the_file() {
+    let dir = test_dir("obj-ngon");
+    // A pentagon in group a, then a triangle with negative indices in object b; a duplicate
+    // position (vertex 6 = vertex 1) that loading welds but reading keeps.
+    let text = "o first\ng a\nv 0 0 0\nv 1 0 0\nv 1.5 1 0\nv 0.5 1.5 0\nv -0.5 1 0\nf 1 2 3 4 5\n\
+o second\nv 2 0 0\nv 1 0 0\nf -1 -2 3\n";
+    let path = dir.join("ngon.obj");
+    fs::write(&path, text).unwrap();
+    let (v, f) = read_mesh(&path).unwrap();
+    assert_eq!(v.len(), 7);
+    assert_eq!(f, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [6, 5, 2]]);
+    let m = harmseg::Mesh::load(&path).unwrap();
+    assert_eq!(m.repairs().welded_vertices, 1);
+    assert_eq!(m.n_file_faces(), 4);
+    assert_eq!(m.vertex_from_file(6).unwrap(), m.vertex_from_file(1).unwrap());
+    let kept = harmseg::Mesh::load_with(&path, &harmseg::LoadOptions { strict: false, weld: false }).unwrap();
+    // Unwelded, the triangle touches the pentagon only at vertex 2, which is split.
+    assert_eq!((kept.n_vertices(), kept.repairs().non_manifold_vertices, kept.n_components()), (8, 1, 2));
+    cleanup(&dir);
+}
