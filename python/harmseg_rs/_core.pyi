@@ -1,7 +1,7 @@
 """Type stubs of the native module harmseg_rs._core."""
 
 from os import PathLike
-from typing import Literal, Optional, Sequence, Union
+from typing import Any, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -46,6 +46,12 @@ class Mesh:
     def n_components(self) -> int: ...
     @property
     def n_boundary_edges(self) -> int: ...
+    @staticmethod
+    def from_trimesh(tm: Any, *, strict: bool = False, weld: bool = True) -> Mesh:
+        """A mesh from a ``trimesh.Trimesh`` (its vertices and faces)."""
+    def to_trimesh(self, labels: Optional[npt.ArrayLike] = None) -> Any:
+        """The file's vertices and triangles as an unprocessed ``trimesh.Trimesh``, with ``labels``
+        as the face attribute ``label``. Needs ``pip install 'harmseg_rs[trimesh]'``."""
     @property
     def repairs(self) -> dict[str, int]:
         """Counts: welded_vertices, unreferenced_vertices, degenerate_faces, duplicate_faces,

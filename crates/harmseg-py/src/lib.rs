@@ -182,6 +182,36 @@ impl PyMesh {
     fn n_faces(&self) -> usize {
         self.inner.n_file_faces()
     }
+    /// A mesh from a `trimesh.Trimesh` (its `vertices` and `faces`), repaired unless `strict`.
+    #[staticmethod]
+    #[pyo3(signature = (tm, *, strict=false, weld=true))]
+    fn from_trimesh(py: Python<'_>, tm: &Bound<'_, PyAny>, strict: bool, weld: bool) -> PyResult<Self> {
+        let v = tm.getattr("vertices").map_err(|_| bad("from_trimesh needs an object with .vertices and .faces (a trimesh.Trimesh)".into()))?;
+        let f = tm.getattr("faces").map_err(|_| bad("from_trimesh needs an object with .vertices and .faces (a trimesh.Trimesh)".into()))?;
+        PyMesh::new(py, &v, &f, strict, weld)
+    }
+    /// The file's vertices and triangles as a `trimesh.Trimesh` (not processed, so ids stay),
+    /// with `labels` (one per file triangle), if given, as the face attribute `label`.
+    #[pyo3(signature = (labels=None))]
+    fn to_trimesh<'py>(&self, py: Python<'py>, labels: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+        let trimesh = py.import("trimesh").map_err(|_| {
+            bad("to_trimesh needs the trimesh package: pip install 'harmseg_rs[trimesh]'".into())
+        })?;
+        let kwargs = pyo3::types::PyDict::new(py);
+        kwargs.set_item("vertices", self.vertices(py)?.call_method0("copy")?)?;
+        kwargs.set_item("faces", self.faces(py)?.call_method0("copy")?)?;
+        kwargs.set_item("process", false)?;
+        if let Some(l) = labels {
+            let l = index_list(l, "labels").map_err(|_| bad("labels must be a sequence of non-negative integers".into()))?;
+            if l.len() != self.inner.n_file_faces() {
+                return Err(bad(format!("{} labels for a mesh of {} faces", l.len(), self.inner.n_file_faces())));
+            }
+            let attrs = pyo3::types::PyDict::new(py);
+            attrs.set_item("label", labels_arr(py, &l))?;
+            kwargs.set_item("face_attributes", attrs)?;
+        }
+        trimesh.getattr("Trimesh")?.call((), Some(&kwargs))
+    }
     /// What the repair on load changed: a count per repair (all 0 but `components` when nothing).
     #[getter]
     fn repairs(&self) -> HashMap<String, usize> {
@@ -528,6 +558,62 @@ impl PySegmenter {
     /// Applies a cut returned by `propose`.
     fn accept(&mut self, seg: &PySegmentation) -> PyResult<()> {
         self.inner.accept(&seg.inner).map_err(err)
+    }
+    /// Works ahead: the weights, assembly and factorization of every connected piece of `parts`
+    /// (all parts when None), so that the first stroke on each is a low-rank update.
+    #[pyo3(signature = (parts=None))]
+    fn prepare(&mut self, py: Python<'_>, parts: Option<Vec<usize>>) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.prepare(parts.as_deref(), &hs::Progress::none())).map_err(err)
+    }
+    /// Re-scores a proposal for parameters that do not change the field, without solving.
+    #[pyo3(signature = (seg, n_isolines=15, t=None, score_sigma=2.0, exclude_ends=false))]
+    fn rescore(
+        &self,
+        py: Python<'_>,
+        seg: &PySegmentation,
+        n_isolines: usize,
+        t: Option<f64>,
+        score_sigma: f64,
+        exclude_ends: bool,
+    ) -> PyResult<PySegmentation> {
+        let p = Params { n_isolines, t, score_sigma, exclude_ends, ..self.inner.params.clone() };
+        let inner = &self.inner;
+        let s = &seg.inner;
+        let r = py.detach(|| inner.rescore(s, &p)).map_err(err)?;
+        Ok(PySegmentation { inner: r, mesh: self.inner.mesh().clone() })
+    }
+    /// Bytes held by the cache of prepared parts (submeshes, analyses, factors).
+    #[getter]
+    fn cache_bytes(&self) -> usize {
+        self.inner.cache_bytes()
+    }
+    /// The cache's byte budget (default: a quarter of the machine's memory).
+    #[getter]
+    fn cache_budget(&self) -> usize {
+        self.inner.cache_budget()
+    }
+    fn set_cache_budget(&mut self, bytes: usize) {
+        self.inner.set_cache_budget(bytes)
+    }
+    /// "update" (a kept factor per part, each stroke a low-rank update; default) or "fresh"
+    /// (factor every stroke: the exact direct path, for comparison).
+    #[getter]
+    fn solve_method(&self) -> &'static str {
+        match self.inner.solve_method() {
+            hs::SolveMethod::Update => "update",
+            hs::SolveMethod::Fresh => "fresh",
+        }
+    }
+    #[setter]
+    fn set_solve_method(&mut self, method: &str) -> PyResult<()> {
+        let m = match method {
+            "update" => hs::SolveMethod::Update,
+            "fresh" => hs::SolveMethod::Fresh,
+            other => return Err(bad(format!("invalid parameter: unknown solve method '{other}' (expected 'update' or 'fresh')"))),
+        };
+        self.inner.set_solve_method(m);
+        Ok(())
     }
     /// Plays the simulated user of docs/EVALUATION.md to reproduce a human segmentation on this
     /// Segmenter's mesh. Returns (labels, strokes, failed, skipped): strokes as
