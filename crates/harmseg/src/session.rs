@@ -159,9 +159,10 @@ impl Session {
 
     /// Reads a session file, checking its format and version.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| HarmsegError::io(path, e))?;
+        // Bytes, not a String: a file that is not UTF-8 is a parse error, not an I/O error.
+        let bytes = std::fs::read(path).map_err(|e| HarmsegError::io(path, e))?;
         let head: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| HarmsegError::parse(path, format!("not JSON: {e}")))?;
+            serde_json::from_slice(&bytes).map_err(|e| HarmsegError::parse(path, format!("not JSON: {e}")))?;
         if head.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
             return Err(HarmsegError::parse(path, format!("not a harmseg session (its \"format\" is not \"{FORMAT}\")")));
         }

@@ -30,6 +30,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
@@ -76,7 +77,9 @@ fn note(delta: isize) {
 fn refuse(size: usize) -> bool {
     if size > MEM_REFUSE && tracking() {
         let _ = TRACK.try_with(|t| t.set(false));
-        eprintln!("prop_parsers: a reader asked for {size} bytes at once: refused");
+        // Straight to the process's stderr: the test harness's capture is lost on the abort.
+        let thread = std::thread::current();
+        let _ = writeln!(std::io::stderr(), "prop_parsers: {} asked for {size} bytes at once: refused", thread.name().unwrap_or("?"));
         return true;
     }
     false
@@ -1232,4 +1235,110 @@ fn huge_numbers_obj_seg_session() {
     refused("huge_session", Fmt::Session, b"{\"format\":\"harmseg-session\",\"version\":99999999999999999999}");
     let deep = format!("{{\"format\":\"harmseg-session\",\"version\":1,\"labels\":{}{}}}", "[".repeat(100_000), "]".repeat(100_000));
     refused("deep_session", Fmt::Session, deep.as_bytes());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Regressions: what the properties above found, each as a plain test
+// ---------------------------------------------------------------------------------------------
+
+fn parse_error_containing(test: &str, fmt: Fmt, bytes: &[u8], needle: &str) {
+    let t0 = Instant::now();
+    match check(test, fmt, bytes) {
+        Err(HarmsegError::Parse { message, .. }) => assert!(message.contains(needle), "{test}: '{message}' lacks '{needle}'"),
+        other => panic!("{test}: expected a parse error about '{needle}', got {other:?}"),
+    }
+    assert!(t0.elapsed() < Duration::from_secs(5), "{test}: took {:?}", t0.elapsed());
+}
+
+/// The `gltf` crate's validation indexed the POSITION accessor without a check (a panic at
+/// gltf-json mesh.rs:151).
+#[test]
+fn regression_gltf_position_accessor_out_of_range() {
+    let doc = small_gltf("3", "3", "44", "").replace(r#""POSITION":0"#, r#""POSITION":7"#);
+    parse_error_containing("reg_gltf_position_index", Fmt::Gltf, doc.as_bytes(), "uses accessor 7");
+    let doc = small_gltf("3", "3", "44", "").replace(r#""indices":1"#, r#""indices":4294967295"#);
+    parse_error_containing("reg_gltf_indices_index", Fmt::Gltf, doc.as_bytes(), "uses accessor 4294967295");
+}
+
+/// A buffer view's stride below the element's size made the crate's iterator assert (a panic at
+/// gltf accessor/util.rs:266).
+#[test]
+fn regression_gltf_stride_below_element() {
+    let doc = small_gltf("3", "3", "44", r#","byteStride":4"#);
+    parse_error_containing("reg_gltf_stride", Fmt::Gltf, doc.as_bytes(), "stride of 4 bytes");
+}
+
+/// Accessor types the crate's readers do not expect: float indices (its `unreachable!()`),
+/// integer positions.
+#[test]
+fn regression_gltf_accessor_types() {
+    let float_indices = small_gltf("3", "3", "44", "").replace(r#""componentType":5123"#, r#""componentType":5126"#);
+    parse_error_containing("reg_gltf_float_indices", Fmt::Gltf, float_indices.as_bytes(), "indices");
+    let int_positions = small_gltf("3", "3", "44", "").replacen(r#""componentType":5126"#, r#""componentType":5121"#, 1);
+    parse_error_containing("reg_gltf_int_positions", Fmt::Gltf, int_positions.as_bytes(), "POSITION");
+}
+
+/// A node graph where each node has the next one twice as its child: 2^40 paths.
+#[test]
+fn regression_gltf_node_dag() {
+    let mut nodes: Vec<String> = (0..40).map(|k| format!(r#"{{"children":[{},{}]}}"#, k + 1, k + 1)).collect();
+    nodes.push(r#"{"mesh":0}"#.to_string());
+    let dag = small_gltf("3", "3", "44", "").replace(r#""nodes":[{"mesh":0}]"#, &format!(r#""nodes":[{}]"#, nodes.join(",")));
+    parse_error_containing("reg_gltf_dag", Fmt::Gltf, dag.as_bytes(), "not a tree");
+    // The same without a mesh at the bottom: nothing but the walk itself to stop.
+    let bare = dag.replace(r#"{"mesh":0}]"#, r#"{}]"#);
+    parse_error_containing("reg_gltf_dag_bare", Fmt::Gltf, bare.as_bytes(), "not a tree");
+}
+
+/// 2000 nodes instancing one 10000-vertex mesh: 20M vertices from a 190 kB file, refused before
+/// anything is allocated for them.
+#[test]
+fn regression_gltf_instancing_bomb() {
+    use base64::Engine as _;
+    let nv = 10_000;
+    let mut bin = Vec::new();
+    for k in 0..nv {
+        for c in [k as f32, (k % 7) as f32, 0.0] {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let b64 = base64::engine::general_purpose::STANDARD.encode(&bin);
+    let children: Vec<String> = (1..=2000).map(|k| k.to_string()).collect();
+    let mut nodes = vec![format!(r#"{{"children":[{}]}}"#, children.join(","))];
+    nodes.extend((0..2000).map(|_| r#"{"mesh":0}"#.to_string()));
+    let doc = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scenes":[{{"nodes":[0]}}],"nodes":[{}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],"buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{b64}"}}],"bufferViews":[{{"buffer":0,"byteLength":{}}}],"accessors":[{{"bufferView":0,"componentType":5126,"count":{nv},"type":"VEC3","min":[0,0,0],"max":[{},6,0]}}]}}"#,
+        nodes.join(","),
+        bin.len(),
+        bin.len(),
+        nv - 1
+    );
+    parse_error_containing("reg_gltf_instancing", Fmt::Gltf, doc.as_bytes(), "instance more than");
+    // 20 instances of it read (200k vertices, far more than the file's size in bytes / 12).
+    let few = doc.replace(&format!(r#""children":[{}]"#, children.join(",")), &format!(r#""children":[{}]"#, children[..20].join(",")));
+    let v = harmseg_read("reg_gltf_instancing_20", &few);
+    assert_eq!(v, 20 * nv);
+}
+
+/// Reads a glTF document outside the watches (its size is legitimately a multiple of the file).
+fn harmseg_read(test: &str, doc: &str) -> usize {
+    let path = case_path(test, Fmt::Gltf);
+    std::fs::write(&path, doc).unwrap();
+    read_mesh(&path).expect("reads").0.len()
+}
+
+/// A GLB header whose length is below the header's own 12 bytes (an underflow in the crate).
+#[test]
+fn regression_glb_length_below_header() {
+    let mut b = b"glTF".to_vec();
+    b.extend_from_slice(&2u32.to_le_bytes());
+    b.extend_from_slice(&5u32.to_le_bytes());
+    b.extend_from_slice(&[0u8; 32]);
+    parse_error_containing("reg_glb_length", Fmt::Glb, &b, "less than the header");
+}
+
+/// A session file that is not UTF-8 was an I/O error ("stream did not contain valid UTF-8").
+#[test]
+fn regression_session_not_utf8() {
+    parse_error_containing("reg_session_utf8", Fmt::Session, b"{\"format\":\xff}", "not JSON");
 }
