@@ -4,7 +4,7 @@
 * ``psb`` fixture: the Princeton Segmentation Benchmark subset folder (``off/``, ``seg/``) as a
   ``pathlib.Path``. It is ``$HARMSEG_PSB`` when that is set, else ``<repo>/../shared/data/psb``
   (``<repo>`` = the parent of ``tests/``). When the folder does not exist the test is skipped
-  with a reason (never silently passed).
+  with a reason (never silently passed), except under ``CI=true``, where it fails.
 """
 
 import os
@@ -33,5 +33,7 @@ def psb():
     """Path of the benchmark data folder; skips the test when it is absent."""
     p = psb_path()
     if not p.is_dir():
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"benchmark data not found at {p} under CI=true; set HARMSEG_PSB")
         pytest.skip(f"benchmark data not found at {p}; set HARMSEG_PSB")
     return p

@@ -14,7 +14,9 @@ the data is absent). ``harmseg_rs`` is imported unconditionally: if it is missin
 fail rather than skip.
 """
 
+import collections
 import functools
+import inspect
 
 import numpy as np
 import pytest
@@ -22,6 +24,33 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 import harmseg_rs as hs  # no importorskip: a missing binding must fail the tests
+
+
+# Tests that end, on some cases, in "both sides raise" must still reach a numeric comparison on
+# at least one case each: a reference or binding that raised everywhere would otherwise pass.
+_GUARDED = {"test_laplacian", "test_segment", "test_segment_kinds", "test_segment_two_strokes",
+            "test_segment_options", "test_segmenter", "test_segment_benchmark_axes",
+            "test_field_shared_start"}
+_RAN: set = set()
+_REACHED: "collections.Counter[str]" = collections.Counter()
+
+
+def _reached():
+    """Called by a guarded test once it has compared numbers."""
+    _REACHED[inspect.stack()[1].function] += 1
+
+
+@pytest.fixture(autouse=True)
+def _record_run(request):
+    _RAN.add(request.node.originalname)
+    yield
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _every_guarded_test_compared_numbers():
+    yield
+    missing = sorted(n for n in _RAN & _GUARDED if _REACHED[n] == 0)
+    assert not missing, f"these tests never reached a numeric comparison (every case raised): {missing}"
 
 import meshes
 import reference as ref
@@ -251,6 +280,7 @@ def test_laplacian(case, kind):
     assert err <= TOL_MATRIX, f"{case.name} {kind} Laplacian: max abs diff {err:.3e}"
     rows = np.abs(np.asarray(sp.csr_matrix(got).sum(axis=1)).ravel()).max()
     assert rows <= 1e-12, f"row sums of L up to {rows:.3e}"
+    _reached()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -475,6 +505,7 @@ def test_segment(case, formulation):
                      weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0)
     compare_on_own_field(seg, case.V, case.F, case.strokes, f"{case.name} {formulation}")
     compare_segmentation(seg, want, f"{case.name} {formulation}")
+    _reached()
     # the chosen cut: the counting components crossing a stroke path
     assert len(seg.cut) == len(want["cut"])
     assert_close(sorted(l.length for l in seg.cut), sorted(c["length"] for c in want["cut"]),
@@ -491,6 +522,7 @@ def test_segment_kinds(gen_case, kind):
         return
     seg = hs.segment(gen_case.mesh, gen_case.strokes, kind=kind)
     compare_segmentation(seg, want, f"{gen_case.name} {kind}")
+    _reached()
 
 
 def test_segment_two_strokes(gen_case):
@@ -503,6 +535,7 @@ def test_segment_two_strokes(gen_case):
             hs.segment(gen_case.mesh, strokes)
         return
     compare_segmentation(hs.segment(gen_case.mesh, strokes), want, f"{gen_case.name} 2 strokes")
+    _reached()
 
 
 def test_segment_options(gen_case):
@@ -517,6 +550,7 @@ def test_segment_options(gen_case):
             continue
         seg = hs.segment(gen_case.mesh, gen_case.strokes, n_isolines=n_iso, t=t, score_sigma=ss)
         compare_segmentation(seg, want, f"{gen_case.name} n={n_iso} t={t} sigma={ss}")
+        _reached()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -586,6 +620,7 @@ def test_segmenter(case, n_strokes):
         assert_close(seg.radii, want["radii"], TOL_SCORE, f"{what} radii")
         assert_close(seg.score, want["score"], TOL_SCORE, f"{what} score")
         assert rel_diff(seg.field, want["field"]) <= TOL_FIELD, f"{what} field"
+        _reached()
     if steps:
         lab = np.asarray(s.labels)
         assert sorted(np.unique(lab).tolist()) == list(range(len(steps) + 1))
@@ -693,6 +728,7 @@ def test_segment_benchmark_axes(psb, mid, formulation):
             continue
         seg = hs.segment(mesh, strokes, formulation=formulation)
         compare_on_own_field(seg, V, F, strokes, what)
+        _reached()
 
 
 def test_field_shared_start(gen_case):
@@ -714,3 +750,4 @@ def test_field_shared_start(gen_case):
             hs.segment(gen_case.mesh, strokes)
     else:
         compare_segmentation(hs.segment(gen_case.mesh, strokes), want, f"{gen_case.name} shared start")
+        _reached()

@@ -519,7 +519,8 @@ fn large_band_solves_fast_and_writes_a_graph() {
     // Lenient bound: tests build without optimization of this crate; release is far faster.
     assert!((t2 - t1).as_secs_f64() < 20.0);
 
-    // A band of a few thousand nodes for the scipy comparison (tests/test_mincut.py).
+    // A band of a few thousand nodes written in the graph's text form and read back exactly (the
+    // comparison with scipy's maximum flow is tests/test_boundary.py, through the binding).
     let m = tube(48, 120, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp());
     let mut rng = Lcg(8);
     let u = z_field(&m, 4.0, 0.06, &mut rng);

@@ -15,6 +15,12 @@ fn psb() -> Option<PathBuf> {
     if p.join("off/161.off").exists() {
         Some(p)
     } else {
+        // Under CI the data is there: its absence is a failure, not a skip.
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "benchmark data not found at {} under CI=true (set HARMSEG_PSB)",
+            p.display()
+        );
         eprintln!("skipped: benchmark data not found at {} (set HARMSEG_PSB)", p.display());
         None
     }

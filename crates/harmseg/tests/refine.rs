@@ -89,6 +89,8 @@ fn teddy_case(test: &str) -> Option<(Mesh, Vec<f64>, f64)> {
     match got {
         Ok((m, u)) => Some((m.clone(), u.clone(), 0.5)),
         Err(why) => {
+            // Under CI the data is there: its absence is a failure, not a skip.
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "{test}: {why} under CI=true");
             println!("skipped the teddy part of {test}: {why}");
             None
         }
