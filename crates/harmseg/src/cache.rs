@@ -13,9 +13,39 @@ use std::collections::HashMap;
 use std::hash::Hash;
 use std::sync::Arc;
 
-/// A connected piece of a part: its faces (full-mesh ids, sorted).
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub struct PartKey(pub Arc<[usize]>);
+/// A connected piece of a part: its faces (full-mesh ids, sorted), with a hash computed once
+/// (a million faces would otherwise be rehashed at every lookup).
+#[derive(Debug, Clone)]
+pub struct PartKey {
+    faces: Arc<[usize]>,
+    hash: u64,
+}
+
+impl PartKey {
+    pub fn new(faces: Vec<usize>) -> Self {
+        // FNV-1a-style mixing over whole words: fast, and collisions only cost a comparison.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ faces.len() as u64;
+        for &f in &faces {
+            h = (h ^ f as u64).wrapping_mul(0x0000_0100_0000_01b3).rotate_left(5);
+        }
+        PartKey { faces: faces.into(), hash: h }
+    }
+    pub fn faces(&self) -> &[usize] {
+        &self.faces
+    }
+}
+
+impl PartialEq for PartKey {
+    fn eq(&self, other: &Self) -> bool {
+        self.hash == other.hash && (Arc::ptr_eq(&self.faces, &other.faces) || self.faces == other.faces)
+    }
+}
+impl Eq for PartKey {}
+impl Hash for PartKey {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        state.write_u64(self.hash);
+    }
+}
 
 /// A weight kind as a hashable key (sigma by its bits).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

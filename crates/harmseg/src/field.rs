@@ -19,8 +19,10 @@
 //!   `(K - mu R R^T) u + E lambda = 0`, `E^T u = x` (`R`: pinned vertices that are not
 //!   constrained), solved through `Z = K^-1 [E R]` and its small Schur complement.
 //!
-//! Both finish with iterative refinement against the sparse system itself, so the field equals a
-//! fresh direct solve to ~1e-10 relative (tests/update.rs).
+//! On large parts (from [`REFINE_FROM`] vertices) both finish with a step of iterative refinement
+//! against the sparse system itself. The field equals a fresh direct solve to ~1e-9 relative or
+//! better (tests/update.rs, docs/BENCHMARKS.md); at that size the two differ mostly by the fresh
+//! solve's own rounding (`L^T L` is ill-conditioned: its smallest eigenvalues shrink like 1/n^2).
 
 use crate::error::{HarmsegError, Result};
 use crate::laplacian::laplacian;
@@ -29,7 +31,8 @@ use crate::mesh::Mesh;
 use crate::weights::{edge_weight_values, WeightKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::supernodal::{SupernodalLltRef, SymbolicSupernodalCholesky};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use nalgebra_sparse::CsrMatrix;
@@ -110,6 +113,12 @@ impl Formulation {
 /// Meshes with at least this many vertices factor with all threads; smaller ones sequentially.
 pub const PARALLEL_FROM: usize = 100_000;
 
+/// Parts with at least this many vertices refine each updated field once against the sparse
+/// system (one more forward and backward solve); smaller ones need not: measured on PSB 161 and
+/// its subdivisions, the update without refinement differs from the refined field by 1.6e-12
+/// (13.8k vertices), 1.4e-10 (55k) and 2e-9 (221k) in max norm (docs/BENCHMARKS.md).
+pub const REFINE_FROM: usize = 150_000;
+
 /// A constraint `u(vertex) = value`.
 pub type Constraint = (usize, f64);
 
@@ -157,6 +166,9 @@ impl SymbolicSystem {
 #[derive(Debug)]
 struct BaseFactor {
     l: Vec<f64>,
+    /// The supernode holding each (permuted) row, for the sparse forward solves (empty for a
+    /// simplicial factor).
+    super_of_row: Vec<u32>,
     /// The penalty on each component's pinned vertex.
     mu: f64,
 }
@@ -178,6 +190,8 @@ pub struct FieldSolver {
     component_root: Vec<usize>,
     vertex_component: Vec<usize>,
     method: SolveMethod,
+    /// Iterative refinement steps after an update (at most; each stops early once converged).
+    refine_steps: usize,
     /// `None` inside: the base matrix is not positive definite (possible with cotangent weights),
     /// so every stroke takes the fresh path.
     base: OnceLock<Option<BaseFactor>>,
@@ -295,6 +309,7 @@ impl FieldSolver {
             component_root,
             vertex_component: mesh.vertex_component().to_vec(),
             method: SolveMethod::Fresh,
+            refine_steps: if n >= REFINE_FROM { 1 } else { 0 },
             base: OnceLock::new(),
         })
     }
@@ -316,6 +331,11 @@ impl FieldSolver {
     pub fn set_method(&mut self, method: SolveMethod) {
         self.method = method;
     }
+    /// At most this many iterative refinement steps after each update (default: 1 from
+    /// [`REFINE_FROM`] vertices, else 0).
+    pub fn set_refine_steps(&mut self, steps: usize) {
+        self.refine_steps = steps;
+    }
     /// Whether the base factor is built (so a stroke costs only the update).
     pub fn is_factored(&self) -> bool {
         matches!(self.base.get(), Some(Some(_)))
@@ -325,7 +345,7 @@ impl FieldSolver {
     /// base factor once built; the shared [`SymbolicSystem`] is counted on its own).
     pub fn bytes(&self) -> usize {
         let f = match self.base.get() {
-            Some(Some(b)) => b.l.len(),
+            Some(Some(b)) => b.l.len() + b.super_of_row.len() / 2,
             _ => 0,
         };
         8 * (self.values.len() + self.component_root.len() + self.vertex_component.len() + f)
@@ -366,7 +386,20 @@ impl FieldSolver {
             .factorize_numeric_llt(&mut l, mat, Side::Lower, Default::default(), self.par, MemStack::new(&mut buf), Default::default())
             .is_ok();
         drop(vals);
-        let _ = self.base.set(if ok { Some(BaseFactor { l, mu }) } else { None });
+        let super_of_row = match sym.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) if self.n <= u32::MAX as usize => {
+                let mut v = vec![0u32; self.n];
+                let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+                for s in 0..sn.n_supernodes() {
+                    for x in &mut v[begin[s]..end[s]] {
+                        *x = s as u32;
+                    }
+                }
+                v
+            }
+            _ => Vec::new(),
+        };
+        let _ = self.base.set(if ok { Some(BaseFactor { l, mu, super_of_row }) } else { None });
         progress.stage("factorization", 1.0)?;
         Ok(self.base.get().and_then(|b| b.as_ref()))
     }
@@ -459,6 +492,11 @@ impl FieldSolver {
     }
 
     /// The low-rank update on the base factor (see the module's doc), with iterative refinement.
+    ///
+    /// With a supernodal factor `B = P^T L L^T P` the columns are only half-solved:
+    /// `Y = L^-1 P Q` costs one sparse forward solve per column (its nonzeros lie on the column's
+    /// path up the elimination tree), `G = Y^T Y`, and the field is one backward solve
+    /// `u = P^T L^-T (Y w)`. A simplicial factor (small meshes) solves `Z = B^-1 Q` in full.
     fn solve_update(&self, base: &BaseFactor, cons: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
         let n = self.n;
         let mu = base.mu;
@@ -476,25 +514,20 @@ impl FieldSolver {
         }
         let k = q.len();
         let is_root = |v: usize| self.component_root[self.vertex_component[v]] == v;
-        // Z = K^-1 Q: one multi-column solve.
-        let mut z = Mat::<f64>::zeros(n, k);
-        for (j, &v) in q.iter().enumerate() {
-            z[(v, j)] = 1.0;
-        }
-        self.llt_solve(&base.l, z.as_mut())?;
+        let h = Halves::new(self, base);
+        let ys = h.columns(&q)?;
         progress.check()?;
-        let g = Mat::<f64>::from_fn(k, k, |i, j| z[(q[i], j)]);
-        let zmul = |w: &[f64], out: &mut [f64]| {
-            for (j, &wj) in w.iter().enumerate() {
-                if wj != 0.0 {
-                    let col = z.col(j);
-                    for (o, zi) in out.iter_mut().zip(col.iter()) {
-                        *o += wj * zi;
+        let g = Mat::<f64>::from_fn(k, k, |i, j| h.qt_one(&ys[j], &ys, &q, i));
+        let comb = |coef: &[f64], out: &mut [f64]| {
+            for (y, &c) in ys.iter().zip(coef) {
+                if c != 0.0 {
+                    for (o, yi) in out.iter_mut().zip(y) {
+                        *o += c * yi;
                     }
                 }
             }
         };
-        let max_refine = 3;
+        let max_refine = self.refine_steps;
         match formulation {
             Formulation::LeastSquares { weight } => {
                 let w2 = weight * weight;
@@ -510,33 +543,32 @@ impl FieldSolver {
                 let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * cons[j].1 } else { 0.0 });
                 lu.solve_in_place(w.as_mut());
                 let wv: Vec<f64> = (0..k).map(|j| w[(j, 0)]).collect();
-                let mut u = vec![0.0; n];
-                zmul(&wv, &mut u);
-                // Iterative refinement on A u = b.
-                let mut bnorm = 0.0f64;
-                for &(_, x) in cons {
-                    bnorm = bnorm.max((w2 * x).abs());
-                }
+                let mut v = vec![0.0; n];
+                comb(&wv, &mut v);
+                let mut u = h.right(v)?;
+                // Iterative refinement on A u = b: u += A^-1 (b - A u) through the same update.
+                let bnorm = cons.iter().fold(1.0f64, |a, &(_, x)| a.max((w2 * x).abs()));
                 for _ in 0..max_refine {
                     let mut r = self.matvec(&u);
                     for &(v, x) in cons {
                         r[v] += w2 * u[v] - w2 * x;
                     }
+                    let mut rnorm = 0.0f64;
                     for x in r.iter_mut() {
                         *x = -*x;
+                        rnorm = rnorm.max(x.abs());
                     }
-                    let rnorm = r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-                    if rnorm <= 1e-15 * bnorm.max(1.0) {
+                    if rnorm <= 1e-15 * bnorm {
                         break;
                     }
                     progress.check()?;
-                    let mut sm = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
-                    self.llt_solve(&base.l, sm.as_mut())?;
-                    let mut y = Mat::<f64>::from_fn(k, 1, |j, _| s[j] * sm[(q[j], 0)]);
+                    let mut t = h.left(r)?;
+                    let gq = h.qt(&t, &ys, &q);
+                    let mut y = Mat::<f64>::from_fn(k, 1, |j, _| s[j] * gq[j]);
                     lu.solve_in_place(y.as_mut());
                     let yv: Vec<f64> = (0..k).map(|j| -y[(j, 0)]).collect();
-                    let mut d: Vec<f64> = (0..n).map(|i| sm[(i, 0)]).collect();
-                    zmul(&yv, &mut d);
+                    comb(&yv, &mut t);
+                    let d = h.right(t)?;
                     let (mut dn, mut un) = (0.0f64, 0.0f64);
                     for (ui, di) in u.iter_mut().zip(&d) {
                         *ui += di;
@@ -552,19 +584,20 @@ impl FieldSolver {
             Formulation::Dirichlet => {
                 // (K - mu R R^T) u + E lambda = 0, E^T u = x; u = Z D z, H z = t.
                 let d: Vec<f64> = (0..k).map(|j| if j < nc { -1.0 } else { mu }).collect();
-                let h = Mat::<f64>::from_fn(k, k, |i, j| g[(i, j)] * d[j] - if i == j && i >= nc { 1.0 } else { 0.0 });
-                let lu = h.full_piv_lu();
+                let hm = Mat::<f64>::from_fn(k, k, |i, j| g[(i, j)] * d[j] - if i == j && i >= nc { 1.0 } else { 0.0 });
+                let lu = hm.full_piv_lu();
                 let mut t = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { cons[j].1 } else { 0.0 });
                 lu.solve_in_place(t.as_mut());
                 let dz: Vec<f64> = (0..k).map(|j| d[j] * t[(j, 0)]).collect();
-                let mut u = vec![0.0; n];
-                zmul(&dz, &mut u);
+                let mut v = vec![0.0; n];
+                comb(&dz, &mut v);
+                let mut u = h.right(v)?;
                 let mut fixed = vec![false; n];
                 for &(v, x) in cons {
                     u[v] = x;
                     fixed[v] = true;
                 }
-                let scale = self.sym.diag.iter().fold(0.0f64, |a, &p| a.max(self.values[p].abs()));
+                let scale = self.sym.diag.iter().fold(1.0f64, |a, &p| a.max(self.values[p].abs()));
                 for _ in 0..max_refine {
                     let mut r = self.matvec(&u);
                     let mut rnorm = 0.0f64;
@@ -572,17 +605,17 @@ impl FieldSolver {
                         *x = if fixed[i] { 0.0 } else { -*x };
                         rnorm = rnorm.max(x.abs());
                     }
-                    if rnorm <= 1e-15 * scale.max(1.0) {
+                    if rnorm <= 1e-15 * scale {
                         break;
                     }
                     progress.check()?;
-                    let mut sm = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
-                    self.llt_solve(&base.l, sm.as_mut())?;
-                    let mut y = Mat::<f64>::from_fn(k, 1, |j, _| -sm[(q[j], 0)]);
+                    let mut tt = h.left(r)?;
+                    let gq = h.qt(&tt, &ys, &q);
+                    let mut y = Mat::<f64>::from_fn(k, 1, |j, _| -gq[j]);
                     lu.solve_in_place(y.as_mut());
                     let dy: Vec<f64> = (0..k).map(|j| d[j] * y[(j, 0)]).collect();
-                    let mut delta: Vec<f64> = (0..n).map(|i| sm[(i, 0)]).collect();
-                    zmul(&dy, &mut delta);
+                    comb(&dy, &mut tt);
+                    let delta = h.right(tt)?;
                     let (mut dn, mut un) = (0.0f64, 0.0f64);
                     for (i, (ui, di)) in u.iter_mut().zip(&delta).enumerate() {
                         if !fixed[i] {
@@ -670,6 +703,138 @@ impl FieldSolver {
         progress.stage("solve", 0.0)?;
         self.llt_solve(&factor, rhs.as_mut())?;
         Ok((0..n).map(|i| rhs[(i, 0)]).collect())
+    }
+}
+
+/// Solves with the base factor, split in halves when it is supernodal (see
+/// [`FieldSolver::solve_update`]): `left(x) = L^-1 P x`, `right(v) = P^T L^-T v`; for a simplicial
+/// factor `left` is the full solve `B^-1 x` and `right` the identity.
+struct Halves<'a> {
+    s: &'a FieldSolver,
+    base: &'a BaseFactor,
+    sn: Option<&'a SymbolicSupernodalCholesky<usize>>,
+}
+
+impl<'a> Halves<'a> {
+    fn new(s: &'a FieldSolver, base: &'a BaseFactor) -> Self {
+        let sn = match s.sym.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) if base.super_of_row.len() == s.n => Some(sn),
+            _ => None,
+        };
+        Halves { s, base, sn }
+    }
+
+    fn perm(&self) -> Option<(&'a [usize], &'a [usize])> {
+        self.s.sym.symbolic.perm().map(|p| p.arrays())
+    }
+
+    /// `Y_j = left(e_{q_j})`: sparse forward solves up the elimination tree (supernodal), or one
+    /// multi-column full solve (simplicial).
+    fn columns(&self, q: &[usize]) -> Result<Vec<Vec<f64>>> {
+        let n = self.s.n;
+        let Some(sn) = self.sn else {
+            let mut z = Mat::<f64>::zeros(n, q.len());
+            for (j, &v) in q.iter().enumerate() {
+                z[(v, j)] = 1.0;
+            }
+            self.s.llt_solve(&self.base.l, z.as_mut())?;
+            return Ok((0..q.len()).map(|j| z.col(j).iter().copied().collect()).collect());
+        };
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
+        let inv = self.perm().map(|p| p.1);
+        let mut out = Vec::with_capacity(q.len());
+        for &v in q {
+            let i = inv.map_or(v, |inv| inv[v]);
+            let mut x = vec![0.0; n];
+            x[i] = 1.0;
+            let mut s = self.base.super_of_row[i] as usize;
+            loop {
+                let node = llt.supernode(s);
+                let start = node.start();
+                let pattern = node.pattern();
+                let m = node.val();
+                let size = m.ncols();
+                // x_top <- Ls_top^-1 x_top, then x[pattern] -= Ls_bot x_top (column by column).
+                for j in 0..size {
+                    let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
+                    let xj = x[start + j] / m[(j, j)];
+                    x[start + j] = xj;
+                    if xj == 0.0 {
+                        continue;
+                    }
+                    match col {
+                        Some(c) => {
+                            for (r, &lij) in c[j + 1..size].iter().enumerate() {
+                                x[start + j + 1 + r] -= lij * xj;
+                            }
+                            for (&row, &lij) in pattern.iter().zip(&c[size..]) {
+                                x[row] -= lij * xj;
+                            }
+                        }
+                        None => {
+                            for r in j + 1..size {
+                                x[start + r] -= m[(r, j)] * xj;
+                            }
+                            for (idx, &row) in pattern.iter().enumerate() {
+                                x[row] -= m[(size + idx, j)] * xj;
+                            }
+                        }
+                    }
+                }
+                match pattern.first() {
+                    Some(&row) => s = self.base.super_of_row[row] as usize,
+                    None => break,
+                }
+            }
+            out.push(x);
+        }
+        Ok(out)
+    }
+
+    /// `left(x)`.
+    fn left(&self, x: Vec<f64>) -> Result<Vec<f64>> {
+        let n = self.s.n;
+        let Some(sn) = self.sn else {
+            let mut m = Mat::<f64>::from_fn(n, 1, |i, _| x[i]);
+            self.s.llt_solve(&self.base.l, m.as_mut())?;
+            return Ok(m.col(0).iter().copied().collect());
+        };
+        let mut m = match self.perm() {
+            Some((fwd, _)) => Mat::<f64>::from_fn(n, 1, |i, _| x[fwd[i]]),
+            None => Mat::<f64>::from_fn(n, 1, |i, _| x[i]),
+        };
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
+        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(1, self.s.par)).map_err(oom)?;
+        llt.l_solve_with_conj(Conj::No, m.as_mut(), self.s.par, MemStack::new(&mut buf));
+        Ok(m.col(0).iter().copied().collect())
+    }
+
+    /// `right(v)`.
+    fn right(&self, v: Vec<f64>) -> Result<Vec<f64>> {
+        let n = self.s.n;
+        let Some(sn) = self.sn else {
+            return Ok(v);
+        };
+        let mut m = Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
+        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(1, self.s.par)).map_err(oom)?;
+        llt.l_transpose_solve_with_conj(Conj::No, m.as_mut(), self.s.par, MemStack::new(&mut buf));
+        Ok(match self.perm() {
+            Some((_, inv)) => (0..n).map(|i| m[(inv[i], 0)]).collect(),
+            None => m.col(0).iter().copied().collect(),
+        })
+    }
+
+    /// Entry `i` of `Q^T right-solved(t)`: `Y_i . t` (supernodal) or `t[q_i]` (simplicial).
+    fn qt_one(&self, t: &[f64], ys: &[Vec<f64>], q: &[usize], i: usize) -> f64 {
+        match self.sn {
+            Some(_) => ys[i].iter().zip(t).map(|(a, b)| a * b).sum(),
+            None => t[q[i]],
+        }
+    }
+
+    fn qt(&self, t: &[f64], ys: &[Vec<f64>], q: &[usize]) -> Vec<f64> {
+        (0..q.len()).map(|i| self.qt_one(t, ys, q, i)).collect()
     }
 }
 

@@ -47,6 +47,19 @@ impl Default for Params {
 }
 
 impl Params {
+    /// The paper's exact configuration (METHOD.md): concavity weights (sigma 0.5), the
+    /// least-squares field (W = 1000), 15 isolines, t = N'/2, sigma 2, every candidate allowed.
+    pub fn paper() -> Self {
+        Params {
+            n_isolines: 15,
+            kind: WeightKind::default(),
+            formulation: Formulation::default(),
+            t: None,
+            score_sigma: 2.0,
+            exclude_ends: false,
+        }
+    }
+
     fn validate(&self) -> Result<()> {
         if self.n_isolines == 0 || self.n_isolines > 10_000 {
             return Err(HarmsegError::InvalidParameter(format!(
@@ -416,17 +429,27 @@ struct Region {
     mesh: Arc<Mesh>,
     /// Submesh vertex id -> full mesh vertex id.
     to_full: Vec<usize>,
+    /// (full id, submesh id) sorted by full id; `None` when the region is the whole mesh.
+    from_full: Option<Vec<(usize, usize)>>,
     cut_edge: Vec<bool>,
 }
 
 impl Region {
     fn faces(&self) -> &[usize] {
-        &self.key.0
+        self.key.faces()
+    }
+    /// The submesh id of full-mesh vertex `v`, if it is on this region.
+    fn to_sub(&self, v: usize) -> Option<usize> {
+        match &self.from_full {
+            None => (v < self.to_full.len()).then_some(v),
+            Some(pairs) => pairs.binary_search_by_key(&v, |p| p.0).ok().map(|i| pairs[i].1),
+        }
     }
     /// Approximate heap size in bytes (a submesh of the full mesh, or only the maps when it is the
     /// full mesh itself).
     fn bytes(&self, full: &Arc<Mesh>) -> usize {
-        let own = 8 * (self.key.0.len() + self.to_full.len()) + self.cut_edge.len();
+        let own = 8 * (self.key.faces().len() + self.to_full.len()) + self.cut_edge.len()
+            + self.from_full.as_ref().map_or(0, |p| 16 * p.len());
         if Arc::ptr_eq(&self.mesh, full) {
             own
         } else {
@@ -536,16 +559,18 @@ impl Segmenter {
     }
 
     fn region(&mut self, faces: Vec<usize>) -> Result<Arc<Region>> {
-        let key = PartKey(faces.into());
+        let key = PartKey::new(faces);
         if let Some(Cached::Region(r)) = self.cache.get(&CacheKey::Region(key.clone())) {
             return Ok(r);
         }
         let full = &self.mesh;
-        let (mesh, to_full) = if key.0.len() == full.n_faces() {
-            (full.clone(), (0..full.n_vertices()).collect())
+        let (mesh, to_full, from_full) = if key.faces().len() == full.n_faces() {
+            (full.clone(), (0..full.n_vertices()).collect(), None)
         } else {
-            let (m, map) = full.submesh(&key.0)?;
-            (Arc::new(m), map)
+            let (m, map) = full.submesh(key.faces())?;
+            let mut pairs: Vec<(usize, usize)> = map.iter().enumerate().map(|(s, &v)| (v, s)).collect();
+            pairs.sort_unstable();
+            (Arc::new(m), map, Some(pairs))
         };
         let cut_edge = mesh
             .edges()
@@ -558,7 +583,7 @@ impl Segmenter {
                         .is_some_and(|e| full.edge_faces()[e][1] != NO_FACE)
             })
             .collect();
-        let r = Arc::new(Region { key: key.clone(), mesh, to_full, cut_edge });
+        let r = Arc::new(Region { key: key.clone(), mesh, to_full, from_full, cut_edge });
         let bytes = r.bytes(&self.mesh);
         self.cache.insert(CacheKey::Region(key), Cached::Region(r.clone()), bytes);
         Ok(r)
@@ -742,16 +767,12 @@ impl Segmenter {
         let region_faces: Vec<usize> = (0..faces.len()).filter(|&f| in_region[f]).collect();
         let region = self.region(region_faces)?;
         let solver = self.solver(&region, progress)?;
-        let mut to_sub = HashMap::with_capacity(region.to_full.len());
-        for (s, &v) in region.to_full.iter().enumerate() {
-            to_sub.insert(v, s);
-        }
         let sub_strokes = strokes
             .iter()
             .map(|st| {
                 st.iter()
                     .map(|v| {
-                        to_sub.get(v).copied().ok_or_else(|| {
+                        region.to_sub(*v).ok_or_else(|| {
                             HarmsegError::InvalidStroke(format!(
                                 "stroke vertex {v} is not on the connected piece of part {part} that holds the stroke's start {p}"
                             ))
