@@ -266,12 +266,13 @@ fn bad_strokes_are_typed_errors() {
         Err(HarmsegError::InvalidStroke(msg)) => assert!(msg.contains("different connected components")),
         other => panic!("expected InvalidStroke, got {other:?}"),
     }
-    // A stroke on one component of a two-component mesh works: the other component stays 0.
-    let seg = segment(&two, &[vec![two.n_vertices() / 2 - 1, two.n_vertices() / 2 - 2]], &p);
-    if let Ok(seg) = seg {
-        assert!(seg.field.iter().all(|x| x.is_finite()));
-        assert!(seg.field[off..].iter().all(|&x| x.abs() < 1e-9));
-    }
+    // A stroke on one component of a two-component mesh works (apex to apex of the first
+    // tube): the other component's field stays 0 and its faces on the end side.
+    let seg = segment(&two, &[vec![off - 1, off - 2]], &p).expect("a stroke along one tube cuts it");
+    assert!(seg.field.iter().all(|x| x.is_finite()));
+    assert!(seg.field[off..].iter().all(|&x| x.abs() < 1e-9));
+    let nf = a.n_faces();
+    assert!(seg.labels[..nf].contains(&1) && seg.labels[nf..].iter().all(|&l| l == 0));
     // Bad parameters.
     assert!(matches!(WeightKind::parse("cotan", 0.5), Err(HarmsegError::InvalidParameter(_))));
     assert!(matches!(WeightKind::parse("concavity", -1.0), Err(HarmsegError::InvalidParameter(_))));
@@ -282,11 +283,15 @@ fn bad_strokes_are_typed_errors() {
 
 #[test]
 fn a_stroke_no_isoline_crosses_fails_cleanly() {
-    // Two neighbouring vertices: the field jumps between them, so at most a few levels cross.
+    // With a tiny constraint weight the least-squares field is nearly constant, so no candidate
+    // level lies between its values at the stroke's ends: a typed Failed, no labels.
     let m = Arc::new(grid_plane(6, 6, 1.0, 1.0));
-    let r = segment(&m, &[vec![0, 1]], &Params { n_isolines: 3, ..Params::default() });
-    match r {
-        Ok(seg) => assert!(seg.labels.iter().any(|&l| l == 1) && seg.labels.iter().any(|&l| l == 0)),
-        Err(e) => assert!(matches!(e, HarmsegError::Failed(_)), "{e}"),
+    let weak = Params { n_isolines: 3, formulation: Formulation::LeastSquares { weight: 1e-6 }, ..Params::default() };
+    match segment(&m, &[vec![0, 48]], &weak) {
+        Err(HarmsegError::Failed(msg)) => assert!(msg.contains("isoline"), "{msg}"),
+        other => panic!("expected Failed, got {other:?}"),
     }
+    // The same stroke with the default weight cuts the plane in two.
+    let seg = segment(&m, &[vec![0, 48]], &Params { n_isolines: 3, ..Params::default() }).unwrap();
+    assert!(seg.labels.contains(&1) && seg.labels.contains(&0));
 }
