@@ -87,9 +87,12 @@ pub struct WorkerStats {
     pub cancelled: AtomicUsize,
     /// Results sent to the UI.
     pub published: AtomicUsize,
-    /// Test hook: before each solve the worker waits this many milliseconds (in steps that watch
-    /// the cancel flag), to make a solve slow on a small mesh.
+    /// Test hook: before each solve the worker sleeps this many milliseconds without watching the
+    /// cancel flag (as a factorization runs to its end), to make a solve slow on a small mesh.
     pub slow_solve_ms: AtomicU64,
+    /// Test hook: a proposal that was cancelled while it ran is sent anyway, as when it finished
+    /// just before its flag was set; the UI must drop it by its job id.
+    pub publish_cancelled: AtomicBool,
 }
 
 /// The UI's handle on the worker thread. Dropping it cancels nothing by itself (the UI sets the
@@ -243,13 +246,8 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             let t0 = Instant::now();
             let slow = stats.slow_solve_ms.load(Ordering::SeqCst);
             if slow > 0 {
-                let until = t0 + Duration::from_millis(slow);
-                while Instant::now() < until && !cancel.load(Ordering::SeqCst) {
-                    std::thread::sleep(Duration::from_millis(2));
-                }
-            }
-            if cancel.load(Ordering::SeqCst) {
-                return cancelled(job, ctx, stats);
+                // Like a factorization, which does not stop midway: the flag is not watched.
+                std::thread::sleep(Duration::from_millis(slow));
             }
             seg.params = params.to_params();
             seg.boundary = params.boundary();
@@ -259,21 +257,24 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 last: Default::default(),
             };
             let report = |s: &str, f: f32| rep.report(s, f);
+            // Past the start a cancelled job only publishes through the test hook (which also
+            // keeps the flag from the library, so the job runs to its end).
+            let watch = !stats.publish_cancelled.load(Ordering::SeqCst);
+            let never = AtomicBool::new(false);
             let pr = lib::Progress {
                 report: &report,
-                cancel: &cancel,
+                cancel: if watch { &cancel } else { &never },
             };
             let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
-            stats.solves.fetch_add(1, Ordering::SeqCst);
-            let r = lib::propose_with(seg, &lib_strokes, &pr);
-            if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
+            let r = lib::propose_with(seg, &lib_strokes, &pr, stats);
+            if (watch && cancel.load(Ordering::SeqCst)) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
             match r {
                 Ok(s) => {
                     rep.report("isolines", 1.0);
                     let p = build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s);
-                    if cancel.load(Ordering::SeqCst) {
+                    if watch && cancel.load(Ordering::SeqCst) {
                         return cancelled(job, ctx, stats);
                     }
                     stats.published.fetch_add(1, Ordering::SeqCst);
@@ -304,7 +305,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             seg.boundary = params.boundary();
             stats.rescores.fetch_add(1, Ordering::SeqCst);
             let r = lib::rescore(seg, &base.seg, &params.to_params());
-            if cancel.load(Ordering::SeqCst) {
+            if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
             match r {
@@ -355,35 +356,34 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
     }
 }
 
-/// The library calls of the worker, in one place.
+/// The library calls of the worker, in one place. Each call that solves a field counts in
+/// [`WorkerStats::solves`] (a re-score does not solve).
 mod lib {
-    use harmseg::{Params, Result, Segmentation, Segmenter};
+    use super::WorkerStats;
+    use harmseg::{HarmsegError, Params, Result, Segmentation, Segmenter};
+    use std::sync::atomic::Ordering;
 
-    use std::sync::atomic::AtomicBool;
+    pub use harmseg::Progress;
 
-    /// The shape of `harmseg::progress::Progress` (until the library exports it).
-    pub struct Progress<'a> {
-        pub report: &'a (dyn Fn(&str, f32) + Sync),
-        pub cancel: &'a AtomicBool,
-    }
-
-    pub fn is_cancelled(e: &harmseg::HarmsegError) -> bool {
-        e.to_string() == "cancelled"
+    pub fn is_cancelled(e: &HarmsegError) -> bool {
+        matches!(e, HarmsegError::Cancelled)
     }
 
     pub fn prepare(seg: &mut Segmenter, parts: Option<&[usize]>, pr: &Progress) -> Result<()> {
-        let _ = (seg, parts);
-        (pr.report)("prepare (not in this library yet)", 1.0);
-        Ok(())
+        seg.prepare(parts, pr)
     }
 
-    pub fn propose_with(seg: &mut Segmenter, strokes: &[Vec<usize>], pr: &Progress) -> Result<Segmentation> {
-        (pr.report)("solve", 0.0);
-        seg.propose(strokes)
+    pub fn propose_with(
+        seg: &mut Segmenter,
+        strokes: &[Vec<usize>],
+        pr: &Progress,
+        stats: &WorkerStats,
+    ) -> Result<Segmentation> {
+        stats.solves.fetch_add(1, Ordering::SeqCst);
+        seg.propose_with(strokes, pr)
     }
 
-    pub fn rescore(seg: &mut Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {
-        let _ = (base, params);
-        seg.propose(&base.strokes)
+    pub fn rescore(seg: &Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {
+        seg.rescore(base, params)
     }
 }

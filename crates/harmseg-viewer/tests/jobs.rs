@@ -1,0 +1,258 @@
+//! The background worker and the UI's jobs, without a GPU: cancelled jobs never publish, undo
+//! never waits on a running solve, parameters that keep the field re-score without a solve, and
+//! the work ahead (preparation) on open and after a cut.
+
+use harmseg::{Params, Segmenter};
+use harmseg_viewer::app::demo_stroke;
+use harmseg_viewer::state::{Stroke, TicketKind, UiParams};
+use harmseg_viewer::worker::{Command, Reply, Worker};
+use harmseg_viewer::ViewerState;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+const T: Duration = Duration::from_secs(120);
+
+fn sample_state() -> ViewerState {
+    let mut s = ViewerState::default();
+    s.open_sample();
+    assert!(s.wait_idle(T), "the sample did not load");
+    assert!(s.error.is_none(), "{:?}", s.error);
+    s
+}
+
+/// The demo stroke's vertices (head to belly) on the sample.
+fn demo_vertices(m: &Arc<harmseg::Mesh>) -> Vec<usize> {
+    let a = harmseg_viewer::app::nearest_vertex(m, [0.0, 1.62, 0.7]);
+    let b = harmseg_viewer::app::nearest_vertex(m, [0.0, 0.2, 0.75]);
+    harmseg::stroke_path(m, &[a, b]).unwrap()
+}
+
+/// Replies until `pred` holds for one (which is returned with all before it).
+fn replies_until(w: &Worker, pred: impl Fn(&Reply) -> bool) -> Vec<Reply> {
+    let t0 = Instant::now();
+    let mut out = Vec::new();
+    loop {
+        let r = w.rx.recv_timeout(T).expect("the worker answers");
+        let done = pred(&r);
+        out.push(r);
+        if done {
+            return out;
+        }
+        assert!(t0.elapsed() < T);
+    }
+}
+
+#[test]
+fn a_cancelled_job_never_publishes_on_the_worker() {
+    let mesh = Arc::new(harmseg_viewer::sample::teddy());
+    let seg = Segmenter::new(mesh.clone(), Params::default()).unwrap();
+    let w = Worker::start(seg, Arc::new(|| {}));
+    let strokes = vec![Stroke {
+        vertices: demo_vertices(&mesh),
+        points: Vec::new(),
+    }];
+    // Job 1 is slow and cannot stop midway; it is cancelled while it runs, job 2 supersedes it.
+    w.stats.slow_solve_ms.store(400, Ordering::SeqCst);
+    let c1 = Arc::new(AtomicBool::new(false));
+    assert!(w.send(Command::Propose {
+        job: 1,
+        strokes: strokes.clone(),
+        params: UiParams::default(),
+        cancel: c1.clone(),
+    }));
+    // Wait until it has started, then cancel it.
+    let first = replies_until(&w, |r| matches!(r, Reply::Started { job: 1 }));
+    assert_eq!(first.len(), 1);
+    c1.store(true, Ordering::SeqCst);
+    w.stats.slow_solve_ms.store(0, Ordering::SeqCst);
+    // Job 3 is cancelled before it starts.
+    let c3 = Arc::new(AtomicBool::new(true));
+    assert!(w.send(Command::Propose {
+        job: 3,
+        strokes: strokes.clone(),
+        params: UiParams::default(),
+        cancel: c3,
+    }));
+    assert!(w.send(Command::Propose {
+        job: 2,
+        strokes,
+        params: UiParams::default(),
+        cancel: Arc::new(AtomicBool::new(false)),
+    }));
+    let rs = replies_until(&w, |r| matches!(r, Reply::Proposal { job: 2, .. }));
+    for r in &rs {
+        if let Reply::Proposal { job, .. } = r {
+            assert_eq!(*job, 2, "cancelled job {job} published its proposal");
+        }
+    }
+    assert!(rs.iter().any(|r| matches!(r, Reply::Cancelled { job: 1 })), "job 1 reports its cancel");
+    assert!(rs.iter().any(|r| matches!(r, Reply::Cancelled { job: 3 })), "job 3 reports its cancel");
+    assert!(
+        !rs.iter().any(|r| matches!(r, Reply::Started { job: 3 })),
+        "a job cancelled before it starts does not run"
+    );
+    assert_eq!(w.stats.cancelled.load(Ordering::SeqCst), 2);
+    assert_eq!(w.stats.published.load(Ordering::SeqCst), 1);
+}
+
+#[test]
+fn a_cancelled_job_never_publishes_in_the_ui() {
+    let mut s = sample_state();
+    let stats = s.worker_stats().unwrap().clone();
+    assert_eq!(stats.published.load(Ordering::SeqCst), 1, "the preparation");
+    // The worker sends even cancelled proposals (as one that finished just before its cancel):
+    // the UI alone must drop them.
+    stats.publish_cancelled.store(true, Ordering::SeqCst);
+    stats.slow_solve_ms.store(300, Ordering::SeqCst);
+    let m = s.mesh().unwrap().clone();
+    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
+    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
+    assert!(s.is_solving());
+    std::thread::sleep(Duration::from_millis(50));
+    // Undo cancels it at once.
+    assert!(s.undo());
+    assert!(!s.is_solving());
+    assert!(s.pending_strokes().is_empty());
+    // Its result arrives and is dropped.
+    let t0 = Instant::now();
+    while stats.published.load(Ordering::SeqCst) < 2 {
+        assert!(t0.elapsed() < T, "the worker finished the cancelled solve");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(50));
+    s.poll();
+    s.frame_shown();
+    assert!(s.proposal().is_none(), "the cancelled proposal was shown");
+    assert_eq!(s.stale_replies, 1);
+    assert!(s.latencies.is_empty());
+
+    // A stroke superseded by another: only the second is shown.
+    demo_stroke(&mut s);
+    s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
+    assert!(s.wait_idle(T));
+    std::thread::sleep(Duration::from_millis(700));
+    s.poll();
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p = s.proposal().expect("the last stroke's proposal");
+    assert_eq!(p.strokes, s.pending_strokes(), "the shown proposal is the last stroke's");
+    assert_eq!(p.strokes[0].vertices[0], hand);
+    assert_eq!(s.latencies.len(), 1, "one proposal was shown: {:?}", s.latencies);
+    // Nothing late: no reply of a cancelled job changes what is shown.
+    let shown = p.labels.clone();
+    std::thread::sleep(Duration::from_millis(400));
+    s.poll();
+    assert_eq!(s.proposal().unwrap().labels, shown);
+}
+
+#[test]
+fn undo_while_a_solve_runs_returns_at_once() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.accept());
+    assert!(s.wait_idle(T));
+    let stats = s.worker_stats().unwrap().clone();
+    stats.slow_solve_ms.store(3000, Ordering::SeqCst);
+    // A second stroke whose solve holds the worker for 3 s.
+    let m = s.mesh().unwrap().clone();
+    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
+    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
+    assert!(s.is_solving());
+    std::thread::sleep(Duration::from_millis(50));
+    s.poll();
+    // Undo the stroke, then the cut, while the worker is inside the solve.
+    let t = Instant::now();
+    assert!(s.undo());
+    assert!(s.undo());
+    let dt = t.elapsed();
+    assert!(dt < Duration::from_millis(200), "undo took {dt:?}");
+    assert_eq!(s.n_parts(), 1, "the cut is undone at once");
+    assert!(s.proposal().is_some(), "its proposal is back");
+    // The worker catches up: a redo and a new cut on the whole mesh agree with the document.
+    stats.slow_solve_ms.store(0, Ordering::SeqCst);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(s.redo());
+    assert_eq!(s.n_parts(), 2);
+    assert!(s.wait_idle(T));
+    s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p = s.proposal().expect("a proposal on the body");
+    assert_eq!(p.part, 0);
+    assert_eq!(p.new_label, 2);
+}
+
+#[test]
+fn a_parameter_change_that_keeps_the_field_rescores_without_a_solve() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    let stats = s.worker_stats().unwrap().clone();
+    assert_eq!(stats.solves.load(Ordering::SeqCst), 1);
+    let before = s.proposal().unwrap().seg.clone();
+    assert!(before.values.len() > 5, "{} candidates", before.values.len());
+
+    // Fewer isolines: other candidates from the same field.
+    s.params.n_isolines = 5;
+    s.params_changed();
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert_eq!(stats.solves.load(Ordering::SeqCst), 1, "re-scoring solved the field");
+    assert_eq!(stats.rescores.load(Ordering::SeqCst), 1);
+    let p = s.proposal().unwrap();
+    assert!(p.seg.values.len() <= 5, "{} candidates", p.seg.values.len());
+    assert_eq!(p.seg.field, before.field, "the same field");
+    assert_eq!(p.params.n_isolines, 5);
+    assert_eq!(s.last_latency().unwrap().kind, TicketKind::Rescore);
+
+    // Score sigma: re-scored too.
+    s.params.score_sigma = 0.5;
+    s.params_changed();
+    assert!(s.wait_idle(T));
+    assert_eq!(stats.solves.load(Ordering::SeqCst), 1);
+    assert_eq!(stats.rescores.load(Ordering::SeqCst), 2);
+    assert_eq!(s.proposal().unwrap().params.score_sigma, 0.5);
+
+    // The weights change the field: solved again.
+    s.params.sigma = 0.2;
+    s.params_changed();
+    assert!(s.wait_idle(T));
+    assert_eq!(stats.solves.load(Ordering::SeqCst), 2);
+    assert_ne!(s.proposal().unwrap().seg.field, before.field);
+}
+
+#[test]
+fn the_mesh_and_both_new_parts_are_prepared_ahead() {
+    let mut s = ViewerState::default();
+    s.open_sample();
+    // Loading, then preparing in the background, with a stage and a fraction to show.
+    let t0 = Instant::now();
+    let mut saw = Vec::new();
+    while s.busy() {
+        s.poll();
+        if let Some(a) = s.activity() {
+            saw.push(a);
+        }
+        assert!(t0.elapsed() < T);
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(s.last_prepare.is_some(), "the mesh was prepared");
+    assert!(saw.iter().any(|a| a.what.starts_with("preparing")), "{saw:?}");
+    let stats = s.worker_stats().unwrap().clone();
+    assert_eq!(stats.prepares.load(Ordering::SeqCst), 1);
+    demo_stroke(&mut s);
+    assert!(s.last_latency().is_none());
+    assert!(s.wait_idle(T));
+    assert!(s.last_latency().unwrap().prepared, "the first stroke found its part prepared");
+    assert!(s.accept());
+    assert!(s.is_preparing(), "accepting prepares both new parts");
+    assert!(s.activity().unwrap().what.contains("parts 0 and 1"), "{:?}", s.activity());
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert_eq!(stats.prepares.load(Ordering::SeqCst), 2);
+}
