@@ -144,7 +144,10 @@ fn changing_w_reuses_the_factor() {
     s.propose(&[first_stroke()]).unwrap();
     let (n, bytes) = (s.cache_len(), s.cache_bytes());
     s.params.formulation = Formulation::LeastSquares { weight: 30.0 };
-    let a = s.propose(&[first_stroke()]).unwrap();
+    let mut a = None;
+    let st = stages_of(|p| a = Some(s.propose_with(&[first_stroke()], p).unwrap()));
+    let a = a.unwrap();
+    assert!(!st.iter().any(|x| x == "assembly" || x == "factorization"), "a new W refactored: {st:?}");
     assert_eq!((s.cache_len(), s.cache_bytes()), (n, bytes));
     let mut fresh = Segmenter::new(m.clone(), s.params.clone()).unwrap();
     fresh.set_solve_method(SolveMethod::Fresh);

@@ -1,0 +1,133 @@
+"""Segmenter.prepare() and the low-rank update (issue 8) against the scipy reference.
+
+A prepared Segmenter keeps one Cholesky factor per part and solves every stroke as a low-rank
+update of it (METHOD.md 4, crates/harmseg/src/field.rs). Its fields must equal the reference's
+least-squares and Dirichlet fields (tests/reference.py, SuperLU of the same systems) to 1e-8
+relative, with the same chosen isoline and the same labels, over several strokes on one
+prepared Segmenter; the fresh direct path ("fresh") must agree with it; re-scoring must equal a
+new proposal; the cache must respect its budget.
+"""
+
+import numpy as np
+import pytest
+
+import harmseg_rs as hs
+
+import meshes
+import reference as ref
+
+TOL_FIELD = 1e-8
+
+
+def rel(a, b):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(np.max(np.abs(b)), 1e-300))
+
+
+def neck_tube():
+    V, F = meshes.tube(24, 40, radius=1.0, length=4.0)
+    z = V[:, 2]
+    r = 1.0 - 0.5 * np.exp(-(((z - 2.0) / 0.4) ** 2))
+    V = V.copy()
+    V[:, 0] *= r
+    V[:, 1] *= r
+    return V, F
+
+
+def strokes_for(V, n, seed):
+    """Pairs of vertices far apart along the mesh's longest axis (likely to give a cut)."""
+    rng = np.random.default_rng(seed)
+    axis = int(np.argmax(V.max(axis=0) - V.min(axis=0)))
+    order = np.argsort(V[:, axis])
+    lo, hi = order[: len(V) // 4], order[-(len(V) // 4):]
+    return [[int(rng.choice(lo)), int(rng.choice(hi))] for _ in range(n)]
+
+
+def cases(psb=None):
+    out = [("neck tube", *neck_tube())]
+    if psb is not None:
+        m = hs.Mesh.load(psb / "off" / "161.off")
+        out.append(("161", np.asarray(m.vertices), np.asarray(m.faces)))
+    return out
+
+
+@pytest.mark.parametrize("formulation", ["least_squares", "dirichlet"])
+def test_prepared_updates_equal_the_reference(psb, formulation):
+    for name, V, F in cases(psb):
+        mesh = hs.Mesh(V, F)
+        seg = hs.Segmenter(mesh, formulation=formulation)
+        assert seg.solve_method == "update"
+        seg.prepare()
+        prepared = seg.cache_bytes
+        assert prepared > 0
+        compared = 0
+        for stroke in strokes_for(V, 6, seed=3):
+            try:
+                want = ref.segment(V, F, [stroke], formulation=formulation)
+            except ref.ReferenceError_:
+                with pytest.raises(hs.HarmsegError):
+                    seg.propose([stroke])
+                continue
+            got = seg.propose([stroke])
+            assert seg.cache_bytes == prepared, f"{name}: a stroke after prepare() built something new"
+            d = rel(got.field, want["field"])
+            assert d <= TOL_FIELD, f"{name} {formulation} {stroke}: field differs by {d:.2e}"
+            assert int(got.chosen) == want["chosen"], f"{name} {stroke}: chosen isoline differs"
+            diff = np.flatnonzero(np.asarray(got.labels) != want["labels"])
+            assert len(diff) == 0, f"{name} {stroke}: {len(diff)} labels differ"
+            compared += 1
+        assert compared >= 3, f"{name}: only {compared} strokes gave a cut"
+
+
+def test_update_equals_the_fresh_direct_path(psb):
+    for name, V, F in cases(psb):
+        mesh = hs.Mesh(V, F)
+        a = hs.Segmenter(mesh)
+        b = hs.Segmenter(mesh)
+        b.solve_method = "fresh"
+        for stroke in strokes_for(V, 4, seed=5):
+            try:
+                x = a.propose([stroke])
+            except hs.HarmsegError:
+                continue
+            y = b.propose([stroke])
+            assert rel(x.field, y.field) <= TOL_FIELD
+            assert np.array_equal(np.asarray(x.labels), np.asarray(y.labels))
+    with pytest.raises(hs.HarmsegError):
+        b.solve_method = "cholmod"
+
+
+def test_prepare_after_accept_and_the_budget():
+    V, F = neck_tube()
+    mesh = hs.Mesh(V, F)
+    seg = hs.Segmenter(mesh)
+    seg.prepare()
+    one = seg.cache_bytes
+    top = int(np.argmax(V[:, 2]))
+    bottom = int(np.argmin(V[:, 2]))
+    cut = seg.propose([[top, bottom]])
+    seg.accept(cut)
+    assert seg.n_parts == 2
+    seg.prepare([0, 1])
+    assert seg.cache_bytes > one
+    with pytest.raises(hs.HarmsegError):
+        seg.prepare([5])
+    seg.set_cache_budget(one // 2)
+    assert seg.cache_budget == one // 2
+    assert seg.cache_bytes <= one // 2
+    seg.propose([[top, int(np.argsort(V[:, 2])[-200])]])
+    assert seg.cache_bytes <= one // 2
+
+
+def test_rescore_equals_a_new_proposal():
+    V, F = neck_tube()
+    mesh = hs.Mesh(V, F)
+    top, bottom = int(np.argmax(V[:, 2])), int(np.argmin(V[:, 2]))
+    seg = hs.Segmenter(mesh)
+    cut = seg.propose([[top, bottom]])
+    for n_isolines, score_sigma in [(9, 2.0), (21, 3.0)]:
+        r = seg.rescore(cut, n_isolines=n_isolines, score_sigma=score_sigma)
+        want = hs.Segmenter(mesh, n_isolines=n_isolines, score_sigma=score_sigma).propose([[top, bottom]])
+        assert np.array_equal(np.asarray(r.values), np.asarray(want.values))
+        assert int(r.chosen) == int(want.chosen)
+        assert np.array_equal(np.asarray(r.labels), np.asarray(want.labels))
+        assert np.array_equal(np.asarray(r.field), np.asarray(want.field))
