@@ -145,7 +145,9 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
         h.query_by_label("part 1").is_some(),
         "the parts list shows the new part"
     );
-    h.step();
+    // Accepting prepares both new parts in the background: snapshot once that is done.
+    assert!(h.state().state.is_preparing());
+    wait_idle(&mut h);
     mask_status(&mut h);
     results.add(h.try_snapshot_options("after_cut", &snapshot_options()));
 
@@ -332,4 +334,72 @@ fn camera_orbits_pans_and_zooms() {
     h.step();
     let cam4 = h.state().state.camera.clone();
     assert_eq!((cam4.yaw, cam4.pitch), (cam0.yaw, cam0.pitch));
+}
+
+#[test]
+fn undo_while_a_solve_runs_returns_within_a_frame() {
+    let mut h = harness();
+    harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
+    wait_idle(&mut h);
+    h.key_press(Key::Enter);
+    h.step();
+    wait_idle(&mut h);
+    assert_eq!(h.state().state.n_parts(), 2);
+    // What a frame takes here (lavapipe renders on the CPU).
+    let t = Instant::now();
+    for _ in 0..5 {
+        h.step();
+    }
+    let frame = t.elapsed() / 5;
+    // A stroke on the body whose solve holds the worker for 5 s (it does not stop midway).
+    let stats = h.state().state.worker_stats().unwrap().clone();
+    stats.slow_solve_ms.store(5000, std::sync::atomic::Ordering::SeqCst);
+    let m = h.state().state.mesh().unwrap().clone();
+    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
+    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let path = harmseg::stroke_path(&m, &[hand, chest]).unwrap();
+    h.state_mut().state.add_stroke_vertices(&path, false);
+    h.step();
+    std::thread::sleep(Duration::from_millis(100));
+    h.step();
+    assert!(h.state().state.is_solving());
+    // Ctrl+Z undoes the stroke, a second Ctrl+Z the cut, each in the frame that reads the key,
+    // while the worker is still inside the solve.
+    let budget = (4 * frame).max(Duration::from_millis(1000));
+    let t = Instant::now();
+    h.key_press_modifiers(ctrl(), Key::Z);
+    h.step();
+    let dt1 = t.elapsed();
+    assert!(!h.state().state.is_solving(), "the solve is cancelled");
+    assert!(h.state().state.pending_strokes().is_empty(), "the stroke is undone");
+    let t = Instant::now();
+    h.key_press_modifiers(ctrl(), Key::Z);
+    h.step();
+    let dt2 = t.elapsed();
+    assert_eq!(h.state().state.n_parts(), 1, "the cut is undone");
+    assert!(h.state().state.proposal().is_some(), "the cut's proposal is back");
+    println!("a frame {frame:?}; undo frames {dt1:?} and {dt2:?}");
+    assert!(dt1 < budget && dt2 < budget, "undo frames {dt1:?}, {dt2:?} (a frame: {frame:?})");
+    // Frames keep coming while the worker finishes the cancelled solve.
+    let t = Instant::now();
+    let mut n = 0;
+    while t.elapsed() < Duration::from_millis(1500) {
+        h.step();
+        n += 1;
+    }
+    println!("{n} frames in 1.5 s while the worker was busy");
+    assert!(n >= 3);
+    // The worker catches up with the document: redo the cut, then cut the arm off the body.
+    stats.slow_solve_ms.store(0, std::sync::atomic::Ordering::SeqCst);
+    wait_idle(&mut h);
+    h.key_press_modifiers(ctrl() | Modifiers::SHIFT, Key::Z);
+    h.step();
+    assert_eq!(h.state().state.n_parts(), 2, "redo");
+    h.state_mut().state.add_stroke_vertices(&path, false);
+    wait_idle(&mut h);
+    let app = h.state();
+    assert!(app.state.error.is_none(), "{:?}", app.state.error);
+    let p = app.state.proposal().expect("the arm's proposal");
+    assert_eq!((p.part, p.new_label), (0, 2));
+    assert!(app.state.last_latency().is_some());
 }
