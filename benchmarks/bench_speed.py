@@ -21,6 +21,16 @@ run takes longer than --budget seconds is run once (marked "1 run").
   W^2 P^T P: analyze + factor + solve (first), refactor + solve (later).
 * harmseg field only, dirichlet with cotangent weights, against ``igl.harmonic(V, F, b, bc, 1)``
   (the same system; libigl has no cache, so first = later).
+* interactive (issue 8), the Segmenter as the viewer drives it (least squares, concavity): cold
+  first stroke = a new ``Segmenter`` and ``propose`` (weights, assembly, ordering, the base
+  factor, the update, isolines, cut); prepare = ``Segmenter.prepare()`` on a new Segmenter;
+  prepared first stroke = ``propose`` after ``prepare``; later stroke = a second ``propose``
+  (another stroke, same part: a low-rank update of the kept factor); re-score = ``rescore`` of
+  that proposal with N = 9 isolines (no solve). ``interactive_fresh`` is the same with
+  ``solve_method = "fresh"`` (refactor every stroke), for comparison. The field difference
+  between the two paths is reported as ``max|u - u_fresh|``.
+
+Threads: ``RAYON_NUM_THREADS`` is left to its default (all cores) in every worker.
 """
 
 from __future__ import annotations
@@ -145,6 +155,49 @@ def worker(tool, psb, subdiv, runs, budget):
         mesh = meshes[0]
         out["later"], out["runs_later"] = timed(
             lambda: hs.harmonic_field(mesh, [s2], formulation="dirichlet", kind="cotangent"), runs, budget)
+    elif tool in ("interactive", "interactive_fresh"):
+        mesh = hs.Mesh(V, F)
+        method = "update" if tool == "interactive" else "fresh"
+
+        def new():
+            seg = hs.Segmenter(mesh)
+            seg.solve_method = method
+            return seg
+
+        def cold():
+            new().propose([s1])
+
+        out["first"], out["runs_first"] = timed(cold, runs, budget)
+        holder = {}
+
+        def prep():
+            seg = new()
+            seg.prepare()
+            holder["seg"] = seg
+
+        out["prepare"], _ = timed(prep, runs, budget)
+        seg = holder["seg"]
+        t0 = time.perf_counter()
+        a = seg.propose([s1])
+        out["prepared"] = time.perf_counter() - t0
+        later = []
+        for i in range(runs):
+            t0 = time.perf_counter()
+            b = seg.propose([s2] if i % 2 == 0 else [s1])
+            later.append(time.perf_counter() - t0)
+        out["later"], out["runs_later"] = statistics.median(later), runs
+        b = seg.propose([s2])
+        out["rescore"], _ = timed(lambda: seg.rescore(b, n_isolines=9), runs, budget)
+        out["chosen"] = [int(a.chosen), int(b.chosen)]
+        if tool == "interactive":
+            f = hs.Segmenter(mesh)
+            f.solve_method = "fresh"
+            fa, fb = f.propose([s1]), f.propose([s2])
+            out["field_diff"] = max(float(np.max(np.abs(np.asarray(a.field) - np.asarray(fa.field)))),
+                                    float(np.max(np.abs(np.asarray(b.field) - np.asarray(fb.field)))))
+            out["same_chosen"] = [int(fa.chosen), int(fb.chosen)] == out["chosen"]
+            out["labels_same"] = min(float(np.mean(np.asarray(a.labels) == np.asarray(fa.labels))),
+                                     float(np.mean(np.asarray(b.labels) == np.asarray(fb.labels))))
     elif tool == "igl":
         import igl
         def go(s):
@@ -157,7 +210,8 @@ def worker(tool, psb, subdiv, runs, budget):
     print(json.dumps(out))
 
 
-TOOLS = ["harmseg", "scipy", "harmseg_field", "cholmod", "harmseg_dirichlet", "igl"]
+TOOLS = ["harmseg", "scipy", "harmseg_field", "cholmod", "harmseg_dirichlet", "igl", "interactive",
+         "interactive_fresh"]
 GROUPS = [
     ("the method, first and later stroke (least squares, concavity)", "harmseg", ["scipy"]),
     ("field only, least squares", "harmseg_field", ["cholmod"]),
@@ -170,6 +224,7 @@ def main() -> int:
     ap.add_argument("--psb", default=os.environ.get("HARMSEG_PSB", str(ROOT.parent / "shared" / "data" / "psb")))
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--max-subdiv", type=int, default=3)
+    ap.add_argument("--min-subdiv", type=int, default=0)
     ap.add_argument("--budget", type=float, default=60.0)
     ap.add_argument("--timeout", type=float, default=1200.0)
     ap.add_argument("--tools", default=",".join(TOOLS))
@@ -184,7 +239,8 @@ def main() -> int:
         return 2
     tools = args.tools.split(",")
     res = {}
-    for subdiv in range(args.max_subdiv + 1):
+    subdivs = list(range(args.min_subdiv, args.max_subdiv + 1))
+    for subdiv in subdivs:
         for tool in tools:
             cmd = [sys.executable, __file__, "--psb", args.psb, "--runs", str(args.runs), "--budget", str(args.budget),
                    "--worker", tool, str(subdiv)]
@@ -209,7 +265,7 @@ def main() -> int:
         lines += [f"### {title}", "",
                   "| vertices | tool | first stroke (ms) | later stroke (ms) | peak MiB | first: x harmseg | later: x harmseg |",
                   "|---:|---|---:|---:|---:|---:|---:|"]
-        for subdiv in range(args.max_subdiv + 1):
+        for subdiv in subdivs:
             h = res[(ours, subdiv)]
             for tool in [ours] + [o for o in others if o in tools]:
                 r = res[(tool, subdiv)]
@@ -221,6 +277,24 @@ def main() -> int:
                 rl = "" if tool == ours or "error" in h else f"{r['later'] / h['later']:.1f}x"
                 lines.append(f"| {r['n']:,} | {tool} | {cell(r, 'first')} | {cell(r, 'later')} | "
                              f"{r['peak_mib']:.0f} | {rf} | {rl} |")
+        lines.append("")
+    if "interactive" in tools or "interactive_fresh" in tools:
+        lines += ["### interactive: the Segmenter (least squares, concavity), issue 8", "",
+                  "| vertices | path | cold first stroke (ms) | prepare (ms) | prepared first stroke (ms) | "
+                  "later stroke (ms) | re-score (ms) | peak MiB | max abs(u - u_fresh) | same cut |",
+                  "|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+        for subdiv in subdivs:
+            for tool in [t for t in ("interactive", "interactive_fresh") if t in tools]:
+                r = res[(tool, subdiv)]
+                if "error" in r:
+                    lines.append(f"| | {tool} | n/a | | | | | | | ({r['error'][:80]}) |")
+                    continue
+                fd = f"{r['field_diff']:.1e}" if "field_diff" in r else ""
+                same = (f"chosen {'same' if r['same_chosen'] else 'DIFFERENT'}, labels "
+                        f"{100 * r['labels_same']:.3f}% identical") if "labels_same" in r else ""
+                lines.append(f"| {r['n']:,} | {tool.replace('interactive_', '').replace('interactive', 'update')} | "
+                             f"{cell(r, 'first')} | {r['prepare'] * 1e3:,.0f} | {r['prepared'] * 1e3:,.1f} | "
+                             f"{r['later'] * 1e3:,.1f} | {r['rescore'] * 1e3:,.1f} | {r['peak_mib']:.0f} | {fd} | {same} |")
         lines.append("")
     text = "\n".join(lines)
     print(text)
