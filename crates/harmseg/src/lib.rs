@@ -28,6 +28,7 @@ pub mod laplacian;
 pub mod mesh;
 pub mod metrics;
 pub mod normals;
+pub mod ordering;
 pub mod progress;
 pub mod refine;
 pub mod repair;

@@ -144,7 +144,8 @@ struct CutContext {
     sub_strokes: Vec<Vec<usize>>,
     kind: WeightKind,
     formulation: Formulation,
-    region: Option<Arc<Region>>,
+    /// The part and the full mesh it belongs to.
+    region: Option<(Arc<Region>, Arc<Mesh>)>,
 }
 
 /// One cut: the labels, the field and the candidates' table (the paper's Table 1).
@@ -694,7 +695,12 @@ impl Segmenter {
                 let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &ctx.sub_strokes, params, &|_| false, &none)?;
                 Ok(cut.seg)
             }
-            Some(region) => {
+            Some((region, full)) => {
+                if !Arc::ptr_eq(full, &self.mesh) {
+                    return Err(HarmsegError::InvalidParameter(
+                        "the segmentation was proposed on another mesh than this Segmenter's".into(),
+                    ));
+                }
                 let cut = cut_from_field(
                     &region.mesh,
                     ctx.field.clone(),
@@ -870,7 +876,7 @@ fn finish_proposal(
             to_full_face: region.faces().to_vec(),
             base_labels: base_labels.to_vec(),
             new_label: n_parts,
-            region: Some(region.clone()),
+            region: Some((region.clone(), full.clone())),
             ..Arc::try_unwrap(c).map_err(|_| HarmsegError::Failed("internal: shared cut context".into()))?
         }),
         None => return Err(HarmsegError::Failed("internal: cut without context".into())),

@@ -130,6 +130,11 @@ fn rescore_equals_a_fresh_proposal_without_solving() {
         changed |= r.values != seg.values || r.chosen != seg.chosen || r.labels != seg.labels;
     }
     assert!(changed);
+    // A proposal from another mesh is refused, not indexed out of range.
+    let other_mesh = Arc::new(tube(12, 20, 4.0, true, |_| 1.0));
+    let mut o = Segmenter::new(other_mesh, Params::default()).unwrap();
+    let foreign = o.propose(&[vec![12, 12 * 18]]).unwrap();
+    assert!(matches!(s.rescore(&foreign, &Params::default()), Err(HarmsegError::InvalidParameter(_))));
     let other = Params { kind: WeightKind::Uniform, ..Params::default() };
     assert!(matches!(s.rescore(&seg, &other), Err(HarmsegError::InvalidParameter(_))));
     let other = Params { formulation: Formulation::Dirichlet, ..Params::default() };

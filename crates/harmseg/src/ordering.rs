@@ -1,0 +1,160 @@
+//! A nested-dissection fill-reducing ordering for the field's Cholesky factor (issue 8, item 4;
+//! METHOD.md 4 fixes the system, not how it is factored).
+//!
+//! Recursive bisection of the matrix graph by breadth-first level structures: from a
+//! pseudo-peripheral vertex, the BFS level that splits the vertices in half is the separator; the
+//! two sides are ordered first (recursively, each connected piece on its own), the separator
+//! last. Pieces below [`LEAF`] vertices keep their BFS order. On meshes this gives separators
+//! about one level wide, so the dense fronts of the factor grow like sqrt(n) instead of AMD's
+//! larger fronts on the two-ring graph of `L^T L`.
+
+use std::collections::VecDeque;
+
+/// Pieces at most this large are not dissected further.
+pub const LEAF: usize = 64;
+
+/// `perm[k]` = the vertex eliminated k-th, for the symmetric pattern given by CSC `col_ptr`,
+/// `row_idx` (full: both triangles; the diagonal is ignored). Returns `(perm, inverse)`.
+pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut order = Vec::with_capacity(n);
+    // 0: not yet ordered and in the current piece set; marks reused per BFS via stamps.
+    let mut done = vec![false; n];
+    let mut stamp = vec![0u32; n];
+    let mut level = vec![0u32; n];
+    let mut cur = 0u32;
+    // Work stack of pieces (vertex lists) still to dissect; separators are pushed to be appended
+    // after their sides, so use an explicit stack of tasks.
+    enum Task {
+        Piece(Vec<usize>),
+        Emit(Vec<usize>),
+    }
+    // Connected pieces of the whole graph.
+    let mut stack: Vec<Task> = Vec::new();
+    {
+        let mut seen = vec![false; n];
+        for s in 0..n {
+            if seen[s] {
+                continue;
+            }
+            let mut piece = vec![s];
+            seen[s] = true;
+            let mut i = 0;
+            while i < piece.len() {
+                let v = piece[i];
+                i += 1;
+                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
+                    if !seen[w] {
+                        seen[w] = true;
+                        piece.push(w);
+                    }
+                }
+            }
+            stack.push(Task::Piece(piece));
+        }
+        stack.reverse();
+    }
+    let mut in_piece = vec![0u32; n];
+    let mut piece_id = 0u32;
+    while let Some(task) = stack.pop() {
+        let piece = match task {
+            Task::Emit(sep) => {
+                for v in sep {
+                    done[v] = true;
+                    order.push(v);
+                }
+                continue;
+            }
+            Task::Piece(p) => p,
+        };
+        if piece.len() <= LEAF {
+            for v in piece {
+                done[v] = true;
+                order.push(v);
+            }
+            continue;
+        }
+        piece_id += 1;
+        for &v in &piece {
+            in_piece[v] = piece_id;
+        }
+        // BFS inside the piece from `root`; returns the vertices by level.
+        let mut bfs = |root: usize, level: &mut [u32]| -> Vec<usize> {
+            cur += 1;
+            let mut out = Vec::with_capacity(piece.len());
+            let mut q = VecDeque::new();
+            stamp[root] = cur;
+            level[root] = 0;
+            q.push_back(root);
+            while let Some(v) = q.pop_front() {
+                out.push(v);
+                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
+                    if in_piece[w] == piece_id && !done[w] && stamp[w] != cur {
+                        stamp[w] = cur;
+                        level[w] = level[v] + 1;
+                        q.push_back(w);
+                    }
+                }
+            }
+            out
+        };
+        // Pseudo-peripheral root: two sweeps.
+        let first = bfs(piece[0], &mut level);
+        let far = *first.last().unwrap_or(&piece[0]);
+        let by_level = bfs(far, &mut level);
+        let depth = level[*by_level.last().unwrap_or(&far)] as usize;
+        if depth < 2 {
+            for v in by_level {
+                done[v] = true;
+                order.push(v);
+            }
+            continue;
+        }
+        // The level where half the vertices lie below.
+        let half = by_level.len() / 2;
+        let mid = (level[by_level[half]] as usize).clamp(1, depth - 1) as u32;
+        let sep: Vec<usize> = by_level.iter().copied().filter(|&v| level[v] == mid).collect();
+        let sides: Vec<usize> = by_level.iter().copied().filter(|&v| level[v] != mid).collect();
+        // Mark the separator so that the sides' pieces do not cross it, then split the sides into
+        // connected pieces.
+        for &v in &sep {
+            done[v] = true;
+        }
+        piece_id += 1;
+        for &v in &sides {
+            in_piece[v] = piece_id;
+        }
+        let mut pieces = Vec::new();
+        cur += 1;
+        for &s in &sides {
+            if stamp[s] == cur {
+                continue;
+            }
+            stamp[s] = cur;
+            let mut p = vec![s];
+            let mut i = 0;
+            while i < p.len() {
+                let v = p[i];
+                i += 1;
+                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
+                    if in_piece[w] == piece_id && !done[w] && stamp[w] != cur {
+                        stamp[w] = cur;
+                        p.push(w);
+                    }
+                }
+            }
+            pieces.push(p);
+        }
+        for &v in &sep {
+            done[v] = false;
+        }
+        stack.push(Task::Emit(sep));
+        for p in pieces {
+            stack.push(Task::Piece(p));
+        }
+    }
+    let mut inv = vec![0; n];
+    for (k, &v) in order.iter().enumerate() {
+        inv[v] = k;
+    }
+    (order, inv)
+}
