@@ -39,11 +39,13 @@ from ._core import (
     write_seg,
 )
 from . import metrics
+from .evaluation import EvalResult, eval_benchmark, eval_variants
 
 if TYPE_CHECKING:
     import scipy.sparse
 
 __all__ = [
+    "EvalResult",
     "HarmsegError",
     "Isoline",
     "Mesh",
@@ -51,6 +53,8 @@ __all__ = [
     "Segmentation",
     "Segmenter",
     "edge_weights",
+    "eval_benchmark",
+    "eval_variants",
     "harmonic_field",
     "isolines",
     "laplacian",

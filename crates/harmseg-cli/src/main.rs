@@ -3,6 +3,7 @@
 //!     harmseg segment MESH --stroke A B [--stroke C D ...] [--refine N | --exact] [--strict] [--no-weld] -o OUTDIR
 //!     harmseg info MESH [--strict] [--no-weld]
 //!     harmseg replay SESSION.json -o OUTDIR
+//!     harmseg eval --psb DIR [--ids 1,2,161] [--variant default,paper] [--protocol one-stroke|corrective] [--jobs N] -o OUT
 //!
 //! Errors go to stderr with a non-zero exit code.
 
@@ -33,6 +34,9 @@ enum Command {
         #[command(flatten)]
         load: LoadArgs,
     },
+    /// Score the method on the Princeton Segmentation Benchmark with the simulated user
+    /// (docs/EVALUATION.md): CSV and Markdown tables in OUT.
+    Eval(EvalArgs),
     /// Re-run a saved session and write its outputs again.
     Replay {
         /// A session.json written by `harmseg segment`.
@@ -65,6 +69,36 @@ impl LoadArgs {
 }
 
 #[derive(Args)]
+struct EvalArgs {
+    /// The benchmark folder (off/<id>.off, seg/<id>/<id>_<k>.seg); default $HARMSEG_PSB.
+    #[arg(long)]
+    psb: Option<PathBuf>,
+    /// Comma-separated model ids (default: every model in the folder).
+    #[arg(long, value_delimiter = ',')]
+    ids: Vec<usize>,
+    /// Comma-separated variants: default, paper, cotangent, ... or BASE:key=value:... (see
+    /// `harmseg::eval::variant`).
+    #[arg(long, value_delimiter = ',', default_value = "default")]
+    variant: Vec<String>,
+    /// The simulated user: one stroke per segment, or the corrective user (up to 5 strokes
+    /// until IoU 0.9).
+    #[arg(long, default_value = "one-stroke", value_parser = ["one-stroke", "corrective"])]
+    protocol: String,
+    /// Models evaluated in parallel.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// At most N human segmentations per model (0: all).
+    #[arg(long, default_value_t = 0)]
+    max_segs: usize,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Output folder (results.csv, models.csv, categories.csv, summary.md).
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Args)]
 struct SegmentArgs {
     /// OBJ, OFF, PLY, STL, glTF or GLB file.
     mesh: PathBuf,
@@ -90,21 +124,25 @@ struct SegmentArgs {
     /// to OUTDIR/refined with one stroke; labels carried back to the original faces).
     #[arg(long)]
     exact: bool,
-    /// Edge weights.
-    #[arg(long, default_value = "concavity", value_parser = ["uniform", "cotangent", "concavity"])]
-    kind: String,
+    /// Starting configuration: `default` (the best measured, docs/EVALUATION.md) or `paper`
+    /// (the paper's exact configuration); the flags below override it.
+    #[arg(long, default_value = "default", value_parser = ["default", "paper"])]
+    preset: String,
+    /// Edge weights (default: the preset's).
+    #[arg(long, value_parser = ["uniform", "cotangent", "concavity"])]
+    kind: Option<String>,
     /// Mix of the concavity weights' normal and curvature terms.
     #[arg(long, default_value_t = 0.5)]
     sigma: f64,
-    /// Field formulation.
-    #[arg(long, default_value = "least_squares", value_parser = ["least_squares", "dirichlet"])]
-    formulation: String,
+    /// Field formulation (default: the preset's).
+    #[arg(long, value_parser = ["least_squares", "dirichlet"])]
+    formulation: Option<String>,
     /// Constraint weight W of the least-squares field.
     #[arg(long, default_value_t = 1000.0)]
     weight: f64,
-    /// Number of candidate isolines.
-    #[arg(long, default_value_t = 15)]
-    isolines: usize,
+    /// Number of candidate isolines (default: the preset's).
+    #[arg(long)]
+    isolines: Option<usize>,
     /// eta of the boundary energy (with --refine).
     #[arg(long, default_value_t = 0.5)]
     eta: f64,
@@ -142,6 +180,7 @@ fn main() -> ExitCode {
             segment(a)
         }
         Command::Info { mesh, load } => info(&mesh, &load.options()),
+        Command::Eval(a) => eval(a),
         Command::Replay { session, output, format } => replay(&session, &output, &format),
     };
     match r {
@@ -210,12 +249,16 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
         .iter()
         .map(|s| s.iter().map(|p| resolve_point(&mesh, p)).collect::<harmseg::Result<Vec<_>>>())
         .collect::<harmseg::Result<Vec<_>>>()?;
-    let params = Params {
-        n_isolines: a.isolines,
-        kind: WeightKind::parse(&a.kind, a.sigma)?,
-        formulation: Formulation::parse(&a.formulation, a.weight)?,
-        ..Params::default()
-    };
+    let mut params = if a.preset == "paper" { Params::paper() } else { Params::default() };
+    if let Some(n) = a.isolines {
+        params.n_isolines = n;
+    }
+    if let Some(k) = &a.kind {
+        params.kind = WeightKind::parse(k, a.sigma)?;
+    }
+    if let Some(f) = &a.formulation {
+        params.formulation = Formulation::parse(f, a.weight)?;
+    }
     let mut s = Segmenter::new(mesh.clone(), params)?;
     if let Some(levels) = a.refine {
         s.boundary = Boundary::Optimize { levels, eta: a.eta, lambda: a.lambda };
@@ -297,5 +340,20 @@ fn replay(session: &Path, out: &Path, format: &str) -> harmseg::Result<()> {
     println!("replayed {} cuts of {}", sess.cuts.len(), session.display());
     print_parts(&s.mesh().labels_to_file(s.labels()));
     println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", out.display(), files.len());
+    Ok(())
+}
+
+fn eval(a: EvalArgs) -> harmseg::Result<()> {
+    use harmseg::eval::{run, EvalOptions, Protocol};
+    let psb = match a.psb.or_else(|| std::env::var_os("HARMSEG_PSB").map(PathBuf::from)) {
+        Some(p) => p,
+        None => return Err(HarmsegError::InvalidParameter("give the benchmark folder with --psb DIR (or set HARMSEG_PSB)".into())),
+    };
+    let opts = EvalOptions { variants: a.variant, protocol: Protocol::parse(&a.protocol)?, max_segs: a.max_segs };
+    let ids = (!a.ids.is_empty()).then_some(a.ids.as_slice());
+    let t0 = std::time::Instant::now();
+    let rep = run(&psb, ids, &opts, a.jobs, !a.quiet, Some(&a.output))?;
+    println!("{}", rep.summary_md);
+    println!("wrote {}: results.csv, models.csv, categories.csv, summary.md ({:.0}s)", a.output.display(), t0.elapsed().as_secs_f64());
     Ok(())
 }

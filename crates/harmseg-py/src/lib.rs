@@ -472,19 +472,44 @@ fn boundary_from(boundary: &str, levels: usize, eta: f64, lam: f64) -> PyResult<
     }
 }
 
+/// The parameters of `preset` ("default": the best measured configuration, docs/EVALUATION.md;
+/// "paper": the paper's exact one), each argument given overriding it.
 #[allow(clippy::too_many_arguments)]
 fn make_params(
-    n_isolines: usize,
-    formulation: &str,
+    preset: &str,
+    n_isolines: Option<usize>,
+    formulation: Option<&str>,
     weight: f64,
-    kind: &str,
+    kind: Option<&str>,
     sigma: f64,
     t: Option<f64>,
-    score_sigma: f64,
-    exclude_ends: bool,
+    score_sigma: Option<f64>,
+    exclude_ends: Option<bool>,
 ) -> PyResult<Params> {
-    let (kind, formulation) = params(kind, sigma, formulation, weight)?;
-    Ok(Params { n_isolines, kind, formulation, t, score_sigma, exclude_ends })
+    let base = match preset {
+        "default" => Params::default(),
+        "paper" => Params::paper(),
+        other => return Err(bad(format!("invalid parameter: unknown preset '{other}' (expected 'default' or 'paper')"))),
+    };
+    let kind_name = kind.unwrap_or(match base.kind {
+        WeightKind::Uniform => "uniform",
+        WeightKind::Cotangent => "cotangent",
+        WeightKind::Concavity { .. } => "concavity",
+    });
+    let formulation_name = formulation.unwrap_or(match base.formulation {
+        Formulation::LeastSquares { .. } => "least_squares",
+        Formulation::Dirichlet => "dirichlet",
+    });
+    let (kind, formulation) = params(kind_name, sigma, formulation_name, weight)?;
+    Ok(Params {
+        n_isolines: n_isolines.unwrap_or(base.n_isolines),
+        kind,
+        formulation,
+        t: t.or(base.t),
+        score_sigma: score_sigma.unwrap_or(base.score_sigma),
+        exclude_ends: exclude_ends.unwrap_or(base.exclude_ends),
+        ..base
+    })
 }
 
 /// Successive cuts on one mesh, factorizations cached.
@@ -496,24 +521,25 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=false))]
+    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
-        n_isolines: usize,
-        formulation: &str,
+        n_isolines: Option<usize>,
+        formulation: Option<&str>,
         weight: f64,
-        kind: &str,
+        kind: Option<&str>,
         sigma: f64,
         t: Option<f64>,
-        score_sigma: f64,
+        score_sigma: Option<f64>,
         boundary: &str,
         levels: usize,
         eta: f64,
         lam: f64,
-        exclude_ends: bool,
+        exclude_ends: Option<bool>,
+        preset: &str,
     ) -> PyResult<Self> {
-        let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
+        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
         inner.boundary = boundary_from(boundary, levels, eta, lam)?;
         Ok(PySegmenter { inner })
@@ -567,17 +593,24 @@ impl PySegmenter {
         py.detach(|| inner.prepare(parts.as_deref(), &hs::Progress::none())).map_err(err)
     }
     /// Re-scores a proposal for parameters that do not change the field, without solving.
-    #[pyo3(signature = (seg, n_isolines=15, t=None, score_sigma=2.0, exclude_ends=false))]
+    #[pyo3(signature = (seg, n_isolines=None, t=None, score_sigma=None, exclude_ends=None))]
     fn rescore(
         &self,
         py: Python<'_>,
         seg: &PySegmentation,
-        n_isolines: usize,
+        n_isolines: Option<usize>,
         t: Option<f64>,
-        score_sigma: f64,
-        exclude_ends: bool,
+        score_sigma: Option<f64>,
+        exclude_ends: Option<bool>,
     ) -> PyResult<PySegmentation> {
-        let p = Params { n_isolines, t, score_sigma, exclude_ends, ..self.inner.params.clone() };
+        let cur = &self.inner.params;
+        let p = Params {
+            n_isolines: n_isolines.unwrap_or(cur.n_isolines),
+            t: t.or(cur.t),
+            score_sigma: score_sigma.unwrap_or(cur.score_sigma),
+            exclude_ends: exclude_ends.unwrap_or(cur.exclude_ends),
+            ..cur.clone()
+        };
         let inner = &self.inner;
         let s = &seg.inner;
         let r = py.detach(|| inner.rescore(s, &p)).map_err(err)?;
@@ -759,23 +792,24 @@ fn score_isolines<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (mesh, strokes, n_isolines=15, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, exclude_ends=false))]
+#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default"))]
 #[allow(clippy::too_many_arguments)]
 fn segment(
     py: Python<'_>,
     mesh: &PyMesh,
     strokes: &Bound<'_, PyAny>,
-    n_isolines: usize,
-    formulation: &str,
+    n_isolines: Option<usize>,
+    formulation: Option<&str>,
     weight: f64,
-    kind: &str,
+    kind: Option<&str>,
     sigma: f64,
     t: Option<f64>,
-    score_sigma: f64,
-    exclude_ends: bool,
+    score_sigma: Option<f64>,
+    exclude_ends: Option<bool>,
+    preset: &str,
 ) -> PyResult<PySegmentation> {
     let s = mesh.strokes_in(&strokes_from(strokes)?)?;
-    let p = make_params(n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
+    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
     let seg = py.detach(|| hs::segment(&mesh.inner, &s, &p)).map_err(err)?;
     Ok(PySegmentation { inner: seg, mesh: mesh.inner.clone() })
 }
@@ -851,6 +885,96 @@ fn simulate_strokes(py: Python<'_>, mesh: &PyMesh, labels: &Bound<'_, PyAny>) ->
     Ok(s.into_iter().map(|x| (x.segment, x.neighbour, x.stroke.iter().map(|&v| m.vertex_to_file(v)).collect())).collect())
 }
 
+/// The benchmark evaluation of docs/EVALUATION.md on this machine (`jobs` threads): returns
+/// (one JSON model result per model, the report as a dict of CSV/Markdown texts), written to
+/// `out` when given. The same code as `harmseg eval`.
+#[pyfunction]
+#[pyo3(signature = (psb, ids=None, variants=None, protocol="one-stroke", jobs=1, max_segs=0, out=None, progress=true))]
+#[allow(clippy::too_many_arguments)]
+fn eval_benchmark(
+    py: Python<'_>,
+    psb: PathBuf,
+    ids: Option<Vec<usize>>,
+    variants: Option<Vec<String>>,
+    protocol: &str,
+    jobs: usize,
+    max_segs: usize,
+    out: Option<PathBuf>,
+    progress: bool,
+) -> PyResult<(Vec<String>, HashMap<String, String>)> {
+    use hs::eval::{EvalOptions, Protocol};
+    let opts = EvalOptions {
+        variants: variants.unwrap_or_else(|| vec!["default".into()]),
+        protocol: Protocol::parse(protocol).map_err(err)?,
+        max_segs,
+    };
+    let (results, rep) = py
+        .detach(|| -> hs::Result<_> {
+            for v in &opts.variants {
+                hs::eval::variant(v)?;
+            }
+            let ids = match ids {
+                Some(i) => i,
+                None => hs::eval::model_ids(&psb)?,
+            };
+            let results = hs::eval::eval_models(&psb, &ids, &opts, jobs, progress)?;
+            let rep = hs::eval::report(&results, opts.protocol.name());
+            if let Some(o) = &out {
+                rep.write(o)?;
+            }
+            Ok((results, rep))
+        })
+        .map_err(err)?;
+    Ok((results.iter().map(|r| r.to_json()).collect(), report_dict(rep)))
+}
+
+fn report_dict(rep: hs::eval::Report) -> HashMap<String, String> {
+    HashMap::from([
+        ("results.csv".to_string(), rep.results_csv),
+        ("models.csv".to_string(), rep.models_csv),
+        ("categories.csv".to_string(), rep.categories_csv),
+        ("summary.md".to_string(), rep.summary_md),
+    ])
+}
+
+/// One model of the benchmark evaluation (one Dask task): its result as JSON.
+#[pyfunction]
+#[pyo3(signature = (psb, model, variants=None, protocol="one-stroke", max_segs=0))]
+fn eval_model(py: Python<'_>, psb: PathBuf, model: usize, variants: Option<Vec<String>>, protocol: &str, max_segs: usize) -> PyResult<String> {
+    use hs::eval::{EvalOptions, Protocol};
+    let opts = EvalOptions {
+        variants: variants.unwrap_or_else(|| vec!["default".into()]),
+        protocol: Protocol::parse(protocol).map_err(err)?,
+        max_segs,
+    };
+    py.detach(|| hs::eval::eval_model(&psb, model, &opts)).map(|r| r.to_json()).map_err(err)
+}
+
+/// The report (CSV and Markdown texts) of model results given as JSON, written to `out` when
+/// given.
+#[pyfunction]
+#[pyo3(signature = (results, protocol="one-stroke", out=None))]
+fn eval_report(py: Python<'_>, results: Vec<String>, protocol: &str, out: Option<PathBuf>) -> PyResult<HashMap<String, String>> {
+    let protocol = hs::eval::Protocol::parse(protocol).map_err(err)?;
+    let rep = py
+        .detach(|| -> hs::Result<_> {
+            let r = results.iter().map(|s| hs::eval::ModelResult::from_json(s)).collect::<hs::Result<Vec<_>>>()?;
+            let rep = hs::eval::report(&r, protocol.name());
+            if let Some(o) = &out {
+                rep.write(o)?;
+            }
+            Ok(rep)
+        })
+        .map_err(err)?;
+    Ok(report_dict(rep))
+}
+
+/// The named evaluation variants.
+#[pyfunction]
+fn eval_variants() -> Vec<&'static str> {
+    hs::eval::VARIANTS.to_vec()
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HarmsegError", m.py().get_type::<PyHarmsegError>())?;
@@ -874,6 +998,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_colored_ply, m)?)?;
     m.add_class::<PyRefinement>()?;
     m.add_function(wrap_pyfunction!(write_seg, m)?)?;
+    m.add_function(wrap_pyfunction!(eval_benchmark, m)?)?;
+    m.add_function(wrap_pyfunction!(eval_model, m)?)?;
+    m.add_function(wrap_pyfunction!(eval_report, m)?)?;
+    m.add_function(wrap_pyfunction!(eval_variants, m)?)?;
     metrics::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

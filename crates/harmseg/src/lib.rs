@@ -20,6 +20,7 @@ pub mod boundary;
 pub mod cache;
 mod dijkstra;
 pub mod error;
+pub mod eval;
 pub mod export;
 pub mod field;
 pub mod io;

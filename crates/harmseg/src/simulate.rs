@@ -177,3 +177,412 @@ pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Re
     }
     Ok(Reproduction { labels: segmenter.labels().to_vec(), strokes, failed, skipped })
 }
+
+// ---------------------------------------------------------------------------------------------
+// The corrective simulated user (docs/EVALUATION.md, "The corrective user").
+
+/// What the corrective user plays against: a state of parts, and cuts proposed from strokes and
+/// then accepted. [`SegmenterCutter`] is the real method; a test may give a perfect or a useless
+/// proposer.
+pub trait Cutter {
+    fn mesh(&self) -> &Mesh;
+    /// Current labels, one per face, 0-based and contiguous.
+    fn labels(&self) -> &[usize];
+    fn n_parts(&self) -> usize;
+    /// The labels after the cut `strokes` (all in one part) would make: the start side gets the
+    /// new label `n_parts()`. Not applied.
+    fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Vec<usize>>;
+    /// Applies the last successful proposal.
+    fn accept(&mut self) -> Result<()>;
+}
+
+/// The method itself as a [`Cutter`].
+pub struct SegmenterCutter<'a> {
+    pub segmenter: &'a mut crate::Segmenter,
+    last: Option<crate::Segmentation>,
+}
+
+impl<'a> SegmenterCutter<'a> {
+    pub fn new(segmenter: &'a mut crate::Segmenter) -> Self {
+        SegmenterCutter { segmenter, last: None }
+    }
+}
+
+impl Cutter for SegmenterCutter<'_> {
+    fn mesh(&self) -> &Mesh {
+        self.segmenter.mesh()
+    }
+    fn labels(&self) -> &[usize] {
+        self.segmenter.labels()
+    }
+    fn n_parts(&self) -> usize {
+        self.segmenter.n_parts()
+    }
+    fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Vec<usize>> {
+        let seg = self.segmenter.propose(strokes)?;
+        let labels = seg.labels.clone();
+        self.last = Some(seg);
+        Ok(labels)
+    }
+    fn accept(&mut self) -> Result<()> {
+        match self.last.take() {
+            Some(seg) => self.segmenter.accept(&seg),
+            None => Err(HarmsegError::Failed("no proposal to accept".into())),
+        }
+    }
+}
+
+/// The corrective user's limits: at most `max_strokes` strokes per target segment, stopping as
+/// soon as the proposal's IoU with the target reaches `target_iou`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CorrectiveOptions {
+    pub max_strokes: usize,
+    pub target_iou: f64,
+}
+
+impl Default for CorrectiveOptions {
+    fn default() -> Self {
+        CorrectiveOptions { max_strokes: 5, target_iou: 0.9 }
+    }
+}
+
+/// Why the method refused a stroke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// No candidate level set crosses every stroke's path (METHOD.md 5).
+    NoIsoline,
+    /// The stroke's ends lie in different parts, or off the piece that holds its start.
+    DifferentParts,
+    /// Anything else (an empty side, an invalid stroke).
+    Other,
+}
+
+impl Refusal {
+    pub fn of(e: &HarmsegError) -> Refusal {
+        let msg = e.to_string();
+        if msg.contains("isolines crosses every stroke") {
+            Refusal::NoIsoline
+        } else if msg.contains("different parts") || msg.contains("is not on the connected piece") {
+            Refusal::DifferentParts
+        } else {
+            Refusal::Other
+        }
+    }
+}
+
+/// One target segment as the corrective user went through it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetTrace {
+    pub segment: usize,
+    /// The segment the first stroke ends in (`None`: the rest of the part, no neighbour left).
+    pub neighbour: Option<usize>,
+    /// Every stroke drawn for this target, in order (refused ones included).
+    pub strokes: Vec<Vec<usize>>,
+    /// IoU (by area, within the part that was cut) of the proposal after each stroke; a refused
+    /// stroke repeats the previous value (0 before any proposal).
+    pub ious: Vec<f64>,
+    /// Which strokes the method refused, and why.
+    pub refused: Vec<Option<Refusal>>,
+    /// Whether a cut was accepted for this target.
+    pub accepted: bool,
+}
+
+impl TargetTrace {
+    /// Strokes needed to reach `iou`, or `cap` when it was not reached within them.
+    pub fn strokes_to(&self, iou: f64, cap: usize) -> usize {
+        self.ious.iter().position(|&x| x >= iou).map_or(cap, |i| (i + 1).min(cap))
+    }
+    /// The IoU after `k` strokes (the last one when fewer were drawn).
+    pub fn iou_after(&self, k: usize) -> f64 {
+        if self.ious.is_empty() || k == 0 {
+            return 0.0;
+        }
+        self.ious[k.min(self.ious.len()) - 1]
+    }
+}
+
+/// The outcome of [`reproduce_corrective`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CorrectiveRun {
+    pub labels: Vec<usize>,
+    /// One trace per target that got a stroke, in the order they were cut.
+    pub targets: Vec<TargetTrace>,
+    /// Targets whose strokes were all refused (no cut was made for them).
+    pub failed: usize,
+    /// Targets that got no stroke (no place for one inside the part).
+    pub skipped: usize,
+}
+
+impl CorrectiveRun {
+    /// Strokes the method refused, by reason: (no isoline, different parts, other).
+    pub fn refusals(&self) -> (usize, usize, usize) {
+        let mut r = (0, 0, 0);
+        for t in &self.targets {
+            for x in t.refused.iter().flatten() {
+                match x {
+                    Refusal::NoIsoline => r.0 += 1,
+                    Refusal::DifferentParts => r.1 += 1,
+                    Refusal::Other => r.2 += 1,
+                }
+            }
+        }
+        r
+    }
+    pub fn n_strokes(&self) -> usize {
+        self.targets.iter().map(|t| t.strokes.len()).sum()
+    }
+}
+
+/// Face-connected pieces of the faces with `set[f]`, each sorted, in order of their lowest face.
+fn face_pieces(mesh: &Mesh, set: &[bool]) -> Vec<Vec<usize>> {
+    let mut seen = vec![false; set.len()];
+    let mut out = Vec::new();
+    for f0 in 0..set.len() {
+        if seen[f0] || !set[f0] {
+            continue;
+        }
+        seen[f0] = true;
+        let mut piece = vec![f0];
+        let mut i = 0;
+        while i < piece.len() {
+            let f = piece[i];
+            i += 1;
+            for g in mesh.face_neighbours(f) {
+                if set[g] && !seen[g] {
+                    seen[g] = true;
+                    piece.push(g);
+                }
+            }
+        }
+        piece.sort_unstable();
+        out.push(piece);
+    }
+    out
+}
+
+fn flags(n: usize, faces: &[usize]) -> Vec<bool> {
+    let mut x = vec![false; n];
+    for &f in faces {
+        x[f] = true;
+    }
+    x
+}
+
+/// IoU by area of the faces `a` and `b` (flags).
+fn iou(a: &[bool], b: &[bool], area: &[f64]) -> f64 {
+    let (mut i, mut u) = (0.0, 0.0);
+    for f in 0..a.len() {
+        if a[f] && b[f] {
+            i += area[f];
+        }
+        if a[f] || b[f] {
+            u += area[f];
+        }
+    }
+    if u > 0.0 {
+        i / u
+    } else {
+        1.0
+    }
+}
+
+/// The error regions of a proposal inside `piece`: the face-connected pieces of the missed target
+/// area and of the wrongly included area, largest first (ties: lowest face).
+fn error_regions(mesh: &Mesh, target: &[bool], proposed: &[bool], piece: &[bool], area: &[f64]) -> Vec<Vec<usize>> {
+    let m = target.len();
+    let missed: Vec<bool> = (0..m).map(|f| piece[f] && target[f] && !proposed[f]).collect();
+    let extra: Vec<bool> = (0..m).map(|f| piece[f] && !target[f] && proposed[f]).collect();
+    let mut regions: Vec<(f64, Vec<usize>)> = Vec::new();
+    for set in [&missed, &extra] {
+        for p in face_pieces(mesh, set) {
+            regions.push((p.iter().map(|&f| area[f]).sum(), p));
+        }
+    }
+    regions.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1[0].cmp(&b.1[0])));
+    regions.into_iter().map(|r| r.1).collect()
+}
+
+/// A corrective stroke across the target's border at the error region `region`: from inside the
+/// target to inside the rest of the piece, both ends at least `depth` deep from the target's
+/// border (or as deep as each side allows), each the nearest such vertex to the region's deepest
+/// vertex.
+fn corrective_stroke(mesh: &Mesh, target: &[bool], piece: &[bool], region: &[usize], depth: f64) -> Option<Vec<usize>> {
+    let n = mesh.n_vertices();
+    let m = target.len();
+    let region = flags(m, region);
+    let other: Vec<bool> = (0..m).map(|f| piece[f] && !target[f]).collect();
+    let inside: Vec<bool> = (0..m).map(|f| piece[f] && target[f]).collect();
+    let (mut in_r, mut out_r) = (vec![false; n], vec![false; n]);
+    let (mut in_t, mut in_o, mut out_t, mut out_o, mut in_piece) =
+        (vec![false; n], vec![false; n], vec![false; n], vec![false; n], vec![false; n]);
+    for (f, t) in mesh.faces().iter().enumerate() {
+        for &v in t {
+            if region[f] { in_r[v] = true } else { out_r[v] = true }
+            if inside[f] { in_t[v] = true } else { out_t[v] = true }
+            if other[f] { in_o[v] = true } else { out_o[v] = true }
+            if piece[f] {
+                in_piece[v] = true;
+            }
+        }
+    }
+    // The region's centre: its deepest vertex.
+    let r_border: Vec<usize> = (0..n).filter(|&v| in_r[v] && out_r[v]).collect();
+    let dr = distances(mesh, &r_border, Some(&in_r));
+    let centre = (0..n).filter(|&v| in_r[v] && dr[v].is_finite()).max_by(|&a, &b| dr[a].total_cmp(&dr[b]).then(b.cmp(&a)))?;
+    let border: Vec<usize> = (0..n).filter(|&v| in_t[v] && in_o[v]).collect();
+    if border.is_empty() {
+        return None;
+    }
+    let from_centre = distances(mesh, &[centre], Some(&in_piece));
+    let pick = |in_s: &[bool], out_s: &[bool]| -> Option<usize> {
+        let ds = distances(mesh, &border, Some(in_s));
+        let interior: Vec<usize> = (0..n).filter(|&v| in_s[v] && !out_s[v] && ds[v].is_finite()).collect();
+        let max_depth = interior.iter().map(|&v| ds[v]).fold(0.0, f64::max);
+        let want = depth.min(max_depth);
+        interior
+            .into_iter()
+            .filter(|&v| ds[v] >= want && from_centre[v].is_finite())
+            .min_by(|&a, &b| from_centre[a].total_cmp(&from_centre[b]).then(a.cmp(&b)))
+    };
+    let (p, q) = (pick(&in_t, &out_t)?, pick(&in_o, &out_o)?);
+    (p != q).then(|| vec![p, q])
+}
+
+/// Depth of a stroke's start from the target's border (inside the target).
+fn start_depth(mesh: &Mesh, target: &[bool], piece: &[bool], start: usize) -> f64 {
+    let n = mesh.n_vertices();
+    let (mut in_t, mut in_o) = (vec![false; n], vec![false; n]);
+    for (f, t) in mesh.faces().iter().enumerate() {
+        for &v in t {
+            if piece[f] && target[f] {
+                in_t[v] = true;
+            } else if piece[f] {
+                in_o[v] = true;
+            }
+        }
+    }
+    let border: Vec<usize> = (0..n).filter(|&v| in_t[v] && in_o[v]).collect();
+    let d = distances(mesh, &border, Some(&in_t));
+    if d[start].is_finite() {
+        d[start]
+    } else {
+        0.0
+    }
+}
+
+/// Whether `stroke` can join `strokes` in one cut: no vertex both a start and an end, and not
+/// drawn already.
+fn compatible(strokes: &[Vec<usize>], stroke: &[usize]) -> bool {
+    let (p, q) = (stroke[0], stroke[stroke.len() - 1]);
+    !strokes.iter().any(|s| s == stroke || s[0] == q || s[s.len() - 1] == p)
+}
+
+/// The corrective simulated user of `docs/EVALUATION.md` against `cutter`, reproducing `human`:
+/// targets are cut off one at a time, smallest first; each gets a first stroke from deep inside it
+/// to about as deep inside its main neighbour, then, while the proposal's IoU with the target is
+/// below `opts.target_iou` and fewer than `opts.max_strokes` strokes were drawn, one more stroke
+/// in the same cut where the error is largest; the last proposal the method gave is accepted.
+/// Deterministic: it depends only on the mesh, the labels and the cutter's answers.
+pub fn reproduce_corrective(cutter: &mut dyn Cutter, human: &[usize], opts: &CorrectiveOptions) -> Result<CorrectiveRun> {
+    if opts.max_strokes == 0 {
+        return Err(HarmsegError::InvalidParameter("max_strokes must be at least 1".into()));
+    }
+    let mesh = cutter.mesh().clone();
+    let k = check_labels(&mesh, human)?;
+    let m = human.len();
+    let area = face_areas(&mesh);
+    let (seg_area, shared) = segment_geometry(&mesh, human, k, &area);
+    let mut order: Vec<usize> = (0..k).collect();
+    order.sort_by(|&a, &b| seg_area[a].total_cmp(&seg_area[b]).then(a.cmp(&b)));
+    let mut remaining = vec![true; k];
+    let (mut targets, mut failed, mut skipped) = (Vec::new(), 0, 0);
+    for &s in order.iter().take(k.saturating_sub(1)) {
+        let nb = best_neighbour(&shared, &remaining, s);
+        remaining[s] = false;
+        // The piece (edge-connected, of one part) that holds most of s.
+        let cur = cutter.labels().to_vec();
+        let n_parts = cutter.n_parts();
+        let mut best: Option<(f64, Vec<usize>)> = None;
+        for part in 0..n_parts {
+            let in_part: Vec<bool> = cur.iter().map(|&l| l == part).collect();
+            for p in face_pieces(&mesh, &in_part) {
+                let a: f64 = p.iter().filter(|&&f| human[f] == s).map(|&f| area[f]).sum();
+                if a > 0.0 && best.as_ref().is_none_or(|b| a > b.0) {
+                    best = Some((a, p));
+                }
+            }
+        }
+        let Some((_, piece)) = best else {
+            skipped += 1;
+            continue;
+        };
+        let piece = flags(m, &piece);
+        let target: Vec<bool> = (0..m).map(|f| piece[f] && human[f] == s).collect();
+        let rest: Vec<bool> = (0..m).map(|f| piece[f] && human[f] != s).collect();
+        let first = nb
+            .and_then(|nb| {
+                let n_faces: Vec<bool> = (0..m).map(|f| piece[f] && human[f] == nb).collect();
+                place_stroke(&mesh, &target, &n_faces, &piece)
+            })
+            .or_else(|| place_stroke(&mesh, &target, &rest, &piece));
+        let Some(first) = first else {
+            skipped += 1;
+            continue;
+        };
+        let mut trace =
+            TargetTrace { segment: s, neighbour: nb, strokes: Vec::new(), ious: Vec::new(), refused: Vec::new(), accepted: false };
+        let depth = 0.5 * start_depth(&mesh, &target, &piece, first[0]);
+        let mut good: Vec<Vec<usize>> = Vec::new();
+        let mut proposed: Option<Vec<bool>> = None;
+        let mut best_iou = 0.0;
+        let mut next = Some(first);
+        while let Some(stroke) = next.take() {
+            trace.strokes.push(stroke.clone());
+            let mut with = good.clone();
+            with.push(stroke);
+            match cutter.propose(&with) {
+                Ok(labels) => {
+                    let side: Vec<bool> = labels.iter().map(|&l| l == n_parts).collect();
+                    let x = iou(&side, &target, &area);
+                    if proposed.is_none() || x > best_iou {
+                        // Better: the stroke stays in the cut.
+                        trace.ious.push(x);
+                        trace.refused.push(None);
+                        best_iou = x;
+                        good = with;
+                        proposed = Some(side);
+                    } else {
+                        // No better: the user undoes the stroke and tries the next error region.
+                        trace.ious.push(best_iou);
+                        trace.refused.push(None);
+                    }
+                }
+                Err(e) => {
+                    trace.ious.push(best_iou);
+                    trace.refused.push(Some(Refusal::of(&e)));
+                }
+            }
+            if best_iou >= opts.target_iou || trace.strokes.len() >= opts.max_strokes {
+                break;
+            }
+            let Some(side) = proposed.clone() else { break };
+            next = error_regions(&mesh, &target, &side, &piece, &area)
+                .iter()
+                .filter_map(|r| corrective_stroke(&mesh, &target, &piece, r, depth))
+                .find(|st| compatible(&good, st) && !trace.strokes.contains(st));
+        }
+        if proposed.is_some() {
+            // The last successful proposal is the cutter's latest one only if the last stroke
+            // was not refused; otherwise propose the good strokes again.
+            if trace.ious.len() > 1 && good.len() < trace.strokes.len() && trace.strokes.last() != good.last() {
+                cutter.propose(&good)?;
+            }
+            cutter.accept()?;
+            trace.accepted = true;
+        } else {
+            failed += 1;
+        }
+        targets.push(trace);
+    }
+    Ok(CorrectiveRun { labels: cutter.labels().to_vec(), targets, failed, skipped })
+}
