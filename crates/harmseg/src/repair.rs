@@ -298,11 +298,14 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
         let mut uf = UnionFind::new(3 * k);
         for &(f, kf, g, kg) in &pairs {
             // Side kf of f runs tris[f][kf] -> tris[f][kf+1]; the same edge in g.
-            for end in 0..2 {
+            let ends = [0, 1].map(|end| {
                 let v = tris[f][(kf + end) % 3];
-                let cf = 3 * f + (kf + end) % 3;
-                let cg = 3 * g + if tris[g][kg] == v { kg } else { (kg + 1) % 3 };
-                if !isolated[cf] && !isolated[cg] {
+                (3 * f + (kf + end) % 3, 3 * g + if tris[g][kg] == v { kg } else { (kg + 1) % 3 })
+            });
+            // Both ends or neither: joining f and g at one end only, when a corner at the other
+            // was detached, would make them share a vertex but not the edge (a bow tie).
+            if ends.iter().all(|&(cf, cg)| !isolated[cf] && !isolated[cg]) {
+                for (cf, cg) in ends {
                     uf.union(cf, cg);
                 }
             }
