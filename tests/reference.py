@@ -670,7 +670,9 @@ def _candidates(V, F, u, paths, values, top, cut_edges=frozenset()):
     cands = []
     for tau in values:
         comps = isolines(V, F, u, tau, top)
-        counting = [c for c in comps if c["closed"] or not any(x in cut_edges for x in c["end_edges"])]
+        # METHOD.md 7 (changed): components ending on an earlier cut count like any other;
+        # cut_edges is kept for the callers but no longer filters.
+        counting = comps
         ok = all(any(c["edges"] & pe for c in counting) for pe in path_edges)
         if not ok:
             continue
@@ -777,9 +779,8 @@ def successive(V, F, list_of_strokes, n_isolines=15, formulation="least_squares"
 
     Each stroke cuts the lowest label whose faces use both its ends, restricted to the
     edge-connected component of that part's faces using p (which must use q too); that
-    region becomes a submesh on which the field, isolines (a component that is open and ends
-    on a cut edge -- a submesh boundary edge with two faces in the whole mesh -- does not
-    count), scoring and the binary cut run. Its start side gets the label k = number of parts
+    region becomes a submesh on which the field, isolines (every component counts, also one
+    that is open and ends on a cut edge: METHOD.md 7), scoring and the binary cut run. Its start side gets the label k = number of parts
     before the cut.
 
     Returns (labels, steps): final (m,) int64 labels and one dict per stroke, the

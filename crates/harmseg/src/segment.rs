@@ -183,13 +183,12 @@ fn binary_cut(
     solver: &FieldSolver,
     strokes: &[Vec<usize>],
     params: &Params,
-    is_cut_edge: &dyn Fn(usize) -> bool,
     progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
     let u = solver.solve_with(&stroke_constraints(strokes), params.formulation, progress)?;
-    cut_from_field(mesh, u, strokes, params, is_cut_edge, progress)
+    cut_from_field(mesh, u, strokes, params, progress)
 }
 
 /// METHOD.md 5-7 on a solved field: candidates, scores, the chosen isoline and the binary cut.
@@ -198,7 +197,6 @@ fn cut_from_field(
     u: Vec<f64>,
     strokes: &[Vec<usize>],
     params: &Params,
-    is_cut_edge: &dyn Fn(usize) -> bool,
     progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
@@ -224,13 +222,8 @@ fn cut_from_field(
         let mut crossed = vec![false; strokes.len()];
         let mut length = 0.0;
         let mut counted = Vec::new();
+        // Every component counts, open ones ending on an earlier cut included (METHOD.md 7).
         for comp in level_set(mesh, &u, tau) {
-            if !comp.closed {
-                let (a, b) = (comp.edges[0], comp.edges[comp.edges.len() - 1]);
-                if is_cut_edge(a) || is_cut_edge(b) {
-                    continue;
-                }
-            }
             let mut hits = false;
             for e in &comp.edges {
                 if let Some(ss) = edge_strokes.get(e) {
@@ -420,7 +413,7 @@ pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Res
     validate_strokes(mesh, strokes)?;
     // One stroke: the fresh path (a new solver's default) factors once, as the update would.
     let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    Ok(binary_cut(mesh, &solver, strokes, params, &|_| false, &Progress::none())?.seg)
+    Ok(binary_cut(mesh, &solver, strokes, params, &Progress::none())?.seg)
 }
 
 /// A connected piece of one part, as a submesh (its solvers are cached on their own).
@@ -692,7 +685,7 @@ impl Segmenter {
         let none = Progress::none();
         match &ctx.region {
             None => {
-                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &ctx.sub_strokes, params, &|_| false, &none)?;
+                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &ctx.sub_strokes, params, &none)?;
                 Ok(cut.seg)
             }
             Some((region, full)) => {
@@ -706,7 +699,6 @@ impl Segmenter {
                     ctx.field.clone(),
                     &ctx.sub_strokes,
                     params,
-                    &|e| region.cut_edge[e],
                     &none,
                 )?;
                 finish_proposal(
@@ -787,7 +779,7 @@ impl Segmenter {
                     .collect::<Result<Vec<usize>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let cut = binary_cut(&region.mesh, &solver, &sub_strokes, &self.params, &|e| region.cut_edge[e], progress)?;
+        let cut = binary_cut(&region.mesh, &solver, &sub_strokes, &self.params, progress)?;
         finish_proposal(&full, &region, cut, strokes, &self.labels, self.n_parts, self.boundary, progress)
     }
 
