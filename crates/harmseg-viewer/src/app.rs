@@ -42,19 +42,35 @@ pub struct FrameStats {
     pub busy_frames: usize,
     pub busy_time: Duration,
     pub slowest: Duration,
+    /// The same for frames while the worker was idle.
+    pub idle_frames: usize,
+    pub idle_time: Duration,
+    /// The app's own work per frame while busy (input, panels, the 3D view's uploads and draw
+    /// calls), without egui's tessellation and the present: its sum and maximum.
+    pub busy_app_time: Duration,
+    pub busy_app_slowest: Duration,
+    /// Of that, the 3D view's uploads, draw calls and submission (the rasterizing runs in the
+    /// driver: on lavapipe, on the CPU cores the worker also uses).
+    pub busy_view_time: Duration,
     /// Over the last second, for the status bar.
     recent: std::collections::VecDeque<(Instant, Duration)>,
 }
 
 impl FrameStats {
-    fn frame(&mut self, busy: bool) {
+    fn frame(&mut self, busy: bool, app_time: Duration, view_time: Duration) {
         let now = Instant::now();
         if let (Some(prev), true) = (self.last, busy) {
             let dt = now - prev;
             self.busy_frames += 1;
             self.busy_time += dt;
             self.slowest = self.slowest.max(dt);
+            self.busy_app_time += app_time;
+            self.busy_view_time += view_time;
+            self.busy_app_slowest = self.busy_app_slowest.max(app_time);
             self.recent.push_back((now, dt));
+        } else if let Some(prev) = self.last {
+            self.idle_frames += 1;
+            self.idle_time += now - prev;
         }
         while self.recent.front().is_some_and(|(t, _)| now - *t > Duration::from_secs(1)) {
             self.recent.pop_front();
@@ -74,13 +90,27 @@ impl FrameStats {
     }
 
     pub fn text(&self) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let idle = if self.idle_frames > 0 {
+            format!(
+                "; idle: {} frames, {:.1} fps",
+                self.idle_frames,
+                self.idle_frames as f64 / self.idle_time.as_secs_f64().max(1e-9)
+            )
+        } else {
+            String::new()
+        };
         match self.busy_fps() {
             Some(f) => format!(
-                "{} frames while the worker ran: {f:.1} fps on average, slowest frame {:.1} ms",
+                "{} frames while the worker ran: {f:.1} fps on average, slowest frame {:.1} ms; the app's own \
+                 work per frame {:.2} ms on average (the 3D view's submission {:.2} ms of it), {:.1} ms at most{idle}",
                 self.busy_frames,
-                self.slowest.as_secs_f64() * 1e3
+                ms(self.slowest),
+                ms(self.busy_app_time) / self.busy_frames as f64,
+                ms(self.busy_view_time) / self.busy_frames as f64,
+                ms(self.busy_app_slowest)
             ),
-            None => "no frame was drawn while the worker ran".into(),
+            None => format!("no frame was drawn while the worker ran{idle}"),
         }
     }
 }
@@ -168,6 +198,12 @@ pub struct ViewerApp {
     last_title: String,
     /// The frame rate while the worker computes.
     pub frames: FrameStats,
+    /// This frame's time in the 3D view's render call.
+    view_time: Duration,
+    /// The scripted stroke's path (computed once).
+    script_path: Option<Vec<usize>>,
+    /// `HARMSEG_VIEWER_FRAME_LOG=1`: print every frame whose app part takes over 100 ms.
+    frame_log: bool,
 }
 
 impl ViewerApp {
@@ -214,6 +250,9 @@ impl ViewerApp {
             last_screenshot: None,
             last_title: String::new(),
             frames: FrameStats::default(),
+            view_time: Duration::ZERO,
+            script_path: None,
+            frame_log: std::env::var_os("HARMSEG_VIEWER_FRAME_LOG").is_some_and(|v| v == "1"),
         }
     }
 
@@ -609,9 +648,14 @@ impl ViewerApp {
             eprintln!("harmseg-viewer: --stroke {a},{b}: the mesh has {} vertices", m.n_vertices());
             return false;
         }
+        if let Some(path) = &self.script_path {
+            self.state.add_stroke_vertices(&path.clone(), false);
+            return true;
+        }
         match harmseg::stroke_path(&m, &[a, b]) {
             Ok(path) => {
                 self.state.add_stroke_vertices(&path, false);
+                self.script_path = Some(path);
                 true
             }
             Err(e) => {
@@ -704,10 +748,12 @@ impl ViewerApp {
             (rect.width() * ppp).round() as u32,
             (rect.height() * ppp).round() as u32,
         ];
+        let t_view = Instant::now();
         let tex = match &mut self.gpu {
             Some(g) if size[0] > 0 && size[1] > 0 => g.render(&self.state, &self.view, size, ppp),
             _ => None,
         };
+        self.view_time = t_view.elapsed();
         let painter = ui.painter_at(rect);
         match tex {
             Some(id) => {
@@ -1132,7 +1178,9 @@ pub fn save_png(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
 impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        let frame_start = Instant::now();
         self.state.poll();
+        let t_poll = frame_start.elapsed();
         while let Ok((kind, path)) = self.dialog_rx.try_recv() {
             self.dialog_open = false;
             match path {
@@ -1189,12 +1237,28 @@ impl eframe::App for ViewerApp {
                 }
             });
         });
+        let t_panel = Instant::now();
         egui::Panel::right("panel")
             .default_size(360.0)
             .show(ui, |ui| self.panel_ui(ui));
+        let t_panel = t_panel.elapsed();
         egui::CentralPanel::no_frame().show(ui, |ui| self.view_ui(ui));
         self.state.frame_shown();
-        self.frames.frame(self.state.is_solving() || self.state.is_preparing());
+        if self.frame_log && frame_start.elapsed() > Duration::from_millis(100) {
+            eprintln!(
+                "harmseg-viewer frame: {:.1} ms in the app (poll {:.1}, panel {:.1}, 3D view {:.1}); {:.1} ms since the last frame's end",
+                frame_start.elapsed().as_secs_f64() * 1e3,
+                t_poll.as_secs_f64() * 1e3,
+                t_panel.as_secs_f64() * 1e3,
+                self.view_time.as_secs_f64() * 1e3,
+                self.frames.last.map_or(0.0, |l| (frame_start - l).as_secs_f64() * 1e3),
+            );
+        }
+        self.frames.frame(
+            self.state.is_solving() || self.state.is_preparing(),
+            frame_start.elapsed(),
+            std::mem::take(&mut self.view_time),
+        );
         self.run_script(&ctx);
     }
 }

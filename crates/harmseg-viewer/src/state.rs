@@ -354,22 +354,36 @@ pub struct Latency {
     pub kind: TicketKind,
     /// Release to the shown proposal.
     pub total: Duration,
-    /// The worker's own time for the job (the rest is waiting behind other jobs, and the frame).
+    /// Waiting for the worker (behind other jobs) before the job started.
+    pub queued: Duration,
+    /// The worker's own time for the job.
     pub worker: Duration,
+    /// Of `worker`, the library's call (the rest builds the proposal's lines).
+    pub library: Duration,
+    /// From the worker's reply to the UI reading it (the frame loop's wake-up).
+    pub delivery: Duration,
+    /// From the reply's arrival in the UI to the end of the frame that shows it (uploading the
+    /// new labels, field and lines, drawing).
+    pub frame: Duration,
     /// Whether the part had been prepared in the background when the stroke was released.
     pub prepared: bool,
 }
 
 impl Latency {
     pub fn text(&self) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
         format!(
-            "{} -> shown proposal {:.1} ms (worker {:.1} ms{})",
+            "{} -> shown proposal {:.1} ms (queued {:.1} ms, worker {:.1} ms of which library {:.1} ms, delivery {:.1} ms, showing frame {:.1} ms{})",
             match self.kind {
                 TicketKind::Rescore => "parameter change",
                 _ => "stroke release",
             },
-            self.total.as_secs_f64() * 1e3,
-            self.worker.as_secs_f64() * 1e3,
+            ms(self.total),
+            ms(self.queued),
+            ms(self.worker),
+            ms(self.library),
+            ms(self.delivery),
+            ms(self.frame),
             if self.prepared { ", prepared" } else { ", preparation still running" }
         )
     }
@@ -434,13 +448,15 @@ pub struct ViewerState {
     /// The worker's time for the last proposal.
     pub last_solve: Option<Duration>,
     /// A proposal published this frame, its latency measured once the frame is shown.
-    latency_pending: Option<(Latency, Instant)>,
+    latency_pending: Option<(Latency, Instant, Instant)>,
     /// Every measured latency, in order.
     pub latencies: Vec<Latency>,
     /// Replies of superseded jobs that were dropped.
     pub stale_replies: usize,
     /// How long the last background preparation took.
     pub last_prepare: Option<Duration>,
+    /// Face counts per part and the generations they were counted at.
+    counts_cache: (Option<(u64, u64, usize)>, Vec<usize>),
 }
 
 impl Default for ViewerState {
@@ -492,6 +508,7 @@ impl ViewerState {
             latencies: Vec::new(),
             stale_replies: 0,
             last_prepare: None,
+            counts_cache: Default::default(),
         }
     }
 
@@ -588,15 +605,20 @@ impl ViewerState {
     pub fn part_visible(&self, label: usize) -> bool {
         self.parts.get(label).is_none_or(|p| p.visible)
     }
-    /// Face counts per accepted label.
-    pub fn part_face_counts(&self) -> Vec<usize> {
-        let mut c = vec![0usize; self.n_parts];
-        for &l in &self.labels {
-            if l < c.len() {
-                c[l] += 1;
+    /// Face counts per accepted label (counted once per change of the labels).
+    pub fn part_face_counts(&mut self) -> Vec<usize> {
+        let key = (self.gen.labels, self.gen.mesh, self.n_parts);
+        let cache = &mut self.counts_cache;
+        if cache.0 != Some(key) {
+            let mut c = vec![0usize; self.n_parts];
+            for &l in &self.labels {
+                if l < c.len() {
+                    c[l] += 1;
+                }
             }
+            *cache = (Some(key), c);
         }
-        c
+        cache.1.clone()
     }
 
     // ---- picking -------------------------------------------------------------------------
@@ -631,6 +653,7 @@ impl ViewerState {
         std::thread::Builder::new()
             .name(format!("harmseg-{what}"))
             .spawn(move || {
+                crate::worker::lower_priority();
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&progress)))
                     .unwrap_or_else(|p| Err(format!("internal error: {}", panic_message(p))));
                 let _ = tx.send(JobMsg::Done(r));
@@ -740,23 +763,34 @@ impl ViewerState {
                     self.stale_replies += 1;
                 }
             }
-            Reply::Proposal { job, proposal, elapsed } => {
+            Reply::Proposal {
+                job,
+                proposal,
+                started,
+                elapsed,
+                library,
+            } => {
                 let Some(t) = self.propose_job.as_ref().filter(|t| t.id == job && !t.cancel.load(Ordering::SeqCst))
                 else {
                     // A superseded job that finished before it saw its cancel flag.
                     self.stale_replies += 1;
                     return;
                 };
+                let now = Instant::now();
                 let lat = Latency {
                     kind: t.kind,
-                    total: t.issued.elapsed(),
+                    total: now - t.issued,
+                    queued: started.saturating_duration_since(t.issued),
                     worker: elapsed,
+                    library,
+                    delivery: now.saturating_duration_since(started + elapsed),
+                    frame: Duration::ZERO,
                     prepared: t.prepared,
                 };
                 let issued = t.issued;
                 self.propose_job = None;
                 self.last_solve = Some(elapsed);
-                self.latency_pending = Some((lat, issued));
+                self.latency_pending = Some((lat, issued, now));
                 self.status = format!(
                     "cut proposed in {:.0} ms: Enter accepts, Esc discards",
                     lat.total.as_secs_f64() * 1e3
@@ -796,8 +830,9 @@ impl ViewerState {
 
     /// Call once a frame has been drawn: completes the latency of a proposal shown in it.
     pub fn frame_shown(&mut self) {
-        if let Some((mut l, issued)) = self.latency_pending.take() {
+        if let Some((mut l, issued, arrived)) = self.latency_pending.take() {
             l.total = issued.elapsed();
+            l.frame = arrived.elapsed();
             self.latencies.push(l);
         }
     }

@@ -65,8 +65,12 @@ pub enum Reply {
     Proposal {
         job: JobId,
         proposal: Box<Proposal>,
-        /// The worker's time for the job (solve or re-score, isolines, the proposal's lines).
+        /// When the worker started the job, and its time for it (solve or re-score, isolines,
+        /// the proposal's lines).
+        started: Instant,
         elapsed: Duration,
+        /// Of `elapsed`, the library's call (propose or re-score).
+        library: Duration,
     },
     /// The job was cancelled: no result.
     Cancelled { job: JobId },
@@ -126,6 +130,38 @@ impl Worker {
     }
 }
 
+/// Lowers the calling thread's scheduling priority to the nice value of
+/// `HARMSEG_VIEWER_WORKER_NICE` (Linux; unset or 0: unchanged) so that the UI thread and
+/// the graphics driver's threads (a software rasterizer such as lavapipe runs on the same cores)
+/// get the CPU first and frames keep coming while a part is factored. Threads started from this
+/// one inherit it: rayon's pool, which the library's factorization uses, is started by the first
+/// solve, on the worker or a loading thread. Without contention the worker still gets every core,
+/// but on a machine busy with other work a niced worker is slower (docs/VIEWER_LATENCY.md), hence
+/// off by default; it helps with software rendering (lavapipe), where frames need the CPU.
+pub fn lower_priority() {
+    let nice: i32 = std::env::var("HARMSEG_VIEWER_WORKER_NICE")
+        .ok()
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0)
+        .clamp(0, 19);
+    if nice == 0 {
+        return;
+    }
+    #[cfg(target_os = "linux")]
+    {
+        extern "C" {
+            fn setpriority(which: i32, who: u32, prio: i32) -> i32;
+            fn gettid() -> i32;
+        }
+        // SAFETY: two system calls on the calling thread's own id; no memory is shared.
+        unsafe {
+            let tid = gettid();
+            // PRIO_PROCESS (0) with a thread id sets that thread's nice value.
+            let _ = setpriority(0, tid as u32, nice);
+        }
+    }
+}
+
 struct Ctx<'a> {
     tx: &'a Sender<Reply>,
     wake: &'a (dyn Fn() + Send + Sync),
@@ -145,6 +181,7 @@ fn run(
     stats: Arc<WorkerStats>,
     wake: Arc<dyn Fn() + Send + Sync>,
 ) {
+    lower_priority();
     let ctx = Ctx { tx: &tx, wake: &*wake };
     while let Ok(cmd) = rx.recv() {
         let job = match &cmd {
@@ -266,13 +303,15 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 cancel: if watch { &cancel } else { &never },
             };
             let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
+            let t_lib = Instant::now();
             let r = lib::propose_with(seg, &lib_strokes, &pr, stats);
+            let library = t_lib.elapsed();
             if (watch && cancel.load(Ordering::SeqCst)) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
             match r {
                 Ok(s) => {
-                    rep.report("isolines", 1.0);
+                    rep.report("the proposal's lines", 1.0);
                     let p = build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s);
                     if watch && cancel.load(Ordering::SeqCst) {
                         return cancelled(job, ctx, stats);
@@ -281,7 +320,9 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                     ctx.send(Reply::Proposal {
                         job,
                         proposal: Box::new(p),
+                        started: t0,
                         elapsed: t0.elapsed(),
+                        library,
                     })
                 }
                 Err(e) => ctx.send(Reply::Failed {
@@ -304,7 +345,9 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             seg.params = params.to_params();
             seg.boundary = params.boundary();
             stats.rescores.fetch_add(1, Ordering::SeqCst);
+            let t_lib = Instant::now();
             let r = lib::rescore(seg, &base.seg, &params.to_params());
+            let library = t_lib.elapsed();
             if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
@@ -318,7 +361,9 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                     ctx.send(Reply::Proposal {
                         job,
                         proposal: Box::new(p),
+                        started: t0,
                         elapsed: t0.elapsed(),
+                        library,
                     })
                 }
                 Err(e) => ctx.send(Reply::Failed {
