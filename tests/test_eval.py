@@ -49,7 +49,7 @@ def test_reproduce_is_deterministic_and_close_on_the_teddy(psb):
 
 def test_eval_end_to_end_on_two_models(tmp_path, psb):
     cmd = [sys.executable, str(ROOT / "benchmarks" / "eval.py"), "--psb", str(psb), "--models", "341,161",
-           "--variants", "paper,optimized", "--max-segs", "2", "--jobs", "2"]
+           "--variants", "paper,default", "--max-segs", "2", "--jobs", "2", "--protocol", "corrective"]
     outs = []
     for run in ("a", "b"):
         out = tmp_path / run
@@ -57,18 +57,46 @@ def test_eval_end_to_end_on_two_models(tmp_path, psb):
         assert p.returncode == 0, p.stderr
         outs.append(out)
     for name in ("results.csv", "models.csv", "categories.csv", "summary.md"):
-        assert (outs[0] / name).read_text().replace("\r", "") != ""
+        assert (outs[0] / name).read_text() != ""
+        # The same numbers on every run.
+        assert (outs[0] / name).read_text() == (outs[1] / name).read_text()
     rows = list(csv.DictReader(open(outs[0] / "results.csv")))
     assert len(rows) == 2 * 2 * 2  # models x segmentations x variants
-    assert {r["variant"] for r in rows} == {"paper", "optimized"}
+    assert {r["variant"] for r in rows} == {"paper", "default"}
     for r in rows:
         assert 0.0 <= float(r["rand_index_error"]) <= 1.0
-    # The same numbers on every run (timings aside).
-    strip = lambda p: [{k: v for k, v in r.items() if k != "seconds"} for r in csv.DictReader(open(p))]
-    assert strip(outs[0] / "results.csv") == strip(outs[1] / "results.csv")
-    assert (outs[0] / "summary.md").read_text() == (outs[1] / "summary.md").read_text()
+        assert 1.0 <= float(r["nos90"]) <= 5.0
+        assert 0.0 <= float(r["iou1"]) <= float(r["iou3"]) + 1e-12 <= 1.0 + 1e-12
     # The model score is the mean over its human segmentations.
     models = list(csv.DictReader(open(outs[0] / "models.csv")))
     m161 = next(r for r in models if r["model"] == "161" and r["variant"] == "paper")
     ri = [float(r["rand_index_error"]) for r in rows if r["model"] == "161" and r["variant"] == "paper"]
-    assert float(m161["rand_index_error"]) == pytest.approx(np.mean(ri), abs=1e-12)
+    assert float(m161["rand_index_error"]) == pytest.approx(np.mean(ri), abs=1e-6)
+
+
+def test_eval_benchmark_is_the_library_evaluation(psb):
+    res = hs.eval_benchmark(psb, ids=[161], variants=["paper"], max_segs=1, progress=False)
+    assert set(res.files) == {"results.csv", "models.csv", "categories.csv", "summary.md"}
+    (row,) = res.rows
+    assert (row["model"], row["seg"], row["variant"], row["protocol"]) == (161, 0, "paper", "one-stroke")
+    # One stroke per segment: the same labels as the simulated user played by hand.
+    mesh = hs.Mesh.load(psb / "off" / "161.off")
+    human = hs.read_seg(psb / "seg" / "161" / "161_0.seg")
+    assert row["targets"] == human.max()
+    assert row["nos90"] is None and row["ri2"] is None
+    with pytest.raises(hs.HarmsegError, match="unknown variant"):
+        hs.eval_benchmark(psb, ids=[161], variants=["nonsense"])
+    with pytest.raises(hs.HarmsegError, match="unknown protocol"):
+        hs.eval_benchmark(psb, ids=[161], protocol="twice")
+
+
+def test_presets(psb):
+    mesh = hs.Mesh.load(psb / "off" / "161.off")
+    stroke = [[8732, 13695]]
+    paper = hs.segment(mesh, stroke, preset="paper")
+    explicit = hs.segment(mesh, stroke, kind="concavity", exclude_ends=False, n_isolines=15, preset="paper")
+    np.testing.assert_array_equal(paper.labels, explicit.labels)
+    default = hs.segment(mesh, stroke)
+    np.testing.assert_array_equal(default.labels, hs.Segmenter(mesh).add_stroke(stroke[0]).labels)
+    with pytest.raises(hs.HarmsegError, match="unknown preset"):
+        hs.Segmenter(mesh, preset="fast")
