@@ -75,7 +75,7 @@ pub const VARIANTS: &[&str] = &[
 
 /// The parameters of a variant: one of [`VARIANTS`], or `BASE:key=value:key=value...` with BASE a
 /// named variant and keys `kind`, `sigma`, `formulation`, `weight`, `n_isolines`, `t`,
-/// `score_sigma`, `exclude_ends`, `boundary` (`as_cut`, `optimize`, `exact`), `levels`, `eta`,
+/// `score_sigma`, `exclude_ends`, `end_fraction`, `boundary` (`as_cut`, `optimize`, `exact`), `levels`, `eta`,
 /// `lambda`.
 pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
     let mut parts = spec.split(':');
@@ -123,6 +123,7 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             "t" => p.t = if v == "none" { None } else { Some(num(v)?) },
             "score_sigma" => p.score_sigma = num(v)?,
             "exclude_ends" => p.exclude_ends = matches!(v, "1" | "true" | "yes"),
+            "end_fraction" => p.end_fraction = num(v)?,
             "boundary" => boundary_name = Some(v.into()),
             "levels" => levels = num(v)? as usize,
             "eta" => eta = num(v)?,

@@ -18,6 +18,7 @@
 
 pub mod boundary;
 pub mod cache;
+pub mod constraints;
 mod dijkstra;
 pub mod error;
 pub mod eval;

@@ -4,7 +4,7 @@
 
 use crate::cache::{default_budget, CacheKey, LruCache, PartKey, WeightKey};
 use crate::error::{HarmsegError, Result};
-use crate::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod, SymbolicSystem};
+use crate::field::{FieldSolver, Formulation, SolveMethod, SymbolicSystem};
 use crate::isolines::{candidate_values, level_set, Isoline};
 use crate::mesh::{Mesh, NO_FACE};
 use crate::select::score_isolines;
@@ -31,6 +31,9 @@ pub struct Params {
     /// neighbours (METHOD.md 6), which makes a radius that merely grows towards the stroke's middle
     /// look concave at the ends (docs/eval/summary.md, variant `interior`). Default false.
     pub exclude_ends: bool,
+    /// Beyond the paper: also constrain this fraction of each stroke's path vertices next to each
+    /// end (to 1 near the start, 0 near the end; `crate::constraints`). 0 in the paper.
+    pub end_fraction: f64,
 }
 
 impl Default for Params {
@@ -42,6 +45,7 @@ impl Default for Params {
             t: None,
             score_sigma: 2.0,
             exclude_ends: false,
+            end_fraction: 0.0,
         }
     }
 }
@@ -57,10 +61,12 @@ impl Params {
             t: None,
             score_sigma: 2.0,
             exclude_ends: false,
+            end_fraction: 0.0,
         }
     }
 
     fn validate(&self) -> Result<()> {
+        crate::constraints::validate_end_fraction(self.end_fraction)?;
         if self.n_isolines == 0 || self.n_isolines > 10_000 {
             return Err(HarmsegError::InvalidParameter(format!(
                 "n_isolines must be between 1 and 10000, got {}",
@@ -187,7 +193,8 @@ fn binary_cut(
 ) -> Result<BinaryCut> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
-    let u = solver.solve_with(&stroke_constraints(strokes), params.formulation, progress)?;
+    let constraints = crate::constraints::path_constraints(mesh, strokes, params.end_fraction)?;
+    let u = solver.solve_with(&constraints, params.formulation, progress)?;
     cut_from_field(mesh, u, strokes, params, progress)
 }
 

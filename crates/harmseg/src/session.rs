@@ -39,6 +39,9 @@ pub struct SessionParams {
     pub score_sigma: f64,
     #[serde(default)]
     pub exclude_ends: bool,
+    /// `Params::end_fraction` (absent in older sessions: 0, the paper's).
+    #[serde(default)]
+    pub end_fraction: f64,
     /// `as_cut`, `optimize` or `exact`.
     pub boundary: String,
     pub levels: usize,
@@ -71,6 +74,7 @@ impl SessionParams {
             t: p.t,
             score_sigma: p.score_sigma,
             exclude_ends: p.exclude_ends,
+            end_fraction: p.end_fraction,
             boundary: boundary.into(),
             levels,
             eta,
@@ -86,6 +90,7 @@ impl SessionParams {
             t: self.t,
             score_sigma: self.score_sigma,
             exclude_ends: self.exclude_ends,
+            end_fraction: self.end_fraction,
         };
         let b = match self.boundary.as_str() {
             "as_cut" => Boundary::AsCut,
