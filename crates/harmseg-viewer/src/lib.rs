@@ -1,7 +1,9 @@
 //! harmseg-viewer: the native egui/wgpu app where users draw strokes and cut meshes.
 //!
 //! * [`state`]: the viewer's state and logic (mesh, strokes, proposals, undo, worker jobs,
-//!   sessions, exports), testable without a GPU;
+//!   sessions, exports), testable without a GPU; it owns the document and never waits;
+//! * [`worker`]: the background thread that owns the Segmenter: prepares parts ahead, proposes
+//!   and re-scores cuts, with job ids and cancel flags (a cancelled job never publishes);
 //! * [`render`]: wgpu renders the 3D view into the app's own textures, shown as an egui image;
 //! * [`app`]: the eframe app (panel, keys and mouse, dialogs, quitting);
 //! * [`bvh`]: CPU picking; [`camera`]: the orbit camera; [`sample`]: the generated teddy.
