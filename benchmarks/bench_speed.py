@@ -189,7 +189,9 @@ def worker(tool, psb, subdiv, runs, budget):
         b = seg.propose([s2])
         out["rescore"], _ = timed(lambda: seg.rescore(b, n_isolines=9), runs, budget)
         out["chosen"] = [int(a.chosen), int(b.chosen)]
+        out["peak_interactive"] = rss_mib() - base
         if tool == "interactive":
+            del seg, holder
             f = hs.Segmenter(mesh)
             f.solve_method = "fresh"
             fa, fb = f.propose([s1]), f.propose([s2])
@@ -294,7 +296,7 @@ def main() -> int:
                         f"{100 * r['labels_same']:.3f}% identical") if "labels_same" in r else ""
                 lines.append(f"| {r['n']:,} | {tool.replace('interactive_', '').replace('interactive', 'update')} | "
                              f"{cell(r, 'first')} | {r['prepare'] * 1e3:,.0f} | {r['prepared'] * 1e3:,.1f} | "
-                             f"{r['later'] * 1e3:,.1f} | {r['rescore'] * 1e3:,.1f} | {r['peak_mib']:.0f} | {fd} | {same} |")
+                             f"{r['later'] * 1e3:,.1f} | {r['rescore'] * 1e3:,.1f} | {r['peak_interactive']:.0f} | {fd} | {same} |")
         lines.append("")
     text = "\n".join(lines)
     print(text)

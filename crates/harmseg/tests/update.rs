@@ -153,6 +153,7 @@ fn update_keeps_the_cuts_of_simulated_strokes() {
         let mut b = Segmenter::new(mesh.clone(), params).unwrap();
         b.set_solve_method(SolveMethod::Fresh);
         let mut compared = 0;
+        let mut worst = 0.0f64;
         for s in &sim {
             let ra = a.propose(&[s.stroke.clone()]);
             let rb = b.propose(&[s.stroke.clone()]);
@@ -160,7 +161,9 @@ fn update_keeps_the_cuts_of_simulated_strokes() {
                 (Ok(x), Ok(y)) => {
                     assert_eq!(x.chosen, y.chosen);
                     assert_eq!(x.labels, y.labels, "{f:?}: labels differ for stroke {:?}", s.stroke);
-                    assert!(rel_diff(&x.field, &y.field) <= 1e-8);
+                    let d = rel_diff(&x.field, &y.field);
+                    worst = worst.max(d);
+                    assert!(d <= 1e-8, "{f:?}: the field differs by {d:e} for stroke {:?}", s.stroke);
                     a.accept(&x).unwrap();
                     b.accept(&y).unwrap();
                     compared += 1;
@@ -170,5 +173,6 @@ fn update_keeps_the_cuts_of_simulated_strokes() {
             }
         }
         assert!(compared >= 3, "{f:?}: only {compared} cuts compared");
+        eprintln!("{f:?}: {compared} simulated cuts identical, worst field difference {worst:e}");
     }
 }
