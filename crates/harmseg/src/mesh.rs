@@ -5,8 +5,7 @@
 //! [`HarmsegError::InvalidMesh`] whose message names the face or vertex.
 
 use crate::error::{HarmsegError, Result};
-use crate::repair::{LoadOptions, Origin, RepairReport, NONE};
-use std::collections::HashSet;
+use crate::repair::{bucketed, LoadOptions, Origin, RepairReport, NONE};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -54,7 +53,23 @@ impl Mesh {
             }
         }
         let mut used = vec![false; n];
-        let mut seen = HashSet::with_capacity(faces.len());
+        // The first face that duplicates an earlier one, among those before the first face with
+        // an index out of range (found by sorting the faces' keys, bucketed by lowest vertex).
+        let first_out_of_range = faces.iter().position(|t| t.iter().any(|&v| v >= n)).unwrap_or(faces.len());
+        let first_duplicate = {
+            let (start, sorted) = bucketed(n, || {
+                faces[..first_out_of_range].iter().enumerate().map(|(f, t)| {
+                    let mut key = *t;
+                    key.sort_unstable();
+                    (key[0], (key[1], key[2], f))
+                })
+            });
+            (0..n)
+                .flat_map(|b| sorted[start[b]..start[b + 1]].windows(2))
+                .filter(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+                .map(|w| w[1].2)
+                .min()
+        };
         for (f, t) in faces.iter().enumerate() {
             for &v in t {
                 if v >= n {
@@ -68,9 +83,7 @@ impl Mesh {
             if dot(c, c) == 0.0 {
                 return bad(format!("face {f} is degenerate: it has zero area (vertices {}, {}, {})", t[0], t[1], t[2]));
             }
-            let mut key = *t;
-            key.sort_unstable();
-            if !seen.insert(key) {
+            if first_duplicate == Some(f) {
                 return bad(format!("face {f} duplicates an earlier face (vertices {}, {}, {})", t[0], t[1], t[2]));
             }
             for &v in t {
@@ -81,15 +94,18 @@ impl Mesh {
             return bad(format!("vertex {v} is used by no face (unreferenced vertex); remove unreferenced vertices first"));
         }
 
-        // Edges: sort the 3m half-edges by their undirected key.
-        let mut half: Vec<(usize, usize, usize, usize)> = Vec::with_capacity(3 * faces.len());
-        for (f, t) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                half.push((a.min(b), a.max(b), f, k));
-            }
-        }
-        half.sort_unstable();
+        // Edges: the 3m half-edges sorted by their undirected key (bucketed by lower vertex).
+        let (start, by_low) = bucketed(n, || {
+            faces.iter().enumerate().flat_map(|(f, t)| {
+                (0..3).map(move |k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    (a.min(b), (a.max(b), f, k))
+                })
+            })
+        });
+        let half: Vec<(usize, usize, usize, usize)> =
+            (0..n).flat_map(|a| by_low[start[a]..start[a + 1]].iter().map(move |&(b, f, k)| (a, b, f, k))).collect();
+        drop(by_low);
         let mut edges = Vec::with_capacity(half.len() / 2 + 1);
         let mut edge_faces = Vec::with_capacity(half.len() / 2 + 1);
         let mut face_edges = vec![[0usize; 3]; faces.len()];

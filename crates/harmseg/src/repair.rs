@@ -29,7 +29,6 @@
 
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{cross, dot, sub, Mesh};
-use std::collections::HashMap;
 
 /// No counterpart (a file vertex no operator face uses, a set-aside file triangle).
 pub const NONE: usize = usize::MAX;
@@ -192,12 +191,15 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
     let mut rep: Vec<usize> = (0..n).collect();
     let mut welded = 0;
     if opts.weld {
+        // Sorted by position, then id: the first of each run of equal positions is the one kept
+        // (no hashing in the hot loop, and no hash flooding by a crafted file).
         let key = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
-        let mut first: HashMap<[u64; 3], usize> = HashMap::with_capacity(n);
-        for (v, p) in vertices.iter().enumerate() {
-            let r = *first.entry(key(*p)).or_insert(v);
-            if r != v {
-                rep[v] = r;
+        let mut order: Vec<([u64; 3], usize)> = vertices.iter().enumerate().map(|(v, p)| (key(*p), v)).collect();
+        order.sort_unstable();
+        for w in 1..order.len() {
+            if order[w].0 == order[w - 1].0 {
+                let r = rep[order[w - 1].1];
+                rep[order[w].1] = r;
                 welded += 1;
             }
         }
@@ -252,7 +254,7 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
     let rfaces: Vec<[usize; 3]> = faces.iter().map(|t| t.map(|v| rep[v])).collect();
     let mut active = vec![true; m];
     let mut duplicate_of = vec![NONE; m];
-    let mut seen: HashMap<[usize; 3], usize> = HashMap::with_capacity(m);
+    let mut keyed: Vec<(usize, (usize, usize, usize))> = Vec::with_capacity(m);
     for (f, t) in rfaces.iter().enumerate() {
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || is_needle(&vertices, t) {
             active[f] = false;
@@ -261,18 +263,24 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
         }
         let mut key = *t;
         key.sort_unstable();
-        match seen.get(&key) {
-            Some(&g) => {
-                active[f] = false;
-                duplicate_of[f] = g;
+        keyed.push((key[0], (key[1], key[2], f)));
+    }
+    // Same three vertices as an earlier triangle: the earliest is kept.
+    let (start, sorted) = bucketed(n, || keyed.iter().copied());
+    drop(keyed);
+    for b in 0..n {
+        let run = &sorted[start[b]..start[b + 1]];
+        for w in 1..run.len() {
+            let (prev, cur) = (run[w - 1], run[w]);
+            if (prev.0, prev.1) == (cur.0, cur.1) {
+                let g = if duplicate_of[prev.2] == NONE { prev.2 } else { duplicate_of[prev.2] };
+                active[cur.2] = false;
+                duplicate_of[cur.2] = g;
                 report.duplicate_faces += 1;
-            }
-            None => {
-                seen.insert(key, f);
             }
         }
     }
-    drop(seen);
+    drop(sorted);
     let act: Vec<usize> = (0..m).filter(|&f| active[f]).collect();
     if act.is_empty() {
         return bad(format!("all {m} faces are degenerate (zero area, or a repeated vertex)"));
@@ -292,8 +300,9 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
     let mut isolated = vec![false; 3 * k];
     let (mut out_v_of_corner, mut n_out);
     let mut first_pass = true;
+    let mut pair_list;
     loop {
-        let pairs = pair_edges(&tris, if first_pass { Some(&mut report.non_manifold_edges) } else { None });
+        let pairs = pair_edges(&tris, n, if first_pass { Some(&mut report.non_manifold_edges) } else { None });
         first_pass = false;
         let mut uf = UnionFind::new(3 * k);
         for &(f, kf, g, kg) in &pairs {
@@ -310,37 +319,37 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
                 }
             }
         }
+        pair_list = pairs;
         // Number the classes: by vertex id, then by first corner.
-        let mut corners_of: Vec<(usize, usize)> = (0..3 * k).map(|c| (tris[c / 3][c % 3], c)).collect();
-        corners_of.sort_unstable();
+        let (start, corners_of) = bucketed(n, || (0..3 * k).map(|c| (tris[c / 3][c % 3], c)));
         out_v_of_corner = vec![NONE; 3 * k];
-        let mut class_id: HashMap<usize, usize> = HashMap::new();
         n_out = 0;
-        let mut i = 0;
-        while i < corners_of.len() {
-            let v = corners_of[i].0;
-            class_id.clear();
-            while i < corners_of.len() && corners_of[i].0 == v {
-                let c = corners_of[i].1;
+        // Class id of each union-find root at the vertex at hand (reset after each vertex).
+        let mut class_of_root = vec![NONE; 3 * k];
+        for v in 0..n {
+            let run = &corners_of[start[v]..start[v + 1]];
+            for &c in run {
                 let root = uf.find(c);
-                let id = *class_id.entry(root).or_insert_with(|| {
+                if class_of_root[root] == NONE {
+                    class_of_root[root] = n_out;
                     n_out += 1;
-                    n_out - 1
-                });
-                out_v_of_corner[c] = id;
-                i += 1;
+                }
+                out_v_of_corner[c] = class_of_root[root];
+            }
+            for &c in run {
+                class_of_root[uf.find(c)] = NONE;
             }
         }
+        drop(class_of_root);
         // Any edge still shared by more than two triangles: detach the extra triangles' corners.
-        let mut groups: HashMap<[usize; 2], Vec<usize>> = HashMap::new();
+        // (An edge of the result has at most the sides of the file's edge it copies: none when
+        // the file has no edge of more than two triangles.)
         let mut again = false;
-        for f in 0..k {
-            for s in 0..3 {
-                let (a, b) = (out_v_of_corner[3 * f + s], out_v_of_corner[3 * f + (s + 1) % 3]);
-                groups.entry([a.min(b), a.max(b)]).or_default().push(3 * f + s);
-            }
+        if report.non_manifold_edges == 0 {
+            break;
         }
-        for sides in groups.values() {
+        let out_tris: Vec<[usize; 3]> = (0..k).map(|f| [0, 1, 2].map(|s| out_v_of_corner[3 * f + s])).collect();
+        for_each_edge(&out_tris, n_out, |sides| {
             if sides.len() > 2 {
                 for &c in &sides[2..] {
                     let (f, s) = (c / 3, c % 3);
@@ -352,7 +361,7 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
                     }
                 }
             }
-        }
+        });
         if !again {
             break;
         }
@@ -373,16 +382,32 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
     if report.non_manifold_edges > 0 {
         // Vertices on split edges get copies from the edge split itself: count only the others.
         let mut on_split = vec![false; n];
-        for_each_nonmanifold_edge(&tris, |a, b| {
-            on_split[a] = true;
-            on_split[b] = true;
+        for_each_edge(&tris, n, |sides| {
+            if sides.len() > 2 {
+                let (f, s) = (sides[0] / 3, sides[0] % 3);
+                on_split[tris[f][s]] = true;
+                on_split[tris[f][(s + 1) % 3]] = true;
+            }
         });
         report.non_manifold_vertices = (0..n).filter(|&v| copies[v] > 1 && !on_split[v]).count();
     }
     let mut out_f: Vec<[usize; 3]> = (0..k).map(|f| [0, 1, 2].map(|s| out_v_of_corner[3 * f + s])).collect();
 
     // 6. Orientation, per component, over the edges now shared by exactly two triangles.
-    let adj = face_adjacency(&out_f);
+    let adj = if report.non_manifold_edges == 0 {
+        // Every edge has at most two triangles, and the pairs join their corners at both ends:
+        // the pairs are the result's adjacency.
+        let mut adj = vec![(NONE, false); 3 * k];
+        let dir = |f: usize, s: usize| tris[f][s] < tris[f][(s + 1) % 3];
+        for (f, kf, g, kg) in pair_list {
+            let same = dir(f, kf) == dir(g, kg);
+            adj[3 * f + kf] = (g, same);
+            adj[3 * g + kg] = (f, same);
+        }
+        adj
+    } else {
+        face_adjacency(&out_f, n_out)
+    };
     let mut flip = vec![false; k];
     let mut visited = vec![false; k];
     let mut n_components = 0;
@@ -489,94 +514,116 @@ fn is_needle(v: &[[f64; 3]], t: &[usize; 3]) -> bool {
     !(area2 > NEEDLE_RATIO * l2)
 }
 
+/// Items grouped by bucket (`0..n_buckets`), each bucket sorted: a counting sort by bucket, then
+/// sorts of the (small) buckets; returns the buckets' starts (`n_buckets + 1`) and the items.
+/// `items` is called twice (count, then fill), so nothing but the result is allocated. Linear in
+/// the items for the buckets meshes make (a vertex's corners, a vertex's edges), where one global
+/// sort of millions of tuples was the load's hot spot.
+pub(crate) fn bucketed<T: Ord + Copy + Default, I: Iterator<Item = (usize, T)>>(
+    n_buckets: usize,
+    items: impl Fn() -> I,
+) -> (Vec<usize>, Vec<T>) {
+    let mut start = vec![0usize; n_buckets + 1];
+    for (b, _) in items() {
+        start[b + 1] += 1;
+    }
+    for b in 0..n_buckets {
+        start[b + 1] += start[b];
+    }
+    let mut fill = start.clone();
+    let mut out = vec![T::default(); start[n_buckets]];
+    for (b, t) in items() {
+        out[fill[b]] = t;
+        fill[b] += 1;
+    }
+    drop(fill);
+    for b in 0..n_buckets {
+        let run = &mut out[start[b]..start[b + 1]];
+        if run.len() > 1 {
+            run.sort_unstable();
+        }
+    }
+    (start, out)
+}
+
+/// Calls `f` with the sides (`3 * face + side`, increasing) of each undirected edge, edges in
+/// (lower vertex, higher vertex) order; side `s` of face `t` runs `t[s] -> t[(s + 1) % 3]`.
+fn for_each_edge(tris: &[[usize; 3]], n: usize, mut f: impl FnMut(&[usize])) {
+    let (start, sorted) = bucketed(n, || {
+        tris.iter().enumerate().flat_map(|(t, tri)| {
+            (0..3).map(move |s| {
+                let (a, b) = (tri[s], tri[(s + 1) % 3]);
+                (a.min(b), (a.max(b), 3 * t + s))
+            })
+        })
+    });
+    let mut sides: Vec<usize> = Vec::new();
+    for a in 0..n {
+        let run = &sorted[start[a]..start[a + 1]];
+        let mut i = 0;
+        while i < run.len() {
+            let mut j = i;
+            sides.clear();
+            while j < run.len() && run[j].0 == run[i].0 {
+                sides.push(run[j].1);
+                j += 1;
+            }
+            f(&sides);
+            i = j;
+        }
+    }
+}
+
 /// Pairs the sides of triangles that share an edge: `(f, side_f, g, side_g)`. An edge of two
 /// triangles pairs them; around an edge of more (counted into `non_manifold`), each triangle is
 /// paired with the next unpaired one that runs the edge the other way.
-fn pair_edges(tris: &[[usize; 3]], non_manifold: Option<&mut usize>) -> Vec<(usize, usize, usize, usize)> {
-    let mut half: Vec<(usize, usize, usize, usize)> = Vec::with_capacity(3 * tris.len());
-    for (f, t) in tris.iter().enumerate() {
-        for s in 0..3 {
-            let (a, b) = (t[s], t[(s + 1) % 3]);
-            half.push((a.min(b), a.max(b), f, s));
-        }
-    }
-    half.sort_unstable();
-    let mut pairs = Vec::with_capacity(half.len() / 2);
+fn pair_edges(tris: &[[usize; 3]], n: usize, non_manifold: Option<&mut usize>) -> Vec<(usize, usize, usize, usize)> {
+    let mut pairs = Vec::with_capacity(3 * tris.len() / 2);
     let mut count = 0;
-    let mut i = 0;
-    while i < half.len() {
-        let mut j = i;
-        while j < half.len() && half[j].0 == half[i].0 && half[j].1 == half[i].1 {
-            j += 1;
-        }
-        let group = &half[i..j];
+    let mut used = Vec::new();
+    for_each_edge(tris, n, |group| {
         if group.len() == 2 {
-            pairs.push((group[0].2, group[0].3, group[1].2, group[1].3));
+            pairs.push((group[0] / 3, group[0] % 3, group[1] / 3, group[1] % 3));
         } else if group.len() > 2 {
             count += 1;
-            let forward = |h: &(usize, usize, usize, usize)| tris[h.2][h.3] == h.0;
-            let mut used = vec![false; group.len()];
+            // Whether the side runs from the edge's lower vertex to its higher one.
+            let forward = |c: usize| {
+                let t = tris[c / 3];
+                let (a, b) = (t[c % 3], t[(c % 3 + 1) % 3]);
+                a < b
+            };
+            used.clear();
+            used.resize(group.len(), false);
             for x in 0..group.len() {
                 if used[x] {
                     continue;
                 }
-                if let Some(y) = (x + 1..group.len()).find(|&y| !used[y] && forward(&group[y]) != forward(&group[x])) {
+                if let Some(y) = (x + 1..group.len()).find(|&y| !used[y] && forward(group[y]) != forward(group[x])) {
                     used[x] = true;
                     used[y] = true;
-                    pairs.push((group[x].2, group[x].3, group[y].2, group[y].3));
+                    pairs.push((group[x] / 3, group[x] % 3, group[y] / 3, group[y] % 3));
                 }
             }
         }
-        i = j;
-    }
+    });
     if let Some(c) = non_manifold {
         *c = count;
     }
     pairs
 }
 
-fn for_each_nonmanifold_edge(tris: &[[usize; 3]], mut f: impl FnMut(usize, usize)) {
-    let mut count: HashMap<[usize; 2], usize> = HashMap::new();
-    for t in tris {
-        for s in 0..3 {
-            let (a, b) = (t[s], t[(s + 1) % 3]);
-            *count.entry([a.min(b), a.max(b)]).or_default() += 1;
-        }
-    }
-    for (e, c) in count {
-        if c > 2 {
-            f(e[0], e[1]);
-        }
-    }
-}
-
 /// For each side `3f + s`: the other triangle on that edge (if exactly two share it) and whether
 /// it runs the edge in the same direction.
-fn face_adjacency(tris: &[[usize; 3]]) -> Vec<(usize, bool)> {
-    let mut half: Vec<(usize, usize, usize)> = Vec::with_capacity(3 * tris.len());
-    for (f, t) in tris.iter().enumerate() {
-        for s in 0..3 {
-            let (a, b) = (t[s], t[(s + 1) % 3]);
-            half.push((a.min(b), a.max(b), 3 * f + s));
-        }
-    }
-    half.sort_unstable();
+fn face_adjacency(tris: &[[usize; 3]], n: usize) -> Vec<(usize, bool)> {
     let mut adj = vec![(NONE, false); 3 * tris.len()];
-    let mut i = 0;
-    while i < half.len() {
-        let mut j = i;
-        while j < half.len() && half[j].0 == half[i].0 && half[j].1 == half[i].1 {
-            j += 1;
-        }
-        if j - i == 2 {
-            let (x, y) = (half[i].2, half[i + 1].2);
-            let fwd = |c: usize| tris[c / 3][c % 3] == half[i].0;
-            let same = fwd(x) == fwd(y);
+    for_each_edge(tris, n, |group| {
+        if let &[x, y] = group {
+            let dir = |c: usize| tris[c / 3][c % 3] < tris[c / 3][(c % 3 + 1) % 3];
+            let same = dir(x) == dir(y);
             adj[x] = (y / 3, same);
             adj[y] = (x / 3, same);
         }
-        i = j;
-    }
+    });
     adj
 }
 
@@ -589,14 +636,14 @@ fn label_sources(
     out_f: &[[usize; 3]],
 ) -> Vec<usize> {
     let needs_vertex_faces = face_to_mesh.iter().zip(duplicate_of).any(|(&m, &d)| m == NONE && d == NONE);
-    let mut vf: HashMap<usize, Vec<usize>> = HashMap::new();
-    if needs_vertex_faces {
-        for (o, t) in out_f.iter().enumerate() {
-            for &v in t {
-                vf.entry(v).or_default().push(o);
-            }
-        }
-    }
+    // The faces of each mesh vertex (increasing), when some triangle needs its neighbours.
+    let (vf_start, vf) = if needs_vertex_faces {
+        let n_out = out_f.iter().flatten().max().map_or(0, |&v| v + 1);
+        bucketed(n_out, || out_f.iter().enumerate().flat_map(|(o, t)| t.map(|v| (v, o))))
+    } else {
+        (vec![0], Vec::new())
+    };
+    let faces_of = |v: usize| -> &[usize] { vf_start.get(v + 1).map_or(&[], |&e| &vf[vf_start[v]..e]) };
     rfaces
         .iter()
         .enumerate()
@@ -614,7 +661,7 @@ fn label_sources(
                 if mv == NONE {
                     continue;
                 }
-                for &o in vf.get(&mv).map(Vec::as_slice).unwrap_or(&[]) {
+                for &o in faces_of(mv) {
                     match count.iter_mut().find(|(g, _)| *g == o) {
                         Some(e) => e.1 += 1,
                         None => count.push((o, 1)),
