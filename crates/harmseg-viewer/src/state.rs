@@ -743,7 +743,7 @@ impl ViewerState {
         match r {
             Reply::Started { job } => {
                 if let Some(t) = self.ticket_mut(job) {
-                    t.stage = "started".into();
+                    t.stage = "running".into();
                 }
             }
             Reply::Progress { job, stage, fraction } => {
@@ -1093,6 +1093,7 @@ impl ViewerState {
             cancel: t.cancel.clone(),
         };
         if self.send(c) {
+            self.status = "solving the field…".into();
             self.propose_job = Some(t);
         }
     }
@@ -1109,6 +1110,7 @@ impl ViewerState {
             cancel: t.cancel.clone(),
         };
         if self.send(c) {
+            self.status = "re-scoring the candidates…".into();
             self.propose_job = Some(t);
         }
     }
