@@ -8,8 +8,9 @@ and segments with one stroke (issue 9).
 
 The stroke is chosen the same way on every mesh: on the repaired mesh's largest component, from
 its lowest vertex to the vertex farthest from it along the edges (Dijkstra with edge lengths),
-both given as file vertex ids. A stroke the method cannot cut ("segmentation failed") is counted
-apart, and reported; so is a file that is not a surface (a point set, a polyline), whose error
+both given as file vertex ids. A stroke the method cannot cut with the defaults ("segmentation
+failed": on simple solids the concavity term often picks the first or last candidate, whose cut
+leaves a side empty) is tried again with ``exclude_ends=True``; both counts are reported; so is a file that is not a surface (a point set, a polyline), whose error
 must say so. ``HARMSEG_CGAL_REPORT`` names a file for the results as JSON.
 """
 
@@ -32,7 +33,7 @@ SUFFIXES = {".off", ".obj", ".ply", ".stl"}
 
 # What a file that is no triangle surface gets: the message must say so.
 NOT_A_SURFACE = (
-    "no faces",  # a point set: vertices only
+    "no faces",  # a point set: vertices only ("a point cloud?")
     "at least 3 are needed",  # a face of 1 or 2 vertices: a polyline or points
     "is not supported",  # an OFF variant of another dimension (4OFF, nOFF)
 )
@@ -77,6 +78,9 @@ def test_cgal_demo_meshes():
 
     loaded, segmented = [], []
     not_surface, load_errors, cut_failed, other_errors = [], [], [], []
+    # "segmentation failed" with the defaults; those are tried again with exclude_ends=True
+    # (never the first or last candidate), and count in cut_failed when that fails too.
+    first_failed = []
     repairs: Counter[str] = Counter()
     files_with: Counter[str] = Counter()
     for path in files:
@@ -95,11 +99,21 @@ def test_cgal_demo_meshes():
         if mesh.repairs["components"] > 1:
             files_with["several components"] += 1
         stroke = far_stroke(mesh)
-        try:
-            seg = hs.Segmenter(mesh).add_stroke(stroke)
-        except hs.HarmsegError as e:
-            msg = str(e)
-            (cut_failed if msg.startswith("segmentation failed") else other_errors).append((name, msg))
+        seg = None
+        for exclude_ends in (False, True):
+            try:
+                seg = hs.Segmenter(mesh, exclude_ends=exclude_ends).add_stroke(stroke)
+                break
+            except hs.HarmsegError as e:
+                msg = str(e)
+                if not msg.startswith("segmentation failed"):
+                    other_errors.append((name, msg))
+                    break
+                if exclude_ends:
+                    cut_failed.append((name, msg))
+                else:
+                    first_failed.append((name, msg))
+        if seg is None:
             continue
         labels = np.asarray(seg.labels)
         assert labels.shape == (mesh.n_faces,), name
@@ -114,6 +128,8 @@ def test_cgal_demo_meshes():
         "segmented": len(segmented),
         "not_a_surface": not_surface,
         "load_errors": load_errors,
+        "segmented_with_defaults": len(segmented) - (len(first_failed) - len(cut_failed)),
+        "failed_with_defaults": first_failed,
         "segmentation_failed": cut_failed,
         "other_errors": other_errors,
         "repairs_total": dict(repairs),

@@ -117,15 +117,28 @@ fn write_stl(path: &Path, v: &[[f32; 3]], f: &[[u32; 3]]) -> std::io::Result<()>
     w.flush()
 }
 
-fn best(repeat: usize, mut f: impl FnMut()) -> Duration {
-    (0..repeat)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed()
-        })
-        .min()
-        .unwrap_or_default()
+/// This thread's CPU time (Linux `/proc/thread-self/schedstat`), which a busy machine inflates
+/// less than the wall clock; zero elsewhere.
+fn thread_cpu() -> Duration {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse::<u64>().ok()))
+        .map_or(Duration::ZERO, Duration::from_nanos)
+}
+
+/// Best of `repeat` runs: (wall, CPU of this thread). The load is single-threaded.
+fn best(repeat: usize, mut f: impl FnMut()) -> (Duration, Duration) {
+    let mut out = (Duration::MAX, Duration::MAX);
+    for _ in 0..repeat {
+        let (t, c) = (Instant::now(), thread_cpu());
+        f();
+        out = (out.0.min(t.elapsed()), out.1.min(thread_cpu() - c));
+    }
+    out
+}
+
+fn secs((wall, cpu): (Duration, Duration)) -> String {
+    format!("{:.3} s ({:.3} s CPU)", wall.as_secs_f64(), cpu.as_secs_f64())
 }
 
 fn main() {
@@ -153,8 +166,8 @@ fn main() {
         };
         r.expect("write the mesh");
     }
-    println!("| format | file size | read_mesh (parse) | Mesh::load (parse + repair) | repair alone |");
-    println!("|---|---:|---:|---:|---:|");
+    println!("| format | file size | read_mesh (parse) | Mesh::load (parse + repair) | repair alone | repairs |");
+    println!("|---|---:|---:|---:|---:|---|");
     for (name, path) in &files {
         let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
         let mut faces = 0;
@@ -172,12 +185,6 @@ fn main() {
         let repair = best(repeat, || {
             Mesh::from_arrays(vv.clone(), ff.clone(), &harmseg::LoadOptions::default()).expect("repair");
         });
-        println!(
-            "| {name} | {:.1} MB | {:.3} s | {:.3} s | {:.3} s ({report}) |",
-            size as f64 / 1e6,
-            read.as_secs_f64(),
-            load.as_secs_f64(),
-            repair.as_secs_f64()
-        );
+        println!("| {name} | {:.1} MB | {} | {} | {} | {report} |", size as f64 / 1e6, secs(read), secs(load), secs(repair));
     }
 }

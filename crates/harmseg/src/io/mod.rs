@@ -834,10 +834,16 @@ fn check_ply_header(path: &Path, header: &Header) -> Result<()> {
             }
         }
     }
-    let face = header
-        .elements
-        .get("face")
-        .ok_or_else(|| HarmsegError::parse(path, "the PLY header declares no 'face' element"))?;
+    let face = header.elements.get("face").ok_or_else(|| {
+        HarmsegError::parse(
+            path,
+            format!(
+                "the PLY header declares no 'face' element: {} vertices and no faces (a point cloud?); \
+                 harmseg segments triangle surfaces",
+                vertex.count
+            ),
+        )
+    })?;
     let list = face
         .properties
         .iter()
