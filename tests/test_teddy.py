@@ -76,7 +76,7 @@ def teddy(psb):
 
 @pytest.fixture(scope="module")
 def teddy_seg(teddy):
-    return hs.segment(teddy["mesh"], [[teddy["p"], teddy["q"]]])
+    return hs.segment(teddy["mesh"], [[teddy["p"], teddy["q"]]], preset="paper")
 
 
 def _face_components(F, mask):
@@ -153,7 +153,7 @@ def test_teddy_cut_details(teddy, teddy_seg):
 
 
 def test_segmenter_same_as_segment(teddy, teddy_seg):
-    s = hs.Segmenter(teddy["mesh"])
+    s = hs.Segmenter(teddy["mesh"], preset="paper")
     assert s.n_parts == 1
     assert np.all(np.asarray(s.labels) == 0)
     seg = s.add_stroke([teddy["p"], teddy["q"]])
@@ -182,7 +182,7 @@ def test_segmenter_second_stroke_arm(teddy):
     arm = 3 if C[human == 3, 0].mean() > 0 else 4
     arm_v = np.unique(F[human == arm])
     tip = int(arm_v[np.argmax(np.linalg.norm(V[arm_v] - body_c, axis=1))])
-    s = hs.Segmenter(teddy["mesh"])
+    s = hs.Segmenter(teddy["mesh"], preset="paper")
     s.add_stroke([teddy["p"], teddy["q"]])
     head_side = np.asarray(s.labels) == 1
     seg = s.add_stroke([tip, teddy["q"]])

@@ -141,19 +141,23 @@ class Segmenter:
     def __init__(
         self,
         mesh: Mesh,
-        n_isolines: int = 15,
-        formulation: _Formulation = "least_squares",
+        n_isolines: Optional[int] = None,
+        formulation: Optional[_Formulation] = None,
         weight: float = 1000.0,
-        kind: _Kind = "concavity",
+        kind: Optional[_Kind] = None,
         sigma: float = 0.5,
         t: Optional[float] = None,
-        score_sigma: float = 2.0,
+        score_sigma: Optional[float] = None,
         boundary: Literal["as_cut", "optimize", "exact"] = "as_cut",
         levels: int = 1,
         eta: float = 0.5,
         lam: float = 1.0,
-        exclude_ends: bool = False,
-    ) -> None: ...
+        exclude_ends: Optional[bool] = None,
+        preset: Literal["default", "paper"] = "default",
+    ) -> None:
+        """``preset="default"``: the best measured configuration (cotangent weights,
+        ``exclude_ends``, path constraints near the ends, docs/EVALUATION.md); ``"paper"``: the
+        paper's exact one (concavity weights, 15 isolines). Arguments given override the preset."""
     @property
     def cuts(self) -> list[list[list[int]]]: ...
     def save_session(self, path: _Path, mesh_path: _Path) -> None: ...
@@ -169,10 +173,10 @@ class Segmenter:
     def rescore(
         self,
         seg: Segmentation,
-        n_isolines: int = 15,
+        n_isolines: Optional[int] = None,
         t: Optional[float] = None,
-        score_sigma: float = 2.0,
-        exclude_ends: bool = False,
+        score_sigma: Optional[float] = None,
+        exclude_ends: Optional[bool] = None,
     ) -> Segmentation:
         """Re-score a proposal for parameters that do not change the field, without solving."""
     @property
@@ -221,14 +225,15 @@ def score_isolines(
 def segment(
     mesh: Mesh,
     strokes: Sequence[_Stroke],
-    n_isolines: int = 15,
-    formulation: _Formulation = "least_squares",
+    n_isolines: Optional[int] = None,
+    formulation: Optional[_Formulation] = None,
     weight: float = 1000.0,
-    kind: _Kind = "concavity",
+    kind: Optional[_Kind] = None,
     sigma: float = 0.5,
     t: Optional[float] = None,
-    score_sigma: float = 2.0,
-    exclude_ends: bool = False,
+    score_sigma: Optional[float] = None,
+    exclude_ends: Optional[bool] = None,
+    preset: Literal["default", "paper"] = "default",
 ) -> Segmentation: ...
 def read_seg(path: _Path) -> npt.NDArray[np.int64]: ...
 def write_seg(path: _Path, labels: npt.ArrayLike) -> None: ...
@@ -241,6 +246,26 @@ def metrics_consistency_error(
 def metrics_evaluate(mesh: Mesh, test: npt.ArrayLike, human: npt.ArrayLike) -> dict[str, Optional[float]]: ...
 def simulate_strokes(mesh: Mesh, labels: npt.ArrayLike) -> list[tuple[int, int, list[int]]]:
     """Strokes a user would draw to reproduce a segmentation: (segment, neighbour, [start, end])."""
+def eval_benchmark(
+    psb: _Path,
+    ids: Optional[Sequence[int]] = None,
+    variants: Optional[Sequence[str]] = None,
+    protocol: Literal["one-stroke", "corrective"] = "one-stroke",
+    jobs: int = 1,
+    max_segs: int = 0,
+    out: Optional[_Path] = None,
+    progress: bool = True,
+) -> tuple[list[str], dict[str, str]]:
+    """The library's benchmark evaluation: (model results as JSON, the report's files)."""
+def eval_model(
+    psb: _Path, model: int, variants: Optional[Sequence[str]] = None,
+    protocol: Literal["one-stroke", "corrective"] = "one-stroke", max_segs: int = 0,
+) -> str:
+    """One model of the evaluation (one Dask task), as JSON."""
+def eval_report(results: Sequence[str], protocol: Literal["one-stroke", "corrective"] = "one-stroke",
+                out: Optional[_Path] = None) -> dict[str, str]:
+    """The report's files from model results (JSON)."""
+def eval_variants() -> list[str]: ...
 def write_parts(mesh: Mesh, labels: npt.ArrayLike, directory: _Path, ext: Literal["obj", "ply", "off"] = "obj") -> list[str]: ...
 def write_colored_ply(mesh: Mesh, labels: npt.ArrayLike, path: _Path) -> None: ...
 def boundary_min_cut(

@@ -16,7 +16,9 @@ use std::sync::Arc;
 
 pub use crate::progress::Progress;
 
-/// The method's parameters, with the paper's defaults.
+/// The method's parameters. `Params::default()` is the best configuration measured on the
+/// benchmark (docs/EVALUATION.md: cotangent weights, `exclude_ends`, `end_fraction` 0.1);
+/// [`Params::paper`] is the paper's exact one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
     /// Number of candidate isolines N (15).
@@ -37,16 +39,10 @@ pub struct Params {
 }
 
 impl Default for Params {
+    /// The best measured configuration (docs/EVALUATION.md): one stroke per segment on the 57
+    /// development models, 1 - RI 0.1076 against the paper's 0.1464.
     fn default() -> Self {
-        Params {
-            n_isolines: 15,
-            kind: WeightKind::default(),
-            formulation: Formulation::default(),
-            t: None,
-            score_sigma: 2.0,
-            exclude_ends: false,
-            end_fraction: 0.0,
-        }
+        Params { kind: WeightKind::Cotangent, exclude_ends: true, end_fraction: 0.1, ..Params::paper() }
     }
 }
 

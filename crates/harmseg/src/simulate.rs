@@ -136,46 +136,29 @@ pub struct Reproduction {
     pub skipped: usize,
 }
 
-/// Plays the simulated user of `docs/EVALUATION.md` against `segmenter`: segments are cut off
-/// one at a time, smallest first, each stroke placed inside the current part that holds most of
-/// the segment, so it always lies in one part.
+/// Plays the one-stroke simulated user of `docs/EVALUATION.md` against `segmenter` (the
+/// corrective user of [`reproduce_corrective`] with one stroke per target): segments are cut off
+/// one at a time, smallest first, each stroke placed inside the piece of the current part that
+/// holds most of the segment.
 pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Reproduction> {
-    let mesh = segmenter.mesh().clone();
-    let k = check_labels(&mesh, human)?;
-    let face_area = face_areas(&mesh);
-    let (area, shared) = segment_geometry(&mesh, human, k, &face_area);
-    let mut order: Vec<usize> = (0..k).collect();
-    order.sort_by(|&a, &b| area[a].total_cmp(&area[b]).then(a.cmp(&b)));
-    let mut remaining = vec![true; k];
-    let (mut strokes, mut failed, mut skipped) = (Vec::new(), 0, 0);
-    for &s in order.iter().take(k.saturating_sub(1)) {
-        let Some(nb) = best_neighbour(&shared, &remaining, s) else {
-            skipped += 1;
-            continue;
-        };
-        remaining[s] = false;
-        // The current part holding most of s.
-        let cur = segmenter.labels();
-        let mut by_part = vec![0.0; segmenter.n_parts()];
-        for f in 0..human.len() {
-            if human[f] == s {
-                by_part[cur[f]] += face_area[f];
-            }
-        }
-        let part = (0..by_part.len()).max_by(|&a, &b| by_part[a].total_cmp(&by_part[b]).then(b.cmp(&a))).unwrap_or(0);
-        let s_faces: Vec<bool> = (0..human.len()).map(|f| human[f] == s && cur[f] == part).collect();
-        let n_faces: Vec<bool> = (0..human.len()).map(|f| human[f] == nb && cur[f] == part).collect();
-        let part_faces: Vec<bool> = cur.iter().map(|&l| l == part).collect();
-        let Some(stroke) = place_stroke(&mesh, &s_faces, &n_faces, &part_faces) else {
-            skipped += 1;
-            continue;
-        };
-        if segmenter.add_stroke(&stroke).is_err() {
-            failed += 1;
-        }
-        strokes.push(SimulatedStroke { segment: s, neighbour: nb, stroke });
-    }
-    Ok(Reproduction { labels: segmenter.labels().to_vec(), strokes, failed, skipped })
+    let run = reproduce_corrective(&mut SegmenterCutter::new(segmenter), human, &CorrectiveOptions { max_strokes: 1, target_iou: 1.0 })?;
+    let mesh = segmenter.mesh();
+    let strokes = run
+        .targets
+        .iter()
+        .flat_map(|t| {
+            t.strokes.iter().map(|st| {
+                // With no attached neighbour left the stroke ends in the rest of the part: name
+                // the segment it ends in.
+                let end = st[st.len() - 1];
+                let nb = t.neighbour.unwrap_or_else(|| {
+                    mesh.faces().iter().position(|f| f.contains(&end)).map_or(t.segment, |f| human[f])
+                });
+                SimulatedStroke { segment: t.segment, neighbour: nb, stroke: st.clone() }
+            })
+        })
+        .collect();
+    Ok(Reproduction { labels: run.labels, strokes, failed: run.failed, skipped: run.skipped })
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -130,7 +130,7 @@ fn the_cut_finds_the_neck() {
     let m = neck_tube();
     for formulation in [Formulation::LeastSquares { weight: 1000.0 }, Formulation::Dirichlet] {
         for kind in [WeightKind::Concavity { sigma: 0.5 }, WeightKind::Uniform] {
-            let p = Params { kind, formulation, ..Params::default() };
+            let p = Params { kind, formulation, ..Params::paper() };
             let seg = segment(&m, &[vec![top(&m), bottom(&m)]], &p).unwrap();
             assert_eq!(seg.cut.len(), 1);
             let z: f64 = seg.cut[0].points.iter().map(|p| p[2]).sum::<f64>() / seg.cut[0].points.len() as f64;
@@ -181,7 +181,7 @@ fn successive_cuts_undo_and_redo() {
         1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp() - 0.55 * (-((z - 4.0) / 0.35).powi(2)).exp()
     }));
     let (t, b) = (top(&m), bottom(&m));
-    let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+    let mut s = Segmenter::new(m.clone(), Params::paper()).unwrap();
     let first = s.add_stroke(&[t, b]).unwrap();
     assert_eq!(s.n_parts(), 2);
     assert_eq!(first.labels, s.labels());
@@ -239,7 +239,7 @@ fn bad_meshes_are_typed_errors() {
 fn bad_strokes_are_typed_errors() {
     let m = neck_tube();
     let n = m.n_vertices();
-    let p = Params::default();
+    let p = Params::paper();
     let cases: Vec<(Vec<Vec<usize>>, &str)> = vec![
         (vec![vec![3, 3]], "same vertex"),
         (vec![vec![3]], "at least 2"),
@@ -286,12 +286,12 @@ fn a_stroke_no_isoline_crosses_fails_cleanly() {
     // With a tiny constraint weight the least-squares field is nearly constant, so no candidate
     // level lies between its values at the stroke's ends: a typed Failed, no labels.
     let m = Arc::new(grid_plane(6, 6, 1.0, 1.0));
-    let weak = Params { n_isolines: 3, formulation: Formulation::LeastSquares { weight: 1e-6 }, ..Params::default() };
+    let weak = Params { n_isolines: 3, formulation: Formulation::LeastSquares { weight: 1e-6 }, ..Params::paper() };
     match segment(&m, &[vec![0, 48]], &weak) {
         Err(HarmsegError::Failed(msg)) => assert!(msg.contains("isoline"), "{msg}"),
         other => panic!("expected Failed, got {other:?}"),
     }
     // The same stroke with the default weight cuts the plane in two.
-    let seg = segment(&m, &[vec![0, 48]], &Params { n_isolines: 3, ..Params::default() }).unwrap();
+    let seg = segment(&m, &[vec![0, 48]], &Params { n_isolines: 3, ..Params::paper() }).unwrap();
     assert!(seg.labels.contains(&1) && seg.labels.contains(&0));
 }

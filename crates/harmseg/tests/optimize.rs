@@ -39,7 +39,7 @@ fn fit(m: &Mesh, labels: &[usize], cut: &[Isoline]) -> (f64, f64) {
 fn optimized_boundary_on_the_teddy() {
     let Some(p) = psb() else { return };
     let mesh = Arc::new(Mesh::load(p.join("off/161.off")).unwrap());
-    let seg = segment(&mesh, &[vec![8732, 13695]], &Params::default()).unwrap();
+    let seg = segment(&mesh, &[vec![8732, 13695]], &Params::paper()).unwrap();
     let (d0, r0) = fit(&mesh, &seg.labels, &seg.cut);
     let opt = seg.optimize_boundary(1, 0.5, 1.0).unwrap();
     let (d1, r1) = fit(&opt.mesh, &opt.labels, &seg.cut);
@@ -60,7 +60,7 @@ fn optimized_boundary_on_the_teddy() {
 #[test]
 fn exact_split_boundary_is_the_isoline() {
     let m = Arc::new(tube(20, 40, 4.0, true, |z| 1.0 - 0.4 * (-((z - 2.0) / 0.5).powi(2)).exp()));
-    let seg = segment(&m, &[vec![20 * 38 + 2, 20 * 3 + 11]], &Params::default()).unwrap();
+    let seg = segment(&m, &[vec![20 * 38 + 2, 20 * 3 + 11]], &Params::paper()).unwrap();
     let ex = seg.split_exact().unwrap();
     let r = &ex.mesh;
     let v = r.vertices();
@@ -96,7 +96,7 @@ fn segmenter_optimizes_or_splits_every_cut() {
     }));
     let ring = |z: f64| ((z / 6.0) * 90.0).round() as usize * 24;
     for b in [Boundary::Optimize { levels: 1, eta: 0.5, lambda: 1.0 }, Boundary::Exact] {
-        let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+        let mut s = Segmenter::new(m.clone(), Params::paper()).unwrap();
         s.boundary = b;
         let first = s.add_stroke(&[ring(5.5) + 1, ring(3.0) + 7]).unwrap();
         assert!(first.refinement.is_some());
