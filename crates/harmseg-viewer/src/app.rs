@@ -599,6 +599,7 @@ impl ViewerApp {
                     return;
                 };
                 println!("harmseg-viewer latency: stroke {}: {}", i + 1, l.text());
+                println!("harmseg-viewer latency-json: {}", l.json());
                 if i + 1 < self.start.repeat.max(1) {
                     let (a, b) = self.start.stroke.unwrap_or_default();
                     if !self.scripted_stroke(a, b) {

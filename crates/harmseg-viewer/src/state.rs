@@ -370,6 +370,26 @@ pub struct Latency {
 }
 
 impl Latency {
+    /// One JSON object (milliseconds), for benchmarks that read the latency run's output.
+    pub fn json(&self) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        format!(
+            "{{\"kind\": \"{}\", \"total_ms\": {:.3}, \"queued_ms\": {:.3}, \"worker_ms\": {:.3}, \"library_ms\": {:.3}, \"delivery_ms\": {:.3}, \"frame_ms\": {:.3}, \"prepared\": {}}}",
+            match self.kind {
+                TicketKind::Prepare => "prepare",
+                TicketKind::Propose => "propose",
+                TicketKind::Rescore => "rescore",
+            },
+            ms(self.total),
+            ms(self.queued),
+            ms(self.worker),
+            ms(self.library),
+            ms(self.delivery),
+            ms(self.frame),
+            self.prepared
+        )
+    }
+
     pub fn text(&self) -> String {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         format!(
