@@ -26,12 +26,11 @@
 
 use harmseg::repair::NONE;
 use harmseg::{
-    harmonic_field, segment, Boundary, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter,
-    WeightKind,
+    harmonic_field, segment, Boundary, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, WeightKind,
 };
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::{Config, RngSeed, TestCaseError};
 use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -69,7 +68,10 @@ fn grid_coord() -> impl Strategy<Value = f64> {
 /// Random triangles on few, often coincident, positions: every defect at once.
 fn soup() -> impl Strategy<Value = Input> {
     (3usize..30).prop_flat_map(|nv| {
-        (prop::collection::vec([grid_coord(), grid_coord(), grid_coord()], nv), prop::collection::vec([0..nv, 0..nv, 0..nv], 1..40))
+        (
+            prop::collection::vec([grid_coord(), grid_coord(), grid_coord()], nv),
+            prop::collection::vec([0..nv, 0..nv, 0..nv], 1..40),
+        )
             .prop_map(|(v, f)| Input { kind: "soup".into(), v, f })
     })
 }
@@ -89,7 +91,13 @@ fn mobius() -> impl Strategy<Value = Input> {
         let mut f = Vec::new();
         for i in 0..k {
             let (a0, b0) = (2 * i, 2 * i + 1);
-            let (a1, b1) = if i + 1 < k { (2 * i + 2, 2 * i + 3) } else if h % 2 == 1 { (1, 0) } else { (0, 1) };
+            let (a1, b1) = if i + 1 < k {
+                (2 * i + 2, 2 * i + 3)
+            } else if h % 2 == 1 {
+                (1, 0)
+            } else {
+                (0, 1)
+            };
             f.push([a0, b0, a1]);
             f.push([b0, b1, a1]);
         }
@@ -100,7 +108,11 @@ fn mobius() -> impl Strategy<Value = Input> {
                 }
             }
         }
-        Input { kind: format!("mobius k={k} half_twists={h}"), v, f }
+        Input {
+            kind: format!("mobius k={k} half_twists={h}"),
+            v,
+            f,
+        }
     })
 }
 
@@ -109,8 +121,11 @@ fn mobius() -> impl Strategy<Value = Input> {
 fn grid() -> impl Strategy<Value = Input> {
     (2usize..16, 2usize..16, 0u8..3).prop_flat_map(|(nx, ny, shape)| {
         let cells = nx * ny;
-        (prop::collection::vec(-0.3f64..0.3, (nx + 1) * (ny + 1)), prop::collection::vec(prop::bool::weighted(0.2), 2 * cells)).prop_map(
-            move |(bump, holes)| {
+        (
+            prop::collection::vec(-0.3f64..0.3, (nx + 1) * (ny + 1)),
+            prop::collection::vec(prop::bool::weighted(0.2), 2 * cells),
+        )
+            .prop_map(move |(bump, holes)| {
                 let tube = shape == 2 && nx >= 3;
                 let cols = if tube { nx } else { nx + 1 };
                 let mut v = Vec::new();
@@ -141,15 +156,34 @@ fn grid() -> impl Strategy<Value = Input> {
                 if f.is_empty() {
                     f.push([id(0, 0), id(1, 0), id(1, 1)]);
                 }
-                Input { kind: format!("grid {nx}x{ny} shape={shape}"), v, f }
-            },
-        )
+                Input {
+                    kind: format!("grid {nx}x{ny} shape={shape}"),
+                    v,
+                    f,
+                }
+            })
     })
 }
 
 fn octahedron() -> (V, F) {
-    let v = vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
-    let f = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+    let v = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let f = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
     (v, f)
 }
 
@@ -186,14 +220,22 @@ fn components() -> impl Strategy<Value = Input> {
                 f.push(if *inside_out { [t[0], t[2], t[1]] } else { t });
             }
         }
-        Input { kind: format!("components {pieces:?}"), v, f }
+        Input {
+            kind: format!("components {pieces:?}"),
+            v,
+            f,
+        }
     })
 }
 
 /// A bumpy grid with vertices collapsed onto neighbours (zero-area and duplicate faces once
 /// welded), moved onto a neighbour's edge (slivers, needles), at scales from 1e-150 to 1e150.
 fn slivers() -> impl Strategy<Value = Input> {
-    (grid(), prop::collection::vec((any::<usize>(), 0u8..3, 0.0f64..1.0), 1..8), prop::sample::select(vec![1.0, 1e-8, 1e8, 1e-150, 1e150, 1e-300]))
+    (
+        grid(),
+        prop::collection::vec((any::<usize>(), 0u8..3, 0.0f64..1.0), 1..8),
+        prop::sample::select(vec![1.0, 1e-8, 1e8, 1e-150, 1e150, 1e-300]),
+    )
         .prop_map(|(mut g, moves, scale)| {
             let n = g.v.len();
             for (k, how, t) in moves {
@@ -323,7 +365,9 @@ fn input() -> impl Strategy<Value = Input> {
 /// The reasons the repair may refuse a file.
 fn acceptable_refusal(msg: &str) -> bool {
     !msg.contains("still invalid")
-        && ["out of range", "non-finite", "degenerate", "no faces", "empty"].iter().any(|r| msg.contains(r))
+        && ["out of range", "non-finite", "degenerate", "no faces", "empty"]
+            .iter()
+            .any(|r| msg.contains(r))
 }
 
 /// What the input gives with `opts`: the mesh, after checking every invariant of the repair.
@@ -394,15 +438,27 @@ fn repaired(input: &Input, opts: &LoadOptions) -> Option<Mesh> {
                 assert_eq!(a, b, "{what}: mesh face {mf} and file triangle {ff} have other corners");
             }
             for (mv, &fv) in o.vertex_to_file.iter().enumerate() {
-                assert_eq!(bits(m.vertices()[mv]), bits(input.v[fv]), "{what}: vertex {mv} and its file vertex {fv}");
+                assert_eq!(
+                    bits(m.vertices()[mv]),
+                    bits(input.v[fv]),
+                    "{what}: vertex {mv} and its file vertex {fv}"
+                );
             }
             for (fv, &mv) in o.vertex_to_mesh.iter().enumerate() {
                 if mv != NONE {
-                    assert_eq!(bits(m.vertices()[mv]), bits(input.v[fv]), "{what}: file vertex {fv} -> mesh vertex {mv}");
+                    assert_eq!(
+                        bits(m.vertices()[mv]),
+                        bits(input.v[fv]),
+                        "{what}: file vertex {fv} -> mesh vertex {mv}"
+                    );
                 }
             }
             let set_aside = o.face_to_mesh.iter().filter(|&&x| x == NONE).count();
-            assert_eq!(set_aside, r.degenerate_faces + r.duplicate_faces, "{what}: set-aside triangles and the report");
+            assert_eq!(
+                set_aside,
+                r.degenerate_faces + r.duplicate_faces,
+                "{what}: set-aside triangles and the report"
+            );
             assert_eq!(m.n_faces() + set_aside, input.f.len());
             // Labels: with each mesh face labelled by its own id, a file triangle in the operator
             // gets its face, a set-aside one a face.
@@ -412,7 +468,10 @@ fn repaired(input: &Input, opts: &LoadOptions) -> Option<Mesh> {
             for (ff, &l) in lab.iter().enumerate() {
                 assert!(l < m.n_faces(), "{what}: file triangle {ff} gets label {l}");
                 if o.face_to_mesh[ff] != NONE {
-                    assert_eq!(l, o.face_to_mesh[ff], "{what}: file triangle {ff} does not take its own face's label");
+                    assert_eq!(
+                        l, o.face_to_mesh[ff],
+                        "{what}: file triangle {ff} does not take its own face's label"
+                    );
                 }
             }
             // Stroke ids: a file vertex a face uses maps to a mesh vertex.
@@ -427,10 +486,20 @@ fn repaired(input: &Input, opts: &LoadOptions) -> Option<Mesh> {
     }
     // The repaired mesh is its own repair (without welding, which would merge the copies that
     // the splits made).
-    let again = Mesh::from_arrays(m.vertices().to_vec(), m.faces().to_vec(), &LoadOptions { strict: false, weld: false })
-        .unwrap_or_else(|e| panic!("{what}: the repaired mesh does not repair: {e}"));
+    let again = Mesh::from_arrays(
+        m.vertices().to_vec(),
+        m.faces().to_vec(),
+        &LoadOptions {
+            strict: false,
+            weld: false,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{what}: the repaired mesh does not repair: {e}"));
     let ar = again.repairs();
-    assert!(!ar.changed(), "{what}: repairing the repaired mesh changes it again: {ar:?} (first: {r:?})");
+    assert!(
+        !ar.changed(),
+        "{what}: repairing the repaired mesh changes it again: {ar:?} (first: {r:?})"
+    );
     Some(m)
 }
 
@@ -475,11 +544,22 @@ fn check_seg(what: &str, m: &Mesh, s: &Segmentation) {
     assert_eq!(s.labels.len(), m.n_faces(), "{what}: labels");
     assert_eq!(s.field.len(), m.n_vertices(), "{what}: field");
     assert!(finite(&s.field), "{what}: a non-finite field value");
-    for (name, xs) in [("values", &s.values), ("radii", &s.radii), ("centreness", &s.centreness), ("concavity", &s.concavity), ("score", &s.score)] {
+    for (name, xs) in [
+        ("values", &s.values),
+        ("radii", &s.radii),
+        ("centreness", &s.centreness),
+        ("concavity", &s.concavity),
+        ("score", &s.score),
+    ] {
         assert!(finite(xs), "{what}: a non-finite {name}: {xs:?}");
         assert_eq!(xs.len(), s.values.len(), "{what}: {name} has another length than values");
     }
-    assert!(s.chosen < s.values.len(), "{what}: chosen {} of {} candidates", s.chosen, s.values.len());
+    assert!(
+        s.chosen < s.values.len(),
+        "{what}: chosen {} of {} candidates",
+        s.chosen,
+        s.values.len()
+    );
     for line in &s.cut {
         assert!(line.value.is_finite() && line.length.is_finite(), "{what}: a non-finite cut line");
         assert!(line.points.iter().all(|p| finite(p)), "{what}: a non-finite cut point");
@@ -548,7 +628,13 @@ fn setup() -> impl Strategy<Value = Setup> {
 
 impl Setup {
     fn params(&self) -> Params {
-        Params { kind: self.kind, formulation: self.formulation, n_isolines: self.n_isolines, exclude_ends: self.exclude_ends, ..Params::default() }
+        Params {
+            kind: self.kind,
+            formulation: self.formulation,
+            n_isolines: self.n_isolines,
+            exclude_ends: self.exclude_ends,
+            ..Params::default()
+        }
     }
 }
 
@@ -635,53 +721,61 @@ proptest! {
     /// undo and redo; a result or a typed error each time, the state consistent throughout.
     #[test]
     fn segmenter_random_strokes(input in input(), setup in setup(), strokes in prop::collection::vec((stroke(), any::<bool>()), 1..5), pick in any::<usize>()) {
-        let Some(m) = repaired(&input, &LoadOptions::default()) else { return Ok(()) };
-        let m = Arc::new(m);
-        let what = &input.kind;
-        let mut seg = Segmenter::new(m.clone(), setup.params()).expect("valid parameters");
-        seg.boundary = setup.boundary;
-        let mut list: Vec<(Vec<usize>, bool)> = strokes.iter().map(|(s, u)| (in_range(s, m.n_file_vertices()), *u)).collect();
-        if let Some(s) = far_stroke(&m, pick) {
-            list.insert(0, (s, false));
-        }
-        let mut accepted = 0;
-        for (file_stroke, undo) in &list {
-            let stroke = match m.strokes_from_file(std::slice::from_ref(file_stroke)) {
-                Ok(mut s) => s.remove(0),
-                Err(e) => {
-                    typed_stroke_error(what, &e);
-                    continue;
-                }
-            };
-            match seg.propose(std::slice::from_ref(&stroke)) {
-                Ok(p) => check_seg(what, &m, &p),
-                Err(e) if known_region_bow_tie(&e) => stat("segmenter known region bow tie"),
-                Err(e) => typed_stroke_error(what, &e),
-            }
-            match seg.add_stroke(&stroke) {
-                Ok(s) => {
-                    stat("segmenter ok");
-                    check_seg(what, &m, &s);
-                    accepted += 1;
-                    prop_assert_eq!(seg.labels(), &s.labels[..]);
-                    prop_assert_eq!(seg.n_parts(), s.labels.iter().max().unwrap() + 1);
-                    if *undo {
-                        prop_assert!(seg.undo());
-                        prop_assert!(seg.redo());
-                        prop_assert_eq!(seg.labels(), &s.labels[..]);
-                    }
-                }
-                Err(e) if known_region_bow_tie(&e) => {}
-                Err(e) => {
-                    stat(&format!("segmenter err {}", e.to_string().split(':').next().unwrap_or("")));
-                    typed_stroke_error(what, &e)
-                }
-            }
-            prop_assert_eq!(seg.labels().len(), m.n_faces());
-            prop_assert_eq!(m.labels_to_file(seg.labels()).len(), m.n_file_faces());
-        }
-        prop_assert_eq!(seg.cuts().len(), accepted);
+        segmenter_case(&input, &setup, &strokes, pick)?;
     }
+}
+
+/// The body of `segmenter_random_strokes` (also replayed by the regressions below).
+fn segmenter_case(input: &Input, setup: &Setup, strokes: &[(Vec<usize>, bool)], pick: usize) -> Result<(), TestCaseError> {
+    let Some(m) = repaired(input, &LoadOptions::default()) else {
+        return Ok(());
+    };
+    let m = Arc::new(m);
+    let what = &input.kind;
+    let mut seg = Segmenter::new(m.clone(), setup.params()).expect("valid parameters");
+    seg.boundary = setup.boundary;
+    let mut list: Vec<(Vec<usize>, bool)> = strokes.iter().map(|(s, u)| (in_range(s, m.n_file_vertices()), *u)).collect();
+    if let Some(s) = far_stroke(&m, pick) {
+        list.insert(0, (s, false));
+    }
+    let mut accepted = 0;
+    for (file_stroke, undo) in &list {
+        let stroke = match m.strokes_from_file(std::slice::from_ref(file_stroke)) {
+            Ok(mut s) => s.remove(0),
+            Err(e) => {
+                typed_stroke_error(what, &e);
+                continue;
+            }
+        };
+        match seg.propose(std::slice::from_ref(&stroke)) {
+            Ok(p) => check_seg(what, &m, &p),
+            Err(e) if known_region_bow_tie(&e) => stat("segmenter known region bow tie"),
+            Err(e) => typed_stroke_error(what, &e),
+        }
+        match seg.add_stroke(&stroke) {
+            Ok(s) => {
+                stat("segmenter ok");
+                check_seg(what, &m, &s);
+                accepted += 1;
+                prop_assert_eq!(seg.labels(), &s.labels[..]);
+                prop_assert_eq!(seg.n_parts(), s.labels.iter().max().unwrap() + 1);
+                if *undo {
+                    prop_assert!(seg.undo());
+                    prop_assert!(seg.redo());
+                    prop_assert_eq!(seg.labels(), &s.labels[..]);
+                }
+            }
+            Err(e) if known_region_bow_tie(&e) => {}
+            Err(e) => {
+                stat(&format!("segmenter err {}", e.to_string().split(':').next().unwrap_or("")));
+                typed_stroke_error(what, &e)
+            }
+        }
+        prop_assert_eq!(seg.labels().len(), m.n_faces());
+        prop_assert_eq!(m.labels_to_file(seg.labels()).len(), m.n_file_faces());
+    }
+    prop_assert_eq!(seg.cuts().len(), accepted);
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -712,7 +806,11 @@ fn mobius_fixed() -> Input {
         f.push([a0, b0, a1]);
         f.push([b0, b1, a1]);
     }
-    Input { kind: "mobius fixed".into(), v, f }
+    Input {
+        kind: "mobius fixed".into(),
+        v,
+        f,
+    }
 }
 
 /// Every part of the report is exercised by the generators (a generator that stopped making a
@@ -745,7 +843,10 @@ fn generators_cover_every_repair() {
         "non_orientable_components",
         "refused",
     ] {
-        assert!(seen.get(name).copied().unwrap_or(0) >= 5, "the generators rarely make '{name}': {seen:?}");
+        assert!(
+            seen.get(name).copied().unwrap_or(0) >= 5,
+            "the generators rarely make '{name}': {seen:?}"
+        );
     }
     eprintln!("prop_meshes: repairs seen in 600 generated inputs: {seen:?}");
 }
@@ -756,9 +857,19 @@ fn generators_cover_every_repair() {
 /// mesh is still invalid: vertex 1 is non-manifold".
 #[test]
 fn regression_edge_split_leaves_no_bow_tie() {
-    let v = vec![[0.0, 0.0, 0.0], [0.0, 0.0, -0.5], [0.0, 0.0, 0.5], [0.0, 0.5, 0.0], [0.0, 0.5, -0.5]];
+    let v = vec![
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, -0.5],
+        [0.0, 0.0, 0.5],
+        [0.0, 0.5, 0.0],
+        [0.0, 0.5, -0.5],
+    ];
     let f = vec![[3, 4, 2], [1, 4, 3], [2, 0, 3], [2, 3, 1], [2, 4, 1]];
-    let input = Input { kind: "regression soup".into(), v, f };
+    let input = Input {
+        kind: "regression soup".into(),
+        v,
+        f,
+    };
     let m = repaired(&input, &LoadOptions::default()).expect("the soup loads");
     assert!(m.repairs().non_manifold_edges >= 1, "{:?}", m.repairs());
     assert_eq!(m.n_faces(), 5);
@@ -767,7 +878,11 @@ fn regression_edge_split_leaves_no_bow_tie() {
     v.push([0.0, 0.0, 0.0]);
     f.push([0, 2, 6]);
     f.push([2, 0, 6]);
-    let input = Input { kind: "octahedron with a fin".into(), v, f };
+    let input = Input {
+        kind: "octahedron with a fin".into(),
+        v,
+        f,
+    };
     repaired(&input, &LoadOptions::default()).expect("the octahedron with fins loads");
 }
 
@@ -782,13 +897,40 @@ fn regression_edge_split_leaves_no_bow_tie() {
 #[ignore = "segment.rs: a stroke starting where two pieces of a part touch gets InvalidMesh (see the doc comment)"]
 fn segmenter_region_bow_tie() {
     let v = vec![
-        [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0], [2.0, 1.0, 0.0],
-        [0.0, 2.0, 0.0], [1.0, 2.0, 0.0], [2.0, 2.0, 0.0], [0.0, 3.0, 0.0], [1.0, 3.0, 0.0], [2.0, 3.0, 0.0],
-        [2.110142589902782, 0.8833333333333333, 0.050000000000000044], [-1.3747189377274893, -1.5, 0.5],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [2.0, 1.0, 0.0],
+        [0.0, 2.0, 0.0],
+        [1.0, 2.0, 0.0],
+        [2.0, 2.0, 0.0],
+        [0.0, 3.0, 0.0],
+        [1.0, 3.0, 0.0],
+        [2.0, 3.0, 0.0],
+        [2.110142589902782, 0.8833333333333333, 0.050000000000000044],
+        [-1.3747189377274893, -1.5, 0.5],
     ];
-    let f = vec![[1, 5, 4], [3, 7, 6], [4, 5, 8], [0, 4, 3], [5, 4, 12], [6, 10, 9], [6, 7, 10], [1, 2, 5], [4, 8, 7], [7, 11, 10], [6, 10, 6]];
+    let f = vec![
+        [1, 5, 4],
+        [3, 7, 6],
+        [4, 5, 8],
+        [0, 4, 3],
+        [5, 4, 12],
+        [6, 10, 9],
+        [6, 7, 10],
+        [1, 2, 5],
+        [4, 8, 7],
+        [7, 11, 10],
+        [6, 10, 6],
+    ];
     let m = Arc::new(Mesh::from_arrays(v, f, &LoadOptions::default()).unwrap());
-    let params = Params { kind: WeightKind::Cotangent, n_isolines: 1, ..Params::default() };
+    let params = Params {
+        kind: WeightKind::Cotangent,
+        n_isolines: 1,
+        ..Params::default()
+    };
     let mut seg = Segmenter::new(m.clone(), params).unwrap();
     let first = m.strokes_from_file(&[vec![5, 4]]).unwrap();
     seg.add_stroke(&first[0]).expect("the first cut");
@@ -798,4 +940,62 @@ fn segmenter_region_bow_tie() {
         Ok(s) => check_seg("bow tie region", &m, &s),
         Err(e) => assert!(!known_region_bow_tie(&e), "{e}"),
     }
+}
+
+/// Found by `segmenter_random_strokes` in a longer run (`HARMSEG_PROP_CASES=5`); the bug is in
+/// segment.rs / refine.rs (the exact split, `Boundary::Exact`), which this file's owner does not
+/// edit: after the split's labels are carried back to the original faces by majority of area, a
+/// part's label can vanish, so the Segmenter's labels are no longer contiguous (0..n_parts with
+/// one missing). Run with `--ignored`.
+#[test]
+#[ignore = "segment.rs/refine.rs: Boundary::Exact can leave a label unused (see the doc comment)"]
+fn segmenter_exact_split_labels_contiguous() {
+    let input = Input {
+        kind: "soup with a fin".into(),
+        v: vec![
+            [-0.5, -0.5, -1.5],
+            [0.0, 1.0, 0.7182735915809706],
+            [-1.0, 0.0, 0.6120447911889142],
+            [0.5, 0.5777881293344355, -1.5],
+            [-0.9833333333333334, -0.016666666666666663, 0.10802986079260946],
+        ],
+        f: vec![
+            [0, 0, 0],
+            [0, 0, 0],
+            [1, 0, 2],
+            [0, 0, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            [2, 2, 0],
+            [0, 1, 3],
+            [2, 3, 0],
+            [0, 0, 0],
+            [0, 0, 0],
+            [1, 3, 2],
+            [2, 2, 4],
+        ],
+    };
+    let setup = Setup {
+        kind: WeightKind::Concavity { sigma: 0.5 },
+        formulation: Formulation::Dirichlet,
+        n_isolines: 2,
+        exclude_ends: true,
+        boundary: Boundary::Exact,
+    };
+    let strokes = vec![
+        (
+            vec![9756357470207630344, 8284457710797305667, 1395007187974175932, 3807858953771762494],
+            true,
+        ),
+        (
+            vec![9537699302738082284, 13840107895262567395, 280876834138731926, 15194045719872820613],
+            true,
+        ),
+        (vec![12485001268299201361, 5968889675885887163, 10189856247458545672], true),
+        (vec![14908730513631718921, 10467987733276889914, 3641461534772189762], false),
+    ];
+    segmenter_case(&input, &setup, &strokes, 16969557684135246853).unwrap();
 }
