@@ -289,7 +289,7 @@ def test_segment_strip_two_connected_sides():
     left = mid * (nx + 1) + 0
     right = mid * (nx + 1) + nx
     assert V[left, 0] == 0.0 and V[right, 0] == sx
-    seg = hs.segment(mesh, [[left, right]])
+    seg = hs.segment(mesh, [[left, right]], preset="paper")
     labels = np.asarray(seg.labels)
     assert labels.shape == (len(F),)
     assert set(np.unique(labels).tolist()) == {0, 1}
@@ -333,18 +333,18 @@ def test_segment_parameters_n_isolines_and_t():
     mesh = hs.Mesh(V, F)
     mid = ny // 2
     stroke = [mid * (nx + 1), mid * (nx + 1) + nx]
-    seg = hs.segment(mesh, [stroke], n_isolines=7)
+    seg = hs.segment(mesh, [stroke], n_isolines=7, preset="paper")
     vals = np.asarray(seg.values)
     allowed = np.arange(1, 8) / 8
     assert 1 <= len(vals) <= 7
     assert all(np.min(np.abs(allowed - v)) <= 1e-15 for v in vals)
     # t given: centre-ness exp(-(i - t)^2 / (2 t^2)) over the candidates i = 1..N'
-    seg = hs.segment(mesh, [stroke], t=3.0)
+    seg = hs.segment(mesh, [stroke], t=3.0, preset="paper")
     n = len(seg.values)
     i = np.arange(1, n + 1)
     assert np.abs(np.asarray(seg.centreness) - np.exp(-((i - 3.0) ** 2) / 18.0)).max() <= 1e-12
     # t = None: t = N' / 2, and the scores are those of score_isolines on the radii
-    seg = hs.segment(mesh, [stroke])
+    seg = hs.segment(mesh, [stroke], preset="paper")
     cen, lam, sc = (np.asarray(a) for a in hs.score_isolines(np.asarray(seg.radii)))
     assert np.abs(np.asarray(seg.centreness) - cen).max() <= 1e-12
     assert np.abs(np.asarray(seg.concavity) - lam).max() <= 1e-12

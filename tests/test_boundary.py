@@ -54,7 +54,7 @@ def energy(cost_start, cost_end, pairs, start):
 
 def teddy_cut(psb):
     mesh = hs.Mesh.load(psb / "off" / "161.off")
-    return mesh, hs.segment(mesh, [[8732, 13695]])
+    return mesh, hs.segment(mesh, [[8732, 13695]], preset="paper")
 
 
 def test_min_cut_equals_scipy_max_flow_on_the_teddy(psb):
@@ -136,7 +136,7 @@ def test_exact_split_boundary_is_the_isoline(psb):
 
 def test_exports_round_trip(tmp_path, psb):
     mesh = hs.Mesh.load(psb / "off" / "161.off")
-    s = hs.Segmenter(mesh)
+    s = hs.Segmenter(mesh, preset="paper")
     s.add_stroke([8732, 13695])
     labels = s.labels
     for ext in ("obj", "ply", "off"):
@@ -174,7 +174,7 @@ def test_session_errors(tmp_path, psb):
     V, F = meshes.icosphere(2)
     mp = tmp_path / "ball.off"
     hs.Mesh(V, F).save(mp)
-    s = hs.Segmenter(hs.Mesh.load(mp))
+    s = hs.Segmenter(hs.Mesh.load(mp), preset="paper")
     s.add_stroke([int(np.argmax(V[:, 2])), int(np.argmin(V[:, 2]))])
     s.save_session(tmp_path / "ball.json", mp)
     hs.Mesh(V * 2.0, F).save(mp)
@@ -185,12 +185,12 @@ def test_session_errors(tmp_path, psb):
 def test_segmenter_boundary_options(psb):
     mesh = hs.Mesh.load(psb / "off" / "161.off")
     for mode in ("optimize", "exact"):
-        s = hs.Segmenter(mesh, boundary=mode, levels=1)
+        s = hs.Segmenter(mesh, boundary=mode, levels=1, preset="paper")
         seg = s.add_stroke([8732, 13695])
         assert seg.refinement is not None
         np.testing.assert_array_equal(seg.refinement.original_labels, s.labels)
         assert s.n_parts == 2
     with pytest.raises(hs.HarmsegError, match="boundary"):
-        hs.Segmenter(mesh, boundary="smooth")
+        hs.Segmenter(mesh, boundary="smooth", preset="paper")
     with pytest.raises(hs.HarmsegError, match="eta"):
-        hs.Segmenter(mesh, boundary="optimize", eta=2.0).add_stroke([8732, 13695])
+        hs.Segmenter(mesh, boundary="optimize", eta=2.0, preset="paper").add_stroke([8732, 13695])

@@ -137,11 +137,11 @@ def _field_dirichlet(mesh, strokes):
 
 
 def _segment(mesh, strokes):
-    return hs.segment(mesh, strokes)
+    return hs.segment(mesh, strokes, preset="paper")
 
 
 def _segmenter(mesh, strokes):
-    s = hs.Segmenter(mesh)
+    s = hs.Segmenter(mesh, preset="paper")
     for st in strokes:
         s.add_stroke(st)
 
@@ -206,7 +206,7 @@ def test_vertex_both_start_and_end(fn):
 def test_no_strokes():
     mesh, _ = _sphere()
     with pytest.raises(hs.HarmsegError):
-        hs.segment(mesh, [])
+        hs.segment(mesh, [], preset="paper")
 
 
 # ---------------------------------------------------------------- files
@@ -349,7 +349,7 @@ def test_segment_finite(name):
     mesh = hs.Mesh(V, F)
     axis = int(np.argmax(V.max(0) - V.min(0)))
     p, q = int(np.argmax(V[:, axis])), int(np.argmin(V[:, axis]))
-    seg = hs.segment(mesh, [[p, q]])
+    seg = hs.segment(mesh, [[p, q]], preset="paper")
     for a in (seg.field, seg.values, seg.radii, seg.centreness, seg.concavity, seg.score):
         assert np.all(np.isfinite(np.asarray(a)))
     labels = np.asarray(seg.labels)
@@ -383,7 +383,7 @@ def test_segmenter_stroke_across_parts():
     V, F = meshes.tube(n_around, n_along, 0.5, 6.0)
     mesh = hs.Mesh(V, F)
     top = (n_along - 1) * n_around
-    s = hs.Segmenter(mesh)
+    s = hs.Segmenter(mesh, preset="paper")
     s.add_stroke([top, 0])
     assert s.n_parts == 2
     before = np.asarray(s.labels).copy()

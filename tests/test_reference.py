@@ -499,10 +499,10 @@ def test_segment(case, formulation):
     want = ref_segment(case, formulation)
     if isinstance(want, ref.ReferenceError_):
         with pytest.raises(hs.HarmsegError):
-            hs.segment(case.mesh, case.strokes, formulation=formulation)
+            hs.segment(case.mesh, case.strokes, formulation=formulation, preset="paper")
         return
     seg = hs.segment(case.mesh, case.strokes, n_isolines=15, formulation=formulation,
-                     weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0)
+                     weight=1000.0, kind="concavity", sigma=0.5, t=None, score_sigma=2.0, preset="paper")
     compare_on_own_field(seg, case.V, case.F, case.strokes, f"{case.name} {formulation}")
     compare_segmentation(seg, want, f"{case.name} {formulation}")
     _reached()
@@ -518,9 +518,9 @@ def test_segment_kinds(gen_case, kind):
     want = ref_segment(gen_case, "least_squares", kind)
     if isinstance(want, ref.ReferenceError_):
         with pytest.raises(hs.HarmsegError):
-            hs.segment(gen_case.mesh, gen_case.strokes, kind=kind)
+            hs.segment(gen_case.mesh, gen_case.strokes, kind=kind, preset="paper")
         return
-    seg = hs.segment(gen_case.mesh, gen_case.strokes, kind=kind)
+    seg = hs.segment(gen_case.mesh, gen_case.strokes, kind=kind, preset="paper")
     compare_segmentation(seg, want, f"{gen_case.name} {kind}")
     _reached()
 
@@ -532,9 +532,9 @@ def test_segment_two_strokes(gen_case):
     want = ref_segment(gen_case, "least_squares", "concavity", strokes)
     if isinstance(want, ref.ReferenceError_):
         with pytest.raises(hs.HarmsegError):
-            hs.segment(gen_case.mesh, strokes)
+            hs.segment(gen_case.mesh, strokes, preset="paper")
         return
-    compare_segmentation(hs.segment(gen_case.mesh, strokes), want, f"{gen_case.name} 2 strokes")
+    compare_segmentation(hs.segment(gen_case.mesh, strokes, preset="paper"), want, f"{gen_case.name} 2 strokes")
     _reached()
 
 
@@ -546,9 +546,9 @@ def test_segment_options(gen_case):
                                score_sigma=ss)
         except ref.ReferenceError_:
             with pytest.raises(hs.HarmsegError):
-                hs.segment(gen_case.mesh, gen_case.strokes, n_isolines=n_iso, t=t, score_sigma=ss)
+                hs.segment(gen_case.mesh, gen_case.strokes, n_isolines=n_iso, t=t, score_sigma=ss, preset="paper")
             continue
-        seg = hs.segment(gen_case.mesh, gen_case.strokes, n_isolines=n_iso, t=t, score_sigma=ss)
+        seg = hs.segment(gen_case.mesh, gen_case.strokes, n_isolines=n_iso, t=t, score_sigma=ss, preset="paper")
         compare_segmentation(seg, want, f"{gen_case.name} n={n_iso} t={t} sigma={ss}")
         _reached()
 
@@ -591,7 +591,7 @@ def successive_case(case, n_strokes):
 def test_segmenter(case, n_strokes):
     strokes, steps, err = successive_case(case, n_strokes)
     s = hs.Segmenter(case.mesh, n_isolines=15, formulation="least_squares", weight=1000.0,
-                     kind="concavity", sigma=0.5, score_sigma=2.0)
+                     kind="concavity", sigma=0.5, score_sigma=2.0, preset="paper")
     for k, stroke in enumerate(strokes):
         if k == len(steps) and err is None:
             break
@@ -630,7 +630,7 @@ def test_segmenter_undo_redo(gen_case):
     strokes, steps, err = successive_case(gen_case, 2)
     if len(steps) < 2:
         pytest.skip(f"reference could not make two cuts on {gen_case.name}: {err}")
-    s = hs.Segmenter(gen_case.mesh)
+    s = hs.Segmenter(gen_case.mesh, preset="paper")
     for st in strokes:
         s.add_stroke(st)
     assert np.array_equal(np.asarray(s.labels), steps[1]["labels"])
@@ -724,9 +724,9 @@ def test_segment_benchmark_axes(psb, mid, formulation):
             ref.segment_from_field(V, F, strokes, u)
         except ref.ReferenceError_:
             with pytest.raises(hs.HarmsegError):
-                hs.segment(mesh, strokes, formulation=formulation)
+                hs.segment(mesh, strokes, formulation=formulation, preset="paper")
             continue
-        seg = hs.segment(mesh, strokes, formulation=formulation)
+        seg = hs.segment(mesh, strokes, formulation=formulation, preset="paper")
         compare_on_own_field(seg, V, F, strokes, what)
         _reached()
 
@@ -747,7 +747,7 @@ def test_field_shared_start(gen_case):
     want = ref_segment(gen_case, "least_squares", "concavity", strokes)
     if isinstance(want, ref.ReferenceError_):
         with pytest.raises(hs.HarmsegError):
-            hs.segment(gen_case.mesh, strokes)
+            hs.segment(gen_case.mesh, strokes, preset="paper")
     else:
-        compare_segmentation(hs.segment(gen_case.mesh, strokes), want, f"{gen_case.name} shared start")
+        compare_segmentation(hs.segment(gen_case.mesh, strokes, preset="paper"), want, f"{gen_case.name} shared start")
         _reached()

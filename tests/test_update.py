@@ -54,7 +54,7 @@ def cases(psb=None):
 def test_prepared_updates_equal_the_reference(psb, formulation):
     for name, V, F in cases(psb):
         mesh = hs.Mesh(V, F)
-        seg = hs.Segmenter(mesh, formulation=formulation)
+        seg = hs.Segmenter(mesh, formulation=formulation, preset="paper")
         assert seg.solve_method == "update"
         seg.prepare()
         prepared = seg.cache_bytes
@@ -81,8 +81,8 @@ def test_prepared_updates_equal_the_reference(psb, formulation):
 def test_update_equals_the_fresh_direct_path(psb):
     for name, V, F in cases(psb):
         mesh = hs.Mesh(V, F)
-        a = hs.Segmenter(mesh)
-        b = hs.Segmenter(mesh)
+        a = hs.Segmenter(mesh, preset="paper")
+        b = hs.Segmenter(mesh, preset="paper")
         b.solve_method = "fresh"
         for stroke in strokes_for(V, 4, seed=5):
             try:
@@ -99,7 +99,7 @@ def test_update_equals_the_fresh_direct_path(psb):
 def test_prepare_after_accept_and_the_budget():
     V, F = neck_tube()
     mesh = hs.Mesh(V, F)
-    seg = hs.Segmenter(mesh)
+    seg = hs.Segmenter(mesh, preset="paper")
     seg.prepare()
     one = seg.cache_bytes
     top = int(np.argmax(V[:, 2]))
@@ -122,11 +122,11 @@ def test_rescore_equals_a_new_proposal():
     V, F = neck_tube()
     mesh = hs.Mesh(V, F)
     top, bottom = int(np.argmax(V[:, 2])), int(np.argmin(V[:, 2]))
-    seg = hs.Segmenter(mesh)
+    seg = hs.Segmenter(mesh, preset="paper")
     cut = seg.propose([[top, bottom]])
     for n_isolines, score_sigma in [(9, 2.0), (21, 3.0)]:
         r = seg.rescore(cut, n_isolines=n_isolines, score_sigma=score_sigma)
-        want = hs.Segmenter(mesh, n_isolines=n_isolines, score_sigma=score_sigma).propose([[top, bottom]])
+        want = hs.Segmenter(mesh, n_isolines=n_isolines, score_sigma=score_sigma, preset="paper").propose([[top, bottom]])
         assert np.array_equal(np.asarray(r.values), np.asarray(want.values))
         assert int(r.chosen) == int(want.chosen)
         assert np.array_equal(np.asarray(r.labels), np.asarray(want.labels))
