@@ -1,5 +1,6 @@
 //! Criterion benches of the Rust kernels of one stroke, on a generated tube and, when the
-//! benchmark data is there, on mesh 161.
+//! benchmark data is there, on mesh 161: the fresh path, the base factorization and the low-rank
+//! update of issue 8, a prepared `Segmenter::propose` and `rescore`.
 //!
 //!     cargo bench -p harmseg --bench kernels
 
@@ -35,6 +36,23 @@ fn kernels(c: &mut Criterion) {
         let solver = FieldSolver::new(&mesh, kind, form).unwrap();
         let cons = stroke_constraints(&strokes);
         g.bench_function("numeric+solve", |b| b.iter(|| solver.solve(black_box(&cons)).unwrap()));
+        let mut upd = FieldSolver::new(&mesh, kind, form).unwrap();
+        upd.set_method(field::SolveMethod::Update);
+        g.bench_function("base factorization (prepare)", |b| {
+            b.iter(|| {
+                let mut f = FieldSolver::new(&mesh, kind, form).unwrap();
+                f.set_method(field::SolveMethod::Update);
+                f.factorize(&Progress::none()).unwrap()
+            })
+        });
+        upd.factorize(&Progress::none()).unwrap();
+        g.bench_function("update solve (later stroke's field)", |b| b.iter(|| upd.solve(black_box(&cons)).unwrap()));
+        let mut sg = Segmenter::new(mesh.clone(), Params::default()).unwrap();
+        sg.prepare(None, &Progress::none()).unwrap();
+        g.bench_function("Segmenter::propose (prepared)", |b| b.iter(|| sg.propose(black_box(&strokes)).unwrap()));
+        let prop = sg.propose(&strokes).unwrap();
+        let nine = Params { n_isolines: 9, ..Params::default() };
+        g.bench_function("Segmenter::rescore (N = 9)", |b| b.iter(|| sg.rescore(&prop, &nine).unwrap()));
         let u = solver.solve(&cons).unwrap();
         g.bench_function("15 level sets", |b| {
             b.iter(|| candidate_values(15).into_iter().map(|t| isolines(&mesh, &u, t).unwrap().len()).sum::<usize>())

@@ -119,6 +119,12 @@ pub const PARALLEL_FROM: usize = 100_000;
 /// (13.8k vertices), 1.4e-10 (55k) and 2e-9 (221k) in max norm (docs/BENCHMARKS.md).
 pub const REFINE_FROM: usize = 150_000;
 
+/// The update solves one column per constrained vertex (plus one per pinned component): beyond
+/// this many columns (e.g. `end_fraction` constraining a long stroke's path) a fresh
+/// factorization is cheaper, and [`SolveMethod::Update`] takes the fresh path for that stroke.
+/// Measured on a 12.9k-vertex tube: 40 columns cost 75 ms against a 26 ms refactorization.
+pub const UPDATE_MAX_COLUMNS: usize = 16;
+
 /// A constraint `u(vertex) = value`.
 pub type Constraint = (usize, f64);
 
@@ -428,6 +434,9 @@ impl FieldSolver {
         let cons = self.check_constraints(constraints)?;
         let u = match self.method {
             SolveMethod::Fresh => self.solve_fresh(&cons, formulation, progress)?,
+            SolveMethod::Update if cons.len() + self.component_root.len().min(cons.len()) > UPDATE_MAX_COLUMNS => {
+                self.solve_fresh(&cons, formulation, progress)?
+            }
             SolveMethod::Update => match self.base_factor(progress)? {
                 Some(base) => self.solve_update(base, &cons, formulation, progress)?,
                 None => self.solve_fresh(&cons, formulation, progress)?,

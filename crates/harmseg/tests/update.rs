@@ -116,6 +116,24 @@ fn update_equals_fresh_dirichlet_random_strokes() {
     }
 }
 
+/// Many constraints (a stroke's path ends held, as `end_fraction` does): past
+/// `UPDATE_MAX_COLUMNS` the update path refactors; either way the field is the fresh one.
+#[test]
+fn many_constraints_equal_fresh() {
+    let m = tube(20, 30, 3.0, true, |t| 1.0 + 0.2 * t);
+    for f in [Formulation::default(), Formulation::Dirichlet] {
+        let mut s = FieldSolver::new(&m, WeightKind::default(), f).unwrap();
+        s.set_method(SolveMethod::Update);
+        let mut fresh = FieldSolver::new(&m, WeightKind::default(), f).unwrap();
+        fresh.set_method(SolveMethod::Fresh);
+        for count in [4usize, harmseg::field::UPDATE_MAX_COLUMNS - 1, 40] {
+            let c: Vec<(usize, f64)> = (0..count).map(|i| (i * 7 % m.n_vertices(), if i % 2 == 0 { 1.0 } else { 0.0 })).collect();
+            let (a, b) = (s.solve(&c).unwrap(), fresh.solve(&c).unwrap());
+            assert!(rel_diff(&a, &b) <= 1e-8, "{f:?}, {count} constraints: {:e}", rel_diff(&a, &b));
+        }
+    }
+}
+
 /// One least-squares factor serves every W: the update at W equals the fresh solve at W.
 #[test]
 fn one_factor_serves_every_weight() {
