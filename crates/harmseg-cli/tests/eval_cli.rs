@@ -18,8 +18,23 @@ fn tiny_psb(name: &str) -> PathBuf {
         1.0 - 0.5 * (-((z - 1.5) / 0.3).powi(2)).exp() - 0.5 * (-((z - 4.5) / 0.3).powi(2)).exp()
     });
     let v = m.vertices();
-    let zs: Vec<f64> = m.faces().iter().map(|t| (v[t[0]][2] + v[t[1]][2] + v[t[2]][2]) / 3.0).collect();
-    let three: Vec<usize> = zs.iter().map(|&z| if z < 1.5 { 0 } else if z < 4.5 { 1 } else { 2 }).collect();
+    let zs: Vec<f64> = m
+        .faces()
+        .iter()
+        .map(|t| (v[t[0]][2] + v[t[1]][2] + v[t[2]][2]) / 3.0)
+        .collect();
+    let three: Vec<usize> = zs
+        .iter()
+        .map(|&z| {
+            if z < 1.5 {
+                0
+            } else if z < 4.5 {
+                1
+            } else {
+                2
+            }
+        })
+        .collect();
     let two: Vec<usize> = zs.iter().map(|&z| (z >= 4.5) as usize).collect();
     for id in [1usize, 21] {
         std::fs::create_dir_all(d.join("off")).unwrap();
@@ -41,7 +56,17 @@ fn eval_runs_end_to_end_on_two_models() {
         let o = bin()
             .args(["eval", "--psb"])
             .arg(&psb)
-            .args(["--ids", "1,21", "--variant", "default,paper", "--protocol", "corrective", "--jobs", jobs, "-o"])
+            .args([
+                "--ids",
+                "1,21",
+                "--variant",
+                "default,paper",
+                "--protocol",
+                "corrective",
+                "--jobs",
+                jobs,
+                "-o",
+            ])
             .arg(&out)
             .output()
             .unwrap();
@@ -57,8 +82,15 @@ fn eval_runs_end_to_end_on_two_models() {
     }
     let results = read(&outs[0], "results.csv");
     let head: Vec<&str> = results.lines().next().unwrap().split(',').collect();
-    assert_eq!(&head[..5], ["model", "category", "seg", "variant", "protocol"]);
-    assert_eq!(results.lines().count(), 1 + 2 * 2 * 2, "models x segmentations x variants");
+    assert_eq!(
+        &head[..5],
+        ["model", "category", "seg", "variant", "protocol"]
+    );
+    assert_eq!(
+        results.lines().count(),
+        1 + 2 * 2 * 2,
+        "models x segmentations x variants"
+    );
     let ri = head.iter().position(|&c| c == "rand_index_error").unwrap();
     let nos = head.iter().position(|&c| c == "nos90").unwrap();
     for line in results.lines().skip(1) {
@@ -69,8 +101,14 @@ fn eval_runs_end_to_end_on_two_models() {
         assert!((1.0..=5.0).contains(&n), "{line}");
     }
     let summary = read(&outs[0], "summary.md");
-    assert!(summary.contains("2 models, 4 human segmentations, protocol `corrective`"), "{summary}");
-    assert!(summary.contains("| Human |") && summary.contains("| Cup |"), "{summary}");
+    assert!(
+        summary.contains("2 models, 4 human segmentations, protocol `corrective`"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("| Human |") && summary.contains("| Cup |"),
+        "{summary}"
+    );
     let _ = std::fs::remove_dir_all(&psb);
 }
 
@@ -83,11 +121,27 @@ fn eval_refuses_unknown_variants_protocols_and_missing_data() {
         (vec!["--variant", "paper:kind=cubic"], "cubic"),
         (vec!["--ids", "7"], "7.off"),
     ] {
-        let o = bin().args(["eval", "--psb"]).arg(&psb).args(&args).arg("-o").arg(&out).output().unwrap();
+        let o = bin()
+            .args(["eval", "--psb"])
+            .arg(&psb)
+            .args(&args)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && stderr.contains(msg), "{args:?}: {stderr}");
+        assert!(
+            !o.status.success() && stderr.contains(msg),
+            "{args:?}: {stderr}"
+        );
     }
-    let o = bin().args(["eval", "--psb"]).arg(&psb).args(["--protocol", "two-strokes", "-o"]).arg(&out).output().unwrap();
+    let o = bin()
+        .args(["eval", "--psb"])
+        .arg(&psb)
+        .args(["--protocol", "two-strokes", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let _ = std::fs::remove_dir_all(&psb);
 }

@@ -14,7 +14,9 @@ use std::collections::BTreeMap;
 /// Checks an `end_fraction`: in [0, 0.5).
 pub fn validate_end_fraction(f: f64) -> Result<()> {
     if !(0.0..0.5).contains(&f) {
-        return Err(HarmsegError::InvalidParameter(format!("end_fraction must lie in [0, 0.5), got {f}")));
+        return Err(HarmsegError::InvalidParameter(format!(
+            "end_fraction must lie in [0, 0.5), got {f}"
+        )));
     }
     Ok(())
 }
@@ -22,7 +24,11 @@ pub fn validate_end_fraction(f: f64) -> Result<()> {
 /// The constraints of `strokes` with `end_fraction` (0: METHOD.md 4 exactly). A vertex asked for
 /// both values (two strokes' paths crossing near their ends) keeps neither, unless it is a stroke
 /// end itself.
-pub fn path_constraints(mesh: &Mesh, strokes: &[Vec<usize>], end_fraction: f64) -> Result<Vec<Constraint>> {
+pub fn path_constraints(
+    mesh: &Mesh,
+    strokes: &[Vec<usize>],
+    end_fraction: f64,
+) -> Result<Vec<Constraint>> {
     validate_end_fraction(end_fraction)?;
     let ends = stroke_constraints(strokes);
     if end_fraction == 0.0 {
@@ -50,5 +56,8 @@ pub fn path_constraints(mesh: &Mesh, strokes: &[Vec<usize>], end_fraction: f64) 
     for &(v, x) in &ends {
         value.insert(v, Some(x));
     }
-    Ok(value.into_iter().filter_map(|(v, x)| x.map(|x| (v, x))).collect())
+    Ok(value
+        .into_iter()
+        .filter_map(|(v, x)| x.map(|x| (v, x)))
+        .collect())
 }

@@ -23,8 +23,26 @@ use std::time::Instant;
 
 /// The benchmark's categories, 20 model ids each (ids 1-20 are Human, ...).
 pub const CATEGORIES: [&str; 20] = [
-    "Human", "Cup", "Glasses", "Airplane", "Ant", "Chair", "Octopus", "Table", "Teddy", "Hand", "Plier", "Fish", "Bird",
-    "Spring", "Armadillo", "Bust", "Mech", "Bearing", "Vase", "FourLeg",
+    "Human",
+    "Cup",
+    "Glasses",
+    "Airplane",
+    "Ant",
+    "Chair",
+    "Octopus",
+    "Table",
+    "Teddy",
+    "Hand",
+    "Plier",
+    "Fish",
+    "Bird",
+    "Spring",
+    "Armadillo",
+    "Bust",
+    "Mech",
+    "Bearing",
+    "Vase",
+    "FourLeg",
 ];
 
 pub fn category(model: usize) -> &'static str {
@@ -84,16 +102,59 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
     let (mut p, mut b) = match base {
         "default" => (Params::default(), Boundary::AsCut),
         "paper" => (paper, Boundary::AsCut),
-        "cotangent" => (Params { kind: WeightKind::Cotangent, ..paper }, Boundary::AsCut),
-        "dirichlet" => (Params { formulation: Formulation::Dirichlet, ..paper }, Boundary::AsCut),
-        "isolines30" => (Params { n_isolines: 30, ..paper }, Boundary::AsCut),
-        "isolines30_s4" => (Params { n_isolines: 30, score_sigma: 4.0, ..paper }, Boundary::AsCut),
-        "optimized" => (paper, Boundary::Optimize { levels: 1, eta: 0.5, lambda: 1.0 }),
+        "cotangent" => (
+            Params {
+                kind: WeightKind::Cotangent,
+                ..paper
+            },
+            Boundary::AsCut,
+        ),
+        "dirichlet" => (
+            Params {
+                formulation: Formulation::Dirichlet,
+                ..paper
+            },
+            Boundary::AsCut,
+        ),
+        "isolines30" => (
+            Params {
+                n_isolines: 30,
+                ..paper
+            },
+            Boundary::AsCut,
+        ),
+        "isolines30_s4" => (
+            Params {
+                n_isolines: 30,
+                score_sigma: 4.0,
+                ..paper
+            },
+            Boundary::AsCut,
+        ),
+        "optimized" => (
+            paper,
+            Boundary::Optimize {
+                levels: 1,
+                eta: 0.5,
+                lambda: 1.0,
+            },
+        ),
         "exact" => (paper, Boundary::Exact),
-        "interior" => (Params { exclude_ends: true, ..paper }, Boundary::AsCut),
-        "cotangent_interior" => {
-            (Params { kind: WeightKind::Cotangent, exclude_ends: true, ..paper }, Boundary::AsCut)
-        }
+        "interior" => (
+            Params {
+                exclude_ends: true,
+                ..paper
+            },
+            Boundary::AsCut,
+        ),
+        "cotangent_interior" => (
+            Params {
+                kind: WeightKind::Cotangent,
+                exclude_ends: true,
+                ..paper
+            },
+            Boundary::AsCut,
+        ),
         other => {
             return Err(HarmsegError::InvalidParameter(format!(
                 "unknown variant '{other}' (known: {})",
@@ -112,7 +173,9 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             HarmsegError::InvalidParameter(format!("variant '{spec}': '{kv}' is not key=value"))
         })?;
         let num = |v: &str| -> Result<f64> {
-            v.parse::<f64>().map_err(|_| HarmsegError::InvalidParameter(format!("variant '{spec}': {k}={v} is not a number")))
+            v.parse::<f64>().map_err(|_| {
+                HarmsegError::InvalidParameter(format!("variant '{spec}': {k}={v} is not a number"))
+            })
         };
         match k {
             "kind" => kind_name = Some(v.into()),
@@ -129,7 +192,9 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             "eta" => eta = num(v)?,
             "lambda" => lambda = num(v)?,
             other => {
-                return Err(HarmsegError::InvalidParameter(format!("variant '{spec}': unknown key '{other}'")))
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "variant '{spec}': unknown key '{other}'"
+                )))
             }
         }
     }
@@ -159,12 +224,24 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
     if let Some(bn) = boundary_name {
         b = match bn.as_str() {
             "as_cut" => Boundary::AsCut,
-            "optimize" => Boundary::Optimize { levels, eta, lambda },
+            "optimize" => Boundary::Optimize {
+                levels,
+                eta,
+                lambda,
+            },
             "exact" => Boundary::Exact,
-            other => return Err(HarmsegError::InvalidParameter(format!("variant '{spec}': unknown boundary '{other}'"))),
+            other => {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "variant '{spec}': unknown boundary '{other}'"
+                )))
+            }
         };
     } else if let Boundary::Optimize { .. } = b {
-        b = Boundary::Optimize { levels, eta, lambda };
+        b = Boundary::Optimize {
+            levels,
+            eta,
+            lambda,
+        };
     }
     Ok((p, b))
 }
@@ -216,17 +293,26 @@ pub fn columns() -> Vec<&'static str> {
 }
 
 fn col(name: &str) -> usize {
-    COLUMNS.iter().position(|c| c.0 == name).expect("known column")
+    COLUMNS
+        .iter()
+        .position(|c| c.0 == name)
+        .expect("known column")
 }
 
 /// Exact f64 through JSON (the bits), so results sent over a cluster are identical.
 mod bits {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
     pub fn serialize<S: Serializer>(v: &[Option<f64>], s: S) -> Result<S::Ok, S::Error> {
-        v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>().serialize(s)
+        v.iter()
+            .map(|x| x.map(f64::to_bits))
+            .collect::<Vec<_>>()
+            .serialize(s)
     }
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Option<f64>>, D::Error> {
-        Ok(Vec::<Option<u64>>::deserialize(d)?.into_iter().map(|x| x.map(f64::from_bits)).collect())
+        Ok(Vec::<Option<u64>>::deserialize(d)?
+            .into_iter()
+            .map(|x| x.map(f64::from_bits))
+            .collect())
     }
     pub fn ser1<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
         v.map(f64::to_bits).serialize(s)
@@ -270,7 +356,8 @@ impl ModelResult {
         serde_json::to_string(self).expect("serializable")
     }
     pub fn from_json(s: &str) -> Result<Self> {
-        serde_json::from_str(s).map_err(|e| HarmsegError::InvalidParameter(format!("not a model result: {e}")))
+        serde_json::from_str(s)
+            .map_err(|e| HarmsegError::InvalidParameter(format!("not a model result: {e}")))
     }
 }
 
@@ -285,7 +372,11 @@ pub struct EvalOptions {
 
 impl Default for EvalOptions {
     fn default() -> Self {
-        EvalOptions { variants: vec!["default".into()], protocol: Protocol::OneStroke, max_segs: 0 }
+        EvalOptions {
+            variants: vec!["default".into()],
+            protocol: Protocol::OneStroke,
+            max_segs: 0,
+        }
     }
 }
 
@@ -309,7 +400,11 @@ pub fn model_ids(psb: &Path) -> Result<Vec<usize>> {
 /// missing.
 fn human_files(psb: &Path, model: usize) -> Vec<PathBuf> {
     (0..)
-        .map(|k| psb.join("seg").join(model.to_string()).join(format!("{model}_{k}.seg")))
+        .map(|k| {
+            psb.join("seg")
+                .join(model.to_string())
+                .join(format!("{model}_{k}.seg"))
+        })
         .take_while(|p| p.is_file())
         .collect()
 }
@@ -326,26 +421,47 @@ fn mean(xs: impl IntoIterator<Item = f64>) -> Option<f64> {
 }
 
 /// The user's play for one segmentation: the final run and 1 - RI with the cap at 1, 2 and 3.
-fn play(seg: &mut Segmenter, human: &[usize], protocol: Protocol) -> Result<(CorrectiveRun, [Option<f64>; 3])> {
+fn play(
+    seg: &mut Segmenter,
+    human: &[usize],
+    protocol: Protocol,
+) -> Result<(CorrectiveRun, [Option<f64>; 3])> {
     let run_with = |seg: &mut Segmenter, opts: &CorrectiveOptions| -> Result<CorrectiveRun> {
         seg.reset();
         reproduce_corrective(&mut SegmenterCutter::new(seg), human, opts)
     };
     match protocol {
         Protocol::OneStroke => {
-            let run = run_with(seg, &CorrectiveOptions { max_strokes: 1, target_iou: 0.9 })?;
+            let run = run_with(
+                seg,
+                &CorrectiveOptions {
+                    max_strokes: 1,
+                    target_iou: 0.9,
+                },
+            )?;
             let ri = rand_index_error(&run.labels, human)?;
             Ok((run, [Some(ri), None, None]))
         }
         Protocol::Corrective(opts) => {
             let run = run_with(seg, &opts)?;
-            let used = run.targets.iter().map(|t| t.strokes.len()).max().unwrap_or(0);
+            let used = run
+                .targets
+                .iter()
+                .map(|t| t.strokes.len())
+                .max()
+                .unwrap_or(0);
             let mut ri = [None; 3];
             for (i, cap) in [1usize, 2, 3].into_iter().enumerate() {
                 ri[i] = Some(if used <= cap || cap >= opts.max_strokes {
                     rand_index_error(&run.labels, human)?
                 } else {
-                    let r = run_with(seg, &CorrectiveOptions { max_strokes: cap, ..opts })?;
+                    let r = run_with(
+                        seg,
+                        &CorrectiveOptions {
+                            max_strokes: cap,
+                            ..opts
+                        },
+                    )?;
                     rand_index_error(&r.labels, human)?
                 });
             }
@@ -359,7 +475,10 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
     let mesh = Arc::new(Mesh::load(psb.join("off").join(format!("{model}.off")))?);
     let mut files = human_files(psb, model);
     if files.is_empty() {
-        return Err(HarmsegError::InvalidParameter(format!("model {model} has no human segmentation in {}", psb.display())));
+        return Err(HarmsegError::InvalidParameter(format!(
+            "model {model} has no human segmentation in {}",
+            psb.display()
+        )));
     }
     if opts.max_segs > 0 {
         files.truncate(opts.max_segs);
@@ -390,10 +509,23 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
             let (run, ri) = play(&mut seg, human, opts.protocol)?;
             let sc = evaluate(&mesh, &run.labels, human)?;
             let n_t = run.targets.len();
-            let over = |f: &dyn Fn(&crate::simulate::TargetTrace) -> f64| mean(run.targets.iter().map(f));
+            let over =
+                |f: &dyn Fn(&crate::simulate::TargetTrace) -> f64| mean(run.targets.iter().map(f));
             let corrective = matches!(opts.protocol, Protocol::Corrective(_));
-            let nos = |iou: f64| if corrective { over(&|t| t.strokes_to(iou, cap) as f64) } else { None };
-            let iou_k = |k: usize| if k <= cap { over(&|t| t.iou_after(k)) } else { None };
+            let nos = |iou: f64| {
+                if corrective {
+                    over(&|t| t.strokes_to(iou, cap) as f64)
+                } else {
+                    None
+                }
+            };
+            let iou_k = |k: usize| {
+                if k <= cap {
+                    over(&|t| t.iou_after(k))
+                } else {
+                    None
+                }
+            };
             let (r_iso, r_parts, r_other) = run.refusals();
             let mut v: Vec<Option<f64>> = vec![None; COLUMNS.len()];
             let mut set = |name: &str, x: Option<f64>| v[col(name)] = x;
@@ -414,9 +546,18 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
             set("ri1", ri[0]);
             set("ri2", ri[1]);
             set("ri3", ri[2]);
-            set("strokes_per_target", (n_t > 0).then(|| run.n_strokes() as f64 / n_t as f64));
-            set("parts", Some((run.labels.iter().max().map_or(0, |m| m + 1)) as f64));
-            set("human_parts", Some((human.iter().max().map_or(0, |m| m + 1)) as f64));
+            set(
+                "strokes_per_target",
+                (n_t > 0).then(|| run.n_strokes() as f64 / n_t as f64),
+            );
+            set(
+                "parts",
+                Some((run.labels.iter().max().map_or(0, |m| m + 1)) as f64),
+            );
+            set(
+                "human_parts",
+                Some((human.iter().max().map_or(0, |m| m + 1)) as f64),
+            );
             set("targets", Some(n_t as f64));
             set("strokes", Some(run.n_strokes() as f64));
             set("failed", Some(run.failed as f64));
@@ -424,10 +565,19 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
             set("refused_no_isoline", Some(r_iso as f64));
             set("refused_parts", Some(r_parts as f64));
             set("refused_other", Some(r_other as f64));
-            rows.push(Row { model, seg: k, variant: name.clone(), values: v });
+            rows.push(Row {
+                model,
+                seg: k,
+                variant: name.clone(),
+                values: v,
+            });
         }
     }
-    Ok(ModelResult { model, rows, human_consistency })
+    Ok(ModelResult {
+        model,
+        rows,
+        human_consistency,
+    })
 }
 
 /// A text progress bar on stderr.
@@ -439,7 +589,11 @@ pub struct ProgressBar {
 
 impl ProgressBar {
     pub fn new(total: usize, enabled: bool) -> Self {
-        ProgressBar { total, start: Instant::now(), enabled }
+        ProgressBar {
+            total,
+            start: Instant::now(),
+            enabled,
+        }
     }
     pub fn tick(&self, done: usize) {
         if !self.enabled {
@@ -447,8 +601,16 @@ impl ProgressBar {
         }
         let el = self.start.elapsed().as_secs_f64();
         let width = 30;
-        let filled = if self.total > 0 { width * done / self.total } else { width };
-        let left = if done > 0 { el / done as f64 * (self.total - done) as f64 } else { 0.0 };
+        let filled = if self.total > 0 {
+            width * done / self.total
+        } else {
+            width
+        };
+        let left = if done > 0 {
+            el / done as f64 * (self.total - done) as f64
+        } else {
+            0.0
+        };
         let mut e = std::io::stderr();
         let _ = write!(
             e,
@@ -465,12 +627,19 @@ impl ProgressBar {
 }
 
 /// [`eval_model`] for every id, on `jobs` threads, with a progress bar; results in id order.
-pub fn eval_models(psb: &Path, ids: &[usize], opts: &EvalOptions, jobs: usize, progress: bool) -> Result<Vec<ModelResult>> {
+pub fn eval_models(
+    psb: &Path,
+    ids: &[usize],
+    opts: &EvalOptions,
+    jobs: usize,
+    progress: bool,
+) -> Result<Vec<ModelResult>> {
     let bar = ProgressBar::new(ids.len(), progress);
     bar.tick(0);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let out: Mutex<Vec<Option<Result<ModelResult>>>> = Mutex::new((0..ids.len()).map(|_| None).collect());
+    let out: Mutex<Vec<Option<Result<ModelResult>>>> =
+        Mutex::new((0..ids.len()).map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, ids.len().max(1)) {
             s.spawn(|| loop {
@@ -484,7 +653,11 @@ pub fn eval_models(psb: &Path, ids: &[usize], opts: &EvalOptions, jobs: usize, p
             });
         }
     });
-    out.into_inner().unwrap().into_iter().map(|r| r.expect("every model ran")).collect()
+    out.into_inner()
+        .unwrap()
+        .into_iter()
+        .map(|r| r.expect("every model ran"))
+        .collect()
 }
 
 /// The tables of a run, from the models' results alone.
@@ -556,7 +729,12 @@ pub fn report(results: &[ModelResult], protocol: &str) -> Report {
     let mut models_csv = format!("model,category,variant,protocol,{cols},human_consistency\n");
     for v in &variants {
         for r in &results {
-            let rs: Vec<&[Option<f64>]> = r.rows.iter().filter(|x| &x.variant == v).map(|x| x.values.as_slice()).collect();
+            let rs: Vec<&[Option<f64>]> = r
+                .rows
+                .iter()
+                .filter(|x| &x.variant == v)
+                .map(|x| x.values.as_slice())
+                .collect();
             if rs.is_empty() {
                 continue;
             }
@@ -572,13 +750,19 @@ pub fn report(results: &[ModelResult], protocol: &str) -> Report {
             model_vals.push((r.model, v.clone(), a, r.human_consistency));
         }
     }
-    let cats: Vec<&str> = CATEGORIES.iter().copied().filter(|c| results.iter().any(|r| category(r.model) == *c)).collect();
+    let cats: Vec<&str> = CATEGORIES
+        .iter()
+        .copied()
+        .filter(|c| results.iter().any(|r| category(r.model) == *c))
+        .collect();
     let mut categories_csv = format!("category,variant,protocol,{cols},human_consistency\n");
     let mut cat_vals: Vec<(&str, String, Vec<Option<f64>>, Option<f64>)> = Vec::new();
     for v in &variants {
         for c in &cats {
-            let ms: Vec<&(usize, String, Vec<Option<f64>>, Option<f64>)> =
-                model_vals.iter().filter(|m| &m.1 == v && category(m.0) == *c).collect();
+            let ms: Vec<&(usize, String, Vec<Option<f64>>, Option<f64>)> = model_vals
+                .iter()
+                .filter(|m| &m.1 == v && category(m.0) == *c)
+                .collect();
             if ms.is_empty() {
                 continue;
             }
@@ -593,12 +777,20 @@ pub fn report(results: &[ModelResult], protocol: &str) -> Report {
     let overall: Vec<(String, Vec<Option<f64>>)> = variants
         .iter()
         .map(|v| {
-            let rs: Vec<&[Option<f64>]> = model_vals.iter().filter(|m| &m.1 == v).map(|m| m.2.as_slice()).collect();
+            let rs: Vec<&[Option<f64>]> = model_vals
+                .iter()
+                .filter(|m| &m.1 == v)
+                .map(|m| m.2.as_slice())
+                .collect();
             (v.clone(), aggregate(&rs))
         })
         .collect();
     let human = mean(results.iter().filter_map(|r| r.human_consistency));
-    let n_segs = results.iter().flat_map(|r| &r.rows).filter(|r| variants.first() == Some(&r.variant)).count();
+    let n_segs = results
+        .iter()
+        .flat_map(|r| &r.rows)
+        .filter(|r| variants.first() == Some(&r.variant))
+        .count();
     let f4 = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
     let f0 = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.0}"));
     let g = |o: &[Option<f64>], n: &str| o[col(n)];
@@ -635,24 +827,41 @@ pub fn report(results: &[ModelResult], protocol: &str) -> Report {
             f0(g(o, "skipped")),
         );
     }
-    md += &format!("\nHuman vs human (mean 1 - RI between a model's human segmentations): {}\n", f4(human));
+    md += &format!(
+        "\nHuman vs human (mean 1 - RI between a model's human segmentations): {}\n",
+        f4(human)
+    );
     for (title, name) in [("1 - RI", "rand_index_error"), ("NoS@90", "nos90")] {
         if overall.iter().all(|(_, o)| g(o, name).is_none()) {
             continue;
         }
-        md += &format!("\n{title} by category:\n\n| category | {} | human 1 - RI |\n|---|", variants.join(" | "));
+        md += &format!(
+            "\n{title} by category:\n\n| category | {} | human 1 - RI |\n|---|",
+            variants.join(" | ")
+        );
         md += &"---:|".repeat(variants.len() + 1);
         md += "\n";
         for c in &cats {
             let vals: Vec<String> = variants
                 .iter()
-                .map(|v| f4(cat_vals.iter().find(|x| x.0 == *c && &x.1 == v).and_then(|x| g(&x.2, name))))
+                .map(|v| {
+                    f4(cat_vals
+                        .iter()
+                        .find(|x| x.0 == *c && &x.1 == v)
+                        .and_then(|x| g(&x.2, name)))
+                })
                 .collect();
             let hc = cat_vals.iter().find(|x| x.0 == *c).and_then(|x| x.3);
             md += &format!("| {c} | {} | {} |\n", vals.join(" | "), f4(hc));
         }
     }
-    Report { results_csv, models_csv, categories_csv, summary_md: md, overall }
+    Report {
+        results_csv,
+        models_csv,
+        categories_csv,
+        summary_md: md,
+        overall,
+    }
 }
 
 impl Report {
@@ -674,7 +883,14 @@ impl Report {
 
 /// The whole evaluation: models `ids` (all of `psb/off` when `None`), on `jobs` threads, the
 /// report written to `out` when given.
-pub fn run(psb: &Path, ids: Option<&[usize]>, opts: &EvalOptions, jobs: usize, progress: bool, out: Option<&Path>) -> Result<Report> {
+pub fn run(
+    psb: &Path,
+    ids: Option<&[usize]>,
+    opts: &EvalOptions,
+    jobs: usize,
+    progress: bool,
+    out: Option<&Path>,
+) -> Result<Report> {
     for v in &opts.variants {
         variant(v)?;
     }
@@ -683,7 +899,10 @@ pub fn run(psb: &Path, ids: Option<&[usize]>, opts: &EvalOptions, jobs: usize, p
         None => model_ids(psb)?,
     };
     if ids.is_empty() {
-        return Err(HarmsegError::InvalidParameter(format!("no model to evaluate in {}", psb.display())));
+        return Err(HarmsegError::InvalidParameter(format!(
+            "no model to evaluate in {}",
+            psb.display()
+        )));
     }
     let results = eval_models(psb, &ids, opts, jobs, progress)?;
     let rep = report(&results, opts.protocol.name());

@@ -18,7 +18,12 @@ pub struct SimulatedStroke {
 }
 
 /// Areas of the segments and the shared boundary length between each pair.
-fn segment_geometry(mesh: &Mesh, labels: &[usize], k: usize, face_area: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+fn segment_geometry(
+    mesh: &Mesh,
+    labels: &[usize],
+    k: usize,
+    face_area: &[f64],
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     let vx = mesh.vertices();
     let mut area = vec![0.0; k];
     for (f, &a) in face_area.iter().enumerate() {
@@ -45,7 +50,12 @@ fn segment_geometry(mesh: &Mesh, labels: &[usize], k: usize, face_area: &[f64]) 
 /// segment too thin to have a vertex off its border starts at its deepest border vertex. End: in
 /// `n`, at least as deep from the shared border as the start is from its own (or as deep as `n`
 /// allows), and of those the nearest to the start along mesh edges inside `part`.
-fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) -> Option<Vec<usize>> {
+fn place_stroke(
+    mesh: &Mesh,
+    s_faces: &[bool],
+    n_faces: &[bool],
+    part: &[bool],
+) -> Option<Vec<usize>> {
     let n = mesh.n_vertices();
     let mut in_s = vec![false; n];
     let mut in_other_than_s = vec![false; n];
@@ -54,8 +64,16 @@ fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) 
     let mut in_part = vec![false; n];
     for (f, t) in mesh.faces().iter().enumerate() {
         for &v in t {
-            if s_faces[f] { in_s[v] = true } else { in_other_than_s[v] = true }
-            if n_faces[f] { in_n[v] = true } else { in_other_than_n[v] = true }
+            if s_faces[f] {
+                in_s[v] = true
+            } else {
+                in_other_than_s[v] = true
+            }
+            if n_faces[f] {
+                in_n[v] = true
+            } else {
+                in_other_than_n[v] = true
+            }
             if part[f] {
                 in_part[v] = true;
             }
@@ -80,9 +98,16 @@ fn place_stroke(mesh: &Mesh, s_faces: &[bool], n_faces: &[bool], part: &[bool]) 
         interior_n
     } else {
         let dn = distances(mesh, &n_border, Some(&in_n));
-        let max_depth = interior_n.iter().map(|&v| dn[v]).filter(|d| d.is_finite()).fold(0.0, f64::max);
+        let max_depth = interior_n
+            .iter()
+            .map(|&v| dn[v])
+            .filter(|d| d.is_finite())
+            .fold(0.0, f64::max);
         let want = depth.min(max_depth);
-        interior_n.into_iter().filter(|&v| dn[v].is_finite() && dn[v] >= want).collect()
+        interior_n
+            .into_iter()
+            .filter(|&v| dn[v].is_finite() && dn[v] >= want)
+            .collect()
     };
     let from_start = distances(mesh, &[start], Some(&in_part));
     let end = candidates
@@ -103,16 +128,24 @@ pub fn simulate_strokes(mesh: &Mesh, labels: &[usize]) -> Result<Vec<SimulatedSt
     let mut remaining = vec![true; k];
     let mut out = Vec::new();
     for &s in order.iter().take(k.saturating_sub(1)) {
-        let Some(nb) = best_neighbour(&shared, &remaining, s) else { continue };
+        let Some(nb) = best_neighbour(&shared, &remaining, s) else {
+            continue;
+        };
         remaining[s] = false;
         let s_faces: Vec<bool> = labels.iter().map(|&l| l == s).collect();
         let n_faces: Vec<bool> = labels.iter().map(|&l| l == nb).collect();
         if let Some(stroke) = place_stroke(mesh, &s_faces, &n_faces, &vec![true; labels.len()]) {
-            out.push(SimulatedStroke { segment: s, neighbour: nb, stroke });
+            out.push(SimulatedStroke {
+                segment: s,
+                neighbour: nb,
+                stroke,
+            });
         }
     }
     if k > 1 && out.is_empty() {
-        return Err(HarmsegError::Failed("no stroke could be placed for this segmentation".into()));
+        return Err(HarmsegError::Failed(
+            "no stroke could be placed for this segmentation".into(),
+        ));
     }
     Ok(out)
 }
@@ -141,7 +174,14 @@ pub struct Reproduction {
 /// one at a time, smallest first, each stroke placed inside the piece of the current part that
 /// holds most of the segment.
 pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Reproduction> {
-    let run = reproduce_corrective(&mut SegmenterCutter::new(segmenter), human, &CorrectiveOptions { max_strokes: 1, target_iou: 1.0 })?;
+    let run = reproduce_corrective(
+        &mut SegmenterCutter::new(segmenter),
+        human,
+        &CorrectiveOptions {
+            max_strokes: 1,
+            target_iou: 1.0,
+        },
+    )?;
     let mesh = segmenter.mesh();
     let strokes = run
         .targets
@@ -152,13 +192,25 @@ pub fn reproduce(segmenter: &mut crate::Segmenter, human: &[usize]) -> Result<Re
                 // the segment it ends in.
                 let end = st[st.len() - 1];
                 let nb = t.neighbour.unwrap_or_else(|| {
-                    mesh.faces().iter().position(|f| f.contains(&end)).map_or(t.segment, |f| human[f])
+                    mesh.faces()
+                        .iter()
+                        .position(|f| f.contains(&end))
+                        .map_or(t.segment, |f| human[f])
                 });
-                SimulatedStroke { segment: t.segment, neighbour: nb, stroke: st.clone() }
+                SimulatedStroke {
+                    segment: t.segment,
+                    neighbour: nb,
+                    stroke: st.clone(),
+                }
             })
         })
         .collect();
-    Ok(Reproduction { labels: run.labels, strokes, failed: run.failed, skipped: run.skipped })
+    Ok(Reproduction {
+        labels: run.labels,
+        strokes,
+        failed: run.failed,
+        skipped: run.skipped,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -187,7 +239,10 @@ pub struct SegmenterCutter<'a> {
 
 impl<'a> SegmenterCutter<'a> {
     pub fn new(segmenter: &'a mut crate::Segmenter) -> Self {
-        SegmenterCutter { segmenter, last: None }
+        SegmenterCutter {
+            segmenter,
+            last: None,
+        }
     }
 }
 
@@ -225,7 +280,10 @@ pub struct CorrectiveOptions {
 
 impl Default for CorrectiveOptions {
     fn default() -> Self {
-        CorrectiveOptions { max_strokes: 5, target_iou: 0.9 }
+        CorrectiveOptions {
+            max_strokes: 5,
+            target_iou: 0.9,
+        }
     }
 }
 
@@ -273,7 +331,10 @@ pub struct TargetTrace {
 impl TargetTrace {
     /// Strokes needed to reach `iou`, or `cap` when it was not reached within them.
     pub fn strokes_to(&self, iou: f64, cap: usize) -> usize {
-        self.ious.iter().position(|&x| x >= iou).map_or(cap, |i| (i + 1).min(cap))
+        self.ious
+            .iter()
+            .position(|&x| x >= iou)
+            .map_or(cap, |i| (i + 1).min(cap))
     }
     /// The IoU after `k` strokes (the last one when fewer were drawn).
     pub fn iou_after(&self, k: usize) -> f64 {
@@ -371,10 +432,20 @@ fn iou(a: &[bool], b: &[bool], area: &[f64]) -> f64 {
 
 /// The error regions of a proposal inside `piece`: the face-connected pieces of the missed target
 /// area and of the wrongly included area, largest first (ties: lowest face).
-fn error_regions(mesh: &Mesh, target: &[bool], proposed: &[bool], piece: &[bool], area: &[f64]) -> Vec<Vec<usize>> {
+fn error_regions(
+    mesh: &Mesh,
+    target: &[bool],
+    proposed: &[bool],
+    piece: &[bool],
+    area: &[f64],
+) -> Vec<Vec<usize>> {
     let m = target.len();
-    let missed: Vec<bool> = (0..m).map(|f| piece[f] && target[f] && !proposed[f]).collect();
-    let extra: Vec<bool> = (0..m).map(|f| piece[f] && !target[f] && proposed[f]).collect();
+    let missed: Vec<bool> = (0..m)
+        .map(|f| piece[f] && target[f] && !proposed[f])
+        .collect();
+    let extra: Vec<bool> = (0..m)
+        .map(|f| piece[f] && !target[f] && proposed[f])
+        .collect();
     let mut regions: Vec<(f64, Vec<usize>)> = Vec::new();
     for set in [&missed, &extra] {
         for p in face_pieces(mesh, set) {
@@ -389,20 +460,43 @@ fn error_regions(mesh: &Mesh, target: &[bool], proposed: &[bool], piece: &[bool]
 /// target to inside the rest of the piece, both ends at least `depth` deep from the target's
 /// border (or as deep as each side allows), each the nearest such vertex to the region's deepest
 /// vertex.
-fn corrective_stroke(mesh: &Mesh, target: &[bool], piece: &[bool], region: &[usize], depth: f64) -> Option<Vec<usize>> {
+fn corrective_stroke(
+    mesh: &Mesh,
+    target: &[bool],
+    piece: &[bool],
+    region: &[usize],
+    depth: f64,
+) -> Option<Vec<usize>> {
     let n = mesh.n_vertices();
     let m = target.len();
     let region = flags(m, region);
     let other: Vec<bool> = (0..m).map(|f| piece[f] && !target[f]).collect();
     let inside: Vec<bool> = (0..m).map(|f| piece[f] && target[f]).collect();
     let (mut in_r, mut out_r) = (vec![false; n], vec![false; n]);
-    let (mut in_t, mut in_o, mut out_t, mut out_o, mut in_piece) =
-        (vec![false; n], vec![false; n], vec![false; n], vec![false; n], vec![false; n]);
+    let (mut in_t, mut in_o, mut out_t, mut out_o, mut in_piece) = (
+        vec![false; n],
+        vec![false; n],
+        vec![false; n],
+        vec![false; n],
+        vec![false; n],
+    );
     for (f, t) in mesh.faces().iter().enumerate() {
         for &v in t {
-            if region[f] { in_r[v] = true } else { out_r[v] = true }
-            if inside[f] { in_t[v] = true } else { out_t[v] = true }
-            if other[f] { in_o[v] = true } else { out_o[v] = true }
+            if region[f] {
+                in_r[v] = true
+            } else {
+                out_r[v] = true
+            }
+            if inside[f] {
+                in_t[v] = true
+            } else {
+                out_t[v] = true
+            }
+            if other[f] {
+                in_o[v] = true
+            } else {
+                out_o[v] = true
+            }
             if piece[f] {
                 in_piece[v] = true;
             }
@@ -411,7 +505,9 @@ fn corrective_stroke(mesh: &Mesh, target: &[bool], piece: &[bool], region: &[usi
     // The region's centre: its deepest vertex.
     let r_border: Vec<usize> = (0..n).filter(|&v| in_r[v] && out_r[v]).collect();
     let dr = distances(mesh, &r_border, Some(&in_r));
-    let centre = (0..n).filter(|&v| in_r[v] && dr[v].is_finite()).max_by(|&a, &b| dr[a].total_cmp(&dr[b]).then(b.cmp(&a)))?;
+    let centre = (0..n)
+        .filter(|&v| in_r[v] && dr[v].is_finite())
+        .max_by(|&a, &b| dr[a].total_cmp(&dr[b]).then(b.cmp(&a)))?;
     let border: Vec<usize> = (0..n).filter(|&v| in_t[v] && in_o[v]).collect();
     if border.is_empty() {
         return None;
@@ -419,7 +515,9 @@ fn corrective_stroke(mesh: &Mesh, target: &[bool], piece: &[bool], region: &[usi
     let from_centre = distances(mesh, &[centre], Some(&in_piece));
     let pick = |in_s: &[bool], out_s: &[bool]| -> Option<usize> {
         let ds = distances(mesh, &border, Some(in_s));
-        let interior: Vec<usize> = (0..n).filter(|&v| in_s[v] && !out_s[v] && ds[v].is_finite()).collect();
+        let interior: Vec<usize> = (0..n)
+            .filter(|&v| in_s[v] && !out_s[v] && ds[v].is_finite())
+            .collect();
         let max_depth = interior.iter().map(|&v| ds[v]).fold(0.0, f64::max);
         let want = depth.min(max_depth);
         interior
@@ -457,7 +555,9 @@ fn start_depth(mesh: &Mesh, target: &[bool], piece: &[bool], start: usize) -> f6
 /// drawn already.
 fn compatible(strokes: &[Vec<usize>], stroke: &[usize]) -> bool {
     let (p, q) = (stroke[0], stroke[stroke.len() - 1]);
-    !strokes.iter().any(|s| s == stroke || s[0] == q || s[s.len() - 1] == p)
+    !strokes
+        .iter()
+        .any(|s| s == stroke || s[0] == q || s[s.len() - 1] == p)
 }
 
 /// The corrective simulated user of `docs/EVALUATION.md` against `cutter`, reproducing `human`:
@@ -466,9 +566,15 @@ fn compatible(strokes: &[Vec<usize>], stroke: &[usize]) -> bool {
 /// below `opts.target_iou` and fewer than `opts.max_strokes` strokes were drawn, one more stroke
 /// in the same cut where the error is largest; the last proposal the method gave is accepted.
 /// Deterministic: it depends only on the mesh, the labels and the cutter's answers.
-pub fn reproduce_corrective(cutter: &mut dyn Cutter, human: &[usize], opts: &CorrectiveOptions) -> Result<CorrectiveRun> {
+pub fn reproduce_corrective(
+    cutter: &mut dyn Cutter,
+    human: &[usize],
+    opts: &CorrectiveOptions,
+) -> Result<CorrectiveRun> {
     if opts.max_strokes == 0 {
-        return Err(HarmsegError::InvalidParameter("max_strokes must be at least 1".into()));
+        return Err(HarmsegError::InvalidParameter(
+            "max_strokes must be at least 1".into(),
+        ));
     }
     let mesh = cutter.mesh().clone();
     let k = check_labels(&mesh, human)?;
@@ -512,8 +618,14 @@ pub fn reproduce_corrective(cutter: &mut dyn Cutter, human: &[usize], opts: &Cor
             skipped += 1;
             continue;
         };
-        let mut trace =
-            TargetTrace { segment: s, neighbour: nb, strokes: Vec::new(), ious: Vec::new(), refused: Vec::new(), accepted: false };
+        let mut trace = TargetTrace {
+            segment: s,
+            neighbour: nb,
+            strokes: Vec::new(),
+            ious: Vec::new(),
+            refused: Vec::new(),
+            accepted: false,
+        };
         let depth = 0.5 * start_depth(&mesh, &target, &piece, first[0]);
         let mut good: Vec<Vec<usize>> = Vec::new();
         let mut proposed: Option<Vec<bool>> = None;
@@ -557,7 +669,10 @@ pub fn reproduce_corrective(cutter: &mut dyn Cutter, human: &[usize], opts: &Cor
         if proposed.is_some() {
             // The last successful proposal is the cutter's latest one only if the last stroke
             // was not refused; otherwise propose the good strokes again.
-            if trace.ious.len() > 1 && good.len() < trace.strokes.len() && trace.strokes.last() != good.last() {
+            if trace.ious.len() > 1
+                && good.len() < trace.strokes.len()
+                && trace.strokes.last() != good.last()
+            {
                 cutter.propose(&good)?;
             }
             cutter.accept()?;
@@ -567,5 +682,10 @@ pub fn reproduce_corrective(cutter: &mut dyn Cutter, human: &[usize], opts: &Cor
         }
         targets.push(trace);
     }
-    Ok(CorrectiveRun { labels: cutter.labels().to_vec(), targets, failed, skipped })
+    Ok(CorrectiveRun {
+        labels: cutter.labels().to_vec(),
+        targets,
+        failed,
+        skipped,
+    })
 }

@@ -55,7 +55,12 @@ impl Cutter for Perfect {
     }
     fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Vec<usize>> {
         let p = strokes[0][0];
-        let f0 = self.mesh.faces().iter().position(|t| t.contains(&p)).unwrap();
+        let f0 = self
+            .mesh
+            .faces()
+            .iter()
+            .position(|t| t.contains(&p))
+            .unwrap();
         let (seg, part) = (self.human[f0], self.labels[f0]);
         let mut l = self.labels.clone();
         for f in 0..l.len() {
@@ -112,7 +117,13 @@ impl Cutter for Poor {
 }
 
 fn perfect(mesh: &Arc<Mesh>, human: &[usize]) -> Perfect {
-    Perfect { mesh: (**mesh).clone(), human: human.to_vec(), labels: vec![0; human.len()], n_parts: 1, last: None }
+    Perfect {
+        mesh: (**mesh).clone(),
+        human: human.to_vec(),
+        labels: vec![0; human.len()],
+        n_parts: 1,
+        last: None,
+    }
 }
 
 #[test]
@@ -120,7 +131,14 @@ fn a_perfect_proposal_needs_exactly_one_stroke() {
     let (mesh, human) = two_necks();
     let mut c = perfect(&mesh, &human);
     let run = reproduce_corrective(&mut c, &human, &CorrectiveOptions::default()).unwrap();
-    assert_eq!(run.targets.len(), 2, "two targets: the largest segment is what remains: {:?} {} {}", run.targets, run.failed, run.skipped);
+    assert_eq!(
+        run.targets.len(),
+        2,
+        "two targets: the largest segment is what remains: {:?} {} {}",
+        run.targets,
+        run.failed,
+        run.skipped
+    );
     for t in &run.targets {
         assert_eq!(t.strokes.len(), 1, "{t:?}");
         assert_eq!(t.ious, vec![1.0]);
@@ -128,15 +146,24 @@ fn a_perfect_proposal_needs_exactly_one_stroke() {
         assert!(t.accepted);
     }
     assert_eq!((run.failed, run.skipped), (0, 0));
-    assert_eq!(harmseg::metrics::rand_index_error(&run.labels, &human).unwrap(), 0.0);
+    assert_eq!(
+        harmseg::metrics::rand_index_error(&run.labels, &human).unwrap(),
+        0.0
+    );
 }
 
 #[test]
 fn the_corrective_user_stops_at_the_cap() {
     let (mesh, human) = two_necks();
     for cap in [1, 3, 5] {
-        let mut c = Poor { inner: perfect(&mesh, &human), calls: 0 };
-        let opts = CorrectiveOptions { max_strokes: cap, target_iou: 0.9 };
+        let mut c = Poor {
+            inner: perfect(&mesh, &human),
+            calls: 0,
+        };
+        let opts = CorrectiveOptions {
+            max_strokes: cap,
+            target_iou: 0.9,
+        };
         let run = reproduce_corrective(&mut c, &human, &opts).unwrap();
         assert_eq!(run.targets.len(), 2);
         for t in &run.targets {
@@ -155,7 +182,12 @@ fn the_corrective_user_is_deterministic() {
     let (mesh, human) = two_necks();
     let play = || {
         let mut s = Segmenter::new(mesh.clone(), Params::default()).unwrap();
-        let run = reproduce_corrective(&mut SegmenterCutter::new(&mut s), &human, &CorrectiveOptions::default()).unwrap();
+        let run = reproduce_corrective(
+            &mut SegmenterCutter::new(&mut s),
+            &human,
+            &CorrectiveOptions::default(),
+        )
+        .unwrap();
         assert_eq!(run.labels, s.labels());
         run
     };
@@ -175,9 +207,21 @@ pub fn tiny_psb(name: &str) -> PathBuf {
         std::fs::create_dir_all(d.join("off")).unwrap();
         std::fs::create_dir_all(d.join("seg").join(id.to_string())).unwrap();
         mesh.save(d.join("off").join(format!("{id}.off"))).unwrap();
-        harmseg::io::write_seg(&d.join("seg").join(id.to_string()).join(format!("{id}_0.seg")), &human).unwrap();
+        harmseg::io::write_seg(
+            &d.join("seg")
+                .join(id.to_string())
+                .join(format!("{id}_0.seg")),
+            &human,
+        )
+        .unwrap();
         let two: Vec<usize> = human.iter().map(|&l| (l == 2) as usize).collect();
-        harmseg::io::write_seg(&d.join("seg").join(id.to_string()).join(format!("{id}_1.seg")), &two).unwrap();
+        harmseg::io::write_seg(
+            &d.join("seg")
+                .join(id.to_string())
+                .join(format!("{id}_1.seg")),
+            &two,
+        )
+        .unwrap();
     }
     d
 }
@@ -190,8 +234,14 @@ fn model_results_survive_json_bit_for_bit_and_make_the_same_report() {
         protocol: Protocol::parse("corrective").unwrap(),
         max_segs: 0,
     };
-    let results: Vec<ModelResult> = [1, 21].iter().map(|&m| eval_model(&psb, m, &opts).unwrap()).collect();
-    let back: Vec<ModelResult> = results.iter().map(|r| ModelResult::from_json(&r.to_json()).unwrap()).collect();
+    let results: Vec<ModelResult> = [1, 21]
+        .iter()
+        .map(|&m| eval_model(&psb, m, &opts).unwrap())
+        .collect();
+    let back: Vec<ModelResult> = results
+        .iter()
+        .map(|r| ModelResult::from_json(&r.to_json()).unwrap())
+        .collect();
     assert_eq!(results, back);
     let (a, b) = (report(&results, "corrective"), report(&back, "corrective"));
     assert_eq!(a, b);
