@@ -20,6 +20,9 @@ cargo test --release --workspace --exclude harmseg-py
 echo "== build and install the wheel"
 VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH" maturin develop --release -q
 
+# Real meshes with the defects users' files have (Debian's libcgal-demo), for tests/test_cgal.py.
+bash scripts/cgal-data.sh || echo "CGAL demo data unavailable: tests/test_cgal.py will skip (and fail under CI=true)"
+
 echo "== pytest"
 set +e
 "$VENV/bin/python" -m pytest tests -q "$@"

@@ -306,7 +306,7 @@ impl ViewerApp {
             let d = rfd::FileDialog::new();
             let path = match kind {
                 DialogKind::Open => d
-                    .add_filter("Meshes and sessions", &["obj", "off", "ply", "stl", "json"])
+                    .add_filter("Meshes and sessions", &["obj", "off", "ply", "stl", "gltf", "glb", "json"])
                     .add_filter("All files", &["*"])
                     .pick_file(),
                 DialogKind::ExportSeg => d
@@ -848,9 +848,28 @@ impl ViewerApp {
                 ui.label(format!(
                     "{}: {} vertices, {} faces",
                     d.name,
-                    d.mesh.n_vertices(),
-                    d.mesh.n_faces()
+                    d.mesh.n_file_vertices(),
+                    d.mesh.n_file_faces()
                 ));
+                // What the repair on load changed (harmseg::repair), one line per repair.
+                let r = d.mesh.repairs();
+                if r.changed() || r.non_orientable_components > 0 {
+                    egui::CollapsingHeader::new(format!("Repaired: {r}"))
+                        .id_salt("repairs")
+                        .show(ui, |ui| {
+                            for (name, n) in r.entries() {
+                                ui.label(format!("{}: {n}", name.replace('_', " ")));
+                            }
+                            ui.label(format!(
+                                "the method runs on {} vertices, {} faces",
+                                d.mesh.n_vertices(),
+                                d.mesh.n_faces()
+                            ));
+                        });
+                }
+                if r.components > 1 {
+                    ui.label(format!("{} components", r.components));
+                }
             }
             ui.separator();
 
@@ -858,7 +877,7 @@ impl ViewerApp {
                 ui.horizontal_wrapped(|ui| {
                     if ui
                         .button("Open…")
-                        .on_hover_text("Ctrl+O: a mesh (OBJ, OFF, PLY, STL) or a session (.json)")
+                        .on_hover_text("Ctrl+O: a mesh (OBJ, OFF, PLY, STL, glTF, GLB) or a session (.json)")
                         .clicked()
                     {
                         self.file_dialog(DialogKind::Open);

@@ -1353,16 +1353,20 @@ impl ViewerState {
 
     // ---- saving --------------------------------------------------------------------------
 
-    /// Writes the accepted labels as a `.seg` file.
+    /// Writes the accepted labels as a `.seg` file: one label per triangle of the mesh's file
+    /// (the library maps the repaired mesh's labels back, `harmseg::export::file_labels`).
     pub fn export_seg(&mut self, path: &Path) -> Result<(), String> {
-        harmseg::io::write_seg(path, &self.labels).map_err(|e| e.to_string())?;
+        let d = self.data.as_ref().ok_or("no mesh")?;
+        let labels = harmseg::export::file_labels(&d.mesh, &self.labels).map_err(|e| e.to_string())?;
+        harmseg::io::write_seg(path, &labels).map_err(|e| e.to_string())?;
         self.dirty = false;
         self.status = format!("labels written to {}", path.display());
         Ok(())
     }
 
     /// Writes the parts: a `.ply` with one color per face, or (any other extension, e.g.
-    /// `.obj`) one mesh file per part named `<stem>_<label>_<name>.<ext>`.
+    /// `.obj`) one mesh file per part named `<stem>_<label>_<name>.<ext>`. Both are the file's
+    /// own triangles (`harmseg::export`), so they address the file as its labels do.
     pub fn export_parts(&mut self, path: &Path) -> Result<Vec<PathBuf>, String> {
         let d = self.data.as_ref().ok_or("no mesh")?;
         let m = &d.mesh;
@@ -1370,9 +1374,10 @@ impl ViewerState {
             .extension()
             .map(|e| e.to_string_lossy().to_lowercase())
             .unwrap_or_default();
+        let labels = harmseg::export::file_labels(m, &self.labels).map_err(|e| e.to_string())?;
         if ext == "ply" {
-            let colors: Vec<[u8; 3]> = self.labels.iter().map(|&l| palette::part_color_u8(l)).collect();
-            harmseg::io::write_ply_with_face_colors(path, m.vertices(), m.faces(), &colors)
+            let colors: Vec<[u8; 3]> = labels.iter().map(|&l| palette::part_color_u8(l)).collect();
+            harmseg::io::write_ply_with_face_colors(path, m.file_vertices(), m.file_faces(), &colors)
                 .map_err(|e| e.to_string())?;
             self.status = format!("parts written to {}", path.display());
             return Ok(vec![path.to_path_buf()]);
@@ -1383,27 +1388,7 @@ impl ViewerState {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut out = Vec::new();
         for label in 0..self.n_parts {
-            let faces: Vec<[usize; 3]> = m
-                .faces()
-                .iter()
-                .zip(&self.labels)
-                .filter(|(_, &l)| l == label)
-                .map(|(t, _)| *t)
-                .collect();
-            let mut map = vec![usize::MAX; m.n_vertices()];
-            let mut verts = Vec::new();
-            let faces: Vec<[usize; 3]> = faces
-                .iter()
-                .map(|t| {
-                    t.map(|v| {
-                        if map[v] == usize::MAX {
-                            map[v] = verts.len();
-                            verts.push(m.vertices()[v]);
-                        }
-                        map[v]
-                    })
-                })
-                .collect();
+            let (verts, faces) = harmseg::export::part_mesh(m, &labels, label);
             let name: String = self.parts.get(label).map_or(String::new(), |p| {
                 p.name
                     .chars()

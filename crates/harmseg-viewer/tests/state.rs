@@ -207,3 +207,37 @@ fn a_second_stroke_cuts_a_further_part() {
     assert!(s.undo());
     assert_eq!(s.n_parts(), 2);
 }
+
+#[test]
+fn a_repaired_file_opens_and_its_exports_address_the_file() {
+    // The sample with a duplicate face and an unreferenced vertex appended, as an OBJ file.
+    let sample = sample_state();
+    let m = sample.mesh().unwrap().clone();
+    let mut v = m.vertices().to_vec();
+    let mut f = m.faces().to_vec();
+    f.push(f[7]);
+    v.push([9.0, 9.0, 9.0]);
+    let path = tmp("defective.obj");
+    harmseg::io::write_mesh(&path, &v, &f).unwrap();
+    let mut s = ViewerState::default();
+    s.open_path(&path);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let r = s.mesh().unwrap().repairs();
+    // The generated sample's rounding leaves needles whose ends nearly coincide: collapsed.
+    assert_eq!((r.duplicate_faces, r.non_manifold_vertices, r.components), (1, 0, 1), "{r}");
+    assert!(r.unreferenced_vertices >= 1, "{r}");
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.accept(), "{:?}", s.error);
+    let seg = tmp("defective.seg");
+    s.export_seg(&seg).unwrap();
+    let labels = harmseg::io::read_seg(&seg).unwrap();
+    assert_eq!(labels.len(), f.len(), "one label per triangle of the file");
+    assert_eq!(labels[f.len() - 1], labels[7], "the duplicate takes its twin's label");
+    assert_eq!(labels, harmseg::export::file_labels(s.mesh().unwrap(), s.labels()).unwrap());
+    let ply = tmp("defective_parts.ply");
+    s.export_parts(&ply).unwrap();
+    let (pv, pf) = harmseg::io::read_mesh(&ply).unwrap();
+    assert_eq!((pv.len(), pf.len()), (v.len(), f.len()), "the file's own vertices and triangles");
+}

@@ -6,7 +6,10 @@
 //! 1. **weld** vertices at exactly the same position (`-0.0` = `0.0`), when [`LoadOptions::weld`]
 //!    is set (the default): STL stores no topology, and OBJ/PLY/glTF exporters split vertices at
 //!    UV and normal seams;
-//! 2. **set aside** triangles that repeat a vertex, that have (numerically) zero area — twice the
+//! 2. **collapse** the short side of a degenerate triangle whose two ends nearly coincide
+//!    (at most [`COLLAPSE_RATIO`] times its longest side): its ends are merged as welding merges
+//!    equal ones, so the surface stays closed where deleting the triangle would leave a slit;
+//!    then **set aside** triangles that repeat a vertex, that have (numerically) zero area — twice the
 //!    area at most [`NEEDLE_RATIO`] times the squared longest side, which covers needles — and
 //!    triangles with the same three vertices as an earlier one. They stay out of the operator and
 //!    take their label from a neighbour (the face they duplicate, else the operator face that
@@ -37,6 +40,10 @@ pub const NONE: usize = usize::MAX;
 /// (a zero-area or needle triangle, whose cotangents and normal are not defined numerically).
 pub const NEEDLE_RATIO: f64 = 1e-10;
 
+/// A degenerate triangle whose shortest side is at most this times its longest has two ends
+/// that nearly coincide: that side is collapsed rather than the triangle deleted.
+pub const COLLAPSE_RATIO: f64 = 1e-6;
+
 /// How a file becomes a [`Mesh`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LoadOptions {
@@ -65,6 +72,9 @@ impl LoadOptions {
 pub struct RepairReport {
     /// File vertices merged into an earlier vertex at exactly the same position.
     pub welded_vertices: usize,
+    /// Short sides of degenerate triangles collapsed (their two nearly coincident ends merged, as
+    /// welding merges equal ones), so that the surface stays closed around the triangle.
+    pub collapsed_edges: usize,
     /// File vertices (not welded into another) that no triangle of the repaired mesh uses:
     /// unreferenced in the file, or used only by set-aside triangles. Dropped.
     pub unreferenced_vertices: usize,
@@ -90,6 +100,7 @@ impl RepairReport {
     /// Whether anything was changed (welding, dropping, setting aside, splitting or flipping).
     pub fn changed(&self) -> bool {
         self.welded_vertices
+            + self.collapsed_edges
             + self.unreferenced_vertices
             + self.degenerate_faces
             + self.duplicate_faces
@@ -100,9 +111,10 @@ impl RepairReport {
     }
 
     /// `(name, count)` for every repair, in the order of the module docs.
-    pub fn entries(&self) -> [(&'static str, usize); 9] {
+    pub fn entries(&self) -> [(&'static str, usize); 10] {
         [
             ("welded_vertices", self.welded_vertices),
+            ("collapsed_edges", self.collapsed_edges),
             ("unreferenced_vertices", self.unreferenced_vertices),
             ("degenerate_faces", self.degenerate_faces),
             ("duplicate_faces", self.duplicate_faces),
@@ -236,7 +248,47 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
         }
         return Ok(mesh);
     }
-    let mut report = RepairReport { welded_vertices: welded, ..Default::default() };
+    // 2a. Collapse the short side of each needle whose two ends nearly coincide (at most
+    // COLLAPSE_RATIO times its longest side): an edge collapse. The needle and its neighbour
+    // across that side then repeat a vertex and are set aside below, and the surface stays closed,
+    // where deleting the needle alone would leave a slit (and pinched vertices around it).
+    let mut collapsed = 0;
+    {
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for t in &faces {
+            let t = t.map(|v| rep[v]);
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !is_needle(&vertices, &t) {
+                continue;
+            }
+            let p = t.map(|v| vertices[v]);
+            if !p.iter().flatten().all(|c| c.is_finite()) {
+                continue;
+            }
+            let l = [0, 1, 2].map(|k| dot(sub(p[(k + 1) % 3], p[k]), sub(p[(k + 1) % 3], p[k])));
+            let k = (0..3).min_by(|&a, &b| l[a].total_cmp(&l[b])).unwrap_or(0);
+            let lmax = l[0].max(l[1]).max(l[2]);
+            if l[k] <= COLLAPSE_RATIO * COLLAPSE_RATIO * lmax {
+                let (ra, rb) = (root(&mut parent, t[k]), root(&mut parent, t[(k + 1) % 3]));
+                if ra != rb {
+                    parent[ra.max(rb)] = ra.min(rb);
+                    collapsed += 1;
+                }
+            }
+        }
+        if collapsed > 0 {
+            for v in 0..n {
+                rep[v] = root(&mut parent, rep[v]);
+            }
+        }
+    }
+    let mut report = RepairReport { welded_vertices: welded, collapsed_edges: collapsed, ..Default::default() };
     let mut referenced = vec![false; n];
     for t in &faces {
         for &v in t {

@@ -425,17 +425,35 @@ fn repaired(input: &Input, opts: &LoadOptions) -> Option<Mesh> {
         }
         Some(o) => {
             let bits = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+            // A collapsed side merges two nearly coincident ends into the first: a file vertex
+            // may then sit within COLLAPSE_RATIO of the input's extent from its mesh vertex.
+            let extent = input.v.iter().flatten().filter(|c| c.is_finite()).fold(0.0f64, |a, &c| a.max(c.abs()));
+            let near = |a: [f64; 3], b: [f64; 3]| {
+                bits(a) == bits(b)
+                    || (r.collapsed_edges > 0
+                        && (0..3).all(|k| (a[k] - b[k]).abs() <= 4.0 * harmseg::repair::COLLAPSE_RATIO * extent))
+            };
             assert_eq!(o.face_to_mesh.len(), input.f.len());
             assert_eq!(o.face_to_file.len(), m.n_faces());
             assert_eq!(o.vertex_to_mesh.len(), input.v.len());
             assert_eq!(o.vertex_to_file.len(), m.n_vertices());
             for (mf, &ff) in o.face_to_file.iter().enumerate() {
                 assert_eq!(o.face_to_mesh[ff], mf, "{what}: face maps are not inverse");
-                let mut a: Vec<_> = m.faces()[mf].iter().map(|&v| bits(m.vertices()[v])).collect();
-                let mut b: Vec<_> = input.f[ff].iter().map(|&v| bits(input.v[v])).collect();
-                a.sort();
-                b.sort();
-                assert_eq!(a, b, "{what}: mesh face {mf} and file triangle {ff} have other corners");
+                if r.collapsed_edges == 0 {
+                    let mut a: Vec<_> = m.faces()[mf].iter().map(|&v| bits(m.vertices()[v])).collect();
+                    let mut b: Vec<_> = input.f[ff].iter().map(|&v| bits(input.v[v])).collect();
+                    a.sort();
+                    b.sort();
+                    assert_eq!(a, b, "{what}: mesh face {mf} and file triangle {ff} have other corners");
+                } else {
+                    for &fv in &input.f[ff] {
+                        let pv = input.v[fv];
+                        assert!(
+                            m.faces()[mf].iter().any(|&v| near(m.vertices()[v], pv)),
+                            "{what}: mesh face {mf} and file triangle {ff} have other corners"
+                        );
+                    }
+                }
             }
             for (mv, &fv) in o.vertex_to_file.iter().enumerate() {
                 assert_eq!(
@@ -446,11 +464,7 @@ fn repaired(input: &Input, opts: &LoadOptions) -> Option<Mesh> {
             }
             for (fv, &mv) in o.vertex_to_mesh.iter().enumerate() {
                 if mv != NONE {
-                    assert_eq!(
-                        bits(m.vertices()[mv]),
-                        bits(input.v[fv]),
-                        "{what}: file vertex {fv} -> mesh vertex {mv}"
-                    );
+                    assert!(near(m.vertices()[mv], input.v[fv]), "{what}: file vertex {fv} -> mesh vertex {mv}");
                 }
             }
             let set_aside = o.face_to_mesh.iter().filter(|&&x| x == NONE).count();

@@ -50,11 +50,12 @@ fn check_maps(m: &Mesh) {
     for (ff, &mf) in o.face_to_mesh.iter().enumerate() {
         if mf != NONE {
             assert_eq!(o.face_to_file[mf], ff);
-            let mut a: Vec<[u64; 3]> = m.faces()[mf].iter().map(|&v| m.vertices()[v].map(f64::to_bits)).collect();
-            let mut b: Vec<[u64; 3]> = o.file_faces[ff].iter().map(|&v| o.file_vertices[v].map(f64::to_bits)).collect();
-            a.sort();
-            b.sort();
-            assert_eq!(a, b, "file triangle {ff} and mesh face {mf} have other corners");
+            // Corners equal, or within a collapsed side's length (1e-12 here) of each other.
+            for &fv in &o.file_faces[ff] {
+                let p = o.file_vertices[fv];
+                let hit = m.faces()[mf].iter().any(|&v| (0..3).all(|k| (m.vertices()[v][k] - p[k]).abs() <= 1e-12));
+                assert!(hit, "file triangle {ff} and mesh face {mf} have other corners");
+            }
         }
     }
     for (mv, &fv) in o.vertex_to_file.iter().enumerate() {
@@ -251,4 +252,23 @@ fn a_stroke_cuts_its_own_component_and_the_others_keep_their_part() {
     // A stroke from one component to the other is refused with a typed error.
     let e = s.propose(&[vec![0, hi]]).unwrap_err();
     assert!(matches!(e, HarmsegError::InvalidStroke(_)), "{e}");
+}
+
+#[test]
+fn needles_with_nearly_coincident_ends_are_collapsed_not_cut_out() {
+    // The octahedron with its top vertex 4 doubled as 6 (1e-13 above it) for faces 2 and 3, and
+    // two needles (4, 1, 6) and (0, 4, 6) closing the slit between the copies: what rounding in a
+    // generator leaves.
+    let (mut v, mut f) = octahedron();
+    v.push([0.0, 0.0, 1.0 + 1e-13]);
+    f[2] = [1, 3, 6];
+    f[3] = [3, 0, 6];
+    f.push([4, 1, 6]);
+    f.push([0, 4, 6]);
+    let m = repaired(v, f);
+    let r = m.repairs();
+    assert_eq!((r.collapsed_edges, r.degenerate_faces), (1, 2), "{r}");
+    assert_eq!((m.n_vertices(), m.n_faces(), m.n_boundary_edges(), r.non_manifold_vertices), (6, 8, 0, 0));
+    assert_eq!(m.vertex_from_file(6).unwrap(), m.vertex_from_file(4).unwrap());
+    check_maps(&m);
 }
