@@ -98,5 +98,10 @@ def test_presets(psb):
     np.testing.assert_array_equal(paper.labels, explicit.labels)
     default = hs.segment(mesh, stroke)
     np.testing.assert_array_equal(default.labels, hs.Segmenter(mesh).add_stroke(stroke[0]).labels)
+    # The default is the best measured configuration of docs/EVALUATION.md.
+    documented = hs.segment(mesh, stroke, preset="paper", kind="cotangent", exclude_ends=True, end_fraction=0.1)
+    np.testing.assert_array_equal(default.labels, documented.labels)
+    np.testing.assert_array_equal(default.field, documented.field)
+    assert not np.array_equal(default.field, paper.field)
     with pytest.raises(hs.HarmsegError, match="unknown preset"):
         hs.Segmenter(mesh, preset="fast")

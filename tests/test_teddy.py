@@ -195,10 +195,10 @@ def test_segmenter_second_stroke_arm(teddy):
     assert np.all(labels[np.any(F == tip, axis=1)] == 2)
     assert not np.any(new & head_side)
     human_arm = human == arm
-    assert (new & human_arm).sum() >= 0.8 * new.sum()
-    # 0.75: with METHOD.md 7's changed rule (components ending on the head cut count) the
-    # chosen isoline keeps 79% of the human arm (it was >= 80% when they did not count).
-    assert (new & human_arm).sum() >= 0.75 * human_arm.sum()
+    # 0.75: with METHOD.md 7's changed rule (components ending on the head cut count) 79% of
+    # the new part is the human arm (it was >= 80% when they did not count).
+    assert (new & human_arm).sum() >= 0.75 * new.sum()
+    assert (new & human_arm).sum() >= 0.8 * human_arm.sum()
     # the field is 0 outside the solved part (vertices used only by head faces)
     field = np.asarray(seg.field)
     used_elsewhere = np.zeros(len(V), bool)

@@ -154,10 +154,12 @@ class Segmenter:
         lam: float = 1.0,
         exclude_ends: Optional[bool] = None,
         preset: Literal["default", "paper"] = "default",
+        end_fraction: Optional[float] = None,
     ) -> None:
         """``preset="default"``: the best measured configuration (cotangent weights,
-        ``exclude_ends``, path constraints near the ends, docs/EVALUATION.md); ``"paper"``: the
-        paper's exact one (concavity weights, 15 isolines). Arguments given override the preset."""
+        ``exclude_ends``, ``end_fraction=0.1``: path constraints near the ends, docs/EVALUATION.md);
+        ``"paper"``: the paper's exact one (concavity weights, 15 isolines, ``end_fraction=0``).
+        Arguments given override the preset."""
     @property
     def cuts(self) -> list[list[list[int]]]: ...
     def save_session(self, path: _Path, mesh_path: _Path) -> None: ...
@@ -234,6 +236,7 @@ def segment(
     score_sigma: Optional[float] = None,
     exclude_ends: Optional[bool] = None,
     preset: Literal["default", "paper"] = "default",
+    end_fraction: Optional[float] = None,
 ) -> Segmentation: ...
 def read_seg(path: _Path) -> npt.NDArray[np.int64]: ...
 def write_seg(path: _Path, labels: npt.ArrayLike) -> None: ...

@@ -143,6 +143,10 @@ struct SegmentArgs {
     /// Number of candidate isolines (default: the preset's).
     #[arg(long)]
     isolines: Option<usize>,
+    /// Fraction of each stroke's path constrained next to each end (default: the preset's,
+    /// 0.1; the paper's 0).
+    #[arg(long)]
+    end_fraction: Option<f64>,
     /// eta of the boundary energy (with --refine).
     #[arg(long, default_value_t = 0.5)]
     eta: f64,
@@ -252,6 +256,9 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     let mut params = if a.preset == "paper" { Params::paper() } else { Params::default() };
     if let Some(n) = a.isolines {
         params.n_isolines = n;
+    }
+    if let Some(f) = a.end_fraction {
+        params.end_fraction = f;
     }
     if let Some(k) = &a.kind {
         params.kind = WeightKind::parse(k, a.sigma)?;

@@ -485,6 +485,7 @@ fn make_params(
     t: Option<f64>,
     score_sigma: Option<f64>,
     exclude_ends: Option<bool>,
+    end_fraction: Option<f64>,
 ) -> PyResult<Params> {
     let base = match preset {
         "default" => Params::default(),
@@ -508,7 +509,7 @@ fn make_params(
         t: t.or(base.t),
         score_sigma: score_sigma.unwrap_or(base.score_sigma),
         exclude_ends: exclude_ends.unwrap_or(base.exclude_ends),
-        ..base
+        end_fraction: end_fraction.unwrap_or(base.end_fraction),
     })
 }
 
@@ -521,7 +522,7 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default"))]
+    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -538,8 +539,9 @@ impl PySegmenter {
         lam: f64,
         exclude_ends: Option<bool>,
         preset: &str,
+        end_fraction: Option<f64>,
     ) -> PyResult<Self> {
-        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
+        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction)?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
         inner.boundary = boundary_from(boundary, levels, eta, lam)?;
         Ok(PySegmenter { inner })
@@ -792,7 +794,7 @@ fn score_isolines<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default"))]
+#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default", end_fraction=None))]
 #[allow(clippy::too_many_arguments)]
 fn segment(
     py: Python<'_>,
@@ -807,9 +809,10 @@ fn segment(
     score_sigma: Option<f64>,
     exclude_ends: Option<bool>,
     preset: &str,
+    end_fraction: Option<f64>,
 ) -> PyResult<PySegmentation> {
     let s = mesh.strokes_in(&strokes_from(strokes)?)?;
-    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends)?;
+    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction)?;
     let seg = py.detach(|| hs::segment(&mesh.inner, &s, &p)).map_err(err)?;
     Ok(PySegmentation { inner: seg, mesh: mesh.inner.clone() })
 }
