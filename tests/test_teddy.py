@@ -159,7 +159,9 @@ def test_segmenter_same_as_segment(teddy, teddy_seg):
     seg = s.add_stroke([teddy["p"], teddy["q"]])
     assert np.array_equal(np.asarray(seg.labels), np.asarray(teddy_seg.labels))
     assert np.array_equal(np.asarray(s.labels), np.asarray(teddy_seg.labels))
-    assert np.abs(np.asarray(seg.field) - np.asarray(teddy_seg.field)).max() <= 1e-12
+    # The Segmenter solves by a low-rank update of its kept factor, segment() afresh: equal to
+    # well within the 1e-8 relative the update promises (measured ~5e-12).
+    assert np.abs(np.asarray(seg.field) - np.asarray(teddy_seg.field)).max() <= 1e-10
     assert s.n_parts == 2
     first = np.asarray(s.labels).copy()
     assert s.undo() is True

@@ -431,15 +431,15 @@ impl FieldSolver {
                 formulation.kind()
             )));
         }
-        let cons = self.check_constraints(constraints)?;
+        let (cons, mult) = self.check_constraints(constraints)?;
         let u = match self.method {
-            SolveMethod::Fresh => self.solve_fresh(&cons, formulation, progress)?,
+            SolveMethod::Fresh => self.solve_fresh(&cons, &mult, formulation, progress)?,
             SolveMethod::Update if cons.len() + self.component_root.len().min(cons.len()) > UPDATE_MAX_COLUMNS => {
-                self.solve_fresh(&cons, formulation, progress)?
+                self.solve_fresh(&cons, &mult, formulation, progress)?
             }
             SolveMethod::Update => match self.base_factor(progress)? {
-                Some(base) => self.solve_update(base, &cons, formulation, progress)?,
-                None => self.solve_fresh(&cons, formulation, progress)?,
+                Some(base) => self.solve_update(base, &cons, &mult, formulation, progress)?,
+                None => self.solve_fresh(&cons, &mult, formulation, progress)?,
             },
         };
         if let Some(i) = u.iter().position(|x| !x.is_finite()) {
@@ -448,13 +448,16 @@ impl FieldSolver {
         Ok(u)
     }
 
-    /// The constraints checked and without repeats.
-    fn check_constraints(&self, constraints: &[Constraint]) -> Result<Vec<Constraint>> {
+    /// The constraints checked and without repeats, with how often each was given: a vertex
+    /// that starts two strokes is penalized twice in the least-squares energy (METHOD.md 4), fixed
+    /// once in the Dirichlet one.
+    fn check_constraints(&self, constraints: &[Constraint]) -> Result<(Vec<Constraint>, Vec<f64>)> {
         if constraints.is_empty() {
             return Err(HarmsegError::InvalidStroke("the field needs at least one stroke".into()));
         }
         let n = self.n;
         let mut out: Vec<Constraint> = Vec::with_capacity(constraints.len());
+        let mut mult: Vec<f64> = Vec::with_capacity(constraints.len());
         for &(v, x) in constraints {
             if v >= n {
                 return Err(HarmsegError::InvalidStroke(format!(
@@ -464,17 +467,20 @@ impl FieldSolver {
             if !x.is_finite() {
                 return Err(HarmsegError::InvalidStroke(format!("vertex {v} is constrained to {x}")));
             }
-            match out.iter().find(|c| c.0 == v) {
-                Some(&(_, y)) if y != x => {
+            match out.iter().position(|c| c.0 == v) {
+                Some(i) if out[i].1 != x => {
                     return Err(HarmsegError::InvalidStroke(format!(
                         "vertex {v} is both a stroke start (u = 1) and a stroke end (u = 0)"
                     )))
                 }
-                Some(_) => {}
-                None => out.push((v, x)),
+                Some(i) => mult[i] += 1.0,
+                None => {
+                    out.push((v, x));
+                    mult.push(1.0);
+                }
             }
         }
-        Ok(out)
+        Ok((out, mult))
     }
 
     fn llt_solve(&self, l: &[f64], rhs: faer::MatMut<'_, f64>) -> Result<()> {
@@ -506,7 +512,14 @@ impl FieldSolver {
     /// `Y = L^-1 P Q` costs one sparse forward solve per column (its nonzeros lie on the column's
     /// path up the elimination tree), `G = Y^T Y`, and the field is one backward solve
     /// `u = P^T L^-T (Y w)`. A simplicial factor (small meshes) solves `Z = B^-1 Q` in full.
-    fn solve_update(&self, base: &BaseFactor, cons: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+    fn solve_update(
+        &self,
+        base: &BaseFactor,
+        cons: &[Constraint],
+        mult: &[f64],
+        formulation: Formulation,
+        progress: &Progress,
+    ) -> Result<Vec<f64>> {
         let n = self.n;
         let mu = base.mu;
         progress.stage("solve", 0.0)?;
@@ -544,23 +557,23 @@ impl FieldSolver {
                 let s: Vec<f64> = q
                     .iter()
                     .enumerate()
-                    .map(|(j, &v)| (if j < nc { w2 } else { 0.0 }) - if is_root(v) { mu } else { 0.0 })
+                    .map(|(j, &v)| (if j < nc { w2 * mult[j] } else { 0.0 }) - if is_root(v) { mu } else { 0.0 })
                     .collect();
                 let m = Mat::<f64>::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 } + s[i] * g[(i, j)]);
                 let lu = m.full_piv_lu();
                 // b = Q beta; u = Z w with (I + S G) w = beta.
-                let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * cons[j].1 } else { 0.0 });
+                let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * mult[j] * cons[j].1 } else { 0.0 });
                 lu.solve_in_place(w.as_mut());
                 let wv: Vec<f64> = (0..k).map(|j| w[(j, 0)]).collect();
                 let mut v = vec![0.0; n];
                 comb(&wv, &mut v);
                 let mut u = h.right(v)?;
                 // Iterative refinement on A u = b: u += A^-1 (b - A u) through the same update.
-                let bnorm = cons.iter().fold(1.0f64, |a, &(_, x)| a.max((w2 * x).abs()));
+                let bnorm = cons.iter().zip(mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
                 for _ in 0..max_refine {
                     let mut r = self.matvec(&u);
-                    for &(v, x) in cons {
-                        r[v] += w2 * u[v] - w2 * x;
+                    for (&(v, x), &m) in cons.iter().zip(mult) {
+                        r[v] += m * w2 * (u[v] - x);
                     }
                     let mut rnorm = 0.0f64;
                     for x in r.iter_mut() {
@@ -644,11 +657,11 @@ impl FieldSolver {
 
     /// The fresh direct path: the strokes' penalties added (least squares) or the fixed vertices
     /// eliminated (dirichlet), numeric factorization and two triangular solves.
-    fn solve_fresh(&self, cons: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+    fn solve_fresh(&self, cons: &[Constraint], mult: &[f64], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
         let n = self.n;
         let sym = &self.sym;
         let mut fixed: Vec<Option<f64>> = vec![None; n];
-        let mut all: Vec<Constraint> = cons.to_vec();
+        let mut all: Vec<(usize, f64, f64)> = cons.iter().zip(mult).map(|(&(v, x), &m)| (v, x, m)).collect();
         for &(v, x) in cons {
             fixed[v] = Some(x);
         }
@@ -658,7 +671,7 @@ impl FieldSolver {
         }
         for (c, &r) in self.component_root.iter().enumerate() {
             if !covered[c] {
-                all.push((r, 0.0));
+                all.push((r, 0.0, 1.0));
                 fixed[r] = Some(0.0);
             }
         }
@@ -668,9 +681,9 @@ impl FieldSolver {
         match formulation {
             Formulation::LeastSquares { weight } => {
                 let w2 = weight * weight;
-                for &(v, x) in &all {
-                    vals[sym.diag[v]] += w2;
-                    rhs[(v, 0)] += w2 * x;
+                for &(v, x, m) in &all {
+                    vals[sym.diag[v]] += m * w2;
+                    rhs[(v, 0)] += m * w2 * x;
                 }
             }
             Formulation::Dirichlet => {
