@@ -748,24 +748,46 @@ impl Segmenter {
                  a stroke cuts the one part that holds both of its ends"
             ))
         })?;
-        // The region: the edge-connected piece of that part that uses p.
-        let mut in_region = vec![false; faces.len()];
-        let mut queue: VecDeque<usize> = VecDeque::new();
-        for (f, t) in faces.iter().enumerate() {
-            if self.labels[f] == part && t.contains(&p) {
-                in_region[f] = true;
-                queue.push_back(f);
-            }
-        }
-        while let Some(f) = queue.pop_front() {
-            for g in full.face_neighbours(f) {
-                if !in_region[g] && self.labels[g] == part {
-                    in_region[g] = true;
-                    queue.push_back(g);
+        // The region: the edge-connected piece of that part that uses p, grown from one face.
+        // Where several pieces of the part touch only at p, it is the first (by lowest face) that
+        // also uses q, else the first: seeding from every face at p would join pieces that share
+        // no edge, a bow tie that the region's submesh cannot be.
+        let seeds: Vec<usize> =
+            (0..faces.len()).filter(|&f| self.labels[f] == part && faces[f].contains(&p)).collect();
+        let grow = |seed: usize| -> Vec<bool> {
+            let mut piece = vec![false; faces.len()];
+            piece[seed] = true;
+            let mut queue: VecDeque<usize> = VecDeque::from([seed]);
+            while let Some(f) = queue.pop_front() {
+                for g in full.face_neighbours(f) {
+                    if !piece[g] && self.labels[g] == part {
+                        piece[g] = true;
+                        queue.push_back(g);
+                    }
                 }
             }
+            piece
+        };
+        let mut in_region: Option<Vec<bool>> = None;
+        let mut tried = vec![false; faces.len()];
+        for &seed in &seeds {
+            if tried[seed] {
+                continue;
+            }
+            let piece = grow(seed);
+            for &f in &seeds {
+                tried[f] |= piece[f];
+            }
+            let holds_q = (0..faces.len()).any(|f| piece[f] && faces[f].contains(&q));
+            if holds_q || in_region.is_none() {
+                in_region = Some(piece);
+            }
+            if holds_q {
+                break;
+            }
         }
-        let region_faces: Vec<usize> = (0..faces.len()).filter(|&f| in_region[f]).collect();
+        let in_region = in_region.unwrap_or_default();
+        let region_faces: Vec<usize> = (0..in_region.len()).filter(|&f| in_region[f]).collect();
         let region = self.region(region_faces)?;
         let solver = self.solver(&region, progress)?;
         let sub_strokes = strokes
@@ -787,11 +809,37 @@ impl Segmenter {
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidParameter`] when `seg` was not proposed from this Segmenter's
+    /// current labels (another mesh, a stale proposal after an undo or another accept, one made by
+    /// hand) or its labels are not contiguous.
     pub fn accept(&mut self, seg: &Segmentation) -> Result<()> {
         if seg.labels.len() != self.labels.len() {
             return Err(HarmsegError::InvalidParameter("the segmentation is for another mesh".into()));
         }
+        let current = seg
+            .ctx
+            .as_ref()
+            .is_some_and(|c| c.new_label == self.n_parts && c.base_labels == self.labels);
+        if !current {
+            return Err(HarmsegError::InvalidParameter(
+                "this cut was not proposed from the Segmenter's current parts (a stale proposal after \
+                 an undo or another cut?): propose it again"
+                    .into(),
+            ));
+        }
         let n_parts = seg.labels.iter().max().map_or(0, |m| m + 1);
+        let mut used = vec![false; n_parts];
+        for &l in &seg.labels {
+            used[l] = true;
+        }
+        if n_parts != self.n_parts + 1 || used.iter().any(|u| !u) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "the cut's labels are not 0..{} with every label used",
+                self.n_parts
+            )));
+        }
         let old = std::mem::replace(&mut self.labels, seg.labels.clone());
         let strokes = self.cuts.last().cloned().unwrap_or_default();
         self.undo_stack.push((old, self.n_parts, strokes));
@@ -896,8 +944,20 @@ fn finish_proposal(
             labels
         }
     };
-    if !labels.contains(&n_parts) {
-        return Err(HarmsegError::Failed("the optimized cut leaves the new part empty".into()));
+    // Labels stay contiguous: the new part and the part that was cut both keep a face (carrying a
+    // refined cut back by area can empty either).
+    let mut used = vec![false; n_parts + 1];
+    for &l in &labels {
+        if l <= n_parts {
+            used[l] = true;
+        }
+    }
+    if let Some(missing) = used.iter().position(|u| !u) {
+        return Err(HarmsegError::Failed(if missing == n_parts {
+            "the cut leaves the new part empty".into()
+        } else {
+            format!("the cut leaves part {missing} empty: all of it would go to the new part")
+        }));
     }
     let mut field = vec![0.0; full.n_vertices()];
     for (s, &v) in region.to_full.iter().enumerate() {

@@ -295,3 +295,29 @@ fn a_stroke_no_isoline_crosses_fails_cleanly() {
     let seg = segment(&m, &[vec![0, 48]], &Params { n_isolines: 3, ..Params::paper() }).unwrap();
     assert!(seg.labels.contains(&1) && seg.labels.contains(&0));
 }
+
+#[test]
+fn accept_refuses_a_stale_proposal() {
+    let m = Arc::new(tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp()));
+    let (top, bottom) = (m.n_vertices() - 1, m.n_vertices() - 2);
+    let mut s = Segmenter::new(m.clone(), Params::paper()).unwrap();
+    let first = s.propose(&[vec![top, bottom]]).unwrap();
+    let other = s.propose(&[vec![bottom, top]]).unwrap();
+    s.accept(&first).unwrap();
+    // `other` was proposed before `first` was accepted: its labels would drop that cut.
+    match s.accept(&other) {
+        Err(HarmsegError::InvalidParameter(msg)) => assert!(msg.contains("propose it again"), "{msg}"),
+        r => panic!("a stale proposal was accepted: {r:?}"),
+    }
+    assert_eq!(s.n_parts(), 2);
+    // After an undo the state is the one it was proposed from again.
+    assert!(s.undo());
+    s.accept(&other).unwrap();
+    assert_eq!(s.n_parts(), 2);
+    // A cut of the whole mesh from segment() matches a fresh Segmenter only.
+    let seg = segment(&m, &[vec![top, bottom]], &Params::paper()).unwrap();
+    assert!(s.accept(&seg).is_err());
+    let mut fresh = Segmenter::new(m.clone(), Params::paper()).unwrap();
+    fresh.accept(&seg).unwrap();
+    assert_eq!(fresh.labels(), &seg.labels[..]);
+}

@@ -906,9 +906,9 @@ fn regression_edge_split_leaves_no_bow_tie() {
 /// vertex 8, so the region's submesh is a bow tie and `Mesh::new` refuses it: InvalidMesh("vertex
 /// 3 is non-manifold: pieces of the surface meet only at this vertex"), about a vertex of a
 /// submesh the user never sees. Expected: the piece that holds the stroke (face 7) is cut, or an
-/// InvalidStroke that says the stroke starts where two pieces touch. Run with `--ignored`.
+/// InvalidStroke that says the stroke starts where two pieces touch. Fixed: the region grows
+/// from one face, the piece that also holds the stroke's end.
 #[test]
-#[ignore = "segment.rs: a stroke starting where two pieces of a part touch gets InvalidMesh (see the doc comment)"]
 fn segmenter_region_bow_tie() {
     let v = vec![
         [0.0, 0.0, 0.0],
@@ -960,9 +960,8 @@ fn segmenter_region_bow_tie() {
 /// segment.rs / refine.rs (the exact split, `Boundary::Exact`), which this file's owner does not
 /// edit: after the split's labels are carried back to the original faces by majority of area, a
 /// part's label can vanish, so the Segmenter's labels are no longer contiguous (0..n_parts with
-/// one missing). Run with `--ignored`.
+/// one missing). Fixed: such a cut is refused (Failed) before it is proposed.
 #[test]
-#[ignore = "segment.rs/refine.rs: Boundary::Exact can leave a label unused (see the doc comment)"]
 fn segmenter_exact_split_labels_contiguous() {
     let input = Input {
         kind: "soup with a fin".into(),
