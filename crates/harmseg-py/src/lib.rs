@@ -501,6 +501,8 @@ fn make_params(
         Formulation::LeastSquares { .. } => "least_squares",
         Formulation::Dirichlet => "dirichlet",
     });
+    // sigma is checked even when the weights do not use it (a bad value is a bad input).
+    WeightKind::parse("concavity", sigma).map_err(err)?;
     let (kind, formulation) = params(kind_name, sigma, formulation_name, weight)?;
     Ok(Params {
         n_isolines: n_isolines.unwrap_or(base.n_isolines),
