@@ -4,12 +4,30 @@
 //! `floor(f * n)` further vertices of its path (n vertices, METHOD.md 5) are constrained too, to 1
 //! and 0. The field then stays flat near the ends, so the candidates concentrate where the stroke
 //! crosses the boundary. Measured in docs/EVALUATION.md.
+//!
+//! At most [`MAX_PER_END`] path vertices are constrained at each end, spread evenly over those
+//! `floor(f * n)` (always the farthest one): on a fine mesh a stroke's path has many vertices, and
+//! every constrained vertex is one column of the Segmenter's low-rank update (`field.rs`), which
+//! refactors instead past 16 columns. With the cap, a stroke costs at most 14 columns on any mesh.
 
 use crate::error::{HarmsegError, Result};
 use crate::field::{stroke_constraints, Constraint};
 use crate::mesh::Mesh;
 use crate::strokes::stroke_path;
 use std::collections::BTreeMap;
+
+/// The most path vertices constrained at each end of a stroke (besides the end itself).
+pub const MAX_PER_END: usize = 6;
+
+/// Which of the `k` path vertices after an end are constrained: all when `k <= MAX_PER_END`,
+/// else `MAX_PER_END` of them evenly spread, the farthest (`k`) included. Positions `1..=k`.
+fn kept_positions(k: usize) -> Vec<usize> {
+    if k <= MAX_PER_END {
+        (1..=k).collect()
+    } else {
+        (1..=MAX_PER_END).map(|i| (i * k).div_ceil(MAX_PER_END)).collect()
+    }
+}
 
 /// Checks an `end_fraction`: in [0, 0.5).
 pub fn validate_end_fraction(f: f64) -> Result<()> {
@@ -39,17 +57,13 @@ pub fn path_constraints(
         let path = stroke_path(mesh, st)?;
         let n = path.len();
         let k = ((end_fraction * n as f64).floor() as usize).min(n.saturating_sub(2) / 2);
-        for (i, &v) in path.iter().enumerate() {
-            let x = if i <= k {
-                1.0
-            } else if i + k + 1 >= n {
-                0.0
-            } else {
-                continue;
-            };
-            let e = value.entry(v).or_insert(Some(x));
-            if *e != Some(x) {
-                *e = None;
+        // Path positions 1..=k from the start (u = 1) and from the end (u = 0).
+        for i in kept_positions(k) {
+            for (pos, x) in [(i, 1.0), (n - 1 - i, 0.0)] {
+                let e = value.entry(path[pos]).or_insert(Some(x));
+                if *e != Some(x) {
+                    *e = None;
+                }
             }
         }
     }
@@ -60,4 +74,20 @@ pub fn path_constraints(
         .into_iter()
         .filter_map(|(v, x)| x.map(|x| (v, x)))
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kept_positions_are_capped_and_reach_the_farthest() {
+        assert_eq!(kept_positions(0), Vec::<usize>::new());
+        assert_eq!(kept_positions(4), vec![1, 2, 3, 4]);
+        assert_eq!(kept_positions(6), vec![1, 2, 3, 4, 5, 6]);
+        let p = kept_positions(60);
+        assert_eq!(p.len(), MAX_PER_END);
+        assert_eq!(*p.last().unwrap(), 60);
+        assert!(p.windows(2).all(|w| w[0] < w[1]));
+    }
 }
