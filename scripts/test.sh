@@ -9,7 +9,7 @@ VENV=${HARMSEG_VENV:-$PWD/.venv}
 if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV" || { apt-get update -qq && apt-get install -y -qq python3-venv && "$PY" -m venv "$VENV"; }
 fi
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.5,<2" numpy scipy libigl pytest trimesh hypothesis
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.5,<2" numpy scipy libigl pytest trimesh hypothesis "dask[distributed]>=2023.1"
 
 # System packages the viewer's tests need (lavapipe, Xvfb); the script is the viewer's own.
 if [ -f crates/harmseg-viewer/install-deps.sh ]; then bash crates/harmseg-viewer/install-deps.sh; fi

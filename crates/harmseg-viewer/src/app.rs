@@ -1,7 +1,7 @@
 //! The egui app: the 3D view, the side panel, keys and mouse, dialogs, quitting.
 
 use crate::render::{GpuView, ViewOptions};
-use crate::state::{FormulationChoice, KindChoice, ViewerState};
+use crate::state::{FormulationChoice, KindChoice, UiParams, ViewerState};
 use eframe::egui::{self, Color32, Key, Modifiers, PointerButton, Pos2, Rect, RichText, Sense, ViewportCommand};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -953,6 +953,24 @@ impl ViewerApp {
                 .show(ui, |ui| {
                     let before = self.state.params.clone();
                     let p = &mut self.state.params;
+                    ui.horizontal(|ui| {
+                        ui.label("preset");
+                        let (measured, paper) = (UiParams::default(), UiParams::paper());
+                        if ui
+                            .selectable_label(*p == measured, "measured best")
+                            .on_hover_text("the library's defaults, chosen by measurement (docs/EVALUATION.md)")
+                            .clicked()
+                        {
+                            *p = measured;
+                        }
+                        if ui
+                            .selectable_label(*p == paper, "paper")
+                            .on_hover_text("the paper's exact configuration (concavity weights, every candidate, stroke ends only)")
+                            .clicked()
+                        {
+                            *p = paper;
+                        }
+                    });
                     egui::Grid::new("params").num_columns(2).show(ui, |ui| {
                         ui.label("weights");
                         egui::ComboBox::from_id_salt("kind")
@@ -997,6 +1015,14 @@ impl ViewerApp {
                         ui.end_row();
                         ui.label("score sigma");
                         ui.add(egui::Slider::new(&mut p.score_sigma, 0.1..=10.0));
+                        ui.end_row();
+                        ui.label("candidates");
+                        ui.checkbox(&mut p.exclude_ends, "skip the first and last")
+                            .on_hover_text("never choose the first or last candidate isoline");
+                        ui.end_row();
+                        ui.label("end fraction");
+                        ui.add(egui::Slider::new(&mut p.end_fraction, 0.0..=0.4))
+                            .on_hover_text("also constrain this fraction of each stroke's path near its ends");
                         ui.end_row();
                         ui.label("boundary");
                         ui.checkbox(&mut p.optimize_boundary, "optimize boundary")

@@ -31,7 +31,9 @@ pub enum FormulationChoice {
     Dirichlet,
 }
 
-/// The parameters as the panel edits them.
+/// The parameters as the panel edits them. Every field of the library's [`Params`] is here, so
+/// the viewer's configuration is exactly the library's: the default is `Params::default()` (the
+/// best measured, docs/EVALUATION.md), [`UiParams::paper`] the paper's exact configuration.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct UiParams {
     pub kind: KindChoice,
@@ -46,24 +48,51 @@ pub struct UiParams {
     /// Boundary optimization of every cut (METHOD.md 8.1-8.2), with its density levels.
     pub optimize_boundary: bool,
     pub boundary_levels: usize,
+    /// Never choose the first or last candidate (sessions from before it was kept: false).
+    #[serde(default)]
+    pub exclude_ends: bool,
+    /// Constrain this fraction of each stroke's path near its ends (older sessions: 0).
+    #[serde(default)]
+    pub end_fraction: f64,
 }
 
 impl Default for UiParams {
     fn default() -> Self {
-        UiParams {
-            kind: KindChoice::Concavity,
-            sigma: 0.5,
-            formulation: FormulationChoice::LeastSquares,
-            weight: 1000.0,
-            n_isolines: 15,
-            score_sigma: 2.0,
-            optimize_boundary: false,
-            boundary_levels: 1,
-        }
+        UiParams::from_params(&Params::default())
     }
 }
 
 impl UiParams {
+    /// The panel's settings for library parameters (boundary optimization off).
+    pub fn from_params(p: &Params) -> Self {
+        let (kind, sigma) = match p.kind {
+            WeightKind::Uniform => (KindChoice::Uniform, 0.5),
+            WeightKind::Cotangent => (KindChoice::Cotangent, 0.5),
+            WeightKind::Concavity { sigma } => (KindChoice::Concavity, sigma),
+        };
+        let (formulation, weight) = match p.formulation {
+            Formulation::LeastSquares { weight } => (FormulationChoice::LeastSquares, weight),
+            Formulation::Dirichlet => (FormulationChoice::Dirichlet, 1000.0),
+        };
+        UiParams {
+            kind,
+            sigma,
+            formulation,
+            weight,
+            n_isolines: p.n_isolines,
+            score_sigma: p.score_sigma,
+            optimize_boundary: false,
+            boundary_levels: 1,
+            exclude_ends: p.exclude_ends,
+            end_fraction: p.end_fraction,
+        }
+    }
+
+    /// The paper's exact configuration (`Params::paper()`).
+    pub fn paper() -> Self {
+        UiParams::from_params(&Params::paper())
+    }
+
     /// The library's boundary mode for these settings.
     pub fn boundary(&self) -> harmseg::Boundary {
         if self.optimize_boundary {
@@ -83,7 +112,8 @@ impl UiParams {
     /// and their scores can differ, and a proposal is re-scored without a solve.
     pub fn same_field(&self, other: &UiParams) -> bool {
         let (a, b) = (self.to_params(), other.to_params());
-        a.kind == b.kind && a.formulation == b.formulation
+        // end_fraction changes the constrained vertices, so the field.
+        a.kind == b.kind && a.formulation == b.formulation && a.end_fraction == b.end_fraction
     }
 
     /// Whether `other` gives the same cut from the same field: the same isolines, scores and
@@ -106,7 +136,9 @@ impl UiParams {
             },
             t: None,
             score_sigma: self.score_sigma,
-            ..Params::default()
+            exclude_ends: self.exclude_ends,
+            end_fraction: self.end_fraction,
+            ..Params::paper()
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use harmseg::{Params, Segmenter};
 use harmseg_viewer::app::demo_stroke;
-use harmseg_viewer::state::{Stroke, TicketKind, UiParams};
+use harmseg_viewer::state::{KindChoice, Stroke, TicketKind, UiParams};
 use harmseg_viewer::worker::{Command, Reply, Worker};
 use harmseg_viewer::ViewerState;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -218,7 +218,7 @@ fn a_parameter_change_that_keeps_the_field_rescores_without_a_solve() {
     assert_eq!(s.proposal().unwrap().params.score_sigma, 0.5);
 
     // The weights change the field: solved again.
-    s.params.sigma = 0.2;
+    s.params.kind = if s.params.kind == KindChoice::Uniform { KindChoice::Cotangent } else { KindChoice::Uniform };
     s.params_changed();
     assert!(s.wait_idle(T));
     assert_eq!(stats.solves.load(Ordering::SeqCst), 2);
