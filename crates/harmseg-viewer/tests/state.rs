@@ -8,11 +8,16 @@ use std::time::Duration;
 
 const T: Duration = Duration::from_secs(120);
 
+/// The sample with the paper's configuration: these tests check the viewer's mechanics against
+/// the teddy's known cut (the method's defaults are measured in docs/EVALUATION.md).
 fn sample_state() -> ViewerState {
     let mut s = ViewerState::default();
     s.open_sample();
     assert!(s.wait_idle(T), "the sample did not load");
     assert!(s.error.is_none(), "{:?}", s.error);
+    s.params = harmseg_viewer::state::UiParams::paper();
+    s.params_changed();
+    assert!(s.wait_idle(T));
     s
 }
 
