@@ -227,6 +227,32 @@ fn cancelled(job: JobId, ctx: &Ctx, stats: &WorkerStats) {
     ctx.send(Reply::Cancelled { job });
 }
 
+/// Sends a proposal job's result: the proposal `build` makes from the library's cut, unless the
+/// job was cancelled while it was built (then it is never published), or the library's error.
+/// `timing` is the job's start and the time spent in the library.
+fn publish(
+    job: JobId,
+    ctx: &Ctx,
+    stats: &WorkerStats,
+    timing: (Instant, Duration),
+    cut: harmseg::Result<Segmentation>,
+    is_cancelled: impl Fn() -> bool,
+    build: impl FnOnce(Segmentation) -> Proposal,
+) {
+    match cut {
+        Ok(s) => {
+            let p = build(s);
+            if is_cancelled() {
+                return cancelled(job, ctx, stats);
+            }
+            stats.published.fetch_add(1, Ordering::SeqCst);
+            let (started, library) = timing;
+            ctx.send(Reply::Proposal { job, proposal: Box::new(p), started, elapsed: started.elapsed(), library })
+        }
+        Err(e) => ctx.send(Reply::Failed { job: Some(job), error: e.to_string() }),
+    }
+}
+
 fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
     match cmd {
         Command::Prepare {
@@ -309,27 +335,12 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             if (watch && cancel.load(Ordering::SeqCst)) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
-            match r {
-                Ok(s) => {
-                    rep.report("the proposal's lines", 1.0);
-                    let p = build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s);
-                    if watch && cancel.load(Ordering::SeqCst) {
-                        return cancelled(job, ctx, stats);
-                    }
-                    stats.published.fetch_add(1, Ordering::SeqCst);
-                    ctx.send(Reply::Proposal {
-                        job,
-                        proposal: Box::new(p),
-                        started: t0,
-                        elapsed: t0.elapsed(),
-                        library,
-                    })
-                }
-                Err(e) => ctx.send(Reply::Failed {
-                    job: Some(job),
-                    error: e.to_string(),
-                }),
-            }
+            let timing = (t0, library);
+            let is_cancelled = || watch && cancel.load(Ordering::SeqCst);
+            publish(job, ctx, stats, timing, r, is_cancelled, |s| {
+                rep.report("the proposal's lines", 1.0);
+                build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s)
+            })
         }
         Command::Rescore {
             job,
@@ -351,26 +362,10 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
-            match r {
-                Ok(s) => {
-                    let p = build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), base.strokes.clone(), params, s);
-                    if cancel.load(Ordering::SeqCst) {
-                        return cancelled(job, ctx, stats);
-                    }
-                    stats.published.fetch_add(1, Ordering::SeqCst);
-                    ctx.send(Reply::Proposal {
-                        job,
-                        proposal: Box::new(p),
-                        started: t0,
-                        elapsed: t0.elapsed(),
-                        library,
-                    })
-                }
-                Err(e) => ctx.send(Reply::Failed {
-                    job: Some(job),
-                    error: e.to_string(),
-                }),
-            }
+            let is_cancelled = || cancel.load(Ordering::SeqCst);
+            publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
+                build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), base.strokes.clone(), params, s)
+            })
         }
         Command::Accept { seg: s, labels } => {
             let mut accepted = (*s).clone();
