@@ -25,6 +25,12 @@ pub struct StartOptions {
     pub repeat: usize,
     /// Draw the first scripted stroke as soon as the mesh is shown, while it is being prepared.
     pub cold: bool,
+    /// With `stroke`: accept the (last) scripted stroke's proposal once it is shown, as Enter
+    /// does, then finish the script.
+    pub accept: bool,
+    /// When the window closes (by the user or a script), write the session here (atomically,
+    /// also with no cuts) instead of asking to save; a failed write asks (or, scripted, exits 2).
+    pub session_out: Option<PathBuf>,
 }
 
 impl StartOptions {
@@ -204,6 +210,9 @@ pub struct ViewerApp {
     script_path: Option<Vec<usize>>,
     /// `HARMSEG_VIEWER_FRAME_LOG=1`: print every frame whose app part takes over 100 ms.
     frame_log: bool,
+    /// `--session-out`: whether a write was tried, and the error of a failed one.
+    session_out_tried: bool,
+    session_out_error: Option<String>,
 }
 
 impl ViewerApp {
@@ -253,6 +262,8 @@ impl ViewerApp {
             view_time: Duration::ZERO,
             script_path: None,
             frame_log: std::env::var_os("HARMSEG_VIEWER_FRAME_LOG").is_some_and(|v| v == "1"),
+            session_out_tried: false,
+            session_out_error: None,
         }
     }
 
@@ -406,6 +417,42 @@ impl ViewerApp {
         }
     }
 
+    /// `--session-out`: on a close request, write the session there. On failure the close is
+    /// cancelled and the quit dialog shows the error (a script exits with 2 instead), unless the
+    /// user already chose "Quit without saving".
+    fn write_session_on_close(&mut self, ctx: &egui::Context) {
+        let Some(out) = self.start.session_out.clone() else { return };
+        if !ctx.input(|i| i.viewport().close_requested()) {
+            return;
+        }
+        self.session_out_tried = true;
+        if self.state.data.is_none() {
+            // Nothing to write (the mesh never opened): no file tells the caller so.
+            eprintln!(
+                "harmseg-viewer: no mesh is open, no session written to {}: {}",
+                out.display(),
+                self.state.error.as_deref().unwrap_or("")
+            );
+            return;
+        }
+        match self.state.save_session(&out) {
+            Ok(()) => self.session_out_error = None,
+            Err(e) => {
+                let msg = format!("could not write the session to {}: {e}", out.display());
+                eprintln!("harmseg-viewer: {msg}");
+                if self.start.scripted() {
+                    std::process::exit(2);
+                }
+                self.state.error = Some(msg.clone());
+                self.session_out_error = Some(msg);
+                if !self.allow_close {
+                    ctx.send_viewport_cmd(ViewportCommand::CancelClose);
+                    self.confirm_quit = true;
+                }
+            }
+        }
+    }
+
     fn handle_close(&mut self, ctx: &egui::Context) {
         if ctx.input(|i| i.viewport().close_requested()) && self.state.dirty && !self.allow_close {
             ctx.send_viewport_cmd(ViewportCommand::CancelClose);
@@ -417,6 +464,9 @@ impl ViewerApp {
         let modal = egui::Modal::new(egui::Id::new("confirm quit")).show(ctx, |ui| {
             ui.heading("Quit without saving?");
             ui.label("The accepted cuts are not saved (no labels, parts or session written since the last cut).");
+            if let Some(e) = &self.session_out_error {
+                ui.colored_label(Color32::from_rgb(255, 120, 110), e);
+            }
             ui.add_space(8.0);
             ui.horizontal(|ui| {
                 if ui.button("Save session…").clicked() {
@@ -608,6 +658,16 @@ impl ViewerApp {
                     self.script = Script::Stroke(i + 1);
                 } else {
                     println!("harmseg-viewer fps: {}", self.frames.text());
+                    if self.start.accept {
+                        if !self.state.accept() {
+                            eprintln!(
+                                "harmseg-viewer: could not accept the scripted cut: {}",
+                                self.state.error.as_deref().unwrap_or("")
+                            );
+                            std::process::exit(2);
+                        }
+                        println!("harmseg-viewer accepted: {} parts", self.state.n_parts());
+                    }
                     if self.start.screenshot.is_some() {
                         self.script = Script::Frames(3);
                     } else {
@@ -1222,6 +1282,23 @@ pub fn save_png(img: &egui::ColorImage, path: &Path) -> Result<(), String> {
 }
 
 impl eframe::App for ViewerApp {
+    // Runs every frame, also while the window is minimized (when `ui` does not).
+    fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        self.write_session_on_close(ctx);
+    }
+
+    // A close that never went through a close request (none seen): write the session anyway.
+    fn on_exit(&mut self) {
+        if let (Some(out), false, true) =
+            (self.start.session_out.clone(), self.session_out_tried, self.state.data.is_some())
+        {
+            if let Err(e) = self.state.save_session(&out) {
+                eprintln!("harmseg-viewer: could not write the session to {}: {e}", out.display());
+                std::process::exit(2);
+            }
+        }
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         let frame_start = Instant::now();

@@ -36,6 +36,83 @@ pub fn native_options() -> eframe::NativeOptions {
     }
 }
 
+/// The command line's usage text.
+pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screenshot OUT.png] [--demo-cut]
+                      [--stroke A,B [--repeat K] [--cold] [--accept]] [--session-out OUT.json]
+
+  --screenshot OUT.png    save a PNG of the window once the mesh is shown, then quit
+  --demo-cut              first cut the sample's head off (with --screenshot)
+  --stroke A,B            latency run: draw a stroke along the shortest path from vertex A to
+                          vertex B once the mesh is shown and prepared, print the latency from its
+                          release to the shown proposal and the frame rate while the worker ran,
+                          then quit (or take the screenshot)
+  --repeat K              draw that stroke K times (the later ones are later strokes on the part)
+  --cold                  draw the first stroke as soon as the mesh is shown, while it is prepared
+  --accept                with --stroke: accept the (last) stroke's proposal, as Enter does, then
+                          quit (or take the screenshot)
+  --session-out OUT.json  when the window closes, write the session to OUT.json (atomically, also
+                          with no cuts) instead of asking to save; if that fails the viewer asks
+                          (a scripted run exits with status 2)";
+
+/// The `harmseg-viewer` command line: `args` are the arguments without the program name. Prints
+/// the usage or an error and returns the process's exit status (0 on success). The scripted runs
+/// exit the process themselves on a failure (status 2, 3 or 4).
+pub fn main_with_args(args: Vec<String>) -> i32 {
+    use std::path::PathBuf;
+    let mut start = StartOptions::default();
+    let mut args = args.into_iter();
+    let fail = |msg: &str| {
+        eprintln!("{msg}\n{USAGE}");
+        1
+    };
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return 0;
+            }
+            "--screenshot" => match args.next() {
+                Some(p) => start.screenshot = Some(PathBuf::from(p)),
+                None => return fail("--screenshot needs a path"),
+            },
+            "--session-out" => match args.next() {
+                Some(p) => start.session_out = Some(PathBuf::from(p)),
+                None => return fail("--session-out needs a path"),
+            },
+            "--demo-cut" => start.demo_cut = true,
+            "--cold" => start.cold = true,
+            "--accept" => start.accept = true,
+            "--stroke" => {
+                let ab = args.next().and_then(|s| {
+                    let (a, b) = s.split_once(',')?;
+                    Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+                });
+                match ab {
+                    Some(ab) => start.stroke = Some(ab),
+                    None => return fail("--stroke needs two vertex ids A,B"),
+                }
+            }
+            "--repeat" => match args.next().and_then(|s| s.parse().ok()) {
+                Some(k) => start.repeat = k,
+                None => return fail("--repeat needs a count"),
+            },
+            s if s.starts_with("--") => return fail(&format!("unknown option {s}")),
+            _ if start.path.is_none() => start.path = Some(PathBuf::from(a)),
+            _ => return fail("only one mesh can be given"),
+        }
+    }
+    if start.accept && start.stroke.is_none() {
+        return fail("--accept needs --stroke A,B");
+    }
+    match run(start) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("harmseg-viewer: {e}");
+            1
+        }
+    }
+}
+
 /// Runs the viewer window until it is closed.
 pub fn run(start: StartOptions) -> eframe::Result {
     eframe::run_native("harmseg viewer", native_options(), Box::new(move |cc| Ok(Box::new(ViewerApp::new(cc, start)))))
