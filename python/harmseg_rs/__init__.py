@@ -65,12 +65,32 @@ __all__ = [
     "simulate_strokes",
     "stroke_path",
     "vertex_normals",
+    "view",
     "write_colored_ply",
     "write_parts",
     "write_seg",
 ]
 
 __version__: str = _core.__version__
+
+
+def view(obj, *, timeout=None, args=(), env=None) -> Segmenter:
+    """Opens the native viewer on a Mesh or Segmenter, blocks until its window is closed and
+    returns a Segmenter with the cuts made there (undo history included):
+    :func:`harmseg_rs.viewer.view`."""
+    # Imported here so that ``python -m harmseg_rs.viewer`` does not find the module imported.
+    from .viewer import view as _view
+
+    return _view(obj, timeout=timeout, args=args, env=env)
+
+
+def _interact(self, *, timeout=None, args=(), env=None) -> Segmenter:
+    """Opens the native viewer on this Segmenter's mesh and cuts, blocks until its window is
+    closed and returns a new Segmenter with the cuts kept and made there: ``hs.view(self)``."""
+    return view(self, timeout=timeout, args=args, env=env)
+
+
+Segmenter.interact = _interact
 
 WeightKind = Literal["uniform", "cotangent", "concavity"]
 

@@ -1,7 +1,7 @@
 """Type stubs of the native module harmseg_rs._core."""
 
 from os import PathLike
-from typing import Any, Literal, Optional, Sequence, Union
+from typing import Any, Literal, Mapping, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -202,6 +202,10 @@ class Segmenter:
     def labels(self) -> npt.NDArray[np.int64]: ...
     @property
     def n_parts(self) -> int: ...
+    def interact(
+        self, *, timeout: Optional[float] = None, args: Sequence[str] = (), env: Optional[Mapping[str, str]] = None
+    ) -> Segmenter:
+        """Opens the native viewer on this Segmenter (added by ``harmseg_rs``): ``hs.view(self)``."""
 
 def vertex_normals(mesh: Mesh) -> npt.NDArray[np.float64]:
     """Per vertex of ``mesh.repaired`` (the file's own when nothing was repaired)."""
@@ -282,3 +286,10 @@ def boundary_min_cut(
 ) -> tuple[list[int], list[float], list[float], list[tuple[int, int, float]], float, list[bool]]:
     """The METHOD.md 8.2 labelling problem on a band and its exact minimum."""
 def refinement_band(mesh: Mesh, field: Sequence[float], tau: float) -> list[bool]: ...
+def run_viewer(args: Sequence[str]) -> int:
+    """Runs the ``harmseg-viewer`` command line in this process (GIL released) until its window
+    closes; returns the exit status. Once per process, on the main thread (winit): ``hs.view``
+    runs it in a child process."""
+def _segmenter_mesh(seg: Segmenter) -> Mesh: ...
+def _write_viewer_session(seg: Segmenter, mesh_path: _Path, out: _Path) -> None: ...
+def _replay_viewer_session(path: _Path, mesh: Mesh) -> Segmenter: ...

@@ -13,6 +13,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 mod metrics;
+mod viewer;
 
 create_exception!(_core, PyHarmsegError, PyValueError, "Every bad input to harmseg: the message names the problem.");
 
@@ -1008,6 +1009,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eval_report, m)?)?;
     m.add_function(wrap_pyfunction!(eval_variants, m)?)?;
     metrics::register(m)?;
+    viewer::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
