@@ -203,7 +203,7 @@ class Segmenter:
     @property
     def n_parts(self) -> int: ...
     def interact(
-        self, *, timeout: Optional[float] = None, args: Sequence[str] = (), env: Optional[Mapping[str, str]] = None
+        self, *, timeout: Optional[float] = None, args: Sequence[str] = (), env: Optional[Mapping[str, Optional[str]]] = None
     ) -> Segmenter:
         """Opens the native viewer on this Segmenter (added by ``harmseg_rs``): ``hs.view(self)``."""
 

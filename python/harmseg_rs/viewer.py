@@ -75,7 +75,7 @@ def view(
     *,
     timeout: Optional[float] = None,
     args: Sequence[str] = (),
-    env: Optional[Mapping[str, str]] = None,
+    env: Optional[Mapping[str, Optional[str]]] = None,
 ) -> Segmenter:
     """Opens the native viewer on a mesh or a Segmenter and blocks until its window is closed.
 
@@ -90,7 +90,7 @@ def view(
     ``TimeoutError`` raised. ``args``: more ``harmseg-viewer`` options, e.g.
     ``["--stroke", "12,400", "--accept"]`` (a scripted stroke from vertex 12 to 400, accepted;
     the window closes by itself). ``env``: environment variables set for the viewer process only
-    (e.g. ``{"DISPLAY": ":99"}``).
+    (e.g. ``{"DISPLAY": ":99"}``; ``None`` removes one, e.g. ``{"WAYLAND_DISPLAY": None}``).
 
     Raises ``RuntimeError`` (with the viewer's error output) when the viewer fails or closes
     without writing its session, ``HarmsegError`` when the cuts cannot be replayed on the mesh,
@@ -121,7 +121,11 @@ def view(
         out = tmpdir / "out.json"
         cmd = [sys.executable, "-m", "harmseg_rs.viewer", str(open_file), "--session-out", str(out), *extra]
         child_env = dict(os.environ)
-        child_env.update({str(k): str(v) for k, v in (env or {}).items()})
+        for k, v in (env or {}).items():
+            if v is None:
+                child_env.pop(k, None)
+            else:
+                child_env[k] = str(v)
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stderr=subprocess.PIPE, env=child_env)
         try:
             _, err_bytes = proc.communicate(timeout=timeout)
