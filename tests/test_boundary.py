@@ -155,8 +155,9 @@ def test_exports_round_trip(tmp_path, psb):
     np.testing.assert_array_equal(hs.read_seg(tmp_path / "l.seg"), labels)
     s.save_session(tmp_path / "s.json", psb / "off" / "161.off")
     doc = json.loads((tmp_path / "s.json").read_text())
-    assert doc["format"] == "harmseg-session" and doc["version"] == 1
-    assert doc["cuts"] == [{"strokes": [[8732, 13695]]}]
+    assert doc["format"] == "harmseg-session" and doc["version"] == 2
+    assert [c["strokes"] for c in doc["cuts"]] == [[[8732, 13695]]]
+    assert doc["cuts"][0]["row"] is None and doc["cuts"][0]["params"]["boundary"] == doc["params"]["boundary"]
     t = hs.Segmenter.load_session(tmp_path / "s.json")
     np.testing.assert_array_equal(t.labels, labels)
     assert not list(tmp_path.glob(".*.tmp")), "no temporary files are left behind"

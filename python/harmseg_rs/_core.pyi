@@ -107,7 +107,16 @@ class Segmentation:
     @property
     def labels(self) -> npt.NDArray[np.int64]: ...
     @property
-    def chosen(self) -> int: ...
+    def chosen(self) -> int:
+        """The candidate that makes the cut: the score's choice, or the row picked with
+        ``Segmenter.choose_row``."""
+    @property
+    def best(self) -> int:
+        """The candidate the score chose (METHOD.md 6-7)."""
+    @property
+    def picked(self) -> Optional[int]: ...
+    def candidate_segments(self) -> list[npt.NDArray[np.float64]]:
+        """Each candidate's level set as line segments: one (k, 2, 3) array per row."""
     @property
     def values(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -162,9 +171,24 @@ class Segmenter:
         Arguments given override the preset."""
     @property
     def cuts(self) -> list[list[list[int]]]: ...
-    def save_session(self, path: _Path, mesh_path: _Path) -> None: ...
+    @property
+    def cut_rows(self) -> list[Optional[int]]:
+        """The candidate row picked for each accepted cut (None: the score's choice)."""
+    @property
+    def part_names(self) -> list[str]: ...
+    @property
+    def part_colors(self) -> list[Optional[tuple[int, int, int]]]: ...
+    def set_part(self, label: int, name: str, color: Optional[tuple[int, int, int]] = None) -> None:
+        """Names (and colours) part ``label``; sessions keep it."""
+    def save_session(self, path: _Path, mesh_path: Optional[_Path] = None) -> None:
+        """Session version 2 (docs/SESSION.md), the mesh path relative to the session file;
+        ``mesh_path=None`` for a mesh made from arrays (replay with ``load_session(path, mesh=)``)."""
     @staticmethod
-    def load_session(path: _Path) -> Segmenter: ...
+    def load_session(path: _Path, mesh: Optional[Mesh] = None) -> Segmenter:
+        """Replays a session of any version, from the CLI, Python or the viewer (onto ``mesh`` if given)."""
+    def choose_row(self, seg: Segmentation, row: Optional[int]) -> Segmentation:
+        """The cut candidate ``row`` makes (None: the score's choice), with this Segmenter's
+        boundary mode; ``accept`` records the row."""
     def add_stroke(self, stroke: _Stroke) -> Segmentation: ...
     def add_strokes(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
     def propose(self, strokes: Sequence[_Stroke]) -> Segmentation: ...

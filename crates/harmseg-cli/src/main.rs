@@ -293,7 +293,7 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
         println!("refined mesh: {} vertices, {} faces; wrote {} with its labels and {n} parts", r.mesh.n_vertices(), r.mesh.n_faces(), dir.display());
     }
     let mesh_path = std::fs::canonicalize(&a.mesh).map_err(|e| HarmsegError::Io { path: a.mesh.clone(), source: e })?;
-    Session::from_segmenter(&mesh_path, &s)?.save(&a.output.join("session.json"))?;
+    Session::from_segmenter(Some(&mesh_path), &s)?.save(&a.output.join("session.json"))?;
     println!();
     print_parts(&mesh.labels_to_file(s.labels()));
     println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", a.output.display(), files.len());
@@ -341,9 +341,11 @@ fn info(path: &Path, opts: &LoadOptions) -> harmseg::Result<()> {
 
 fn replay(session: &Path, out: &Path, format: &str) -> harmseg::Result<()> {
     let sess = Session::load(session)?;
-    let s = sess.replay(session)?;
+    let s = sess.replay()?;
+    // Saved again from the replayed Segmenter: the current schema, the mesh path relative to `out`.
+    let again = Session::from_segmenter(sess.mesh_path().as_deref(), &s)?;
     let files = write_outputs(s.mesh(), s.labels(), out, format)?;
-    sess.save(&out.join("session.json"))?;
+    again.save(&out.join("session.json"))?;
     println!("replayed {} cuts of {}", sess.cuts.len(), session.display());
     print_parts(&s.mesh().labels_to_file(s.labels()));
     println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", out.display(), files.len());

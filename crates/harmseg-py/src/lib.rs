@@ -4,7 +4,7 @@
 //! `python/harmseg_rs` wraps sparse results into scipy matrices.
 
 use harmseg::{self as hs, FieldSolver, Formulation, HarmsegError, Params, WeightKind};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, IntoPyArray};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyUntypedArrayMethods, IntoPyArray};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -334,10 +334,32 @@ impl PySegmentation {
     fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
         labels_arr(py, &self.mesh.labels_to_file(&self.inner.labels))
     }
-    /// 0-based index of the chosen candidate.
+    /// 0-based index of the candidate that makes the cut (the score's choice or the picked row).
     #[getter]
     fn chosen(&self) -> usize {
         self.inner.chosen
+    }
+    /// 0-based index of the candidate the score chose.
+    #[getter]
+    fn best(&self) -> usize {
+        self.inner.best
+    }
+    /// The row picked with `Segmenter.choose_row`, or None.
+    #[getter]
+    fn picked(&self) -> Option<usize> {
+        self.inner.picked
+    }
+    /// The level set of every candidate as line segments, one (k, 2, 3) float64 array per row.
+    fn candidate_segments<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyArray3<f64>>>> {
+        let segs = self.inner.candidate_segments().map_err(err)?;
+        segs.into_iter()
+            .map(|row| {
+                let flat: Vec<f64> = row.iter().flat_map(|s| s.iter().flatten().copied()).collect();
+                numpy::ndarray::Array3::from_shape_vec((row.len(), 2, 3), flat)
+                    .map(|a| a.into_pyarray(py))
+                    .map_err(|e| bad(format!("internal: {e}")))
+            })
+            .collect()
     }
     #[getter]
     fn values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -551,18 +573,64 @@ impl PySegmenter {
     /// The strokes of every accepted cut, in order.
     #[getter]
     fn cuts(&self) -> Vec<Vec<Vec<usize>>> {
-        self.inner.cuts().iter().map(|c| file_strokes(self.inner.mesh(), c)).collect()
+        self.inner.cuts().iter().map(|c| file_strokes(self.inner.mesh(), &c.strokes)).collect()
     }
-    /// Saves the session (mesh path and hash, parameters, strokes, labels) as JSON, atomically.
-    fn save_session(&self, py: Python<'_>, path: PathBuf, mesh_path: PathBuf) -> PyResult<()> {
+    /// The candidate row picked for each accepted cut (None: the score's choice).
+    #[getter]
+    fn cut_rows(&self) -> Vec<Option<usize>> {
+        self.inner.cuts().iter().map(|c| c.row).collect()
+    }
+    /// Each part's name, one per label.
+    #[getter]
+    fn part_names(&self) -> Vec<String> {
+        self.inner.parts().iter().map(|p| p.name.clone()).collect()
+    }
+    /// Each part's colour as (r, g, b) bytes, or None for the viewer's palette.
+    #[getter]
+    fn part_colors(&self) -> Vec<Option<[u8; 3]>> {
+        self.inner.parts().iter().map(|p| p.color).collect()
+    }
+    /// Names part `label` and, optionally, gives it a colour (r, g, b bytes); saved in sessions.
+    #[pyo3(signature = (label, name, color=None))]
+    fn set_part(&mut self, label: usize, name: String, color: Option<[u8; 3]>) -> PyResult<()> {
+        let visible = self.inner.parts().get(label).is_none_or(|p| p.visible);
+        self.inner.set_part(label, hs::PartInfo { name, color, visible }).map_err(err)
+    }
+    /// Saves the session (docs/SESSION.md: the mesh path relative to the session file and its
+    /// hash, each cut's strokes, parameters and row, the parts, the labels) as JSON, atomically.
+    /// `mesh_path` is the file the mesh was read from (None for a mesh made from arrays: then the
+    /// session replays only with `load_session(path, mesh=...)`).
+    #[pyo3(signature = (path, mesh_path=None))]
+    fn save_session(&self, py: Python<'_>, path: PathBuf, mesh_path: Option<PathBuf>) -> PyResult<()> {
         let inner = &self.inner;
-        py.detach(|| hs::session::Session::from_segmenter(&mesh_path, inner)?.save(&path)).map_err(err)
+        py.detach(|| hs::session::Session::from_segmenter(mesh_path.as_deref(), inner)?.save(&path)).map_err(err)
     }
-    /// Loads a session file and replays it: the Segmenter with the same cuts and labels.
+    /// Loads a session file (any version, from the CLI, Python or the viewer) and replays it: the
+    /// Segmenter with the same cuts (undo history included), parts and labels. With `mesh`, the
+    /// cuts are replayed on that mesh instead of the session's mesh file.
     #[staticmethod]
-    fn load_session(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let s = py.detach(|| hs::session::Session::load(&path)?.replay(&path)).map_err(err)?;
+    #[pyo3(signature = (path, mesh=None))]
+    fn load_session(py: Python<'_>, path: PathBuf, mesh: Option<&PyMesh>) -> PyResult<Self> {
+        let m = mesh.map(|m| m.inner.clone());
+        let s = py
+            .detach(|| {
+                let sess = hs::session::Session::load(&path)?;
+                match m {
+                    Some(m) => sess.replay_on(m),
+                    None => sess.replay(),
+                }
+            })
+            .map_err(err)?;
         Ok(PySegmenter { inner: s })
+    }
+    /// The cut candidate `row` of a proposal would make (None: the score's choice), from its
+    /// kept field and with this Segmenter's boundary mode; `accept` records the row.
+    #[pyo3(signature = (seg, row))]
+    fn choose_row(&self, py: Python<'_>, seg: &PySegmentation, row: Option<usize>) -> PyResult<PySegmentation> {
+        let inner = &self.inner;
+        let s = &seg.inner;
+        let r = py.detach(|| inner.choose_row(s, row)).map_err(err)?;
+        Ok(PySegmentation { inner: r, mesh: self.inner.mesh().clone() })
     }
     /// Cuts the part holding `stroke` (>= 2 vertex ids) and applies the cut.
     fn add_stroke(&mut self, py: Python<'_>, stroke: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {

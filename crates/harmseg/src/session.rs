@@ -1,31 +1,39 @@
-//! Session files: the mesh (path and SHA-256), the parameters and the strokes of every accepted
-//! cut, as versioned JSON. Replaying a session reproduces its labels exactly.
+//! Session files (docs/SESSION.md): the mesh (path relative to the session file, and SHA-256),
+//! every accepted cut with its strokes, parameters, boundary mode and picked row, the parts'
+//! names and colours, and the labels, as versioned JSON. One schema for the library, the CLI,
+//! Python and the viewer; replaying a session reproduces its labels exactly. Version 1 files of
+//! both earlier variants (the library's and the viewer's) are read too.
 
 use crate::error::{HarmsegError, Result};
 use crate::field::Formulation;
 use crate::io::write_atomic;
 use crate::mesh::Mesh;
-use crate::segment::{Boundary, Params, Segmenter};
+use crate::progress::Progress;
+use crate::segment::{Boundary, Params, PartInfo, Segmenter};
 use crate::weights::WeightKind;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
 /// The `format` field of every session file.
 pub const FORMAT: &str = "harmseg-session";
-/// The current `version`; files of a newer version are refused.
-pub const VERSION: u32 = 1;
+/// The version this library writes; files of a newer version are refused.
+pub const VERSION: u32 = 2;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MeshRef {
-    /// As given when the session was made; a relative path is relative to the session file.
-    pub path: String,
-    pub sha256: String,
+    /// The mesh file. In a saved file, relative to the session file's folder (absolute only when
+    /// no relative path exists); in memory, after [`Session::load`], resolved against that folder.
+    /// `None` for a mesh with no file (made from arrays, the viewer's generated sample).
+    pub path: Option<String>,
+    /// SHA-256 of the mesh file (`None` when there is no file).
+    pub sha256: Option<String>,
     pub n_vertices: usize,
     pub n_faces: usize,
 }
 
+/// The parameters of a cut, the boundary mode included, as plain JSON values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionParams {
     pub n_isolines: usize,
@@ -106,22 +114,65 @@ impl SessionParams {
     }
 }
 
-/// One accepted cut: the strokes that made it (vertex ids of the mesh file).
+/// One accepted cut.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionCut {
+    /// Each stroke's vertex ids, of the mesh file.
     pub strokes: Vec<Vec<usize>>,
+    /// The parameters and boundary mode of this cut (absent in version 1 library files: the
+    /// session's `params`).
+    #[serde(default)]
+    pub params: Option<SessionParams>,
+    /// The candidate row (0-based) the user picked instead of the score's choice.
+    #[serde(default)]
+    pub row: Option<usize>,
 }
 
-/// A saved session.
+/// A part's name, colour (`None`: the palette's) and visibility.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionPart {
+    pub name: String,
+    #[serde(default)]
+    pub color: Option<[u8; 3]>,
+    #[serde(default = "yes")]
+    pub visible: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl From<&PartInfo> for SessionPart {
+    fn from(p: &PartInfo) -> Self {
+        SessionPart { name: p.name.clone(), color: p.color, visible: p.visible }
+    }
+}
+
+impl From<&SessionPart> for PartInfo {
+    fn from(p: &SessionPart) -> Self {
+        PartInfo { name: p.name.clone(), color: p.color, visible: p.visible }
+    }
+}
+
+/// A saved session (docs/SESSION.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Session {
     pub format: String,
     pub version: u32,
     pub mesh: MeshRef,
+    /// The parameters for the next stroke.
     pub params: SessionParams,
     pub cuts: Vec<SessionCut>,
-    /// The labels the cuts gave, one per triangle of the file; a replay must reproduce them.
+    /// One per label (absent in version 1 library files: default names).
+    #[serde(default)]
+    pub parts: Vec<SessionPart>,
+    /// The labels the cuts gave, one per triangle of the file; a replay must reproduce them
+    /// (absent in version 1 viewer files, which are then not checked).
+    #[serde(default)]
     pub labels: Vec<usize>,
+    /// Version 1 viewer files hold vertex ids of the repaired mesh, not of the file.
+    #[serde(skip)]
+    repaired_ids: bool,
 }
 
 /// SHA-256 of a file, lower-case hex.
@@ -130,91 +181,350 @@ pub fn file_sha256(path: &Path) -> Result<String> {
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
 
+/// `target` relative to the folder `base`, both made absolute and canonical; `None` when they
+/// share no root (another drive).
+fn relative_to(target: &Path, base: &Path) -> Option<PathBuf> {
+    let t = std::fs::canonicalize(target).ok()?;
+    let b = std::fs::canonicalize(base).ok()?;
+    let (tc, bc): (Vec<Component>, Vec<Component>) = (t.components().collect(), b.components().collect());
+    let common = tc.iter().zip(&bc).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return None;
+    }
+    let mut r = PathBuf::new();
+    for _ in common..bc.len() {
+        r.push("..");
+    }
+    for c in &tc[common..] {
+        r.push(c.as_os_str());
+    }
+    Some(r)
+}
+
+/// The folder a session file lies in (`.` for a bare file name).
+fn folder(session_path: &Path) -> PathBuf {
+    match session_path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
 impl Session {
-    /// Records the state of a Segmenter on the mesh read from `mesh_path`.
-    pub fn from_segmenter(mesh_path: &Path, s: &Segmenter) -> Result<Self> {
+    /// Records the state of a Segmenter whose mesh was read from `mesh_path` (`None`: a mesh with
+    /// no file, which replays only with [`Session::replay_on`]).
+    pub fn from_segmenter(mesh_path: Option<&Path>, s: &Segmenter) -> Result<Self> {
+        let m = s.mesh();
+        let (path, sha256) = match mesh_path {
+            Some(p) => {
+                let abs = std::fs::canonicalize(p).map_err(|e| HarmsegError::io(p, e))?;
+                (Some(abs.to_string_lossy().into_owned()), Some(file_sha256(&abs)?))
+            }
+            None => (None, None),
+        };
+        let to_file = |strokes: &[Vec<usize>]| -> Vec<Vec<usize>> {
+            strokes.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
+        };
         Ok(Session {
             format: FORMAT.into(),
             version: VERSION,
-            mesh: MeshRef {
-                path: mesh_path.to_string_lossy().into_owned(),
-                sha256: file_sha256(mesh_path)?,
-                n_vertices: s.mesh().n_file_vertices(),
-                n_faces: s.mesh().n_file_faces(),
-            },
+            mesh: MeshRef { path, sha256, n_vertices: m.n_file_vertices(), n_faces: m.n_file_faces() },
             params: SessionParams::new(&s.params, s.boundary),
             // File vertex ids and file triangles, so the session addresses the file itself.
             cuts: s
                 .cuts()
                 .iter()
                 .map(|c| SessionCut {
-                    strokes: c.iter().map(|st| st.iter().map(|&v| s.mesh().vertex_to_file(v)).collect()).collect(),
+                    strokes: to_file(&c.strokes),
+                    params: Some(SessionParams::new(&c.params, c.boundary)),
+                    row: c.row,
                 })
                 .collect(),
-            labels: s.mesh().labels_to_file(s.labels()),
+            parts: s.parts().iter().map(SessionPart::from).collect(),
+            labels: m.labels_to_file(s.labels()),
+            repaired_ids: false,
         })
     }
 
-    /// Writes the session as pretty JSON, atomically.
+    /// The session as JSON text, with the mesh path relative to the folder `dir`.
+    pub fn to_json(&self, dir: &Path) -> Result<String> {
+        let mut out = self.clone();
+        out.format = FORMAT.into();
+        out.version = VERSION;
+        if let Some(p) = &self.mesh.path {
+            let abs = Path::new(p);
+            out.mesh.path = Some(match relative_to(abs, dir) {
+                Some(r) => r.to_string_lossy().into_owned(),
+                None => p.clone(),
+            });
+        }
+        if self.repaired_ids {
+            return Err(HarmsegError::InvalidParameter(
+                "a version 1 viewer session holds repaired-mesh ids: replay it and save the Segmenter".into(),
+            ));
+        }
+        serde_json::to_string_pretty(&out).map_err(|e| HarmsegError::Failed(format!("cannot encode the session: {e}")))
+    }
+
+    /// Writes the session as pretty JSON, atomically, with the mesh path relative to the
+    /// session file's folder.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| HarmsegError::Failed(format!("cannot encode the session: {e}")))?;
+        let text = self.to_json(&folder(path))?;
         write_atomic(path, |w| w.write_all(text.as_bytes()))
     }
 
-    /// Reads a session file, checking its format and version.
+    /// Reads a session file (version 2, or either version 1 variant), checking its format and
+    /// version; a relative mesh path is resolved against the session file's folder.
     pub fn load(path: &Path) -> Result<Self> {
         // Bytes, not a String: a file that is not UTF-8 is a parse error, not an I/O error.
         let bytes = std::fs::read(path).map_err(|e| HarmsegError::io(path, e))?;
-        let head: serde_json::Value =
-            serde_json::from_slice(&bytes).map_err(|e| HarmsegError::parse(path, format!("not JSON: {e}")))?;
-        if head.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
-            return Err(HarmsegError::parse(path, format!("not a harmseg session (its \"format\" is not \"{FORMAT}\")")));
-        }
-        let version = head.get("version").and_then(|v| v.as_u64()).unwrap_or(0);
-        if version == 0 || version > VERSION as u64 {
-            return Err(HarmsegError::parse(
-                path,
-                format!("session version {version} is not supported (this harmseg reads version {VERSION})"),
-            ));
-        }
-        serde_json::from_value(head).map_err(|e| HarmsegError::parse(path, format!("invalid session: {e}")))
+        Self::from_json(&bytes, &folder(path)).map_err(|e| match e {
+            HarmsegError::Parse { message, .. } => HarmsegError::parse(path, message),
+            e => e,
+        })
     }
 
-    /// The mesh path, resolved against the session file's folder when relative.
-    pub fn mesh_path(&self, session_path: &Path) -> PathBuf {
-        let p = PathBuf::from(&self.mesh.path);
-        if p.is_absolute() {
-            p
-        } else {
-            session_path.parent().unwrap_or(Path::new(".")).join(p)
+    /// Parses session JSON; a relative mesh path is resolved against the folder `dir`.
+    pub fn from_json(bytes: &[u8], dir: &Path) -> Result<Self> {
+        let here = Path::new("<session>");
+        let head: serde_json::Value =
+            serde_json::from_slice(bytes).map_err(|e| HarmsegError::parse(here, format!("not JSON: {e}")))?;
+        if head.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
+            return Err(HarmsegError::parse(here, format!("not a harmseg session (its \"format\" is not \"{FORMAT}\")")));
         }
+        let version = head.get("version").and_then(|v| v.as_u64()).unwrap_or(0);
+        let invalid = |e: serde_json::Error| HarmsegError::parse(here, format!("invalid session: {e}"));
+        let mut s: Session = match version {
+            2 => serde_json::from_value(head).map_err(invalid)?,
+            1 if head.get("mesh").is_some_and(|m| m.is_object()) => {
+                let v1: LibraryV1 = serde_json::from_value(head).map_err(invalid)?;
+                v1.upgrade()
+            }
+            1 => {
+                let v1: ViewerV1 = serde_json::from_value(head).map_err(invalid)?;
+                v1.upgrade()
+            }
+            _ => {
+                return Err(HarmsegError::parse(
+                    here,
+                    format!("session version {version} is not supported (this harmseg reads versions 1 and {VERSION})"),
+                ))
+            }
+        };
+        if let Some(p) = &s.mesh.path {
+            let p = PathBuf::from(p);
+            if p.is_relative() {
+                s.mesh.path = Some(dir.join(p).to_string_lossy().into_owned());
+            }
+        }
+        Ok(s)
+    }
+
+    /// The mesh file, resolved (`None` when the session's mesh has no file).
+    pub fn mesh_path(&self) -> Option<PathBuf> {
+        self.mesh.path.as_ref().map(PathBuf::from)
     }
 
     /// Loads the mesh (checking its hash), replays every cut and checks the labels.
-    pub fn replay(&self, session_path: &Path) -> Result<Segmenter> {
-        let mesh_path = self.mesh_path(session_path);
+    pub fn replay(&self) -> Result<Segmenter> {
+        self.replay_with(&Progress::none())
+    }
+
+    /// [`Session::replay`], reporting each stage to `progress`.
+    pub fn replay_with(&self, progress: &Progress) -> Result<Segmenter> {
+        let mesh_path = self.mesh_path().ok_or_else(|| {
+            HarmsegError::InvalidParameter(
+                "the session's mesh has no file (it was made from arrays or the generated sample): replay it on the mesh"
+                    .into(),
+            )
+        })?;
+        progress.stage("reading the mesh", 0.0)?;
         let hash = file_sha256(&mesh_path)?;
-        if hash != self.mesh.sha256 {
-            return Err(HarmsegError::InvalidParameter(format!(
-                "the mesh '{}' has changed since the session was saved (SHA-256 {hash}, the session has {})",
-                mesh_path.display(),
-                self.mesh.sha256
-            )));
+        if let Some(h) = &self.mesh.sha256 {
+            if &hash != h {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "the mesh '{}' has changed since the session was saved (SHA-256 {hash}, the session has {h})",
+                    mesh_path.display()
+                )));
+            }
         }
         let mesh = Arc::new(Mesh::load(&mesh_path)?);
-        let (params, boundary) = self.params.params()?;
-        let mut s = Segmenter::new(mesh, params)?;
-        s.boundary = boundary;
-        for cut in &self.cuts {
-            let strokes = s.mesh().strokes_from_file(&cut.strokes)?;
-            s.add_strokes(&strokes)?;
+        self.replay_on_with(mesh, progress)
+    }
+
+    /// Replays every cut on `mesh` (the mesh the session was made on, e.g. from arrays) and
+    /// checks the labels.
+    pub fn replay_on(&self, mesh: Arc<Mesh>) -> Result<Segmenter> {
+        self.replay_on_with(mesh, &Progress::none())
+    }
+
+    /// [`Session::replay_on`], reporting each cut to `progress`.
+    pub fn replay_on_with(&self, mesh: Arc<Mesh>, progress: &Progress) -> Result<Segmenter> {
+        // A version 1 viewer file has no counts (0 and 0).
+        let known = self.mesh.n_vertices > 0 || self.mesh.n_faces > 0;
+        if known && (mesh.n_file_vertices() != self.mesh.n_vertices || mesh.n_file_faces() != self.mesh.n_faces) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "the session is for a mesh of {} vertices and {} triangles, this one has {} and {}",
+                self.mesh.n_vertices,
+                self.mesh.n_faces,
+                mesh.n_file_vertices(),
+                mesh.n_file_faces()
+            )));
         }
-        if s.mesh().labels_to_file(s.labels()) != self.labels {
+        let (params, boundary) = self.params.params()?;
+        let mut s = Segmenter::new(mesh, params.clone())?;
+        let n = self.cuts.len();
+        for (i, cut) in self.cuts.iter().enumerate() {
+            progress.stage("replaying the cuts", i as f32 / n.max(1) as f32)?;
+            let (p, b) = match &cut.params {
+                Some(cp) => cp.params()?,
+                None => (params.clone(), boundary),
+            };
+            s.params = p;
+            s.boundary = b;
+            let strokes =
+                if self.repaired_ids { cut.strokes.clone() } else { s.mesh().strokes_from_file(&cut.strokes)? };
+            let mut seg = s.propose(&strokes).map_err(|e| at_cut(i, e))?;
+            // A picked row that is the score's own choice is no pick.
+            if let Some(r) = cut.row.filter(|&r| r != seg.best) {
+                seg = s.choose_row(&seg, Some(r)).map_err(|e| at_cut(i, e))?;
+            }
+            s.accept(&seg).map_err(|e| at_cut(i, e))?;
+        }
+        s.params = params;
+        s.boundary = boundary;
+        for (label, part) in self.parts.iter().enumerate().take(s.n_parts()) {
+            s.set_part(label, part.into())?;
+        }
+        if !self.labels.is_empty() && s.mesh().labels_to_file(s.labels()) != self.labels {
             return Err(HarmsegError::Failed(
                 "replaying the session's cuts does not reproduce its labels (was it made by another version?)".into(),
             ));
         }
         Ok(s)
+    }
+}
+
+fn at_cut(i: usize, e: HarmsegError) -> HarmsegError {
+    match e {
+        HarmsegError::Failed(m) => HarmsegError::Failed(format!("replaying cut {}: {m}", i + 1)),
+        HarmsegError::InvalidStroke(m) => HarmsegError::InvalidStroke(format!("replaying cut {}: {m}", i + 1)),
+        e => e,
+    }
+}
+
+/// Version 1 as the library wrote it: one set of parameters, strokes only, no parts.
+#[derive(Deserialize)]
+struct LibraryV1 {
+    mesh: LibraryV1Mesh,
+    params: SessionParams,
+    cuts: Vec<LibraryV1Cut>,
+    labels: Vec<usize>,
+}
+
+#[derive(Deserialize)]
+struct LibraryV1Mesh {
+    path: String,
+    sha256: String,
+    n_vertices: usize,
+    n_faces: usize,
+}
+
+#[derive(Deserialize)]
+struct LibraryV1Cut {
+    strokes: Vec<Vec<usize>>,
+}
+
+impl LibraryV1 {
+    fn upgrade(self) -> Session {
+        let parts = (0..self.labels.iter().max().map_or(1, |m| m + 1)).map(|l| (&PartInfo::new(l)).into()).collect();
+        Session {
+            format: FORMAT.into(),
+            version: VERSION,
+            mesh: MeshRef {
+                path: Some(self.mesh.path),
+                sha256: Some(self.mesh.sha256),
+                n_vertices: self.mesh.n_vertices,
+                n_faces: self.mesh.n_faces,
+            },
+            cuts: self.cuts.into_iter().map(|c| SessionCut { strokes: c.strokes, params: None, row: None }).collect(),
+            params: self.params,
+            parts,
+            labels: self.labels,
+            repaired_ids: false,
+        }
+    }
+}
+
+/// Version 1 as the viewer wrote it: the mesh as a path string (`null` for the generated
+/// sample), the viewer's own parameter shape per cut, the accepted row, part names.
+#[derive(Deserialize)]
+struct ViewerV1 {
+    mesh: Option<String>,
+    params: ViewerV1Params,
+    cuts: Vec<ViewerV1Cut>,
+    #[serde(default)]
+    parts: Vec<SessionPart>,
+}
+
+#[derive(Deserialize)]
+struct ViewerV1Cut {
+    strokes: Vec<Vec<usize>>,
+    params: ViewerV1Params,
+    row: usize,
+}
+
+#[derive(Deserialize)]
+struct ViewerV1Params {
+    kind: String,
+    sigma: f64,
+    formulation: String,
+    weight: f64,
+    n_isolines: usize,
+    score_sigma: f64,
+    optimize_boundary: bool,
+    boundary_levels: usize,
+    #[serde(default)]
+    exclude_ends: bool,
+    #[serde(default)]
+    end_fraction: f64,
+}
+
+impl ViewerV1Params {
+    fn upgrade(&self) -> SessionParams {
+        SessionParams {
+            n_isolines: self.n_isolines,
+            kind: self.kind.clone(),
+            sigma: self.sigma,
+            formulation: self.formulation.clone(),
+            weight: self.weight,
+            t: None,
+            score_sigma: self.score_sigma,
+            exclude_ends: self.exclude_ends,
+            end_fraction: self.end_fraction,
+            boundary: if self.optimize_boundary { "optimize" } else { "as_cut" }.into(),
+            levels: self.boundary_levels,
+            eta: 0.5,
+            lambda: 1.0,
+        }
+    }
+}
+
+impl ViewerV1 {
+    fn upgrade(self) -> Session {
+        // Version 1 viewer files have no hash and no counts (0 and 0: not checked).
+        Session {
+            format: FORMAT.into(),
+            version: VERSION,
+            mesh: MeshRef { path: self.mesh, sha256: None, n_vertices: 0, n_faces: 0 },
+            params: self.params.upgrade(),
+            cuts: self
+                .cuts
+                .iter()
+                .map(|c| SessionCut { strokes: c.strokes.clone(), params: Some(c.params.upgrade()), row: Some(c.row) })
+                .collect(),
+            parts: self.parts,
+            labels: Vec::new(),
+            repaired_ids: true,
+        }
     }
 }

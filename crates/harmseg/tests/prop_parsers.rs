@@ -24,7 +24,7 @@
 //! [`CASES`]. `HARMSEG_PROP_CASES` multiplies the case counts for a longer local run.
 
 use harmseg::io::{read_mesh, read_seg};
-use harmseg::session::{MeshRef, Session, SessionCut, SessionParams};
+use harmseg::session::{Session, SessionParams};
 use harmseg::{Boundary, HarmsegError, LoadOptions, Mesh, Params};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -671,15 +671,28 @@ fn write_seg(labels: &[usize], st: Style) -> Vec<u8> {
     out.into_bytes()
 }
 
-fn session_of(labels: &[usize], cuts: &[Vec<Vec<usize>>], st: Style) -> Session {
+/// A session file of the current version 2, or (style bit 1) of the library's version 1.
+fn session_of(labels: &[usize], cuts: &[Vec<Vec<usize>>], st: Style) -> serde_json::Value {
     let boundary = if st.on(0) { Boundary::Optimize { levels: 2, eta: 0.25, lambda: 0.5 } } else { Boundary::AsCut };
-    Session {
-        format: "harmseg-session".into(),
-        version: 1,
-        mesh: MeshRef { path: "mesh.off".into(), sha256: "00".repeat(32), n_vertices: 40, n_faces: labels.len() },
-        params: SessionParams::new(&Params::default(), boundary),
-        cuts: cuts.iter().map(|c| SessionCut { strokes: c.clone() }).collect(),
-        labels: labels.to_vec(),
+    let params = serde_json::to_value(SessionParams::new(&Params::default(), boundary)).unwrap();
+    if st.on(1) {
+        serde_json::json!({
+            "format": "harmseg-session", "version": 1,
+            "mesh": { "path": "mesh.off", "sha256": "00".repeat(32), "n_vertices": 40, "n_faces": labels.len() },
+            "params": params,
+            "cuts": cuts.iter().map(|c| serde_json::json!({ "strokes": c })).collect::<Vec<_>>(),
+            "labels": labels,
+        })
+    } else {
+        serde_json::json!({
+            "format": "harmseg-session", "version": 2,
+            "mesh": { "path": "mesh.off", "sha256": "00".repeat(32), "n_vertices": 40, "n_faces": labels.len() },
+            "params": params,
+            "cuts": cuts.iter().enumerate().map(|(i, c)| serde_json::json!({
+                "strokes": c, "params": params, "row": if i % 2 == 0 { None } else { Some(i) } })).collect::<Vec<_>>(),
+            "parts": [{ "name": "part 0", "color": null, "visible": true }, { "name": "head", "color": [1, 2, 3], "visible": false }],
+            "labels": labels,
+        })
     }
 }
 
@@ -925,8 +938,14 @@ fn check_valid(test: &str, fmt: Fmt, s: &Soup, st: Style) {
         }
         Read::Labels(l) => assert_eq!(l, s.v.iter().map(|p| p[0].abs() as usize % 7).collect::<Vec<_>>()),
         Read::Session(sess) => {
-            let back: Session = serde_json::from_slice(&bytes).unwrap();
-            assert_eq!(*sess, back);
+            // Either version reads as the same cuts and labels, the mesh path resolved against
+            // the session file's folder.
+            let labels: Vec<usize> = s.v.iter().map(|p| p[0].abs() as usize % 7).collect();
+            let cuts: Vec<Vec<Vec<usize>>> = s.polys.iter().map(|p| vec![p.clone()]).collect();
+            assert_eq!(sess.labels, labels);
+            assert_eq!(sess.cuts.iter().map(|c| c.strokes.clone()).collect::<Vec<_>>(), cuts);
+            assert!(sess.mesh_path().is_some_and(|p| p.ends_with("mesh.off")));
+            assert_eq!(sess.version, 2);
         }
     }
 }

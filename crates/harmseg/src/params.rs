@@ -1,0 +1,97 @@
+//! The method's parameters and the boundary modes (METHOD.md 4-8 name them; the defaults follow
+//! the measurements in docs/EVALUATION.md).
+
+use crate::error::{HarmsegError, Result};
+use crate::field::Formulation;
+use crate::weights::WeightKind;
+
+/// The method's parameters. `Params::default()` is the best configuration measured on the
+/// benchmark (docs/EVALUATION.md: cotangent weights, `exclude_ends`, `end_fraction` 0.1);
+/// [`Params::paper`] is the paper's exact one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// Number of candidate isolines N (15).
+    pub n_isolines: usize,
+    pub kind: WeightKind,
+    pub formulation: Formulation,
+    /// Centre of the centre-ness term; `None` means N'/2 over the N' candidates.
+    pub t: Option<f64>,
+    /// Sigma of the concavity kernel f(k) (2).
+    pub score_sigma: f64,
+    /// Beyond the paper: never choose the first or last candidate. Their concavity uses clamped
+    /// neighbours (METHOD.md 6), which makes a radius that merely grows towards the stroke's middle
+    /// look concave at the ends (docs/eval/summary.md, variant `interior`). Default false.
+    pub exclude_ends: bool,
+    /// Beyond the paper: also constrain this fraction of each stroke's path vertices next to each
+    /// end (to 1 near the start, 0 near the end; `crate::constraints`). 0 in the paper.
+    pub end_fraction: f64,
+}
+
+impl Default for Params {
+    /// The best measured configuration (docs/EVALUATION.md): one stroke per segment on the 57
+    /// development models, 1 - RI 0.1076 against the paper's 0.1464.
+    fn default() -> Self {
+        Params { kind: WeightKind::Cotangent, exclude_ends: true, end_fraction: 0.1, ..Params::paper() }
+    }
+}
+
+impl Params {
+    /// The paper's exact configuration (METHOD.md): concavity weights (sigma 0.5), the
+    /// least-squares field (W = 1000), 15 isolines, t = N'/2, sigma 2, every candidate allowed.
+    pub fn paper() -> Self {
+        Params {
+            n_isolines: 15,
+            kind: WeightKind::default(),
+            formulation: Formulation::default(),
+            t: None,
+            score_sigma: 2.0,
+            exclude_ends: false,
+            end_fraction: 0.0,
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<()> {
+        crate::constraints::validate_end_fraction(self.end_fraction)?;
+        if self.n_isolines == 0 || self.n_isolines > 10_000 {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "n_isolines must be between 1 and 10000, got {}",
+                self.n_isolines
+            )));
+        }
+        self.kind.validate()?;
+        self.formulation.validate()
+    }
+}
+
+/// What happens to the boundary of each accepted cut (METHOD.md 8).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Boundary {
+    /// The cut as the isoline rule gives it (METHOD.md 7).
+    #[default]
+    AsCut,
+    /// Density enhancement for `levels` levels, then the minimum-cut labelling (METHOD.md 8.1-8.2);
+    /// the labels are carried back to the original faces by majority of area.
+    Optimize { levels: usize, eta: f64, lambda: f64 },
+    /// Split the triangles along the chosen isoline (METHOD.md 8.3); the labels are carried back
+    /// to the original faces by majority of area.
+    Exact,
+}
+
+impl Boundary {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if let Boundary::Optimize { eta, lambda, levels } = *self {
+            if !(0.0..=1.0).contains(&eta) {
+                return Err(HarmsegError::InvalidParameter(format!("eta must lie in [0, 1], got {eta}")));
+            }
+            if !(lambda.is_finite() && lambda >= 0.0) {
+                return Err(HarmsegError::InvalidParameter(format!("lambda must be >= 0 and finite, got {lambda}")));
+            }
+            if levels > 8 {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "levels = {levels} would multiply the band's faces by 4^{levels}; use at most 8"
+                )));
+            }
+        }
+        Ok(())
+    }
+}

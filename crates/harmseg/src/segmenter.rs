@@ -1,0 +1,639 @@
+//! Successive cuts on one mesh (METHOD.md 7): the Segmenter, its parts as cached submeshes with
+//! their solvers, proposals, accept, undo and redo.
+
+use crate::cache::{default_budget, CacheKey, LruCache, PartKey, WeightKey};
+use crate::cut::{binary_cut, cut_from_field, BinaryCut, CutContext, Segmentation};
+use crate::error::{HarmsegError, Result};
+use crate::field::{FieldSolver, SolveMethod, SymbolicSystem};
+use crate::mesh::Mesh;
+use crate::params::{Boundary, Params};
+use crate::progress::Progress;
+use crate::strokes::validate_strokes;
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// A connected piece of one part, as a submesh (its solvers are cached on their own).
+#[derive(Debug)]
+pub(crate) struct Region {
+    key: PartKey,
+    mesh: Arc<Mesh>,
+    /// Submesh vertex id -> full mesh vertex id.
+    to_full: Vec<usize>,
+    /// (full id, submesh id) sorted by full id; `None` when the region is the whole mesh.
+    from_full: Option<Vec<(usize, usize)>>,
+}
+
+impl Region {
+    fn faces(&self) -> &[usize] {
+        self.key.faces()
+    }
+    /// The submesh id of full-mesh vertex `v`, if it is on this region.
+    fn to_sub(&self, v: usize) -> Option<usize> {
+        match &self.from_full {
+            None => (v < self.to_full.len()).then_some(v),
+            Some(pairs) => pairs.binary_search_by_key(&v, |p| p.0).ok().map(|i| pairs[i].1),
+        }
+    }
+    /// Approximate heap size in bytes (a submesh of the full mesh, or only the maps when it is the
+    /// full mesh itself).
+    fn bytes(&self, full: &Arc<Mesh>) -> usize {
+        let own = 8 * (self.key.faces().len() + self.to_full.len())
+            + self.from_full.as_ref().map_or(0, |p| 16 * p.len());
+        if Arc::ptr_eq(&self.mesh, full) {
+            own
+        } else {
+            own + mesh_bytes(&self.mesh)
+        }
+    }
+}
+
+/// Approximate heap size of a mesh: vertices, faces, edges, one-rings and their maps.
+fn mesh_bytes(m: &Mesh) -> usize {
+    m.n_vertices() * (24 + 8 + 8) + m.n_faces() * (24 + 24 + 8) + m.edges().len() * (16 + 16) + 2 * 16 * m.edges().len()
+}
+
+/// Everything the Segmenter caches, as one budget (see [`crate::cache`]).
+#[derive(Clone)]
+enum Cached {
+    Region(Arc<Region>),
+    Symbolic(Arc<SymbolicSystem>),
+    Solver(Arc<FieldSolver>),
+}
+
+/// One accepted cut, as a session stores it: its strokes (vertex ids of the Segmenter's mesh),
+/// the parameters and boundary mode it was made with, and the candidate row the user picked
+/// instead of the score's choice, if any.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CutRecord {
+    pub strokes: Vec<Vec<usize>>,
+    pub params: Params,
+    pub boundary: Boundary,
+    pub row: Option<usize>,
+}
+
+/// A part's name, colour (`None`: the viewer's palette) and visibility, kept with the labels so
+/// a session from any client carries them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartInfo {
+    pub name: String,
+    pub color: Option<[u8; 3]>,
+    pub visible: bool,
+}
+
+impl PartInfo {
+    /// `part <label>`, the palette's colour, visible.
+    pub fn new(label: usize) -> Self {
+        PartInfo { name: format!("part {label}"), color: None, visible: true }
+    }
+}
+
+/// The labels before a cut, and what the cut added (for redo).
+#[derive(Debug, Clone)]
+struct Snapshot {
+    labels: Vec<usize>,
+    n_parts: usize,
+}
+
+/// Successive cuts on one mesh (METHOD.md 7): each stroke cuts the part that holds it, the field
+/// computed on that part alone. Each part's numeric factor is kept (in a cache with a byte budget,
+/// [`Segmenter::set_cache_budget`]), so every stroke after the first on a part, or after an undo,
+/// is a low-rank update of it (METHOD.md 4, `field.rs`); [`Segmenter::prepare`] builds it ahead
+/// of the first stroke. `Segmenter` is `Send`: a viewer may keep it on a worker thread.
+pub struct Segmenter {
+    mesh: Arc<Mesh>,
+    pub params: Params,
+    /// Applied to every proposed cut.
+    pub boundary: Boundary,
+    labels: Vec<usize>,
+    n_parts: usize,
+    /// Each accepted cut, in order, and one entry per part.
+    cuts: Vec<CutRecord>,
+    parts: Vec<PartInfo>,
+    undo_stack: Vec<Snapshot>,
+    redo_stack: Vec<(Snapshot, CutRecord, PartInfo)>,
+    cache: LruCache<CacheKey, Cached>,
+    solve_method: SolveMethod,
+}
+
+impl Segmenter {
+    pub fn new(mesh: Arc<Mesh>, params: Params) -> Result<Self> {
+        params.validate()?;
+        let m = mesh.n_faces();
+        Ok(Segmenter {
+            mesh,
+            params,
+            boundary: Boundary::AsCut,
+            labels: vec![0; m],
+            n_parts: 1,
+            cuts: Vec::new(),
+            parts: vec![PartInfo::new(0)],
+            undo_stack: Vec::new(),
+            redo_stack: Vec::new(),
+            cache: LruCache::new(default_budget()),
+            solve_method: SolveMethod::default(),
+        })
+    }
+
+    /// The cache's byte budget (default: a quarter of the machine's memory); least recently used
+    /// parts are evicted beyond it.
+    pub fn set_cache_budget(&mut self, bytes: usize) {
+        self.cache.set_budget(bytes);
+    }
+    pub fn cache_budget(&self) -> usize {
+        self.cache.budget()
+    }
+    /// Bytes the cache holds now (submeshes, symbolic analyses, factors).
+    pub fn cache_bytes(&self) -> usize {
+        self.cache.bytes()
+    }
+    /// Entries the cache holds now.
+    pub fn cache_len(&self) -> usize {
+        self.cache.len()
+    }
+    /// Low-rank update on a kept factor (default) or the fresh direct path for every stroke.
+    pub fn set_solve_method(&mut self, method: SolveMethod) {
+        if method != self.solve_method {
+            self.solve_method = method;
+            self.cache.clear();
+        }
+    }
+    pub fn solve_method(&self) -> SolveMethod {
+        self.solve_method
+    }
+
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        &self.mesh
+    }
+    /// Current labels, one per face, 0-based and contiguous.
+    pub fn labels(&self) -> &[usize] {
+        &self.labels
+    }
+    pub fn n_parts(&self) -> usize {
+        self.n_parts
+    }
+    /// Every accepted cut, in order (what a session file stores).
+    pub fn cuts(&self) -> &[CutRecord] {
+        &self.cuts
+    }
+    /// One entry per part (label): its name, colour and visibility.
+    pub fn parts(&self) -> &[PartInfo] {
+        &self.parts
+    }
+    /// Renames, recolours or hides part `label`.
+    pub fn set_part(&mut self, label: usize, info: PartInfo) -> Result<()> {
+        let n = self.parts.len();
+        let slot = self.parts.get_mut(label).ok_or_else(|| {
+            HarmsegError::InvalidParameter(format!("part {label} does not exist (the mesh has {n} parts)"))
+        })?;
+        *slot = info;
+        Ok(())
+    }
+    /// Whether there is a cut to undo / to redo.
+    pub fn can_undo(&self) -> bool {
+        !self.undo_stack.is_empty()
+    }
+    pub fn can_redo(&self) -> bool {
+        !self.redo_stack.is_empty()
+    }
+
+    fn region(&mut self, faces: Vec<usize>) -> Result<Arc<Region>> {
+        let key = PartKey::new(faces);
+        if let Some(Cached::Region(r)) = self.cache.get(&CacheKey::Region(key.clone())) {
+            return Ok(r);
+        }
+        let full = &self.mesh;
+        let (mesh, to_full, from_full) = if key.faces().len() == full.n_faces() {
+            (full.clone(), (0..full.n_vertices()).collect(), None)
+        } else {
+            let (m, map) = full.submesh(key.faces())?;
+            let mut pairs: Vec<(usize, usize)> = map.iter().enumerate().map(|(s, &v)| (v, s)).collect();
+            pairs.sort_unstable();
+            (Arc::new(m), map, Some(pairs))
+        };
+        let r = Arc::new(Region { key: key.clone(), mesh, to_full, from_full });
+        let bytes = r.bytes(&self.mesh);
+        self.cache.insert(CacheKey::Region(key), Cached::Region(r.clone()), bytes);
+        Ok(r)
+    }
+
+    /// The region's solver for the current parameters, built (with the symbolic analysis shared
+    /// across weight kinds) and factored if needed.
+    fn solver(&mut self, region: &Region, progress: &Progress) -> Result<Arc<FieldSolver>> {
+        let (kind, formulation) = (self.params.kind, self.params.formulation);
+        let skey = CacheKey::Solver(region.key.clone(), WeightKey::from(kind), formulation.kind());
+        let solver = match self.cache.get(&skey) {
+            Some(Cached::Solver(s)) => s,
+            _ => {
+                let ykey = CacheKey::Symbolic(region.key.clone(), formulation.kind());
+                let sym = match self.cache.get(&ykey) {
+                    Some(Cached::Symbolic(s)) => Some(s),
+                    _ => None,
+                };
+                let mut s = FieldSolver::with_symbolic(&region.mesh, kind, formulation, sym.as_ref(), progress)?;
+                s.set_method(self.solve_method);
+                if sym.is_none() {
+                    let y = s.symbolic().clone();
+                    let b = y.bytes();
+                    self.cache.insert(ykey, Cached::Symbolic(y), b);
+                }
+                let s = Arc::new(s);
+                self.cache.insert(skey.clone(), Cached::Solver(s.clone()), s.bytes() + s.factor_bytes());
+                s
+            }
+        };
+        if self.solve_method == SolveMethod::Update && !solver.is_factored() {
+            solver.factorize(progress)?;
+            self.cache.resize(&skey, solver.bytes());
+        }
+        Ok(solver)
+    }
+
+    /// The edge-connected pieces of part `part`, each as its sorted face list.
+    fn pieces(&self, part: usize) -> Vec<Vec<usize>> {
+        let m = self.mesh.n_faces();
+        let mut seen = vec![false; m];
+        let mut out = Vec::new();
+        for f0 in 0..m {
+            if seen[f0] || self.labels[f0] != part {
+                continue;
+            }
+            seen[f0] = true;
+            let mut piece = vec![f0];
+            let mut queue = VecDeque::from([f0]);
+            while let Some(f) = queue.pop_front() {
+                for g in self.mesh.face_neighbours(f) {
+                    if !seen[g] && self.labels[g] == part {
+                        seen[g] = true;
+                        piece.push(g);
+                        queue.push_back(g);
+                    }
+                }
+            }
+            piece.sort_unstable();
+            out.push(piece);
+        }
+        out
+    }
+
+    /// Works ahead: builds the weights, the assembly, the symbolic analysis and the numeric factor
+    /// of every connected piece of `parts` (all parts when `None`) for the current parameters, so
+    /// the first stroke on each is already a low-rank update (issue 8). Call it when a mesh opens
+    /// and, after [`Segmenter::accept`], for both new parts. Reports each stage to `progress` and
+    /// stops with [`HarmsegError::Cancelled`] when it is cancelled.
+    pub fn prepare(&mut self, parts: Option<&[usize]>, progress: &Progress) -> Result<()> {
+        self.params.validate()?;
+        let parts: Vec<usize> = match parts {
+            Some(p) => p.to_vec(),
+            None => (0..self.n_parts).collect(),
+        };
+        if let Some(&p) = parts.iter().find(|&&p| p >= self.n_parts) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "part {p} does not exist (the mesh has {} parts)",
+                self.n_parts
+            )));
+        }
+        for part in parts {
+            for piece in self.pieces(part) {
+                progress.check()?;
+                let region = self.region(piece)?;
+                self.solver(&region, progress)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Re-scores an existing proposal for parameters that do not change the field (`n_isolines`,
+    /// `score_sigma`, `t`, `exclude_ends`) without solving (METHOD.md 5-7 on the kept field), and
+    /// with the Segmenter's current [`Boundary`]. Errors when `params` would change the field
+    /// (weight kind or formulation).
+    pub fn rescore(&self, seg: &Segmentation, params: &Params) -> Result<Segmentation> {
+        self.recut(seg, params, None)
+    }
+
+    /// The cut candidate `row` of a proposal's table would make (`None`: the score's choice),
+    /// from the kept field and with the Segmenter's current [`Boundary`], so a picked row gets
+    /// the same boundary optimization or exact split as the chosen one. Accepting it records the
+    /// row ([`CutRecord::row`]).
+    pub fn choose_row(&self, seg: &Segmentation, row: Option<usize>) -> Result<Segmentation> {
+        let params = seg.context()?.params.clone();
+        self.recut(seg, &params, row)
+    }
+
+    fn recut(&self, seg: &Segmentation, params: &Params, row: Option<usize>) -> Result<Segmentation> {
+        params.validate()?;
+        self.boundary.validate()?;
+        let ctx = seg.context()?;
+        if params.kind != ctx.params.kind
+            || params.formulation != ctx.params.formulation
+            || params.end_fraction != ctx.params.end_fraction
+        {
+            return Err(HarmsegError::InvalidParameter(
+                "the weight kind, the formulation and end_fraction change the field: propose the cut again".into(),
+            ));
+        }
+        let none = Progress::none();
+        match &ctx.region {
+            None => {
+                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &ctx.sub_strokes, params, row, &none)?;
+                Ok(cut.seg)
+            }
+            Some((region, full)) => {
+                if !Arc::ptr_eq(full, &self.mesh) {
+                    return Err(HarmsegError::InvalidParameter(
+                        "the segmentation was proposed on another mesh than this Segmenter's".into(),
+                    ));
+                }
+                let cut = cut_from_field(
+                    &region.mesh,
+                    ctx.field.clone(),
+                    &ctx.sub_strokes,
+                    params,
+                    row,
+                    &none,
+                )?;
+                finish_proposal(
+                    &self.mesh,
+                    region,
+                    cut,
+                    &seg.strokes,
+                    &ctx.base_labels,
+                    ctx.new_label,
+                    self.boundary,
+                    &none,
+                )
+            }
+        }
+    }
+
+    /// Computes the cut one more stroke would make, without applying it.
+    pub fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
+        self.propose_with(strokes, &Progress::none())
+    }
+
+    /// [`Segmenter::propose`], reporting each stage to `progress` and stopping with
+    /// [`HarmsegError::Cancelled`] when it is cancelled (a cancelled proposal changes nothing but
+    /// the caches).
+    pub fn propose_with(&mut self, strokes: &[Vec<usize>], progress: &Progress) -> Result<Segmentation> {
+        self.params.validate()?;
+        self.boundary.validate()?;
+        let full = self.mesh.clone();
+        validate_strokes(&full, strokes)?;
+        let faces = full.faces();
+        // The part: the lowest label whose faces use both ends of the first stroke.
+        let (p, q) = (strokes[0][0], *strokes[0].last().unwrap_or(&strokes[0][0]));
+        let labels_at = |v: usize| -> Vec<usize> {
+            let mut l: Vec<usize> =
+                faces.iter().enumerate().filter(|(_, t)| t.contains(&v)).map(|(f, _)| self.labels[f]).collect();
+            l.sort_unstable();
+            l.dedup();
+            l
+        };
+        let (lp, lq) = (labels_at(p), labels_at(q));
+        let part = *lp.iter().find(|l| lq.contains(l)).ok_or_else(|| {
+            HarmsegError::InvalidStroke(format!(
+                "the stroke's ends lie in different parts (vertex {p} in part(s) {lp:?}, vertex {q} in part(s) {lq:?}); \
+                 a stroke cuts the one part that holds both of its ends"
+            ))
+        })?;
+        // The region: the edge-connected piece of that part that uses p, grown from one face.
+        // Where several pieces of the part touch only at p, it is the first (by lowest face) that
+        // also uses q, else the first: seeding from every face at p would join pieces that share
+        // no edge, a bow tie that the region's submesh cannot be.
+        let seeds: Vec<usize> =
+            (0..faces.len()).filter(|&f| self.labels[f] == part && faces[f].contains(&p)).collect();
+        let grow = |seed: usize| -> Vec<bool> {
+            let mut piece = vec![false; faces.len()];
+            piece[seed] = true;
+            let mut queue: VecDeque<usize> = VecDeque::from([seed]);
+            while let Some(f) = queue.pop_front() {
+                for g in full.face_neighbours(f) {
+                    if !piece[g] && self.labels[g] == part {
+                        piece[g] = true;
+                        queue.push_back(g);
+                    }
+                }
+            }
+            piece
+        };
+        let mut in_region: Option<Vec<bool>> = None;
+        let mut tried = vec![false; faces.len()];
+        for &seed in &seeds {
+            if tried[seed] {
+                continue;
+            }
+            let piece = grow(seed);
+            for &f in &seeds {
+                tried[f] |= piece[f];
+            }
+            let holds_q = (0..faces.len()).any(|f| piece[f] && faces[f].contains(&q));
+            if holds_q || in_region.is_none() {
+                in_region = Some(piece);
+            }
+            if holds_q {
+                break;
+            }
+        }
+        let in_region = in_region.unwrap_or_default();
+        let region_faces: Vec<usize> = (0..in_region.len()).filter(|&f| in_region[f]).collect();
+        let region = self.region(region_faces)?;
+        let solver = self.solver(&region, progress)?;
+        let sub_strokes = strokes
+            .iter()
+            .map(|st| {
+                st.iter()
+                    .map(|v| {
+                        region.to_sub(*v).ok_or_else(|| {
+                            HarmsegError::InvalidStroke(format!(
+                                "stroke vertex {v} is not on the connected piece of part {part} that holds the stroke's start {p}"
+                            ))
+                        })
+                    })
+                    .collect::<Result<Vec<usize>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let cut = binary_cut(&region.mesh, &solver, &sub_strokes, &self.params, progress)?;
+        finish_proposal(&full, &region, cut, strokes, &self.labels, self.n_parts, self.boundary, progress)
+    }
+
+    /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidParameter`] when `seg` was not proposed from this Segmenter's
+    /// current labels (another mesh, a stale proposal after an undo or another accept, one made by
+    /// hand) or its labels are not contiguous.
+    pub fn accept(&mut self, seg: &Segmentation) -> Result<()> {
+        if seg.labels.len() != self.labels.len() {
+            return Err(HarmsegError::InvalidParameter("the segmentation is for another mesh".into()));
+        }
+        let current = seg
+            .ctx
+            .as_ref()
+            .is_some_and(|c| c.new_label == self.n_parts && c.base_labels == self.labels);
+        if !current {
+            return Err(HarmsegError::InvalidParameter(
+                "this cut was not proposed from the Segmenter's current parts (a stale proposal after \
+                 an undo or another cut?): propose it again"
+                    .into(),
+            ));
+        }
+        let n_parts = seg.labels.iter().max().map_or(0, |m| m + 1);
+        let mut used = vec![false; n_parts];
+        for &l in &seg.labels {
+            used[l] = true;
+        }
+        if n_parts != self.n_parts + 1 || used.iter().any(|u| !u) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "the cut's labels are not 0..{} with every label used",
+                self.n_parts
+            )));
+        }
+        let ctx = seg.ctx.as_deref().ok_or_else(|| HarmsegError::Failed("internal: cut without context".into()))?;
+        let record =
+            CutRecord { strokes: seg.strokes.clone(), params: ctx.params.clone(), boundary: ctx.boundary, row: seg.picked };
+        let old = std::mem::replace(&mut self.labels, seg.labels.clone());
+        self.undo_stack.push(Snapshot { labels: old, n_parts: self.n_parts });
+        self.cuts.push(record);
+        self.parts.push(PartInfo::new(self.n_parts));
+        self.redo_stack.clear();
+        self.n_parts = n_parts;
+        Ok(())
+    }
+
+    /// Cuts the part holding `stroke` and applies the cut.
+    pub fn add_stroke(&mut self, stroke: &[usize]) -> Result<Segmentation> {
+        self.add_strokes(&[stroke.to_vec()])
+    }
+
+    /// One cut constrained by several strokes (all in the same part), applied.
+    pub fn add_strokes(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
+        let seg = self.propose(strokes)?;
+        self.accept(&seg)?;
+        Ok(seg)
+    }
+
+    /// Back to one part with no history, keeping the cached factorizations (so the next first
+    /// cut on the whole mesh only refactors numerically).
+    pub fn reset(&mut self) {
+        self.labels.iter_mut().for_each(|l| *l = 0);
+        self.n_parts = 1;
+        self.cuts.clear();
+        self.parts = vec![PartInfo::new(0)];
+        self.undo_stack.clear();
+        self.redo_stack.clear();
+    }
+
+    /// Undoes the last cut; false when there is none.
+    pub fn undo(&mut self) -> bool {
+        let (Some(before), Some(cut), Some(part)) = (self.undo_stack.pop(), self.cuts.pop(), self.parts.pop()) else {
+            return false;
+        };
+        let cur = std::mem::replace(&mut self.labels, before.labels);
+        self.redo_stack.push((Snapshot { labels: cur, n_parts: self.n_parts }, cut, part));
+        self.n_parts = before.n_parts;
+        true
+    }
+
+    /// Redoes the last undone cut; false when there is none.
+    pub fn redo(&mut self) -> bool {
+        let Some((after, cut, part)) = self.redo_stack.pop() else { return false };
+        let cur = std::mem::replace(&mut self.labels, after.labels);
+        self.undo_stack.push(Snapshot { labels: cur, n_parts: self.n_parts });
+        self.cuts.push(cut);
+        self.parts.push(part);
+        self.n_parts = after.n_parts;
+        true
+    }
+}
+
+/// A cut on a region, in full-mesh terms: the context, the refinement the Segmenter's
+/// [`Boundary`] asks for, the labels, the field and the cut lines.
+#[allow(clippy::too_many_arguments)]
+fn finish_proposal(
+    full: &Arc<Mesh>,
+    region: &Arc<Region>,
+    mut cut: BinaryCut,
+    strokes: &[Vec<usize>],
+    base_labels: &[usize],
+    n_parts: usize,
+    boundary: Boundary,
+    progress: &Progress,
+) -> Result<Segmentation> {
+    // The context in full-mesh terms, so refinement labels land on the right faces.
+    let ctx = match cut.seg.ctx.take() {
+        Some(c) => Arc::new(CutContext {
+            to_full_face: region.faces().to_vec(),
+            base_labels: base_labels.to_vec(),
+            new_label: n_parts,
+            boundary,
+            region: Some((region.clone(), full.clone())),
+            ..Arc::try_unwrap(c).map_err(|_| HarmsegError::Failed("internal: shared cut context".into()))?
+        }),
+        None => return Err(HarmsegError::Failed("internal: cut without context".into())),
+    };
+    if boundary != Boundary::AsCut {
+        progress.stage("refinement", 0.0)?;
+    }
+    let refinement = match boundary {
+        Boundary::AsCut => None,
+        Boundary::Optimize { levels, eta, lambda } => Some(Arc::new(ctx.optimize(levels, eta, lambda)?)),
+        Boundary::Exact => Some(Arc::new(ctx.exact()?)),
+    };
+    let labels = match &refinement {
+        Some(r) => r.original_labels.clone(),
+        None => {
+            let mut labels = base_labels.to_vec();
+            for (sf, &s) in cut.start_side.iter().enumerate() {
+                if s {
+                    labels[region.faces()[sf]] = n_parts;
+                }
+            }
+            labels
+        }
+    };
+    // Labels stay contiguous: the new part and the part that was cut both keep a face (carrying a
+    // refined cut back by area can empty either).
+    let mut used = vec![false; n_parts + 1];
+    for &l in &labels {
+        if l <= n_parts {
+            used[l] = true;
+        }
+    }
+    if let Some(missing) = used.iter().position(|u| !u) {
+        return Err(HarmsegError::Failed(if missing == n_parts {
+            "the cut leaves the new part empty".into()
+        } else {
+            format!("the cut leaves part {missing} empty: all of it would go to the new part")
+        }));
+    }
+    let mut field = vec![0.0; full.n_vertices()];
+    for (s, &v) in region.to_full.iter().enumerate() {
+        field[v] = cut.seg.field[s];
+    }
+    let cut_lines = cut
+        .seg
+        .cut
+        .into_iter()
+        .map(|mut line| {
+            line.faces = line.faces.iter().map(|&f| region.faces()[f]).collect();
+            line.edges = line
+                .edges
+                .iter()
+                .map(|&e| {
+                    let [a, b] = region.mesh.edges()[e];
+                    full.edge_id(region.to_full[a], region.to_full[b]).unwrap_or(usize::MAX)
+                })
+                .collect();
+            line
+        })
+        .collect();
+    Ok(Segmentation {
+        labels,
+        field,
+        cut: cut_lines,
+        strokes: strokes.to_vec(),
+        refinement,
+        ctx: Some(ctx),
+        ..cut.seg
+    })
+}
+
