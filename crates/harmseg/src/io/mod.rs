@@ -27,10 +27,12 @@ mod gltf;
 mod obj;
 mod off;
 mod ply;
+mod seg;
 mod stl;
 
 pub use atomic::write_atomic;
 pub use ply::write_ply_with_face_colors;
+pub use seg::{read_seg, write_seg};
 
 /// Vertices and triangles, the result of every mesh reader.
 type MeshArrays = (Vec<[f64; 3]>, Vec<[usize; 3]>);
@@ -153,56 +155,6 @@ pub fn write_mesh(path: &Path, vertices: &[[f64; 3]], faces: &[[usize; 3]]) -> R
             message: format!("writing STL is not supported; supported formats: {WRITE_FORMATS}"),
         }),
     }
-}
-
-/// Reads a face-label `.seg` file: one non-negative integer per line, line `i` (counting from
-/// 0) is the label of face `i`. Surrounding whitespace and `\r\n` line ends are accepted, and so
-/// are blank lines at the end of the file; a blank line between labels is an error.
-///
-/// # Errors
-/// [`HarmsegError::Io`] when the file cannot be read, [`HarmsegError::Parse`] naming the
-/// (1-based) line of the first entry that is not a non-negative integer.
-pub fn read_seg(path: &Path) -> Result<Vec<usize>> {
-    let bytes = fs::read(path).map_err(|e| HarmsegError::io(path, e))?;
-    let text = text_of(&bytes);
-    let mut labels = Vec::with_capacity(text.len() / 2 + 1);
-    let mut first_blank: Option<usize> = None;
-    for (i, line) in text.lines().enumerate() {
-        let line_no = i + 1;
-        let entry = line.trim();
-        if entry.is_empty() {
-            first_blank.get_or_insert(line_no);
-            continue;
-        }
-        if let Some(blank) = first_blank {
-            return Err(HarmsegError::parse(
-                path,
-                format!("line {blank}: empty line (expected one label per face)"),
-            ));
-        }
-        let label = entry.parse::<usize>().map_err(|_| {
-            HarmsegError::parse(
-                path,
-                format!("line {line_no}: expected a non-negative integer label, found '{entry}'"),
-            )
-        })?;
-        labels.push(label);
-    }
-    Ok(labels)
-}
-
-/// Writes a face-label `.seg` file: one label per line, in face order, each line ending with a
-/// newline (an empty slice gives an empty file). The file is replaced atomically.
-///
-/// # Errors
-/// [`HarmsegError::Io`] when writing fails.
-pub fn write_seg(path: &Path, labels: &[usize]) -> Result<()> {
-    write_atomic(path, |w| {
-        for label in labels {
-            writeln!(w, "{label}")?;
-        }
-        Ok(())
-    })
 }
 
 // ---------------------------------------------------------------------------------------------
