@@ -16,6 +16,20 @@
 //!
 //! Every writer replaces its target atomically (see [`write_atomic`]): a reader never sees a
 //! half-written file, and a failed write leaves the previous file untouched.
+//!
+//! # Modules
+//! This file holds the format dispatch ([`read_mesh`], [`write_mesh`], the format chosen by the
+//! extension) and what the formats share; each format has its own module (all private, their
+//! public functions re-exported here):
+//!
+//! * `obj`: OBJ, read through `tobj`, written as text;
+//! * `off`: OFF, read and written by a small parser of its own;
+//! * `ply`: PLY through `ply-rs-bw`, the reader and the binary writers, including
+//!   [`write_ply_with_face_colors`];
+//! * `stl`: STL (ASCII and binary), read through `stl_io`;
+//! * `gltf`: glTF 2.0 and GLB, read through `gltf`;
+//! * `seg`: face-label `.seg` files, [`read_seg`] and [`write_seg`];
+//! * `atomic`: atomic file replacement, [`write_atomic`].
 
 use std::fs;
 use std::path::Path;
