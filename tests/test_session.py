@@ -103,13 +103,20 @@ def test_candidate_segments_lie_on_each_rows_level_set(tmp_path):
     seg = s.propose([FIRST])
     rows = seg.candidate_segments()
     assert len(rows) == len(seg.values)
+    E = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+    A, B = V[E[:, 0]], V[E[:, 1]]
+    ua, ub = seg.field[E[:, 0]], seg.field[E[:, 1]]
+    D = B - A
     for tau, segs in zip(seg.values, rows):
         assert segs.ndim == 3 and segs.shape[1:] == (2, 3) and len(segs) >= N_AROUND
-        # On this tube the field is nearly a function of z: each row's points stay near one ring
-        # band, and the rows are ordered along the tube like their values.
-        assert np.ptp(segs[:, :, 2]) < 1.0
-    mids = [r[:, :, 2].mean() for r in rows]
-    assert np.all(np.diff(mids) > 0) or np.all(np.diff(mids) < 0)
+        # Every end point lies on a mesh edge, where the field interpolated linearly is tau.
+        for p in segs.reshape(-1, 3):
+            t = np.clip(((p - A) * D).sum(1) / (D * D).sum(1), 0.0, 1.0)
+            dist = np.linalg.norm(A + t[:, None] * D - p, axis=1)
+            on = dist < 1e-9
+            assert on.any(), f"a point of the row at {tau} is on no edge"
+            u = ua[on] + t[on] * (ub[on] - ua[on])
+            assert np.min(np.abs(u - tau)) < 1e-9, f"a point of the row at {tau} has u = {u}"
 
 
 def test_python_session_replays_from_another_directory_and_in_the_cli(tmp_path, monkeypatch):
