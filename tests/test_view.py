@@ -167,6 +167,25 @@ def test_view_of_a_segmenter_keeps_its_cuts_and_adds_the_new_one(xenv, mesh):
     np.testing.assert_array_equal(out2.labels, ref.labels)
 
 
+def test_view_of_a_segmenter_keeps_picked_rows_and_part_names(xenv, mesh, tmp_path):
+    # A cut whose row the user picked (not the score's choice), and a named part: the viewer
+    # opens them, and they come back.
+    a, b = vertex_near(mesh, -1.0), vertex_near(mesh, 9.0)
+    seg = hs.Segmenter(mesh)
+    p = seg.propose([[a, b]])
+    row = 2 if p.chosen != 2 else 3
+    seg.accept(seg.choose_row(p, row))
+    seg.set_part(1, "picked side")
+    before = seg.labels.copy()
+    assert not np.array_equal(before, hs.segment(mesh, [[a, b]]).labels)
+    # --screenshot closes the window once the mesh (and the replayed cut) is shown.
+    out = hs.view(seg, env=xenv, timeout=300, args=["--screenshot", str(tmp_path / "shot.png")])
+    assert (tmp_path / "shot.png").is_file()
+    np.testing.assert_array_equal(out.labels, before)
+    assert out.cut_rows == [row]
+    assert out.part_names[1] == "picked side"
+
+
 def test_view_of_a_segmenter_keeps_its_parameters(xenv, mesh):
     a, b = vertex_near(mesh, -1.0), vertex_near(mesh, 9.0)
     seg = hs.Segmenter(mesh, preset="paper")

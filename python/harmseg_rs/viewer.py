@@ -147,7 +147,7 @@ def view(
             raise RuntimeError(
                 f"the viewer's session is for another mesh ({opened!r}): was another file opened in the viewer?"
             )
-        return _core._replay_viewer_session(str(out), mesh)
+        return Segmenter.load_session(str(out), mesh=mesh)
 
 
 if __name__ == "__main__":
