@@ -258,6 +258,26 @@ def test_timeout_and_ctrl_c_end_the_viewer(xenv, mesh, tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_ctrl_c_ends_the_viewer_command(xenv, mesh, tmp_path):
+    # The command ends on SIGINT as the native binary does (Python's handler would wait forever).
+    path = tmp_path / "m.ply"
+    mesh.save(str(path))
+    env = dict(os.environ, DISPLAY=xenv["DISPLAY"])
+    env.pop("WAYLAND_DISPLAY", None)
+    p = subprocess.Popen([sys.executable, "-m", "harmseg_rs.viewer", str(path)], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        with pytest.raises(subprocess.TimeoutExpired):
+            p.wait(3)  # the window is open
+        p.send_signal(signal.SIGINT)
+        assert p.wait(30) == -signal.SIGINT
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        p.stderr.close()
+
+
 def test_the_viewer_command_is_installed():
     exe = pathlib.Path(sys.executable).with_name("harmseg-viewer")
     assert exe.is_file(), f"no console script at {exe}"

@@ -23,9 +23,11 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 from typing import Mapping, Optional, Sequence, Union
 
 from . import _core
@@ -39,7 +41,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     this process with the command-line arguments ``argv`` (default ``sys.argv[1:]``) and returns
     its exit status. ``harmseg-viewer --help`` lists the options."""
     args = sys.argv[1:] if argv is None else list(argv)
-    return _core.run_viewer([str(a) for a in args])
+    # Ctrl+C ends the viewer as it ends the native binary (Python's own handler would only set a
+    # flag that nobody checks while the window runs).
+    if threading.current_thread() is not threading.main_thread():
+        return _core.run_viewer([str(a) for a in args])
+    old = signal.signal(signal.SIGINT, signal.SIG_DFL)
+    try:
+        return _core.run_viewer([str(a) for a in args])
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def _stop(proc: subprocess.Popen) -> None:
