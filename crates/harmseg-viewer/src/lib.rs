@@ -14,7 +14,6 @@ pub mod camera;
 pub mod palette;
 pub mod render;
 pub mod sample;
-pub mod session;
 pub mod state;
 pub mod worker;
 

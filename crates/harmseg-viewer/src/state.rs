@@ -5,10 +5,11 @@
 use crate::bvh::{Bvh, Hit, Ray};
 use crate::camera::Camera;
 use crate::palette;
-use crate::session::{CutFile, PartFile, SessionFile};
 use glam::Vec3;
 use crate::worker::{Command, JobId, Reply, Worker, WorkerStats};
-use harmseg::{Formulation, Mesh, Params, Segmentation, Segmenter, WeightKind};
+use harmseg::session::{Session, SessionCut, SessionParams, SessionPart};
+use harmseg::{Boundary, Formulation, Mesh, Params, Segmentation, Segmenter, WeightKind};
+pub use harmseg::{CutRecord, PartInfo};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -88,6 +89,17 @@ impl UiParams {
         }
     }
 
+    /// The panel's settings for library parameters and a boundary mode (the panel offers the
+    /// cut as it is and boundary optimization; an exact split shows as the cut as it is).
+    pub fn from_lib(p: &Params, b: Boundary) -> Self {
+        let mut u = UiParams::from_params(p);
+        if let Boundary::Optimize { levels, .. } = b {
+            u.optimize_boundary = true;
+            u.boundary_levels = levels;
+        }
+        u
+    }
+
     /// The paper's exact configuration (`Params::paper()`).
     pub fn paper() -> Self {
         UiParams::from_params(&Params::paper())
@@ -153,14 +165,21 @@ pub struct MeshData {
     vf: Vec<u32>,
     /// File name (or "sample teddy").
     pub name: String,
-    /// The file it came from; `None` for the generated sample.
+    /// The file it came from (made absolute when it was read); `None` for the generated sample.
     pub path: Option<PathBuf>,
+    /// SHA-256 of that file when it was read (what a saved session records).
+    pub sha256: Option<String>,
     pub center: Vec3,
     pub radius: f32,
 }
 
 impl MeshData {
     pub fn new(mesh: Mesh, name: String, path: Option<PathBuf>) -> MeshData {
+        MeshData::from_arc(Arc::new(mesh), name, path)
+    }
+
+    /// [`MeshData::new`] for a mesh that is already shared (a replayed session's).
+    pub fn from_arc(mesh: Arc<Mesh>, name: String, path: Option<PathBuf>) -> MeshData {
         let bvh = Bvh::new(mesh.vertices(), mesh.faces());
         let normals = harmseg::vertex_normals(&mesh)
             .iter()
@@ -193,13 +212,14 @@ impl MeshData {
         let center = 0.5 * (lo + hi);
         let radius = (0.5 * (hi - lo).length()).max(1e-6);
         MeshData {
-            mesh: Arc::new(mesh),
+            mesh,
             bvh: Arc::new(bvh),
             normals,
             vf_offsets,
             vf,
             name,
             path,
+            sha256: None,
             center,
             radius,
         }
@@ -228,23 +248,59 @@ pub struct Stroke {
 }
 
 impl Stroke {
-    /// The vertex list handed to the library: consecutive duplicates removed, at most 32
-    /// vertices evenly spaced along the stroke (first and last kept).
-    pub fn for_library(&self) -> Vec<usize> {
+    /// At most this many vertices of a stroke go to the library ([`Stroke::for_library`]).
+    pub const MAX_LIBRARY_VERTICES: usize = 256;
+
+    /// The vertex list handed to the library: the drawn vertices in order, consecutive
+    /// duplicates removed, so the library's stroke path (shortest paths between consecutive
+    /// vertices) follows the drawn path. Only a very long stroke (more than
+    /// [`Stroke::MAX_LIBRARY_VERTICES`] vertices) is resampled: that many vertices at even arc
+    /// length along the drawn vertices (`positions`, the mesh's vertex positions), the first and
+    /// last kept.
+    pub fn for_library(&self, positions: &[[f64; 3]]) -> Vec<usize> {
         let mut v: Vec<usize> = Vec::with_capacity(self.vertices.len());
         for &x in &self.vertices {
             if v.last() != Some(&x) {
                 v.push(x);
             }
         }
-        const MAX: usize = 32;
-        if v.len() > MAX {
-            let n = v.len();
-            let mut out: Vec<usize> = (0..MAX).map(|i| v[i * (n - 1) / (MAX - 1)]).collect();
-            out.dedup();
-            v = out;
+        let max = Self::MAX_LIBRARY_VERTICES;
+        if v.len() <= max {
+            return v;
         }
-        v
+        // Arc length at each drawn vertex (an unknown vertex adds no length; the library
+        // rejects it with a message).
+        let pos = |i: usize| positions.get(v[i]).copied();
+        let mut s = vec![0.0f64; v.len()];
+        for i in 1..v.len() {
+            let d = match (pos(i - 1), pos(i)) {
+                (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt(),
+                _ => 0.0,
+            };
+            s[i] = s[i - 1] + if d.is_finite() { d } else { 0.0 };
+        }
+        let total = s[v.len() - 1];
+        let n = v.len();
+        let mut out: Vec<usize> = Vec::with_capacity(max);
+        let mut j = 0;
+        for k in 0..max {
+            let i = if k + 1 == max {
+                n - 1
+            } else if total > 0.0 {
+                let t = total * k as f64 / (max - 1) as f64;
+                while j + 1 < n && s[j + 1] <= t {
+                    j += 1;
+                }
+                // The nearer of the two drawn vertices around t.
+                if j + 1 < n && s[j + 1] - t < t - s[j] { j + 1 } else { j }
+            } else {
+                k * (n - 1) / (max - 1)
+            };
+            if out.last() != Some(&v[i]) {
+                out.push(v[i]);
+            }
+        }
+        out
     }
 }
 
@@ -260,25 +316,16 @@ pub struct Proposal {
     pub new_label: usize,
     /// Line segments of each candidate isoline (one list per row of the table).
     pub candidate_segments: Vec<Vec<[[f32; 3]; 2]>>,
-    /// The selected row (the chosen one until the user clicks another).
-    pub row: usize,
-    /// Labels if the selected row's isoline is the cut.
-    pub labels: Vec<usize>,
-}
-
-/// One accepted cut, as a session stores it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CutRecord {
-    pub strokes: Vec<Vec<usize>>,
-    pub params: UiParams,
+    /// The row of the table whose isoline makes the cut (`seg.chosen`: the score's choice until
+    /// the user picks another, which the library cuts, [`Segmenter::choose_row`]).
     pub row: usize,
 }
 
-/// A part's name and visibility.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PartInfo {
-    pub name: String,
-    pub visible: bool,
+impl Proposal {
+    /// The labels if the proposal is accepted (the library's cut of the shown row).
+    pub fn labels(&self) -> &[usize] {
+        &self.seg.labels
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -332,6 +379,8 @@ pub enum TicketKind {
     Prepare,
     Propose,
     Rescore,
+    /// Another row of the candidates' table, cut by the library from the kept field.
+    ChooseRow,
 }
 
 /// A job sent to the background worker, as the UI tracks it.
@@ -411,6 +460,7 @@ impl Latency {
                 TicketKind::Prepare => "prepare",
                 TicketKind::Propose => "propose",
                 TicketKind::Rescore => "rescore",
+                TicketKind::ChooseRow => "choose_row",
             },
             ms(self.total),
             ms(self.queued),
@@ -428,6 +478,7 @@ impl Latency {
             "{} -> shown proposal {:.1} ms (queued {:.1} ms, worker {:.1} ms of which library {:.1} ms, delivery {:.1} ms, showing frame {:.1} ms{})",
             match self.kind {
                 TicketKind::Rescore => "parameter change",
+                TicketKind::ChooseRow => "row pick",
                 _ => "stroke release",
             },
             ms(self.total),
@@ -588,7 +639,7 @@ impl ViewerState {
     /// Labels to show: the proposal's preview if there is one.
     pub fn display_labels(&self) -> &[usize] {
         match &self.proposal {
-            Some(p) => &p.labels,
+            Some(p) => &p.seg.labels,
             None => &self.labels,
         }
     }
@@ -840,13 +891,15 @@ impl ViewerState {
                     prepared: t.prepared,
                 };
                 let issued = t.issued;
+                let kind = t.kind;
                 self.propose_job = None;
                 self.last_solve = Some(elapsed);
                 self.latency_pending = Some((lat, issued, now));
-                self.status = format!(
-                    "cut proposed in {:.0} ms: Enter accepts, Esc discards",
-                    lat.total.as_secs_f64() * 1e3
-                );
+                self.status = if kind == TicketKind::ChooseRow {
+                    format!("isoline {} as the cut: Enter accepts, Esc discards", proposal.row + 1)
+                } else {
+                    format!("cut proposed in {:.0} ms: Enter accepts, Esc discards", lat.total.as_secs_f64() * 1e3)
+                };
                 self.set_proposal(Some(Arc::new(*proposal)));
             }
             Reply::Cancelled { job } => {
@@ -942,8 +995,11 @@ impl ViewerState {
             } else {
                 pr.report("reading and validating");
                 let mesh = Mesh::load(&path).map_err(|e| e.to_string())?;
+                let sha256 = harmseg::session::file_sha256(&path).map_err(|e| e.to_string())?;
                 pr.report(format!("building the BVH ({} faces)", mesh.n_faces()));
-                let data = MeshData::new(mesh, name, Some(path.clone()));
+                let abs = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
+                let mut data = MeshData::new(mesh, name, Some(abs));
+                data.sha256 = Some(sha256);
                 fresh(data, params)
             }
         });
@@ -1080,7 +1136,8 @@ impl ViewerState {
     pub fn end_stroke(&mut self, add: bool) {
         let Some(s) = self.drawing.take() else { return };
         self.gen.lines += 1;
-        let lib = s.for_library();
+        let Some(d) = &self.data else { return };
+        let lib = s.for_library(d.mesh.vertices());
         if lib.len() < 2 || lib[0] == lib[lib.len() - 1] {
             self.status = "stroke too short: drag from inside one part to inside another".into();
             return;
@@ -1173,7 +1230,7 @@ impl ViewerState {
     pub fn params_changed(&mut self) {
         // The proposal the pending strokes have (shown, or being re-scored).
         let base = match &self.propose_job {
-            Some(t) if t.kind == TicketKind::Rescore => t.base.clone(),
+            Some(t) if matches!(t.kind, TicketKind::Rescore | TicketKind::ChooseRow) => t.base.clone(),
             Some(_) => None,
             None => self.proposal.clone().filter(|p| p.strokes == self.pending),
         };
@@ -1202,17 +1259,43 @@ impl ViewerState {
         }
     }
 
-    /// Previews another candidate isoline of the proposal as the cut.
+    /// Previews another candidate isoline of the proposal as the cut: the worker asks the
+    /// library for that row's cut ([`Segmenter::choose_row`], with the proposal's boundary mode),
+    /// as a job that a newer pick, stroke, parameter change or undo supersedes. Ignored while the
+    /// proposal itself is being computed.
     pub fn select_row(&mut self, row: usize) {
-        let Some(p) = &self.proposal else { return };
-        if row >= p.seg.values.len() || row == p.row {
+        let running = self.propose_job.as_ref().map(|t| t.kind);
+        if matches!(running, Some(TicketKind::Propose | TicketKind::Rescore)) {
+            self.status = "still solving: pick a row when the cut is shown".into();
             return;
         }
-        let Some(d) = &self.data else { return };
-        let mut p = (**p).clone();
-        p.labels = labels_for_row(d, &self.labels, &p, row);
-        p.row = row;
-        self.set_proposal(Some(Arc::new(p)));
+        // The proposal the rows belong to: the one a running pick started from, or the shown one.
+        let base = match &self.propose_job {
+            Some(t) => t.base.clone(),
+            None => self.proposal.clone(),
+        };
+        let Some(base) = base else { return };
+        if row >= base.seg.values.len() {
+            return;
+        }
+        if self.proposal.as_ref().is_some_and(|p| p.row == row && p.strokes == base.strokes) {
+            // Already shown: a running pick of another row is dropped.
+            self.cancel_propose();
+            return;
+        }
+        self.cancel_propose();
+        let mut t = self.ticket(TicketKind::ChooseRow, &format!("cutting along isoline {}", row + 1));
+        t.base = Some(base.clone());
+        let c = Command::ChooseRow {
+            job: t.id,
+            row: (row != base.seg.best).then_some(row),
+            base,
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.status = format!("cutting along isoline {}…", row + 1);
+            self.propose_job = Some(t);
+        }
     }
 
     /// Accepts the proposal (Enter). Returns false when there is none (or it is still solving).
@@ -1226,29 +1309,26 @@ impl ViewerState {
         let Some(p) = self.proposal.clone() else {
             return false;
         };
-        if p.labels.len() != self.labels.len() {
+        if p.seg.labels.len() != self.labels.len() {
             self.error = Some("the proposal is for another mesh".into());
             return false;
         }
-        let after = Arc::new(p.labels.clone());
+        let after = Arc::new(p.seg.labels.clone());
         let n = after.iter().max().map_or(0, |m| m + 1);
-        if !self.send(Command::Accept {
-            seg: p.seg.clone(),
-            labels: after.clone(),
-        }) {
+        // Exactly the shown segmentation: the library records its strokes, parameters, boundary
+        // mode and picked row, as the document does.
+        if !self.send(Command::Accept { seg: p.seg.clone() }) {
             return false;
         }
         let before = (Arc::new(std::mem::replace(&mut self.labels, after.to_vec())), self.n_parts);
         self.n_parts = n;
         let cut = CutRecord {
-            strokes: p.strokes.iter().map(|s| s.for_library()).collect(),
-            params: p.params.clone(),
-            row: p.row,
+            strokes: p.seg.strokes.clone(),
+            params: p.seg.params().cloned().unwrap_or_else(|| p.params.to_params()),
+            boundary: p.seg.boundary(),
+            row: p.seg.picked,
         };
-        let part = PartInfo {
-            name: format!("part {}", n - 1),
-            visible: true,
-        };
+        let part = PartInfo::new(n - 1);
         self.cuts.push(cut.clone());
         self.parts.push(part.clone());
         let parts = vec![p.part, p.new_label];
@@ -1438,41 +1518,38 @@ impl ViewerState {
         Ok(out)
     }
 
-    /// The session as JSON: mesh path, the accepted cuts (strokes, parameters, row), parts.
-    pub fn session(&self) -> SessionFile {
-        SessionFile {
-            format: "harmseg-session".into(),
-            version: 1,
-            mesh: self.data.as_ref().and_then(|d| d.path.as_ref()).map(|p| {
-                std::fs::canonicalize(p)
-                    .unwrap_or_else(|_| p.clone())
-                    .display()
-                    .to_string()
-            }),
-            params: self.params.clone(),
-            cuts: self
-                .cuts
-                .iter()
-                .map(|c| CutFile {
-                    strokes: c.strokes.clone(),
-                    params: c.params.clone(),
-                    row: c.row,
-                })
-                .collect(),
-            parts: self
-                .parts
-                .iter()
-                .map(|p| PartFile {
-                    name: p.name.clone(),
-                    visible: p.visible,
-                })
-                .collect(),
-        }
+    /// The document as the library's session (docs/SESSION.md): the mesh file (`None` for the
+    /// generated sample, which then replays on the sample) with the hash taken when it was read,
+    /// the parameters for the next stroke, every accepted cut with its strokes (file vertex
+    /// ids), parameters, boundary mode and picked row, the parts' names, colours and visibility,
+    /// and the labels (file triangles).
+    pub fn session(&self) -> Result<Session, String> {
+        let d = self.data.as_ref().ok_or("no mesh is open")?;
+        let m = &d.mesh;
+        let (params, boundary) = (self.params.to_params(), self.params.boundary());
+        // A fresh Segmenter only gives the session its header (no solve, no file read).
+        let header = Segmenter::new(m.clone(), params.clone()).map_err(|e| e.to_string())?;
+        let mut s = Session::from_segmenter(None, &header).map_err(|e| e.to_string())?;
+        s.mesh.path = d.path.as_ref().map(|p| p.to_string_lossy().into_owned());
+        s.mesh.sha256 = d.sha256.clone();
+        s.params = SessionParams::new(&params, boundary);
+        s.cuts = self
+            .cuts
+            .iter()
+            .map(|c| SessionCut {
+                strokes: c.strokes.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect(),
+                params: Some(SessionParams::new(&c.params, c.boundary)),
+                row: c.row,
+            })
+            .collect();
+        s.parts = self.parts.iter().map(SessionPart::from).collect();
+        s.labels = m.labels_to_file(&self.labels);
+        Ok(s)
     }
 
+    /// Saves the session (the library writes it atomically, the mesh path relative to `path`).
     pub fn save_session(&mut self, path: &Path) -> Result<(), String> {
-        let json = serde_json::to_string_pretty(&self.session()).map_err(|e| e.to_string())?;
-        harmseg::io::write_atomic(path, |w| w.write_all(json.as_bytes())).map_err(|e| e.to_string())?;
+        self.session()?.save(path).map_err(|e| e.to_string())?;
         self.dirty = false;
         self.session_path = Some(path.to_path_buf());
         self.status = format!("session saved to {}", path.display());
@@ -1482,119 +1559,80 @@ impl ViewerState {
 
 /// A fresh state for a loaded mesh.
 fn fresh(data: MeshData, params: UiParams) -> Result<JobOutput, String> {
-    let segmenter = Segmenter::new(data.mesh.clone(), params.to_params()).map_err(|e| e.to_string())?;
+    let mut segmenter = Segmenter::new(data.mesh.clone(), params.to_params()).map_err(|e| e.to_string())?;
+    segmenter.boundary = params.boundary();
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
-        segmenter,
         cuts: Vec::new(),
-        parts: vec![PartInfo {
-            name: "part 0".into(),
-            visible: true,
-        }],
+        parts: segmenter.parts().to_vec(),
+        segmenter,
         params,
         session_path: None,
     })))
 }
 
-/// Loads a session: its mesh, then replays its cuts.
+/// Loads a session with the library ([`Session::load`] reads version 2 and both version 1
+/// variants, the viewer's old files included) and replays its cuts through the library (on the
+/// loading thread): on its mesh file, or on the generated sample for a session without one.
 fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
     pr.report("reading the session");
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read '{}': {e}", path.display()))?;
-    let s: SessionFile =
-        serde_json::from_str(&text).map_err(|e| format!("'{}' is not a harmseg session: {e}", path.display()))?;
-    if s.format != "harmseg-session" {
-        return Err(format!(
-            "'{}' is not a harmseg session (format '{}')",
-            path.display(),
-            s.format
-        ));
-    }
-    let data = match &s.mesh {
-        None => MeshData::new(crate::sample::teddy(), "sample teddy".into(), None),
-        Some(m) => {
-            let mut mp = PathBuf::from(m);
-            if mp.is_relative() {
-                if let Some(dir) = path.parent() {
-                    mp = dir.join(mp);
-                }
-            }
-            pr.report("reading the mesh");
-            let mesh = Mesh::load(&mp).map_err(|e| e.to_string())?;
-            let name = mp
-                .file_name()
-                .map_or_else(|| mp.display().to_string(), |n| n.to_string_lossy().into());
-            MeshData::new(mesh, name, Some(mp))
+    let s = Session::load(path).map_err(|e| e.to_string())?;
+    let never = AtomicBool::new(false);
+    let report = |stage: &str, f: f32| pr.report(format!("{stage} {:.0}%", 100.0 * f.clamp(0.0, 1.0)));
+    let lp = harmseg::Progress { report: &report, cancel: &never };
+    let (segmenter, name, mesh_path, sha256) = match s.mesh_path() {
+        None => {
+            pr.report("generating the sample");
+            let mesh = Arc::new(crate::sample::teddy());
+            let seg = s.replay_on_with(mesh, &lp).map_err(|e| e.to_string())?;
+            (seg, "sample teddy".to_string(), None, None)
+        }
+        Some(mp) => {
+            let seg = s.replay_with(&lp).map_err(|e| e.to_string())?;
+            let sha = match &s.mesh.sha256 {
+                Some(h) => h.clone(),
+                None => harmseg::session::file_sha256(&mp).map_err(|e| e.to_string())?,
+            };
+            let name = mp.file_name().map_or_else(|| mp.display().to_string(), |n| n.to_string_lossy().into());
+            let abs = std::fs::canonicalize(&mp).unwrap_or(mp);
+            (seg, name, Some(abs), Some(sha))
         }
     };
-    let mut segmenter = Segmenter::new(data.mesh.clone(), s.params.to_params()).map_err(|e| e.to_string())?;
-    let mut cuts = Vec::new();
-    for (i, c) in s.cuts.iter().enumerate() {
-        pr.report(format!("replaying cut {} of {}", i + 1, s.cuts.len()));
-        segmenter.params = c.params.to_params();
-        segmenter.boundary = c.params.boundary();
-        let seg = segmenter
-            .propose(&c.strokes)
-            .map_err(|e| format!("replaying cut {}: {e}", i + 1))?;
-        let labels = segmenter.labels().to_vec();
-        let n_parts = segmenter.n_parts();
-        let strokes: Vec<Stroke> = c
-            .strokes
-            .iter()
-            .map(|v| Stroke {
-                vertices: v.clone(),
-                points: Vec::new(),
-            })
-            .collect();
-        let p = build_proposal(&data.mesh, &labels, n_parts, strokes, c.params.clone(), seg);
-        let mut accepted = (*p.seg).clone();
-        accepted.labels = if c.row != p.row && c.row < p.seg.values.len() {
-            labels_for_row_mesh(&data, &labels, &p, c.row)
-        } else {
-            p.labels.clone()
-        };
-        segmenter.accept(&accepted).map_err(|e| e.to_string())?;
-        cuts.push(CutRecord {
-            strokes: c.strokes.clone(),
-            params: c.params.clone(),
-            row: c.row,
-        });
-    }
-    let n = segmenter.n_parts();
-    let mut parts: Vec<PartInfo> = s
-        .parts
-        .iter()
-        .map(|p| PartInfo {
-            name: p.name.clone(),
-            visible: p.visible,
-        })
-        .take(n)
-        .collect();
-    while parts.len() < n {
-        parts.push(PartInfo {
-            name: format!("part {}", parts.len()),
-            visible: true,
-        });
-    }
-    segmenter.params = s.params.to_params();
+    pr.report("building the BVH");
+    let mut data = MeshData::from_arc(segmenter.mesh().clone(), name, mesh_path);
+    data.sha256 = sha256;
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
+        cuts: segmenter.cuts().to_vec(),
+        parts: segmenter.parts().to_vec(),
+        params: UiParams::from_lib(&segmenter.params, segmenter.boundary),
         segmenter,
-        cuts,
-        parts,
-        params: s.params,
         session_path: Some(path.to_path_buf()),
     })))
 }
 
-/// Builds the proposal from the library's segmentation: the part it cut, the candidates' line
-/// segments inside that part.
+/// The library's candidate level sets ([`Segmentation::candidate_segments`]) as f32 segments
+/// for drawing (none when the segmentation carries no field).
+pub(crate) fn candidate_lines(seg: &Segmentation) -> Vec<Vec<[[f32; 3]; 2]>> {
+    match seg.candidate_segments() {
+        Ok(rows) => rows
+            .iter()
+            .map(|row| row.iter().map(|s| s.map(|p| p.map(|c| c as f32))).collect())
+            .collect(),
+        Err(_) => vec![Vec::new(); seg.values.len()],
+    }
+}
+
+/// Builds the proposal from the library's segmentation: the part it cut, and the candidates'
+/// lines (`lines`: already known for the same field and candidates, e.g. another row's cut;
+/// otherwise asked of the library).
 pub(crate) fn build_proposal(
-    mesh: &Mesh,
     labels: &[usize],
     n_parts: usize,
     strokes: Vec<Stroke>,
     params: UiParams,
     seg: Segmentation,
+    lines: Option<Vec<Vec<[[f32; 3]; 2]>>>,
 ) -> Proposal {
     // The cut part: the old label of the faces the cut relabels.
     let part = seg
@@ -1603,97 +1641,14 @@ pub(crate) fn build_proposal(
         .zip(labels)
         .find(|(n, o)| n != o)
         .map_or(0, |(_, &o)| o);
-    let faces = mesh.faces();
-    let v = mesh.vertices();
-    let u = &seg.field;
-    // The region: the part's faces, where the field was solved (in the edge-connected piece
-    // holding the stroke; faces of other pieces have u = 0 and give no crossings).
-    let mut candidate_segments: Vec<Vec<[[f32; 3]; 2]>> = vec![Vec::new(); seg.values.len()];
-    for (f, t) in faces.iter().enumerate() {
-        if labels[f] != part {
-            continue;
-        }
-        let uf = [u[t[0]], u[t[1]], u[t[2]]];
-        let (lo, hi) = (uf[0].min(uf[1]).min(uf[2]), uf[0].max(uf[1]).max(uf[2]));
-        for (k, &tau) in seg.values.iter().enumerate() {
-            if tau < lo || tau > hi || lo == hi {
-                continue;
-            }
-            let mut pts: Vec<[f32; 3]> = Vec::with_capacity(2);
-            for e in 0..3 {
-                let (a, b) = (e, (e + 1) % 3);
-                let (ua, ub) = (uf[a], uf[b]);
-                if (ua < tau) != (ub < tau) {
-                    let s = (tau - ua) / (ub - ua);
-                    let (pa, pb) = (v[t[a]], v[t[b]]);
-                    pts.push([
-                        (pa[0] + s * (pb[0] - pa[0])) as f32,
-                        (pa[1] + s * (pb[1] - pa[1])) as f32,
-                        (pa[2] + s * (pb[2] - pa[2])) as f32,
-                    ]);
-                }
-            }
-            if pts.len() == 2 {
-                candidate_segments[k].push([pts[0], pts[1]]);
-            }
-        }
-    }
-    let row = seg.chosen;
+    let candidate_segments = lines.unwrap_or_else(|| candidate_lines(&seg));
     Proposal {
         strokes,
         params,
-        labels: seg.labels.clone(),
+        row: seg.chosen,
         seg: Arc::new(seg),
         part,
         new_label: n_parts,
         candidate_segments,
-        row,
     }
-}
-
-fn labels_for_row(d: &MeshData, labels: &[usize], p: &Proposal, row: usize) -> Vec<usize> {
-    if row == p.seg.chosen {
-        return p.seg.labels.clone();
-    }
-    labels_for_row_mesh(d, labels, p, row)
-}
-
-/// The labels if candidate `row` were the cut: faces of the part with mean field >= tau,
-/// connected through such faces to a face at a stroke's start, get the new label.
-fn labels_for_row_mesh(d: &MeshData, labels: &[usize], p: &Proposal, row: usize) -> Vec<usize> {
-    let tau = p.seg.values[row];
-    let mesh = &d.mesh;
-    let u = &p.seg.field;
-    let faces = mesh.faces();
-    let high = |f: usize| {
-        let t = faces[f];
-        labels[f] == p.part && (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
-    };
-    let mut out = labels.to_vec();
-    let mut seen = vec![false; faces.len()];
-    let mut queue = std::collections::VecDeque::new();
-    for s in &p.strokes {
-        let lib = s.for_library();
-        let Some(&start) = lib.first() else { continue };
-        for f in d.vertex_faces(start) {
-            if high(f) && !seen[f] {
-                seen[f] = true;
-                queue.push_back(f);
-            }
-        }
-    }
-    while let Some(f) = queue.pop_front() {
-        out[f] = p.new_label;
-        for g in mesh.face_neighbours(f) {
-            if !seen[g] && high(g) {
-                seen[g] = true;
-                queue.push_back(g);
-            }
-        }
-    }
-    if out.iter().all(|&l| l != p.new_label) {
-        // Nothing above tau touches the start: keep the chosen labels rather than an empty part.
-        return p.seg.labels.clone();
-    }
-    out
 }

@@ -45,11 +45,16 @@ pub enum Command {
         params: UiParams,
         cancel: Arc<AtomicBool>,
     },
-    /// Applies a cut (the proposal's segmentation, with the labels of the accepted row).
-    Accept {
-        seg: Arc<Segmentation>,
-        labels: Arc<Vec<usize>>,
+    /// The cut another row of a proposal's table makes ([`Segmenter::choose_row`]: `None` for
+    /// the score's choice), from the proposal's kept field, with its boundary mode.
+    ChooseRow {
+        job: JobId,
+        base: Arc<Proposal>,
+        row: Option<usize>,
+        cancel: Arc<AtomicBool>,
     },
+    /// Applies a cut: exactly the shown segmentation (the library records its row).
+    Accept { seg: Arc<Segmentation> },
     /// The Segmenter's undo / redo of the last cut.
     Undo,
     Redo,
@@ -185,7 +190,10 @@ fn run(
     let ctx = Ctx { tx: &tx, wake: &*wake };
     while let Ok(cmd) = rx.recv() {
         let job = match &cmd {
-            Command::Prepare { job, .. } | Command::Propose { job, .. } | Command::Rescore { job, .. } => Some(*job),
+            Command::Prepare { job, .. }
+            | Command::Propose { job, .. }
+            | Command::Rescore { job, .. }
+            | Command::ChooseRow { job, .. } => Some(*job),
             _ => None,
         };
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| handle(&mut seg, cmd, &ctx, &stats)));
@@ -328,7 +336,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 report: &report,
                 cancel: if watch { &cancel } else { &never },
             };
-            let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
+            let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library(seg.mesh().vertices())).collect();
             let t_lib = Instant::now();
             let r = lib::propose_with(seg, &lib_strokes, &pr, stats);
             let library = t_lib.elapsed();
@@ -339,7 +347,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             let is_cancelled = || watch && cancel.load(Ordering::SeqCst);
             publish(job, ctx, stats, timing, r, is_cancelled, |s| {
                 rep.report("the proposal's lines", 1.0);
-                build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s)
+                build_proposal(seg.labels(), seg.n_parts(), strokes, params, s, None)
             })
         }
         Command::Rescore {
@@ -364,13 +372,31 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             let is_cancelled = || cancel.load(Ordering::SeqCst);
             publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
-                build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), base.strokes.clone(), params, s)
+                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), params, s, None)
             })
         }
-        Command::Accept { seg: s, labels } => {
-            let mut accepted = (*s).clone();
-            accepted.labels = labels.to_vec();
-            if let Err(e) = seg.accept(&accepted) {
+        Command::ChooseRow { job, base, row, cancel } => {
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            ctx.send(Reply::Started { job });
+            let t0 = Instant::now();
+            seg.boundary = base.params.boundary();
+            let t_lib = Instant::now();
+            let r = lib::choose_row(seg, &base.seg, row);
+            let library = t_lib.elapsed();
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            let is_cancelled = || cancel.load(Ordering::SeqCst);
+            // The same field and candidates: the base's lines.
+            publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
+                let lines = Some(base.candidate_segments.clone());
+                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), base.params.clone(), s, lines)
+            })
+        }
+        Command::Accept { seg: s } => {
+            if let Err(e) = seg.accept(&s) {
                 ctx.send(Reply::Failed {
                     job: None,
                     error: format!("accepting the cut on the worker: {e}"),
@@ -425,5 +451,9 @@ mod lib {
 
     pub fn rescore(seg: &Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {
         seg.rescore(base, params)
+    }
+
+    pub fn choose_row(seg: &Segmenter, base: &Segmentation, row: Option<usize>) -> Result<Segmentation> {
+        seg.choose_row(base, row)
     }
 }

@@ -140,10 +140,10 @@ fn a_cancelled_job_never_publishes_in_the_ui() {
     assert_eq!(p.strokes[0].vertices[0], hand);
     assert_eq!(s.latencies.len(), 1, "one proposal was shown: {:?}", s.latencies);
     // Nothing late: no reply of a cancelled job changes what is shown.
-    let shown = p.labels.clone();
+    let shown = p.seg.labels.clone();
     std::thread::sleep(Duration::from_millis(400));
     s.poll();
-    assert_eq!(s.proposal().unwrap().labels, shown);
+    assert_eq!(s.proposal().unwrap().seg.labels, shown);
 }
 
 #[test]

@@ -1,9 +1,11 @@
 //! The viewer's logic without a GPU or window: strokes, cuts, undo/redo, sessions, exports,
 //! loading errors.
 
+use harmseg::{Params, Segmenter};
 use harmseg_viewer::app::demo_stroke;
 use harmseg_viewer::ViewerState;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(120);
@@ -85,15 +87,27 @@ fn discard_and_another_row() {
     } else {
         chosen - 1
     };
-    let before = p.labels.clone();
+    let before = p.seg.labels.clone();
+    let strokes = p.seg.strokes.clone();
     s.select_row(other);
+    assert!(s.is_solving(), "the pick is a job of the worker");
+    assert!(!s.accept(), "no accept before the picked row's cut is shown");
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
     let p = s.proposal().unwrap();
     assert_eq!(p.row, other);
-    assert_ne!(p.labels, before, "another isoline gives other labels");
-    let expected = p.labels.clone();
+    assert_eq!((p.seg.chosen, p.seg.picked), (other, Some(other)));
+    // The expectation from an independent source: the library's own cut of that row, on a
+    // Segmenter of its own with the same (paper) parameters.
+    let mut lib = Segmenter::new(s.mesh().unwrap().clone(), Params::paper()).unwrap();
+    let best = lib.propose(&strokes).unwrap();
+    assert_eq!(best.chosen, chosen);
+    let expected = lib.choose_row(&best, Some(other)).unwrap().labels;
+    assert_eq!(p.seg.labels, expected, "the viewer shows the library's cut of the picked row");
+    assert_ne!(expected, before, "another isoline gives other labels");
     assert!(s.accept());
     assert_eq!(s.labels(), &expected[..]);
-    assert_eq!(s.cuts()[0].row, other);
+    assert_eq!(s.cuts()[0].row, Some(other));
 }
 
 #[test]
@@ -103,6 +117,7 @@ fn session_round_trip_and_exports() {
     assert!(s.wait_idle(T));
     let chosen = s.proposal().unwrap().seg.chosen;
     s.select_row(if chosen > 0 { chosen - 1 } else { chosen + 1 });
+    assert!(s.wait_idle(T));
     assert!(s.accept());
     s.parts[1].name = "head".into();
     let labels = s.labels().to_vec();
@@ -132,6 +147,11 @@ fn session_round_trip_and_exports() {
     assert_eq!(r.n_parts(), 2);
     assert_eq!(r.parts[1].name, "head");
     assert_eq!(r.cuts(), s.cuts());
+    // The file is the library's session, without a mesh file: it replays on the sample.
+    let lib = harmseg::session::Session::load(&session).unwrap();
+    assert_eq!((lib.version, lib.mesh.path.as_deref()), (2, None));
+    let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
+    assert_eq!(replayed.labels(), &labels[..]);
 }
 
 #[test]

@@ -131,3 +131,57 @@ fn a_file_that_cannot_be_opened_exits_non_zero_and_writes_nothing() {
     assert!(!o.status.success(), "{}", text(&o));
     assert!(!png.exists());
 }
+
+/// A session opened by a relative path from another working directory: its mesh path is
+/// resolved against the session file, the scripted stroke adds a cut, and OUT.json (relative to
+/// the working directory) holds both cuts with the first one's labels kept.
+#[test]
+fn a_session_opens_by_a_relative_path_from_another_working_directory() {
+    let dir = scratch("relative");
+    for d in ["data", "sessions", "work"] {
+        std::fs::create_dir_all(dir.join(d)).unwrap();
+    }
+    let teddy = harmseg_viewer::sample::teddy();
+    let mesh_path = dir.join("data").join("teddy.off");
+    harmseg::io::write_mesh(&mesh_path, teddy.vertices(), teddy.faces()).unwrap();
+    let mesh = std::sync::Arc::new(harmseg::Mesh::load(&mesh_path).unwrap());
+    // The head cut, as the library (CLI, Python) writes it.
+    let (a, b) = sample_stroke();
+    let mut seg = harmseg::Segmenter::new(mesh.clone(), harmseg::Params::default()).unwrap();
+    seg.add_stroke(&harmseg::stroke_path(&mesh, &[a, b]).unwrap()).unwrap();
+    let session = dir.join("sessions").join("head.json");
+    harmseg::session::Session::from_segmenter(Some(&mesh_path), &seg).unwrap().save(&session).unwrap();
+    let before = seg.labels().to_vec();
+    // The second stroke: right hand to chest, inside the body.
+    let hand = harmseg_viewer::app::nearest_vertex(&mesh, [1.35, -0.1, 0.35]);
+    let chest = harmseg_viewer::app::nearest_vertex(&mesh, [0.25, 0.2, 0.7]);
+    let ab = format!("{hand},{chest}");
+
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let o = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1400x900x24", env!("CARGO_BIN_EXE_harmseg-viewer")])
+        .args(["../sessions/head.json", "--stroke", &ab, "--accept", "--session-out", "out.json"])
+        .current_dir(dir.join("work"))
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("starting xvfb-run");
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.join("work").join("out.json");
+    assert_eq!(read_json(&out)["mesh"]["path"], "../data/teddy.off", "relative to OUT.json");
+    let s = harmseg::session::Session::load(&out).unwrap();
+    assert_eq!(s.cuts.len(), 2, "one more cut");
+    let replayed = s.replay().unwrap();
+    assert_eq!(replayed.n_parts(), 3);
+    let after = replayed.labels();
+    let cut_part = before[mesh.faces().iter().position(|t| t.contains(&hand)).unwrap()];
+    for (f, (&old, &new)) in before.iter().zip(after).enumerate() {
+        if old != cut_part {
+            assert_eq!(new, old, "face {f} outside the cut part changed its label");
+        } else {
+            assert!(new == old || new == 2, "face {f}: {old} -> {new}");
+        }
+    }
+    assert!(after.iter().filter(|&&l| l == 2).count() > 100, "the arm is cut off");
+}
