@@ -121,6 +121,9 @@ impl FrameStats {
     }
 }
 
+/// The candidates' table's most height in the panel (points); more rows scroll.
+pub const CANDIDATES_MAX_HEIGHT: f32 = 300.0;
+
 /// The keys and mouse bindings, as the help window lists them.
 pub const BINDINGS: &[(&str, &str)] = &[
     (
@@ -1141,6 +1144,12 @@ impl ViewerApp {
             "Candidates ({} isolines cross the strokes); * = chosen:",
             s.values.len()
         ));
+        // The table scrolls inside the panel (up to 15 rows shown) instead of growing it.
+        egui::ScrollArea::vertical()
+            .id_salt("candidates scroll")
+            .max_height(CANDIDATES_MAX_HEIGHT)
+            .auto_shrink([false, true])
+            .show(ui, |ui| {
         egui::Grid::new("candidates")
             .striped(true)
             .num_columns(6)
@@ -1167,6 +1176,7 @@ impl ViewerApp {
                     }
                     ui.end_row();
                 }
+            });
             });
         if let Some(i) = clicked {
             self.state.select_row(i);

@@ -48,3 +48,5 @@ pub fn hsv(h: f32, s: f32, v: f32) -> [f32; 3] {
 pub const STROKE: [f32; 4] = [0.95, 0.15, 0.6, 1.0];
 pub const CANDIDATE: [f32; 4] = [0.95, 0.95, 0.95, 0.9];
 pub const CHOSEN: [f32; 4] = [1.0, 0.1, 0.1, 1.0];
+/// The outline of the accepted cuts.
+pub const OUTLINE: [f32; 4] = [0.08, 0.08, 0.1, 1.0];

@@ -710,10 +710,16 @@ impl GpuView {
     }
 }
 
-/// The overlay lines: candidate isolines (thin), the cut (thick), the strokes.
+/// The overlay lines: the accepted cuts' outline, candidate isolines (thin), the cut (thick),
+/// the strokes.
 fn line_segments(state: &ViewerState, opts: &ViewOptions, ppp: f32) -> Vec<LineSeg> {
     let mut out = Vec::new();
     let lin = |c: [f32; 4]| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), c[3]];
+    // The accepted cuts' outline, under the proposal's lines.
+    let outline = lin(palette::OUTLINE);
+    for s in state.accepted_outline().iter() {
+        out.push(LineSeg { a: s[0], b: s[1], color: outline, width: 2.0 * ppp });
+    }
     if let Some(p) = state.proposal() {
         for (k, segs) in p.candidate_segments.iter().enumerate() {
             let (color, width) = if k == p.row {

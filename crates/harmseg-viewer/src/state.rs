@@ -560,6 +560,8 @@ pub struct ViewerState {
     pub last_prepare: Option<Duration>,
     /// Face counts per part and the generations they were counted at.
     counts_cache: (Option<(u64, u64, usize)>, Vec<usize>),
+    /// The accepted cuts' outline and the generations it was traced at.
+    outline_cache: std::sync::Mutex<(Option<(u64, u64)>, Arc<Vec<[[f32; 3]; 2]>>)>,
 }
 
 impl Default for ViewerState {
@@ -612,6 +614,7 @@ impl ViewerState {
             stale_replies: 0,
             last_prepare: None,
             counts_cache: Default::default(),
+            outline_cache: Default::default(),
         }
     }
 
@@ -720,6 +723,22 @@ impl ViewerState {
                 }
             }
             *cache = (Some(key), c);
+        }
+        cache.1.clone()
+    }
+
+    /// The outline of the accepted cuts: the mesh edges between faces of different accepted
+    /// labels, as line segments for the 3D view (display only; traced once per change of the
+    /// labels).
+    pub fn accepted_outline(&self) -> Arc<Vec<[[f32; 3]; 2]>> {
+        let key = (self.gen.labels, self.gen.mesh);
+        let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
+        if cache.0 != Some(key) {
+            let segs = match &self.data {
+                Some(d) if self.n_parts > 1 => boundary_edges(&d.mesh, &self.labels),
+                _ => Vec::new(),
+            };
+            *cache = (Some(key), Arc::new(segs));
         }
         cache.1.clone()
     }
@@ -1609,6 +1628,28 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
         segmenter,
         session_path: Some(path.to_path_buf()),
     })))
+}
+
+/// The edges between faces of different labels, as f32 segments.
+pub fn boundary_edges(mesh: &Mesh, labels: &[usize]) -> Vec<[[f32; 3]; 2]> {
+    let (faces, v) = (mesh.faces(), mesh.vertices());
+    let p = |i: usize| v[i].map(|c| c as f32);
+    let mut out = Vec::new();
+    if labels.len() != faces.len() {
+        return out;
+    }
+    for (f, t) in faces.iter().enumerate() {
+        for g in mesh.face_neighbours(f) {
+            if g <= f || labels[g] == labels[f] {
+                continue;
+            }
+            let shared: Vec<usize> = t.iter().copied().filter(|x| faces[g].contains(x)).collect();
+            if let [a, b] = shared[..] {
+                out.push([p(a), p(b)]);
+            }
+        }
+    }
+    out
 }
 
 /// The library's candidate level sets ([`Segmentation::candidate_segments`]) as f32 segments

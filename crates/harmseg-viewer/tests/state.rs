@@ -57,9 +57,21 @@ fn stroke_cut_accept_undo_redo() {
     assert!(head.iter().all(|&l| l == head[0]), "the head is cut");
     assert!(body.iter().all(|&l| l != head[0]), "the body is on the other side");
     assert!(s.dirty);
+    // The accepted cut is outlined: mesh edges whose two faces have different labels.
+    let outline = s.accepted_outline();
+    assert!(outline.len() > 20, "{} outline edges", outline.len());
+    let m = s.mesh().unwrap().clone();
+    let pos = |p: [f32; 3]| (0..m.n_vertices()).find(|&v| m.vertices()[v].map(|c| c as f32) == p).unwrap();
+    for e in outline.iter().step_by(7) {
+        let (a, b) = (pos(e[0]), pos(e[1]));
+        let faces: Vec<usize> = (0..m.n_faces()).filter(|&f| m.faces()[f].contains(&a) && m.faces()[f].contains(&b)).collect();
+        assert_eq!(faces.len(), 2);
+        assert_ne!(s.labels()[faces[0]], s.labels()[faces[1]], "an outline edge between two labels");
+    }
 
     assert!(s.undo());
     assert_eq!(s.n_parts(), 1);
+    assert!(s.accepted_outline().is_empty(), "one part: no outline");
     assert!(s.proposal().is_some(), "undoing the cut shows its proposal again");
     assert!(s.undo(), "undo the stroke");
     assert!(s.proposal().is_none());
@@ -265,4 +277,35 @@ fn a_repaired_file_opens_and_its_exports_address_the_file() {
     s.export_parts(&ply).unwrap();
     let (pv, pf) = harmseg::io::read_mesh(&ply).unwrap();
     assert_eq!((pv.len(), pf.len()), (v.len(), f.len()), "the file's own vertices and triangles");
+}
+
+#[test]
+fn strokes_keep_their_drawn_path() {
+    use harmseg_viewer::state::Stroke;
+    // Vertices on a line, at uneven spacing: 0, 1, 2, ... with the first half ten times denser.
+    let n = 1000;
+    let x = |i: usize| if i < n / 2 { i as f64 * 0.1 } else { (n / 2) as f64 * 0.1 + (i - n / 2) as f64 };
+    let positions: Vec<[f64; 3]> = (0..n).map(|i| [x(i), 0.0, 0.0]).collect();
+    // A short stroke with repeats: the drawn vertices, repeats removed, nothing else dropped.
+    let short = Stroke { vertices: vec![3, 3, 4, 9, 9, 9, 2, 7], points: Vec::new() };
+    assert_eq!(short.for_library(&positions), vec![3, 4, 9, 2, 7]);
+    let mut v: Vec<usize> = (0..200).collect();
+    v.insert(50, 50);
+    assert_eq!(Stroke { vertices: v, points: Vec::new() }.for_library(&positions), (0..200).collect::<Vec<_>>());
+    // A long stroke: at most 256 vertices, first and last kept, in order, evenly spaced by arc
+    // length (not by index: few come from the dense first half).
+    let long = Stroke { vertices: (0..n).collect(), points: Vec::new() };
+    let r = long.for_library(&positions);
+    assert!(r.len() <= Stroke::MAX_LIBRARY_VERTICES && r.len() > 200, "{}", r.len());
+    assert_eq!((r[0], *r.last().unwrap()), (0, n - 1));
+    assert!(r.windows(2).all(|w| w[0] < w[1]));
+    let total = x(n - 1);
+    let step = total / (Stroke::MAX_LIBRARY_VERTICES - 1) as f64;
+    for w in r.windows(2) {
+        let d = x(w[1]) - x(w[0]);
+        assert!(d <= step + 1.0 + 1e-9, "a gap of {d} along the stroke, the step is {step}");
+    }
+    let dense = r.iter().filter(|&&i| i < n / 2).count();
+    // The dense half is 50 of the 549 units of length: about 23 of 256 (by index: 128).
+    assert!(dense < 40, "{dense} of {} vertices from the dense half", r.len());
 }
