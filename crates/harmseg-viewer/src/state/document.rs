@@ -1,0 +1,344 @@
+//! The document: strokes, the proposal, accepted cuts and parts, with undo and redo of every
+//! stroke, discard and cut. Never waits: the worker follows the document.
+
+use super::*;
+
+#[derive(Debug, Clone)]
+pub(crate) enum Action {
+    /// The pending strokes changed (a stroke was drawn).
+    Stroke { before: Vec<Stroke>, after: Vec<Stroke> },
+    /// A proposal was discarded (Esc).
+    Discard { proposal: Arc<Proposal> },
+    /// A proposal was accepted: the labels before and after, so undo and redo apply at once.
+    Accept {
+        proposal: Arc<Proposal>,
+        cut: CutRecord,
+        part: PartInfo,
+        before: (Arc<Vec<usize>>, usize),
+        after: (Arc<Vec<usize>>, usize),
+    },
+}
+
+impl ViewerState {
+    // ---- strokes and cuts ----------------------------------------------------------------
+
+    /// Starts a stroke at a surface hit.
+    pub fn begin_stroke(&mut self, hit: &Hit) {
+        let Some(d) = &self.data else { return };
+        let v = d.hit_vertex(hit);
+        self.drawing = Some(Stroke {
+            vertices: vec![v],
+            points: vec![hit.point],
+        });
+        self.gen.lines += 1;
+    }
+
+    /// Extends the stroke being drawn.
+    pub fn extend_stroke(&mut self, hit: &Hit) {
+        let Some(d) = &self.data else { return };
+        let v = d.hit_vertex(hit);
+        if let Some(s) = &mut self.drawing {
+            if s.vertices.last() != Some(&v) {
+                s.vertices.push(v);
+            }
+            s.points.push(hit.point);
+            self.gen.lines += 1;
+        }
+    }
+
+    /// Ends the stroke being drawn; with `add` it joins the pending strokes (one cut constrained
+    /// by several strokes), otherwise it replaces them. Starts the solve.
+    pub fn end_stroke(&mut self, add: bool) {
+        let Some(s) = self.drawing.take() else { return };
+        self.gen.lines += 1;
+        let Some(d) = &self.data else { return };
+        let lib = s.for_library(d.mesh.vertices());
+        if lib.len() < 2 || lib[0] == lib[lib.len() - 1] {
+            self.status = "stroke too short: drag from inside one part to inside another".into();
+            return;
+        }
+        let before = self.pending.clone();
+        let mut after = if add && self.proposal.is_some() {
+            before.clone()
+        } else {
+            Vec::new()
+        };
+        after.push(s);
+        self.push_action(Action::Stroke {
+            before,
+            after: after.clone(),
+        });
+        self.set_pending(after);
+    }
+
+    /// A whole stroke through the given vertices (for scripted use and tests).
+    pub fn add_stroke_vertices(&mut self, vertices: &[usize], add: bool) {
+        let Some(d) = &self.data else { return };
+        let pts = vertices
+            .iter()
+            .map(|&v| d.mesh.vertices()[v].map(|c| c as f32))
+            .collect();
+        self.drawing = Some(Stroke {
+            vertices: vertices.to_vec(),
+            points: pts,
+        });
+        self.end_stroke(add);
+    }
+
+    pub(crate) fn push_action(&mut self, a: Action) {
+        self.undo_stack.push(a);
+        self.redo_stack.clear();
+    }
+
+    /// Sets the pending strokes and (re)computes their proposal.
+    pub(crate) fn set_pending(&mut self, strokes: Vec<Stroke>) {
+        self.pending = strokes;
+        self.error = None;
+        if self.pending.is_empty() {
+            self.cancel_propose();
+            self.set_proposal(None);
+            return;
+        }
+        self.start_propose();
+    }
+
+    /// After a parameter change: re-scores the proposal when the field is the same (number of
+    /// isolines, score sigma), otherwise solves the pending strokes again; a changed field also
+    /// prepares the parts again for the new weights.
+    pub fn params_changed(&mut self) {
+        // The proposal the pending strokes have (shown, or being re-scored).
+        let base = match &self.propose_job {
+            Some(t) if matches!(t.kind, TicketKind::Rescore | TicketKind::ChooseRow) => t.base.clone(),
+            Some(_) => None,
+            None => self.proposal.clone().filter(|p| p.strokes == self.pending),
+        };
+        let field_changed = match &base {
+            Some(b) => !b.params.same_field(&self.params),
+            None => true,
+        };
+        if let Some(b) = base.filter(|b| b.params.same_field(&self.params) && b.params.boundary() == self.params.boundary())
+        {
+            if b.params.same_cut(&self.params) {
+                // Back to the proposal's own parameters: nothing to compute.
+                self.cancel_propose();
+                if self.proposal.as_ref().is_none_or(|p| !Arc::ptr_eq(p, &b)) {
+                    self.set_proposal(Some(b));
+                }
+            } else {
+                self.start_rescore(b);
+            }
+            return;
+        }
+        if !self.pending.is_empty() {
+            self.start_propose();
+        }
+        if field_changed && self.pending.is_empty() {
+            self.start_prepare(None);
+        }
+    }
+
+    /// Previews another candidate isoline of the proposal as the cut: the worker asks the
+    /// library for that row's cut ([`Segmenter::choose_row`], with the proposal's boundary mode),
+    /// as a job that a newer pick, stroke, parameter change or undo supersedes. Ignored while the
+    /// proposal itself is being computed.
+    pub fn select_row(&mut self, row: usize) {
+        let running = self.propose_job.as_ref().map(|t| t.kind);
+        if matches!(running, Some(TicketKind::Propose | TicketKind::Rescore)) {
+            self.status = "still solving: pick a row when the cut is shown".into();
+            return;
+        }
+        // The proposal the rows belong to: the one a running pick started from, or the shown one.
+        let base = match &self.propose_job {
+            Some(t) => t.base.clone(),
+            None => self.proposal.clone(),
+        };
+        let Some(base) = base else { return };
+        if row >= base.seg.values.len() {
+            return;
+        }
+        if self.proposal.as_ref().is_some_and(|p| p.row == row && p.strokes == base.strokes) {
+            // Already shown: a running pick of another row is dropped.
+            self.cancel_propose();
+            return;
+        }
+        self.cancel_propose();
+        let mut t = self.ticket(TicketKind::ChooseRow, &format!("cutting along isoline {}", row + 1));
+        t.base = Some(base.clone());
+        let c = Command::ChooseRow {
+            job: t.id,
+            row: (row != base.seg.best).then_some(row),
+            base,
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.status = format!("cutting along isoline {}…", row + 1);
+            self.propose_job = Some(t);
+        }
+    }
+
+    /// Accepts the proposal (Enter). Returns false when there is none (or it is still solving).
+    /// The labels change at once; the worker applies the cut after what it is doing, then
+    /// prepares both new parts.
+    pub fn accept(&mut self) -> bool {
+        if self.is_solving() {
+            self.status = "still solving: accept when the cut is shown".into();
+            return false;
+        }
+        let Some(p) = self.proposal.clone() else {
+            return false;
+        };
+        if p.seg.labels.len() != self.labels.len() {
+            self.error = Some("the proposal is for another mesh".into());
+            return false;
+        }
+        let after = Arc::new(p.seg.labels.clone());
+        let n = after.iter().max().map_or(0, |m| m + 1);
+        // Exactly the shown segmentation: the library records its strokes, parameters, boundary
+        // mode and picked row, as the document does.
+        if !self.send(Command::Accept { seg: p.seg.clone() }) {
+            return false;
+        }
+        let before = (Arc::new(std::mem::replace(&mut self.labels, after.to_vec())), self.n_parts);
+        self.n_parts = n;
+        let cut = CutRecord {
+            strokes: p.seg.strokes.clone(),
+            params: p.seg.params().cloned().unwrap_or_else(|| p.params.to_params()),
+            boundary: p.seg.boundary(),
+            row: p.seg.picked,
+        };
+        let part = PartInfo::new(n - 1);
+        self.cuts.push(cut.clone());
+        self.parts.push(part.clone());
+        let parts = vec![p.part, p.new_label];
+        self.push_action(Action::Accept {
+            proposal: p,
+            cut,
+            part,
+            before,
+            after: (after, n),
+        });
+        self.pending.clear();
+        self.dirty = true;
+        self.status = format!("cut accepted: {n} parts");
+        self.set_proposal(None);
+        self.start_prepare(Some(parts));
+        true
+    }
+
+    /// Discards the proposal (Esc).
+    pub fn discard(&mut self) -> bool {
+        if let Some(p) = self.proposal.clone() {
+            self.push_action(Action::Discard { proposal: p });
+            self.pending.clear();
+            self.cancel_propose();
+            self.set_proposal(None);
+            self.status = "cut discarded".into();
+            true
+        } else if self.propose_job.is_some() || !self.pending.is_empty() {
+            let before = std::mem::take(&mut self.pending);
+            self.push_action(Action::Stroke {
+                before,
+                after: Vec::new(),
+            });
+            self.cancel_propose();
+            self.set_proposal(None);
+            true
+        } else {
+            false
+        }
+    }
+
+    pub(crate) fn restore_proposal(&mut self, p: Arc<Proposal>) {
+        self.pending = p.strokes.clone();
+        self.cancel_propose();
+        self.set_proposal(Some(p));
+    }
+
+    /// Undoes the last stroke, discard or cut (Ctrl+Z). Never waits: the document changes at
+    /// once, running work is cancelled, the worker follows.
+    pub fn undo(&mut self) -> bool {
+        if !self.can_undo() {
+            return false;
+        }
+        let Some(a) = self.undo_stack.pop() else { return false };
+        match &a {
+            Action::Stroke { before, .. } => {
+                let before = before.clone();
+                self.set_pending(before);
+            }
+            Action::Discard { proposal } => self.restore_proposal(proposal.clone()),
+            Action::Accept { proposal, before, .. } => {
+                if !self.send(Command::Undo) {
+                    self.undo_stack.push(a);
+                    return false;
+                }
+                let proposal = proposal.clone();
+                self.labels = before.0.to_vec();
+                self.n_parts = before.1;
+                self.gen.labels += 1;
+                self.cuts.pop();
+                self.parts.pop();
+                self.dirty = true;
+                self.restore_proposal(proposal.clone());
+                self.start_prepare(Some(vec![proposal.part]));
+            }
+        }
+        self.redo_stack.push(a);
+        self.status = format!("undone: {} parts", self.n_parts);
+        true
+    }
+
+    /// Redoes the last undone action (Ctrl+Shift+Z).
+    pub fn redo(&mut self) -> bool {
+        if !self.can_redo() {
+            return false;
+        }
+        let Some(a) = self.redo_stack.pop() else { return false };
+        match &a {
+            Action::Stroke { after, .. } => {
+                let after = after.clone();
+                self.set_pending(after);
+            }
+            Action::Discard { .. } => {
+                self.pending.clear();
+                self.cancel_propose();
+                self.set_proposal(None);
+            }
+            Action::Accept {
+                proposal,
+                cut,
+                part,
+                after,
+                ..
+            } => {
+                if !self.send(Command::Redo) {
+                    self.redo_stack.push(a);
+                    return false;
+                }
+                let (cut, part) = (cut.clone(), part.clone());
+                let parts = vec![proposal.part, proposal.new_label];
+                self.labels = after.0.to_vec();
+                self.n_parts = after.1;
+                self.gen.labels += 1;
+                self.cuts.push(cut);
+                self.parts.push(part);
+                self.pending.clear();
+                self.cancel_propose();
+                self.dirty = true;
+                self.set_proposal(None);
+                self.start_prepare(Some(parts));
+            }
+        }
+        self.undo_stack.push(a);
+        self.status = format!("redone: {} parts", self.n_parts);
+        true
+    }
+
+    pub fn set_part_visible(&mut self, label: usize, visible: bool) {
+        if let Some(p) = self.parts.get_mut(label) {
+            p.visible = visible;
+            self.gen.palette += 1;
+        }
+    }
+
+}

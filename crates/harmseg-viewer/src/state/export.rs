@@ -1,0 +1,98 @@
+//! Saving: labels (`.seg`), parts (PLY / OBJ) and the session (the library's format).
+
+use super::*;
+
+impl ViewerState {
+    // ---- saving --------------------------------------------------------------------------
+
+    /// Writes the accepted labels as a `.seg` file: one label per triangle of the mesh's file
+    /// (the library maps the repaired mesh's labels back, `harmseg::export::file_labels`).
+    pub fn export_seg(&mut self, path: &Path) -> Result<(), String> {
+        let d = self.data.as_ref().ok_or("no mesh")?;
+        let labels = harmseg::export::file_labels(&d.mesh, &self.labels).map_err(|e| e.to_string())?;
+        harmseg::io::write_seg(path, &labels).map_err(|e| e.to_string())?;
+        self.dirty = false;
+        self.status = format!("labels written to {}", path.display());
+        Ok(())
+    }
+
+    /// Writes the parts: a `.ply` with one color per face, or (any other extension, e.g.
+    /// `.obj`) one mesh file per part named `<stem>_<label>_<name>.<ext>`. Both are the file's
+    /// own triangles (`harmseg::export`), so they address the file as its labels do.
+    pub fn export_parts(&mut self, path: &Path) -> Result<Vec<PathBuf>, String> {
+        let d = self.data.as_ref().ok_or("no mesh")?;
+        let m = &d.mesh;
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_lowercase())
+            .unwrap_or_default();
+        let labels = harmseg::export::file_labels(m, &self.labels).map_err(|e| e.to_string())?;
+        if ext == "ply" {
+            let colors: Vec<[u8; 3]> = labels.iter().map(|&l| palette::part_color_u8(l)).collect();
+            harmseg::io::write_ply_with_face_colors(path, m.file_vertices(), m.file_faces(), &colors)
+                .map_err(|e| e.to_string())?;
+            self.status = format!("parts written to {}", path.display());
+            return Ok(vec![path.to_path_buf()]);
+        }
+        let stem = path
+            .file_stem()
+            .map_or("part".into(), |s| s.to_string_lossy().to_string());
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let mut out = Vec::new();
+        for label in 0..self.n_parts {
+            let (verts, faces) = harmseg::export::part_mesh(m, &labels, label);
+            let name: String = self.parts.get(label).map_or(String::new(), |p| {
+                p.name
+                    .chars()
+                    .map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' })
+                    .collect()
+            });
+            let file = dir.join(format!(
+                "{stem}_{label}_{name}.{}",
+                if ext.is_empty() { "obj" } else { &ext }
+            ));
+            harmseg::io::write_mesh(&file, &verts, &faces).map_err(|e| e.to_string())?;
+            out.push(file);
+        }
+        self.status = format!("{} parts written next to {}", out.len(), path.display());
+        Ok(out)
+    }
+
+    /// The document as the library's session (docs/SESSION.md): the mesh file (`None` for the
+    /// generated sample, which then replays on the sample) with the hash taken when it was read,
+    /// the parameters for the next stroke, every accepted cut with its strokes (file vertex
+    /// ids), parameters, boundary mode and picked row, the parts' names, colours and visibility,
+    /// and the labels (file triangles).
+    pub fn session(&self) -> Result<Session, String> {
+        let d = self.data.as_ref().ok_or("no mesh is open")?;
+        let m = &d.mesh;
+        let (params, boundary) = (self.params.to_params(), self.params.boundary());
+        // A fresh Segmenter only gives the session its header (no solve, no file read).
+        let header = Segmenter::new(m.clone(), params.clone()).map_err(|e| e.to_string())?;
+        let mut s = Session::from_segmenter(None, &header).map_err(|e| e.to_string())?;
+        s.mesh.path = d.path.as_ref().map(|p| p.to_string_lossy().into_owned());
+        s.mesh.sha256 = d.sha256.clone();
+        s.params = SessionParams::new(&params, boundary);
+        s.cuts = self
+            .cuts
+            .iter()
+            .map(|c| SessionCut {
+                strokes: c.strokes.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect(),
+                params: Some(SessionParams::new(&c.params, c.boundary)),
+                row: c.row,
+            })
+            .collect();
+        s.parts = self.parts.iter().map(SessionPart::from).collect();
+        s.labels = m.labels_to_file(&self.labels);
+        Ok(s)
+    }
+
+    /// Saves the session (the library writes it atomically, the mesh path relative to `path`).
+    pub fn save_session(&mut self, path: &Path) -> Result<(), String> {
+        self.session()?.save(path).map_err(|e| e.to_string())?;
+        self.dirty = false;
+        self.session_path = Some(path.to_path_buf());
+        self.status = format!("session saved to {}", path.display());
+        Ok(())
+    }
+}

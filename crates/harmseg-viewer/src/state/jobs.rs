@@ -1,0 +1,510 @@
+//! The UI side of the jobs: loading threads (with progress), the tickets of the worker's jobs
+//! (prepare, propose, re-score, another row), their replies, cancels and latencies. A cancelled
+//! or superseded job never publishes.
+
+use super::*;
+
+/// Everything a worker thread sends back.
+pub enum JobOutput {
+    Proposal(Box<Proposal>),
+    Loaded(Box<Loaded>),
+}
+
+/// A mesh (and possibly a replayed session) loaded on a worker.
+pub struct Loaded {
+    pub data: MeshData,
+    pub segmenter: Segmenter,
+    pub cuts: Vec<CutRecord>,
+    pub parts: Vec<PartInfo>,
+    pub params: UiParams,
+    pub session_path: Option<PathBuf>,
+}
+
+pub(crate) enum JobMsg {
+    Progress(String),
+    Done(Result<JobOutput, String>),
+}
+
+pub(crate) struct Job {
+    pub(crate) id: u64,
+    pub(crate) what: String,
+    pub(crate) progress: String,
+    pub(crate) started: Instant,
+    pub(crate) rx: Receiver<JobMsg>,
+}
+
+/// What a job of the background worker computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TicketKind {
+    Prepare,
+    Propose,
+    Rescore,
+    /// Another row of the candidates' table, cut by the library from the kept field.
+    ChooseRow,
+}
+
+/// A job sent to the background worker, as the UI tracks it.
+pub(crate) struct Ticket {
+    pub(crate) id: JobId,
+    pub(crate) kind: TicketKind,
+    pub(crate) cancel: Arc<AtomicBool>,
+    pub(crate) what: String,
+    pub(crate) stage: String,
+    pub(crate) fraction: Option<f32>,
+    /// When the UI asked for it (the stroke's release for a proposal).
+    pub(crate) issued: Instant,
+    /// Whether the background preparation was done when it was asked for.
+    pub(crate) prepared: bool,
+    /// The proposal it re-scores.
+    pub(crate) base: Option<Arc<Proposal>>,
+}
+
+impl Ticket {
+    fn cancel(&self) {
+        self.cancel.store(true, Ordering::SeqCst);
+    }
+}
+
+/// What is running, for the progress bar.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Activity {
+    /// What the job is ("opening 161.off", "preparing the parts", "solving the field").
+    pub what: String,
+    /// Its current stage ("factorization", ...), empty before the first report.
+    pub stage: String,
+    /// The stage's fraction done, when the stage reports one.
+    pub fraction: Option<f32>,
+    pub elapsed: Duration,
+}
+
+impl Activity {
+    pub fn text(&self) -> String {
+        let secs = self.elapsed.as_secs_f32();
+        match (self.stage.is_empty(), self.fraction) {
+            (true, _) => format!("{} ({secs:.1} s)", self.what),
+            (false, Some(f)) => format!("{}: {} {:.0}% ({secs:.1} s)", self.what, self.stage, 100.0 * f),
+            (false, None) => format!("{}: {} ({secs:.1} s)", self.what, self.stage),
+        }
+    }
+}
+
+/// One measured proposal: from the stroke's release (or the parameter change) to the frame
+/// that shows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Latency {
+    pub kind: TicketKind,
+    /// Release to the shown proposal.
+    pub total: Duration,
+    /// Waiting for the worker (behind other jobs) before the job started.
+    pub queued: Duration,
+    /// The worker's own time for the job.
+    pub worker: Duration,
+    /// Of `worker`, the library's call (the rest builds the proposal's lines).
+    pub library: Duration,
+    /// From the worker's reply to the UI reading it (the frame loop's wake-up).
+    pub delivery: Duration,
+    /// From the reply's arrival in the UI to the end of the frame that shows it (uploading the
+    /// new labels, field and lines, drawing).
+    pub frame: Duration,
+    /// Whether the part had been prepared in the background when the stroke was released.
+    pub prepared: bool,
+}
+
+impl Latency {
+    /// One JSON object (milliseconds), for benchmarks that read the latency run's output.
+    pub fn json(&self) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        format!(
+            "{{\"kind\": \"{}\", \"total_ms\": {:.3}, \"queued_ms\": {:.3}, \"worker_ms\": {:.3}, \"library_ms\": {:.3}, \"delivery_ms\": {:.3}, \"frame_ms\": {:.3}, \"prepared\": {}}}",
+            match self.kind {
+                TicketKind::Prepare => "prepare",
+                TicketKind::Propose => "propose",
+                TicketKind::Rescore => "rescore",
+                TicketKind::ChooseRow => "choose_row",
+            },
+            ms(self.total),
+            ms(self.queued),
+            ms(self.worker),
+            ms(self.library),
+            ms(self.delivery),
+            ms(self.frame),
+            self.prepared
+        )
+    }
+
+    pub fn text(&self) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        format!(
+            "{} -> shown proposal {:.1} ms (queued {:.1} ms, worker {:.1} ms of which library {:.1} ms, delivery {:.1} ms, showing frame {:.1} ms{})",
+            match self.kind {
+                TicketKind::Rescore => "parameter change",
+                TicketKind::ChooseRow => "row pick",
+                _ => "stroke release",
+            },
+            ms(self.total),
+            ms(self.queued),
+            ms(self.worker),
+            ms(self.library),
+            ms(self.delivery),
+            ms(self.frame),
+            if self.prepared { ", prepared" } else { ", preparation still running" }
+        )
+    }
+}
+
+/// Reports progress from a worker.
+#[derive(Clone)]
+pub struct Progress {
+    tx: Sender<JobMsg>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl Progress {
+    pub fn report(&self, msg: impl Into<String>) {
+        let _ = self.tx.send(JobMsg::Progress(msg.into()));
+        (self.wake)();
+    }
+}
+
+pub(crate) fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+impl ViewerState {
+    // ---- jobs ----------------------------------------------------------------------------
+
+    pub(crate) fn spawn<F>(&mut self, what: &str, f: F) -> Job
+    where
+        F: FnOnce(&Progress) -> Result<JobOutput, String> + Send + 'static,
+    {
+        let (tx, rx) = channel();
+        let id = self.next_job;
+        self.next_job += 1;
+        let progress = Progress {
+            tx: tx.clone(),
+            wake: self.wake.clone(),
+        };
+        let wake = self.wake.clone();
+        std::thread::Builder::new()
+            .name(format!("harmseg-{what}"))
+            .spawn(move || {
+                crate::worker::lower_priority();
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&progress)))
+                    .unwrap_or_else(|p| Err(format!("internal error: {}", panic_message(p))));
+                let _ = tx.send(JobMsg::Done(r));
+                wake();
+            })
+            .expect("spawning a worker thread");
+        Job {
+            id,
+            what: what.to_string(),
+            progress: String::new(),
+            started: Instant::now(),
+            rx,
+        }
+    }
+
+    /// Applies what the workers sent. Call once per frame.
+    pub fn poll(&mut self) {
+        self.poll_load();
+        self.poll_worker();
+    }
+
+    pub(crate) fn poll_load(&mut self) {
+        let Some(j) = self.load_job.as_mut() else { return };
+        let mut done = None;
+        while let Ok(msg) = j.rx.try_recv() {
+            match msg {
+                JobMsg::Progress(p) => j.progress = p,
+                JobMsg::Done(r) => done = Some(r),
+            }
+        }
+        if done.is_none() {
+            // A worker that vanished without a result (cannot happen with catch_unwind).
+            if let Err(std::sync::mpsc::TryRecvError::Disconnected) = j.rx.try_recv() {
+                done = Some(Err("the loading thread stopped unexpectedly".into()));
+            }
+        }
+        let Some(r) = done else { return };
+        let _id = j.id;
+        self.load_job = None;
+        match r {
+            Ok(JobOutput::Loaded(l)) => self.install(*l),
+            Ok(JobOutput::Proposal(_)) => {}
+            Err(e) => {
+                self.status = String::new();
+                self.error = Some(e);
+            }
+        }
+    }
+
+    pub(crate) fn poll_worker(&mut self) {
+        let mut replies = Vec::new();
+        let mut gone = false;
+        if let Some(w) = &self.worker {
+            loop {
+                match w.rx.try_recv() {
+                    Ok(r) => replies.push(r),
+                    Err(std::sync::mpsc::TryRecvError::Empty) => break,
+                    Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                        gone = true;
+                        break;
+                    }
+                }
+            }
+        }
+        for r in replies {
+            self.apply_reply(r);
+        }
+        if gone && (self.propose_job.is_some() || self.prepare_job.is_some()) {
+            self.propose_job = None;
+            self.prepare_job = None;
+            self.worker = None;
+            self.error = Some("the background worker stopped; reopen the mesh (the cuts can be saved first)".into());
+        }
+    }
+
+    pub(crate) fn ticket_mut(&mut self, job: JobId) -> Option<&mut Ticket> {
+        if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+            self.propose_job.as_mut()
+        } else if self.prepare_job.as_ref().is_some_and(|t| t.id == job) {
+            self.prepare_job.as_mut()
+        } else {
+            None
+        }
+    }
+
+    pub(crate) fn apply_reply(&mut self, r: Reply) {
+        match r {
+            Reply::Started { job } => {
+                if let Some(t) = self.ticket_mut(job) {
+                    t.stage = "running".into();
+                }
+            }
+            Reply::Progress { job, stage, fraction } => {
+                if let Some(t) = self.ticket_mut(job) {
+                    t.stage = stage;
+                    t.fraction = Some(fraction);
+                }
+            }
+            Reply::Prepared { job, elapsed } => {
+                if self.prepare_job.as_ref().is_some_and(|t| t.id == job) {
+                    self.prepare_job = None;
+                    self.last_prepare = Some(elapsed);
+                    if self.propose_job.is_none() && self.proposal.is_none() {
+                        self.status = format!("parts prepared in {:.2} s: draw a stroke", elapsed.as_secs_f64());
+                    }
+                } else {
+                    self.stale_replies += 1;
+                }
+            }
+            Reply::Proposal {
+                job,
+                proposal,
+                started,
+                elapsed,
+                library,
+            } => {
+                let Some(t) = self.propose_job.as_ref().filter(|t| t.id == job && !t.cancel.load(Ordering::SeqCst))
+                else {
+                    // A superseded job that finished before it saw its cancel flag.
+                    self.stale_replies += 1;
+                    return;
+                };
+                let now = Instant::now();
+                let lat = Latency {
+                    kind: t.kind,
+                    total: now - t.issued,
+                    queued: started.saturating_duration_since(t.issued),
+                    worker: elapsed,
+                    library,
+                    delivery: now.saturating_duration_since(started + elapsed),
+                    frame: Duration::ZERO,
+                    prepared: t.prepared,
+                };
+                let issued = t.issued;
+                let kind = t.kind;
+                self.propose_job = None;
+                self.last_solve = Some(elapsed);
+                self.latency_pending = Some((lat, issued, now));
+                self.status = if kind == TicketKind::ChooseRow {
+                    format!("isoline {} as the cut: Enter accepts, Esc discards", proposal.row + 1)
+                } else {
+                    format!("cut proposed in {:.0} ms: Enter accepts, Esc discards", lat.total.as_secs_f64() * 1e3)
+                };
+                self.set_proposal(Some(Arc::new(*proposal)));
+            }
+            Reply::Cancelled { job } => {
+                // The UI drops a ticket when it cancels it; this one was already forgotten.
+                if self.ticket_mut(job).is_some() {
+                    if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+                        self.propose_job = None;
+                    } else {
+                        self.prepare_job = None;
+                    }
+                }
+            }
+            Reply::Failed { job: Some(job), error } => {
+                if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+                    // The stroke gave no cut: it stays in the history (undo removes it).
+                    self.propose_job = None;
+                    self.set_proposal(None);
+                    self.status = String::new();
+                    self.error = Some(error);
+                } else if self.prepare_job.as_ref().is_some_and(|t| t.id == job) {
+                    // Not fatal: the first stroke prepares what it needs itself.
+                    self.prepare_job = None;
+                    self.error = Some(error);
+                } else {
+                    self.stale_replies += 1;
+                }
+            }
+            Reply::Failed { job: None, error } => {
+                self.error = Some(format!("{error} (save the session and reopen it if cuts look wrong)"));
+            }
+        }
+    }
+
+    /// Call once a frame has been drawn: completes the latency of a proposal shown in it.
+    pub fn frame_shown(&mut self) {
+        if let Some((mut l, issued, arrived)) = self.latency_pending.take() {
+            l.total = issued.elapsed();
+            l.frame = arrived.elapsed();
+            self.latencies.push(l);
+        }
+    }
+
+    /// Blocks until no job runs (tests and scripted runs), up to `timeout`.
+    pub fn wait_idle(&mut self, timeout: Duration) -> bool {
+        let t0 = Instant::now();
+        while self.busy() {
+            if t0.elapsed() > timeout {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+            self.poll();
+            self.frame_shown();
+        }
+        self.frame_shown();
+        true
+    }
+
+    pub(crate) fn set_proposal(&mut self, p: Option<Arc<Proposal>>) {
+        self.proposal = p;
+        self.gen.labels += 1;
+        self.gen.palette += 1;
+        self.gen.field += 1;
+        self.gen.lines += 1;
+    }
+
+    // ---- background jobs -----------------------------------------------------------------
+
+    pub(crate) fn ticket(&mut self, kind: TicketKind, what: &str) -> Ticket {
+        let id = self.next_job;
+        self.next_job += 1;
+        Ticket {
+            id,
+            kind,
+            cancel: Arc::new(AtomicBool::new(false)),
+            what: what.to_string(),
+            stage: "waiting".into(),
+            fraction: None,
+            issued: Instant::now(),
+            prepared: self.prepare_job.is_none(),
+            base: None,
+        }
+    }
+
+    pub(crate) fn send(&mut self, c: Command) -> bool {
+        let ok = self.worker.as_ref().is_some_and(|w| w.send(c));
+        if !ok && self.data.is_some() {
+            self.error = Some("the background worker is gone; reopen the mesh (save the session first)".into());
+        }
+        ok
+    }
+
+    /// Cancels the running proposal (its result will never be shown).
+    pub(crate) fn cancel_propose(&mut self) {
+        if let Some(t) = self.propose_job.take() {
+            t.cancel();
+        }
+    }
+
+    pub(crate) fn cancel_prepare(&mut self) {
+        if let Some(t) = self.prepare_job.take() {
+            t.cancel();
+        }
+    }
+
+    /// Starts preparing these parts (all with `None`) in the background, replacing a
+    /// preparation that runs.
+    pub(crate) fn start_prepare(&mut self, parts: Option<Vec<usize>>) {
+        self.cancel_prepare();
+        if self.worker.is_none() {
+            return;
+        }
+        let what = match &parts {
+            None if self.n_parts <= 1 => "preparing the mesh".to_string(),
+            None => "preparing the parts".to_string(),
+            Some(p) => format!(
+                "preparing part{} {}",
+                if p.len() > 1 { "s" } else { "" },
+                p.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" and ")
+            ),
+        };
+        let t = self.ticket(TicketKind::Prepare, &what);
+        let c = Command::Prepare {
+            job: t.id,
+            parts,
+            params: self.params.clone(),
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.prepare_job = Some(t);
+        }
+    }
+
+    /// Solves the pending strokes on the worker, superseding a proposal that runs.
+    pub(crate) fn start_propose(&mut self) {
+        self.cancel_propose();
+        if self.data.is_none() || self.pending.is_empty() {
+            return;
+        }
+        self.gen.lines += 1;
+        let t = self.ticket(TicketKind::Propose, "solving the field");
+        let c = Command::Propose {
+            job: t.id,
+            strokes: self.pending.clone(),
+            params: self.params.clone(),
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.status = "solving the field…".into();
+            self.propose_job = Some(t);
+        }
+    }
+
+    /// The proposal's isolines and scores again with the current parameters, without a solve.
+    pub(crate) fn start_rescore(&mut self, base: Arc<Proposal>) {
+        self.cancel_propose();
+        let mut t = self.ticket(TicketKind::Rescore, "re-scoring the candidates");
+        t.base = Some(base.clone());
+        let c = Command::Rescore {
+            job: t.id,
+            base,
+            params: self.params.clone(),
+            cancel: t.cancel.clone(),
+        };
+        if self.send(c) {
+            self.status = "re-scoring the candidates…".into();
+            self.propose_job = Some(t);
+        }
+    }
+
+}

@@ -1,0 +1,88 @@
+//! A loaded mesh with what the viewer precomputes for it (BVH, normals, vertex -> faces).
+
+use super::*;
+
+/// A loaded mesh with what the viewer precomputes for it.
+pub struct MeshData {
+    pub mesh: Arc<Mesh>,
+    pub bvh: Arc<Bvh>,
+    pub normals: Vec<[f32; 3]>,
+    /// CSR vertex -> faces.
+    vf_offsets: Vec<u32>,
+    vf: Vec<u32>,
+    /// File name (or "sample teddy").
+    pub name: String,
+    /// The file it came from (made absolute when it was read); `None` for the generated sample.
+    pub path: Option<PathBuf>,
+    /// SHA-256 of that file when it was read (what a saved session records).
+    pub sha256: Option<String>,
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl MeshData {
+    pub fn new(mesh: Mesh, name: String, path: Option<PathBuf>) -> MeshData {
+        MeshData::from_arc(Arc::new(mesh), name, path)
+    }
+
+    /// [`MeshData::new`] for a mesh that is already shared (a replayed session's).
+    pub fn from_arc(mesh: Arc<Mesh>, name: String, path: Option<PathBuf>) -> MeshData {
+        let bvh = Bvh::new(mesh.vertices(), mesh.faces());
+        let normals = harmseg::vertex_normals(&mesh)
+            .iter()
+            .map(|n| n.map(|c| c as f32))
+            .collect();
+        let n = mesh.n_vertices();
+        let mut vf_offsets = vec![0u32; n + 1];
+        for t in mesh.faces() {
+            for &v in t {
+                vf_offsets[v + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            vf_offsets[i + 1] += vf_offsets[i];
+        }
+        let mut fill = vf_offsets.clone();
+        let mut vf = vec![0u32; 3 * mesh.n_faces()];
+        for (f, t) in mesh.faces().iter().enumerate() {
+            for &v in t {
+                vf[fill[v] as usize] = f as u32;
+                fill[v] += 1;
+            }
+        }
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for p in mesh.vertices() {
+            let p = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let center = 0.5 * (lo + hi);
+        let radius = (0.5 * (hi - lo).length()).max(1e-6);
+        MeshData {
+            mesh,
+            bvh: Arc::new(bvh),
+            normals,
+            vf_offsets,
+            vf,
+            name,
+            path,
+            sha256: None,
+            center,
+            radius,
+        }
+    }
+
+    /// Faces that use vertex `v`.
+    pub fn vertex_faces(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
+        self.vf[self.vf_offsets[v] as usize..self.vf_offsets[v + 1] as usize]
+            .iter()
+            .map(|&f| f as usize)
+    }
+
+    /// The mesh vertex nearest to a hit (the face's corner with the largest weight).
+    pub fn hit_vertex(&self, hit: &Hit) -> usize {
+        let t = self.mesh.faces()[hit.face];
+        let k = (0..3).max_by(|&a, &b| hit.bary[a].total_cmp(&hit.bary[b])).unwrap_or(0);
+        t[k]
+    }
+}

@@ -1,0 +1,283 @@
+//! The viewer's state and logic, with no GPU and no window, one module per job:
+//!
+//! * [`params`]: the panel's parameters; [`mesh_data`]: what is precomputed for a mesh;
+//! * [`proposal`]: strokes, proposals and their lines (from the library), the cuts' outline;
+//! * [`document`]: strokes, cuts and parts with undo and redo;
+//! * [`jobs`]: loading threads and the worker's jobs as the UI tracks them (progress, cancel,
+//!   latency); [`loading`]: opening meshes and sessions; [`export`]: labels, parts, sessions.
+//!
+//! The egui app ([`crate::app`]) draws it and feeds it input; tests drive it directly too.
+
+pub mod document;
+pub mod export;
+pub mod jobs;
+pub mod loading;
+pub mod mesh_data;
+pub mod params;
+pub mod proposal;
+
+pub use jobs::{Activity, JobOutput, Latency, Loaded, Progress, TicketKind};
+pub use mesh_data::MeshData;
+pub use params::{FormulationChoice, KindChoice, UiParams};
+pub use proposal::{boundary_edges, Proposal, Stroke};
+pub(crate) use document::Action;
+pub(crate) use jobs::{panic_message, Job, Ticket};
+pub(crate) use proposal::build_proposal;
+
+use crate::bvh::{Bvh, Hit, Ray};
+use crate::camera::Camera;
+use crate::palette;
+use glam::Vec3;
+use crate::worker::{Command, JobId, Reply, Worker, WorkerStats};
+use harmseg::session::{Session, SessionCut, SessionParams, SessionPart};
+use harmseg::{Boundary, Formulation, Mesh, Params, Segmentation, Segmenter, WeightKind};
+pub use harmseg::{CutRecord, PartInfo};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// What the last change touched, for the renderer to re-upload only that.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Generations {
+    pub mesh: u64,
+    pub labels: u64,
+    pub palette: u64,
+    pub field: u64,
+    pub lines: u64,
+}
+
+/// The whole viewer state.
+pub struct ViewerState {
+    pub data: Option<MeshData>,
+    /// The background worker that owns the Segmenter of the open mesh.
+    worker: Option<Worker>,
+    labels: Vec<usize>,
+    n_parts: usize,
+    pub parts: Vec<PartInfo>,
+    cuts: Vec<CutRecord>,
+    pub params: UiParams,
+    /// Strokes of the pending proposal (computed or being computed).
+    pending: Vec<Stroke>,
+    proposal: Option<Arc<Proposal>>,
+    /// The stroke being drawn.
+    pub drawing: Option<Stroke>,
+    undo_stack: Vec<Action>,
+    redo_stack: Vec<Action>,
+    propose_job: Option<Ticket>,
+    prepare_job: Option<Ticket>,
+    load_job: Option<Job>,
+    next_job: u64,
+    /// Unsaved accepted cuts.
+    pub dirty: bool,
+    /// The last error, shown until dismissed.
+    pub error: Option<String>,
+    /// A one-line status message.
+    pub status: String,
+    pub camera: Camera,
+    pub gen: Generations,
+    /// The session file this state was saved to or loaded from.
+    pub session_path: Option<PathBuf>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+    /// The worker's time for the last proposal.
+    pub last_solve: Option<Duration>,
+    /// A proposal published this frame, its latency measured once the frame is shown.
+    latency_pending: Option<(Latency, Instant, Instant)>,
+    /// Every measured latency, in order.
+    pub latencies: Vec<Latency>,
+    /// Replies of superseded jobs that were dropped.
+    pub stale_replies: usize,
+    /// How long the last background preparation took.
+    pub last_prepare: Option<Duration>,
+    /// Face counts per part and the generations they were counted at.
+    counts_cache: (Option<(u64, u64, usize)>, Vec<usize>),
+    /// The accepted cuts' outline and the generations it was traced at.
+    outline_cache: std::sync::Mutex<(Option<(u64, u64)>, Arc<Vec<[[f32; 3]; 2]>>)>,
+}
+
+impl Default for ViewerState {
+    fn default() -> Self {
+        ViewerState::new(Arc::new(|| {}))
+    }
+}
+
+impl ViewerState {
+    /// `wake` is called from worker threads when they have news (the app passes
+    /// `ctx.request_repaint`).
+    pub fn new(wake: Arc<dyn Fn() + Send + Sync>) -> ViewerState {
+        ViewerState {
+            data: None,
+            worker: None,
+            labels: Vec::new(),
+            n_parts: 0,
+            parts: Vec::new(),
+            cuts: Vec::new(),
+            params: UiParams::default(),
+            pending: Vec::new(),
+            proposal: None,
+            drawing: None,
+            undo_stack: Vec::new(),
+            redo_stack: Vec::new(),
+            propose_job: None,
+            prepare_job: None,
+            load_job: None,
+            next_job: 1,
+            dirty: false,
+            error: None,
+            status: String::new(),
+            camera: Camera::default(),
+            gen: Generations::default(),
+            session_path: None,
+            wake,
+            last_solve: None,
+            latency_pending: None,
+            latencies: Vec::new(),
+            stale_replies: 0,
+            last_prepare: None,
+            counts_cache: Default::default(),
+            outline_cache: Default::default(),
+        }
+    }
+
+    // ---- queries -------------------------------------------------------------------------
+
+    pub fn mesh(&self) -> Option<&Arc<Mesh>> {
+        self.data.as_ref().map(|d| &d.mesh)
+    }
+    /// Accepted labels, one per face.
+    pub fn labels(&self) -> &[usize] {
+        &self.labels
+    }
+    pub fn n_parts(&self) -> usize {
+        self.n_parts
+    }
+    pub fn cuts(&self) -> &[CutRecord] {
+        &self.cuts
+    }
+    pub fn proposal(&self) -> Option<&Proposal> {
+        self.proposal.as_deref()
+    }
+    pub fn pending_strokes(&self) -> &[Stroke] {
+        &self.pending
+    }
+    /// Labels to show: the proposal's preview if there is one.
+    pub fn display_labels(&self) -> &[usize] {
+        match &self.proposal {
+            Some(p) => &p.seg.labels,
+            None => &self.labels,
+        }
+    }
+    /// Number of labels the display uses.
+    pub fn display_label_count(&self) -> usize {
+        match &self.proposal {
+            Some(p) => p.new_label + 1,
+            None => self.n_parts,
+        }
+    }
+    pub fn is_solving(&self) -> bool {
+        self.propose_job.is_some()
+    }
+    pub fn is_loading(&self) -> bool {
+        self.load_job.is_some()
+    }
+    /// Whether the parts' factorizations are being prepared in the background.
+    pub fn is_preparing(&self) -> bool {
+        self.prepare_job.is_some()
+    }
+    /// Loading, preparing or solving.
+    pub fn busy(&self) -> bool {
+        self.is_solving() || self.is_loading() || self.is_preparing()
+    }
+    /// What runs now, for the progress bar: the load first, then the proposal, then the
+    /// preparation.
+    pub fn activity(&self) -> Option<Activity> {
+        if let Some(j) = &self.load_job {
+            return Some(Activity {
+                what: j.what.clone(),
+                stage: j.progress.clone(),
+                fraction: None,
+                elapsed: j.started.elapsed(),
+            });
+        }
+        let t = self.propose_job.as_ref().or(self.prepare_job.as_ref())?;
+        Some(Activity {
+            what: t.what.clone(),
+            stage: t.stage.clone(),
+            fraction: t.fraction,
+            elapsed: t.issued.elapsed(),
+        })
+    }
+    /// What the worker is doing, with its progress and elapsed time.
+    pub fn busy_message(&self) -> Option<String> {
+        self.activity().map(|a| a.text())
+    }
+    /// The last measured latency from a stroke's release to its shown proposal.
+    pub fn last_latency(&self) -> Option<&Latency> {
+        self.latencies.last()
+    }
+    /// The worker's counters (solves, re-scores, cancelled jobs, ...).
+    pub fn worker_stats(&self) -> Option<&Arc<WorkerStats>> {
+        self.worker.as_ref().map(|w| &w.stats)
+    }
+    pub fn can_undo(&self) -> bool {
+        !self.undo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
+    }
+    pub fn can_redo(&self) -> bool {
+        !self.redo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
+    }
+    /// Part colors for the labels in display (the preview's new part included).
+    pub fn part_color(&self, label: usize) -> [f32; 3] {
+        palette::part_color(label)
+    }
+    pub fn part_visible(&self, label: usize) -> bool {
+        self.parts.get(label).is_none_or(|p| p.visible)
+    }
+    /// Face counts per accepted label (counted once per change of the labels).
+    pub fn part_face_counts(&mut self) -> Vec<usize> {
+        let key = (self.gen.labels, self.gen.mesh, self.n_parts);
+        let cache = &mut self.counts_cache;
+        if cache.0 != Some(key) {
+            let mut c = vec![0usize; self.n_parts];
+            for &l in &self.labels {
+                if l < c.len() {
+                    c[l] += 1;
+                }
+            }
+            *cache = (Some(key), c);
+        }
+        cache.1.clone()
+    }
+
+    /// The outline of the accepted cuts: the mesh edges between faces of different accepted
+    /// labels, as line segments for the 3D view (display only; traced once per change of the
+    /// labels).
+    pub fn accepted_outline(&self) -> Arc<Vec<[[f32; 3]; 2]>> {
+        let key = (self.gen.labels, self.gen.mesh);
+        let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
+        if cache.0 != Some(key) {
+            let segs = match &self.data {
+                Some(d) if self.n_parts > 1 => boundary_edges(&d.mesh, &self.labels),
+                _ => Vec::new(),
+            };
+            *cache = (Some(key), Arc::new(segs));
+        }
+        cache.1.clone()
+    }
+
+    // ---- picking -------------------------------------------------------------------------
+
+    /// Casts a ray against the visible faces.
+    pub fn pick(&self, ray: &Ray) -> Option<Hit> {
+        let d = self.data.as_ref()?;
+        let labels = self.display_labels();
+        let all_visible = self.parts.iter().all(|p| p.visible);
+        if all_visible {
+            d.bvh.cast(ray)
+        } else {
+            d.bvh
+                .cast_filtered(ray, &|f| !self.part_visible(labels.get(f).copied().unwrap_or(0)))
+        }
+    }
+
+}

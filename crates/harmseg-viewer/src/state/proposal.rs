@@ -1,0 +1,156 @@
+//! Strokes and proposals: what a stroke hands the library, the proposed cut with its
+//! candidates' lines (the library's level sets, as f32 for drawing), the accepted cuts' outline.
+
+use super::*;
+
+/// One stroke: the mesh vertices it went through and the surface points it was drawn at.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Stroke {
+    pub vertices: Vec<usize>,
+    pub points: Vec<[f32; 3]>,
+}
+
+impl Stroke {
+    /// At most this many vertices of a stroke go to the library ([`Stroke::for_library`]).
+    pub const MAX_LIBRARY_VERTICES: usize = 256;
+
+    /// The vertex list handed to the library: the drawn vertices in order, consecutive
+    /// duplicates removed, so the library's stroke path (shortest paths between consecutive
+    /// vertices) follows the drawn path. Only a very long stroke (more than
+    /// [`Stroke::MAX_LIBRARY_VERTICES`] vertices) is resampled: that many vertices at even arc
+    /// length along the drawn vertices (`positions`, the mesh's vertex positions), the first and
+    /// last kept.
+    pub fn for_library(&self, positions: &[[f64; 3]]) -> Vec<usize> {
+        let mut v: Vec<usize> = Vec::with_capacity(self.vertices.len());
+        for &x in &self.vertices {
+            if v.last() != Some(&x) {
+                v.push(x);
+            }
+        }
+        let max = Self::MAX_LIBRARY_VERTICES;
+        if v.len() <= max {
+            return v;
+        }
+        // Arc length at each drawn vertex (an unknown vertex adds no length; the library
+        // rejects it with a message).
+        let pos = |i: usize| positions.get(v[i]).copied();
+        let mut s = vec![0.0f64; v.len()];
+        for i in 1..v.len() {
+            let d = match (pos(i - 1), pos(i)) {
+                (Some(a), Some(b)) => ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt(),
+                _ => 0.0,
+            };
+            s[i] = s[i - 1] + if d.is_finite() { d } else { 0.0 };
+        }
+        let total = s[v.len() - 1];
+        let n = v.len();
+        let mut out: Vec<usize> = Vec::with_capacity(max);
+        let mut j = 0;
+        for k in 0..max {
+            let i = if k + 1 == max {
+                n - 1
+            } else if total > 0.0 {
+                let t = total * k as f64 / (max - 1) as f64;
+                while j + 1 < n && s[j + 1] <= t {
+                    j += 1;
+                }
+                // The nearer of the two drawn vertices around t.
+                if j + 1 < n && s[j + 1] - t < t - s[j] { j + 1 } else { j }
+            } else {
+                k * (n - 1) / (max - 1)
+            };
+            if out.last() != Some(&v[i]) {
+                out.push(v[i]);
+            }
+        }
+        out
+    }
+}
+
+/// A proposed cut, previewed until it is accepted or discarded.
+#[derive(Debug, Clone)]
+pub struct Proposal {
+    pub strokes: Vec<Stroke>,
+    pub params: UiParams,
+    /// Shared: the worker accepts it, the UI only reads it (no copy of its arrays per click).
+    pub seg: Arc<Segmentation>,
+    /// The label of the part the cut splits, and the label its start side gets.
+    pub part: usize,
+    pub new_label: usize,
+    /// Line segments of each candidate isoline (one list per row of the table).
+    pub candidate_segments: Vec<Vec<[[f32; 3]; 2]>>,
+    /// The row of the table whose isoline makes the cut (`seg.chosen`: the score's choice until
+    /// the user picks another, which the library cuts, [`Segmenter::choose_row`]).
+    pub row: usize,
+}
+
+impl Proposal {
+    /// The labels if the proposal is accepted (the library's cut of the shown row).
+    pub fn labels(&self) -> &[usize] {
+        &self.seg.labels
+    }
+}
+
+/// The edges between faces of different labels, as f32 segments.
+pub fn boundary_edges(mesh: &Mesh, labels: &[usize]) -> Vec<[[f32; 3]; 2]> {
+    let (faces, v) = (mesh.faces(), mesh.vertices());
+    let p = |i: usize| v[i].map(|c| c as f32);
+    let mut out = Vec::new();
+    if labels.len() != faces.len() {
+        return out;
+    }
+    for (f, t) in faces.iter().enumerate() {
+        for g in mesh.face_neighbours(f) {
+            if g <= f || labels[g] == labels[f] {
+                continue;
+            }
+            let shared: Vec<usize> = t.iter().copied().filter(|x| faces[g].contains(x)).collect();
+            if let [a, b] = shared[..] {
+                out.push([p(a), p(b)]);
+            }
+        }
+    }
+    out
+}
+
+/// The library's candidate level sets ([`Segmentation::candidate_segments`]) as f32 segments
+/// for drawing (none when the segmentation carries no field).
+pub(crate) fn candidate_lines(seg: &Segmentation) -> Vec<Vec<[[f32; 3]; 2]>> {
+    match seg.candidate_segments() {
+        Ok(rows) => rows
+            .iter()
+            .map(|row| row.iter().map(|s| s.map(|p| p.map(|c| c as f32))).collect())
+            .collect(),
+        Err(_) => vec![Vec::new(); seg.values.len()],
+    }
+}
+
+/// Builds the proposal from the library's segmentation: the part it cut, and the candidates'
+/// lines (`lines`: already known for the same field and candidates, e.g. another row's cut;
+/// otherwise asked of the library).
+pub(crate) fn build_proposal(
+    labels: &[usize],
+    n_parts: usize,
+    strokes: Vec<Stroke>,
+    params: UiParams,
+    seg: Segmentation,
+    lines: Option<Vec<Vec<[[f32; 3]; 2]>>>,
+) -> Proposal {
+    // The cut part: the old label of the faces the cut relabels.
+    let part = seg
+        .labels
+        .iter()
+        .zip(labels)
+        .find(|(n, o)| n != o)
+        .map_or(0, |(_, &o)| o);
+    let candidate_segments = lines.unwrap_or_else(|| candidate_lines(&seg));
+    Proposal {
+        strokes,
+        params,
+        row: seg.chosen,
+        seg: Arc::new(seg),
+        part,
+        new_label: n_parts,
+        candidate_segments,
+    }
+}
