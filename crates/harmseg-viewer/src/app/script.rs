@@ -1,0 +1,163 @@
+//! The scripted runs: `--screenshot` (with `--demo-cut`), the latency run of `--stroke`
+//! (with `--accept`), and the demo stroke.
+
+use super::*;
+
+impl ViewerApp {
+    /// The scripted run of `--screenshot` (and `--demo-cut`), and the latency run of `--stroke`.
+    pub(super) fn run_script(&mut self, ctx: &egui::Context) {
+        if !self.start.scripted() {
+            return;
+        }
+        if self.script_started.elapsed() > Duration::from_secs(900) {
+            eprintln!("harmseg-viewer: the scripted run did not finish in 900 s");
+            std::process::exit(3);
+        }
+        // About 60 frames a second, as a display would draw them (not as fast as possible, which
+        // would take the cores from the worker).
+        ctx.request_repaint_after(Duration::from_millis(16));
+        match self.script {
+            Script::Load => {
+                let ready = if self.start.cold {
+                    !self.state.is_loading()
+                } else {
+                    !self.state.busy()
+                };
+                if !ready {
+                    return;
+                }
+                if self.state.data.is_none() {
+                    eprintln!("harmseg-viewer: {}", self.state.error.as_deref().unwrap_or("no mesh"));
+                    std::process::exit(2);
+                }
+                if let Some(e) = &self.gpu_error {
+                    eprintln!("harmseg-viewer: cannot run the script without the 3D view: {e}");
+                    std::process::exit(4);
+                }
+                if let Some(d) = self.state.last_prepare {
+                    println!("harmseg-viewer prepared: {:.3} s", d.as_secs_f64());
+                }
+                if let Some((a, b)) = self.start.stroke {
+                    if !self.scripted_stroke(a, b) {
+                        std::process::exit(2);
+                    }
+                    self.script = Script::Stroke(0);
+                } else if self.start.demo_cut {
+                    demo_stroke(&mut self.state);
+                    self.script = Script::Cut;
+                } else {
+                    self.script = Script::Frames(3);
+                }
+            }
+            Script::Stroke(i) => {
+                if self.state.is_solving() {
+                    return;
+                }
+                let Some(l) = self.state.latencies.get(i).copied() else {
+                    if self.state.error.is_some() || self.state.proposal().is_none() {
+                        eprintln!(
+                            "harmseg-viewer: scripted stroke {} gave no cut: {}",
+                            i + 1,
+                            self.state.error.as_deref().unwrap_or("")
+                        );
+                        std::process::exit(2);
+                    }
+                    // The proposal is in; its latency is recorded once the frame is shown.
+                    return;
+                };
+                println!("harmseg-viewer latency: stroke {}: {}", i + 1, l.text());
+                println!("harmseg-viewer latency-json: {}", l.json());
+                if i + 1 < self.start.repeat.max(1) {
+                    let (a, b) = self.start.stroke.unwrap_or_default();
+                    if !self.scripted_stroke(a, b) {
+                        std::process::exit(2);
+                    }
+                    self.script = Script::Stroke(i + 1);
+                } else {
+                    println!("harmseg-viewer fps: {}", self.frames.text());
+                    if self.start.accept {
+                        if !self.state.accept() {
+                            eprintln!(
+                                "harmseg-viewer: could not accept the scripted cut: {}",
+                                self.state.error.as_deref().unwrap_or("")
+                            );
+                            std::process::exit(2);
+                        }
+                        println!("harmseg-viewer accepted: {} parts", self.state.n_parts());
+                    }
+                    if self.start.screenshot.is_some() {
+                        self.script = Script::Frames(3);
+                    } else {
+                        self.script = Script::Done;
+                        self.allow_close = true;
+                        ctx.send_viewport_cmd(ViewportCommand::Close);
+                    }
+                }
+            }
+            Script::Cut => {
+                if !self.state.busy() {
+                    if !self.state.accept() {
+                        eprintln!(
+                            "harmseg-viewer: the demo cut failed: {}",
+                            self.state.error.as_deref().unwrap_or("")
+                        );
+                        std::process::exit(2);
+                    }
+                    self.state.dirty = false;
+                    self.script = Script::Frames(3);
+                }
+            }
+            Script::Frames(_) if self.state.busy() => {}
+            Script::Frames(0) => {
+                self.script = Script::Shot;
+                if let Some(path) = self.start.screenshot.clone() {
+                    self.request_screenshot(ctx, path);
+                }
+            }
+            Script::Frames(n) => self.script = Script::Frames(n - 1),
+            Script::Shot | Script::Done => {}
+        }
+    }
+
+    /// Draws the scripted stroke from vertex `a` to `b` (along their shortest path).
+    pub(super) fn scripted_stroke(&mut self, a: usize, b: usize) -> bool {
+        let Some(m) = self.state.mesh().cloned() else { return false };
+        if a >= m.n_vertices() || b >= m.n_vertices() {
+            eprintln!("harmseg-viewer: --stroke {a},{b}: the mesh has {} vertices", m.n_vertices());
+            return false;
+        }
+        if let Some(path) = &self.script_path {
+            self.state.add_stroke_vertices(&path.clone(), false);
+            return true;
+        }
+        match harmseg::stroke_path(&m, &[a, b]) {
+            Ok(path) => {
+                self.state.add_stroke_vertices(&path, false);
+                self.script_path = Some(path);
+                true
+            }
+            Err(e) => {
+                eprintln!("harmseg-viewer: --stroke {a},{b}: {e}");
+                false
+            }
+        }
+    }
+}
+
+/// The demo stroke on the sample: from the front of the head to the front of the belly.
+pub fn demo_stroke(state: &mut ViewerState) {
+    let Some(d) = &state.data else { return };
+    let m = d.mesh.clone();
+    let a = nearest_vertex(&m, [0.0, 1.62, 0.7]);
+    let b = nearest_vertex(&m, [0.0, 0.2, 0.75]);
+    let path = harmseg::stroke_path(&m, &[a, b]).unwrap_or_else(|_| vec![a, b]);
+    state.add_stroke_vertices(&path, false);
+}
+
+/// The vertex closest to a point.
+pub fn nearest_vertex(m: &harmseg::Mesh, p: [f64; 3]) -> usize {
+    let d2 = |v: &[f64; 3]| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2);
+    (0..m.n_vertices())
+        .min_by(|&a, &b| d2(&m.vertices()[a]).total_cmp(&d2(&m.vertices()[b])))
+        .unwrap_or(0)
+}
