@@ -10,7 +10,7 @@
 //! check if it has, and never publishes: its reply is [`Reply::Cancelled`]. The UI also drops any
 //! reply whose id is not the job it is waiting for (a superseded job that finished anyway).
 
-use crate::state::{build_proposal, Proposal, Stroke, UiParams};
+use crate::state::{build_proposal, CutParams, Proposal, Stroke};
 use harmseg::{Segmentation, Segmenter};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -27,14 +27,14 @@ pub enum Command {
     Prepare {
         job: JobId,
         parts: Option<Vec<usize>>,
-        params: UiParams,
+        params: CutParams,
         cancel: Arc<AtomicBool>,
     },
     /// The cut the strokes make on the current labels.
     Propose {
         job: JobId,
         strokes: Vec<Stroke>,
-        params: UiParams,
+        params: CutParams,
         cancel: Arc<AtomicBool>,
     },
     /// The proposal again with parameters that do not change the field (number of isolines,
@@ -42,7 +42,7 @@ pub enum Command {
     Rescore {
         job: JobId,
         base: Arc<Proposal>,
-        params: UiParams,
+        params: CutParams,
         cancel: Arc<AtomicBool>,
     },
     /// The cut another row of a proposal's table makes ([`Segmenter::choose_row`]: `None` for
@@ -274,7 +274,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             ctx.send(Reply::Started { job });
             let t0 = Instant::now();
-            seg.params = params.to_params();
+            seg.params = params.params.clone();
             let rep = Reporter {
                 job,
                 ctx,
@@ -320,8 +320,8 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 // Like a factorization, which does not stop midway: the flag is not watched.
                 std::thread::sleep(Duration::from_millis(slow));
             }
-            seg.params = params.to_params();
-            seg.boundary = params.boundary();
+            seg.params = params.params.clone();
+            seg.boundary = params.boundary;
             let rep = Reporter {
                 job,
                 ctx,
@@ -361,11 +361,11 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             ctx.send(Reply::Started { job });
             let t0 = Instant::now();
-            seg.params = params.to_params();
-            seg.boundary = params.boundary();
+            seg.params = params.params.clone();
+            seg.boundary = params.boundary;
             stats.rescores.fetch_add(1, Ordering::SeqCst);
             let t_lib = Instant::now();
-            let r = lib::rescore(seg, &base.seg, &params.to_params());
+            let r = lib::rescore(seg, &base.seg, &params.params);
             let library = t_lib.elapsed();
             if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
@@ -381,7 +381,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             ctx.send(Reply::Started { job });
             let t0 = Instant::now();
-            seg.boundary = base.params.boundary();
+            seg.boundary = base.params.boundary;
             let t_lib = Instant::now();
             let r = lib::choose_row(seg, &base.seg, row);
             let library = t_lib.elapsed();

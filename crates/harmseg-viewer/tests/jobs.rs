@@ -4,7 +4,8 @@
 
 use harmseg::{Params, Segmenter};
 use harmseg_viewer::app::demo_stroke;
-use harmseg_viewer::state::{KindChoice, Stroke, TicketKind, UiParams};
+use harmseg::WeightKind;
+use harmseg_viewer::state::{CutParams, Stroke, TicketKind};
 use harmseg_viewer::worker::{Command, Reply, Worker};
 use harmseg_viewer::ViewerState;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,7 +59,7 @@ fn a_cancelled_job_never_publishes_on_the_worker() {
     assert!(w.send(Command::Propose {
         job: 1,
         strokes: strokes.clone(),
-        params: UiParams::default(),
+        params: CutParams::default(),
         cancel: c1.clone(),
     }));
     // Wait until it has started, then cancel it.
@@ -71,13 +72,13 @@ fn a_cancelled_job_never_publishes_on_the_worker() {
     assert!(w.send(Command::Propose {
         job: 3,
         strokes: strokes.clone(),
-        params: UiParams::default(),
+        params: CutParams::default(),
         cancel: c3,
     }));
     assert!(w.send(Command::Propose {
         job: 2,
         strokes,
-        params: UiParams::default(),
+        params: CutParams::default(),
         cancel: Arc::new(AtomicBool::new(false)),
     }));
     let rs = replies_until(&w, |r| matches!(r, Reply::Proposal { job: 2, .. }));
@@ -197,7 +198,7 @@ fn a_parameter_change_that_keeps_the_field_rescores_without_a_solve() {
     assert!(before.values.len() > 5, "{} candidates", before.values.len());
 
     // Fewer isolines: other candidates from the same field.
-    s.params.n_isolines = 5;
+    s.params.params.n_isolines = 5;
     s.params_changed();
     assert!(s.wait_idle(T));
     assert!(s.error.is_none(), "{:?}", s.error);
@@ -206,19 +207,19 @@ fn a_parameter_change_that_keeps_the_field_rescores_without_a_solve() {
     let p = s.proposal().unwrap();
     assert!(p.seg.values.len() <= 5, "{} candidates", p.seg.values.len());
     assert_eq!(p.seg.field, before.field, "the same field");
-    assert_eq!(p.params.n_isolines, 5);
+    assert_eq!(p.params.params.n_isolines, 5);
     assert_eq!(s.last_latency().unwrap().kind, TicketKind::Rescore);
 
     // Score sigma: re-scored too.
-    s.params.score_sigma = 0.5;
+    s.params.params.score_sigma = 0.5;
     s.params_changed();
     assert!(s.wait_idle(T));
     assert_eq!(stats.solves.load(Ordering::SeqCst), 1);
     assert_eq!(stats.rescores.load(Ordering::SeqCst), 2);
-    assert_eq!(s.proposal().unwrap().params.score_sigma, 0.5);
+    assert_eq!(s.proposal().unwrap().params.params.score_sigma, 0.5);
 
     // The weights change the field: solved again.
-    s.params.kind = if s.params.kind == KindChoice::Uniform { KindChoice::Cotangent } else { KindChoice::Uniform };
+    s.params.params.kind = if s.params.params.kind == WeightKind::Uniform { WeightKind::Cotangent } else { WeightKind::Uniform };
     s.params_changed();
     assert!(s.wait_idle(T));
     assert_eq!(stats.solves.load(Ordering::SeqCst), 2);

@@ -99,7 +99,7 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     let mut h = harness();
     // The viewer's mechanics on the paper's configuration (the teddy tests' one), chosen with the
     // panel's preset as a user would.
-    h.state_mut().state.params = harmseg_viewer::state::UiParams::paper();
+    h.state_mut().state.params = harmseg_viewer::state::CutParams::paper();
     h.state_mut().state.params_changed();
     wait_idle(&mut h);
     assert_eq!(h.state().state.n_parts(), 1);

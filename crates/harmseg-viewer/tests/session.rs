@@ -6,7 +6,7 @@
 use harmseg::session::Session;
 use harmseg::{Mesh, Params, Segmenter};
 use harmseg_viewer::app::{demo_stroke, nearest_vertex};
-use harmseg_viewer::state::UiParams;
+use harmseg_viewer::state::CutParams;
 use harmseg_viewer::ViewerState;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -52,7 +52,7 @@ fn open(path: &std::path::Path) -> ViewerState {
 fn a_session_saved_by_the_viewer_replays_in_the_library() {
     let (dir, mesh) = folder_with_teddy("viewer");
     let mut s = open(&mesh);
-    s.params = UiParams::paper();
+    s.params = CutParams::paper();
     s.params_changed();
     assert!(s.wait_idle(T));
     demo_stroke(&mut s);
@@ -63,7 +63,7 @@ fn a_session_saved_by_the_viewer_replays_in_the_library() {
     s.select_row(other);
     assert!(s.wait_idle(T));
     assert!(s.accept());
-    s.params.optimize_boundary = true;
+    s.params.boundary = harmseg::Boundary::Optimize { levels: 1, eta: 0.5, lambda: 1.0 };
     s.params_changed();
     assert!(s.wait_idle(T));
     let m = s.mesh().unwrap().clone();
@@ -127,7 +127,7 @@ fn a_session_written_by_the_library_opens_in_the_viewer() {
     assert_eq!(s.parts[1].name, "head");
     assert_eq!(s.session_path.as_deref(), Some(path.as_path()));
     // The next stroke's parameters are the session's.
-    assert_eq!(s.params.to_params(), Params::default());
+    assert_eq!(s.params, CutParams::default());
 }
 
 #[test]

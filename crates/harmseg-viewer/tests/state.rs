@@ -17,7 +17,7 @@ fn sample_state() -> ViewerState {
     s.open_sample();
     assert!(s.wait_idle(T), "the sample did not load");
     assert!(s.error.is_none(), "{:?}", s.error);
-    s.params = harmseg_viewer::state::UiParams::paper();
+    s.params = harmseg_viewer::state::CutParams::paper();
     s.params_changed();
     assert!(s.wait_idle(T));
     s
@@ -308,4 +308,42 @@ fn strokes_keep_their_drawn_path() {
     let dense = r.iter().filter(|&&i| i < n / 2).count();
     // The dense half is 50 of the 549 units of length: about 23 of 256 (by index: 128).
     assert!(dense < 40, "{dense} of {} vertices from the dense half", r.len());
+}
+
+#[test]
+fn the_parameters_are_the_library_types_and_serialize() {
+    use harmseg::{Boundary, Formulation, WeightKind};
+    use harmseg_viewer::state::CutParams;
+    let p = CutParams::new(
+        Params { kind: WeightKind::Concavity { sigma: 0.3 }, formulation: Formulation::Dirichlet, ..Params::default() },
+        Boundary::Optimize { levels: 2, eta: 0.4, lambda: 1.5 },
+    );
+    let json = serde_json::to_string(&p).unwrap();
+    assert_eq!(serde_json::from_str::<CutParams>(&json).unwrap(), p, "{json}");
+    assert_eq!(serde_json::from_str::<Boundary>("\"exact\"").unwrap(), Boundary::Exact);
+    assert_eq!(serde_json::to_value(WeightKind::Cotangent).unwrap(), "cotangent");
+    let lp: Params = serde_json::from_value(serde_json::to_value(Params::paper()).unwrap()).unwrap();
+    assert_eq!(lp, Params::paper());
+    // The viewer's defaults are the library's.
+    let s = ViewerState::default();
+    assert_eq!((&s.params.params, s.params.boundary), (&Params::default(), Boundary::AsCut));
+}
+
+#[test]
+fn an_exact_split_cut_is_recorded_and_saved() {
+    let mut s = sample_state();
+    s.params.boundary = harmseg::Boundary::Exact;
+    s.params_changed();
+    assert!(s.wait_idle(T));
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(s.accept());
+    assert_eq!(s.cuts()[0].boundary, harmseg::Boundary::Exact);
+    let path = tmp("exact_session.json");
+    s.save_session(&path).unwrap();
+    let lib = harmseg::session::Session::load(&path).unwrap();
+    assert_eq!(lib.cuts[0].params.as_ref().unwrap().boundary, "exact");
+    let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
+    assert_eq!(replayed.labels(), s.labels());
 }

@@ -39,7 +39,8 @@ use nalgebra_sparse::CsrMatrix;
 use std::sync::{Arc, OnceLock};
 
 /// Which system defines the field (METHOD.md 4).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Formulation {
     /// The paper's: minimize `|L u|^2 + W^2 sum_s ((u_p - 1)^2 + u_q^2)` (default, `weight` = 1000).
     LeastSquares { weight: f64 },

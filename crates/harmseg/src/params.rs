@@ -8,7 +8,7 @@ use crate::weights::WeightKind;
 /// The method's parameters. `Params::default()` is the best configuration measured on the
 /// benchmark (docs/EVALUATION.md: cotangent weights, `exclude_ends`, `end_fraction` 0.1);
 /// [`Params::paper`] is the paper's exact one.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
     /// Number of candidate isolines N (15).
     pub n_isolines: usize,
@@ -64,7 +64,8 @@ impl Params {
 }
 
 /// What happens to the boundary of each accepted cut (METHOD.md 8).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Boundary {
     /// The cut as the isoline rule gives it (METHOD.md 7).
     #[default]

@@ -6,7 +6,8 @@ use crate::normals::vertex_normals;
 use nalgebra_sparse::CsrMatrix;
 
 /// Which edge weights the Laplacian uses (METHOD.md 2).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum WeightKind {
     /// `w_ij = 1`.
     Uniform,

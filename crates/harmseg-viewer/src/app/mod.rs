@@ -11,7 +11,7 @@ pub use dialogs::save_png;
 pub use script::{demo_stroke, nearest_vertex};
 
 use crate::render::{GpuView, ViewOptions};
-use crate::state::{FormulationChoice, KindChoice, UiParams, ViewerState};
+use crate::state::{CutParams, ViewerState};
 use eframe::egui::{self, Color32, Key, Modifiers, PointerButton, Pos2, Rect, RichText, Sense, ViewportCommand};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -226,6 +226,8 @@ pub struct ViewerApp {
     /// `--session-out`: whether a write was tried, and the error of a failed one.
     session_out_tried: bool,
     session_out_error: Option<String>,
+    /// The panel's memory of sigma, W and the boundary levels.
+    param_memory: panels::ParamMemory,
 }
 
 impl ViewerApp {
@@ -277,6 +279,7 @@ impl ViewerApp {
             frame_log: std::env::var_os("HARMSEG_VIEWER_FRAME_LOG").is_some_and(|v| v == "1"),
             session_out_tried: false,
             session_out_error: None,
+            param_memory: Default::default(),
         }
     }
 

@@ -2,6 +2,7 @@
 //! the help window.
 
 use super::*;
+use harmseg::{Boundary, Formulation, WeightKind};
 
 impl ViewerApp {
     pub(super) fn panel_ui(&mut self, ui: &mut egui::Ui) {
@@ -116,10 +117,11 @@ impl ViewerApp {
                 .default_open(true)
                 .show(ui, |ui| {
                     let before = self.state.params.clone();
+                    let mem = &mut self.param_memory;
                     let p = &mut self.state.params;
                     ui.horizontal(|ui| {
                         ui.label("preset");
-                        let (measured, paper) = (UiParams::default(), UiParams::paper());
+                        let (measured, paper) = (CutParams::default(), CutParams::paper());
                         if ui
                             .selectable_label(*p == measured, "measured best")
                             .on_hover_text("the library's defaults, chosen by measurement (docs/EVALUATION.md)")
@@ -135,68 +137,109 @@ impl ViewerApp {
                             *p = paper;
                         }
                     });
+                    // The widgets edit the library's Params and Boundary in place; the values of
+                    // a variant that is not selected (sigma, W, levels) are remembered here.
+                    mem.remember(p);
+                    let (lp, boundary) = (&mut p.params, &mut p.boundary);
                     egui::Grid::new("params").num_columns(2).show(ui, |ui| {
                         ui.label("weights");
+                        let concavity = WeightKind::Concavity { sigma: mem.sigma };
                         egui::ComboBox::from_id_salt("kind")
-                            .selected_text(format!("{:?}", p.kind).to_lowercase())
+                            .selected_text(match lp.kind {
+                                WeightKind::Concavity { .. } => "concavity",
+                                WeightKind::Cotangent => "cotangent",
+                                WeightKind::Uniform => "uniform",
+                            })
                             .show_ui(ui, |ui| {
-                                ui.selectable_value(&mut p.kind, KindChoice::Concavity, "concavity");
-                                ui.selectable_value(&mut p.kind, KindChoice::Cotangent, "cotangent");
-                                ui.selectable_value(&mut p.kind, KindChoice::Uniform, "uniform");
+                                let is_concavity = matches!(lp.kind, WeightKind::Concavity { .. });
+                                if ui.selectable_label(is_concavity, "concavity").clicked() && !is_concavity {
+                                    lp.kind = concavity;
+                                }
+                                ui.selectable_value(&mut lp.kind, WeightKind::Cotangent, "cotangent");
+                                ui.selectable_value(&mut lp.kind, WeightKind::Uniform, "uniform");
                             });
                         ui.end_row();
                         ui.label("sigma");
-                        ui.add_enabled(
-                            p.kind == KindChoice::Concavity,
-                            egui::Slider::new(&mut p.sigma, 0.0..=1.0),
-                        )
-                        .on_hover_text("mix of the normal and curvature terms of the concavity weights");
+                        let mut sigma = mem.sigma;
+                        let sigma_slider = match &mut lp.kind {
+                            WeightKind::Concavity { sigma } => ui.add(egui::Slider::new(sigma, 0.0..=1.0)),
+                            _ => ui.add_enabled(false, egui::Slider::new(&mut sigma, 0.0..=1.0)),
+                        };
+                        sigma_slider.on_hover_text("mix of the normal and curvature terms of the concavity weights");
                         ui.end_row();
                         ui.label("formulation");
+                        let least_squares = Formulation::LeastSquares { weight: mem.weight };
                         egui::ComboBox::from_id_salt("formulation")
-                            .selected_text(match p.formulation {
-                                FormulationChoice::LeastSquares => "least squares",
-                                FormulationChoice::Dirichlet => "dirichlet",
+                            .selected_text(match lp.formulation {
+                                Formulation::LeastSquares { .. } => "least squares",
+                                Formulation::Dirichlet => "dirichlet",
                             })
                             .show_ui(ui, |ui| {
-                                ui.selectable_value(
-                                    &mut p.formulation,
-                                    FormulationChoice::LeastSquares,
-                                    "least squares",
-                                );
-                                ui.selectable_value(&mut p.formulation, FormulationChoice::Dirichlet, "dirichlet");
+                                let is_ls = matches!(lp.formulation, Formulation::LeastSquares { .. });
+                                if ui.selectable_label(is_ls, "least squares").clicked() && !is_ls {
+                                    lp.formulation = least_squares;
+                                }
+                                ui.selectable_value(&mut lp.formulation, Formulation::Dirichlet, "dirichlet");
                             });
                         ui.end_row();
                         ui.label("W");
-                        ui.add_enabled(
-                            p.formulation == FormulationChoice::LeastSquares,
-                            egui::DragValue::new(&mut p.weight).range(1e-3..=1e9).speed(10.0),
-                        )
-                        .on_hover_text("weight of the stroke constraints");
+                        let mut weight = mem.weight;
+                        let w = match &mut lp.formulation {
+                            Formulation::LeastSquares { weight } => {
+                                ui.add(egui::DragValue::new(weight).range(1e-3..=1e9).speed(10.0))
+                            }
+                            _ => ui.add_enabled(false, egui::DragValue::new(&mut weight).range(1e-3..=1e9)),
+                        };
+                        w.on_hover_text("weight of the stroke constraints");
                         ui.end_row();
                         ui.label("isolines");
-                        ui.add(egui::Slider::new(&mut p.n_isolines, 1..=60));
+                        ui.add(egui::Slider::new(&mut lp.n_isolines, 1..=60));
                         ui.end_row();
                         ui.label("score sigma");
-                        ui.add(egui::Slider::new(&mut p.score_sigma, 0.1..=10.0));
+                        ui.add(egui::Slider::new(&mut lp.score_sigma, 0.1..=10.0));
                         ui.end_row();
                         ui.label("candidates");
-                        ui.checkbox(&mut p.exclude_ends, "skip the first and last")
+                        ui.checkbox(&mut lp.exclude_ends, "skip the first and last")
                             .on_hover_text("never choose the first or last candidate isoline");
                         ui.end_row();
                         ui.label("end fraction");
-                        ui.add(egui::Slider::new(&mut p.end_fraction, 0.0..=0.4))
+                        ui.add(egui::Slider::new(&mut lp.end_fraction, 0.0..=0.4))
                             .on_hover_text("also constrain this fraction of each stroke's path near its ends");
                         ui.end_row();
                         ui.label("boundary");
-                        ui.checkbox(&mut p.optimize_boundary, "optimize boundary")
-                            .on_hover_text("density enhancement, then the minimum-cut boundary (METHOD.md 8.1-8.2)");
+                        let optimize = Boundary::Optimize { levels: mem.levels, eta: mem.eta, lambda: mem.lambda };
+                        egui::ComboBox::from_id_salt("boundary")
+                            .selected_text(match boundary {
+                                Boundary::AsCut => "as cut",
+                                Boundary::Optimize { .. } => "optimize",
+                                Boundary::Exact => "exact split",
+                            })
+                            .show_ui(ui, |ui| {
+                                ui.selectable_value(boundary, Boundary::AsCut, "as cut")
+                                    .on_hover_text("the isoline's cut as it is (METHOD.md 7)");
+                                let is_opt = matches!(boundary, Boundary::Optimize { .. });
+                                if ui
+                                    .selectable_label(is_opt, "optimize")
+                                    .on_hover_text("density enhancement, then the minimum-cut boundary (METHOD.md 8.1-8.2)")
+                                    .clicked()
+                                    && !is_opt
+                                {
+                                    *boundary = optimize;
+                                }
+                                ui.selectable_value(boundary, Boundary::Exact, "exact split")
+                                    .on_hover_text("split the triangles along the isoline (METHOD.md 8.3)");
+                            });
                         ui.end_row();
                         ui.label("levels");
-                        ui.add_enabled(p.optimize_boundary, egui::Slider::new(&mut p.boundary_levels, 0..=4))
-                            .on_hover_text("levels of 1-to-4 refinement of the band around the cut");
+                        let mut levels = mem.levels;
+                        let l = match boundary {
+                            Boundary::Optimize { levels, .. } => ui.add(egui::Slider::new(levels, 0..=4)),
+                            _ => ui.add_enabled(false, egui::Slider::new(&mut levels, 0..=4)),
+                        };
+                        l.on_hover_text("levels of 1-to-4 refinement of the band around the cut");
                         ui.end_row();
                     });
+                    mem.remember(p);
                     if self.state.params != before {
                         self.state.params_changed();
                     }
@@ -356,5 +399,37 @@ impl ViewerApp {
                 });
             });
         self.show_help = open;
+    }
+}
+
+/// The values of the parameter variants that are not selected, so switching the weights to
+/// concavity, the formulation to least squares or the boundary to optimize brings back the
+/// last sigma, W and levels (UI only: the parameters are the library's types).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamMemory {
+    pub sigma: f64,
+    pub weight: f64,
+    pub levels: usize,
+    pub eta: f64,
+    pub lambda: f64,
+}
+
+impl Default for ParamMemory {
+    fn default() -> Self {
+        ParamMemory { sigma: 0.5, weight: 1000.0, levels: 1, eta: 0.5, lambda: 1.0 }
+    }
+}
+
+impl ParamMemory {
+    fn remember(&mut self, p: &CutParams) {
+        if let WeightKind::Concavity { sigma } = p.params.kind {
+            self.sigma = sigma;
+        }
+        if let Formulation::LeastSquares { weight } = p.params.formulation {
+            self.weight = weight;
+        }
+        if let Boundary::Optimize { levels, eta, lambda } = p.boundary {
+            (self.levels, self.eta, self.lambda) = (levels, eta, lambda);
+        }
     }
 }

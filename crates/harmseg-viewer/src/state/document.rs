@@ -116,7 +116,7 @@ impl ViewerState {
             Some(b) => !b.params.same_field(&self.params),
             None => true,
         };
-        if let Some(b) = base.filter(|b| b.params.same_field(&self.params) && b.params.boundary() == self.params.boundary())
+        if let Some(b) = base.filter(|b| b.params.same_field(&self.params) && b.params.boundary == self.params.boundary)
         {
             if b.params.same_cut(&self.params) {
                 // Back to the proposal's own parameters: nothing to compute.
@@ -202,7 +202,7 @@ impl ViewerState {
         self.n_parts = n;
         let cut = CutRecord {
             strokes: p.seg.strokes.clone(),
-            params: p.seg.params().cloned().unwrap_or_else(|| p.params.to_params()),
+            params: p.seg.params().cloned().unwrap_or_else(|| p.params.params.clone()),
             boundary: p.seg.boundary(),
             row: p.seg.picked,
         };

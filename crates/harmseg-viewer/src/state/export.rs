@@ -66,7 +66,7 @@ impl ViewerState {
     pub fn session(&self) -> Result<Session, String> {
         let d = self.data.as_ref().ok_or("no mesh is open")?;
         let m = &d.mesh;
-        let (params, boundary) = (self.params.to_params(), self.params.boundary());
+        let (params, boundary) = (self.params.params.clone(), self.params.boundary);
         // A fresh Segmenter only gives the session its header (no solve, no file read).
         let header = Segmenter::new(m.clone(), params.clone()).map_err(|e| e.to_string())?;
         let mut s = Session::from_segmenter(None, &header).map_err(|e| e.to_string())?;

@@ -16,7 +16,7 @@ pub struct Loaded {
     pub segmenter: Segmenter,
     pub cuts: Vec<CutRecord>,
     pub parts: Vec<PartInfo>,
-    pub params: UiParams,
+    pub params: CutParams,
     pub session_path: Option<PathBuf>,
 }
 

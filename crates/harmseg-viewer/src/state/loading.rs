@@ -80,9 +80,9 @@ impl ViewerState {
 }
 
 /// A fresh state for a loaded mesh.
-fn fresh(data: MeshData, params: UiParams) -> Result<JobOutput, String> {
-    let mut segmenter = Segmenter::new(data.mesh.clone(), params.to_params()).map_err(|e| e.to_string())?;
-    segmenter.boundary = params.boundary();
+fn fresh(data: MeshData, params: CutParams) -> Result<JobOutput, String> {
+    let mut segmenter = Segmenter::new(data.mesh.clone(), params.params.clone()).map_err(|e| e.to_string())?;
+    segmenter.boundary = params.boundary;
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
         cuts: Vec::new(),
@@ -127,7 +127,7 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
         data,
         cuts: segmenter.cuts().to_vec(),
         parts: segmenter.parts().to_vec(),
-        params: UiParams::from_lib(&segmenter.params, segmenter.boundary),
+        params: CutParams::new(segmenter.params.clone(), segmenter.boundary),
         segmenter,
         session_path: Some(path.to_path_buf()),
     })))

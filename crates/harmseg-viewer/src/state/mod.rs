@@ -18,7 +18,7 @@ pub mod proposal;
 
 pub use jobs::{Activity, JobOutput, Latency, Loaded, Progress, TicketKind};
 pub use mesh_data::MeshData;
-pub use params::{FormulationChoice, KindChoice, UiParams};
+pub use params::CutParams;
 pub use proposal::{boundary_edges, Proposal, Stroke};
 pub(crate) use document::Action;
 pub(crate) use jobs::{panic_message, Job, Ticket};
@@ -30,7 +30,7 @@ use crate::palette;
 use glam::Vec3;
 use crate::worker::{Command, JobId, Reply, Worker, WorkerStats};
 use harmseg::session::{Session, SessionCut, SessionParams, SessionPart};
-use harmseg::{Boundary, Formulation, Mesh, Params, Segmentation, Segmenter, WeightKind};
+use harmseg::{Boundary, Mesh, Params, Segmentation, Segmenter};
 pub use harmseg::{CutRecord, PartInfo};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -57,7 +57,7 @@ pub struct ViewerState {
     n_parts: usize,
     pub parts: Vec<PartInfo>,
     cuts: Vec<CutRecord>,
-    pub params: UiParams,
+    pub params: CutParams,
     /// Strokes of the pending proposal (computed or being computed).
     pending: Vec<Stroke>,
     proposal: Option<Arc<Proposal>>,
@@ -113,7 +113,7 @@ impl ViewerState {
             n_parts: 0,
             parts: Vec::new(),
             cuts: Vec::new(),
-            params: UiParams::default(),
+            params: CutParams::default(),
             pending: Vec::new(),
             proposal: None,
             drawing: None,

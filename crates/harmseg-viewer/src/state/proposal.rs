@@ -71,7 +71,7 @@ impl Stroke {
 #[derive(Debug, Clone)]
 pub struct Proposal {
     pub strokes: Vec<Stroke>,
-    pub params: UiParams,
+    pub params: CutParams,
     /// Shared: the worker accepts it, the UI only reads it (no copy of its arrays per click).
     pub seg: Arc<Segmentation>,
     /// The label of the part the cut splits, and the label its start side gets.
@@ -132,7 +132,7 @@ pub(crate) fn build_proposal(
     labels: &[usize],
     n_parts: usize,
     strokes: Vec<Stroke>,
-    params: UiParams,
+    params: CutParams,
     seg: Segmentation,
     lines: Option<Vec<Vec<[[f32; 3]; 2]>>>,
 ) -> Proposal {
