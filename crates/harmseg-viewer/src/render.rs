@@ -490,7 +490,7 @@ impl GpuView {
         if self.seen.palette != state.gen.palette {
             let mut pal = vec![[0f32; 4]; mb.palette_len as usize];
             for (i, c) in pal.iter_mut().enumerate() {
-                let rgb = palette::part_color(i).map(srgb_to_linear);
+                let rgb = state.part_color(i).map(srgb_to_linear);
                 let vis = state.part_visible(i) || state.proposal().is_some_and(|p| p.new_label == i);
                 *c = [rgb[0], rgb[1], rgb[2], if vis { 1.0 } else { 0.0 }];
             }

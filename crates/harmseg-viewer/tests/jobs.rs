@@ -257,3 +257,49 @@ fn the_mesh_and_both_new_parts_are_prepared_ahead() {
     assert!(s.error.is_none(), "{:?}", s.error);
     assert_eq!(stats.prepares.load(Ordering::SeqCst), 2);
 }
+
+#[test]
+fn a_row_pick_is_a_worker_job_that_newer_input_supersedes() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    let p = s.proposal().expect("a proposal").clone();
+    let chosen = p.seg.chosen;
+    let others: Vec<usize> = (0..p.seg.values.len()).filter(|&r| r != chosen).collect();
+    let (a, b) = (others[0], others[others.len() - 1]);
+    // The pick returns at once and shows nothing until the library's cut arrives.
+    let t0 = Instant::now();
+    s.select_row(a);
+    assert!(t0.elapsed() < Duration::from_millis(50), "select_row waited");
+    assert!(s.is_solving());
+    assert_eq!(s.proposal().unwrap().row, chosen);
+    // A second pick supersedes the first: only it is ever shown.
+    s.select_row(b);
+    assert!(s.wait_idle(T));
+    std::thread::sleep(Duration::from_millis(300));
+    s.poll();
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let shown = s.proposal().unwrap();
+    assert_eq!((shown.row, shown.seg.picked), (b, Some(b)));
+    let lib = Segmenter::new(s.mesh().unwrap().clone(), Params::default()).unwrap();
+    assert_eq!(shown.seg.labels, lib.choose_row(&p.seg, Some(b)).unwrap().labels);
+    assert_eq!(
+        s.latencies.iter().filter(|l| l.kind == TicketKind::ChooseRow).count(),
+        1,
+        "one pick was shown: {:?}",
+        s.latencies
+    );
+    // Back to the score's row: the proposal's own cut again, no pick recorded.
+    s.select_row(chosen);
+    assert!(s.wait_idle(T));
+    assert_eq!(s.proposal().unwrap().seg.picked, None);
+    assert_eq!(s.proposal().unwrap().seg.labels, p.seg.labels);
+    // An undo while a pick runs: the pick never shows.
+    s.select_row(a);
+    assert!(s.undo());
+    assert!(s.proposal().is_none());
+    assert!(s.wait_idle(T));
+    std::thread::sleep(Duration::from_millis(300));
+    s.poll();
+    assert!(s.proposal().is_none(), "a cancelled pick published");
+}

@@ -73,6 +73,8 @@ fn a_session_saved_by_the_viewer_replays_in_the_library() {
     s.parts[1].name = "head".into();
     s.parts[2].color = Some([10, 200, 30]);
     s.set_part_visible(0, false);
+    assert_eq!(s.part_color_u8(2), [10, 200, 30], "a part's own colour is shown");
+    assert_eq!(s.part_color_u8(1), harmseg_viewer::palette::part_color_u8(1));
 
     let path = dir.join("sessions").join("viewer.json");
     s.save_session(&path).unwrap();

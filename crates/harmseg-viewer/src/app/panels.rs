@@ -337,7 +337,7 @@ impl ViewerApp {
             }
             ui.end_row();
             for (l, count) in counts.iter().enumerate() {
-                let c = crate::palette::part_color_u8(l);
+                let c = self.state.part_color_u8(l);
                 let (r, _) = ui.allocate_exact_size(egui::vec2(14.0, 14.0), Sense::hover());
                 ui.painter().rect_filled(r, 3.0, Color32::from_rgb(c[0], c[1], c[2]));
                 let name = self.state.parts.get(l).map_or(String::new(), |p| p.name.clone());
@@ -373,8 +373,10 @@ impl ViewerApp {
         }
         if let Some((l, name)) = rename_done {
             if let Some(p) = self.state.parts.get_mut(l) {
-                if !name.trim().is_empty() {
+                if !name.trim().is_empty() && p.name != name.trim() {
                     p.name = name.trim().to_string();
+                    // A new name is saved with the session: unsaved until then.
+                    self.state.dirty = true;
                 }
             }
             self.rename = None;

@@ -199,6 +199,7 @@ impl ViewerState {
             return false;
         }
         let before = (Arc::new(std::mem::replace(&mut self.labels, after.to_vec())), self.n_parts);
+        self.gen.accepted += 1;
         self.n_parts = n;
         let cut = CutRecord {
             strokes: p.seg.strokes.clone(),
@@ -274,6 +275,7 @@ impl ViewerState {
                 }
                 let proposal = proposal.clone();
                 self.labels = before.0.to_vec();
+                self.gen.accepted += 1;
                 self.n_parts = before.1;
                 self.gen.labels += 1;
                 self.cuts.pop();
@@ -318,6 +320,7 @@ impl ViewerState {
                 let (cut, part) = (cut.clone(), part.clone());
                 let parts = vec![proposal.part, proposal.new_label];
                 self.labels = after.0.to_vec();
+                self.gen.accepted += 1;
                 self.n_parts = after.1;
                 self.gen.labels += 1;
                 self.cuts.push(cut);

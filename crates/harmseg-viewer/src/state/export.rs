@@ -28,7 +28,7 @@ impl ViewerState {
             .unwrap_or_default();
         let labels = harmseg::export::file_labels(m, &self.labels).map_err(|e| e.to_string())?;
         if ext == "ply" {
-            let colors: Vec<[u8; 3]> = labels.iter().map(|&l| palette::part_color_u8(l)).collect();
+            let colors: Vec<[u8; 3]> = labels.iter().map(|&l| self.part_color_u8(l)).collect();
             harmseg::io::write_ply_with_face_colors(path, m.file_vertices(), m.file_faces(), &colors)
                 .map_err(|e| e.to_string())?;
             self.status = format!("parts written to {}", path.display());

@@ -351,7 +351,12 @@ impl ViewerState {
                 }
             }
             Reply::Failed { job: Some(job), error } => {
-                if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
+                if self.propose_job.as_ref().is_some_and(|t| t.id == job && t.kind == TicketKind::ChooseRow) {
+                    // That row gives no cut: the shown proposal stays.
+                    self.propose_job = None;
+                    self.status = String::new();
+                    self.error = Some(error);
+                } else if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
                     // The stroke gave no cut: it stays in the history (undo removes it).
                     self.propose_job = None;
                     self.set_proposal(None);

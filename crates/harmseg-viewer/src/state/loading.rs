@@ -55,6 +55,7 @@ impl ViewerState {
             l.data.mesh.n_faces()
         );
         self.labels = l.segmenter.labels().to_vec();
+        self.gen.accepted += 1;
         self.n_parts = l.segmenter.n_parts();
         self.parts = l.parts;
         self.cuts = l.cuts;

@@ -46,6 +46,8 @@ pub struct Generations {
     pub palette: u64,
     pub field: u64,
     pub lines: u64,
+    /// The accepted labels (not the proposal's preview).
+    pub accepted: u64,
 }
 
 /// The whole viewer state.
@@ -226,9 +228,20 @@ impl ViewerState {
     pub fn can_redo(&self) -> bool {
         !self.redo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
     }
-    /// Part colors for the labels in display (the preview's new part included).
+    /// Part colors for the labels in display (the preview's new part included): the part's own
+    /// colour when it has one (a session can carry them), else the palette's (sRGB in [0, 1]).
     pub fn part_color(&self, label: usize) -> [f32; 3] {
-        palette::part_color(label)
+        match self.parts.get(label).and_then(|p| p.color) {
+            Some(c) => c.map(|x| x as f32 / 255.0),
+            None => palette::part_color(label),
+        }
+    }
+    /// [`ViewerState::part_color`] as 8-bit sRGB.
+    pub fn part_color_u8(&self, label: usize) -> [u8; 3] {
+        match self.parts.get(label).and_then(|p| p.color) {
+            Some(c) => c,
+            None => palette::part_color_u8(label),
+        }
     }
     pub fn part_visible(&self, label: usize) -> bool {
         self.parts.get(label).is_none_or(|p| p.visible)
@@ -253,7 +266,7 @@ impl ViewerState {
     /// labels, as line segments for the 3D view (display only; traced once per change of the
     /// labels).
     pub fn accepted_outline(&self) -> Arc<Vec<[[f32; 3]; 2]>> {
-        let key = (self.gen.labels, self.gen.mesh);
+        let key = (self.gen.accepted, self.gen.mesh);
         let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
         if cache.0 != Some(key) {
             let segs = match &self.data {
