@@ -128,7 +128,7 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     let app = h.state();
     assert!(app.state.error.is_none(), "{:?}", app.state.error);
     let p = app.state.proposal().expect("a cut is proposed");
-    assert!(p.seg.labels.iter().any(|&l| l == p.new_label));
+    assert!(p.seg.labels.contains(&p.new_label));
     // The candidates' table is shown, with the chosen line marked.
     assert!(
         h.query_by_label(&format!("*{}", p.seg.chosen + 1)).is_some(),

@@ -138,7 +138,7 @@ fn an_old_viewer_session_still_opens() {
     let m = Arc::new(harmseg_viewer::sample::teddy());
     let stroke = head_stroke(&m);
     let mut lib = Segmenter::new(m.clone(), Params::paper()).unwrap();
-    let p = lib.propose(&[stroke.clone()]).unwrap();
+    let p = lib.propose(std::slice::from_ref(&stroke)).unwrap();
     let params = serde_json::json!({
         "kind": "concavity", "sigma": 0.5, "formulation": "least_squares", "weight": 1000.0,
         "n_isolines": 15, "score_sigma": 2.0, "optimize_boundary": false, "boundary_levels": 1

@@ -50,6 +50,9 @@ pub struct Generations {
     pub accepted: u64,
 }
 
+/// Line segments for the 3D view, shared.
+pub type Segments = Arc<Vec<[[f32; 3]; 2]>>;
+
 /// The whole viewer state.
 pub struct ViewerState {
     pub data: Option<MeshData>,
@@ -95,7 +98,7 @@ pub struct ViewerState {
     /// Face counts per part and the generations they were counted at.
     counts_cache: (Option<(u64, u64, usize)>, Vec<usize>),
     /// The accepted cuts' outline and the generations it was traced at.
-    outline_cache: std::sync::Mutex<(Option<(u64, u64)>, Arc<Vec<[[f32; 3]; 2]>>)>,
+    outline_cache: std::sync::Mutex<(Option<(u64, u64)>, Segments)>,
 }
 
 impl Default for ViewerState {
@@ -265,7 +268,7 @@ impl ViewerState {
     /// The outline of the accepted cuts: the mesh edges between faces of different accepted
     /// labels, as line segments for the 3D view (display only; traced once per change of the
     /// labels).
-    pub fn accepted_outline(&self) -> Arc<Vec<[[f32; 3]; 2]>> {
+    pub fn accepted_outline(&self) -> Segments {
         let key = (self.gen.accepted, self.gen.mesh);
         let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
         if cache.0 != Some(key) {
