@@ -2,9 +2,10 @@
 
 The viewer's scripted mode (``--stroke A,B --accept``) draws the stroke along the shortest path
 from A to B, accepts its cut and closes the window; ``view`` must give back a Segmenter with that
-cut on the caller's mesh. The independent check: the viewer hands the library the path thinned
-to at most 32 evenly spaced vertices (``Stroke::for_library``); the same stroke, computed here
-from ``hs.stroke_path`` and given to ``Segmenter.add_stroke``, must give the same labels.
+cut on the caller's mesh. The independent check: the viewer hands the library the drawn path
+itself (``Stroke::for_library``: consecutive repeats removed, resampled by arc length only past
+256 vertices); the same stroke, computed here from ``hs.stroke_path`` and given to
+``Segmenter.add_stroke``, must give the same labels.
 
 Needs ``Xvfb`` and Mesa's lavapipe Vulkan driver (``crates/harmseg-viewer/install-deps.sh``). The
 fixture starts its own Xvfb on a free display (``-displayfd``) and hands ``DISPLAY`` to the
@@ -88,14 +89,12 @@ def vertex_near(mesh, z):
 
 
 def viewer_stroke(mesh, a, b):
-    """The stroke the viewer gives the library for ``--stroke a,b``: the shortest path, thinned
-    to at most 32 evenly spaced vertices, first and last kept (``Stroke::for_library``)."""
+    """The stroke the viewer gives the library for ``--stroke a,b``: the shortest path with
+    consecutive repeats removed (``Stroke::for_library``; these test strokes stay below the 256
+    vertices past which it resamples by arc length)."""
     v = [int(x) for x in hs.stroke_path(mesh, [a, b])]
     v = [x for i, x in enumerate(v) if i == 0 or x != v[i - 1]]
-    n = len(v)
-    if n > 32:
-        out = [v[i * (n - 1) // 31] for i in range(32)]
-        v = [x for i, x in enumerate(out) if i == 0 or x != out[i - 1]]
+    assert len(v) <= 256, "a longer stroke would be resampled by the viewer"
     return v
 
 
@@ -217,10 +216,19 @@ def test_view_failures_raise_with_the_viewers_message(xenv, mesh):
         hs.view("mesh.off")
     with pytest.raises(TypeError, match="sequence of strings"):
         hs.view(mesh, args="--accept")
-    # The viewer cannot show an exact split: said before any window opens.
-    seg = hs.Segmenter(mesh, boundary="exact")
-    with pytest.raises(hs.HarmsegError, match="boundary mode"):
-        hs.view(seg, env=xenv, timeout=300)
+
+
+def test_view_of_a_segmenter_keeps_its_boundary_mode(xenv, mesh):
+    # The exact split (METHOD.md 8.3) goes to the viewer with the session's parameters and
+    # comes back as the library makes it.
+    a, b = vertex_near(mesh, -1.0), vertex_near(mesh, 9.0)
+    out = hs.view(hs.Segmenter(mesh, boundary="exact"), args=scripted(a, b), env=xenv, timeout=300)
+    ref = hs.Segmenter(mesh, boundary="exact")
+    ref.add_stroke(viewer_stroke(mesh, a, b))
+    np.testing.assert_array_equal(out.labels, ref.labels)
+    plain = hs.Segmenter(mesh)
+    plain.add_stroke(viewer_stroke(mesh, a, b))
+    assert not np.array_equal(ref.labels, plain.labels), "the exact split changes no label here: a weak test"
 
 
 def _viewer_children():

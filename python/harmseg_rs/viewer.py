@@ -125,7 +125,7 @@ def view(
         _same_repair(mesh, mesh_file)
         if segmenter is not None:
             open_file = tmpdir / "open.json"
-            _core._write_viewer_session(segmenter, str(mesh_file), str(open_file))
+            segmenter.save_session(str(open_file), str(mesh_file))
         else:
             open_file = mesh_file
         out = tmpdir / "out.json"
@@ -152,8 +152,10 @@ def view(
             raise RuntimeError(f"the viewer closed without writing its session:\n{stderr}")
         with open(out, encoding="utf-8") as f:
             written = json.load(f)
-        opened = written.get("mesh")
-        if not (isinstance(opened, str) and os.path.exists(opened) and os.path.samefile(opened, mesh_file)):
+        # Session v2 (docs/SESSION.md): the mesh path is relative to the session file's folder.
+        opened = (written.get("mesh") or {}).get("path")
+        where = out.parent / opened if isinstance(opened, str) else None
+        if not (where is not None and where.exists() and os.path.samefile(where, mesh_file)):
             raise RuntimeError(
                 f"the viewer's session is for another mesh ({opened!r}): was another file opened in the viewer?"
             )

@@ -10,7 +10,7 @@
 //! check if it has, and never publishes: its reply is [`Reply::Cancelled`]. The UI also drops any
 //! reply whose id is not the job it is waiting for (a superseded job that finished anyway).
 
-use crate::state::{build_proposal, Proposal, Stroke, UiParams};
+use crate::state::{build_proposal, CutParams, Proposal, Stroke};
 use harmseg::{Segmentation, Segmenter};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -27,14 +27,14 @@ pub enum Command {
     Prepare {
         job: JobId,
         parts: Option<Vec<usize>>,
-        params: UiParams,
+        params: CutParams,
         cancel: Arc<AtomicBool>,
     },
     /// The cut the strokes make on the current labels.
     Propose {
         job: JobId,
         strokes: Vec<Stroke>,
-        params: UiParams,
+        params: CutParams,
         cancel: Arc<AtomicBool>,
     },
     /// The proposal again with parameters that do not change the field (number of isolines,
@@ -42,14 +42,19 @@ pub enum Command {
     Rescore {
         job: JobId,
         base: Arc<Proposal>,
-        params: UiParams,
+        params: CutParams,
         cancel: Arc<AtomicBool>,
     },
-    /// Applies a cut (the proposal's segmentation, with the labels of the accepted row).
-    Accept {
-        seg: Arc<Segmentation>,
-        labels: Arc<Vec<usize>>,
+    /// The cut another row of a proposal's table makes ([`Segmenter::choose_row`]: `None` for
+    /// the score's choice), from the proposal's kept field, with its boundary mode.
+    ChooseRow {
+        job: JobId,
+        base: Arc<Proposal>,
+        row: Option<usize>,
+        cancel: Arc<AtomicBool>,
     },
+    /// Applies a cut: exactly the shown segmentation (the library records its row).
+    Accept { seg: Arc<Segmentation> },
     /// The Segmenter's undo / redo of the last cut.
     Undo,
     Redo,
@@ -185,7 +190,10 @@ fn run(
     let ctx = Ctx { tx: &tx, wake: &*wake };
     while let Ok(cmd) = rx.recv() {
         let job = match &cmd {
-            Command::Prepare { job, .. } | Command::Propose { job, .. } | Command::Rescore { job, .. } => Some(*job),
+            Command::Prepare { job, .. }
+            | Command::Propose { job, .. }
+            | Command::Rescore { job, .. }
+            | Command::ChooseRow { job, .. } => Some(*job),
             _ => None,
         };
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| handle(&mut seg, cmd, &ctx, &stats)));
@@ -266,7 +274,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             ctx.send(Reply::Started { job });
             let t0 = Instant::now();
-            seg.params = params.to_params();
+            seg.params = params.params.clone();
             let rep = Reporter {
                 job,
                 ctx,
@@ -312,8 +320,8 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 // Like a factorization, which does not stop midway: the flag is not watched.
                 std::thread::sleep(Duration::from_millis(slow));
             }
-            seg.params = params.to_params();
-            seg.boundary = params.boundary();
+            seg.params = params.params.clone();
+            seg.boundary = params.boundary;
             let rep = Reporter {
                 job,
                 ctx,
@@ -328,7 +336,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 report: &report,
                 cancel: if watch { &cancel } else { &never },
             };
-            let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library()).collect();
+            let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library(seg.mesh().vertices())).collect();
             let t_lib = Instant::now();
             let r = lib::propose_with(seg, &lib_strokes, &pr, stats);
             let library = t_lib.elapsed();
@@ -339,7 +347,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             let is_cancelled = || watch && cancel.load(Ordering::SeqCst);
             publish(job, ctx, stats, timing, r, is_cancelled, |s| {
                 rep.report("the proposal's lines", 1.0);
-                build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), strokes, params, s)
+                build_proposal(seg.labels(), seg.n_parts(), strokes, params, s, None)
             })
         }
         Command::Rescore {
@@ -353,24 +361,42 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             ctx.send(Reply::Started { job });
             let t0 = Instant::now();
-            seg.params = params.to_params();
-            seg.boundary = params.boundary();
+            seg.params = params.params.clone();
+            seg.boundary = params.boundary;
             stats.rescores.fetch_add(1, Ordering::SeqCst);
             let t_lib = Instant::now();
-            let r = lib::rescore(seg, &base.seg, &params.to_params());
+            let r = lib::rescore(seg, &base.seg, &params.params);
             let library = t_lib.elapsed();
             if cancel.load(Ordering::SeqCst) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
             }
             let is_cancelled = || cancel.load(Ordering::SeqCst);
             publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
-                build_proposal(seg.mesh(), seg.labels(), seg.n_parts(), base.strokes.clone(), params, s)
+                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), params, s, None)
             })
         }
-        Command::Accept { seg: s, labels } => {
-            let mut accepted = (*s).clone();
-            accepted.labels = labels.to_vec();
-            if let Err(e) = seg.accept(&accepted) {
+        Command::ChooseRow { job, base, row, cancel } => {
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            ctx.send(Reply::Started { job });
+            let t0 = Instant::now();
+            seg.boundary = base.params.boundary;
+            let t_lib = Instant::now();
+            let r = lib::choose_row(seg, &base.seg, row);
+            let library = t_lib.elapsed();
+            if cancel.load(Ordering::SeqCst) {
+                return cancelled(job, ctx, stats);
+            }
+            let is_cancelled = || cancel.load(Ordering::SeqCst);
+            // The same field and candidates: the base's lines.
+            publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
+                let lines = Some(base.candidate_segments.clone());
+                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), base.params.clone(), s, lines)
+            })
+        }
+        Command::Accept { seg: s } => {
+            if let Err(e) = seg.accept(&s) {
                 ctx.send(Reply::Failed {
                     job: None,
                     error: format!("accepting the cut on the worker: {e}"),
@@ -425,5 +451,9 @@ mod lib {
 
     pub fn rescore(seg: &Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {
         seg.rescore(base, params)
+    }
+
+    pub fn choose_row(seg: &Segmenter, base: &Segmentation, row: Option<usize>) -> Result<Segmentation> {
+        seg.choose_row(base, row)
     }
 }

@@ -4,7 +4,8 @@
 
 use harmseg::{Params, Segmenter};
 use harmseg_viewer::app::demo_stroke;
-use harmseg_viewer::state::{KindChoice, Stroke, TicketKind, UiParams};
+use harmseg::WeightKind;
+use harmseg_viewer::state::{CutParams, Stroke, TicketKind};
 use harmseg_viewer::worker::{Command, Reply, Worker};
 use harmseg_viewer::ViewerState;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,7 +59,7 @@ fn a_cancelled_job_never_publishes_on_the_worker() {
     assert!(w.send(Command::Propose {
         job: 1,
         strokes: strokes.clone(),
-        params: UiParams::default(),
+        params: CutParams::default(),
         cancel: c1.clone(),
     }));
     // Wait until it has started, then cancel it.
@@ -71,13 +72,13 @@ fn a_cancelled_job_never_publishes_on_the_worker() {
     assert!(w.send(Command::Propose {
         job: 3,
         strokes: strokes.clone(),
-        params: UiParams::default(),
+        params: CutParams::default(),
         cancel: c3,
     }));
     assert!(w.send(Command::Propose {
         job: 2,
         strokes,
-        params: UiParams::default(),
+        params: CutParams::default(),
         cancel: Arc::new(AtomicBool::new(false)),
     }));
     let rs = replies_until(&w, |r| matches!(r, Reply::Proposal { job: 2, .. }));
@@ -140,10 +141,10 @@ fn a_cancelled_job_never_publishes_in_the_ui() {
     assert_eq!(p.strokes[0].vertices[0], hand);
     assert_eq!(s.latencies.len(), 1, "one proposal was shown: {:?}", s.latencies);
     // Nothing late: no reply of a cancelled job changes what is shown.
-    let shown = p.labels.clone();
+    let shown = p.seg.labels.clone();
     std::thread::sleep(Duration::from_millis(400));
     s.poll();
-    assert_eq!(s.proposal().unwrap().labels, shown);
+    assert_eq!(s.proposal().unwrap().seg.labels, shown);
 }
 
 #[test]
@@ -197,7 +198,7 @@ fn a_parameter_change_that_keeps_the_field_rescores_without_a_solve() {
     assert!(before.values.len() > 5, "{} candidates", before.values.len());
 
     // Fewer isolines: other candidates from the same field.
-    s.params.n_isolines = 5;
+    s.params.params.n_isolines = 5;
     s.params_changed();
     assert!(s.wait_idle(T));
     assert!(s.error.is_none(), "{:?}", s.error);
@@ -206,19 +207,19 @@ fn a_parameter_change_that_keeps_the_field_rescores_without_a_solve() {
     let p = s.proposal().unwrap();
     assert!(p.seg.values.len() <= 5, "{} candidates", p.seg.values.len());
     assert_eq!(p.seg.field, before.field, "the same field");
-    assert_eq!(p.params.n_isolines, 5);
+    assert_eq!(p.params.params.n_isolines, 5);
     assert_eq!(s.last_latency().unwrap().kind, TicketKind::Rescore);
 
     // Score sigma: re-scored too.
-    s.params.score_sigma = 0.5;
+    s.params.params.score_sigma = 0.5;
     s.params_changed();
     assert!(s.wait_idle(T));
     assert_eq!(stats.solves.load(Ordering::SeqCst), 1);
     assert_eq!(stats.rescores.load(Ordering::SeqCst), 2);
-    assert_eq!(s.proposal().unwrap().params.score_sigma, 0.5);
+    assert_eq!(s.proposal().unwrap().params.params.score_sigma, 0.5);
 
     // The weights change the field: solved again.
-    s.params.kind = if s.params.kind == KindChoice::Uniform { KindChoice::Cotangent } else { KindChoice::Uniform };
+    s.params.params.kind = if s.params.params.kind == WeightKind::Uniform { WeightKind::Cotangent } else { WeightKind::Uniform };
     s.params_changed();
     assert!(s.wait_idle(T));
     assert_eq!(stats.solves.load(Ordering::SeqCst), 2);
@@ -255,4 +256,50 @@ fn the_mesh_and_both_new_parts_are_prepared_ahead() {
     assert!(s.wait_idle(T));
     assert!(s.error.is_none(), "{:?}", s.error);
     assert_eq!(stats.prepares.load(Ordering::SeqCst), 2);
+}
+
+#[test]
+fn a_row_pick_is_a_worker_job_that_newer_input_supersedes() {
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    let p = s.proposal().expect("a proposal").clone();
+    let chosen = p.seg.chosen;
+    let others: Vec<usize> = (0..p.seg.values.len()).filter(|&r| r != chosen).collect();
+    let (a, b) = (others[0], others[others.len() - 1]);
+    // The pick returns at once and shows nothing until the library's cut arrives.
+    let t0 = Instant::now();
+    s.select_row(a);
+    assert!(t0.elapsed() < Duration::from_millis(50), "select_row waited");
+    assert!(s.is_solving());
+    assert_eq!(s.proposal().unwrap().row, chosen);
+    // A second pick supersedes the first: only it is ever shown.
+    s.select_row(b);
+    assert!(s.wait_idle(T));
+    std::thread::sleep(Duration::from_millis(300));
+    s.poll();
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let shown = s.proposal().unwrap();
+    assert_eq!((shown.row, shown.seg.picked), (b, Some(b)));
+    let lib = Segmenter::new(s.mesh().unwrap().clone(), Params::default()).unwrap();
+    assert_eq!(shown.seg.labels, lib.choose_row(&p.seg, Some(b)).unwrap().labels);
+    assert_eq!(
+        s.latencies.iter().filter(|l| l.kind == TicketKind::ChooseRow).count(),
+        1,
+        "one pick was shown: {:?}",
+        s.latencies
+    );
+    // Back to the score's row: the proposal's own cut again, no pick recorded.
+    s.select_row(chosen);
+    assert!(s.wait_idle(T));
+    assert_eq!(s.proposal().unwrap().seg.picked, None);
+    assert_eq!(s.proposal().unwrap().seg.labels, p.seg.labels);
+    // An undo while a pick runs: the pick never shows.
+    s.select_row(a);
+    assert!(s.undo());
+    assert!(s.proposal().is_none());
+    assert!(s.wait_idle(T));
+    std::thread::sleep(Duration::from_millis(300));
+    s.poll();
+    assert!(s.proposal().is_none(), "a cancelled pick published");
 }

@@ -1,9 +1,11 @@
 //! The viewer's logic without a GPU or window: strokes, cuts, undo/redo, sessions, exports,
 //! loading errors.
 
+use harmseg::{Params, Segmenter};
 use harmseg_viewer::app::demo_stroke;
 use harmseg_viewer::ViewerState;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(120);
@@ -15,7 +17,7 @@ fn sample_state() -> ViewerState {
     s.open_sample();
     assert!(s.wait_idle(T), "the sample did not load");
     assert!(s.error.is_none(), "{:?}", s.error);
-    s.params = harmseg_viewer::state::UiParams::paper();
+    s.params = harmseg_viewer::state::CutParams::paper();
     s.params_changed();
     assert!(s.wait_idle(T));
     s
@@ -55,9 +57,21 @@ fn stroke_cut_accept_undo_redo() {
     assert!(head.iter().all(|&l| l == head[0]), "the head is cut");
     assert!(body.iter().all(|&l| l != head[0]), "the body is on the other side");
     assert!(s.dirty);
+    // The accepted cut is outlined: mesh edges whose two faces have different labels.
+    let outline = s.accepted_outline();
+    assert!(outline.len() > 20, "{} outline edges", outline.len());
+    let m = s.mesh().unwrap().clone();
+    let pos = |p: [f32; 3]| (0..m.n_vertices()).find(|&v| m.vertices()[v].map(|c| c as f32) == p).unwrap();
+    for e in outline.iter().step_by(7) {
+        let (a, b) = (pos(e[0]), pos(e[1]));
+        let faces: Vec<usize> = (0..m.n_faces()).filter(|&f| m.faces()[f].contains(&a) && m.faces()[f].contains(&b)).collect();
+        assert_eq!(faces.len(), 2);
+        assert_ne!(s.labels()[faces[0]], s.labels()[faces[1]], "an outline edge between two labels");
+    }
 
     assert!(s.undo());
     assert_eq!(s.n_parts(), 1);
+    assert!(s.accepted_outline().is_empty(), "one part: no outline");
     assert!(s.proposal().is_some(), "undoing the cut shows its proposal again");
     assert!(s.undo(), "undo the stroke");
     assert!(s.proposal().is_none());
@@ -85,15 +99,27 @@ fn discard_and_another_row() {
     } else {
         chosen - 1
     };
-    let before = p.labels.clone();
+    let before = p.seg.labels.clone();
+    let strokes = p.seg.strokes.clone();
     s.select_row(other);
+    assert!(s.is_solving(), "the pick is a job of the worker");
+    assert!(!s.accept(), "no accept before the picked row's cut is shown");
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
     let p = s.proposal().unwrap();
     assert_eq!(p.row, other);
-    assert_ne!(p.labels, before, "another isoline gives other labels");
-    let expected = p.labels.clone();
+    assert_eq!((p.seg.chosen, p.seg.picked), (other, Some(other)));
+    // The expectation from an independent source: the library's own cut of that row, on a
+    // Segmenter of its own with the same (paper) parameters.
+    let mut lib = Segmenter::new(s.mesh().unwrap().clone(), Params::paper()).unwrap();
+    let best = lib.propose(&strokes).unwrap();
+    assert_eq!(best.chosen, chosen);
+    let expected = lib.choose_row(&best, Some(other)).unwrap().labels;
+    assert_eq!(p.seg.labels, expected, "the viewer shows the library's cut of the picked row");
+    assert_ne!(expected, before, "another isoline gives other labels");
     assert!(s.accept());
     assert_eq!(s.labels(), &expected[..]);
-    assert_eq!(s.cuts()[0].row, other);
+    assert_eq!(s.cuts()[0].row, Some(other));
 }
 
 #[test]
@@ -103,6 +129,7 @@ fn session_round_trip_and_exports() {
     assert!(s.wait_idle(T));
     let chosen = s.proposal().unwrap().seg.chosen;
     s.select_row(if chosen > 0 { chosen - 1 } else { chosen + 1 });
+    assert!(s.wait_idle(T));
     assert!(s.accept());
     s.parts[1].name = "head".into();
     let labels = s.labels().to_vec();
@@ -132,6 +159,11 @@ fn session_round_trip_and_exports() {
     assert_eq!(r.n_parts(), 2);
     assert_eq!(r.parts[1].name, "head");
     assert_eq!(r.cuts(), s.cuts());
+    // The file is the library's session, without a mesh file: it replays on the sample.
+    let lib = harmseg::session::Session::load(&session).unwrap();
+    assert_eq!((lib.version, lib.mesh.path.as_deref()), (2, None));
+    let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
+    assert_eq!(replayed.labels(), &labels[..]);
 }
 
 #[test]
@@ -245,4 +277,73 @@ fn a_repaired_file_opens_and_its_exports_address_the_file() {
     s.export_parts(&ply).unwrap();
     let (pv, pf) = harmseg::io::read_mesh(&ply).unwrap();
     assert_eq!((pv.len(), pf.len()), (v.len(), f.len()), "the file's own vertices and triangles");
+}
+
+#[test]
+fn strokes_keep_their_drawn_path() {
+    use harmseg_viewer::state::Stroke;
+    // Vertices on a line, at uneven spacing: 0, 1, 2, ... with the first half ten times denser.
+    let n = 1000;
+    let x = |i: usize| if i < n / 2 { i as f64 * 0.1 } else { (n / 2) as f64 * 0.1 + (i - n / 2) as f64 };
+    let positions: Vec<[f64; 3]> = (0..n).map(|i| [x(i), 0.0, 0.0]).collect();
+    // A short stroke with repeats: the drawn vertices, repeats removed, nothing else dropped.
+    let short = Stroke { vertices: vec![3, 3, 4, 9, 9, 9, 2, 7], points: Vec::new() };
+    assert_eq!(short.for_library(&positions), vec![3, 4, 9, 2, 7]);
+    let mut v: Vec<usize> = (0..200).collect();
+    v.insert(50, 50);
+    assert_eq!(Stroke { vertices: v, points: Vec::new() }.for_library(&positions), (0..200).collect::<Vec<_>>());
+    // A long stroke: at most 256 vertices, first and last kept, in order, evenly spaced by arc
+    // length (not by index: few come from the dense first half).
+    let long = Stroke { vertices: (0..n).collect(), points: Vec::new() };
+    let r = long.for_library(&positions);
+    assert!(r.len() <= Stroke::MAX_LIBRARY_VERTICES && r.len() > 200, "{}", r.len());
+    assert_eq!((r[0], *r.last().unwrap()), (0, n - 1));
+    assert!(r.windows(2).all(|w| w[0] < w[1]));
+    let total = x(n - 1);
+    let step = total / (Stroke::MAX_LIBRARY_VERTICES - 1) as f64;
+    for w in r.windows(2) {
+        let d = x(w[1]) - x(w[0]);
+        assert!(d <= step + 1.0 + 1e-9, "a gap of {d} along the stroke, the step is {step}");
+    }
+    let dense = r.iter().filter(|&&i| i < n / 2).count();
+    // The dense half is 50 of the 549 units of length: about 23 of 256 (by index: 128).
+    assert!(dense < 40, "{dense} of {} vertices from the dense half", r.len());
+}
+
+#[test]
+fn the_parameters_are_the_library_types_and_serialize() {
+    use harmseg::{Boundary, Formulation, WeightKind};
+    use harmseg_viewer::state::CutParams;
+    let p = CutParams::new(
+        Params { kind: WeightKind::Concavity { sigma: 0.3 }, formulation: Formulation::Dirichlet, ..Params::default() },
+        Boundary::Optimize { levels: 2, eta: 0.4, lambda: 1.5 },
+    );
+    let json = serde_json::to_string(&p).unwrap();
+    assert_eq!(serde_json::from_str::<CutParams>(&json).unwrap(), p, "{json}");
+    assert_eq!(serde_json::from_str::<Boundary>("\"exact\"").unwrap(), Boundary::Exact);
+    assert_eq!(serde_json::to_value(WeightKind::Cotangent).unwrap(), "cotangent");
+    let lp: Params = serde_json::from_value(serde_json::to_value(Params::paper()).unwrap()).unwrap();
+    assert_eq!(lp, Params::paper());
+    // The viewer's defaults are the library's.
+    let s = ViewerState::default();
+    assert_eq!((&s.params.params, s.params.boundary), (&Params::default(), Boundary::AsCut));
+}
+
+#[test]
+fn an_exact_split_cut_is_recorded_and_saved() {
+    let mut s = sample_state();
+    s.params.boundary = harmseg::Boundary::Exact;
+    s.params_changed();
+    assert!(s.wait_idle(T));
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(s.accept());
+    assert_eq!(s.cuts()[0].boundary, harmseg::Boundary::Exact);
+    let path = tmp("exact_session.json");
+    s.save_session(&path).unwrap();
+    let lib = harmseg::session::Session::load(&path).unwrap();
+    assert_eq!(lib.cuts[0].params.as_ref().unwrap().boundary, "exact");
+    let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
+    assert_eq!(replayed.labels(), s.labels());
 }
