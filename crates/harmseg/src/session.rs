@@ -210,6 +210,22 @@ fn folder(session_path: &Path) -> PathBuf {
 }
 
 impl Session {
+    /// A session of `mesh` with no cuts yet: the mesh file (an absolute path, `None` when there
+    /// is none) and its SHA-256, the parameters for the next stroke, one part, all labels 0.
+    /// Clients that keep their own document (the viewer) fill in `cuts`, `parts` and `labels`.
+    pub fn for_mesh(mesh: &Mesh, path: Option<String>, sha256: Option<String>, params: SessionParams) -> Self {
+        Session {
+            format: FORMAT.into(),
+            version: VERSION,
+            mesh: MeshRef { path, sha256, n_vertices: mesh.n_file_vertices(), n_faces: mesh.n_file_faces() },
+            params,
+            cuts: Vec::new(),
+            parts: vec![SessionPart::from(&PartInfo::new(0))],
+            labels: vec![0; mesh.n_file_faces()],
+            repaired_ids: false,
+        }
+    }
+
     /// Records the state of a Segmenter whose mesh was read from `mesh_path` (`None`: a mesh with
     /// no file, which replays only with [`Session::replay_on`]).
     pub fn from_segmenter(mesh_path: Option<&Path>, s: &Segmenter) -> Result<Self> {
@@ -225,10 +241,6 @@ impl Session {
             strokes.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
         };
         Ok(Session {
-            format: FORMAT.into(),
-            version: VERSION,
-            mesh: MeshRef { path, sha256, n_vertices: m.n_file_vertices(), n_faces: m.n_file_faces() },
-            params: SessionParams::new(&s.params, s.boundary),
             // File vertex ids and file triangles, so the session addresses the file itself.
             cuts: s
                 .cuts()
@@ -241,7 +253,7 @@ impl Session {
                 .collect(),
             parts: s.parts().iter().map(SessionPart::from).collect(),
             labels: m.labels_to_file(s.labels()),
-            repaired_ids: false,
+            ..Session::for_mesh(m, path, sha256, SessionParams::new(&s.params, s.boundary))
         })
     }
 

@@ -67,12 +67,8 @@ impl ViewerState {
         let d = self.data.as_ref().ok_or("no mesh is open")?;
         let m = &d.mesh;
         let (params, boundary) = (self.params.params.clone(), self.params.boundary);
-        // A fresh Segmenter only gives the session its header (no solve, no file read).
-        let header = Segmenter::new(m.clone(), params.clone()).map_err(|e| e.to_string())?;
-        let mut s = Session::from_segmenter(None, &header).map_err(|e| e.to_string())?;
-        s.mesh.path = d.path.as_ref().map(|p| p.to_string_lossy().into_owned());
-        s.mesh.sha256 = d.sha256.clone();
-        s.params = SessionParams::new(&params, boundary);
+        let path = d.path.as_ref().map(|p| p.to_string_lossy().into_owned());
+        let mut s = Session::for_mesh(m, path, d.sha256.clone(), SessionParams::new(&params, boundary));
         s.cuts = self
             .cuts
             .iter()
