@@ -44,7 +44,7 @@ pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screensh
 
   --screenshot OUT.png    save a PNG of the window once the mesh is shown, then quit
   --demo-cut              first cut the sample's head off (with --screenshot)
-  --stroke A,B            latency run: draw a stroke along the shortest path from vertex A to
+  --stroke A,B            latency run: draw a stroke along the shortest path from file vertex A to
                           vertex B once the mesh is shown and prepared, print the latency from its
                           release to the shown proposal and the frame rate while the worker ran,
                           then quit (or take the screenshot)

@@ -112,7 +112,10 @@ pub fn teddy_with_spacing(h: f64) -> Mesh {
         let shift = 0.137 * attempt as f64 * h;
         let origin = [lo[0] - shift, lo[1] - 0.61 * shift, lo[2] - 0.37 * shift];
         let (v, f) = surface_nets(&teddy_sdf, origin, hi, h);
-        if let Ok(m) = Mesh::new(v, f) {
+        // Repaired like any file the viewer opens: surface nets leave a few needle triangles
+        // (sides about 1e-14 of the others), whose cotangent weights would make the field's
+        // system singular; the repair collapses them.
+        if let Ok(m) = Mesh::from_arrays(v, f, &harmseg::LoadOptions::default()) {
             if m.n_components() == 1 && m.n_boundary_edges() == 0 {
                 return m;
             }

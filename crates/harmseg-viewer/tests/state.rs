@@ -132,7 +132,8 @@ fn session_round_trip_and_exports() {
     assert!(s.wait_idle(T));
     assert!(s.accept());
     s.parts[1].name = "head".into();
-    let labels = s.labels().to_vec();
+    // Exports address the mesh's file: the sample's generated arrays, before the repair.
+    let labels = s.mesh().unwrap().labels_to_file(s.labels());
 
     let seg = tmp("teddy.seg");
     s.export_seg(&seg).unwrap();
@@ -142,7 +143,8 @@ fn session_round_trip_and_exports() {
     let ply = tmp("teddy_parts.ply");
     s.export_parts(&ply).unwrap();
     let (v, f) = harmseg::io::read_mesh(&ply).unwrap();
-    assert_eq!((v.len(), f.len()), (s.mesh().unwrap().n_vertices(), labels.len()));
+    // The parts file is the mesh's file arrays (the sample's generated ones, before the repair).
+    assert_eq!((v.len(), f.len()), (s.mesh().unwrap().n_file_vertices(), s.mesh().unwrap().n_file_faces()));
     let objs = s.export_parts(&tmp("teddy_parts.obj")).unwrap();
     assert_eq!(objs.len(), 2);
     let total: usize = objs.iter().map(|p| harmseg::io::read_mesh(p).unwrap().1.len()).sum();
@@ -155,7 +157,7 @@ fn session_round_trip_and_exports() {
     r.open_path(&session);
     assert!(r.wait_idle(T));
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert_eq!(r.labels(), &labels[..], "the session reopens with its cuts");
+    assert_eq!(r.labels(), s.labels(), "the session reopens with its cuts");
     assert_eq!(r.n_parts(), 2);
     assert_eq!(r.parts[1].name, "head");
     assert_eq!(r.cuts(), s.cuts());
@@ -163,7 +165,7 @@ fn session_round_trip_and_exports() {
     let lib = harmseg::session::Session::load(&session).unwrap();
     assert_eq!((lib.version, lib.mesh.path.as_deref()), (2, None));
     let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
-    assert_eq!(replayed.labels(), &labels[..]);
+    assert_eq!(replayed.labels(), s.labels());
 }
 
 #[test]
@@ -346,4 +348,29 @@ fn an_exact_split_cut_is_recorded_and_saved() {
     assert_eq!(lib.cuts[0].params.as_ref().unwrap().boundary, "exact");
     let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
     assert_eq!(replayed.labels(), s.labels());
+}
+
+#[test]
+fn the_default_parameters_cut_the_samples_head_like_the_paper_preset() {
+    // The sample is repaired like any file (its needle triangles collapsed); unrepaired, the
+    // default cotangent weights made a cut of the head and half the back (9120 of 19172 faces).
+    let head = |paper: bool| {
+        let mut s = ViewerState::default();
+        s.open_sample();
+        assert!(s.wait_idle(T));
+        if paper {
+            s.params = harmseg_viewer::state::CutParams::paper();
+            s.params_changed();
+            assert!(s.wait_idle(T));
+        }
+        demo_stroke(&mut s);
+        assert!(s.wait_idle(T));
+        let p = s.proposal().expect("the demo stroke gives a cut");
+        p.seg.labels.iter().map(|&l| l == p.new_label).collect::<Vec<bool>>()
+    };
+    let (default, paper) = (head(false), head(true));
+    let inter = default.iter().zip(&paper).filter(|(a, b)| **a && **b).count();
+    let union = default.iter().zip(&paper).filter(|(a, b)| **a || **b).count();
+    let iou = inter as f64 / union as f64;
+    assert!(iou > 0.95, "the default preset's head differs from the paper preset's: IoU {iou:.3}");
 }

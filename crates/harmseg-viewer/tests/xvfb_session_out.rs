@@ -65,11 +65,13 @@ fn read_json(p: &Path) -> serde_json::Value {
 }
 
 /// The demo stroke's ends on the sample (head front to belly front).
+/// The demo stroke's ends as `--stroke` takes them: vertex ids of the sample's "file" (its
+/// generated arrays, before the repair).
 fn sample_stroke() -> (usize, usize) {
     let m = harmseg_viewer::sample::teddy();
     (
-        harmseg_viewer::app::nearest_vertex(&m, [0.0, 1.62, 0.7]),
-        harmseg_viewer::app::nearest_vertex(&m, [0.0, 0.2, 0.75]),
+        m.vertex_to_file(harmseg_viewer::app::nearest_vertex(&m, [0.0, 1.62, 0.7])),
+        m.vertex_to_file(harmseg_viewer::app::nearest_vertex(&m, [0.0, 0.2, 0.75])),
     )
 }
 

@@ -718,8 +718,10 @@ impl FieldSolver {
             .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), self.par, MemStack::new(&mut buf), Default::default())
             .map_err(|e| {
                 HarmsegError::Failed(format!(
-                    "the field's system is not positive definite ({e:?}); with cotangent weights and the \
-                     dirichlet formulation this happens on meshes with very obtuse triangles"
+                    "the field's system is not positive definite ({e:?}); with cotangent weights this \
+                     happens on meshes with needle or very obtuse triangles (the repair on load, \
+                     `Mesh::load` / `Mesh::from_arrays`, collapses needles; uniform or concavity \
+                     weights avoid it)"
                 ))
             })?;
         drop(vals);

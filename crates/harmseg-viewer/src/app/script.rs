@@ -120,12 +120,16 @@ impl ViewerApp {
     }
 
     /// Draws the scripted stroke from vertex `a` to `b` (along their shortest path).
+    /// `a` and `b` are vertex ids of the mesh file, as in the CLI, Python and sessions.
     pub(super) fn scripted_stroke(&mut self, a: usize, b: usize) -> bool {
         let Some(m) = self.state.mesh().cloned() else { return false };
-        if a >= m.n_vertices() || b >= m.n_vertices() {
-            eprintln!("harmseg-viewer: --stroke {a},{b}: the mesh has {} vertices", m.n_vertices());
-            return false;
-        }
+        let (a, b) = match (m.vertex_from_file(a), m.vertex_from_file(b)) {
+            (Ok(a), Ok(b)) => (a, b),
+            _ => {
+                eprintln!("harmseg-viewer: --stroke {a},{b}: the mesh has {} vertices", m.n_file_vertices());
+                return false;
+            }
+        };
         if let Some(path) = &self.script_path {
             self.state.add_stroke_vertices(&path.clone(), false);
             return true;
