@@ -368,6 +368,14 @@ impl Segmentation {
     }
 }
 
+/// METHOD.md 5-7 on a field computed elsewhere (e.g. by an approximate solver being compared
+/// with the exact one): candidates, scores, the chosen isoline and the binary cut of the whole
+/// mesh, as [`segment`] gives them for its own field.
+pub fn cut_of_field(mesh: &Arc<Mesh>, field: Vec<f64>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
+    validate_strokes(mesh, strokes)?;
+    Ok(cut_from_field(mesh, field, strokes, params, None, &Progress::none())?.seg)
+}
+
 /// One binary cut of the whole mesh with all `strokes` constraining one field (METHOD.md 4-7).
 /// Labels: 1 on the strokes' start side, 0 on the end side. The result keeps what
 /// [`Segmentation::optimize_boundary`] and [`Segmentation::split_exact`] need.

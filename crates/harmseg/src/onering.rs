@@ -1,0 +1,393 @@
+//! The least-squares field (METHOD.md 4) through a factor of the *one-ring* Laplacian, exact to
+//! rounding, for symmetric edge weights (uniform, cotangent) (issue 8 item 4; docs/BENCHMARKS.md
+//! "A million vertices: routes measured").
+//!
+//! With symmetric weights the row-normalized Laplacian is `L = D^-1 K`, `K = D - W` symmetric
+//! positive semidefinite (the weighted graph Laplacian; for cotangent weights the P1 stiffness
+//! matrix), so `L^T L = K D^-2 K`. With `M = K + mu sum_k e_rk e_rk^T` (`r_k` the lowest vertex of
+//! component `k`, `mu` the mean of `D`), `M` is positive definite and
+//! `M D^-2 M = K D^-2 K + sum_k [e_rk a_k] [[mu^2 / d_rk^2, mu], [mu, 0]] [e_rk a_k]^T`,
+//! `a_k = K e_rk / d_rk^2`. So the stroke system `A = L^T L + W^2 sum_c e_c e_c^T` is
+//! `B + U S U^T` with `B = M D^-2 M`, `B^-1 = M^-1 D^2 M^-1`: one sparse Cholesky of the one-ring
+//! `M` (a third of the two-ring `L^T L`'s factor entries on the subdivided PSB 161) serves every
+//! stroke, and a stroke is the Woodbury system of [`crate::field`] with the columns `e_c` of the
+//! constrained vertices and `e_rk, a_k` of the components they lie in; `Y = D M^-1 U`,
+//! `G = Y^T Y`, `u = M^-1 D Y w`, then iterative refinement against `L^T L` applied through `L`.
+
+use crate::error::{HarmsegError, Result};
+use crate::field::Constraint;
+use crate::mesh::Mesh;
+use crate::weights::{edge_weight_values, WeightKind};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, Mat, Par, Side};
+
+/// The factor of the one-ring `M` of one mesh and symmetric weight kind (see the module's doc).
+pub struct OneRingSolver {
+    n: usize,
+    /// `K` (symmetric, full CSC; also its CSR).
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    kval: Vec<f64>,
+    /// `D` (the weights' row sums).
+    d: Vec<f64>,
+    mu: f64,
+    symbolic: SymbolicCholesky<usize>,
+    factor: Vec<f64>,
+    component_root: Vec<usize>,
+    vertex_component: Vec<usize>,
+    /// `D M^-1 [e_r a]` of each component's root, kept (stroke-independent) when the mesh has
+    /// at most [`CACHED_COMPONENTS`] components.
+    root_y: Vec<Mat<f64>>,
+    /// Iterative refinement steps (at most; each stops early once converged).
+    pub refine_steps: usize,
+}
+
+/// Below this many vertices (at most) two steps of iterative refinement against `L^T L` (applied
+/// through `L`) follow the solve, from it none (each step costs two more solves: 0.6 s at 885k).
+/// The Woodbury solve through `M D^-2 M` alone keeps 1e-7 to 1e-5 of the field on small meshes
+/// and at 55k (tests/onering.rs: 1.4e-7 on a 651-vertex cotangent plane, 1e-12 after one step;
+/// 8.9e-6, 2.1e-7, 2.1e-9 after 0, 1, 2 steps on PSB 161 midpoint-subdivided to 55k vertices).
+/// On the loop-subdivided 161 at 885k (docs/BENCHMARKS.md) it differs from the two-ring field by
+/// 3.5e-7 and 7.1e-7 without refinement (same cut) and 4.8e-8 and 2.6e-8 after one step.
+pub const NO_REFINE_FROM: usize = 500_000;
+
+/// Meshes with at most this many connected components keep their roots' solved columns.
+pub const CACHED_COMPONENTS: usize = 4;
+
+fn oom<E>(_: E) -> HarmsegError {
+    HarmsegError::Failed("out of memory for the one-ring Cholesky factor".into())
+}
+
+impl OneRingSolver {
+    /// Assembles `K`, orders it (AMD) and factors `M`. Errors when the weights are not symmetric
+    /// (concavity weights: use the two-ring [`crate::FieldSolver`]) or a vertex's weights do not
+    /// sum to a positive number.
+    pub fn new(mesh: &Mesh, kind: WeightKind) -> Result<Self> {
+        let n = mesh.n_vertices();
+        let w = edge_weight_values(mesh, kind)?;
+        let offs = mesh.neighbour_offsets();
+        let mut d = vec![0.0; n];
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(offs[n] + n);
+        let mut kval = Vec::with_capacity(offs[n] + n);
+        col_ptr.push(0);
+        for i in 0..n {
+            let wi = &w[offs[i]..offs[i + 1]];
+            let di: f64 = wi.iter().sum();
+            if !(di > 0.0 && di.is_finite()) {
+                return Err(HarmsegError::Failed(format!("the {kind:?} weights of vertex {i} sum to {di}")));
+            }
+            d[i] = di;
+            let nb = mesh.neighbours(i);
+            let mut put_diag = false;
+            for (slot, &j) in nb.iter().enumerate() {
+                let k = mesh.neighbours(j).binary_search(&i).map_err(|_| HarmsegError::Failed("internal: one-ring is not symmetric".into()))?;
+                let wji = w[offs[j] + k];
+                let wij = wi[slot];
+                if (wij - wji).abs() > 1e-12 * (wij.abs() + wji.abs()) {
+                    return Err(HarmsegError::InvalidParameter(format!(
+                        "the one-ring solver needs symmetric weights ({kind:?}: w_{i}{j} = {wij}, w_{j}{i} = {wji})"
+                    )));
+                }
+                if !put_diag && j > i {
+                    row_idx.push(i);
+                    kval.push(di);
+                    put_diag = true;
+                }
+                row_idx.push(j);
+                kval.push(-wij);
+            }
+            if !put_diag {
+                row_idx.push(i);
+                kval.push(di);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let vertex_component = mesh.vertex_component().to_vec();
+        let mut component_root = vec![usize::MAX; mesh.n_components()];
+        for (v, &c) in vertex_component.iter().enumerate() {
+            if component_root[c] == usize::MAX {
+                component_root[c] = v;
+            }
+        }
+        let mu = d.iter().sum::<f64>() / n.max(1) as f64;
+        let par = if n >= crate::field::PARALLEL_FROM { Par::rayon(0) } else { Par::Seq };
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+            .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        let mut mval = kval.clone();
+        for &r in &component_root {
+            let p = (col_ptr[r]..col_ptr[r + 1]).find(|&p| row_idx[p] == r).unwrap();
+            mval[p] += mu;
+        }
+        let mut factor = Vec::new();
+        factor.try_reserve_exact(symbolic.len_val()).map_err(oom)?;
+        factor.resize(symbolic.len_val(), 0.0);
+        {
+            let mat = SparseColMatRef::new(pattern.as_ref(), &mval);
+            let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).map_err(oom)?;
+            symbolic
+                .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), par, MemStack::new(&mut buf), Default::default())
+                .map_err(|e| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e:?})")))?;
+        }
+        let refine_steps = if n < NO_REFINE_FROM { 2 } else { 0 };
+        let mut s = OneRingSolver {
+            n,
+            col_ptr,
+            row_idx,
+            kval,
+            d,
+            mu,
+            symbolic,
+            factor,
+            component_root,
+            vertex_component,
+            root_y: Vec::new(),
+            refine_steps,
+        };
+        if s.component_root.len() <= CACHED_COMPONENTS {
+            s.root_y = (0..s.component_root.len()).map(|c| s.root_columns(c)).collect::<Result<_>>()?;
+        }
+        Ok(s)
+    }
+
+    /// The columns `e_r` and `a = K e_r / d_r^2` of component `c`'s root.
+    fn root_u(&self, c: usize) -> Mat<f64> {
+        let r = self.component_root[c];
+        let mut u = Mat::<f64>::zeros(self.n, 2);
+        u[(r, 0)] = 1.0;
+        let dr2 = self.d[r] * self.d[r];
+        for p in self.col_ptr[r]..self.col_ptr[r + 1] {
+            u[(self.row_idx[p], 1)] = self.kval[p] / dr2;
+        }
+        u
+    }
+
+    /// `D M^-1` of [`OneRingSolver::root_u`].
+    fn root_columns(&self, c: usize) -> Result<Mat<f64>> {
+        let mut y = self.root_u(c);
+        self.msolve(&mut y)?;
+        self.dscale(&mut y);
+        Ok(y)
+    }
+
+    fn dscale(&self, y: &mut Mat<f64>) {
+        for j in 0..y.ncols() {
+            for i in 0..self.n {
+                y[(i, j)] *= self.d[i];
+            }
+        }
+    }
+
+    /// Entries of the one-ring Cholesky factor.
+    pub fn factor_len(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
+    /// `M^-1` on the columns of `x`, in place.
+    fn msolve(&self, x: &mut Mat<f64>) -> Result<()> {
+        let _t = Timer::new("msolve");
+        // Sequential: faer's threaded supernodal solve took 6x longer for 4 right-hand sides
+        // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one.
+        let llt = LltRef::new(&self.symbolic, &self.factor);
+        let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq)).map_err(oom)?;
+        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut buf));
+        Ok(())
+    }
+
+    /// `y = K x`.
+    fn kmul(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .map(|j| (self.col_ptr[j]..self.col_ptr[j + 1]).map(|p| self.kval[p] * x[self.row_idx[p]]).sum())
+            .collect()
+    }
+
+    /// The least-squares field `min |L u|^2 + W^2 sum ((u_c - x_c)^2)` (a vertex given twice is
+    /// penalized twice; a component without a constraint gets 0), as [`crate::FieldSolver`] with
+    /// `Formulation::LeastSquares { weight }`.
+    pub fn solve(&self, constraints: &[Constraint], weight: f64) -> Result<Vec<f64>> {
+        let n = self.n;
+        if constraints.is_empty() {
+            return Err(HarmsegError::InvalidStroke("the field needs at least one stroke".into()));
+        }
+        let w2 = weight * weight;
+        let mut cons: Vec<Constraint> = Vec::new();
+        let mut mult: Vec<f64> = Vec::new();
+        for &(v, x) in constraints {
+            if v >= n || !x.is_finite() {
+                return Err(HarmsegError::InvalidStroke(format!("bad constraint ({v}, {x})")));
+            }
+            match cons.iter().position(|c| c.0 == v) {
+                Some(i) if cons[i].1 != x => {
+                    return Err(HarmsegError::InvalidStroke(format!(
+                        "vertex {v} is both a stroke start (u = 1) and a stroke end (u = 0)"
+                    )))
+                }
+                Some(i) => mult[i] += 1.0,
+                None => {
+                    cons.push((v, x));
+                    mult.push(1.0);
+                }
+            }
+        }
+        let nc = cons.len();
+        let mut covered: Vec<usize> = cons.iter().map(|c| self.vertex_component[c.0]).collect();
+        covered.sort_unstable();
+        covered.dedup();
+        let roots: Vec<usize> = covered.iter().map(|&c| self.component_root[c]).collect();
+        let k = nc + 2 * roots.len();
+        // Y = D M^-1 U with U = [e_c ..., then e_r, a = K e_r / d_r^2 for each covered component];
+        // the roots' columns are kept from the factorization.
+        let mut yc = Mat::<f64>::zeros(n, nc);
+        for (j, &(v, _)) in cons.iter().enumerate() {
+            yc[(v, j)] = 1.0;
+        }
+        self.msolve(&mut yc)?;
+        self.dscale(&mut yc);
+        let mut y = Mat::<f64>::zeros(n, k);
+        y.as_mut().submatrix_mut(0, 0, n, nc).copy_from(&yc);
+        drop(yc);
+        for (t, &c) in covered.iter().enumerate() {
+            let yr = match self.root_y.get(c) {
+                Some(yr) => yr.clone(),
+                None => self.root_columns(c)?,
+            };
+            y.as_mut().submatrix_mut(0, nc + 2 * t, n, 2).copy_from(&yr);
+        }
+        // S (block diagonal).
+        let mut s = Mat::<f64>::zeros(k, k);
+        for j in 0..nc {
+            s[(j, j)] = w2 * mult[j];
+        }
+        for (t, &r) in roots.iter().enumerate() {
+            let (e, a) = (nc + 2 * t, nc + 2 * t + 1);
+            s[(e, e)] = -self.mu * self.mu / (self.d[r] * self.d[r]);
+            s[(e, a)] = -self.mu;
+            s[(a, e)] = -self.mu;
+        }
+        let g = {
+            let _t = Timer::new("G");
+            let mut g = Mat::<f64>::zeros(k, k);
+            for i in 0..k {
+                for j in 0..=i {
+                    let x = coldot(&y, i, &y, j);
+                    g[(i, j)] = x;
+                    g[(j, i)] = x;
+                }
+            }
+            g
+        };
+        let ism = Mat::<f64>::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 }) + &s * &g;
+        let lu = ism.full_piv_lu();
+        let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * mult[j] * cons[j].1 } else { 0.0 });
+        lu.solve_in_place(w.as_mut());
+        // u = M^-1 D Y w.
+        let mut u = combine(&y, &w, None);
+        for i in 0..n {
+            u[(i, 0)] *= self.d[i];
+        }
+        self.msolve(&mut u)?;
+        let mut u: Vec<f64> = (0..n).map(|i| u[(i, 0)]).collect();
+        let bnorm = cons.iter().zip(&mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
+        for _ in 0..self.refine_steps {
+            let _rt = Timer::new("residual");
+            // r = b - A u, A u = L^T L u + W^2 sum m e_c u_c, L = D^-1 K (K symmetric).
+            let mut lu_ = self.kmul(&u);
+            for i in 0..n {
+                lu_[i] /= self.d[i] * self.d[i];
+            }
+            let mut r = self.kmul(&lu_);
+            for (&(v, x), &m) in cons.iter().zip(&mult) {
+                r[v] += m * w2 * (u[v] - x);
+            }
+            let mut rnorm = 0.0f64;
+            for x in r.iter_mut() {
+                *x = -*x;
+                rnorm = rnorm.max(x.abs());
+            }
+            if rnorm <= 1e-15 * bnorm {
+                break;
+            }
+            drop(_rt);
+            // h = D M^-1 r, y' = (I + S G)^-1 S Y^T h, d = M^-1 D (h - Y y').
+            let mut h = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
+            self.msolve(&mut h)?;
+            for i in 0..n {
+                h[(i, 0)] *= self.d[i];
+            }
+            let gq = Mat::<f64>::from_fn(k, 1, |j, _| coldot(&y, j, &h, 0));
+            let mut yy = &s * &gq;
+            lu.solve_in_place(yy.as_mut());
+            let mut dd = combine(&y, &yy, Some(&h));
+            for i in 0..n {
+                dd[(i, 0)] *= self.d[i];
+            }
+            self.msolve(&mut dd)?;
+            let (mut dn, mut un) = (0.0f64, 0.0f64);
+            for (i, ui) in u.iter_mut().enumerate() {
+                *ui += dd[(i, 0)];
+                dn = dn.max(dd[(i, 0)].abs());
+                un = un.max(ui.abs());
+            }
+            if dn <= 1e-14 * un {
+                break;
+            }
+        }
+        if let Some(i) = u.iter().position(|x| !x.is_finite()) {
+            return Err(HarmsegError::Failed(format!("the field is not finite at vertex {i}")));
+        }
+        Ok(u)
+    }
+}
+
+
+/// Debug timing (HARMSEG_ONERING_TIMES=1).
+struct Timer(&'static str, std::time::Instant);
+impl Timer {
+    fn new(name: &'static str) -> Self {
+        Timer(name, std::time::Instant::now())
+    }
+}
+impl Drop for Timer {
+    fn drop(&mut self) {
+        if std::env::var_os("HARMSEG_ONERING_TIMES").is_some() {
+            eprintln!("onering {}: {:.1} ms", self.0, self.1.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+}
+
+/// Column dot product with Neumaier's compensated summation: `G`'s entries are large (the
+/// biharmonic Green's function) and the small Woodbury system cancels them, so a plain sum over
+/// the n products lost up to 1e-3 of the field at 885k vertices.
+fn coldot(a: &Mat<f64>, i: usize, b: &Mat<f64>, j: usize) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for (x, y) in a.col(i).iter().zip(b.col(j).iter()) {
+        let p = x * y;
+        let t = s + p;
+        c += if s.abs() >= p.abs() { (s - t) + p } else { (p - t) + s };
+        s = t;
+    }
+    s + c
+}
+
+/// `base - Y c` (or `Y c` without a base), one column.
+fn combine(y: &Mat<f64>, c: &Mat<f64>, base: Option<&Mat<f64>>) -> Mat<f64> {
+    let n = y.nrows();
+    let mut out = match base {
+        Some(b) => b.clone(),
+        None => Mat::<f64>::zeros(n, 1),
+    };
+    let sign = if base.is_some() { -1.0 } else { 1.0 };
+    for j in 0..y.ncols() {
+        let cj = sign * c[(j, 0)];
+        if cj != 0.0 {
+            for (o, x) in out.col_mut(0).iter_mut().zip(y.col(j).iter()) {
+                *o += cj * x;
+            }
+        }
+    }
+    out
+}
