@@ -102,7 +102,9 @@ fn one_ring_refuses_asymmetric_weights() {
 #[test]
 fn one_ring_keeps_the_cut_on_subdivided_161() {
     let Some(root) = psb() else {
-        eprintln!("PSB data not found: skipped");
+        // CI has the data: there a missing folder is a failure, not a silent pass.
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "PSB data not found (set HARMSEG_PSB) and CI=true");
+        eprintln!("PSB data not found (set HARMSEG_PSB): skipped");
         return;
     };
     let mesh = Arc::new(subdivide(&Mesh::load(root.join("off/161.off")).unwrap()));
