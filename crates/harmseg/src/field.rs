@@ -432,7 +432,7 @@ impl FieldSolver {
                 formulation.kind()
             )));
         }
-        let (cons, mult) = self.check_constraints(constraints)?;
+        let (cons, mult) = check_constraints(constraints, self.n)?;
         let u = match self.method {
             SolveMethod::Fresh => self.solve_fresh(&cons, &mult, formulation, progress)?,
             SolveMethod::Update if cons.len() + self.component_root.len().min(cons.len()) > UPDATE_MAX_COLUMNS => {
@@ -447,41 +447,6 @@ impl FieldSolver {
             return Err(HarmsegError::Failed(format!("the field is not finite at vertex {i}")));
         }
         Ok(u)
-    }
-
-    /// The constraints checked and without repeats, with how often each was given: a vertex
-    /// that starts two strokes is penalized twice in the least-squares energy (METHOD.md 4), fixed
-    /// once in the Dirichlet one.
-    fn check_constraints(&self, constraints: &[Constraint]) -> Result<(Vec<Constraint>, Vec<f64>)> {
-        if constraints.is_empty() {
-            return Err(HarmsegError::InvalidStroke("the field needs at least one stroke".into()));
-        }
-        let n = self.n;
-        let mut out: Vec<Constraint> = Vec::with_capacity(constraints.len());
-        let mut mult: Vec<f64> = Vec::with_capacity(constraints.len());
-        for &(v, x) in constraints {
-            if v >= n {
-                return Err(HarmsegError::InvalidStroke(format!(
-                    "vertex {v} is out of range (the mesh has {n} vertices)"
-                )));
-            }
-            if !x.is_finite() {
-                return Err(HarmsegError::InvalidStroke(format!("vertex {v} is constrained to {x}")));
-            }
-            match out.iter().position(|c| c.0 == v) {
-                Some(i) if out[i].1 != x => {
-                    return Err(HarmsegError::InvalidStroke(format!(
-                        "vertex {v} is both a stroke start (u = 1) and a stroke end (u = 0)"
-                    )))
-                }
-                Some(i) => mult[i] += 1.0,
-                None => {
-                    out.push((v, x));
-                    mult.push(1.0);
-                }
-            }
-        }
-        Ok((out, mult))
     }
 
     fn llt_solve(&self, l: &[f64], rhs: faer::MatMut<'_, f64>) -> Result<()> {
@@ -873,4 +838,39 @@ pub fn harmonic_field(
     crate::strokes::validate_strokes(mesh, strokes)?;
     // One stroke only: the fresh path factors once, as the update's base factor would.
     FieldSolver::new(mesh, kind, formulation)?.solve(&stroke_constraints(strokes))
+}
+
+/// The constraints checked (vertex in range, finite value, not both 0 and 1) and without
+/// repeats, with how often each was given: a vertex that starts two strokes is penalized twice in
+/// the least-squares energy (METHOD.md 4), fixed once in the Dirichlet one. Shared by every
+/// solver of the field (`FieldSolver`, `onering`).
+pub(crate) fn check_constraints(constraints: &[Constraint], n: usize) -> Result<(Vec<Constraint>, Vec<f64>)> {
+    if constraints.is_empty() {
+        return Err(HarmsegError::InvalidStroke("the field needs at least one stroke".into()));
+    }
+    let mut out: Vec<Constraint> = Vec::with_capacity(constraints.len());
+    let mut mult: Vec<f64> = Vec::with_capacity(constraints.len());
+    for &(v, x) in constraints {
+        if v >= n {
+            return Err(HarmsegError::InvalidStroke(format!(
+                "vertex {v} is out of range (the mesh has {n} vertices)"
+            )));
+        }
+        if !x.is_finite() {
+            return Err(HarmsegError::InvalidStroke(format!("vertex {v} is constrained to {x}")));
+        }
+        match out.iter().position(|c| c.0 == v) {
+            Some(i) if out[i].1 != x => {
+                return Err(HarmsegError::InvalidStroke(format!(
+                    "vertex {v} is both a stroke start (u = 1) and a stroke end (u = 0)"
+                )))
+            }
+            Some(i) => mult[i] += 1.0,
+            None => {
+                out.push((v, x));
+                mult.push(1.0);
+            }
+        }
+    }
+    Ok((out, mult))
 }

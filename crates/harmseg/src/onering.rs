@@ -210,29 +210,8 @@ impl OneRingSolver {
     /// `Formulation::LeastSquares { weight }`.
     pub fn solve(&self, constraints: &[Constraint], weight: f64) -> Result<Vec<f64>> {
         let n = self.n;
-        if constraints.is_empty() {
-            return Err(HarmsegError::InvalidStroke("the field needs at least one stroke".into()));
-        }
         let w2 = weight * weight;
-        let mut cons: Vec<Constraint> = Vec::new();
-        let mut mult: Vec<f64> = Vec::new();
-        for &(v, x) in constraints {
-            if v >= n || !x.is_finite() {
-                return Err(HarmsegError::InvalidStroke(format!("bad constraint ({v}, {x})")));
-            }
-            match cons.iter().position(|c| c.0 == v) {
-                Some(i) if cons[i].1 != x => {
-                    return Err(HarmsegError::InvalidStroke(format!(
-                        "vertex {v} is both a stroke start (u = 1) and a stroke end (u = 0)"
-                    )))
-                }
-                Some(i) => mult[i] += 1.0,
-                None => {
-                    cons.push((v, x));
-                    mult.push(1.0);
-                }
-            }
-        }
+        let (cons, mult) = crate::field::check_constraints(constraints, n)?;
         let nc = cons.len();
         let mut covered: Vec<usize> = cons.iter().map(|c| self.vertex_component[c.0]).collect();
         covered.sort_unstable();
