@@ -1,7 +1,9 @@
 //! Generated meshes for tests, examples and the viewer's sample: a grid plane, tubes (open or
-//! capped) with any radius profile. Every mesh is consistently oriented (outward normals).
+//! capped) with any radius profile, and the midpoint subdivision of a mesh. Every mesh is
+//! consistently oriented (outward normals).
 
 use crate::mesh::Mesh;
+use std::collections::HashMap;
 
 /// A flat `nx` x `ny` grid of squares on z = 0 spanning `[0, sx] x [0, sy]`, each square split into
 /// two triangles. Vertex `(i, j)` has id `j * (nx + 1) + i`.
@@ -54,4 +56,28 @@ pub fn tube(n_around: usize, n_along: usize, length: f64, capped: bool, radius: 
         }
     }
     Mesh::new(v, f).expect("tube is a valid mesh")
+}
+
+/// 1-to-4 midpoint subdivision (each triangle into four, new vertices at edge midpoints appended);
+/// the original vertices keep their ids, so a stroke on `m` is a stroke on the result.
+pub fn midpoint_subdivide(m: &Mesh) -> Mesh {
+    let mut verts = m.vertices().to_vec();
+    let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut faces = Vec::with_capacity(4 * m.n_faces());
+    for t in m.faces() {
+        let mut e = [0usize; 3];
+        for k in 0..3 {
+            let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+            e[k] = *mid.entry((a, b)).or_insert_with(|| {
+                let (p, q) = (verts[a], verts[b]);
+                verts.push([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]);
+                verts.len() - 1
+            });
+        }
+        faces.push([t[0], e[0], e[2]]);
+        faces.push([t[1], e[1], e[0]]);
+        faces.push([t[2], e[2], e[1]]);
+        faces.push([e[0], e[1], e[2]]);
+    }
+    Mesh::new(verts, faces).expect("a midpoint subdivision of a valid mesh is valid")
 }

@@ -4,37 +4,14 @@
 use harmseg::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod};
 use harmseg::multilevel::MultilevelSolver;
 use harmseg::shapes::tube;
-use harmseg::{Mesh, WeightKind};
-use std::collections::HashMap;
+use harmseg::WeightKind;
 
-/// 1-to-4 midpoint subdivision; the original vertices keep their ids.
-fn subdivide(m: &Mesh) -> Mesh {
-    let mut verts = m.vertices().to_vec();
-    let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
-    let mut faces = Vec::with_capacity(4 * m.n_faces());
-    for t in m.faces() {
-        let mut e = [0usize; 3];
-        for k in 0..3 {
-            let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
-            e[k] = *mid.entry((a, b)).or_insert_with(|| {
-                let (p, q) = (verts[a], verts[b]);
-                verts.push([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]);
-                verts.len() - 1
-            });
-        }
-        faces.push([t[0], e[0], e[2]]);
-        faces.push([t[1], e[1], e[0]]);
-        faces.push([t[2], e[2], e[1]]);
-        faces.push([e[0], e[1], e[2]]);
-    }
-    Mesh::new(verts, faces).unwrap()
-}
 
 #[test]
 fn multilevel_converges_to_the_exact_field() {
     let coarse = tube(16, 20, 2.0, true, |t| 1.0 + 0.2 * (4.0 * t).sin());
-    let fine = subdivide(&coarse);
-    let finer = subdivide(&fine);
+    let fine = harmseg::shapes::midpoint_subdivide(&coarse);
+    let finer = harmseg::shapes::midpoint_subdivide(&fine);
     let strokes = vec![vec![5, coarse.n_vertices() - 7]];
     let cons = stroke_constraints(&strokes);
     for kind in [WeightKind::Uniform, WeightKind::Concavity { sigma: 0.5 }] {

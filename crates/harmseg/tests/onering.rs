@@ -8,7 +8,6 @@ use harmseg::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod};
 use harmseg::onering::OneRingSolver;
 use harmseg::shapes::{grid_plane, tube};
 use harmseg::{Mesh, Params, WeightKind};
-use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -19,28 +18,6 @@ fn psb() -> Option<PathBuf> {
     root.join("off/161.off").exists().then_some(root)
 }
 
-/// 1-to-4 midpoint subdivision; the original vertices keep their ids.
-fn subdivide(m: &Mesh) -> Mesh {
-    let mut verts = m.vertices().to_vec();
-    let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
-    let mut faces = Vec::with_capacity(4 * m.n_faces());
-    for t in m.faces() {
-        let mut e = [0usize; 3];
-        for k in 0..3 {
-            let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
-            e[k] = *mid.entry((a, b)).or_insert_with(|| {
-                let (p, q) = (verts[a], verts[b]);
-                verts.push([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]);
-                verts.len() - 1
-            });
-        }
-        faces.push([t[0], e[0], e[2]]);
-        faces.push([t[1], e[1], e[0]]);
-        faces.push([t[2], e[2], e[1]]);
-        faces.push([e[0], e[1], e[2]]);
-    }
-    Mesh::new(verts, faces).unwrap()
-}
 
 fn exact(mesh: &Mesh, kind: WeightKind, cons: &[(usize, f64)], weight: f64) -> Vec<f64> {
     let mut s = FieldSolver::new(mesh, kind, Formulation::LeastSquares { weight }).unwrap();
@@ -107,7 +84,7 @@ fn one_ring_keeps_the_cut_on_subdivided_161() {
         eprintln!("PSB data not found (set HARMSEG_PSB): skipped");
         return;
     };
-    let mesh = Arc::new(subdivide(&Mesh::load(root.join("off/161.off")).unwrap()));
+    let mesh = Arc::new(harmseg::shapes::midpoint_subdivide(&Mesh::load(root.join("off/161.off")).unwrap()));
     assert_eq!(mesh.n_vertices(), 55_298);
     let params = Params { kind: WeightKind::Cotangent, ..Params::paper() };
     let Formulation::LeastSquares { weight } = params.formulation else { unreachable!() };
