@@ -538,14 +538,7 @@ impl FieldSolver {
                 let bnorm = cons.iter().zip(mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
                 for _ in 0..max_refine {
                     let mut r = self.matvec(&u);
-                    for (&(v, x), &m) in cons.iter().zip(mult) {
-                        r[v] += m * w2 * (u[v] - x);
-                    }
-                    let mut rnorm = 0.0f64;
-                    for x in r.iter_mut() {
-                        *x = -*x;
-                        rnorm = rnorm.max(x.abs());
-                    }
+                    let rnorm = penalty_residual(&mut r, &u, cons, mult, w2);
                     if rnorm <= 1e-15 * bnorm {
                         break;
                     }
@@ -838,6 +831,21 @@ pub fn harmonic_field(
     crate::strokes::validate_strokes(mesh, strokes)?;
     // One stroke only: the fresh path factors once, as the update's base factor would.
     FieldSolver::new(mesh, kind, formulation)?.solve(&stroke_constraints(strokes))
+}
+
+/// The least-squares residual `b - A u` in place, given `r = L^T L u`: adds the penalties
+/// `m W^2 (u_c - x_c)` of the constraints and negates; returns its max norm. Shared by the
+/// iterative refinement of every field solver (`FieldSolver`, `onering`).
+pub(crate) fn penalty_residual(r: &mut [f64], u: &[f64], cons: &[Constraint], mult: &[f64], w2: f64) -> f64 {
+    for (&(v, x), &m) in cons.iter().zip(mult) {
+        r[v] += m * w2 * (u[v] - x);
+    }
+    let mut rnorm = 0.0f64;
+    for x in r.iter_mut() {
+        *x = -*x;
+        rnorm = rnorm.max(x.abs());
+    }
+    rnorm
 }
 
 /// The constraints checked (vertex in range, finite value, not both 0 and 1) and without

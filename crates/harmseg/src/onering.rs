@@ -189,7 +189,6 @@ impl OneRingSolver {
 
     /// `M^-1` on the columns of `x`, in place.
     fn msolve(&self, x: &mut Mat<f64>) -> Result<()> {
-        let _t = Timer::new("msolve");
         // Sequential: faer's threaded supernodal solve took 6x longer for 4 right-hand sides
         // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one.
         let llt = LltRef::new(&self.symbolic, &self.factor);
@@ -248,7 +247,6 @@ impl OneRingSolver {
             s[(a, e)] = -self.mu;
         }
         let g = {
-            let _t = Timer::new("G");
             let mut g = Mat::<f64>::zeros(k, k);
             for i in 0..k {
                 for j in 0..=i {
@@ -272,25 +270,16 @@ impl OneRingSolver {
         let mut u: Vec<f64> = (0..n).map(|i| u[(i, 0)]).collect();
         let bnorm = cons.iter().zip(&mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
         for _ in 0..self.refine_steps {
-            let _rt = Timer::new("residual");
             // r = b - A u, A u = L^T L u + W^2 sum m e_c u_c, L = D^-1 K (K symmetric).
             let mut lu_ = self.kmul(&u);
             for i in 0..n {
                 lu_[i] /= self.d[i] * self.d[i];
             }
             let mut r = self.kmul(&lu_);
-            for (&(v, x), &m) in cons.iter().zip(&mult) {
-                r[v] += m * w2 * (u[v] - x);
-            }
-            let mut rnorm = 0.0f64;
-            for x in r.iter_mut() {
-                *x = -*x;
-                rnorm = rnorm.max(x.abs());
-            }
+            let rnorm = crate::field::penalty_residual(&mut r, &u, &cons, &mult, w2);
             if rnorm <= 1e-15 * bnorm {
                 break;
             }
-            drop(_rt);
             // h = D M^-1 r, y' = (I + S G)^-1 S Y^T h, d = M^-1 D (h - Y y').
             let mut h = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
             self.msolve(&mut h)?;
@@ -322,21 +311,6 @@ impl OneRingSolver {
     }
 }
 
-
-/// Debug timing (HARMSEG_ONERING_TIMES=1).
-struct Timer(&'static str, std::time::Instant);
-impl Timer {
-    fn new(name: &'static str) -> Self {
-        Timer(name, std::time::Instant::now())
-    }
-}
-impl Drop for Timer {
-    fn drop(&mut self) {
-        if std::env::var_os("HARMSEG_ONERING_TIMES").is_some() {
-            eprintln!("onering {}: {:.1} ms", self.0, self.1.elapsed().as_secs_f64() * 1e3);
-        }
-    }
-}
 
 /// Column dot product with Neumaier's compensated summation: `G`'s entries are large (the
 /// biharmonic Green's function) and the small Woodbury system cancels them, so a plain sum over
