@@ -21,14 +21,19 @@ run takes longer than --budget seconds is run once (marked "1 run").
   W^2 P^T P: analyze + factor + solve (first), refactor + solve (later).
 * harmseg field only, dirichlet with cotangent weights, against ``igl.harmonic(V, F, b, bc, 1)``
   (the same system; libigl has no cache, so first = later).
-* interactive (issue 8), the Segmenter as the viewer drives it (least squares, concavity): cold
-  first stroke = a new ``Segmenter`` and ``propose`` (weights, assembly, ordering, the base
-  factor, the update, isolines, cut); prepare = ``Segmenter.prepare()`` on a new Segmenter;
-  prepared first stroke = ``propose`` after ``prepare``; later stroke = a second ``propose``
-  (another stroke, same part: a low-rank update of the kept factor); re-score = ``rescore`` of
-  that proposal with N = 9 isolines (no solve). ``interactive_fresh`` is the same with
-  ``solve_method = "fresh"`` (refactor every stroke), for comparison. The field difference
-  between the two paths is reported as ``max|u - u_fresh|``.
+* interactive (issue 8), the Segmenter as the viewer drives it, with its default parameters
+  (least squares, cotangent weights, ``end_fraction`` 0.1) and its default ``solve_method =
+  "auto"`` (the one-ring route from 200,000 vertices, the two-ring update below): cold first
+  stroke = a new ``Segmenter`` and ``propose`` (weights, assembly, ordering, the base factor, the
+  update, isolines, cut); prepare = ``Segmenter.prepare()`` on a new Segmenter; prepared first
+  stroke = ``propose`` after ``prepare``; later stroke = a second ``propose`` (another stroke,
+  same part: a low-rank update of the kept factor); re-score = ``rescore`` of that proposal with
+  N = 9 isolines (no solve). ``interactive_update``, ``interactive_onering`` and
+  ``interactive_fresh`` force ``solve_method`` to "update" (two-ring), "onering" or "fresh"
+  (refactor every stroke: the exact direct path). For every path but "fresh" the field and the
+  cut are compared with the fresh path's (``max|u - u_fresh|``, chosen isoline, identical
+  labels), up to ``--check-up-to`` vertices (the fresh path at 3.5M vertices would take minutes
+  and 10 GiB per stroke).
 
 Threads: ``RAYON_NUM_THREADS`` is left to its default (all cores) in every worker.
 """
@@ -81,7 +86,7 @@ def timed(fn, runs, budget):
     return statistics.median(times), len(times)
 
 
-def worker(tool, psb, subdiv, runs, budget):
+def worker(tool, psb, subdiv, runs, budget, check_up_to):
     import numpy as np
     import harmseg_rs as hs
     sys.path.insert(0, str(ROOT / "tests"))
@@ -155,9 +160,9 @@ def worker(tool, psb, subdiv, runs, budget):
         mesh = meshes[0]
         out["later"], out["runs_later"] = timed(
             lambda: hs.harmonic_field(mesh, [s2], formulation="dirichlet", kind="cotangent"), runs, budget)
-    elif tool in ("interactive", "interactive_fresh"):
+    elif tool in INTERACTIVE:
         mesh = hs.Mesh(V, F)
-        method = "update" if tool == "interactive" else "fresh"
+        method = INTERACTIVE[tool]
 
         def new():
             seg = hs.Segmenter(mesh)
@@ -189,8 +194,9 @@ def worker(tool, psb, subdiv, runs, budget):
         b = seg.propose([s2])
         out["rescore"], _ = timed(lambda: seg.rescore(b, n_isolines=9), runs, budget)
         out["chosen"] = [int(a.chosen), int(b.chosen)]
+        out["route"] = seg.last_route
         out["peak_interactive"] = rss_mib() - base
-        if tool == "interactive":
+        if method != "fresh" and len(V) <= check_up_to:
             del seg, holder
             f = hs.Segmenter(mesh)
             f.solve_method = "fresh"
@@ -212,8 +218,9 @@ def worker(tool, psb, subdiv, runs, budget):
     print(json.dumps(out))
 
 
-TOOLS = ["harmseg", "scipy", "harmseg_field", "cholmod", "harmseg_dirichlet", "igl", "interactive",
-         "interactive_fresh"]
+INTERACTIVE = {"interactive": "auto", "interactive_update": "update", "interactive_onering": "onering",
+               "interactive_fresh": "fresh"}
+TOOLS = ["harmseg", "scipy", "harmseg_field", "cholmod", "harmseg_dirichlet", "igl", *INTERACTIVE]
 GROUPS = [
     ("the method, first and later stroke (least squares, concavity)", "harmseg", ["scipy"]),
     ("field only, least squares", "harmseg_field", ["cholmod"]),
@@ -231,10 +238,12 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=1200.0)
     ap.add_argument("--tools", default=",".join(TOOLS))
     ap.add_argument("--out", default="")
+    ap.add_argument("--check-up-to", type=int, default=1_000_000,
+                    help="compare the interactive paths with the fresh path up to this many vertices")
     ap.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        worker(args.worker[0], args.psb, int(args.worker[1]), args.runs, args.budget)
+        worker(args.worker[0], args.psb, int(args.worker[1]), args.runs, args.budget, args.check_up_to)
         return 0
     if not (Path(args.psb) / "off" / "161.off").exists():
         print(f"benchmark data not found at {args.psb} (set HARMSEG_PSB)", file=sys.stderr)
@@ -245,7 +254,7 @@ def main() -> int:
     for subdiv in subdivs:
         for tool in tools:
             cmd = [sys.executable, __file__, "--psb", args.psb, "--runs", str(args.runs), "--budget", str(args.budget),
-                   "--worker", tool, str(subdiv)]
+                   "--check-up-to", str(args.check_up_to), "--worker", tool, str(subdiv)]
             try:
                 p = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
                 line = p.stdout.strip().splitlines()[-1] if p.returncode == 0 and p.stdout.strip() else None
@@ -280,21 +289,21 @@ def main() -> int:
                 lines.append(f"| {r['n']:,} | {tool} | {cell(r, 'first')} | {cell(r, 'later')} | "
                              f"{r['peak_mib']:.0f} | {rf} | {rl} |")
         lines.append("")
-    if "interactive" in tools or "interactive_fresh" in tools:
-        lines += ["### interactive: the Segmenter (least squares, concavity), issue 8", "",
-                  "| vertices | path | cold first stroke (ms) | prepare (ms) | prepared first stroke (ms) | "
+    if any(t in INTERACTIVE for t in tools):
+        lines += ["### interactive: the Segmenter (default parameters: least squares, cotangent), issue 8", "",
+                  "| vertices | solve method (route) | cold first stroke (ms) | prepare (ms) | prepared first stroke (ms) | "
                   "later stroke (ms) | re-score (ms) | peak MiB | max abs(u - u_fresh) | same cut |",
                   "|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
         for subdiv in subdivs:
-            for tool in [t for t in ("interactive", "interactive_fresh") if t in tools]:
+            for tool in [t for t in INTERACTIVE if t in tools]:
                 r = res[(tool, subdiv)]
                 if "error" in r:
-                    lines.append(f"| | {tool} | n/a | | | | | | | ({r['error'][:80]}) |")
+                    lines.append(f"| | {INTERACTIVE[tool]} | n/a | | | | | | | ({r['error'][:80]}) |")
                     continue
                 fd = f"{r['field_diff']:.1e}" if "field_diff" in r else ""
                 same = (f"chosen {'same' if r['same_chosen'] else 'DIFFERENT'}, labels "
                         f"{100 * r['labels_same']:.3f}% identical") if "labels_same" in r else ""
-                lines.append(f"| {r['n']:,} | {tool.replace('interactive_', '').replace('interactive', 'update')} | "
+                lines.append(f"| {r['n']:,} | {INTERACTIVE[tool]} ({r['route']}) | "
                              f"{cell(r, 'first')} | {r['prepare'] * 1e3:,.0f} | {r['prepared'] * 1e3:,.1f} | "
                              f"{r['later'] * 1e3:,.1f} | {r['rescore'] * 1e3:,.1f} | {r['peak_interactive']:.0f} | {fd} | {same} |")
         lines.append("")

@@ -55,7 +55,7 @@ def test_prepared_updates_equal_the_reference(psb, formulation):
     for name, V, F in cases(psb):
         mesh = hs.Mesh(V, F)
         seg = hs.Segmenter(mesh, formulation=formulation, preset="paper")
-        assert seg.solve_method == "update"
+        assert seg.solve_method == "auto"
         seg.prepare()
         prepared = seg.cache_bytes
         assert prepared > 0
@@ -76,6 +76,66 @@ def test_prepared_updates_equal_the_reference(psb, formulation):
             assert len(diff) == 0, f"{name} {stroke}: {len(diff)} labels differ"
             compared += 1
         assert compared >= 3, f"{name}: only {compared} strokes gave a cut"
+
+
+@pytest.mark.parametrize("kind", ["uniform", "cotangent"])
+def test_one_ring_route_equals_the_reference(psb, kind):
+    """solve_method="onering" (the route "auto" takes on large parts): the one-ring factor and its
+    low-rank update (crates/harmseg/src/onering.rs) against the scipy reference's SuperLU of the
+    two-ring least-squares system."""
+    for name, V, F in cases(psb):
+        mesh = hs.Mesh(V, F)
+        seg = hs.Segmenter(mesh, preset="paper", kind=kind)
+        seg.solve_method = "onering"
+        seg.prepare()
+        prepared = seg.cache_bytes
+        compared = 0
+        for stroke in strokes_for(V, 5, seed=11):
+            try:
+                want = ref.segment(V, F, [stroke], kind=kind)
+            except ref.ReferenceError_:
+                continue
+            got = seg.propose([stroke])
+            assert seg.last_route == "onering"
+            assert seg.cache_bytes == prepared, f"{name}: a stroke after prepare() built something new"
+            d = rel(got.field, want["field"])
+            assert d <= TOL_FIELD, f"{name} {kind} {stroke}: field differs by {d:.2e}"
+            assert int(got.chosen) == want["chosen"], f"{name} {stroke}: chosen isoline differs"
+            diff = np.flatnonzero(np.asarray(got.labels) != want["labels"])
+            assert len(diff) == 0, f"{name} {stroke}: {len(diff)} labels differ"
+            compared += 1
+        assert compared >= 3, f"{name}: only {compared} strokes gave a cut"
+
+
+def test_auto_takes_the_one_ring_route_from_its_threshold():
+    V, F = neck_tube()
+    mesh = hs.Mesh(V, F)
+    stroke = strokes_for(V, 1, seed=2)
+    seg = hs.Segmenter(mesh)  # the defaults: cotangent weights, least squares
+    assert seg.solve_method == "auto" and seg.last_route is None
+    assert seg.one_ring_from == 200_000
+    seg.propose(stroke)
+    assert seg.last_route == "update"
+    seg.one_ring_from = len(V)
+    seg.propose(stroke)
+    assert seg.last_route == "onering"
+    paper = hs.Segmenter(mesh, preset="paper")  # concavity weights: the two-ring update
+    paper.one_ring_from = 0
+    paper.propose(stroke)
+    assert paper.last_route == "update"
+
+
+def test_one_ring_refuses_what_it_cannot_solve():
+    V, F = neck_tube()
+    seg = hs.Segmenter(hs.Mesh(V, F), preset="paper")  # concavity weights: not symmetric
+    seg.solve_method = "onering"
+    assert seg.solve_method == "onering"
+    with pytest.raises(hs.HarmsegError, match="one-ring"):
+        seg.propose(strokes_for(V, 1, seed=1))
+    seg = hs.Segmenter(hs.Mesh(V, F), formulation="dirichlet", kind="cotangent")
+    seg.solve_method = "onering"
+    with pytest.raises(hs.HarmsegError, match="one-ring"):
+        seg.propose(strokes_for(V, 1, seed=1))
 
 
 def test_update_equals_the_fresh_direct_path(psb):

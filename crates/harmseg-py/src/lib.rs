@@ -702,24 +702,33 @@ impl PySegmenter {
     fn set_cache_budget(&mut self, bytes: usize) {
         self.inner.set_cache_budget(bytes)
     }
-    /// "update" (a kept factor per part, each stroke a low-rank update; default) or "fresh"
-    /// (factor every stroke: the exact direct path, for comparison).
+    /// "auto" (default: "onering" on parts of at least 200,000 vertices where it applies, else
+    /// "update"), "update" (a kept two-ring factor per part, each stroke a low-rank update),
+    /// "onering" (a kept one-ring factor; least squares with uniform or cotangent weights) or
+    /// "fresh" (factor every stroke: the exact direct path, for comparison).
     #[getter]
     fn solve_method(&self) -> &'static str {
-        match self.inner.solve_method() {
-            hs::SolveMethod::Update => "update",
-            hs::SolveMethod::Fresh => "fresh",
-        }
+        self.inner.solve_method().name()
     }
     #[setter]
     fn set_solve_method(&mut self, method: &str) -> PyResult<()> {
-        let m = match method {
-            "update" => hs::SolveMethod::Update,
-            "fresh" => hs::SolveMethod::Fresh,
-            other => return Err(bad(format!("invalid parameter: unknown solve method '{other}' (expected 'update' or 'fresh')"))),
-        };
+        let m = hs::SolveMethod::parse(method).map_err(err)?;
         self.inner.set_solve_method(m);
         Ok(())
+    }
+    /// Parts of at least this many vertices take "onering" under "auto" (where it applies).
+    #[getter]
+    fn one_ring_from(&self) -> usize {
+        self.inner.one_ring_from()
+    }
+    #[setter]
+    fn set_one_ring_from(&mut self, n_vertices: usize) {
+        self.inner.set_one_ring_from(n_vertices)
+    }
+    /// The route the last proposal's field took ("update", "onering" or "fresh"; None before any).
+    #[getter]
+    fn last_route(&self) -> Option<&'static str> {
+        self.inner.last_route().map(|m| m.name())
     }
     /// Plays the simulated user of docs/EVALUATION.md to reproduce a human segmentation on this
     /// Segmenter's mesh. Returns (labels, strokes, failed, skipped): strokes as

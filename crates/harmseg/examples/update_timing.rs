@@ -4,6 +4,8 @@
 //!
 //!     cargo run --release -p harmseg --example update_timing -- MESH.off [RUNS] [fresh]
 //!
+//! `METHOD=auto|update|onering` (default auto) picks the Segmenter's solve method.
+//!
 //! Strokes as in benchmarks/bench_speed.py: 8732 -> 13695 (head to body of PSB 161; subdivision
 //! keeps the original vertices first), then the vertex of largest x among the first 13,826 to the
 //! one nearest their centroid.
@@ -46,18 +48,24 @@ fn main() -> harmseg::Result<()> {
     let s2 = vec![right, centre];
     println!("mesh {path}: {} vertices, {} faces, load {:.0} ms", mesh.n_vertices(), mesh.n_faces(), load * 1e3);
     let p = Params::default();
+    let method = SolveMethod::parse(&std::env::var("METHOD").unwrap_or_else(|_| "auto".into()))?;
+    let new_seg = || -> harmseg::Result<Segmenter> {
+        let mut s = Segmenter::new(mesh.clone(), p.clone())?;
+        s.set_solve_method(method);
+        Ok(s)
+    };
 
     // Cold first stroke: a new Segmenter, everything from the weights on.
     let mut cold = Vec::new();
     for _ in 0..runs {
-        let mut s = Segmenter::new(mesh.clone(), p.clone())?;
+        let mut s = new_seg()?;
         let t = Instant::now();
         s.propose(&[s1.clone()])?;
         cold.push(t.elapsed().as_secs_f64());
     }
     // Cold with the fresh path (what a first stroke cost before: no base factor).
     let mut cold_fresh = Vec::new();
-    for _ in 0..runs.min(3) {
+    for _ in 0..if with_fresh { runs.min(3) } else { 0 } {
         let mut s = Segmenter::new(mesh.clone(), p.clone())?;
         s.set_solve_method(SolveMethod::Fresh);
         let t = Instant::now();
@@ -71,7 +79,7 @@ fn main() -> harmseg::Result<()> {
     let mut rescore = Vec::new();
     let mut seg_keep = None;
     for _ in 0..runs {
-        let mut s = Segmenter::new(mesh.clone(), p.clone())?;
+        let mut s = new_seg()?;
         let t = Instant::now();
         s.prepare(None, &Progress::none())?;
         prep.push(t.elapsed().as_secs_f64());
@@ -89,8 +97,11 @@ fn main() -> harmseg::Result<()> {
     }
     let (s, a, b) = seg_keep.unwrap();
     let ms = |v: Vec<f64>| median(v) * 1e3;
+    println!("solve method {} -> route {:?}", method.name(), s.last_route());
     println!("cold first stroke (update path) {:.1} ms", ms(cold));
-    println!("cold first stroke (fresh path)  {:.1} ms", ms(cold_fresh));
+    if with_fresh {
+        println!("cold first stroke (fresh path)  {:.1} ms", ms(cold_fresh));
+    }
     println!("prepare                         {:.1} ms", ms(prep));
     println!("prepared first stroke           {:.2} ms", ms(first));
     println!("later stroke                    {:.2} ms", ms(later));
@@ -114,7 +125,7 @@ fn main() -> harmseg::Result<()> {
     }
     // Where a later stroke's time goes: the time at each stage change.
     {
-        let mut s = Segmenter::new(mesh.clone(), p.clone())?;
+        let mut s = new_seg()?;
         s.prepare(None, &Progress::none())?;
         s.propose(&[s1.clone()])?;
         let t0 = Instant::now();
@@ -132,35 +143,38 @@ fn main() -> harmseg::Result<()> {
         let stages: Vec<String> = l.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
         println!("later stroke stages (ms from the call): {} ; end @ {end:.2}", stages.join(", "));
     }
-    // The field alone, on a factored solver.
-    let mut fs = harmseg::FieldSolver::new(&mesh, p.kind, p.formulation)?;
-    fs.set_method(SolveMethod::Update);
-    fs.factorize(&Progress::none())?;
-    let c2 = harmseg::field::stroke_constraints(&[s2.clone()]);
-    let mut tf = Vec::new();
-    for _ in 0..runs {
-        let t = Instant::now();
-        fs.solve(&c2)?;
-        tf.push(t.elapsed().as_secs_f64());
-    }
-    println!(
-        "field update alone {:.2} ms (factor {} entries, {:.0} MiB)",
-        ms(tf),
-        fs.symbolic().factor_len(),
-        fs.factor_bytes() as f64 / (1 << 20) as f64
-    );
-    let reference = fs.solve(&c2)?;
-    for steps in [0usize, 1, 2] {
-        fs.set_refine_steps(steps);
+    // The field alone, on a factored two-ring solver (the update route only: it would add its
+    // factor to another route's peak).
+    if s.last_route() == Some(SolveMethod::Update) {
+        let mut fs = harmseg::FieldSolver::new(&mesh, p.kind, p.formulation)?;
+        fs.set_method(SolveMethod::Update);
+        fs.factorize(&Progress::none())?;
+        let c2 = harmseg::field::stroke_constraints(&[s2.clone()]);
         let mut tf = Vec::new();
-        let mut u = Vec::new();
         for _ in 0..runs {
             let t = Instant::now();
-            u = fs.solve(&c2)?;
+            fs.solve(&c2)?;
             tf.push(t.elapsed().as_secs_f64());
         }
-        let d = u.iter().zip(&reference).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        println!("field update, at most {steps} refinement steps: {:.2} ms, max diff to 2 steps {d:.2e}", ms(tf));
+        println!(
+            "field update alone {:.2} ms (factor {} entries, {:.0} MiB)",
+            ms(tf),
+            fs.symbolic().factor_len(),
+            fs.factor_bytes() as f64 / (1 << 20) as f64
+        );
+        let reference = fs.solve(&c2)?;
+        for steps in [0usize, 1, 2] {
+            fs.set_refine_steps(steps);
+            let mut tf = Vec::new();
+            let mut u = Vec::new();
+            for _ in 0..runs {
+                let t = Instant::now();
+                u = fs.solve(&c2)?;
+                tf.push(t.elapsed().as_secs_f64());
+            }
+            let d = u.iter().zip(&reference).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            println!("field update, at most {steps} refinement steps: {:.2} ms, max diff to 2 steps {d:.2e}", ms(tf));
+        }
     }
     println!("peak resident {:.0} MiB (after load {:.0} MiB)", peak_mib(), base_mib);
     Ok(())

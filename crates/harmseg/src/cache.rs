@@ -75,6 +75,8 @@ pub enum CacheKey {
     Symbolic(PartKey, FormulationKind),
     /// Assembled values and numeric factor.
     Solver(PartKey, WeightKey, FormulationKind),
+    /// The one-ring route's factor (least squares only, `field::SolveMethod::OneRing`).
+    OneRing(PartKey, WeightKey),
 }
 
 struct Entry<V> {

@@ -3,7 +3,8 @@
 //! cut (METHOD.md 8) through the context it keeps.
 
 use crate::error::{HarmsegError, Result};
-use crate::field::FieldSolver;
+use crate::field::{FieldSolve, FieldSolver, SolveMethod};
+use crate::onering::OneRingSolver;
 use crate::isolines::{candidate_values, level_set, Isoline};
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
@@ -96,7 +97,7 @@ pub(crate) struct BinaryCut {
 
 pub(crate) fn binary_cut(
     mesh: &Arc<Mesh>,
-    solver: &FieldSolver,
+    solver: &dyn FieldSolve,
     strokes: &[Vec<usize>],
     params: &Params,
     progress: &Progress,
@@ -382,7 +383,18 @@ pub fn cut_of_field(mesh: &Arc<Mesh>, field: Vec<f64>, strokes: &[Vec<usize>], p
 pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     params.validate()?;
     validate_strokes(mesh, strokes)?;
-    // One stroke: the fresh path (a new solver's default) factors once, as the update would.
+    let none = Progress::none();
+    let n = mesh.n_vertices();
+    // The Segmenter's automatic route: the one-ring factor on large meshes where it applies (the
+    // two-ring solver if its matrix is not positive definite); else one stroke takes the fresh
+    // path (a new solver's default), which factors once, as the update would.
+    if SolveMethod::Auto.route(n, params.kind, params.formulation)? == SolveMethod::OneRing {
+        match OneRingSolver::with_progress(mesh, params.kind, &none) {
+            Ok(solver) => return Ok(binary_cut(mesh, &solver, strokes, params, &none)?.seg),
+            Err(e @ HarmsegError::Cancelled) => return Err(e),
+            Err(_) => {}
+        }
+    }
     let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    Ok(binary_cut(mesh, &solver, strokes, params, &Progress::none())?.seg)
+    Ok(binary_cut(mesh, &solver, strokes, params, &none)?.seg)
 }

@@ -4,7 +4,7 @@
 //!
 //! With symmetric weights the row-normalized Laplacian is `L = D^-1 K`, `K = D - W` symmetric
 //! positive semidefinite (the weighted graph Laplacian; for cotangent weights the P1 stiffness
-//! matrix), so `L^T L = K D^-2 K`. With `M = K + mu sum_k e_rk e_rk^T` (`r_k` the lowest vertex of
+//! matrix), so `L^T L = K D^-2 K`. With `M = K + mu sum_k e_rk e_rk^T` (`r_k` the vertex of largest `d` in
 //! component `k`, `mu` the mean of `D`), `M` is positive definite and
 //! `M D^-2 M = K D^-2 K + sum_k [e_rk a_k] [[mu^2 / d_rk^2, mu], [mu, 0]] [e_rk a_k]^T`,
 //! `a_k = K e_rk / d_rk^2`. So the stroke system `A = L^T L + W^2 sum_c e_c e_c^T` is
@@ -15,8 +15,9 @@
 //! `G = Y^T Y`, `u = M^-1 D Y w`, then iterative refinement against `L^T L` applied through `L`.
 
 use crate::error::{HarmsegError, Result};
-use crate::field::Constraint;
+use crate::field::{Constraint, FieldSolve, Formulation};
 use crate::mesh::Mesh;
+use crate::progress::Progress;
 use crate::weights::{edge_weight_values, WeightKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
@@ -45,13 +46,13 @@ pub struct OneRingSolver {
     pub refine_steps: usize,
 }
 
-/// Below this many vertices (at most) two steps of iterative refinement against `L^T L` (applied
-/// through `L`) follow the solve, from it none (each step costs two more solves: 0.6 s at 885k).
-/// The Woodbury solve through `M D^-2 M` alone keeps 1e-7 to 1e-5 of the field on small meshes
-/// and at 55k (tests/onering.rs: 1.4e-7 on a 651-vertex cotangent plane, 1e-12 after one step;
-/// 8.9e-6, 2.1e-7, 2.1e-9 after 0, 1, 2 steps on PSB 161 midpoint-subdivided to 55k vertices).
-/// On the loop-subdivided 161 at 885k (docs/BENCHMARKS.md) it differs from the two-ring field by
-/// 3.5e-7 and 7.1e-7 without refinement (same cut) and 4.8e-8 and 2.6e-8 after one step.
+/// Below this many vertices one step of iterative refinement against `L^T L` (applied through
+/// `L`) follows the solve, from it none (a step costs two more solves: 0.6 s at 885k). Measured
+/// (docs/BENCHMARKS.md, "The automatic choice"): without refinement the field is within 3e-7 of
+/// the two-ring field on the PSB dev set (228 strokes of tests/onering.rs), 1.3e-9 at 55k and
+/// 4.3e-8 at 221k vertices (PSB 161 loop-subdivided), 3.5e-7 at 885k; one step brings the dev
+/// set to 2.1e-8 (a second changes nothing: the two-ring field's own rounding), the cut is the
+/// same either way.
 pub const NO_REFINE_FROM: usize = 500_000;
 
 /// Meshes with at most this many connected components keep their roots' solved columns.
@@ -66,8 +67,29 @@ impl OneRingSolver {
     /// (concavity weights: use the two-ring [`crate::FieldSolver`]) or a vertex's weights do not
     /// sum to a positive number.
     pub fn new(mesh: &Mesh, kind: WeightKind) -> Result<Self> {
+        Self::with_progress(mesh, kind, &Progress::none())
+    }
+
+    /// Whether this route can solve `formulation` with `kind` weights: the least-squares field
+    /// with symmetric weights (uniform, cotangent), not the paper's concavity weights.
+    pub fn supports(kind: WeightKind, formulation: Formulation) -> bool {
+        matches!(formulation, Formulation::LeastSquares { .. })
+            && matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
+    }
+
+    /// [`OneRingSolver::new`], reporting "weights", "assembly", "ordering" and "factorization" to
+    /// `progress` (the stages of [`crate::FieldSolver`]) and stopping with
+    /// [`HarmsegError::Cancelled`] between them.
+    pub fn with_progress(mesh: &Mesh, kind: WeightKind, progress: &Progress) -> Result<Self> {
         let n = mesh.n_vertices();
+        if !matches!(kind, WeightKind::Uniform | WeightKind::Cotangent) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "the one-ring solver needs symmetric weights (uniform or cotangent), not {kind:?}"
+            )));
+        }
+        progress.stage("weights", 0.0)?;
         let w = edge_weight_values(mesh, kind)?;
+        progress.stage("assembly", 0.0)?;
         let offs = mesh.neighbour_offsets();
         let mut d = vec![0.0; n];
         let mut col_ptr = Vec::with_capacity(n + 1);
@@ -107,15 +129,20 @@ impl OneRingSolver {
             col_ptr.push(row_idx.len());
         }
         let vertex_component = mesh.vertex_component().to_vec();
+        // Each component's root is its vertex of largest `d`: the root's correction has the
+        // entry `mu^2 / d_r^2`, which a vertex of tiny `d` (a sliver's corner) would blow up and
+        // with it the Woodbury system's condition (PSB 343 cut twice: the lowest vertex, d = 6.9e-3
+        // against a mean of ~1, left 4e-2 of the field, and refinement diverged).
         let mut component_root = vec![usize::MAX; mesh.n_components()];
         for (v, &c) in vertex_component.iter().enumerate() {
-            if component_root[c] == usize::MAX {
+            if component_root[c] == usize::MAX || d[v] > d[component_root[c]] {
                 component_root[c] = v;
             }
         }
         let mu = d.iter().sum::<f64>() / n.max(1) as f64;
         let par = if n >= crate::field::PARALLEL_FROM { Par::rayon(0) } else { Par::Seq };
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
+        progress.stage("ordering", 0.0)?;
         let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
             .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
         let mut mval = kval.clone();
@@ -123,6 +150,7 @@ impl OneRingSolver {
             let p = (col_ptr[r]..col_ptr[r + 1]).find(|&p| row_idx[p] == r).unwrap();
             mval[p] += mu;
         }
+        progress.stage("factorization", 0.0)?;
         let mut factor = Vec::new();
         factor.try_reserve_exact(symbolic.len_val()).map_err(oom)?;
         factor.resize(symbolic.len_val(), 0.0);
@@ -133,7 +161,7 @@ impl OneRingSolver {
                 .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), par, MemStack::new(&mut buf), Default::default())
                 .map_err(|e| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e:?})")))?;
         }
-        let refine_steps = if n < NO_REFINE_FROM { 2 } else { 0 };
+        let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
         let mut s = OneRingSolver {
             n,
             col_ptr,
@@ -151,7 +179,20 @@ impl OneRingSolver {
         if s.component_root.len() <= CACHED_COMPONENTS {
             s.root_y = (0..s.component_root.len()).map(|c| s.root_columns(c)).collect::<Result<_>>()?;
         }
+        progress.stage("factorization", 1.0)?;
         Ok(s)
+    }
+
+    pub fn n_vertices(&self) -> usize {
+        self.n
+    }
+
+    /// Approximate heap size in bytes (the factor, `K`, the ordering and the kept root columns).
+    pub fn bytes(&self) -> usize {
+        let n = self.n;
+        8 * (self.factor.len() + 2 * self.kval.len() + self.col_ptr.len() + 4 * n)
+            + 8 * 6 * n
+            + self.root_y.iter().map(|y| 8 * y.nrows() * y.ncols()).sum::<usize>()
     }
 
     /// The columns `e_r` and `a = K e_r / d_r^2` of component `c`'s root.
@@ -190,7 +231,9 @@ impl OneRingSolver {
     /// `M^-1` on the columns of `x`, in place.
     fn msolve(&self, x: &mut Mat<f64>) -> Result<()> {
         // Sequential: faer's threaded supernodal solve took 6x longer for 4 right-hand sides
-        // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one.
+        // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one; two halves
+        // of 14 columns on two threads took as long as one thread (141 against 135 ms at 221k:
+        // the solve is bound by reading the factor).
         let llt = LltRef::new(&self.symbolic, &self.factor);
         let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq)).map_err(oom)?;
         llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut buf));
@@ -246,17 +289,7 @@ impl OneRingSolver {
             s[(e, a)] = -self.mu;
             s[(a, e)] = -self.mu;
         }
-        let g = {
-            let mut g = Mat::<f64>::zeros(k, k);
-            for i in 0..k {
-                for j in 0..=i {
-                    let x = coldot(&y, i, &y, j);
-                    g[(i, j)] = x;
-                    g[(j, i)] = x;
-                }
-            }
-            g
-        };
+        let g = gram(&y);
         let ism = Mat::<f64>::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 }) + &s * &g;
         let lu = ism.full_piv_lu();
         let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * mult[j] * cons[j].1 } else { 0.0 });
@@ -311,6 +344,48 @@ impl OneRingSolver {
     }
 }
 
+impl FieldSolve for OneRingSolver {
+    /// The least-squares field of [`OneRingSolver::solve`]; the dirichlet formulation is refused.
+    fn solve_with(&self, constraints: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+        match formulation {
+            Formulation::LeastSquares { weight } => {
+                formulation.validate()?;
+                progress.stage("solve", 0.0)?;
+                let u = self.solve(constraints, weight)?;
+                progress.stage("solve", 1.0)?;
+                Ok(u)
+            }
+            Formulation::Dirichlet => Err(HarmsegError::InvalidParameter(
+                "the one-ring solver solves the least-squares field only, not the dirichlet one".into(),
+            )),
+        }
+    }
+}
+
+/// `Y^T Y` in row blocks of [`GRAM_BLOCK`] (one dense product each), the blocks summed with
+/// Neumaier's compensation: `G`'s entries are large (the biharmonic Green's function) and the
+/// small Woodbury system cancels them, so a plain product over the n rows lost 8.8e-5 of the field
+/// at 885k vertices (1.2e-8 on the PSB dev set), where this keeps 4e-7 (as a compensated sum
+/// over every row does, at three times the cost: 70 ms against 25 ms for 16 columns at 221k).
+fn gram(y: &Mat<f64>) -> Mat<f64> {
+    let (n, k) = (y.nrows(), y.ncols());
+    let (mut s, mut c) = (Mat::<f64>::zeros(k, k), Mat::<f64>::zeros(k, k));
+    for r0 in (0..n).step_by(GRAM_BLOCK) {
+        let b = y.as_ref().submatrix(r0, 0, GRAM_BLOCK.min(n - r0), k);
+        let p = b.transpose() * b;
+        for j in 0..k {
+            for i in 0..k {
+                let (x, t) = (p[(i, j)], s[(i, j)] + p[(i, j)]);
+                c[(i, j)] += if s[(i, j)].abs() >= x.abs() { (s[(i, j)] - t) + x } else { (x - t) + s[(i, j)] };
+                s[(i, j)] = t;
+            }
+        }
+    }
+    s + c
+}
+
+/// Rows per block of [`gram`].
+const GRAM_BLOCK: usize = 1024;
 
 /// Column dot product with Neumaier's compensated summation: `G`'s entries are large (the
 /// biharmonic Green's function) and the small Woodbury system cancels them, so a plain sum over

@@ -4,7 +4,8 @@
 use crate::cache::{default_budget, CacheKey, LruCache, PartKey, WeightKey};
 use crate::cut::{binary_cut, cut_from_field, BinaryCut, CutContext, Segmentation};
 use crate::error::{HarmsegError, Result};
-use crate::field::{FieldSolver, SolveMethod, SymbolicSystem};
+use crate::field::{FieldSolve, FieldSolver, SolveMethod, SymbolicSystem};
+use crate::onering::OneRingSolver;
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
 use crate::progress::Progress;
@@ -58,6 +59,9 @@ enum Cached {
     Region(Arc<Region>),
     Symbolic(Arc<SymbolicSystem>),
     Solver(Arc<FieldSolver>),
+    /// `None`: the one-ring matrix of this part is not positive definite, so
+    /// [`SolveMethod::Auto`] takes the two-ring solver (remembered, not retried every stroke).
+    OneRing(Option<Arc<OneRingSolver>>),
 }
 
 /// One accepted cut, as a session stores it: its strokes (vertex ids of the Segmenter's mesh),
@@ -113,6 +117,10 @@ pub struct Segmenter {
     redo_stack: Vec<(Snapshot, CutRecord, PartInfo)>,
     cache: LruCache<CacheKey, Cached>,
     solve_method: SolveMethod,
+    /// [`SolveMethod::Auto`]'s threshold (default [`crate::field::ONE_RING_FROM`]).
+    one_ring_from: usize,
+    /// The route the last solver lookup took (the last proposal's or `prepare`'s).
+    last_route: Option<SolveMethod>,
 }
 
 impl Segmenter {
@@ -131,6 +139,8 @@ impl Segmenter {
             redo_stack: Vec::new(),
             cache: LruCache::new(default_budget()),
             solve_method: SolveMethod::default(),
+            one_ring_from: crate::field::ONE_RING_FROM,
+            last_route: None,
         })
     }
 
@@ -150,7 +160,9 @@ impl Segmenter {
     pub fn cache_len(&self) -> usize {
         self.cache.len()
     }
-    /// Low-rank update on a kept factor (default) or the fresh direct path for every stroke.
+    /// How strokes are solved: [`SolveMethod::Auto`] (default: the one-ring route on large parts
+    /// where it applies, else the two-ring update), `Update`, `OneRing`, or `Fresh` (the exact
+    /// direct path, refactoring every stroke). Changing it empties the cache.
     pub fn set_solve_method(&mut self, method: SolveMethod) {
         if method != self.solve_method {
             self.solve_method = method;
@@ -159,6 +171,22 @@ impl Segmenter {
     }
     pub fn solve_method(&self) -> SolveMethod {
         self.solve_method
+    }
+    /// Parts of at least this many vertices take the one-ring route under [`SolveMethod::Auto`]
+    /// where it applies (default [`crate::field::ONE_RING_FROM`]). Changing it empties the cache.
+    pub fn set_one_ring_from(&mut self, n_vertices: usize) {
+        if n_vertices != self.one_ring_from {
+            self.one_ring_from = n_vertices;
+            self.cache.clear();
+        }
+    }
+    pub fn one_ring_from(&self) -> usize {
+        self.one_ring_from
+    }
+    /// The route the last proposal's field took (or the last part [`Segmenter::prepare`] built):
+    /// `Update`, `OneRing` or `Fresh`, never `Auto`; `None` before any.
+    pub fn last_route(&self) -> Option<SolveMethod> {
+        self.last_route
     }
 
     pub fn mesh(&self) -> &Arc<Mesh> {
@@ -216,10 +244,47 @@ impl Segmenter {
         Ok(r)
     }
 
-    /// The region's solver for the current parameters, built (with the symbolic analysis shared
-    /// across weight kinds) and factored if needed.
-    fn solver(&mut self, region: &Region, progress: &Progress) -> Result<Arc<FieldSolver>> {
+    /// The region's solver for the current parameters and solve method (the route of
+    /// [`SolveMethod::route`]), built (with the two-ring symbolic analysis shared across weight
+    /// kinds) and factored if needed.
+    fn solver(&mut self, region: &Region, progress: &Progress) -> Result<Arc<dyn FieldSolve>> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
+        let route = self.solve_method.route_from(region.mesh.n_vertices(), kind, formulation, self.one_ring_from)?;
+        if route == SolveMethod::OneRing {
+            let okey = CacheKey::OneRing(region.key.clone(), WeightKey::from(kind));
+            let cached = match self.cache.get(&okey) {
+                Some(Cached::OneRing(s)) => Some(s),
+                _ => None,
+            };
+            let built = match cached {
+                Some(s) => s,
+                None => {
+                    let s = match OneRingSolver::with_progress(&region.mesh, kind, progress) {
+                        Ok(s) => Some(Arc::new(s)),
+                        Err(e @ HarmsegError::Cancelled) => return Err(e),
+                        // Asked for by name: say why it cannot serve this part.
+                        Err(e) if self.solve_method == SolveMethod::OneRing => return Err(e),
+                        // Auto: not positive definite (or out of memory): the two-ring solver.
+                        Err(_) => None,
+                    };
+                    let bytes = s.as_ref().map_or(64, |s| s.bytes());
+                    self.cache.insert(okey, Cached::OneRing(s.clone()), bytes);
+                    s
+                }
+            };
+            match built {
+                Some(s) => {
+                    self.last_route = Some(SolveMethod::OneRing);
+                    return Ok(s);
+                }
+                None if self.solve_method == SolveMethod::OneRing => {
+                    return Err(HarmsegError::Failed("the one-ring matrix of this part is not positive definite".into()))
+                }
+                None => {}
+            }
+        }
+        // Auto on a part whose one-ring matrix failed: the two-ring update.
+        let route = if route == SolveMethod::OneRing { SolveMethod::Update } else { route };
         let skey = CacheKey::Solver(region.key.clone(), WeightKey::from(kind), formulation.kind());
         let solver = match self.cache.get(&skey) {
             Some(Cached::Solver(s)) => s,
@@ -230,7 +295,7 @@ impl Segmenter {
                     _ => None,
                 };
                 let mut s = FieldSolver::with_symbolic(&region.mesh, kind, formulation, sym.as_ref(), progress)?;
-                s.set_method(self.solve_method);
+                s.set_method(route);
                 if sym.is_none() {
                     let y = s.symbolic().clone();
                     let b = y.bytes();
@@ -241,10 +306,11 @@ impl Segmenter {
                 s
             }
         };
-        if self.solve_method == SolveMethod::Update && !solver.is_factored() {
+        if route == SolveMethod::Update && !solver.is_factored() {
             solver.factorize(progress)?;
             self.cache.resize(&skey, solver.bytes());
         }
+        self.last_route = Some(route);
         Ok(solver)
     }
 
@@ -451,7 +517,7 @@ impl Segmenter {
                     .collect::<Result<Vec<usize>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let cut = binary_cut(&region.mesh, &solver, &sub_strokes, &self.params, progress)?;
+        let cut = binary_cut(&region.mesh, solver.as_ref(), &sub_strokes, &self.params, progress)?;
         finish_proposal(&full, &region, cut, strokes, &self.labels, self.n_parts, self.boundary, progress)
     }
 

@@ -103,3 +103,134 @@ fn one_ring_keeps_the_cut_on_subdivided_161() {
         assert!(same as f64 >= 0.999 * se.labels.len() as f64, "{strokes:?}: {same} of {} labels", se.labels.len());
     }
 }
+
+/// The Segmenter's route (`SolveMethod::route`): `Auto` takes the one-ring factor from its
+/// threshold for the least-squares field with symmetric weights, the two-ring update otherwise;
+/// `OneRing` asked for by name refuses what it cannot solve. The one-ring route gives the two-ring
+/// route's field to 1e-9 and its cut, through proposals and an accepted cut (a submesh part).
+#[test]
+fn the_segmenter_routes_by_method_threshold_weights_and_formulation() {
+    use harmseg::Segmenter;
+    let t = Arc::new(tube(24, 60, 6.0, true, |t| 1.0 - 0.4 * (-((t - 0.5) / 0.08).powi(2)).exp()));
+    let n = t.n_vertices();
+    let (top, bottom) = (5, n - 5);
+    let route = |method: SolveMethod, from: usize, params: Params| {
+        let mut s = Segmenter::new(t.clone(), params).unwrap();
+        s.set_solve_method(method);
+        s.set_one_ring_from(from);
+        let r = s.propose(&[vec![top, bottom]]).map(|_| s.last_route().unwrap());
+        r
+    };
+    let cot = Params::default();
+    assert_eq!(cot.kind, WeightKind::Cotangent);
+    assert_eq!(route(SolveMethod::Auto, n, cot.clone()).unwrap(), SolveMethod::OneRing);
+    assert_eq!(route(SolveMethod::Auto, n + 1, cot.clone()).unwrap(), SolveMethod::Update);
+    let uniform = Params { kind: WeightKind::Uniform, ..Params::default() };
+    assert_eq!(route(SolveMethod::Auto, 0, uniform).unwrap(), SolveMethod::OneRing);
+    let paper = Params::paper();
+    assert_eq!(route(SolveMethod::Auto, 0, paper.clone()).unwrap(), SolveMethod::Update);
+    let dirichlet = Params { formulation: Formulation::Dirichlet, ..Params::default() };
+    assert_eq!(route(SolveMethod::Auto, 0, dirichlet.clone()).unwrap(), SolveMethod::Update);
+    assert_eq!(route(SolveMethod::Fresh, 0, cot.clone()).unwrap(), SolveMethod::Fresh);
+    for refused in [paper, dirichlet] {
+        let e = route(SolveMethod::OneRing, 0, refused).unwrap_err();
+        assert!(e.to_string().contains("one-ring"), "{e}");
+    }
+    // The default threshold keeps the default on small meshes.
+    assert_eq!(Segmenter::new(t.clone(), cot.clone()).unwrap().one_ring_from(), harmseg::field::ONE_RING_FROM);
+
+    // Same fields and cuts on both routes, before and after an accepted cut.
+    let mut a = Segmenter::new(t.clone(), cot.clone()).unwrap();
+    a.set_one_ring_from(0);
+    let mut b = Segmenter::new(t.clone(), cot).unwrap();
+    b.set_solve_method(SolveMethod::Update);
+    let (x, y) = (a.propose(&[vec![top, bottom]]).unwrap(), b.propose(&[vec![top, bottom]]).unwrap());
+    assert!(max_diff(&x.field, &y.field) < 1e-9, "{:e}", max_diff(&x.field, &y.field));
+    assert_eq!((x.chosen, &x.labels), (y.chosen, &y.labels));
+    a.accept(&x).unwrap();
+    b.accept(&y).unwrap();
+    // The second stroke within the part holding the tube's bottom end.
+    let part = b.labels()[t.faces().iter().position(|f| f.contains(&bottom)).unwrap()];
+    let mut inside: Vec<usize> =
+        t.faces().iter().zip(b.labels()).filter(|(_, &l)| l == part).flat_map(|(f, _)| f.iter().copied()).collect();
+    inside.sort_by(|&i, &j| t.vertices()[i][2].partial_cmp(&t.vertices()[j][2]).unwrap());
+    inside.dedup();
+    let (p, q) = (inside[inside.len() / 3], inside[inside.len() - 3]);
+    let (x, y) = (a.propose(&[vec![p, q]]).unwrap(), b.propose(&[vec![p, q]]).unwrap());
+    assert_eq!(a.last_route(), Some(SolveMethod::OneRing));
+    assert_eq!(b.last_route(), Some(SolveMethod::Update));
+    assert!(max_diff(&x.field, &y.field) < 1e-9, "{:e}", max_diff(&x.field, &y.field));
+    assert_eq!((x.chosen, &x.labels), (y.chosen, &y.labels));
+}
+
+/// The cut must not change (issue 8 item 4): on every mesh of the PSB dev set, the Segmenter's
+/// default parameters and four strokes in turn (each accepted), the one-ring route and the
+/// exact two-ring update choose the same isoline with >= 99.9% identical labels; the field
+/// difference is printed and bounded.
+#[test]
+fn the_one_ring_route_keeps_the_cut_on_the_psb_dev_set() {
+    use harmseg::Segmenter;
+    let Some(root) = psb() else {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "PSB data not found (set HARMSEG_PSB) and CI=true");
+        eprintln!("PSB data not found (set HARMSEG_PSB): skipped");
+        return;
+    };
+    let mut names: Vec<PathBuf> =
+        std::fs::read_dir(root.join("off")).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "off")).collect();
+    names.sort();
+    assert_eq!(names.len(), 57, "the dev set has 57 meshes");
+    let (mut compared, mut worst) = (0usize, 0.0f64);
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = |k: usize| {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 33) as usize % k
+    };
+    for path in &names {
+        let mesh = Arc::new(Mesh::load(path).unwrap());
+        let mut a = Segmenter::new(mesh.clone(), Params::default()).unwrap();
+        a.set_one_ring_from(0);
+        let mut b = Segmenter::new(mesh.clone(), Params::default()).unwrap();
+        b.set_solve_method(SolveMethod::Update);
+        // Each stroke joins the two ends of the longest axis of the largest part (a quarter of
+        // its vertices each), so later strokes cut submeshes.
+        let v = mesh.vertices();
+        for _ in 0..4 {
+            let labels = a.labels().to_vec();
+            let mut count = vec![0usize; a.n_parts()];
+            labels.iter().for_each(|&l| count[l] += 1);
+            let big = (0..count.len()).max_by_key(|&l| count[l]).unwrap();
+            let mut inside: Vec<usize> =
+                mesh.faces().iter().zip(&labels).filter(|(_, &l)| l == big).flat_map(|(t, _)| t.iter().copied()).collect();
+            inside.sort_unstable();
+            inside.dedup();
+            let span = |d: usize| {
+                inside.iter().fold(f64::NEG_INFINITY, |m, &i| m.max(v[i][d])) - inside.iter().fold(f64::INFINITY, |m, &i| m.min(v[i][d]))
+            };
+            let axis = (0..3).max_by(|&i, &j| span(i).partial_cmp(&span(j)).unwrap()).unwrap();
+            inside.sort_by(|&i, &j| v[i][axis].partial_cmp(&v[j][axis]).unwrap());
+            let k = inside.len();
+            let stroke = vec![inside[next(k / 4)], inside[k - 1 - next(k / 4)]];
+            let (x, y) = (a.propose(&[stroke.clone()]), b.propose(&[stroke.clone()]));
+            let (x, y) = match (x, y) {
+                (Ok(x), Ok(y)) => (x, y),
+                (Err(e), Err(f)) => {
+                    assert_eq!(e.to_string(), f.to_string(), "{path:?} {stroke:?}");
+                    continue;
+                }
+                (x, y) => panic!("{path:?} {stroke:?}: one route failed: {:?} / {:?}", x.err(), y.err()),
+            };
+            assert_eq!(a.last_route(), Some(SolveMethod::OneRing));
+            let d = max_diff(&x.field, &y.field);
+            worst = worst.max(d);
+            assert!(d < 1e-6, "{path:?} {stroke:?} after {:?}: max |u_onering - u_exact| = {d:e}", a.cuts().iter().map(|c| &c.strokes).collect::<Vec<_>>());
+            assert_eq!(x.chosen, y.chosen, "{path:?} {stroke:?}: chosen isoline");
+            let same = x.labels.iter().zip(&y.labels).filter(|(p, q)| p == q).count();
+            assert!(same as f64 >= 0.999 * x.labels.len() as f64, "{path:?} {stroke:?}: {same} of {} labels", x.labels.len());
+            compared += 1;
+            a.accept(&x).unwrap();
+            b.accept(&y).unwrap();
+        }
+    }
+    eprintln!("PSB dev set: {compared} strokes compared, max field difference {worst:e}");
+    assert!(compared >= 100, "only {compared} strokes gave a cut");
+}
