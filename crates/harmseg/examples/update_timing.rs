@@ -123,6 +123,10 @@ fn main() -> harmseg::Result<()> {
             );
         }
     }
+    // One Segmenter at a time from here, so the peak is one route's.
+    let route = s.last_route();
+    drop((s, a, b));
+    println!("peak resident with one prepared Segmenter {:.0} MiB", peak_mib());
     // Where a later stroke's time goes: the time at each stage change.
     {
         let mut s = new_seg()?;
@@ -145,7 +149,7 @@ fn main() -> harmseg::Result<()> {
     }
     // The field alone, on a factored two-ring solver (the update route only: it would add its
     // factor to another route's peak).
-    if s.last_route() == Some(SolveMethod::Update) {
+    if route == Some(SolveMethod::Update) {
         let mut fs = harmseg::FieldSolver::new(&mesh, p.kind, p.formulation)?;
         fs.set_method(SolveMethod::Update);
         fs.factorize(&Progress::none())?;

@@ -469,19 +469,7 @@ impl FieldSolver {
             .factorize_numeric_llt(&mut l, mat, Side::Lower, Default::default(), self.par, MemStack::new(&mut buf), Default::default())
             .is_ok();
         drop(vals);
-        let super_of_row = match sym.symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sn) if self.n <= u32::MAX as usize => {
-                let mut v = vec![0u32; self.n];
-                let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
-                for s in 0..sn.n_supernodes() {
-                    for x in &mut v[begin[s]..end[s]] {
-                        *x = s as u32;
-                    }
-                }
-                v
-            }
-            _ => Vec::new(),
-        };
+        let super_of_row = supernode_of_rows(&sym.symbolic, self.n);
         let _ = self.base.set(if ok { Some(BaseFactor { l, mu, super_of_row }) } else { None });
         progress.stage("factorization", 1.0)?;
         Ok(self.base.get().and_then(|b| b.as_ref()))
@@ -799,55 +787,8 @@ impl<'a> Halves<'a> {
             self.s.llt_solve(&self.base.l, z.as_mut())?;
             return Ok((0..q.len()).map(|j| z.col(j).iter().copied().collect()).collect());
         };
-        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
         let inv = self.perm().map(|p| p.1);
-        let mut out = Vec::with_capacity(q.len());
-        for &v in q {
-            let i = inv.map_or(v, |inv| inv[v]);
-            let mut x = vec![0.0; n];
-            x[i] = 1.0;
-            let mut s = self.base.super_of_row[i] as usize;
-            loop {
-                let node = llt.supernode(s);
-                let start = node.start();
-                let pattern = node.pattern();
-                let m = node.val();
-                let size = m.ncols();
-                // x_top <- Ls_top^-1 x_top, then x[pattern] -= Ls_bot x_top (column by column).
-                for j in 0..size {
-                    let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
-                    let xj = x[start + j] / m[(j, j)];
-                    x[start + j] = xj;
-                    if xj == 0.0 {
-                        continue;
-                    }
-                    match col {
-                        Some(c) => {
-                            for (r, &lij) in c[j + 1..size].iter().enumerate() {
-                                x[start + j + 1 + r] -= lij * xj;
-                            }
-                            for (&row, &lij) in pattern.iter().zip(&c[size..]) {
-                                x[row] -= lij * xj;
-                            }
-                        }
-                        None => {
-                            for r in j + 1..size {
-                                x[start + r] -= m[(r, j)] * xj;
-                            }
-                            for (idx, &row) in pattern.iter().enumerate() {
-                                x[row] -= m[(size + idx, j)] * xj;
-                            }
-                        }
-                    }
-                }
-                match pattern.first() {
-                    Some(&row) => s = self.base.super_of_row[row] as usize,
-                    None => break,
-                }
-            }
-            out.push(x);
-        }
-        Ok(out)
+        Ok(q.iter().map(|&v| sparse_forward(sn, &self.base.l, &self.base.super_of_row, inv.map_or(v, |inv| inv[v]))).collect())
     }
 
     /// `left(x)`.
@@ -894,6 +835,73 @@ impl<'a> Halves<'a> {
 
     fn qt(&self, t: &[f64], ys: &[Vec<f64>], q: &[usize]) -> Vec<f64> {
         (0..q.len()).map(|i| self.qt_one(t, ys, q, i)).collect()
+    }
+}
+
+/// `L^-1 e_i` for a supernodal Cholesky factor `L` (values `l`, `super_of_row` the supernode of
+/// each row), `i` a permuted index: a sparse forward solve that touches only the supernodes on the
+/// path from `i`'s up the elimination tree (the rest of the result is 0).
+pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], i: usize) -> Vec<f64> {
+    let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
+    let mut x = vec![0.0; super_of_row.len()];
+    x[i] = 1.0;
+    let mut s = super_of_row[i] as usize;
+    loop {
+        let node = llt.supernode(s);
+        let start = node.start();
+        let pattern = node.pattern();
+        let m = node.val();
+        let size = m.ncols();
+        // x_top <- Ls_top^-1 x_top, then x[pattern] -= Ls_bot x_top (column by column).
+        for j in 0..size {
+            let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
+            let xj = x[start + j] / m[(j, j)];
+            x[start + j] = xj;
+            if xj == 0.0 {
+                continue;
+            }
+            match col {
+                Some(c) => {
+                    for (r, &lij) in c[j + 1..size].iter().enumerate() {
+                        x[start + j + 1 + r] -= lij * xj;
+                    }
+                    for (&row, &lij) in pattern.iter().zip(&c[size..]) {
+                        x[row] -= lij * xj;
+                    }
+                }
+                None => {
+                    for r in j + 1..size {
+                        x[start + r] -= m[(r, j)] * xj;
+                    }
+                    for (idx, &row) in pattern.iter().enumerate() {
+                        x[row] -= m[(size + idx, j)] * xj;
+                    }
+                }
+            }
+        }
+        match pattern.first() {
+            Some(&row) => s = super_of_row[row] as usize,
+            None => break,
+        }
+    }
+    x
+}
+
+/// The supernode of each (permuted) row of a supernodal analysis, for [`sparse_forward`]; empty
+/// for a simplicial one (or more rows than `u32` counts).
+pub(crate) fn supernode_of_rows(symbolic: &SymbolicCholesky<usize>, n: usize) -> Vec<u32> {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(sn) if n <= u32::MAX as usize => {
+            let mut v = vec![0u32; n];
+            let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+            for s in 0..sn.n_supernodes() {
+                for x in &mut v[begin[s]..end[s]] {
+                    *x = s as u32;
+                }
+            }
+            v
+        }
+        _ => Vec::new(),
     }
 }
 

@@ -21,7 +21,8 @@ use crate::progress::Progress;
 use crate::weights::{edge_weight_values, WeightKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 
@@ -37,6 +38,9 @@ pub struct OneRingSolver {
     mu: f64,
     symbolic: SymbolicCholesky<usize>,
     factor: Vec<f64>,
+    /// The supernode of each permuted row (empty for a simplicial factor), for the sparse forward
+    /// solves of the constraints' columns.
+    super_of_row: Vec<u32>,
     component_root: Vec<usize>,
     vertex_component: Vec<usize>,
     /// `D M^-1 [e_r a]` of each component's root, kept (stroke-independent) when the mesh has
@@ -162,6 +166,7 @@ impl OneRingSolver {
                 .map_err(|e| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e:?})")))?;
         }
         let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
+        let super_of_row = crate::field::supernode_of_rows(&symbolic, n);
         let mut s = OneRingSolver {
             n,
             col_ptr,
@@ -171,6 +176,7 @@ impl OneRingSolver {
             mu,
             symbolic,
             factor,
+            super_of_row,
             component_root,
             vertex_component,
             root_y: Vec::new(),
@@ -191,6 +197,7 @@ impl OneRingSolver {
     pub fn bytes(&self) -> usize {
         let n = self.n;
         8 * (self.factor.len() + 2 * self.kval.len() + self.col_ptr.len() + 4 * n)
+            + 4 * self.super_of_row.len()
             + 8 * 6 * n
             + self.root_y.iter().map(|y| 8 * y.nrows() * y.ncols()).sum::<usize>()
     }
@@ -240,6 +247,42 @@ impl OneRingSolver {
         Ok(())
     }
 
+    /// `M^-1 [e_v ...]` of the vertices `vs`: a sparse forward solve up the elimination tree for
+    /// each (only the supernodes on its path), then one multi-column backward solve; full solves
+    /// for a simplicial factor. A later stroke's field with 14 constrained vertices took 987 ms
+    /// this way against 1,349 ms with one full multi-column solve at 885k vertices (306 against
+    /// 332 ms at 221k; `examples/update_timing.rs`, the "solve" stage).
+    fn minv_units(&self, vs: &[usize]) -> Result<Mat<f64>> {
+        let n = self.n;
+        let k = vs.len();
+        let sn = match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) if self.super_of_row.len() == n => sn,
+            _ => {
+                let mut y = Mat::<f64>::zeros(n, k);
+                for (j, &v) in vs.iter().enumerate() {
+                    y[(v, j)] = 1.0;
+                }
+                self.msolve(&mut y)?;
+                return Ok(y);
+            }
+        };
+        let inv = self.symbolic.perm().map(|p| p.arrays().1);
+        let mut z = Mat::<f64>::zeros(n, k);
+        for (j, &v) in vs.iter().enumerate() {
+            let x = crate::field::sparse_forward(sn, &self.factor, &self.super_of_row, inv.map_or(v, |inv| inv[v]));
+            for (o, xi) in z.col_mut(j).iter_mut().zip(&x) {
+                *o = *xi;
+            }
+        }
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.factor);
+        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(k, Par::Seq)).map_err(oom)?;
+        llt.l_transpose_solve_with_conj(Conj::No, z.as_mut(), Par::Seq, MemStack::new(&mut buf));
+        Ok(match inv {
+            Some(inv) => Mat::<f64>::from_fn(n, k, |i, j| z[(inv[i], j)]),
+            None => z,
+        })
+    }
+
     /// `y = K x`.
     fn kmul(&self, x: &[f64]) -> Vec<f64> {
         (0..self.n)
@@ -262,11 +305,8 @@ impl OneRingSolver {
         let k = nc + 2 * roots.len();
         // Y = D M^-1 U with U = [e_c ..., then e_r, a = K e_r / d_r^2 for each covered component];
         // the roots' columns are kept from the factorization.
-        let mut yc = Mat::<f64>::zeros(n, nc);
-        for (j, &(v, _)) in cons.iter().enumerate() {
-            yc[(v, j)] = 1.0;
-        }
-        self.msolve(&mut yc)?;
+        let vs: Vec<usize> = cons.iter().map(|c| c.0).collect();
+        let mut yc = self.minv_units(&vs)?;
         self.dscale(&mut yc);
         let mut y = Mat::<f64>::zeros(n, k);
         y.as_mut().submatrix_mut(0, 0, n, nc).copy_from(&yc);
