@@ -306,6 +306,13 @@ def main() -> int:
                 lines.append(f"| {r['n']:,} | {INTERACTIVE[tool]} ({r['route']}) | "
                              f"{cell(r, 'first')} | {r['prepare'] * 1e3:,.0f} | {r['prepared'] * 1e3:,.1f} | "
                              f"{r['later'] * 1e3:,.1f} | {r['rescore'] * 1e3:,.1f} | {r['peak_interactive']:.0f} | {fd} | {same} |")
+            # The alternatives of the same run, for scale (they have no prepare, update or re-score).
+            for tool, what in (("scipy", "scipy reference (concavity, SuperLU each stroke)"),
+                               ("igl", "igl.harmonic (dirichlet field only)")):
+                r = res.get((tool, subdiv))
+                if r is not None and "error" not in r:
+                    lines.append(f"| {r['n']:,} | {what} | {cell(r, 'first')} | | | {cell(r, 'later')} | | "
+                                 f"{r['peak_mib']:.0f} | | |")
         lines.append("")
     text = "\n".join(lines)
     print(text)
