@@ -50,32 +50,40 @@ def cases(psb=None):
     return out
 
 
+def assert_prepared_strokes_match_the_reference(name, V, F, seg, strokes, route, **options):
+    """Each stroke on the prepared ``seg``: no new cache entry, the route ``route``, and the
+    reference's field (to TOL_FIELD), chosen isoline and labels (``options`` go to
+    ``reference.segment``); a stroke the reference refuses is refused too."""
+    seg.prepare()
+    prepared = seg.cache_bytes
+    assert prepared > 0
+    compared = 0
+    for stroke in strokes:
+        try:
+            want = ref.segment(V, F, [stroke], **options)
+        except ref.ReferenceError_:
+            with pytest.raises(hs.HarmsegError):
+                seg.propose([stroke])
+            continue
+        got = seg.propose([stroke])
+        assert seg.last_route == route
+        assert seg.cache_bytes == prepared, f"{name}: a stroke after prepare() built something new"
+        d = rel(got.field, want["field"])
+        assert d <= TOL_FIELD, f"{name} {options} {stroke}: field differs by {d:.2e}"
+        assert int(got.chosen) == want["chosen"], f"{name} {stroke}: chosen isoline differs"
+        diff = np.flatnonzero(np.asarray(got.labels) != want["labels"])
+        assert len(diff) == 0, f"{name} {stroke}: {len(diff)} labels differ"
+        compared += 1
+    assert compared >= 3, f"{name}: only {compared} strokes gave a cut"
+
+
 @pytest.mark.parametrize("formulation", ["least_squares", "dirichlet"])
 def test_prepared_updates_equal_the_reference(psb, formulation):
     for name, V, F in cases(psb):
-        mesh = hs.Mesh(V, F)
-        seg = hs.Segmenter(mesh, formulation=formulation, preset="paper")
+        seg = hs.Segmenter(hs.Mesh(V, F), formulation=formulation, preset="paper")
         assert seg.solve_method == "auto"
-        seg.prepare()
-        prepared = seg.cache_bytes
-        assert prepared > 0
-        compared = 0
-        for stroke in strokes_for(V, 6, seed=3):
-            try:
-                want = ref.segment(V, F, [stroke], formulation=formulation)
-            except ref.ReferenceError_:
-                with pytest.raises(hs.HarmsegError):
-                    seg.propose([stroke])
-                continue
-            got = seg.propose([stroke])
-            assert seg.cache_bytes == prepared, f"{name}: a stroke after prepare() built something new"
-            d = rel(got.field, want["field"])
-            assert d <= TOL_FIELD, f"{name} {formulation} {stroke}: field differs by {d:.2e}"
-            assert int(got.chosen) == want["chosen"], f"{name} {stroke}: chosen isoline differs"
-            diff = np.flatnonzero(np.asarray(got.labels) != want["labels"])
-            assert len(diff) == 0, f"{name} {stroke}: {len(diff)} labels differ"
-            compared += 1
-        assert compared >= 3, f"{name}: only {compared} strokes gave a cut"
+        assert_prepared_strokes_match_the_reference(
+            name, V, F, seg, strokes_for(V, 6, seed=3), "update", formulation=formulation)
 
 
 @pytest.mark.parametrize("kind", ["uniform", "cotangent"])
@@ -84,27 +92,10 @@ def test_one_ring_route_equals_the_reference(psb, kind):
     low-rank update (crates/harmseg/src/onering.rs) against the scipy reference's SuperLU of the
     two-ring least-squares system."""
     for name, V, F in cases(psb):
-        mesh = hs.Mesh(V, F)
-        seg = hs.Segmenter(mesh, preset="paper", kind=kind)
+        seg = hs.Segmenter(hs.Mesh(V, F), preset="paper", kind=kind)
         seg.solve_method = "onering"
-        seg.prepare()
-        prepared = seg.cache_bytes
-        compared = 0
-        for stroke in strokes_for(V, 5, seed=11):
-            try:
-                want = ref.segment(V, F, [stroke], kind=kind)
-            except ref.ReferenceError_:
-                continue
-            got = seg.propose([stroke])
-            assert seg.last_route == "onering"
-            assert seg.cache_bytes == prepared, f"{name}: a stroke after prepare() built something new"
-            d = rel(got.field, want["field"])
-            assert d <= TOL_FIELD, f"{name} {kind} {stroke}: field differs by {d:.2e}"
-            assert int(got.chosen) == want["chosen"], f"{name} {stroke}: chosen isoline differs"
-            diff = np.flatnonzero(np.asarray(got.labels) != want["labels"])
-            assert len(diff) == 0, f"{name} {stroke}: {len(diff)} labels differ"
-            compared += 1
-        assert compared >= 3, f"{name}: only {compared} strokes gave a cut"
+        assert_prepared_strokes_match_the_reference(
+            name, V, F, seg, strokes_for(V, 5, seed=11), "onering", kind=kind)
 
 
 def test_auto_takes_the_one_ring_route_from_its_threshold():
