@@ -239,8 +239,7 @@ impl OneRingSolver {
     fn msolve(&self, x: &mut Mat<f64>) -> Result<()> {
         // Sequential: faer's threaded supernodal solve took 6x longer for 4 right-hand sides
         // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one; two halves
-        // of 14 columns on two threads took as long as one thread (141 against 135 ms at 221k:
-        // the solve is bound by reading the factor).
+        // of 14 columns on two threads took as long as one thread (141 against 135 ms at 221k).
         let llt = LltRef::new(&self.symbolic, &self.factor);
         let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq)).map_err(oom)?;
         llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut buf));
@@ -251,7 +250,8 @@ impl OneRingSolver {
     /// each (only the supernodes on its path), then one multi-column backward solve; full solves
     /// for a simplicial factor. A later stroke's field with 14 constrained vertices took 987 ms
     /// this way against 1,349 ms with one full multi-column solve at 885k vertices (306 against
-    /// 332 ms at 221k; `examples/update_timing.rs`, the "solve" stage).
+    /// 332 ms at 221k; `examples/update_timing.rs`, the "solve" stage, one run each; end to end
+    /// from Python the difference was within the runs' spread).
     fn minv_units(&self, vs: &[usize]) -> Result<Mat<f64>> {
         let n = self.n;
         let k = vs.len();
