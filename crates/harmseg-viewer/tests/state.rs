@@ -68,6 +68,14 @@ fn stroke_cut_accept_undo_redo() {
         assert_eq!(faces.len(), 2);
         assert_ne!(s.labels()[faces[0]], s.labels()[faces[1]], "an outline edge between two labels");
     }
+    // Hiding one side keeps the outline (the visible part's border); hiding both drops it.
+    s.set_part_visible(head[0], false);
+    assert_eq!(s.accepted_outline().len(), outline.len());
+    s.set_part_visible(body[0], false);
+    assert!(s.accepted_outline().is_empty(), "no outline between two hidden parts");
+    s.set_part_visible(head[0], true);
+    s.set_part_visible(body[0], true);
+    assert_eq!(s.accepted_outline().len(), outline.len());
 
     assert!(s.undo());
     assert_eq!(s.n_parts(), 1);

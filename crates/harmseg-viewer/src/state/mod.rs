@@ -98,7 +98,7 @@ pub struct ViewerState {
     /// Face counts per part and the generations they were counted at.
     counts_cache: (Option<(u64, u64, usize)>, Vec<usize>),
     /// The accepted cuts' outline and the generations it was traced at.
-    outline_cache: std::sync::Mutex<(Option<(u64, u64)>, Segments)>,
+    outline_cache: std::sync::Mutex<(Option<(u64, u64, u64)>, Segments)>,
 }
 
 impl Default for ViewerState {
@@ -266,14 +266,14 @@ impl ViewerState {
     }
 
     /// The outline of the accepted cuts: the mesh edges between faces of different accepted
-    /// labels, as line segments for the 3D view (display only; traced once per change of the
-    /// labels).
+    /// labels, at least one of them in a visible part, as line segments for the 3D view (display
+    /// only; traced once per change of the labels or of the parts' visibility).
     pub fn accepted_outline(&self) -> Segments {
-        let key = (self.gen.accepted, self.gen.mesh);
+        let key = (self.gen.accepted, self.gen.mesh, self.gen.palette);
         let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
         if cache.0 != Some(key) {
             let segs = match &self.data {
-                Some(d) if self.n_parts > 1 => boundary_edges(&d.mesh, &self.labels),
+                Some(d) if self.n_parts > 1 => boundary_edges(&d.mesh, &self.labels, &|l| self.part_visible(l)),
                 _ => Vec::new(),
             };
             *cache = (Some(key), Arc::new(segs));

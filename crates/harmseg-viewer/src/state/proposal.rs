@@ -91,8 +91,8 @@ impl Proposal {
     }
 }
 
-/// The edges between faces of different labels, as f32 segments.
-pub fn boundary_edges(mesh: &Mesh, labels: &[usize]) -> Vec<[[f32; 3]; 2]> {
+/// The edges between faces of different labels, at least one of them `visible`, as f32 segments.
+pub fn boundary_edges(mesh: &Mesh, labels: &[usize], visible: &dyn Fn(usize) -> bool) -> Vec<[[f32; 3]; 2]> {
     let (faces, v) = (mesh.faces(), mesh.vertices());
     let p = |i: usize| v[i].map(|c| c as f32);
     let mut out = Vec::new();
@@ -101,7 +101,7 @@ pub fn boundary_edges(mesh: &Mesh, labels: &[usize]) -> Vec<[[f32; 3]; 2]> {
     }
     for (f, t) in faces.iter().enumerate() {
         for g in mesh.face_neighbours(f) {
-            if g <= f || labels[g] == labels[f] {
+            if g <= f || labels[g] == labels[f] || !(visible(labels[f]) || visible(labels[g])) {
                 continue;
             }
             let shared: Vec<usize> = t.iter().copied().filter(|x| faces[g].contains(x)).collect();
