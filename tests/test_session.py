@@ -181,3 +181,33 @@ def test_a_mesh_from_arrays_replays_on_the_mesh(tmp_path):
         hs.Segmenter.load_session(tmp_path / "s.json")
     t = hs.Segmenter.load_session(tmp_path / "s.json", mesh=m)
     np.testing.assert_array_equal(t.labels, s.labels)
+
+
+def test_a_session_replays_the_file_read_as_it_was(tmp_path):
+    """Mesh.load(weld=False) is recorded (mesh.load in the JSON) and the replay reads the file the
+    same way: the necked tube written with ring 20 duplicated (the upper half on the copies) is two
+    open halves unwelded, one tube welded, and the two cut differently."""
+    V, F = necked_tube()
+    ring = 20
+    copies = np.arange(len(V), len(V) + N_AROUND)
+    V2 = np.vstack([V, V[ring * N_AROUND:(ring + 1) * N_AROUND]])
+    above = (F >= (ring + 1) * N_AROUND).any(axis=1)
+    on_ring = (F // N_AROUND == ring)
+    F2 = np.where(above[:, None] & on_ring, copies[F % N_AROUND], F)
+    mp = tmp_path / "split.off"
+    hs.Mesh(V2, F2, weld=False).save(mp)
+    apart = hs.Mesh.load(mp, weld=False)
+    assert len(np.asarray(apart.vertices)) == len(V2)
+    s = hs.Segmenter(apart)
+    s.add_stroke([3 * N_AROUND, 17 * N_AROUND + 5])
+    path = tmp_path / "split.json"
+    s.save_session(path, mesh_path=mp)
+    doc = json.loads(path.read_text())
+    assert doc["mesh"]["load"] == {"strict": False, "weld": False}
+    t = hs.Segmenter.load_session(path)
+    np.testing.assert_array_equal(t.labels, s.labels)
+    # Read welded (the record removed), the same stroke cuts the whole tube: the replay refuses.
+    del doc["mesh"]["load"]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(hs.HarmsegError, match="reproduce"):
+        hs.Segmenter.load_session(path)

@@ -33,6 +33,9 @@ pub struct Mesh {
     n_components: usize,
     /// The file this mesh was repaired from, when it differs from it (see [`crate::repair`]).
     origin: Option<Arc<Origin>>,
+    /// The options it was built with by [`Mesh::from_arrays`] / [`Mesh::load_with`] (`None`
+    /// from [`Mesh::new`]).
+    load_options: Option<LoadOptions>,
 }
 
 impl Mesh {
@@ -211,6 +214,7 @@ impl Mesh {
             vertex_component,
             n_components,
             origin: None,
+            load_options: None,
         })
     }
 
@@ -218,7 +222,15 @@ impl Mesh {
     /// (or, with `opts.strict`, [`Mesh::new`]'s validation). The result keeps the file's arrays
     /// and the maps to them ([`Mesh::origin`]) whenever it differs from them.
     pub fn from_arrays(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions) -> Result<Self> {
-        crate::repair::repair(vertices, faces, opts)
+        let mut mesh = crate::repair::repair(vertices, faces, opts)?;
+        mesh.load_options = Some(*opts);
+        Ok(mesh)
+    }
+
+    /// The options [`Mesh::from_arrays`] or [`Mesh::load_with`] built this mesh with (`None`
+    /// for [`Mesh::new`], which validates without repairing or welding).
+    pub fn load_options(&self) -> Option<LoadOptions> {
+        self.load_options
     }
 
     pub(crate) fn set_origin(&mut self, origin: Origin) {
@@ -315,7 +327,7 @@ impl Mesh {
 
     /// The same mesh without its [`Mesh::origin`]: the repaired mesh as a file of its own.
     pub fn without_origin(&self) -> Mesh {
-        Mesh { origin: None, ..self.clone() }
+        Mesh { origin: None, load_options: None, ..self.clone() }
     }
 
     /// This mesh's vertex for a file vertex id (the first copy of a split vertex).

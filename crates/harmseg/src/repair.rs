@@ -44,8 +44,8 @@ pub const NEEDLE_RATIO: f64 = 1e-10;
 /// that nearly coincide: that side is collapsed rather than the triangle deleted.
 pub const COLLAPSE_RATIO: f64 = 1e-6;
 
-/// How a file becomes a [`Mesh`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How a file becomes a [`Mesh`] (a session records them, docs/SESSION.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct LoadOptions {
     /// Refuse every defect instead of repairing it (today's validation, [`Mesh::new`]).
     pub strict: bool,

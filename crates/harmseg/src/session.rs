@@ -9,6 +9,7 @@ use crate::field::Formulation;
 use crate::io::write_atomic;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
+use crate::repair::LoadOptions;
 use crate::segment::{Boundary, Params, PartInfo, Segmenter};
 use crate::weights::WeightKind;
 use serde::{Deserialize, Serialize};
@@ -31,6 +32,10 @@ pub struct MeshRef {
     pub sha256: Option<String>,
     pub n_vertices: usize,
     pub n_faces: usize,
+    /// How the mesh was read (`strict`, `weld`), so a replay reads it the same way (absent in
+    /// older files and for a mesh built without repair: the defaults).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<LoadOptions>,
 }
 
 /// The parameters of a cut, the boundary mode included, as plain JSON values.
@@ -217,7 +222,13 @@ impl Session {
         Session {
             format: FORMAT.into(),
             version: VERSION,
-            mesh: MeshRef { path, sha256, n_vertices: mesh.n_file_vertices(), n_faces: mesh.n_file_faces() },
+            mesh: MeshRef {
+                path,
+                sha256,
+                n_vertices: mesh.n_file_vertices(),
+                n_faces: mesh.n_file_faces(),
+                load: mesh.load_options(),
+            },
             params,
             cuts: Vec::new(),
             parts: vec![SessionPart::from(&PartInfo::new(0))],
@@ -359,7 +370,7 @@ impl Session {
                 )));
             }
         }
-        let mesh = Arc::new(Mesh::load(&mesh_path)?);
+        let mesh = Arc::new(Mesh::load_with(&mesh_path, &self.mesh.load.unwrap_or_default())?);
         self.replay_on_with(mesh, progress)
     }
 
@@ -457,6 +468,7 @@ impl LibraryV1 {
                 sha256: Some(self.mesh.sha256),
                 n_vertices: self.mesh.n_vertices,
                 n_faces: self.mesh.n_faces,
+                load: None,
             },
             cuts: self.cuts.into_iter().map(|c| SessionCut { strokes: c.strokes, params: None, row: None }).collect(),
             params: self.params,
@@ -527,7 +539,7 @@ impl ViewerV1 {
         Session {
             format: FORMAT.into(),
             version: VERSION,
-            mesh: MeshRef { path: self.mesh, sha256: None, n_vertices: 0, n_faces: 0 },
+            mesh: MeshRef { path: self.mesh, sha256: None, n_vertices: 0, n_faces: 0, load: None },
             params: self.params.upgrade(),
             cuts: self
                 .cuts

@@ -286,3 +286,52 @@ fn undo_and_redo_keep_each_cuts_record_and_part() {
     assert_eq!(s.parts(), &parts[..]);
     assert!(s.set_part(3, PartInfo::new(3)).is_err());
 }
+
+/// A session records how its mesh was read (`strict`, `weld`) and replays the file the same way:
+/// the two-neck tube written with ring 30 duplicated (the upper half uses the copies), read with
+/// `weld: false`, is two open halves, and the cut of the lower half replays only on those; read
+/// with the defaults (welded) the same strokes give another cut, which the replay refuses.
+#[test]
+fn a_session_replays_with_the_load_options_it_was_made_with() {
+    use harmseg::LoadOptions;
+    let dir = tmp("load-options");
+    let m = two_necks();
+    let split = 30;
+    let mut verts = m.vertices().to_vec();
+    let copies: Vec<usize> = (0..N).map(|i| {
+        verts.push(verts[split * N + i]);
+        verts.len() - 1
+    }).collect();
+    // Faces above the split ring use its copies.
+    let faces: Vec<[usize; 3]> = m
+        .faces()
+        .iter()
+        .map(|t| {
+            let above = t.iter().any(|&v| v >= (split + 1) * N && v < m.n_vertices());
+            t.map(|v| if above && v / N == split && v < m.n_vertices() { copies[v % N] } else { v })
+        })
+        .collect();
+    let p = dir.join("split.off");
+    harmseg::io::write_mesh(&p, &verts, &faces).unwrap();
+    let apart = LoadOptions { strict: false, weld: false };
+    let open = Arc::new(Mesh::load_with(&p, &apart).unwrap());
+    assert_eq!(open.n_components(), 2, "kept apart, the halves are two components");
+    assert_eq!(Mesh::load(&p).unwrap().n_components(), 1, "welded, one tube");
+    let mut s = Segmenter::new(open.clone(), Params::default()).unwrap();
+    let seg = s.propose(&[vec![3 * N, 27 * N + 5]]).unwrap();
+    s.accept(&seg).unwrap();
+    let file = dir.join("split.json");
+    Session::from_segmenter(Some(&p), &s).unwrap().save(&file).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(json["mesh"]["load"], serde_json::json!({"strict": false, "weld": false}), "{text}");
+    let back = Session::load(&file).unwrap().replay().unwrap();
+    assert_eq!(back.mesh().n_components(), 2, "replayed on the halves");
+    assert_eq!(back.labels(), s.labels());
+    // Without the record, the file is welded and the same strokes cut the whole tube.
+    let mut json = json;
+    json["mesh"].as_object_mut().unwrap().remove("load");
+    std::fs::write(&file, serde_json::to_string(&json).unwrap()).unwrap();
+    let welded = Session::load(&file).unwrap().replay();
+    assert!(welded.is_err(), "the welded replay must not reproduce the labels");
+}
