@@ -3,6 +3,8 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+mod common;
+
 use harmseg::error::HarmsegError;
 use harmseg::io::*;
 
@@ -691,26 +693,7 @@ fn larger_off_parses() {
 
 #[test]
 fn psb_teddy_if_available() {
-    let root = match std::env::var_os("HARMSEG_PSB") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/psb"
-        )),
-    };
-    if !root.is_dir() {
-        // Under CI the data is there: its absence is a failure, not a skip.
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "PSB data folder {} is absent under CI=true (set HARMSEG_PSB)",
-            root.display()
-        );
-        println!(
-            "skipped psb_teddy_if_available: PSB data folder {} is absent (set HARMSEG_PSB)",
-            root.display()
-        );
-        return;
-    }
+    let Some(root) = common::psb("psb_teddy_if_available") else { return };
     let (v, f) = read_mesh(&root.join("off/161.off")).unwrap();
     assert_eq!(v.len(), 13826);
     assert_eq!(f.len(), 27648);

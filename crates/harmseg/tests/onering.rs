@@ -11,13 +11,7 @@ use harmseg::{Mesh, Params, WeightKind};
 use std::path::PathBuf;
 use std::sync::Arc;
 
-fn psb() -> Option<PathBuf> {
-    let root = std::env::var("HARMSEG_PSB")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/psb")));
-    root.join("off/161.off").exists().then_some(root)
-}
-
+mod common;
 
 fn exact(mesh: &Mesh, kind: WeightKind, cons: &[(usize, f64)], weight: f64) -> Vec<f64> {
     let mut s = FieldSolver::new(mesh, kind, Formulation::LeastSquares { weight }).unwrap();
@@ -34,14 +28,7 @@ fn one_ring_equals_two_ring_on_small_meshes() {
     let plane = grid_plane(30, 20, 3.0, 2.0);
     let t = tube(24, 40, 4.0, true, |t| 1.0 + 0.3 * (6.0 * t).sin());
     // Two components: a stroke on the first only (the second gets 0), then one on each.
-    let a = tube(16, 20, 2.0, true, |_| 1.0);
-    let b = grid_plane(12, 12, 1.0, 1.0);
-    let off = a.n_vertices();
-    let mut verts = a.vertices().to_vec();
-    verts.extend(b.vertices().iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
-    let mut faces = a.faces().to_vec();
-    faces.extend(b.faces().iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
-    let two = Mesh::new(verts, faces).unwrap();
+    let (two, off) = common::two_components();
     let cases: Vec<(&Mesh, Vec<Vec<usize>>)> = vec![
         (&plane, vec![vec![3, 500]]),
         (&plane, vec![vec![3, 500], vec![40, 610]]),
@@ -78,12 +65,7 @@ fn one_ring_refuses_asymmetric_weights() {
 /// PSB 161 subdivided once (55,298 vertices): the field to 1e-7 and the same cut for two strokes.
 #[test]
 fn one_ring_keeps_the_cut_on_subdivided_161() {
-    let Some(root) = psb() else {
-        // CI has the data: there a missing folder is a failure, not a silent pass.
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "PSB data not found (set HARMSEG_PSB) and CI=true");
-        eprintln!("PSB data not found (set HARMSEG_PSB): skipped");
-        return;
-    };
+    let Some(root) = common::psb("one_ring_keeps_the_cut_on_subdivided_161") else { return };
     let mesh = Arc::new(harmseg::shapes::midpoint_subdivide(&Mesh::load(root.join("off/161.off")).unwrap()));
     assert_eq!(mesh.n_vertices(), 55_298);
     let params = Params { kind: WeightKind::Cotangent, ..Params::paper() };
@@ -170,11 +152,7 @@ fn the_segmenter_routes_by_method_threshold_weights_and_formulation() {
 #[test]
 fn the_one_ring_route_keeps_the_cut_on_the_psb_dev_set() {
     use harmseg::Segmenter;
-    let Some(root) = psb() else {
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "PSB data not found (set HARMSEG_PSB) and CI=true");
-        eprintln!("PSB data not found (set HARMSEG_PSB): skipped");
-        return;
-    };
+    let Some(root) = common::psb("the_one_ring_route_keeps_the_cut_on_the_psb_dev_set") else { return };
     let mut names: Vec<PathBuf> =
         std::fs::read_dir(root.join("off")).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "off")).collect();
     names.sort();

@@ -5,26 +5,10 @@
 use harmseg::mesh::NO_FACE;
 use harmseg::shapes::tube;
 use harmseg::*;
-use std::path::PathBuf;
 use std::sync::Arc;
 
-fn psb() -> Option<PathBuf> {
-    let p = std::env::var_os("HARMSEG_PSB")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/psb")));
-    if p.join("off/161.off").exists() {
-        Some(p)
-    } else {
-        // Under CI the data is there: its absence is a failure, not a skip.
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "benchmark data not found at {} under CI=true (set HARMSEG_PSB)",
-            p.display()
-        );
-        eprintln!("skipped: benchmark data not found at {} (set HARMSEG_PSB)", p.display());
-        None
-    }
-}
+mod common;
+
 
 fn fit(m: &Mesh, labels: &[usize], cut: &[Isoline]) -> (f64, f64) {
     metrics::boundary_fit(m, labels, cut).unwrap().expect("a boundary and an isoline")
@@ -37,7 +21,7 @@ fn fit(m: &Mesh, labels: &[usize], cut: &[Isoline]) -> (f64, f64) {
 /// crease, and its midpoints end up farther from the isoline than the raw cut's zigzag.
 #[test]
 fn optimized_boundary_on_the_teddy() {
-    let Some(p) = psb() else { return };
+    let Some(p) = common::psb("optimized_boundary_on_the_teddy") else { return };
     let mesh = Arc::new(Mesh::load(p.join("off/161.off")).unwrap());
     let seg = segment(&mesh, &[vec![8732, 13695]], &Params::paper()).unwrap();
     let (d0, r0) = fit(&mesh, &seg.labels, &seg.cut);

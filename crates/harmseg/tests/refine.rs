@@ -7,9 +7,10 @@ use harmseg::refine::*;
 use harmseg::shapes::{grid_plane, tube};
 use harmseg::{harmonic_field, isolines, Formulation, Mesh, WeightKind};
 use std::collections::{HashMap, HashSet};
-use std::path::PathBuf;
 use std::sync::OnceLock;
 use std::time::Instant;
+
+mod common;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
@@ -71,30 +72,15 @@ fn open_case() -> (Mesh, Vec<f64>, f64) {
 /// The PSB teddy with the stroke's field (computed once), or `None` (with the reason printed)
 /// when the benchmark folder is absent.
 fn teddy_case(test: &str) -> Option<(Mesh, Vec<f64>, f64)> {
-    static TEDDY: OnceLock<std::result::Result<(Mesh, Vec<f64>), String>> = OnceLock::new();
-    let got = TEDDY.get_or_init(|| {
-        let root = match std::env::var_os("HARMSEG_PSB") {
-            Some(p) => PathBuf::from(p),
-            None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/psb")),
-        };
-        let path = root.join("off").join("161.off");
-        if !path.exists() {
-            return Err(format!("{} is absent (set HARMSEG_PSB)", path.display()));
-        }
-        let m = Mesh::load(&path).expect("161.off loads");
+    static TEDDY: OnceLock<(Mesh, Vec<f64>)> = OnceLock::new();
+    let root = common::psb(test)?;
+    let (m, u) = TEDDY.get_or_init(|| {
+        let m = Mesh::load(root.join("off/161.off")).expect("161.off loads");
         let u = harmonic_field(&m, &[vec![8732, 13695]], WeightKind::default(), Formulation::default())
             .expect("the teddy's field");
-        Ok((m, u))
+        (m, u)
     });
-    match got {
-        Ok((m, u)) => Some((m.clone(), u.clone(), 0.5)),
-        Err(why) => {
-            // Under CI the data is there: its absence is a failure, not a skip.
-            assert!(std::env::var("CI").as_deref() != Ok("true"), "{test}: {why} under CI=true");
-            println!("skipped the teddy part of {test}: {why}");
-            None
-        }
-    }
+    Some((m.clone(), u.clone(), 0.5))
 }
 
 fn all_cases(test: &str) -> Vec<(&'static str, Mesh, Vec<f64>, f64)> {

@@ -5,15 +5,9 @@
 use harmseg::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod};
 use harmseg::shapes::{grid_plane, tube};
 use harmseg::{Mesh, Params, Segmenter, WeightKind};
-use std::path::PathBuf;
 use std::sync::Arc;
 
-fn psb() -> Option<PathBuf> {
-    let root = std::env::var("HARMSEG_PSB")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/psb")));
-    root.join("off/161.off").exists().then_some(root)
-}
+mod common;
 
 /// A small deterministic generator (no dependency).
 struct Rng(u64);
@@ -80,15 +74,8 @@ fn meshes() -> Vec<(String, Mesh)> {
         ("plane".to_string(), grid_plane(30, 20, 3.0, 2.0)),
     ];
     // Two components at once.
-    let a = tube(16, 20, 2.0, true, |_| 1.0);
-    let b = grid_plane(12, 12, 1.0, 1.0);
-    let off = a.n_vertices();
-    let mut verts = a.vertices().to_vec();
-    verts.extend(b.vertices().iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
-    let mut faces = a.faces().to_vec();
-    faces.extend(b.faces().iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
-    v.push(("two components".to_string(), Mesh::new(verts, faces).unwrap()));
-    if let Some(root) = psb() {
+    v.push(("two components".to_string(), common::two_components().0));
+    if let Some(root) = common::psb("update: the meshes") {
         v.push(("161".to_string(), Mesh::load(root.join("off/161.off")).unwrap()));
     }
     v
@@ -155,10 +142,7 @@ fn one_factor_serves_every_weight() {
 /// update equal those of the fresh path, label for label, for both formulations.
 #[test]
 fn update_keeps_the_cuts_of_simulated_strokes() {
-    let Some(root) = psb() else {
-        eprintln!("skipped: PSB data absent");
-        return;
-    };
+    let Some(root) = common::psb("update_keeps_the_cuts_of_simulated_strokes") else { return };
     let mesh = Arc::new(Mesh::load(root.join("off/161.off")).unwrap());
     let seg_file = root.join("seg/161/161_0.seg");
     let human: Vec<usize> =
