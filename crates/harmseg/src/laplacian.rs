@@ -14,19 +14,13 @@ pub fn laplacian(mesh: &Mesh, kind: WeightKind) -> Result<CsrMatrix<f64>> {
     let w = edge_weight_values(mesh, kind)?;
     let n = mesh.n_vertices();
     let offs = mesh.neighbour_offsets();
+    let d = weight_sums(mesh, kind, &w)?;
     let mut row_offsets = Vec::with_capacity(n + 1);
     let mut cols = Vec::with_capacity(offs[n] + n);
     let mut vals = Vec::with_capacity(offs[n] + n);
     row_offsets.push(0);
     for i in 0..n {
-        let wi = &w[offs[i]..offs[i + 1]];
-        let d: f64 = wi.iter().sum();
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(HarmsegError::Failed(format!(
-                "the {kind:?} weights of vertex {i} sum to {d}, not a positive number, so the row-normalized \
-                 Laplacian is undefined there; use 'concavity' or 'uniform' weights"
-            )));
-        }
+        let (wi, d) = (&w[offs[i]..offs[i + 1]], d[i]);
         let mut diag_done = false;
         for (&j, &wij) in mesh.neighbours(i).iter().zip(wi) {
             if !diag_done && j > i {
@@ -45,4 +39,23 @@ pub fn laplacian(mesh: &Mesh, kind: WeightKind) -> Result<CsrMatrix<f64>> {
     }
     CsrMatrix::try_from_csr_data(n, n, row_offsets, cols, vals)
         .map_err(|e| HarmsegError::Failed(format!("internal: Laplacian: {e}")))
+}
+
+/// `D`: the sum of each vertex's edge weights `w` (of `kind`, one per one-ring slot), checked
+/// positive and finite, as the row normalization of METHOD.md 3 needs.
+pub(crate) fn weight_sums(mesh: &Mesh, kind: WeightKind, w: &[f64]) -> Result<Vec<f64>> {
+    let offs = mesh.neighbour_offsets();
+    (0..mesh.n_vertices())
+        .map(|i| {
+            let d: f64 = w[offs[i]..offs[i + 1]].iter().sum();
+            if d > 0.0 && d.is_finite() {
+                Ok(d)
+            } else {
+                Err(HarmsegError::Failed(format!(
+                    "the {kind:?} weights of vertex {i} sum to {d}, not a positive number, so the row-normalized \
+                     Laplacian is undefined there; use 'concavity' or 'uniform' weights"
+                )))
+            }
+        })
+        .collect()
 }

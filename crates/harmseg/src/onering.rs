@@ -62,6 +62,11 @@ pub const NO_REFINE_FROM: usize = 500_000;
 /// Meshes with at most this many connected components keep their roots' solved columns.
 pub const CACHED_COMPONENTS: usize = 4;
 
+/// Whether `kind`'s weights are symmetric (`w_ij = w_ji`): uniform and cotangent, not concavity.
+fn symmetric(kind: WeightKind) -> bool {
+    matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
+}
+
 fn oom<E>(_: E) -> HarmsegError {
     HarmsegError::Failed("out of memory for the one-ring Cholesky factor".into())
 }
@@ -77,8 +82,7 @@ impl OneRingSolver {
     /// Whether this route can solve `formulation` with `kind` weights: the least-squares field
     /// with symmetric weights (uniform, cotangent), not the paper's concavity weights.
     pub fn supports(kind: WeightKind, formulation: Formulation) -> bool {
-        matches!(formulation, Formulation::LeastSquares { .. })
-            && matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
+        matches!(formulation, Formulation::LeastSquares { .. }) && symmetric(kind)
     }
 
     /// [`OneRingSolver::new`], reporting "weights", "assembly", "ordering" and "factorization" to
@@ -86,7 +90,7 @@ impl OneRingSolver {
     /// [`HarmsegError::Cancelled`] between them.
     pub fn with_progress(mesh: &Mesh, kind: WeightKind, progress: &Progress) -> Result<Self> {
         let n = mesh.n_vertices();
-        if !matches!(kind, WeightKind::Uniform | WeightKind::Cotangent) {
+        if !symmetric(kind) {
             return Err(HarmsegError::InvalidParameter(format!(
                 "the one-ring solver needs symmetric weights (uniform or cotangent), not {kind:?}"
             )));
@@ -95,18 +99,13 @@ impl OneRingSolver {
         let w = edge_weight_values(mesh, kind)?;
         progress.stage("assembly", 0.0)?;
         let offs = mesh.neighbour_offsets();
-        let mut d = vec![0.0; n];
+        let d = crate::laplacian::weight_sums(mesh, kind, &w)?;
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::with_capacity(offs[n] + n);
         let mut kval = Vec::with_capacity(offs[n] + n);
         col_ptr.push(0);
         for i in 0..n {
-            let wi = &w[offs[i]..offs[i + 1]];
-            let di: f64 = wi.iter().sum();
-            if !(di > 0.0 && di.is_finite()) {
-                return Err(HarmsegError::Failed(format!("the {kind:?} weights of vertex {i} sum to {di}")));
-            }
-            d[i] = di;
+            let (wi, di) = (&w[offs[i]..offs[i + 1]], d[i]);
             let nb = mesh.neighbours(i);
             let mut put_diag = false;
             for (slot, &j) in nb.iter().enumerate() {

@@ -272,15 +272,11 @@ impl Segmenter {
                     s
                 }
             };
-            match built {
-                Some(s) => {
-                    self.last_route = Some(SolveMethod::OneRing);
-                    return Ok(s);
-                }
-                None if self.solve_method == SolveMethod::OneRing => {
-                    return Err(HarmsegError::Failed("the one-ring matrix of this part is not positive definite".into()))
-                }
-                None => {}
+            // (A cached `None` comes from `Auto` only: `OneRing` returned the error above, and
+            // changing the method empties the cache.)
+            if let Some(s) = built {
+                self.last_route = Some(SolveMethod::OneRing);
+                return Ok(s);
             }
         }
         // Auto on a part whose one-ring matrix failed: the two-ring update.

@@ -100,8 +100,7 @@ fn the_segmenter_routes_by_method_threshold_weights_and_formulation() {
         let mut s = Segmenter::new(t.clone(), params).unwrap();
         s.set_solve_method(method);
         s.set_one_ring_from(from);
-        let r = s.propose(&[vec![top, bottom]]).map(|_| s.last_route().unwrap());
-        r
+        s.propose(&[vec![top, bottom]]).map(|_| s.last_route().unwrap())
     };
     let cot = Params::default();
     assert_eq!(cot.kind, WeightKind::Cotangent);
