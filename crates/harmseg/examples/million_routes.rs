@@ -22,24 +22,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-fn peak_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok()))
-        .unwrap_or(0.0)
-        / 1024.0
-}
-
-fn strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
-    let n0 = mesh.n_vertices().min(13826);
-    let vs = &mesh.vertices()[..n0];
-    let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
-    let c = [c[0] / n0 as f64, c[1] / n0 as f64, c[2] / n0 as f64];
-    let d2 = |p: &[f64; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).partial_cmp(&d2(&vs[b])).unwrap()).unwrap();
-    let right = (0..n0).max_by(|&a, &b| vs[a][0].partial_cmp(&vs[b][0]).unwrap()).unwrap();
-    [vec![8732, 13695], vec![right, centre]]
-}
+#[path = "shared/bench.rs"]
+mod bench;
+use bench::{bench_strokes, peak_mib};
 
 fn write_field(path: &Path, u: &[f64]) {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
@@ -82,7 +67,7 @@ fn main() -> harmseg::Result<()> {
             let mesh = load(&args[3]);
             let n = mesh.n_vertices();
             let base = peak_mib();
-            let ss = strokes(&mesh);
+            let ss = bench_strokes(&mesh);
             let t = Instant::now();
             let mut solver = FieldSolver::new(&mesh, p.kind, p.formulation)?;
             solver.set_method(SolveMethod::Update);
@@ -106,7 +91,7 @@ fn main() -> harmseg::Result<()> {
             let fine = meshes.last().unwrap().clone();
             let n = fine.n_vertices();
             let base = peak_mib();
-            let ss = strokes(&fine);
+            let ss = bench_strokes(&fine);
             let refs: Vec<&Mesh> = meshes.iter().map(|m| m.as_ref()).collect();
             let t = Instant::now();
             let mut ml = MultilevelSolver::new(&refs, p.kind)?;
@@ -142,7 +127,7 @@ fn main() -> harmseg::Result<()> {
         "compare" => {
             let mesh = load(&args[3]);
             let n = mesh.n_vertices();
-            let ss = strokes(&mesh);
+            let ss = bench_strokes(&mesh);
             for k in 0..2 {
                 let Some(ue) = read_field(&out.join(format!("exact{tag}_{n}_{k}.bin"))) else { continue };
                 let se = cut_of_field(&mesh, ue.clone(), &ss[k..k + 1], &p)?;
@@ -168,7 +153,7 @@ fn main() -> harmseg::Result<()> {
             let mesh = load(&args[3]);
             let n = mesh.n_vertices();
             let base = peak_mib();
-            let ss = strokes(&mesh);
+            let ss = bench_strokes(&mesh);
             let refine: Option<usize> = std::env::var("REFINE").ok().and_then(|v| v.parse().ok());
             let t = Instant::now();
             let mut solver = harmseg::onering::OneRingSolver::new(&mesh, p.kind)?;

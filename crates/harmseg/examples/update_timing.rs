@@ -15,13 +15,9 @@ use harmseg::{Mesh, Params, Progress, Segmenter};
 use std::sync::Arc;
 use std::time::Instant;
 
-fn peak_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok()))
-        .unwrap_or(0.0)
-        / 1024.0
-}
+#[path = "shared/bench.rs"]
+mod bench;
+use bench::{bench_strokes, peak_mib};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -37,15 +33,7 @@ fn main() -> harmseg::Result<()> {
     let mesh = Arc::new(Mesh::load(path)?);
     let load = t.elapsed().as_secs_f64();
     let base_mib = peak_mib();
-    let n0 = mesh.n_vertices().min(13826);
-    let vs = &mesh.vertices()[..n0];
-    let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
-    let c = [c[0] / n0 as f64, c[1] / n0 as f64, c[2] / n0 as f64];
-    let d2 = |p: &[f64; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).partial_cmp(&d2(&vs[b])).unwrap()).unwrap();
-    let right = (0..n0).max_by(|&a, &b| vs[a][0].partial_cmp(&vs[b][0]).unwrap()).unwrap();
-    let s1 = vec![8732.min(n0 - 1), 13695.min(n0 - 1)];
-    let s2 = vec![right, centre];
+    let [s1, s2] = bench_strokes(&mesh);
     println!("mesh {path}: {} vertices, {} faces, load {:.0} ms", mesh.n_vertices(), mesh.n_faces(), load * 1e3);
     let p = Params::default();
     let method = SolveMethod::parse(&std::env::var("METHOD").unwrap_or_else(|_| "auto".into()))?;

@@ -1,0 +1,27 @@
+//! Shared by the timing examples (`#[path]` modules: this folder holds no `main.rs`, so cargo
+//! does not build it as an example of its own).
+
+use harmseg::Mesh;
+
+/// Peak resident memory of this process (`VmHWM`), in MiB (0 where /proc cannot be read).
+pub fn peak_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok()))
+        .unwrap_or(0.0)
+        / 1024.0
+}
+
+/// The strokes of benchmarks/bench_speed.py: 8732 -> 13695 (head to body of PSB 161; loop and
+/// midpoint subdivision keep the original vertices first), then the vertex of largest x among
+/// the first 13,826 to the one nearest their centroid.
+pub fn bench_strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
+    let n0 = mesh.n_vertices().min(13826);
+    let vs = &mesh.vertices()[..n0];
+    let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
+    let c = [c[0] / n0 as f64, c[1] / n0 as f64, c[2] / n0 as f64];
+    let d2 = |p: &[f64; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).partial_cmp(&d2(&vs[b])).unwrap()).unwrap();
+    let right = (0..n0).max_by(|&a, &b| vs[a][0].partial_cmp(&vs[b][0]).unwrap()).unwrap();
+    [vec![8732.min(n0 - 1), 13695.min(n0 - 1)], vec![right, centre]]
+}
