@@ -80,9 +80,10 @@ struct EvalArgs {
     /// `harmseg::eval::variant`).
     #[arg(long, value_delimiter = ',', default_value = "default")]
     variant: Vec<String>,
-    /// The simulated user: one stroke per segment, or the corrective user (up to 5 strokes
-    /// until IoU 0.9).
-    #[arg(long, default_value = "one-stroke", value_parser = ["one-stroke", "corrective"])]
+    /// The simulated user: one stroke per segment, the corrective user (up to 5 strokes until
+    /// IoU 0.9), or the corrective user with marks (the first stroke, then one click per
+    /// correction, up to 5 inputs).
+    #[arg(long, default_value = "one-stroke", value_parser = ["one-stroke", "corrective", "corrective-marks"])]
     protocol: String,
     /// Models evaluated in parallel.
     #[arg(long, default_value_t = 1)]

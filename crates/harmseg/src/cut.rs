@@ -6,6 +6,8 @@ use crate::error::{HarmsegError, Result};
 use crate::field::{FieldSolve, FieldSolver, SolveMethod};
 use crate::onering::OneRingSolver;
 use crate::isolines::{candidate_values, level_set, Isoline};
+use crate::marks::CutInput;
+use crate::snap::SnapParams;
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
 use crate::progress::Progress;
@@ -53,6 +55,9 @@ pub(crate) struct CutContext {
     /// What [`crate::Segmenter::rescore`] needs: the strokes in `mesh`'s ids, the parameters that made
     /// the field, and the part it was computed on (`None` for [`segment`]'s whole-mesh cut).
     pub(crate) sub_strokes: Vec<Vec<usize>>,
+    /// The side marks in `mesh`'s ids.
+    pub(crate) sub_inside: Vec<Vec<usize>>,
+    pub(crate) sub_outside: Vec<Vec<usize>>,
     pub(crate) params: Params,
     /// The boundary mode the cut was finished with.
     pub(crate) boundary: Boundary,
@@ -84,6 +89,10 @@ pub struct Segmentation {
     pub cut: Vec<Isoline>,
     /// The strokes that made this cut (vertex ids of the mesh it was asked on).
     pub strokes: Vec<Vec<usize>>,
+    /// The side marks of this cut (vertex ids of the mesh it was asked on): faces around
+    /// `inside` marks are on the new part, around `outside` marks on the rest.
+    pub inside: Vec<Vec<usize>>,
+    pub outside: Vec<Vec<usize>>,
     /// The optimized or exactly split boundary, when the Segmenter's [`Boundary`] asks for one.
     pub refinement: Option<Arc<Refinement>>,
     pub(crate) ctx: Option<Arc<CutContext>>,
@@ -95,18 +104,41 @@ pub(crate) struct BinaryCut {
     pub(crate) seg: Segmentation,
 }
 
+/// The field of `input` on `mesh` (its strokes, and its marks with [`Params::marks_in_field`])
+/// and the binary cut of METHOD.md 5-7 on it; the marks are kept in the context for the
+/// snapping cut.
 pub(crate) fn binary_cut(
     mesh: &Arc<Mesh>,
     solver: &dyn FieldSolve,
-    strokes: &[Vec<usize>],
+    input: &CutInput,
     params: &Params,
     progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
-    validate_strokes(mesh, strokes)?;
-    let constraints = crate::constraints::path_constraints(mesh, strokes, params.end_fraction)?;
+    validate_strokes(mesh, &input.strokes)?;
+    crate::marks::validate_marks(mesh, input)?;
+    let mut constraints = crate::constraints::path_constraints(mesh, &input.strokes, params.end_fraction)?;
+    if params.marks_in_field && input.has_marks() {
+        constraints.retain(|c| {
+            !input.inside.iter().chain(&input.outside).any(|mk| mk.contains(&c.0))
+        });
+        for (value, marks) in [(1.0, &input.inside), (0.0, &input.outside)] {
+            for &v in marks.iter().flatten() {
+                if !constraints.iter().any(|c| c.0 == v) {
+                    constraints.push((v, value));
+                }
+            }
+        }
+    }
     let u = solver.solve_with(&constraints, params.formulation, progress)?;
-    cut_from_field(mesh, u, strokes, params, None, progress)
+    let mut cut = cut_from_field(mesh, u, &input.strokes, params, None, progress)?;
+    if let Some(ctx) = cut.seg.ctx.as_mut().and_then(Arc::get_mut) {
+        ctx.sub_inside = input.inside.clone();
+        ctx.sub_outside = input.outside.clone();
+    }
+    cut.seg.inside = input.inside.clone();
+    cut.seg.outside = input.outside.clone();
+    Ok(cut)
 }
 
 /// METHOD.md 5-7 on a solved field: candidates, scores, the chosen isoline (or the candidate
@@ -210,6 +242,8 @@ pub(crate) fn cut_from_field(
         base_labels: vec![0; mesh.n_faces()],
         new_label: 1,
         sub_strokes: strokes.to_vec(),
+        sub_inside: Vec::new(),
+        sub_outside: Vec::new(),
         params: params.clone(),
         boundary: Boundary::AsCut,
         region: None,
@@ -229,6 +263,8 @@ pub(crate) fn cut_from_field(
             field: u,
             cut: cut_lines,
             strokes: strokes.to_vec(),
+            inside: Vec::new(),
+            outside: Vec::new(),
             refinement: None,
             ctx: Some(Arc::new(ctx)),
         },
@@ -308,6 +344,18 @@ impl CutContext {
             return Err(HarmsegError::Failed("the optimized boundary leaves one side empty".into()));
         }
         Ok(self.finish(r, start))
+    }
+
+    /// The snapping cut ([`crate::snap`]) of this cut's field at its level, with its strokes and
+    /// marks: the start side, one flag per face of `mesh`.
+    pub(crate) fn snap(&self, p: &SnapParams) -> Result<Vec<bool>> {
+        let input = CutInput {
+            strokes: self.sub_strokes.clone(),
+            inside: self.sub_inside.clone(),
+            outside: self.sub_outside.clone(),
+        };
+        let h = p.band / (self.params.n_isolines + 1) as f64;
+        crate::snap::snap_cut(&self.mesh, &self.field, self.tau, h, &input, p)
     }
 
     /// METHOD.md 8.3 on this cut.
@@ -390,11 +438,11 @@ pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Res
     // path (a new solver's default), which factors once, as the update would.
     if SolveMethod::Auto.route(n, params.kind, params.formulation)? == SolveMethod::OneRing {
         match OneRingSolver::with_progress(mesh, params.kind, &none) {
-            Ok(solver) => return Ok(binary_cut(mesh, &solver, strokes, params, &none)?.seg),
+            Ok(solver) => return Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), params, &none)?.seg),
             Err(e @ HarmsegError::Cancelled) => return Err(e),
             Err(_) => {}
         }
     }
     let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    Ok(binary_cut(mesh, &solver, strokes, params, &none)?.seg)
+    Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), params, &none)?.seg)
 }

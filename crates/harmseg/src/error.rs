@@ -28,6 +28,10 @@ pub enum HarmsegError {
     /// components, a vertex both a start and an end, ...).
     #[error("invalid stroke: {0}")]
     InvalidStroke(String),
+    /// A side mark is unusable (no vertex, an id out of range, a vertex marked both inside and
+    /// outside, a mark off the part that the cut's strokes cut, ...); the message names the mark.
+    #[error("invalid mark: {0}")]
+    InvalidMark(String),
     /// A parameter is out of its range (sigma, W, number of isolines, field length, ...).
     #[error("invalid parameter: {0}")]
     InvalidParameter(String),

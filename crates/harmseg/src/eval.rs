@@ -11,7 +11,9 @@ use crate::error::{HarmsegError, Result};
 use crate::field::Formulation;
 use crate::metrics::{evaluate, rand_index_error};
 use crate::segment::{Boundary, Params, Segmenter};
-use crate::simulate::{reproduce_corrective, CorrectiveOptions, CorrectiveRun, SegmenterCutter};
+use crate::simulate::{
+    reproduce_corrective, reproduce_corrective_marks, CorrectiveOptions, CorrectiveRun, SegmenterCutter,
+};
 use crate::weights::WeightKind;
 use crate::Mesh;
 use serde::{Deserialize, Serialize};
@@ -57,6 +59,9 @@ pub enum Protocol {
     /// The corrective user: up to `max_strokes` strokes per target until the IoU reaches
     /// `target_iou`; 1 - RI is also measured with the cap at 1, 2 and 3 strokes.
     Corrective(CorrectiveOptions),
+    /// The corrective user with side marks: the first stroke, then one click per correction
+    /// (each click one input, up to `max_strokes` inputs per target).
+    CorrectiveMarks(CorrectiveOptions),
 }
 
 impl Protocol {
@@ -64,8 +69,9 @@ impl Protocol {
         match name {
             "one-stroke" | "one_stroke" => Ok(Protocol::OneStroke),
             "corrective" => Ok(Protocol::Corrective(CorrectiveOptions::default())),
+            "corrective-marks" | "corrective_marks" => Ok(Protocol::CorrectiveMarks(CorrectiveOptions::default())),
             other => Err(HarmsegError::InvalidParameter(format!(
-                "unknown protocol '{other}' (expected 'one-stroke' or 'corrective')"
+                "unknown protocol '{other}' (expected 'one-stroke', 'corrective' or 'corrective-marks')"
             ))),
         }
     }
@@ -73,6 +79,14 @@ impl Protocol {
         match self {
             Protocol::OneStroke => "one-stroke",
             Protocol::Corrective(_) => "corrective",
+            Protocol::CorrectiveMarks(_) => "corrective-marks",
+        }
+    }
+    /// The most inputs per target.
+    pub fn cap(&self) -> usize {
+        match self {
+            Protocol::OneStroke => 1,
+            Protocol::Corrective(c) | Protocol::CorrectiveMarks(c) => c.max_strokes,
         }
     }
 }
@@ -89,12 +103,14 @@ pub const VARIANTS: &[&str] = &[
     "exact",
     "interior",
     "cotangent_interior",
+    "snap",
 ];
 
 /// The parameters of a variant: one of [`VARIANTS`], or `BASE:key=value:key=value...` with BASE a
 /// named variant and keys `kind`, `sigma`, `formulation`, `weight`, `n_isolines`, `t`,
-/// `score_sigma`, `exclude_ends`, `end_fraction`, `boundary` (`as_cut`, `optimize`, `exact`), `levels`, `eta`,
-/// `lambda`.
+/// `score_sigma`, `exclude_ends`, `end_fraction`, `marks_in_field`, `boundary` (`as_cut`,
+/// `optimize`, `exact`, `snap`), `levels`, `eta`, `lambda` (optimize), `snap_lambda`, `band`,
+/// `reach`, `crease`, `wall` (snap).
 pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
     let mut parts = spec.split(':');
     let base = parts.next().unwrap_or("");
@@ -155,6 +171,7 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             },
             Boundary::AsCut,
         ),
+        "snap" => (Params::default(), Boundary::snap()),
         other => {
             return Err(HarmsegError::InvalidParameter(format!(
                 "unknown variant '{other}' (known: {})",
@@ -163,6 +180,10 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
         }
     };
     let (mut levels, mut eta, mut lambda) = (1usize, 0.5f64, 1.0f64);
+    let mut snap = match b {
+        Boundary::Snap(sp) => sp,
+        _ => crate::snap::SnapParams::default(),
+    };
     let mut boundary_name: Option<String> = None;
     let mut sigma: Option<f64> = None;
     let mut kind_name: Option<String> = None;
@@ -191,6 +212,12 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             "levels" => levels = num(v)? as usize,
             "eta" => eta = num(v)?,
             "lambda" => lambda = num(v)?,
+            "marks_in_field" => p.marks_in_field = matches!(v, "1" | "true" | "yes"),
+            "snap_lambda" => snap.lambda = num(v)?,
+            "band" => snap.band = num(v)?,
+            "reach" => snap.reach = num(v)?,
+            "crease" => snap.crease = num(v)?,
+            "wall" => snap.wall = num(v)?,
             other => {
                 return Err(HarmsegError::InvalidParameter(format!(
                     "variant '{spec}': unknown key '{other}'"
@@ -230,6 +257,7 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
                 lambda,
             },
             "exact" => Boundary::Exact,
+            "snap" => Boundary::Snap(snap),
             other => {
                 return Err(HarmsegError::InvalidParameter(format!(
                     "variant '{spec}': unknown boundary '{other}'"
@@ -242,6 +270,8 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             eta,
             lambda,
         };
+    } else if let Boundary::Snap(_) = b {
+        b = Boundary::Snap(snap);
     }
     Ok((p, b))
 }
@@ -426,9 +456,14 @@ fn play(
     human: &[usize],
     protocol: Protocol,
 ) -> Result<(CorrectiveRun, [Option<f64>; 3])> {
+    let marks = matches!(protocol, Protocol::CorrectiveMarks(_));
     let run_with = |seg: &mut Segmenter, opts: &CorrectiveOptions| -> Result<CorrectiveRun> {
         seg.reset();
-        reproduce_corrective(&mut SegmenterCutter::new(seg), human, opts)
+        if marks {
+            reproduce_corrective_marks(&mut SegmenterCutter::new(seg), human, opts)
+        } else {
+            reproduce_corrective(&mut SegmenterCutter::new(seg), human, opts)
+        }
     };
     match protocol {
         Protocol::OneStroke => {
@@ -442,12 +477,12 @@ fn play(
             let ri = rand_index_error(&run.labels, human)?;
             Ok((run, [Some(ri), None, None]))
         }
-        Protocol::Corrective(opts) => {
+        Protocol::Corrective(opts) | Protocol::CorrectiveMarks(opts) => {
             let run = run_with(seg, &opts)?;
             let used = run
                 .targets
                 .iter()
-                .map(|t| t.strokes.len())
+                .map(|t| t.n_inputs())
                 .max()
                 .unwrap_or(0);
             let mut ri = [None; 3];
@@ -494,10 +529,7 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
         }
     }
     let human_consistency = mean(pairs);
-    let cap = match opts.protocol {
-        Protocol::OneStroke => 1,
-        Protocol::Corrective(c) => c.max_strokes,
-    };
+    let cap = opts.protocol.cap();
     let mut rows = Vec::new();
     for name in &opts.variants {
         let (params, boundary) = variant(name)?;
@@ -511,7 +543,7 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
             let n_t = run.targets.len();
             let over =
                 |f: &dyn Fn(&crate::simulate::TargetTrace) -> f64| mean(run.targets.iter().map(f));
-            let corrective = matches!(opts.protocol, Protocol::Corrective(_));
+            let corrective = !matches!(opts.protocol, Protocol::OneStroke);
             let nos = |iou: f64| {
                 if corrective {
                     over(&|t| t.strokes_to(iou, cap) as f64)
@@ -548,7 +580,7 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
             set("ri3", ri[2]);
             set(
                 "strokes_per_target",
-                (n_t > 0).then(|| run.n_strokes() as f64 / n_t as f64),
+                (n_t > 0).then(|| run.n_inputs() as f64 / n_t as f64),
             );
             set(
                 "parts",
@@ -559,7 +591,7 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
                 Some((human.iter().max().map_or(0, |m| m + 1)) as f64),
             );
             set("targets", Some(n_t as f64));
-            set("strokes", Some(run.n_strokes() as f64));
+            set("strokes", Some(run.n_inputs() as f64));
             set("failed", Some(run.failed as f64));
             set("skipped", Some(run.skipped as f64));
             set("refused_no_isoline", Some(r_iso as f64));

@@ -4,6 +4,7 @@
 //! strokes", made exact by `METHOD.md`. One module per step, named after it:
 //! [`normals`] (METHOD 1), [`weights`] (2), [`laplacian`] (3), [`field`] (4), [`strokes`] and
 //! [`isolines`] (5), [`select`] (6), [`segment`] (7), [`refine`] and [`boundary`] (8),
+//! [`marks`] and [`snap`] (side marks and the snapping cut, beyond the paper),
 //! [`metrics`] (9). [`mesh`] validates input, [`io`] reads and writes files, [`export`] and
 //! [`session`] get results out, [`simulate`] plays the user for evaluation.
 //!
@@ -28,6 +29,7 @@ pub mod field;
 pub mod io;
 pub mod isolines;
 pub mod laplacian;
+pub mod marks;
 pub mod mesh;
 pub mod metrics;
 pub mod multilevel;
@@ -43,6 +45,7 @@ pub mod segmenter;
 pub mod session;
 pub mod select;
 pub mod shapes;
+pub mod snap;
 pub mod simulate;
 pub mod strokes;
 pub mod weights;
@@ -52,7 +55,9 @@ pub use field::{harmonic_field, FieldSolver, Formulation, FormulationKind, Solve
 pub use progress::Progress;
 pub use isolines::{isolines, Isoline};
 pub use laplacian::laplacian;
+pub use marks::CutInput;
 pub use mesh::Mesh;
+pub use snap::SnapParams;
 pub use repair::{LoadOptions, Origin, RepairReport};
 pub use normals::vertex_normals;
 pub use segment::{segment, Boundary, CutRecord, Params, PartInfo, Refinement, Segmentation, Segmenter};

@@ -3,6 +3,7 @@
 
 use crate::error::{HarmsegError, Result};
 use crate::field::Formulation;
+use crate::snap::SnapParams;
 use crate::weights::WeightKind;
 
 /// The method's parameters. `Params::default()` is the best configuration measured on the
@@ -25,6 +26,10 @@ pub struct Params {
     /// Beyond the paper: also constrain this fraction of each stroke's path vertices next to each
     /// end (to 1 near the start, 0 near the end; `crate::constraints`). 0 in the paper.
     pub end_fraction: f64,
+    /// Beyond the paper: side marks also constrain the field (`inside` vertices to 1, `outside`
+    /// to 0, like stroke ends; issue 19). Default false (docs/EVALUATION.md, "Side marks").
+    #[serde(default)]
+    pub marks_in_field: bool,
 }
 
 impl Default for Params {
@@ -47,6 +52,7 @@ impl Params {
             score_sigma: 2.0,
             exclude_ends: false,
             end_fraction: 0.0,
+            marks_in_field: false,
         }
     }
 
@@ -76,6 +82,18 @@ pub enum Boundary {
     /// Split the triangles along the chosen isoline (METHOD.md 8.3); the labels are carried back
     /// to the original faces by majority of area.
     Exact,
+    /// Beyond the paper (issue 19): the snapping minimum cut of [`crate::snap`] on the part's face
+    /// graph: the boundary may leave the chosen isoline for a nearby crease, and side marks are
+    /// honoured. A proposal with marks always takes it (with these parameters, or
+    /// [`SnapParams::default`] under another mode).
+    Snap(SnapParams),
+}
+
+impl Boundary {
+    /// [`Boundary::Snap`] with the measured parameters.
+    pub fn snap() -> Self {
+        Boundary::Snap(SnapParams::default())
+    }
 }
 
 impl Boundary {
@@ -92,6 +110,9 @@ impl Boundary {
                     "levels = {levels} would multiply the band's faces by 4^{levels}; use at most 8"
                 )));
             }
+        }
+        if let Boundary::Snap(p) = self {
+            p.validate()?;
         }
         Ok(())
     }

@@ -6,8 +6,10 @@ use crate::cut::{binary_cut, cut_from_field, BinaryCut, CutContext, Segmentation
 use crate::error::{HarmsegError, Result};
 use crate::field::{FieldSolve, FieldSolver, SolveMethod, SymbolicSystem};
 use crate::onering::OneRingSolver;
+use crate::marks::CutInput;
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
+use crate::snap::SnapParams;
 use crate::progress::Progress;
 use crate::strokes::validate_strokes;
 use std::collections::VecDeque;
@@ -64,12 +66,16 @@ enum Cached {
     OneRing(Option<Arc<OneRingSolver>>),
 }
 
-/// One accepted cut, as a session stores it: its strokes (vertex ids of the Segmenter's mesh),
+/// One accepted cut, as a session stores it: its strokes and side marks (vertex ids of the
+/// Segmenter's mesh),
 /// the parameters and boundary mode it was made with, and the candidate row the user picked
 /// instead of the score's choice, if any.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CutRecord {
     pub strokes: Vec<Vec<usize>>,
+    /// The cut's side marks ([`crate::CutInput`]), vertex ids of the Segmenter's mesh.
+    pub inside: Vec<Vec<usize>>,
+    pub outside: Vec<Vec<usize>>,
     pub params: Params,
     pub boundary: Boundary,
     pub row: Option<usize>,
@@ -405,7 +411,7 @@ impl Segmenter {
                         "the segmentation was proposed on another mesh than this Segmenter's".into(),
                     ));
                 }
-                let cut = cut_from_field(
+                let mut cut = cut_from_field(
                     &region.mesh,
                     ctx.field.clone(),
                     &ctx.sub_strokes,
@@ -413,11 +419,16 @@ impl Segmenter {
                     row,
                     &none,
                 )?;
+                if let Some(c) = cut.seg.ctx.as_mut().and_then(Arc::get_mut) {
+                    c.sub_inside = ctx.sub_inside.clone();
+                    c.sub_outside = ctx.sub_outside.clone();
+                }
+                let input = CutInput::new(seg.strokes.clone()).with_marks(seg.inside.clone(), seg.outside.clone());
                 finish_proposal(
                     &self.mesh,
                     region,
                     cut,
-                    &seg.strokes,
+                    &input,
                     &ctx.base_labels,
                     ctx.new_label,
                     self.boundary,
@@ -427,19 +438,30 @@ impl Segmenter {
         }
     }
 
-    /// Computes the cut one more stroke would make, without applying it.
-    pub fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Segmentation> {
-        self.propose_with(strokes, &Progress::none())
+    /// Computes the cut that one more set of strokes and side marks would make, without applying
+    /// it. `input` is a [`CutInput`] or a plain list of strokes (`&[vec![a, b]]`). A cut with
+    /// marks honours them: it takes the snapping cut ([`Boundary::Snap`], with the Segmenter's
+    /// parameters when that is its mode, else the defaults).
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidStroke`] for a bad stroke, [`HarmsegError::InvalidMark`] for a mark
+    /// with an id out of range, a vertex both inside and outside, or a vertex off the piece of the
+    /// part that the strokes cut; nothing accepted changes.
+    pub fn propose(&mut self, input: impl Into<CutInput>) -> Result<Segmentation> {
+        self.propose_with(input, &Progress::none())
     }
 
     /// [`Segmenter::propose`], reporting each stage to `progress` and stopping with
     /// [`HarmsegError::Cancelled`] when it is cancelled (a cancelled proposal changes nothing but
     /// the caches).
-    pub fn propose_with(&mut self, strokes: &[Vec<usize>], progress: &Progress) -> Result<Segmentation> {
+    pub fn propose_with(&mut self, input: impl Into<CutInput>, progress: &Progress) -> Result<Segmentation> {
+        let input: CutInput = input.into();
+        let strokes = &input.strokes[..];
         self.params.validate()?;
         self.boundary.validate()?;
         let full = self.mesh.clone();
         validate_strokes(&full, strokes)?;
+        crate::marks::validate_marks(&full, &input)?;
         let faces = full.faces();
         // The part: the lowest label whose faces use both ends of the first stroke.
         let (p, q) = (strokes[0][0], *strokes[0].last().unwrap_or(&strokes[0][0]));
@@ -513,8 +535,32 @@ impl Segmenter {
                     .collect::<Result<Vec<usize>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let cut = binary_cut(&region.mesh, solver.as_ref(), &sub_strokes, &self.params, progress)?;
-        finish_proposal(&full, &region, cut, strokes, &self.labels, self.n_parts, self.boundary, progress)
+        let on_piece = |inside: bool, marks: &[Vec<usize>]| -> Result<Vec<Vec<usize>>> {
+            marks
+                .iter()
+                .enumerate()
+                .map(|(k, mk)| {
+                    mk.iter()
+                        .map(|&v| {
+                            region.to_sub(v).ok_or_else(|| {
+                                HarmsegError::InvalidMark(format!(
+                                    "{} has vertex {v}, which is not on the piece of part {part} that the strokes cut \
+                                     (a mark goes with the cut of its own part)",
+                                    crate::marks::mark_name(inside, k)
+                                ))
+                            })
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        let sub = CutInput {
+            strokes: sub_strokes,
+            inside: on_piece(true, &input.inside)?,
+            outside: on_piece(false, &input.outside)?,
+        };
+        let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &self.params, progress)?;
+        finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, self.boundary, progress)
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
@@ -550,8 +596,14 @@ impl Segmenter {
             )));
         }
         let ctx = seg.ctx.as_deref().ok_or_else(|| HarmsegError::Failed("internal: cut without context".into()))?;
-        let record =
-            CutRecord { strokes: seg.strokes.clone(), params: ctx.params.clone(), boundary: ctx.boundary, row: seg.picked };
+        let record = CutRecord {
+            strokes: seg.strokes.clone(),
+            inside: seg.inside.clone(),
+            outside: seg.outside.clone(),
+            params: ctx.params.clone(),
+            boundary: ctx.boundary,
+            row: seg.picked,
+        };
         let old = std::mem::replace(&mut self.labels, seg.labels.clone());
         self.undo_stack.push(Snapshot { labels: old, n_parts: self.n_parts });
         self.cuts.push(record);
@@ -614,7 +666,7 @@ fn finish_proposal(
     full: &Arc<Mesh>,
     region: &Arc<Region>,
     mut cut: BinaryCut,
-    strokes: &[Vec<usize>],
+    input: &CutInput,
     base_labels: &[usize],
     n_parts: usize,
     boundary: Boundary,
@@ -632,14 +684,23 @@ fn finish_proposal(
         }),
         None => return Err(HarmsegError::Failed("internal: cut without context".into())),
     };
-    if boundary != Boundary::AsCut {
+    // Marks are honoured by the snapping cut, whatever the mode.
+    let snap = match boundary {
+        Boundary::Snap(p) => Some(p),
+        _ if !ctx.sub_inside.is_empty() || !ctx.sub_outside.is_empty() => Some(SnapParams::default()),
+        _ => None,
+    };
+    if boundary != Boundary::AsCut || snap.is_some() {
         progress.stage("refinement", 0.0)?;
     }
-    let refinement = match boundary {
-        Boundary::AsCut => None,
-        Boundary::Optimize { levels, eta, lambda } => Some(Arc::new(ctx.optimize(levels, eta, lambda)?)),
-        Boundary::Exact => Some(Arc::new(ctx.exact()?)),
+    let refinement = match (snap, boundary) {
+        (Some(_), _) | (None, Boundary::AsCut | Boundary::Snap(_)) => None,
+        (None, Boundary::Optimize { levels, eta, lambda }) => Some(Arc::new(ctx.optimize(levels, eta, lambda)?)),
+        (None, Boundary::Exact) => Some(Arc::new(ctx.exact()?)),
     };
+    if let Some(p) = snap {
+        cut.start_side = ctx.snap(&p)?;
+    }
     let labels = match &refinement {
         Some(r) => r.original_labels.clone(),
         None => {
@@ -692,7 +753,9 @@ fn finish_proposal(
         labels,
         field,
         cut: cut_lines,
-        strokes: strokes.to_vec(),
+        strokes: input.strokes.clone(),
+        inside: input.inside.clone(),
+        outside: input.outside.clone(),
         refinement,
         ctx: Some(ctx),
         ..cut.seg

@@ -10,7 +10,9 @@ use crate::io::write_atomic;
 use crate::mesh::Mesh;
 use crate::progress::Progress;
 use crate::repair::LoadOptions;
+use crate::marks::CutInput;
 use crate::segment::{Boundary, Params, PartInfo, Segmenter};
+use crate::snap::SnapParams;
 use crate::weights::WeightKind;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -55,11 +57,17 @@ pub struct SessionParams {
     /// `Params::end_fraction` (absent in older sessions: 0, the paper's).
     #[serde(default)]
     pub end_fraction: f64,
-    /// `as_cut`, `optimize` or `exact`.
+    /// `Params::marks_in_field` (absent in older sessions: false).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub marks_in_field: bool,
+    /// `as_cut`, `optimize`, `exact` or `snap`.
     pub boundary: String,
     pub levels: usize,
     pub eta: f64,
     pub lambda: f64,
+    /// The snapping cut's parameters (`boundary = "snap"` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snap: Option<SnapParams>,
 }
 
 impl SessionParams {
@@ -77,6 +85,11 @@ impl SessionParams {
             Boundary::AsCut => ("as_cut", 1, 0.5, 1.0),
             Boundary::Optimize { levels, eta, lambda } => ("optimize", levels, eta, lambda),
             Boundary::Exact => ("exact", 1, 0.5, 1.0),
+            Boundary::Snap(_) => ("snap", 1, 0.5, 1.0),
+        };
+        let snap = match b {
+            Boundary::Snap(p) => Some(p),
+            _ => None,
         };
         SessionParams {
             n_isolines: p.n_isolines,
@@ -88,10 +101,12 @@ impl SessionParams {
             score_sigma: p.score_sigma,
             exclude_ends: p.exclude_ends,
             end_fraction: p.end_fraction,
+            marks_in_field: p.marks_in_field,
             boundary: boundary.into(),
             levels,
             eta,
             lambda,
+            snap,
         }
     }
 
@@ -104,17 +119,20 @@ impl SessionParams {
             score_sigma: self.score_sigma,
             exclude_ends: self.exclude_ends,
             end_fraction: self.end_fraction,
+            marks_in_field: self.marks_in_field,
         };
         let b = match self.boundary.as_str() {
             "as_cut" => Boundary::AsCut,
             "optimize" => Boundary::Optimize { levels: self.levels, eta: self.eta, lambda: self.lambda },
             "exact" => Boundary::Exact,
+            "snap" => Boundary::Snap(self.snap.unwrap_or_default()),
             other => {
                 return Err(HarmsegError::InvalidParameter(format!(
-                    "unknown boundary mode '{other}' (expected 'as_cut', 'optimize' or 'exact')"
+                    "unknown boundary mode '{other}' (expected 'as_cut', 'optimize', 'exact' or 'snap')"
                 )))
             }
         };
+        b.validate()?;
         Ok((p, b))
     }
 }
@@ -124,6 +142,12 @@ impl SessionParams {
 pub struct SessionCut {
     /// Each stroke's vertex ids, of the mesh file.
     pub strokes: Vec<Vec<usize>>,
+    /// The cut's side marks, vertex ids of the mesh file (absent in older sessions and for a cut
+    /// without marks: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inside: Vec<Vec<usize>>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outside: Vec<Vec<usize>>,
     /// The parameters and boundary mode of this cut (absent in version 1 library files: the
     /// session's `params`).
     #[serde(default)]
@@ -258,6 +282,8 @@ impl Session {
                 .iter()
                 .map(|c| SessionCut {
                     strokes: to_file(&c.strokes),
+                    inside: to_file(&c.inside),
+                    outside: to_file(&c.outside),
                     params: Some(SessionParams::new(&c.params, c.boundary)),
                     row: c.row,
                 })
@@ -404,9 +430,13 @@ impl Session {
             };
             s.params = p;
             s.boundary = b;
-            let strokes =
-                if self.repaired_ids { cut.strokes.clone() } else { s.mesh().strokes_from_file(&cut.strokes)? };
-            let mut seg = s.propose(&strokes).map_err(|e| at_cut(i, e))?;
+            let input = CutInput::new(cut.strokes.clone()).with_marks(cut.inside.clone(), cut.outside.clone());
+            let input = if self.repaired_ids {
+                input
+            } else {
+                input.from_file(s.mesh()).map_err(|e| at_cut(i, e))?
+            };
+            let mut seg = s.propose(&input).map_err(|e| at_cut(i, e))?;
             // A picked row that is the score's own choice is no pick.
             if let Some(r) = cut.row.filter(|&r| r != seg.best) {
                 seg = s.choose_row(&seg, Some(r)).map_err(|e| at_cut(i, e))?;
@@ -431,6 +461,7 @@ fn at_cut(i: usize, e: HarmsegError) -> HarmsegError {
     match e {
         HarmsegError::Failed(m) => HarmsegError::Failed(format!("replaying cut {}: {m}", i + 1)),
         HarmsegError::InvalidStroke(m) => HarmsegError::InvalidStroke(format!("replaying cut {}: {m}", i + 1)),
+        HarmsegError::InvalidMark(m) => HarmsegError::InvalidMark(format!("replaying cut {}: {m}", i + 1)),
         e => e,
     }
 }
@@ -470,7 +501,7 @@ impl LibraryV1 {
                 n_faces: self.mesh.n_faces,
                 load: None,
             },
-            cuts: self.cuts.into_iter().map(|c| SessionCut { strokes: c.strokes, params: None, row: None }).collect(),
+            cuts: self.cuts.into_iter().map(|c| SessionCut { strokes: c.strokes, inside: Vec::new(), outside: Vec::new(), params: None, row: None }).collect(),
             params: self.params,
             parts,
             labels: self.labels,
@@ -525,10 +556,12 @@ impl ViewerV1Params {
             score_sigma: self.score_sigma,
             exclude_ends: self.exclude_ends,
             end_fraction: self.end_fraction,
+            marks_in_field: false,
             boundary: if self.optimize_boundary { "optimize" } else { "as_cut" }.into(),
             levels: self.boundary_levels,
             eta: 0.5,
             lambda: 1.0,
+            snap: None,
         }
     }
 }
@@ -544,7 +577,13 @@ impl ViewerV1 {
             cuts: self
                 .cuts
                 .iter()
-                .map(|c| SessionCut { strokes: c.strokes.clone(), params: Some(c.params.upgrade()), row: Some(c.row) })
+                .map(|c| SessionCut {
+                    strokes: c.strokes.clone(),
+                    inside: Vec::new(),
+                    outside: Vec::new(),
+                    params: Some(c.params.upgrade()),
+                    row: Some(c.row),
+                })
                 .collect(),
             parts: self.parts,
             labels: Vec::new(),

@@ -6,6 +6,7 @@
 use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
 use crate::export::check_labels;
+use crate::marks::CutInput;
 use crate::mesh::{face_areas, norm, sub, Mesh, NO_FACE};
 
 /// One simulated stroke: cut `segment` off, drawn from inside it to inside `neighbour`.
@@ -227,6 +228,14 @@ pub trait Cutter {
     /// The labels after the cut `strokes` (all in one part) would make: the start side gets the
     /// new label `n_parts()`. Not applied.
     fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Vec<usize>>;
+    /// [`Cutter::propose`] with side marks (the corrective user with marks). A cutter that
+    /// takes no marks refuses them.
+    fn propose_input(&mut self, input: &CutInput) -> Result<Vec<usize>> {
+        if input.has_marks() {
+            return Err(HarmsegError::Failed("this cutter takes no side marks".into()));
+        }
+        self.propose(&input.strokes)
+    }
     /// Applies the last successful proposal.
     fn accept(&mut self) -> Result<()>;
 }
@@ -257,7 +266,10 @@ impl Cutter for SegmenterCutter<'_> {
         self.segmenter.n_parts()
     }
     fn propose(&mut self, strokes: &[Vec<usize>]) -> Result<Vec<usize>> {
-        let seg = self.segmenter.propose(strokes)?;
+        self.propose_input(&CutInput::new(strokes.to_vec()))
+    }
+    fn propose_input(&mut self, input: &CutInput) -> Result<Vec<usize>> {
+        let seg = self.segmenter.propose(input)?;
         let labels = seg.labels.clone();
         self.last = Some(seg);
         Ok(labels)
@@ -319,17 +331,25 @@ pub struct TargetTrace {
     pub neighbour: Option<usize>,
     /// Every stroke drawn for this target, in order (refused ones included).
     pub strokes: Vec<Vec<usize>>,
-    /// IoU (by area, within the part that was cut) of the proposal after each stroke; a refused
-    /// stroke repeats the previous value (0 before any proposal).
+    /// The corrective user with marks: every click after the first stroke, in order, as
+    /// (`inside`, vertex); empty under the other protocols.
+    pub clicks: Vec<(bool, usize)>,
+    /// IoU (by area, within the part that was cut) of the proposal after each input (stroke or
+    /// click, in order); a refused input repeats the previous value (0 before any proposal).
     pub ious: Vec<f64>,
-    /// Which strokes the method refused, and why.
+    /// Which inputs the method refused, and why.
     pub refused: Vec<Option<Refusal>>,
     /// Whether a cut was accepted for this target.
     pub accepted: bool,
 }
 
 impl TargetTrace {
-    /// Strokes needed to reach `iou`, or `cap` when it was not reached within them.
+    /// Inputs given for this target: strokes and clicks.
+    pub fn n_inputs(&self) -> usize {
+        self.strokes.len() + self.clicks.len()
+    }
+    /// Inputs (strokes, or the first stroke and clicks) needed to reach `iou`, or `cap` when it
+    /// was not reached within them.
     pub fn strokes_to(&self, iou: f64, cap: usize) -> usize {
         self.ious
             .iter()
@@ -374,6 +394,10 @@ impl CorrectiveRun {
     }
     pub fn n_strokes(&self) -> usize {
         self.targets.iter().map(|t| t.strokes.len()).sum()
+    }
+    /// Inputs given: strokes and clicks.
+    pub fn n_inputs(&self) -> usize {
+        self.targets.iter().map(|t| t.n_inputs()).sum()
     }
 }
 
@@ -502,12 +526,7 @@ fn corrective_stroke(
             }
         }
     }
-    // The region's centre: its deepest vertex.
-    let r_border: Vec<usize> = (0..n).filter(|&v| in_r[v] && out_r[v]).collect();
-    let dr = distances(mesh, &r_border, Some(&in_r));
-    let centre = (0..n)
-        .filter(|&v| in_r[v] && dr[v].is_finite())
-        .max_by(|&a, &b| dr[a].total_cmp(&dr[b]).then(b.cmp(&a)))?;
+    let centre = deepest_vertex(mesh, &in_r, &out_r)?;
     let border: Vec<usize> = (0..n).filter(|&v| in_t[v] && in_o[v]).collect();
     if border.is_empty() {
         return None;
@@ -527,6 +546,38 @@ fn corrective_stroke(
     };
     let (p, q) = (pick(&in_t, &out_t)?, pick(&in_o, &out_o)?);
     (p != q).then(|| vec![p, q])
+}
+
+/// A region's deepest vertex: the one farthest (along edges, inside the region) from its border,
+/// ties to the lowest id (a border vertex when every vertex is on the border).
+/// `in_r[v]`: v is on a face of the region; `out_r[v]`: on a face outside it.
+fn deepest_vertex(mesh: &Mesh, in_r: &[bool], out_r: &[bool]) -> Option<usize> {
+    let n = mesh.n_vertices();
+    let r_border: Vec<usize> = (0..n).filter(|&v| in_r[v] && out_r[v]).collect();
+    let dr = distances(mesh, &r_border, Some(in_r));
+    (0..n)
+        .filter(|&v| in_r[v] && dr[v].is_finite())
+        .max_by(|&a, &b| dr[a].total_cmp(&dr[b]).then(b.cmp(&a)))
+}
+
+/// The corrective click of the user with marks at the error region `region`: its deepest vertex,
+/// `inside` when the region is target area the proposal missed, `outside` when the proposal took
+/// it wrongly.
+fn corrective_click(mesh: &Mesh, target: &[bool], region: &[usize]) -> Option<(bool, usize)> {
+    let n = mesh.n_vertices();
+    let flag = flags(target.len(), region);
+    let (mut in_r, mut out_r) = (vec![false; n], vec![false; n]);
+    for (f, t) in mesh.faces().iter().enumerate() {
+        for &v in t {
+            if flag[f] {
+                in_r[v] = true
+            } else {
+                out_r[v] = true
+            }
+        }
+    }
+    let v = deepest_vertex(mesh, &in_r, &out_r)?;
+    Some((target[*region.first()?], v))
 }
 
 /// Depth of a stroke's start from the target's border (inside the target).
@@ -551,6 +602,13 @@ fn start_depth(mesh: &Mesh, target: &[bool], piece: &[bool], start: usize) -> f6
     }
 }
 
+/// One input of the simulated user.
+enum Input {
+    Stroke(Vec<usize>),
+    /// A click: (`inside`, vertex).
+    Click(bool, usize),
+}
+
 /// Whether `stroke` can join `strokes` in one cut: no vertex both a start and an end, and not
 /// drawn already.
 fn compatible(strokes: &[Vec<usize>], stroke: &[usize]) -> bool {
@@ -570,6 +628,29 @@ pub fn reproduce_corrective(
     cutter: &mut dyn Cutter,
     human: &[usize],
     opts: &CorrectiveOptions,
+) -> Result<CorrectiveRun> {
+    play_corrective(cutter, human, opts, false)
+}
+
+/// The corrective user with side marks (docs/EVALUATION.md, "The corrective user with marks"):
+/// as [`reproduce_corrective`], but after the first stroke each correction is one click at the
+/// deepest vertex of the largest error region, an `inside` mark where the proposal missed target
+/// area and an `outside` mark where it took too much; each click counts as one input
+/// (`opts.max_strokes` caps the inputs). A click that does not raise the IoU is taken back and
+/// the next region is tried.
+pub fn reproduce_corrective_marks(
+    cutter: &mut dyn Cutter,
+    human: &[usize],
+    opts: &CorrectiveOptions,
+) -> Result<CorrectiveRun> {
+    play_corrective(cutter, human, opts, true)
+}
+
+fn play_corrective(
+    cutter: &mut dyn Cutter,
+    human: &[usize],
+    opts: &CorrectiveOptions,
+    clicks: bool,
 ) -> Result<CorrectiveRun> {
     if opts.max_strokes == 0 {
         return Err(HarmsegError::InvalidParameter(
@@ -622,20 +703,30 @@ pub fn reproduce_corrective(
             segment: s,
             neighbour: nb,
             strokes: Vec::new(),
+            clicks: Vec::new(),
             ious: Vec::new(),
             refused: Vec::new(),
             accepted: false,
         };
         let depth = 0.5 * start_depth(&mesh, &target, &piece, first[0]);
-        let mut good: Vec<Vec<usize>> = Vec::new();
+        let mut good = CutInput::default();
         let mut proposed: Option<Vec<bool>> = None;
         let mut best_iou = 0.0;
-        let mut next = Some(first);
-        while let Some(stroke) = next.take() {
-            trace.strokes.push(stroke.clone());
+        let mut last_kept = 0;
+        let mut next = Some(Input::Stroke(first));
+        while let Some(input) = next.take() {
             let mut with = good.clone();
-            with.push(stroke);
-            match cutter.propose(&with) {
+            match input {
+                Input::Stroke(stroke) => {
+                    trace.strokes.push(stroke.clone());
+                    with.strokes.push(stroke);
+                }
+                Input::Click(inside, v) => {
+                    trace.clicks.push((inside, v));
+                    if inside { &mut with.inside } else { &mut with.outside }.push(vec![v]);
+                }
+            }
+            match cutter.propose_input(&with) {
                 Ok(labels) => {
                     let side: Vec<bool> = labels.iter().map(|&l| l == n_parts).collect();
                     let x = iou(&side, &target, &area);
@@ -645,6 +736,7 @@ pub fn reproduce_corrective(
                         trace.refused.push(None);
                         best_iou = x;
                         good = with;
+                        last_kept = trace.n_inputs();
                         proposed = Some(side);
                     } else {
                         // No better: the user undoes the stroke and tries the next error region.
@@ -657,23 +749,31 @@ pub fn reproduce_corrective(
                     trace.refused.push(Some(Refusal::of(&e)));
                 }
             }
-            if best_iou >= opts.target_iou || trace.strokes.len() >= opts.max_strokes {
+            if best_iou >= opts.target_iou || trace.n_inputs() >= opts.max_strokes {
                 break;
             }
             let Some(side) = proposed.clone() else { break };
-            next = error_regions(&mesh, &target, &side, &piece, &area)
-                .iter()
-                .filter_map(|r| corrective_stroke(&mesh, &target, &piece, r, depth))
-                .find(|st| compatible(&good, st) && !trace.strokes.contains(st));
+            let regions = error_regions(&mesh, &target, &side, &piece, &area);
+            next = if clicks {
+                regions
+                    .iter()
+                    .filter_map(|r| corrective_click(&mesh, &target, r))
+                    .find(|c| !trace.clicks.contains(c) && !good.inside.iter().chain(&good.outside).any(|m| m.contains(&c.1)))
+                    .map(|(inside, v)| Input::Click(inside, v))
+            } else {
+                regions
+                    .iter()
+                    .filter_map(|r| corrective_stroke(&mesh, &target, &piece, r, depth))
+                    .find(|st| compatible(&good.strokes, st) && !trace.strokes.contains(st))
+                    .map(Input::Stroke)
+            };
         }
         if proposed.is_some() {
-            // The last successful proposal is the cutter's latest one only if the last stroke
-            // was not refused; otherwise propose the good strokes again.
-            if trace.ious.len() > 1
-                && good.len() < trace.strokes.len()
-                && trace.strokes.last() != good.last()
-            {
-                cutter.propose(&good)?;
+            // The cutter's latest proposal is the last successful one only if the last input
+            // was kept; otherwise propose the kept inputs again.
+            let kept = good.strokes.len() + good.inside.len() + good.outside.len();
+            if trace.ious.len() > 1 && kept < trace.n_inputs() && last_kept != trace.n_inputs() {
+                cutter.propose_input(&good)?;
             }
             cutter.accept()?;
             trace.accepted = true;

@@ -1,0 +1,354 @@
+//! The snapping cut (beyond the paper, issue 19): a minimum cut on the part's face graph that
+//! honours the side marks and lets the boundary leave the chosen isoline for a nearby crease.
+//!
+//! The field `u` and the chosen level `tau` (METHOD.md 4-7) give each face a side and a
+//! confidence; the marks ([`crate::marks`]) overrule both. Every face `f` gets a side minimizing
+//!
+//! ```text
+//! E = sum_f a_f w_f D_f(side_f) + lambda * sum_{f~g, side_f != side_g} c_fg
+//! ```
+//!
+//! * **data term**: with `s_f = clamp((mean u over f - tau) / h, -1, 1)` and `h = band` candidate
+//!   spacings (`band / (N + 1)`), `D_f(start) = max(0, -s_f)` and `D_f(end) = max(0, s_f)`;
+//!   `a_f` is the face's area over the mean face area;
+//! * **edge capacities** from concavity (METHOD.md 2's kernel on the dihedral angle, times edge
+//!   length): `c_fg = (len / mean len) * k`, `k = 1 / (1 + crease * d / avg(d))` on a concave edge
+//!   (`d = 1 - cos` of the angle between the face normals), `k = 1` on a convex or flat one; a
+//!   boundary is cheap along a valley and costs its length elsewhere;
+//! * **hard links**: the faces around each stroke's start and each `inside` mark's vertices are on
+//!   the start side, those around each stroke's end and each `outside` mark's on the end side;
+//! * **the marks' reach** (what keeps a click from cutting out an island, the shrinking bias of
+//!   graph cuts with point seeds): a mark on the side the field does not give it clears the data
+//!   term around itself. Its reach is `reach` times its depth (its distance from the chosen
+//!   isoline), measured by a crease-aware distance on the face graph whose steps across a concave
+//!   edge cost `1 + wall * d / avg(d)` times their length: the cleared region fills the valley
+//!   the mark sits in and stops at its rim. There `w_f = dist / reach` (0 at the mark, 1 at its
+//!   reach); elsewhere `w_f = 1`.
+//!
+//! Faces with `|s_f| = 1` and `w_f = 1` keep their side (the band is the field's doubt plus the
+//! marks' reach), so the graph is small. After the cut, start-side faces not connected to a
+//! stroke start or an inside mark go to the end side (METHOD.md 7's connected start side).
+
+use crate::boundary::{min_cut, BoundaryGraph};
+use crate::dijkstra::MinItem;
+use crate::error::{HarmsegError, Result};
+use crate::marks::CutInput;
+use crate::mesh::{cross, dot, norm, sub, Mesh, NO_FACE};
+use std::collections::{BinaryHeap, VecDeque};
+
+/// The snapping cut's parameters (the fields of [`crate::Boundary::Snap`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SnapParams {
+    /// Weight of the edge capacities against the data term.
+    pub lambda: f64,
+    /// Half-width of the field's doubt, in candidate spacings `1 / (N + 1)`.
+    pub band: f64,
+    /// A contradicting mark clears the data term up to `reach` times its depth.
+    pub reach: f64,
+    /// How much cheaper a concave edge is to cut.
+    pub crease: f64,
+    /// How much longer a step across a concave edge is for a mark's reach.
+    pub wall: f64,
+}
+
+impl Default for SnapParams {
+    /// The measured defaults (docs/EVALUATION.md, "Side marks").
+    fn default() -> Self {
+        SnapParams { lambda: 1.0, band: 1.0, reach: 2.0, crease: 1.0, wall: 4.0 }
+    }
+}
+
+impl SnapParams {
+    pub(crate) fn validate(&self) -> Result<()> {
+        for (name, x) in [
+            ("lambda", self.lambda),
+            ("band", self.band),
+            ("reach", self.reach),
+            ("crease", self.crease),
+            ("wall", self.wall),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(HarmsegError::InvalidParameter(format!("snap: {name} must be finite and >= 0, got {x}")));
+            }
+        }
+        if self.band <= 0.0 {
+            return Err(HarmsegError::InvalidParameter(format!("snap: band must be > 0, got {}", self.band)));
+        }
+        Ok(())
+    }
+}
+
+/// The face graph with the geometry the cut needs.
+struct FaceGraph {
+    /// Face areas over their mean.
+    area: Vec<f64>,
+    centroid: Vec<[f64; 3]>,
+    /// Interior edges: (f, g, len / mean len, d / avg d, concave).
+    edges: Vec<(usize, usize, f64, f64, bool)>,
+    /// CSR of each face's interior edges (indices into `edges`).
+    offs: Vec<usize>,
+    adj: Vec<usize>,
+}
+
+impl FaceGraph {
+    fn new(mesh: &Mesh) -> FaceGraph {
+        let (v, faces) = (mesh.vertices(), mesh.faces());
+        let m = faces.len();
+        let mut area = Vec::with_capacity(m);
+        let mut centroid = Vec::with_capacity(m);
+        let mut normal = Vec::with_capacity(m);
+        for t in faces {
+            let (a, b, c) = (v[t[0]], v[t[1]], v[t[2]]);
+            let n = cross(sub(b, a), sub(c, a));
+            let len = norm(n);
+            area.push(0.5 * len);
+            centroid.push([(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0, (a[2] + b[2] + c[2]) / 3.0]);
+            normal.push(if len > 0.0 && len.is_finite() { Some([n[0] / len, n[1] / len, n[2] / len]) } else { None });
+        }
+        let mean_area = area.iter().sum::<f64>() / m.max(1) as f64;
+        if mean_area > 0.0 {
+            area.iter_mut().for_each(|a| *a /= mean_area);
+        }
+        let mut edges = Vec::new();
+        for (e, &[f, g]) in mesh.edge_faces().iter().enumerate() {
+            if g == NO_FACE || f == NO_FACE || f == g {
+                continue;
+            }
+            let [a, b] = mesh.edges()[e];
+            let len = norm(sub(v[a], v[b]));
+            let (d, concave) = match (normal[f], normal[g]) {
+                (Some(nf), Some(ng)) => {
+                    let dn = sub(nf, ng);
+                    let d = (0.5 * dot(dn, dn)).clamp(0.0, 2.0);
+                    // Concave: each face's neighbour rises above its plane.
+                    let rise = dot(nf, sub(centroid[g], centroid[f])) + dot(ng, sub(centroid[f], centroid[g]));
+                    (d, rise > 0.0)
+                }
+                _ => (0.0, false),
+            };
+            edges.push((f, g, len, d, concave));
+        }
+        let k = edges.len().max(1) as f64;
+        let mean_len = edges.iter().map(|e| e.2).sum::<f64>() / k;
+        let avg_d = edges.iter().map(|e| e.3).sum::<f64>() / k;
+        for e in &mut edges {
+            e.2 = if mean_len > 0.0 { e.2 / mean_len } else { 1.0 };
+            e.3 = if avg_d > 1e-12 { e.3 / avg_d } else { 0.0 };
+        }
+        let mut offs = vec![0usize; m + 1];
+        for &(f, g, ..) in &edges {
+            offs[f + 1] += 1;
+            offs[g + 1] += 1;
+        }
+        for i in 0..m {
+            offs[i + 1] += offs[i];
+        }
+        let mut fill = offs.clone();
+        let mut adj = vec![0usize; offs[m]];
+        for (i, &(f, g, ..)) in edges.iter().enumerate() {
+            adj[fill[f]] = i;
+            fill[f] += 1;
+            adj[fill[g]] = i;
+            fill[g] += 1;
+        }
+        FaceGraph { area, centroid, edges, offs, adj }
+    }
+
+    /// The faces next to `f`, with the interior edge between them.
+    fn around(&self, f: usize) -> impl Iterator<Item = (usize, &(usize, usize, f64, f64, bool))> + '_ {
+        self.adj[self.offs[f]..self.offs[f + 1]].iter().map(move |&i| {
+            let e = &self.edges[i];
+            (if e.0 == f { e.1 } else { e.0 }, e)
+        })
+    }
+
+    /// Multi-source Dijkstra between face centroids; a step across a concave edge is `1 + wall *
+    /// d` times longer. Stops past `limit`; `INFINITY` beyond.
+    fn distances(&self, sources: &[usize], wall: f64, limit: f64) -> Vec<f64> {
+        let mut d = vec![f64::INFINITY; self.area.len()];
+        let mut heap = BinaryHeap::new();
+        for &s in sources {
+            d[s] = 0.0;
+            heap.push(MinItem(0.0, s));
+        }
+        while let Some(MinItem(dx, x)) = heap.pop() {
+            if dx > d[x] || dx > limit {
+                continue;
+            }
+            for (y, &(_, _, _, dd, concave)) in self.around(x) {
+                let step = norm(sub(self.centroid[y], self.centroid[x])) * if concave { 1.0 + wall * dd } else { 1.0 };
+                let nd = dx + step;
+                if nd < d[y] {
+                    d[y] = nd;
+                    heap.push(MinItem(nd, y));
+                }
+            }
+        }
+        d
+    }
+}
+
+/// The snapping cut's labelling problem: the free faces as a [`BoundaryGraph`] (its `faces` are
+/// the free faces' ids, the edges to fixed faces folded into their unary costs), and the side of
+/// every face that is not free (`side[f]`, `true` = start side; free faces hold their field side).
+#[derive(Debug, Clone)]
+pub struct SnapGraph {
+    pub graph: BoundaryGraph,
+    pub side: Vec<bool>,
+    /// Faces around a stroke start or an inside mark (where the start side grows from).
+    pub seeds: Vec<usize>,
+}
+
+/// The start side of the snapping cut on `mesh` (one flag per face): the field `field` cut at
+/// `tau`, the field's doubt `half_width` (in field units), the strokes and marks of `input` (ids
+/// of `mesh`). See the module doc for the energy: [`snap_graph`] builds it, [`min_cut`] solves it
+/// exactly, and the start side is what is connected to a seed.
+///
+/// # Errors
+/// [`HarmsegError::InvalidParameter`] for a field of the wrong length or with a non-finite value,
+/// `tau` outside `(0, 1)`, `half_width <= 0` or invalid parameters; [`HarmsegError::InvalidMark`]
+/// and [`HarmsegError::InvalidStroke`] for ids out of range.
+pub fn snap_cut(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: &CutInput, p: &SnapParams) -> Result<Vec<bool>> {
+    let SnapGraph { graph, mut side, seeds } = snap_graph(mesh, field, tau, half_width, input, p)?;
+    let (labels, _) = min_cut(&graph);
+    for (k, &f) in graph.faces.iter().enumerate() {
+        side[f] = labels[k];
+    }
+    // The start side is what is connected to a stroke start or an inside mark.
+    let m = side.len();
+    let mut keep = vec![false; m];
+    let mut queue: VecDeque<usize> = seeds.iter().copied().filter(|&f| side[f]).collect();
+    queue.iter().for_each(|&f| keep[f] = true);
+    while let Some(f) = queue.pop_front() {
+        for h in mesh.face_neighbours(f) {
+            if side[h] && !keep[h] {
+                keep[h] = true;
+                queue.push_back(h);
+            }
+        }
+    }
+    Ok(keep)
+}
+
+/// The labelling problem of [`snap_cut`] (see the module doc), before it is solved.
+pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: &CutInput, p: &SnapParams) -> Result<SnapGraph> {
+    p.validate()?;
+    let (n, m) = (mesh.n_vertices(), mesh.n_faces());
+    if field.len() != n {
+        return Err(HarmsegError::InvalidParameter(format!("snap: the field has {} values for {n} vertices", field.len())));
+    }
+    if let Some(i) = field.iter().position(|x| !x.is_finite()) {
+        return Err(HarmsegError::InvalidParameter(format!("snap: the field at vertex {i} is not finite")));
+    }
+    if !(tau > 0.0 && tau < 1.0) || !(half_width > 0.0 && half_width.is_finite()) {
+        return Err(HarmsegError::InvalidParameter(format!(
+            "snap: tau must be in (0, 1) and the half-width > 0, got {tau} and {half_width}"
+        )));
+    }
+    crate::marks::validate_marks(mesh, input)?;
+    for st in &input.strokes {
+        if let Some(&v) = st.iter().find(|&&v| v >= n) {
+            return Err(HarmsegError::InvalidStroke(format!("vertex {v} is out of range (the mesh has {n} vertices)")));
+        }
+    }
+    let faces = mesh.faces();
+    let g = FaceGraph::new(mesh);
+    let s: Vec<f64> = faces
+        .iter()
+        .map(|t| (((field[t[0]] + field[t[1]] + field[t[2]]) / 3.0 - tau) / half_width).clamp(-1.0, 1.0))
+        .collect();
+
+    // Hard sides: 1 start, 2 end, 3 both (then neither is imposed).
+    let mut vmark = vec![0u8; n];
+    for st in &input.strokes {
+        if let (Some(&a), Some(&b)) = (st.first(), st.last()) {
+            vmark[a] |= 1;
+            vmark[b] |= 2;
+        }
+    }
+    for mk in &input.inside {
+        mk.iter().for_each(|&v| vmark[v] |= 1);
+    }
+    for mk in &input.outside {
+        mk.iter().for_each(|&v| vmark[v] |= 2);
+    }
+    let fmark: Vec<u8> = faces.iter().map(|t| vmark[t[0]] | vmark[t[1]] | vmark[t[2]]).collect();
+    let hard = |f: usize| -> Option<bool> {
+        match fmark[f] {
+            1 => Some(true),
+            2 => Some(false),
+            _ => None,
+        }
+    };
+
+    // The marks' reach: each mark the field puts on the other side takes over the data term
+    // around it; `w[f]` is the field's share, `pull[f]` the side of the nearest such mark.
+    let mut w = vec![1.0f64; m];
+    let mut pull = vec![false; m];
+    let marks: Vec<(bool, &Vec<usize>)> =
+        input.inside.iter().map(|x| (true, x)).chain(input.outside.iter().map(|x| (false, x))).collect();
+    if !marks.is_empty() {
+        let level: Vec<usize> = (0..m).filter(|&f| g.around(f).any(|(h, _)| (s[h] >= 0.0) != (s[f] >= 0.0))).collect();
+        let depth = g.distances(&level, 0.0, f64::INFINITY);
+        for (inside, mk) in marks {
+            let mut at = vec![false; n];
+            mk.iter().for_each(|&v| at[v] = true);
+            let src: Vec<usize> = (0..m).filter(|&f| faces[f].iter().any(|&v| at[v])).collect();
+            let contradicts = src.iter().any(|&f| (s[f] >= 0.0) != inside);
+            if !contradicts {
+                continue;
+            }
+            let deepest = src.iter().map(|&f| depth[f]).filter(|d| d.is_finite()).fold(0.0, f64::max);
+            let r = p.reach * deepest;
+            if r <= 0.0 {
+                continue;
+            }
+            let dz = g.distances(&src, p.wall, r);
+            for f in 0..m {
+                if dz[f] < r && dz[f] / r < w[f] {
+                    w[f] = dz[f] / r;
+                    pull[f] = inside;
+                }
+            }
+        }
+    }
+
+    // The free faces and the graph on them; the rest keep a side.
+    let fixed_side = |f: usize| hard(f).unwrap_or(s[f] >= 0.0);
+    let free: Vec<bool> = (0..m).map(|f| hard(f).is_none() && (w[f] < 1.0 || s[f].abs() < 1.0)).collect();
+    let mut node = vec![usize::MAX; m];
+    let mut ids = Vec::new();
+    for f in 0..m {
+        if free[f] {
+            node[f] = ids.len();
+            ids.push(f);
+        }
+    }
+    let mark_cost = |f: usize, start: bool| if pull[f] != start { 1.0 - w[f] } else { 0.0 };
+    let mut cost_start: Vec<f64> =
+        ids.iter().map(|&f| g.area[f] * (w[f] * (-s[f]).max(0.0) + mark_cost(f, true))).collect();
+    let mut cost_end: Vec<f64> = ids.iter().map(|&f| g.area[f] * (w[f] * s[f].max(0.0) + mark_cost(f, false))).collect();
+    let mut pairs = Vec::new();
+    for &(f, h, len, d, concave) in &g.edges {
+        let c = p.lambda * len * if concave { 1.0 / (1.0 + p.crease * d) } else { 1.0 };
+        match (free[f], free[h]) {
+            (true, true) => {
+                let (a, b) = (node[f].min(node[h]), node[f].max(node[h]));
+                pairs.push((a, b, c));
+            }
+            (true, false) | (false, true) => {
+                let (k, other) = if free[f] { (node[f], h) } else { (node[h], f) };
+                if fixed_side(other) {
+                    cost_end[k] += c;
+                } else {
+                    cost_start[k] += c;
+                }
+            }
+            _ => {}
+        }
+    }
+    pairs.sort_unstable_by_key(|q| (q.0, q.1));
+    let side: Vec<bool> = (0..m).map(fixed_side).collect();
+    let seeds = (0..m).filter(|&f| fmark[f] == 1).collect();
+    Ok(SnapGraph { graph: BoundaryGraph { faces: ids, cost_start, cost_end, pairs }, side, seeds })
+}
