@@ -40,7 +40,8 @@ pub fn native_options() -> eframe::NativeOptions {
 
 /// The command line's usage text.
 pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screenshot OUT.png] [--demo-cut]
-                      [--stroke A,B [--repeat K] [--cold] [--accept]] [--session-out OUT.json]
+                      [--stroke A,B [--inside ID[,ID...]] [--outside ID[,ID...]] [--repeat K] [--cold]
+                      [--accept]] [--session-out OUT.json]
 
   --screenshot OUT.png    save a PNG of the window once the mesh is shown, then quit
   --demo-cut              first cut the sample's head off (with --screenshot)
@@ -48,6 +49,11 @@ pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screensh
                           vertex B once the mesh is shown and prepared, print the latency from its
                           release to the shown proposal and the frame rate while the worker ran,
                           then quit (or take the screenshot)
+  --inside ID[,ID...]     a side mark of the cut of the --stroke before it: these file vertex ids (one
+                          for a click, several for a painted path) go to the new part; once the
+                          stroke's cut is shown the marks are added as a user paints them, the cut
+                          is proposed again and that latency printed (repeatable: one mark each)
+  --outside ID[,ID...]    the same for a mark whose faces stay out of the new part
   --repeat K              draw that stroke K times (the later ones are later strokes on the part)
   --cold                  draw the first stroke as soon as the mesh is shown, while it is prepared
   --accept                with --stroke: accept the (last) stroke's proposal, as Enter does, then
@@ -60,19 +66,36 @@ pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screensh
 /// the usage or an error and returns the process's exit status (0 on success). The scripted runs
 /// exit the process themselves on a failure (status 2, 3 or 4).
 pub fn main_with_args(args: Vec<String>) -> i32 {
+    let start = match parse_args(args) {
+        Ok(Some(start)) => start,
+        Ok(None) => {
+            println!("{USAGE}");
+            return 0;
+        }
+        Err(msg) => {
+            eprintln!("{msg}\n{USAGE}");
+            return 1;
+        }
+    };
+    match run(start) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("harmseg-viewer: {e}");
+            1
+        }
+    }
+}
+
+/// Reads the command line (without the program name) into the start options; `None` for
+/// `--help`, the error's message for a bad command line.
+pub fn parse_args(args: Vec<String>) -> Result<Option<StartOptions>, String> {
     use std::path::PathBuf;
     let mut start = StartOptions::default();
     let mut args = args.into_iter();
-    let fail = |msg: &str| {
-        eprintln!("{msg}\n{USAGE}");
-        1
-    };
+    let fail = |msg: &str| Err(msg.to_string());
     while let Some(a) = args.next() {
         match a.as_str() {
-            "-h" | "--help" => {
-                println!("{USAGE}");
-                return 0;
-            }
+            "-h" | "--help" => return Ok(None),
             "--screenshot" => match args.next() {
                 Some(p) => start.screenshot = Some(PathBuf::from(p)),
                 None => return fail("--screenshot needs a path"),
@@ -94,6 +117,23 @@ pub fn main_with_args(args: Vec<String>) -> i32 {
                     None => return fail("--stroke needs two vertex ids A,B"),
                 }
             }
+            "--inside" | "--outside" => {
+                if start.stroke.is_none() {
+                    return fail(&format!("{a} applies to the cut of the --stroke before it: give --stroke A,B first"));
+                }
+                let ids: Option<Vec<usize>> =
+                    args.next().and_then(|s| s.split(',').map(|x| x.trim().parse().ok()).collect());
+                match ids {
+                    Some(ids) if !ids.is_empty() => {
+                        if a == "--inside" {
+                            start.inside.push(ids)
+                        } else {
+                            start.outside.push(ids)
+                        }
+                    }
+                    _ => return fail(&format!("{a} needs vertex ids ID[,ID...]")),
+                }
+            }
             "--repeat" => match args.next().and_then(|s| s.parse().ok()) {
                 Some(k) => start.repeat = k,
                 None => return fail("--repeat needs a count"),
@@ -106,13 +146,7 @@ pub fn main_with_args(args: Vec<String>) -> i32 {
     if start.accept && start.stroke.is_none() {
         return fail("--accept needs --stroke A,B");
     }
-    match run(start) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("harmseg-viewer: {e}");
-            1
-        }
-    }
+    Ok(Some(start))
 }
 
 /// Runs the viewer window until it is closed.

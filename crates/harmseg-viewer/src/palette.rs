@@ -50,3 +50,8 @@ pub const CANDIDATE: [f32; 4] = [0.95, 0.95, 0.95, 0.9];
 pub const CHOSEN: [f32; 4] = [1.0, 0.1, 0.1, 1.0];
 /// The outline of the accepted cuts.
 pub const OUTLINE: [f32; 4] = [0.08, 0.08, 0.1, 1.0];
+/// The side marks: inside (to the new part) and outside (stay in the rest), each drawn over a
+/// dark disc so it shows on every part colour.
+pub const INSIDE_MARK: [f32; 4] = [0.10, 0.95, 0.30, 1.0];
+pub const OUTSIDE_MARK: [f32; 4] = [1.0, 0.50, 0.0, 1.0];
+pub const MARK_RIM: [f32; 4] = [0.02, 0.02, 0.03, 1.0];

@@ -7,7 +7,7 @@
 //! palette (colors, visibility) and the per-vertex field change.
 
 use crate::palette;
-use crate::state::ViewerState;
+use crate::state::{Side, ViewerState};
 use eframe::egui;
 use eframe::egui_wgpu::{self, wgpu};
 use glam::Mat4;
@@ -711,7 +711,7 @@ impl GpuView {
 }
 
 /// The overlay lines: the accepted cuts' outline, candidate isolines (thin), the cut (thick),
-/// the strokes.
+/// the strokes, the side marks.
 fn line_segments(state: &ViewerState, opts: &ViewOptions, ppp: f32) -> Vec<LineSeg> {
     let mut out = Vec::new();
     let lin = |c: [f32; 4]| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), c[3]];
@@ -743,5 +743,38 @@ fn line_segments(state: &ViewerState, opts: &ViewOptions, ppp: f32) -> Vec<LineS
             out.push(LineSeg { a: s.points[0], b: s.points[0], color: stroke_color, width: 5.0 * ppp });
         }
     }
+    // The side marks of the proposed cut and the one being painted, over everything else.
+    if let Some(m) = state.mesh() {
+        let marks = state.pending_marks();
+        let painting = state.painting.as_ref().map(|(side, vs)| (*side, vs));
+        let all = marks
+            .inside
+            .iter()
+            .map(|mk| (Side::Inside, mk))
+            .chain(marks.outside.iter().map(|mk| (Side::Outside, mk)))
+            .chain(painting);
+        for (side, mark) in all {
+            let color = lin(if side == Side::Inside { palette::INSIDE_MARK } else { palette::OUTSIDE_MARK });
+            mark_segments(&mut out, m, mark, color, lin(palette::MARK_RIM), ppp);
+        }
+    }
     out
+}
+
+/// One side mark: a dot at each of its vertices, joined along the mesh edges of a painted path,
+/// in `color` over a dark rim (ids out of the mesh are skipped: the library refuses them).
+fn mark_segments(out: &mut Vec<LineSeg>, m: &harmseg::Mesh, mark: &[usize], color: [f32; 4], rim: [f32; 4], ppp: f32) {
+    let n = m.n_vertices();
+    let mark: Vec<usize> = mark.iter().copied().filter(|&v| v < n).collect();
+    let p = |v: usize| m.vertices()[v].map(|c| c as f32);
+    for (c, path, dot) in [(rim, 6.0, 11.0), (color, 3.0, 7.0)] {
+        for w in mark.windows(2) {
+            if m.neighbours(w[0]).contains(&w[1]) {
+                out.push(LineSeg { a: p(w[0]), b: p(w[1]), color: c, width: path * ppp });
+            }
+        }
+        for &v in &mark {
+            out.push(LineSeg { a: p(v), b: p(v), color: c, width: dot * ppp });
+        }
+    }
 }

@@ -82,6 +82,53 @@ pub fn head_and_body_faces(mesh: &Mesh) -> (Vec<usize>, Vec<usize>) {
     (head, body)
 }
 
+/// A vertex `rings` edges away from a cut (test support, e.g. for side marks): of the vertices
+/// whose faces all lie on one side of the cut (`in_new(face)` equal to `new_side`), those `rings`
+/// edges from the nearest vertex of a face on the other side, the one nearest `toward`.
+pub fn vertex_beside_cut(
+    mesh: &Mesh,
+    in_new: &dyn Fn(usize) -> bool,
+    new_side: bool,
+    rings: usize,
+    toward: [f64; 3],
+) -> Option<usize> {
+    let n = mesh.n_vertices();
+    // Per vertex: whether some face is on this side, and whether some face is on the other.
+    let (mut here, mut other) = (vec![false; n], vec![false; n]);
+    for (f, t) in mesh.faces().iter().enumerate() {
+        for &v in t {
+            if in_new(f) == new_side {
+                here[v] = true;
+            } else {
+                other[v] = true;
+            }
+        }
+    }
+    let mut dist = vec![usize::MAX; n];
+    let mut queue = std::collections::VecDeque::new();
+    for v in 0..n {
+        if other[v] {
+            dist[v] = 0;
+            queue.push_back(v);
+        }
+    }
+    while let Some(v) = queue.pop_front() {
+        for &w in mesh.neighbours(v) {
+            if dist[w] == usize::MAX {
+                dist[w] = dist[v] + 1;
+                queue.push_back(w);
+            }
+        }
+    }
+    let d2 = |v: usize| {
+        let p = mesh.vertices()[v];
+        (0..3).map(|k| (p[k] - toward[k]).powi(2)).sum::<f64>()
+    };
+    (0..n)
+        .filter(|&v| here[v] && !other[v] && dist[v] == rings)
+        .min_by(|&a, &b| d2(a).total_cmp(&d2(b)))
+}
+
 /// Signed distance (approximately) to the teddy: negative inside.
 pub fn teddy_sdf(p: V3) -> f64 {
     use landmarks::*;

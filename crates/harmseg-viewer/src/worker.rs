@@ -10,7 +10,7 @@
 //! check if it has, and never publishes: its reply is [`Reply::Cancelled`]. The UI also drops any
 //! reply whose id is not the job it is waiting for (a superseded job that finished anyway).
 
-use crate::state::{build_proposal, CutParams, Proposal, Stroke};
+use crate::state::{build_proposal, CutParams, Marks, Proposal, Stroke};
 use harmseg::{Segmentation, Segmenter};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -30,10 +30,13 @@ pub enum Command {
         params: CutParams,
         cancel: Arc<AtomicBool>,
     },
-    /// The cut the strokes make on the current labels.
+    /// The cut the strokes and side marks make on the current labels (one
+    /// [`harmseg::CutInput`] for [`Segmenter::propose_with`]).
     Propose {
         job: JobId,
         strokes: Vec<Stroke>,
+        /// Mesh vertex ids, as the library takes them.
+        marks: Marks,
         params: CutParams,
         cancel: Arc<AtomicBool>,
     },
@@ -79,8 +82,9 @@ pub enum Reply {
     },
     /// The job was cancelled: no result.
     Cancelled { job: JobId },
-    /// A job failed (`job` is `None` for accept, undo and redo).
-    Failed { job: Option<JobId>, error: String },
+    /// A job failed (`job` is `None` for accept, undo and redo). `invalid_mark`: the library
+    /// refused a side mark ([`harmseg::HarmsegError::InvalidMark`]; `error` is its message).
+    Failed { job: Option<JobId>, error: String, invalid_mark: bool },
 }
 
 /// Counters of what the worker did, for the UI and tests.
@@ -201,6 +205,7 @@ fn run(
             ctx.send(Reply::Failed {
                 job,
                 error: format!("internal error: {}", crate::state::panic_message(p)),
+                invalid_mark: false,
             });
         }
     }
@@ -257,7 +262,11 @@ fn publish(
             let (started, library) = timing;
             ctx.send(Reply::Proposal { job, proposal: Box::new(p), started, elapsed: started.elapsed(), library })
         }
-        Err(e) => ctx.send(Reply::Failed { job: Some(job), error: e.to_string() }),
+        Err(e) => ctx.send(Reply::Failed {
+            job: Some(job),
+            invalid_mark: matches!(e, harmseg::HarmsegError::InvalidMark(_)),
+            error: e.to_string(),
+        }),
     }
 }
 
@@ -301,12 +310,14 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 Err(e) => ctx.send(Reply::Failed {
                     job: Some(job),
                     error: format!("preparing: {e}"),
+                    invalid_mark: false,
                 }),
             }
         }
         Command::Propose {
             job,
             strokes,
+            marks,
             params,
             cancel,
         } => {
@@ -337,8 +348,9 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 cancel: if watch { &cancel } else { &never },
             };
             let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library(seg.mesh().vertices())).collect();
+            let input = marks.cut_input(lib_strokes);
             let t_lib = Instant::now();
-            let r = lib::propose_with(seg, &lib_strokes, &pr, stats);
+            let r = lib::propose_with(seg, input, &pr, stats);
             let library = t_lib.elapsed();
             if (watch && cancel.load(Ordering::SeqCst)) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
@@ -347,7 +359,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             let is_cancelled = || watch && cancel.load(Ordering::SeqCst);
             publish(job, ctx, stats, timing, r, is_cancelled, |s| {
                 rep.report("the proposal's lines", 1.0);
-                build_proposal(seg.labels(), seg.n_parts(), strokes, params, s, None)
+                build_proposal(seg.labels(), seg.n_parts(), strokes, marks, params, s, None)
             })
         }
         Command::Rescore {
@@ -372,7 +384,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             }
             let is_cancelled = || cancel.load(Ordering::SeqCst);
             publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
-                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), params, s, None)
+                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), base.marks.clone(), params, s, None)
             })
         }
         Command::ChooseRow { job, base, row, cancel } => {
@@ -392,7 +404,8 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             // The same field and candidates: the base's lines.
             publish(job, ctx, stats, (t0, library), r, is_cancelled, |s| {
                 let lines = Some(base.candidate_segments.clone());
-                build_proposal(seg.labels(), seg.n_parts(), base.strokes.clone(), base.params.clone(), s, lines)
+                let (strokes, marks) = (base.strokes.clone(), base.marks.clone());
+                build_proposal(seg.labels(), seg.n_parts(), strokes, marks, base.params.clone(), s, lines)
             })
         }
         Command::Accept { seg: s } => {
@@ -400,6 +413,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 ctx.send(Reply::Failed {
                     job: None,
                     error: format!("accepting the cut on the worker: {e}"),
+                    invalid_mark: false,
                 });
             }
         }
@@ -408,6 +422,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 ctx.send(Reply::Failed {
                     job: None,
                     error: "internal: the worker had no cut to undo".into(),
+                    invalid_mark: false,
                 });
             }
         }
@@ -416,6 +431,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
                 ctx.send(Reply::Failed {
                     job: None,
                     error: "internal: the worker had no cut to redo".into(),
+                    invalid_mark: false,
                 });
             }
         }
@@ -426,7 +442,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
 /// [`WorkerStats::solves`] (a re-score does not solve).
 mod lib {
     use super::WorkerStats;
-    use harmseg::{HarmsegError, Params, Result, Segmentation, Segmenter};
+    use harmseg::{CutInput, HarmsegError, Params, Result, Segmentation, Segmenter};
     use std::sync::atomic::Ordering;
 
     pub use harmseg::Progress;
@@ -439,14 +455,10 @@ mod lib {
         seg.prepare(parts, pr)
     }
 
-    pub fn propose_with(
-        seg: &mut Segmenter,
-        strokes: &[Vec<usize>],
-        pr: &Progress,
-        stats: &WorkerStats,
-    ) -> Result<Segmentation> {
+    /// The cut of the strokes and side marks of `input` ([`Segmenter::propose_with`]).
+    pub fn propose_with(seg: &mut Segmenter, input: CutInput, pr: &Progress, stats: &WorkerStats) -> Result<Segmentation> {
         stats.solves.fetch_add(1, Ordering::SeqCst);
-        seg.propose_with(strokes, pr)
+        seg.propose_with(input, pr)
     }
 
     pub fn rescore(seg: &Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {

@@ -5,7 +5,7 @@
 use harmseg::{Params, Segmenter};
 use harmseg_viewer::app::demo_stroke;
 use harmseg::WeightKind;
-use harmseg_viewer::state::{CutParams, Stroke, TicketKind};
+use harmseg_viewer::state::{CutParams, Marks, Stroke, TicketKind};
 use harmseg_viewer::worker::{Command, Reply, Worker};
 use harmseg_viewer::ViewerState;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -59,6 +59,7 @@ fn a_cancelled_job_never_publishes_on_the_worker() {
     assert!(w.send(Command::Propose {
         job: 1,
         strokes: strokes.clone(),
+        marks: Marks::default(),
         params: CutParams::default(),
         cancel: c1.clone(),
     }));
@@ -72,12 +73,14 @@ fn a_cancelled_job_never_publishes_on_the_worker() {
     assert!(w.send(Command::Propose {
         job: 3,
         strokes: strokes.clone(),
+        marks: Marks::default(),
         params: CutParams::default(),
         cancel: c3,
     }));
     assert!(w.send(Command::Propose {
         job: 2,
         strokes,
+        marks: Marks::default(),
         params: CutParams::default(),
         cancel: Arc::new(AtomicBool::new(false)),
     }));

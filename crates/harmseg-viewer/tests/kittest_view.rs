@@ -408,3 +408,110 @@ fn undo_while_a_solve_runs_returns_within_a_frame() {
     assert_eq!((p.part, p.new_label), (0, 2));
     assert!(app.state.last_latency().is_some());
 }
+
+/// Pixels of the 3D view near a colour (sRGB, 0..1), within `tol` per channel (0..255).
+fn count_colour(app: &ViewerApp, c: [f32; 4], tol: i32) -> usize {
+    let img = app.gpu().unwrap().read_back().expect("read back the view");
+    let c = [0, 1, 2].map(|k| (c[k] * 255.0).round() as i32);
+    img.pixels()
+        .filter(|p| (0..3).all(|k| (p.0[k] as i32 - c[k]).abs() <= tol))
+        .count()
+}
+
+/// A click on the surface.
+fn click(h: &mut Harness<'static, ViewerApp>, at: Pos2) {
+    h.hover_at(at);
+    h.step();
+    h.drag_at(at);
+    h.step();
+    h.drop_at(at);
+    h.step();
+}
+
+#[test]
+fn paint_modes_mark_the_surface_and_propose_again() {
+    use harmseg_viewer::palette::{INSIDE_MARK, OUTSIDE_MARK};
+    use harmseg_viewer::state::{Side, Tool};
+    let mut h = harness();
+    h.state_mut().state.params = harmseg_viewer::state::CutParams::paper();
+    h.state_mut().state.params_changed();
+    wait_idle(&mut h);
+    let m = h.state().state.mesh().unwrap().clone();
+    let faces_of = |v: usize| (0..m.n_faces()).filter(|&f| m.faces()[f].contains(&v)).collect::<Vec<_>>();
+
+    // A click in the inside paint mode with no proposed cut: refused, with a message.
+    h.key_press(Key::Num2);
+    h.step();
+    assert_eq!(h.state().state.tool, Tool::Mark(Side::Inside));
+    let body = h.state().screen_pos([0.0, 0.15, 0.75]).expect("body on screen");
+    click(&mut h, body);
+    assert!(h.state().state.status.contains("no proposed cut"), "{}", h.state().state.status);
+    assert!(!h.state().state.is_solving());
+
+    harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
+    wait_idle(&mut h);
+    let p0 = h.state().state.proposal().unwrap().clone();
+    let new = p0.new_label;
+    assert_eq!(count_colour(h.state(), INSIDE_MARK, 24), 0, "no mark drawn yet");
+    // Click the front of the chest, three rings below the cut: an inside mark there.
+    let rest = harmseg_viewer::sample::vertex_beside_cut(&m, &|f| p0.seg.labels[f] == new, false, 3, [0.0, 0.7, 0.9])
+        .unwrap();
+    let at = h.state().screen_pos(m.vertices()[rest]).expect("the vertex on screen");
+    click(&mut h, at);
+    assert!(h.state().state.is_solving(), "a click marks and proposes again: {}", h.state().state.status);
+    wait_idle(&mut h);
+    let app = h.state();
+    assert!(app.state.error.is_none(), "{:?}", app.state.error);
+    let marks = app.state.pending_marks().clone();
+    assert_eq!((marks.inside.len(), marks.inside[0].len(), marks.outside.len()), (1, 1, 0), "{marks:?}");
+    let p1 = app.state.proposal().unwrap().clone();
+    assert_eq!(p1.marks, marks);
+    for f in faces_of(marks.inside[0][0]) {
+        assert_eq!(p1.seg.labels[f], new, "the clicked vertex's faces are in the new part");
+    }
+    let green = count_colour(app, INSIDE_MARK, 24);
+    assert!(green >= 12, "the inside mark is drawn: {green} pixels");
+
+    // Key 3, then a drag on the head: a painted outside mark.
+    h.key_press(Key::Num3);
+    h.step();
+    assert_eq!(h.state().state.tool, Tool::Mark(Side::Outside));
+    let a = h.state().screen_pos([-0.15, 1.45, 0.62]).unwrap();
+    let b = h.state().screen_pos([0.15, 1.45, 0.62]).unwrap();
+    assert_eq!(count_colour(h.state(), OUTSIDE_MARK, 24), 0);
+    drag(&mut h, a, b, 8);
+    wait_idle(&mut h);
+    let app = h.state();
+    assert!(app.state.error.is_none(), "{:?} {}", app.state.error, app.state.status);
+    let out = app.state.pending_marks().outside.clone();
+    assert!(out.len() == 1 && out[0].len() >= 3, "a path mark: {out:?}");
+    let p2 = app.state.proposal().unwrap().clone();
+    for &v in &out[0] {
+        assert!(faces_of(v).iter().all(|&f| p2.seg.labels[f] != new), "vertex {v} of the outside mark");
+    }
+    let orange = count_colour(app, OUTSIDE_MARK, 24);
+    assert!(orange >= 30, "the outside mark is drawn: {orange} pixels");
+    mask_status(&mut h);
+    let mut results = egui_kittest::SnapshotResults::new();
+    results.add(h.try_snapshot_options("marked_cut", &snapshot_options()));
+
+    // Ctrl+Z drops the painted mark (and its drawing); Ctrl+Shift+Z brings it back.
+    h.key_press_modifiers(ctrl(), Key::Z);
+    h.step();
+    h.step();
+    assert!(h.state().state.pending_marks().outside.is_empty());
+    assert_eq!(h.state().state.proposal().unwrap().seg.labels, p1.seg.labels);
+    assert_eq!(count_colour(h.state(), OUTSIDE_MARK, 24), 0, "the undone mark is not drawn");
+    h.key_press_modifiers(ctrl() | Modifiers::SHIFT, Key::Z);
+    wait_idle(&mut h);
+    assert_eq!(h.state().state.pending_marks().outside, out);
+    // Enter accepts the cut with its marks; 1 goes back to strokes.
+    h.key_press(Key::Enter);
+    h.step();
+    let c = &h.state().state.cuts()[0];
+    assert_eq!((c.inside.clone(), c.outside.clone()), (marks.inside.clone(), out));
+    h.key_press(Key::Num1);
+    h.step();
+    assert_eq!(h.state().state.tool, Tool::Stroke);
+    results.unwrap();
+}

@@ -159,3 +159,46 @@ fn an_old_viewer_session_still_opens() {
     assert_eq!(s.parts[1].name, "head");
     assert_eq!(s.cuts().len(), 1);
 }
+
+/// A session the library writes with side marks (as the CLI and Python do) opens in the viewer
+/// with the marked cut replayed; a mark of the next cut goes on top, and the viewer's session
+/// holds both cuts' marks.
+#[test]
+fn a_session_with_marks_written_by_the_library_opens_in_the_viewer() {
+    let (dir, mesh_path) = folder_with_teddy("marks");
+    let mesh = Arc::new(Mesh::load(&mesh_path).unwrap());
+    let mut seg = Segmenter::new(mesh.clone(), Params::default()).unwrap();
+    let plain = seg.propose(&[head_stroke(&mesh)]).unwrap();
+    let new = plain.labels.iter().copied().max().unwrap();
+    // An inside mark three rings below the plain cut, in front.
+    let below = harmseg_viewer::sample::vertex_beside_cut(&mesh, &|f| plain.labels[f] == new, false, 3, [0.0, 0.7, 0.8])
+        .unwrap();
+    let input = harmseg::CutInput::new(vec![head_stroke(&mesh)]).with_marks(vec![vec![below]], vec![]);
+    let marked = seg.propose(input).unwrap();
+    assert_ne!(marked.labels, plain.labels, "the mark moves the cut");
+    seg.accept(&marked).unwrap();
+    let path = dir.join("sessions").join("marks.json");
+    Session::from_segmenter(Some(&mesh_path), &seg).unwrap().save(&path).unwrap();
+    assert_eq!(Session::load(&path).unwrap().cuts[0].inside, vec![vec![mesh.vertex_to_file(below)]]);
+
+    let mut s = open(&path);
+    assert_eq!(s.labels(), seg.labels());
+    assert_eq!(s.cuts(), seg.cuts());
+    assert_eq!(s.cuts()[0].inside, vec![vec![below]]);
+    // The arm's cut with an outside mark on the arm, two rings from its cut.
+    s.add_stroke_vertices(&arm_stroke(&mesh), false);
+    assert!(s.wait_idle(T));
+    let p = s.proposal().unwrap().clone();
+    let arm = harmseg_viewer::sample::vertex_beside_cut(&mesh, &|f| p.seg.labels[f] == p.new_label, true, 2, [0.6, 0.1, 0.6])
+        .unwrap();
+    assert!(s.add_mark(harmseg_viewer::state::Side::Outside, &[arm]));
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?} {}", s.error, s.status);
+    assert!(s.accept());
+    let out = dir.join("sessions").join("marks2.json");
+    s.save_session(&out).unwrap();
+    let lib = Session::load(&out).unwrap();
+    assert_eq!(lib.cuts[0].inside, vec![vec![mesh.vertex_to_file(below)]]);
+    assert_eq!(lib.cuts[1].outside, vec![vec![mesh.vertex_to_file(arm)]]);
+    assert_eq!(lib.replay().unwrap().labels(), s.labels());
+}

@@ -382,3 +382,225 @@ fn the_default_parameters_cut_the_samples_head_like_the_paper_preset() {
     let iou = inter as f64 / union as f64;
     assert!(iou > 0.95, "the default preset's head differs from the paper preset's: IoU {iou:.3}");
 }
+
+// ---- side marks (issue 19) ---------------------------------------------------------------------
+
+use harmseg_viewer::state::Side;
+
+/// The faces around vertex `v`.
+fn faces_of(m: &harmseg::Mesh, v: usize) -> Vec<usize> {
+    (0..m.n_faces()).filter(|&f| m.faces()[f].contains(&v)).collect()
+}
+
+/// The demo stroke's proposal and two vertices three rings from its cut: one in the rest (below
+/// the neck, in front) and one in the new part (the head, in front).
+fn demo_proposal_and_marks(s: &mut ViewerState) -> (usize, usize) {
+    demo_stroke(s);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p = s.proposal().expect("the demo stroke's proposal");
+    let (labels, new) = (p.seg.labels.clone(), p.new_label);
+    let m = s.mesh().unwrap().clone();
+    let in_new = |f: usize| labels[f] == new;
+    let rest = harmseg_viewer::sample::vertex_beside_cut(&m, &in_new, false, 3, [0.0, 0.7, 0.8]).unwrap();
+    let head = harmseg_viewer::sample::vertex_beside_cut(&m, &in_new, true, 3, [0.0, 1.2, 0.8]).unwrap();
+    (rest, head)
+}
+
+#[test]
+fn a_mark_reproposes_and_its_faces_end_on_its_side() {
+    let mut s = sample_state();
+    let (rest, head) = demo_proposal_and_marks(&mut s);
+    let m = s.mesh().unwrap().clone();
+    let p0 = s.proposal().unwrap().clone();
+    let new = p0.new_label;
+    assert!(faces_of(&m, rest).iter().all(|&f| p0.seg.labels[f] != new), "before: the vertex is in the rest");
+    let solves = s.worker_stats().unwrap().solves.load(std::sync::atomic::Ordering::SeqCst);
+
+    // An inside mark on the rest: proposed again at once, on the worker.
+    assert!(s.add_mark(Side::Inside, &[rest]));
+    assert!(s.is_solving(), "a new mark proposes the cut again at once");
+    assert_eq!(s.pending_marks().inside, vec![vec![rest]]);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p1 = s.proposal().unwrap().clone();
+    assert_eq!(s.worker_stats().unwrap().solves.load(std::sync::atomic::Ordering::SeqCst), solves + 1);
+    assert_eq!((p1.seg.inside.clone(), p1.seg.outside.clone()), (vec![vec![rest]], vec![]), "the library got the mark");
+    assert_eq!(p1.marks, *s.pending_marks());
+    for f in faces_of(&m, rest) {
+        assert_eq!(p1.seg.labels[f], new, "face {f} around the inside mark is in the new part");
+    }
+
+    // An outside mark on the head, added to the same cut: both marks hold.
+    assert!(faces_of(&m, head).iter().all(|&f| p1.seg.labels[f] == new), "before: the vertex is in the new part");
+    assert!(s.add_mark(Side::Outside, &[head]));
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    let p2 = s.proposal().unwrap().clone();
+    assert_eq!((p2.seg.inside.clone(), p2.seg.outside.clone()), (vec![vec![rest]], vec![vec![head]]));
+    for f in faces_of(&m, head) {
+        assert_ne!(p2.seg.labels[f], new, "face {f} around the outside mark stays out of the new part");
+    }
+    for f in faces_of(&m, rest) {
+        assert_eq!(p2.seg.labels[f], new, "the inside mark still holds");
+    }
+    // A painted path: its vertices (deduplicated) are one mark.
+    let path = harmseg::stroke_path(&m, &[rest, m.neighbours(rest)[0]]).unwrap();
+    let mut drawn = path.clone();
+    drawn.extend(path.iter().rev());
+    assert!(s.add_mark(Side::Inside, &drawn));
+    assert_eq!(s.pending_marks().inside[1], path, "each vertex once, in the order painted");
+    assert!(s.wait_idle(T));
+    // Accepting records the marks (the library's CutRecord).
+    assert!(s.accept());
+    let c = &s.cuts()[0];
+    assert_eq!((c.inside.clone(), c.outside.clone()), (vec![vec![rest], path], vec![vec![head]]));
+    assert!(s.pending_marks().is_empty(), "the next cut starts without marks");
+}
+
+#[test]
+fn undo_and_redo_of_a_mark() {
+    let mut s = sample_state();
+    let (rest, _) = demo_proposal_and_marks(&mut s);
+    let l0 = s.proposal().unwrap().seg.labels.clone();
+    assert!(s.add_mark(Side::Inside, &[rest]));
+    assert!(s.wait_idle(T));
+    let l1 = s.proposal().unwrap().seg.labels.clone();
+    assert_ne!(l0, l1, "the mark moved the cut");
+    let solves = |s: &ViewerState| s.worker_stats().unwrap().solves.load(std::sync::atomic::Ordering::SeqCst);
+    let n = solves(&s);
+
+    // Undo drops the mark and shows the proposal before it at once.
+    assert!(s.undo());
+    assert!(s.pending_marks().is_empty());
+    assert!(!s.is_solving(), "the previous proposal is shown again without a solve");
+    assert_eq!(s.proposal().unwrap().seg.labels, l0);
+    assert!(s.proposal().unwrap().marks.is_empty());
+    assert_eq!(s.pending_strokes().len(), 1, "the stroke stays");
+    assert!(s.wait_idle(T));
+    assert_eq!(solves(&s), n);
+    // Redo brings it back and proposes again.
+    assert!(s.redo());
+    assert_eq!(s.pending_marks().inside, vec![vec![rest]]);
+    assert!(s.wait_idle(T));
+    assert_eq!(s.proposal().unwrap().seg.labels, l1);
+    assert!(!s.redo(), "nothing more to redo");
+
+    // Accept, undo the cut: its proposal comes back with its mark; undo again drops the mark.
+    assert!(s.accept());
+    assert_eq!(s.cuts()[0].inside, vec![vec![rest]]);
+    assert!(s.undo());
+    assert_eq!(s.n_parts(), 1);
+    assert_eq!(s.pending_marks().inside, vec![vec![rest]], "the undone cut's marks are pending again");
+    assert_eq!(s.proposal().unwrap().seg.labels, l1);
+    assert!(s.undo());
+    assert!(s.pending_marks().is_empty());
+    assert_eq!(s.proposal().unwrap().seg.labels, l0);
+    assert!(s.undo(), "undo the stroke");
+    assert!(s.proposal().is_none());
+    // And forward again to the accepted cut with its mark.
+    assert!(s.redo() && s.redo());
+    assert!(s.wait_idle(T));
+    assert!(s.redo());
+    assert_eq!((s.n_parts(), s.cuts()[0].inside.clone()), (2, vec![vec![rest]]));
+    assert_eq!(s.labels(), &l1[..]);
+}
+
+#[test]
+fn a_refused_mark_keeps_the_proposal() {
+    let mut s = sample_state();
+    // No proposed cut: the mark is refused at once, with a message.
+    let m = s.mesh().unwrap().clone();
+    assert!(!s.add_mark(Side::Inside, &[0]));
+    assert!(s.status.contains("no proposed cut"), "{}", s.status);
+    assert!(!s.is_solving() && !s.can_undo());
+
+    // The head cut accepted, then the arm's proposal on the body part.
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    assert!(s.accept());
+    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
+    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
+    assert!(s.wait_idle(T));
+    let p = s.proposal().unwrap().clone();
+    assert_eq!(p.part, 0);
+    // A mark on the head, another part than the cut's: the library refuses it.
+    let top = harmseg_viewer::app::nearest_vertex(&m, [0.0, 2.0, 0.0]);
+    assert!(faces_of(&m, top).iter().all(|&f| s.labels()[f] == 1), "the vertex is in the head part");
+    assert!(s.add_mark(Side::Inside, &[top]));
+    assert!(s.is_solving());
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "a refused mark is no error: {:?}", s.error);
+    assert!(s.status.contains("mark refused") && s.status.contains("invalid mark: inside mark 0"), "{}", s.status);
+    assert!(s.status.contains("not on the piece of part 0"), "the library's message: {}", s.status);
+    let q = s.proposal().expect("the previous proposal stays");
+    assert_eq!(q.seg.labels, p.seg.labels);
+    assert!(q.marks.is_empty() && s.pending_marks().is_empty(), "the refused mark is dropped");
+    // A vertex marked inside, then outside: the second is refused, the first kept.
+    let v = harmseg_viewer::sample::vertex_beside_cut(&m, &|f| p.seg.labels[f] == p.new_label, false, 2, [0.8, 0.1, 0.4])
+        .unwrap();
+    assert!(s.add_mark(Side::Inside, &[v]));
+    assert!(s.wait_idle(T));
+    let with_inside = s.proposal().unwrap().seg.labels.clone();
+    assert!(s.add_mark(Side::Outside, &[v]));
+    assert!(s.wait_idle(T));
+    assert!(s.status.contains("both"), "{}", s.status);
+    assert_eq!(s.proposal().unwrap().seg.labels, with_inside);
+    assert_eq!((s.pending_marks().inside.clone(), s.pending_marks().outside.len()), (vec![vec![v]], 0));
+    // The history holds the stroke and the kept mark only.
+    assert!(s.undo());
+    assert!(s.pending_marks().is_empty());
+    assert_eq!(s.proposal().unwrap().seg.labels, p.seg.labels);
+    assert!(s.undo(), "undo the arm stroke");
+    assert!(s.pending_strokes().is_empty());
+    assert_eq!(s.n_parts(), 2, "nothing accepted changed");
+}
+
+#[test]
+fn a_session_with_marks_round_trips_through_the_viewer() {
+    let mut s = sample_state();
+    let (rest, head) = demo_proposal_and_marks(&mut s);
+    assert!(s.add_mark(Side::Inside, &[rest]));
+    assert!(s.add_mark(Side::Outside, &[head]));
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(s.accept());
+    let path = tmp("marks_session.json");
+    s.save_session(&path).unwrap();
+    // The library's session holds the marks, in file vertex ids.
+    let m = s.mesh().unwrap().clone();
+    let lib = harmseg::session::Session::load(&path).unwrap();
+    assert_eq!(lib.cuts[0].inside, vec![vec![m.vertex_to_file(rest)]]);
+    assert_eq!(lib.cuts[0].outside, vec![vec![m.vertex_to_file(head)]]);
+    let replayed = lib.replay_on(Arc::new(harmseg_viewer::sample::teddy())).unwrap();
+    assert_eq!(replayed.labels(), s.labels(), "the library replays the marked cut");
+    // The viewer opens it with the marks in its cut, and the same labels.
+    let mut r = ViewerState::default();
+    r.open_path(&path);
+    assert!(r.wait_idle(T));
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.cuts(), s.cuts());
+    assert_eq!(r.cuts()[0].inside, vec![vec![rest]]);
+    assert_eq!(r.labels(), s.labels());
+    // Saved again from the reopened viewer: the same marks.
+    let again = tmp("marks_session_again.json");
+    r.save_session(&again).unwrap();
+    let lib2 = harmseg::session::Session::load(&again).unwrap();
+    assert_eq!((&lib2.cuts[0].inside, &lib2.cuts[0].outside), (&lib.cuts[0].inside, &lib.cuts[0].outside));
+}
+
+#[test]
+fn the_command_line_takes_marks_for_the_stroke_before_them() {
+    let args = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let o = harmseg_viewer::parse_args(args(&["--stroke", "1,2", "--inside", "5", "--outside", "7,8,9", "--inside", "3,4"]))
+        .unwrap()
+        .unwrap();
+    assert_eq!(o.stroke, Some((1, 2)));
+    assert_eq!(o.inside, vec![vec![5], vec![3, 4]]);
+    assert_eq!(o.outside, vec![vec![7, 8, 9]]);
+    assert!(harmseg_viewer::parse_args(args(&["--inside", "5", "--stroke", "1,2"])).is_err(), "a mark needs a stroke before it");
+    assert!(harmseg_viewer::parse_args(args(&["--stroke", "1,2", "--outside", "x"])).is_err());
+    assert!(harmseg_viewer::parse_args(args(&["--stroke", "1,2", "--inside"])).is_err());
+    assert!(harmseg_viewer::parse_args(args(&["--help"])).unwrap().is_none());
+}

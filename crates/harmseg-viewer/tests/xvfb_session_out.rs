@@ -187,3 +187,79 @@ fn a_session_opens_by_a_relative_path_from_another_working_directory() {
     }
     assert!(after.iter().filter(|&&l| l == 2).count() > 100, "the arm is cut off");
 }
+
+/// File ids of two vertices three rings from the scripted stroke's cut with the viewer's default
+/// parameters: one below it (in the rest) and one above it (in the new part).
+fn sample_marks() -> (usize, usize) {
+    let m = std::sync::Arc::new(harmseg_viewer::sample::teddy());
+    let (a, b) = sample_stroke();
+    let path = harmseg::stroke_path(&m, &[m.vertex_from_file(a).unwrap(), m.vertex_from_file(b).unwrap()]).unwrap();
+    let mut seg = harmseg::Segmenter::new(m.clone(), harmseg::Params::default()).unwrap();
+    let p = seg.propose(&[path]).unwrap();
+    let new = p.labels.iter().copied().max().unwrap();
+    let beside = |new_side: bool, toward: [f64; 3]| {
+        let v = harmseg_viewer::sample::vertex_beside_cut(&m, &|f| p.labels[f] == new, new_side, 3, toward).unwrap();
+        m.vertex_to_file(v)
+    };
+    (beside(false, [0.0, 0.7, 0.8]), beside(true, [0.0, 1.2, 0.8]))
+}
+
+#[test]
+fn scripted_marks_go_with_the_accepted_cut_into_the_session() {
+    let dir = scratch("marks");
+    let out = dir.join("out.json");
+    let (a, b) = sample_stroke();
+    let (below, above) = sample_marks();
+    let ab = format!("{a},{b}");
+    let (i, o) = (below.to_string(), above.to_string());
+    let args: Vec<&std::ffi::OsStr> = vec![
+        "--stroke".as_ref(),
+        ab.as_ref(),
+        "--inside".as_ref(),
+        i.as_ref(),
+        "--outside".as_ref(),
+        o.as_ref(),
+        "--accept".as_ref(),
+        "--session-out".as_ref(),
+        out.as_os_str(),
+    ];
+    let run = xvfb_run(&args);
+    assert!(run.status.success(), "{}", text(&run));
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("harmseg-viewer latency: marks of stroke 1"), "{}", text(&run));
+    assert!(stdout.contains("\"kind\": \"mark\""), "{}", text(&run));
+    let s = harmseg::session::Session::load(&out).unwrap();
+    assert_eq!((s.cuts[0].inside.clone(), s.cuts[0].outside.clone()), (vec![vec![below]], vec![vec![above]]));
+    // The replayed cut honours them.
+    let m = std::sync::Arc::new(harmseg_viewer::sample::teddy());
+    let r = s.replay_on(m.clone()).unwrap();
+    let label_at = |file_v: usize| {
+        let v = m.vertex_from_file(file_v).unwrap();
+        let f = m.faces().iter().position(|t| t.contains(&v)).unwrap();
+        r.labels()[f]
+    };
+    assert_eq!((label_at(below), label_at(above)), (1, 0));
+}
+
+#[test]
+fn a_scripted_mark_the_library_refuses_exits_with_its_message() {
+    let dir = scratch("badmark");
+    let out = dir.join("out.json");
+    let (a, b) = sample_stroke();
+    let (below, _) = sample_marks();
+    let ab = format!("{a},{b}");
+    let v = below.to_string();
+    let run = xvfb_run(&[
+        "--stroke".as_ref(),
+        ab.as_ref(),
+        "--inside".as_ref(),
+        v.as_ref(),
+        "--outside".as_ref(),
+        v.as_ref(),
+        "--session-out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(run.status.code(), Some(2), "{}", text(&run));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("mark refused") && stderr.contains("both"), "{}", text(&run));
+}

@@ -1,4 +1,5 @@
-//! Keys and mouse: the shortcuts, and the 3D view (strokes, orbit, pan, zoom, picking).
+//! Keys and mouse: the shortcuts, and the 3D view (strokes, side marks, orbit, pan, zoom,
+//! picking).
 
 use super::*;
 
@@ -57,6 +58,33 @@ impl ViewerApp {
         if pressed(Key::I) {
             self.view.show_candidates = !self.view.show_candidates;
         }
+        // The paint modes: 2 and 3 toggle inside and outside marks, 1 goes back to strokes.
+        if pressed(Key::Num1) {
+            self.set_tool(Tool::Stroke);
+        }
+        for (key, side) in [(Key::Num2, Side::Inside), (Key::Num3, Side::Outside)] {
+            if pressed(key) {
+                let t = if self.state.tool == Tool::Mark(side) { Tool::Stroke } else { Tool::Mark(side) };
+                self.set_tool(t);
+            }
+        }
+    }
+
+    /// Switches what a left-drag or click on the surface does, with a status message.
+    pub(super) fn set_tool(&mut self, tool: Tool) {
+        if self.state.tool == tool {
+            return;
+        }
+        self.state.tool = tool;
+        self.state.status = match tool {
+            Tool::Stroke => "stroke mode: left-drag across a boundary to cut".into(),
+            Tool::Mark(side) => format!(
+                "{} marks ({}): click a vertex or drag a path on the surface to put it {} the proposed cut's new part; 1 goes back to strokes",
+                side.name(),
+                if side == Side::Inside { "green" } else { "orange" },
+                if side == Side::Inside { "in" } else { "out of" }
+            ),
+        };
     }
 
     pub(super) fn view_ui(&mut self, ui: &mut egui::Ui) {
@@ -80,10 +108,16 @@ impl ViewerApp {
             let origin = press_origin.or(latest).unwrap_or(rect.center());
             self.drag = if resp.dragged_by(PointerButton::Primary) && !mods.alt {
                 match self.ray_at(origin).and_then(|r| self.state.pick(&r)) {
-                    Some(hit) if self.state.data.is_some() && !self.state.is_loading() => {
-                        self.state.begin_stroke(&hit);
-                        Drag::Stroke { add: mods.shift }
-                    }
+                    Some(hit) if self.state.data.is_some() && !self.state.is_loading() => match self.state.tool {
+                        Tool::Stroke => {
+                            self.state.begin_stroke(&hit);
+                            Drag::Stroke { add: mods.shift }
+                        }
+                        Tool::Mark(side) => {
+                            self.state.begin_mark(side, &hit);
+                            Drag::Mark
+                        }
+                    },
                     _ => Drag::Orbit,
                 }
             } else if resp.dragged_by(PointerButton::Middle)
@@ -98,14 +132,19 @@ impl ViewerApp {
         if resp.dragged() {
             let delta = resp.drag_delta();
             match self.drag {
-                Drag::Stroke { .. } => {
+                Drag::Stroke { .. } | Drag::Mark => {
                     if let (Some(prev), Some(cur)) = (self.last_pointer, latest) {
-                        // Sample the segment every few pixels so fast strokes stay on the surface.
+                        // Sample the segment every few pixels so fast strokes stay on the surface
+                        // (and a painted mark takes the vertices along the whole drag).
                         let n = ((cur - prev).length() / 4.0).ceil().max(1.0) as usize;
                         for k in 1..=n {
                             let p = prev + (cur - prev) * (k as f32 / n as f32);
                             if let Some(hit) = self.ray_at(p).and_then(|r| self.state.pick(&r)) {
-                                self.state.extend_stroke(&hit);
+                                if self.drag == Drag::Mark {
+                                    self.state.extend_mark(&hit);
+                                } else {
+                                    self.state.extend_stroke(&hit);
+                                }
                             }
                         }
                         self.last_pointer = Some(cur);
@@ -117,11 +156,29 @@ impl ViewerApp {
             }
         }
         if resp.drag_stopped() {
-            if let Drag::Stroke { add } = self.drag {
-                self.state.end_stroke(add);
+            match self.drag {
+                Drag::Stroke { add } => self.state.end_stroke(add),
+                Drag::Mark => {
+                    self.state.end_mark();
+                }
+                _ => {}
             }
             self.drag = Drag::None;
             self.last_pointer = None;
+        }
+        // A click in a paint mode marks the vertex under the pointer (a double click's second
+        // click centres the view instead).
+        if let Tool::Mark(side) = self.state.tool {
+            if resp.clicked_by(PointerButton::Primary) && !resp.double_clicked() && !mods.alt && !self.state.is_loading() {
+                let at = resp.interact_pointer_pos().or(latest);
+                if let Some(hit) = at.and_then(|p| self.ray_at(p)).and_then(|r| self.state.pick(&r)) {
+                    self.state.begin_mark(side, &hit);
+                    self.state.end_mark();
+                }
+            }
+            if resp.hovered() {
+                ctx.set_cursor_icon(egui::CursorIcon::Crosshair);
+            }
         }
         if resp.double_clicked() {
             if let Some(hit) = latest.and_then(|p| self.ray_at(p)).and_then(|r| self.state.pick(&r)) {
@@ -218,7 +275,17 @@ impl ViewerApp {
                 self.state.error = None;
             }
         }
-        if self.state.data.is_some()
+        if let Tool::Mark(side) = self.state.tool {
+            let c = if side == Side::Inside { palette::INSIDE_MARK } else { palette::OUTSIDE_MARK };
+            let c = Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8);
+            painter.text(
+                rect.left_bottom() + egui::vec2(12.0, -14.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!("painting {} marks ({}; 1: strokes)", side.name(), if side == Side::Inside { "2" } else { "3" }),
+                egui::FontId::proportional(14.0),
+                c,
+            );
+        } else if self.state.data.is_some()
             && self.state.n_parts() <= 1
             && self.state.proposal().is_none()
             && !self.state.busy()

@@ -11,7 +11,8 @@ pub use dialogs::save_png;
 pub use script::{demo_stroke, nearest_vertex};
 
 use crate::render::{GpuView, ViewOptions};
-use crate::state::{CutParams, ViewerState};
+use crate::palette;
+use crate::state::{CutParams, Side, Tool, ViewerState};
 use eframe::egui::{self, Color32, Key, Modifiers, PointerButton, Pos2, Rect, RichText, Sense, ViewportCommand};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -32,6 +33,10 @@ pub struct StartOptions {
     /// `repeat` times once the mesh is shown (and prepared, unless `cold`); each stroke's latency
     /// from release to the shown proposal, and the frame rate while the worker ran, are printed.
     pub stroke: Option<(usize, usize)>,
+    /// Side marks of the scripted stroke's cut (`--inside`, `--outside`: file vertex ids, one
+    /// list per mark), added once its proposal is shown, as a user paints them.
+    pub inside: Vec<Vec<usize>>,
+    pub outside: Vec<Vec<usize>>,
     pub repeat: usize,
     /// Draw the first scripted stroke as soon as the mesh is shown, while it is being prepared.
     pub cold: bool,
@@ -141,12 +146,17 @@ pub const BINDINGS: &[(&str, &str)] = &[
         "draw a stroke (release: the cut is computed)",
     ),
     ("Shift + left-drag", "add a stroke to the proposed cut"),
+    (
+        "2 / 3",
+        "paint inside (green) / outside (orange) marks of the proposed cut: click a vertex or drag a path; the cut is proposed again at once",
+    ),
+    ("1 (or 2 / 3 again)", "back to strokes"),
     ("Left-drag off the surface, right-drag", "orbit"),
     ("Middle-drag, Shift + right-drag", "pan"),
     ("Wheel", "zoom"),
     ("Double-click", "centre the view on the point"),
     ("Enter / Esc", "accept / discard the proposed cut"),
-    ("Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y)", "undo / redo strokes and cuts"),
+    ("Ctrl+Z / Ctrl+Shift+Z (Ctrl+Y)", "undo / redo strokes, marks and cuts"),
     ("F / R", "fit to view / reset the view"),
     ("W / C / I", "wireframe / field colormap / candidate isolines"),
     ("Ctrl+O / Ctrl+S", "open / save the session"),
@@ -156,6 +166,8 @@ pub const BINDINGS: &[(&str, &str)] = &[
 enum Drag {
     None,
     Stroke { add: bool },
+    /// Painting a side mark (a paint mode).
+    Mark,
     Orbit,
     Pan,
 }
@@ -175,6 +187,8 @@ enum Script {
     Load,
     /// Latency run: waiting for the proposal of scripted stroke `i` (0-based).
     Stroke(usize),
+    /// Waiting for the proposal of scripted stroke `i` with its side marks.
+    Marks(usize),
     /// Waiting for the demo cut's proposal.
     Cut,
     /// Counting frames before the screenshot.
@@ -221,6 +235,8 @@ pub struct ViewerApp {
     view_time: Duration,
     /// The scripted stroke's path (computed once).
     script_path: Option<Vec<usize>>,
+    /// The measured latencies the script has printed.
+    script_seen: usize,
     /// `HARMSEG_VIEWER_FRAME_LOG=1`: print every frame whose app part takes over 100 ms.
     frame_log: bool,
     /// `--session-out`: whether a write was tried, and the error of a failed one.
@@ -276,6 +292,7 @@ impl ViewerApp {
             frames: FrameStats::default(),
             view_time: Duration::ZERO,
             script_path: None,
+            script_seen: 0,
             frame_log: std::env::var_os("HARMSEG_VIEWER_FRAME_LOG").is_some_and(|v| v == "1"),
             session_out_tried: false,
             session_out_error: None,

@@ -2,7 +2,7 @@
 //! the help window.
 
 use super::*;
-use harmseg::{Boundary, Formulation, WeightKind};
+use harmseg::{Boundary, Formulation, SnapParams, WeightKind};
 
 impl ViewerApp {
     pub(super) fn panel_ui(&mut self, ui: &mut egui::Ui) {
@@ -208,11 +208,13 @@ impl ViewerApp {
                         ui.end_row();
                         ui.label("boundary");
                         let optimize = Boundary::Optimize { levels: mem.levels, eta: mem.eta, lambda: mem.lambda };
+                        let snap = Boundary::Snap(mem.snap);
                         egui::ComboBox::from_id_salt("boundary")
                             .selected_text(match boundary {
                                 Boundary::AsCut => "as cut",
                                 Boundary::Optimize { .. } => "optimize",
                                 Boundary::Exact => "exact split",
+                                Boundary::Snap(_) => "snap",
                             })
                             .show_ui(ui, |ui| {
                                 ui.selectable_value(boundary, Boundary::AsCut, "as cut")
@@ -228,6 +230,18 @@ impl ViewerApp {
                                 }
                                 ui.selectable_value(boundary, Boundary::Exact, "exact split")
                                     .on_hover_text("split the triangles along the isoline (METHOD.md 8.3)");
+                                let is_snap = matches!(boundary, Boundary::Snap(_));
+                                if ui
+                                    .selectable_label(is_snap, "snap")
+                                    .on_hover_text(
+                                        "the snapping minimum cut (beyond the paper): the boundary may leave the isoline \
+                                         for a nearby crease; a cut with side marks always takes it",
+                                    )
+                                    .clicked()
+                                    && !is_snap
+                                {
+                                    *boundary = snap;
+                                }
                             });
                         ui.end_row();
                         ui.label("levels");
@@ -237,6 +251,14 @@ impl ViewerApp {
                             _ => ui.add_enabled(false, egui::Slider::new(&mut levels, 0..=4)),
                         };
                         l.on_hover_text("levels of 1-to-4 refinement of the band around the cut");
+                        ui.end_row();
+                        ui.label("snap lambda");
+                        let mut snap_lambda = mem.snap.lambda;
+                        let l = match boundary {
+                            Boundary::Snap(sp) => ui.add(egui::Slider::new(&mut sp.lambda, 0.0..=4.0)),
+                            _ => ui.add_enabled(false, egui::Slider::new(&mut snap_lambda, 0.0..=4.0)),
+                        };
+                        l.on_hover_text("the snapping cut's weight of the creases against the field (snap)");
                         ui.end_row();
                     });
                     mem.remember(p);
@@ -267,6 +289,7 @@ impl ViewerApp {
                         self.state.redo();
                     }
                 });
+                self.tool_ui(ui);
                 self.candidates_ui(ui);
             });
 
@@ -274,6 +297,32 @@ impl ViewerApp {
                 .default_open(true)
                 .show(ui, |ui| self.parts_ui(ui));
         });
+    }
+
+    /// The paint modes: strokes, inside marks, outside marks (keys 1, 2, 3), and the proposed
+    /// cut's marks.
+    pub(super) fn tool_ui(&mut self, ui: &mut egui::Ui) {
+        let mut tool = self.state.tool;
+        ui.horizontal_wrapped(|ui| {
+            ui.label("draw:");
+            ui.selectable_value(&mut tool, Tool::Stroke, "stroke (1)")
+                .on_hover_text("left-drag across a boundary: a cut (Shift: add to the proposed cut)");
+            for (side, label, hint, c) in [
+                (Side::Inside, "inside mark (2)", "click or drag: these faces go to the new part", palette::INSIDE_MARK),
+                (Side::Outside, "outside mark (3)", "click or drag: these faces stay out of the new part", palette::OUTSIDE_MARK),
+            ] {
+                let c = Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8);
+                ui.selectable_value(&mut tool, Tool::Mark(side), RichText::new(label).color(c))
+                    .on_hover_text(format!("{hint} (the proposed cut is computed again at once)"));
+            }
+        });
+        if tool != self.state.tool {
+            self.set_tool(tool);
+        }
+        let m = self.state.pending_marks();
+        if !m.is_empty() {
+            ui.label(format!("marks: {} inside, {} outside (Ctrl+Z undoes the last)", m.inside.len(), m.outside.len()));
+        }
     }
 
     pub(super) fn candidates_ui(&mut self, ui: &mut egui::Ui) {
@@ -414,11 +463,12 @@ pub struct ParamMemory {
     pub levels: usize,
     pub eta: f64,
     pub lambda: f64,
+    pub snap: SnapParams,
 }
 
 impl Default for ParamMemory {
     fn default() -> Self {
-        ParamMemory { sigma: 0.5, weight: 1000.0, levels: 1, eta: 0.5, lambda: 1.0 }
+        ParamMemory { sigma: 0.5, weight: 1000.0, levels: 1, eta: 0.5, lambda: 1.0, snap: SnapParams::default() }
     }
 }
 
@@ -432,6 +482,9 @@ impl ParamMemory {
         }
         if let Boundary::Optimize { levels, eta, lambda } = p.boundary {
             (self.levels, self.eta, self.lambda) = (levels, eta, lambda);
+        }
+        if let Boundary::Snap(sp) = p.boundary {
+            self.snap = sp;
         }
     }
 }

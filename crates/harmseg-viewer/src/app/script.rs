@@ -1,7 +1,8 @@
 //! The scripted runs: `--screenshot` (with `--demo-cut`), the latency run of `--stroke`
-//! (with `--accept`), and the demo stroke.
+//! (with `--inside` / `--outside` marks and `--accept`), and the demo stroke.
 
 use super::*;
+use crate::state::{dedup_mark, Marks};
 
 impl ViewerApp {
     /// The scripted run of `--screenshot` (and `--demo-cut`), and the latency run of `--stroke`.
@@ -49,15 +50,22 @@ impl ViewerApp {
                     self.script = Script::Frames(3);
                 }
             }
-            Script::Stroke(i) => {
+            Script::Stroke(i) | Script::Marks(i) => {
                 if self.state.is_solving() {
                     return;
                 }
-                let Some(l) = self.state.latencies.get(i).copied() else {
+                let marks = matches!(self.script, Script::Marks(_));
+                if marks && self.state.pending_marks() != &self.script_marks() {
+                    // The library refused a mark: the previous cut stays, without it.
+                    eprintln!("harmseg-viewer: the marks of scripted stroke {}: {}", i + 1, self.state.status);
+                    std::process::exit(2);
+                }
+                let Some(l) = self.state.latencies.get(self.script_seen).copied() else {
                     if self.state.error.is_some() || self.state.proposal().is_none() {
                         eprintln!(
-                            "harmseg-viewer: scripted stroke {} gave no cut: {}",
+                            "harmseg-viewer: scripted stroke {}{} gave no cut: {}",
                             i + 1,
+                            if marks { " with its marks" } else { "" },
                             self.state.error.as_deref().unwrap_or("")
                         );
                         std::process::exit(2);
@@ -65,9 +73,19 @@ impl ViewerApp {
                     // The proposal is in; its latency is recorded once the frame is shown.
                     return;
                 };
-                println!("harmseg-viewer latency: stroke {}: {}", i + 1, l.text());
+                self.script_seen += 1;
+                if marks {
+                    println!("harmseg-viewer latency: marks of stroke {}: {}", i + 1, l.text());
+                } else {
+                    println!("harmseg-viewer latency: stroke {}: {}", i + 1, l.text());
+                }
                 println!("harmseg-viewer latency-json: {}", l.json());
-                if i + 1 < self.start.repeat.max(1) {
+                if !marks && !(self.start.inside.is_empty() && self.start.outside.is_empty()) {
+                    if !self.scripted_marks() {
+                        std::process::exit(2);
+                    }
+                    self.script = Script::Marks(i);
+                } else if i + 1 < self.start.repeat.max(1) {
                     let (a, b) = self.start.stroke.unwrap_or_default();
                     if !self.scripted_stroke(a, b) {
                         std::process::exit(2);
@@ -117,6 +135,43 @@ impl ViewerApp {
             Script::Frames(n) => self.script = Script::Frames(n - 1),
             Script::Shot | Script::Done => {}
         }
+    }
+
+    /// The scripted marks in mesh vertex ids (the file's ids mapped; unknown ids are dropped,
+    /// [`ViewerApp::scripted_marks`] reports them).
+    fn script_marks(&self) -> Marks {
+        let Some(m) = self.state.mesh() else { return Marks::default() };
+        let map = |lists: &[Vec<usize>]| -> Vec<Vec<usize>> {
+            lists
+                .iter()
+                .map(|l| dedup_mark(&l.iter().filter_map(|&v| m.vertex_from_file(v).ok()).collect::<Vec<_>>()))
+                .collect()
+        };
+        Marks { inside: map(&self.start.inside), outside: map(&self.start.outside) }
+    }
+
+    /// Adds the scripted side marks (`--inside`, `--outside`) to the proposed cut, one after
+    /// another as a user paints them (each proposes again; the last one's proposal is waited for).
+    pub(super) fn scripted_marks(&mut self) -> bool {
+        let Some(m) = self.state.mesh().cloned() else { return false };
+        for (flag, lists) in [("--inside", &self.start.inside), ("--outside", &self.start.outside)] {
+            for l in lists {
+                if let Some(&v) = l.iter().find(|&&v| m.vertex_from_file(v).is_err()) {
+                    eprintln!("harmseg-viewer: {flag}: vertex {v} is not in the mesh ({} vertices)", m.n_file_vertices());
+                    return false;
+                }
+            }
+        }
+        let marks = self.script_marks();
+        for (side, lists) in [(Side::Inside, &marks.inside), (Side::Outside, &marks.outside)] {
+            for mark in lists {
+                if !self.state.add_mark(side, mark) {
+                    eprintln!("harmseg-viewer: the scripted mark {mark:?} was not added: {}", self.state.status);
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Draws the scripted stroke from vertex `a` to `b` (along their shortest path).

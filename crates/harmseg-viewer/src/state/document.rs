@@ -1,12 +1,13 @@
-//! The document: strokes, the proposal, accepted cuts and parts, with undo and redo of every
-//! stroke, discard and cut. Never waits: the worker follows the document.
+//! The document: strokes, side marks, the proposal, accepted cuts and parts, with undo and redo
+//! of every stroke, mark, discard and cut. Never waits: the worker follows the document.
 
 use super::*;
 
 #[derive(Debug, Clone)]
 pub(crate) enum Action {
-    /// The pending strokes changed (a stroke was drawn).
-    Stroke { before: Vec<Stroke>, after: Vec<Stroke> },
+    /// The pending strokes or marks changed (a stroke was drawn, a mark painted). `shown`: the
+    /// proposal that was shown for `before`, which undo shows again at once (no solve).
+    Input { before: Draft, after: Draft, shown: Option<Arc<Proposal>> },
     /// A proposal was discarded (Esc).
     Discard { proposal: Arc<Proposal> },
     /// A proposal was accepted: the labels before and after, so undo and redo apply at once.
@@ -58,17 +59,113 @@ impl ViewerState {
             return;
         }
         let before = self.pending.clone();
+        // A stroke added to the proposed cut keeps its marks; a new cut starts without any.
         let mut after = if add && self.proposal.is_some() {
             before.clone()
         } else {
-            Vec::new()
+            Draft::default()
         };
-        after.push(s);
-        self.push_action(Action::Stroke {
-            before,
-            after: after.clone(),
-        });
+        after.strokes.push(s);
+        self.push_input(before, after.clone());
         self.set_pending(after);
+    }
+
+    // ---- side marks ----------------------------------------------------------------------
+
+    /// Starts painting a side mark at a surface hit (a paint mode): the hit's vertex, snapped as
+    /// a stroke's ends are ([`MeshData::hit_vertex`]).
+    pub fn begin_mark(&mut self, side: Side, hit: &Hit) {
+        let Some(d) = &self.data else { return };
+        let v = d.hit_vertex(hit);
+        self.painting = Some((side, vec![v]));
+        self.gen.lines += 1;
+    }
+
+    /// Extends the mark being painted with the vertex at a surface hit.
+    pub fn extend_mark(&mut self, hit: &Hit) {
+        let Some(d) = &self.data else { return };
+        let v = d.hit_vertex(hit);
+        if let Some((_, vs)) = &mut self.painting {
+            if vs.last() != Some(&v) {
+                vs.push(v);
+                self.gen.lines += 1;
+            }
+        }
+    }
+
+    /// Ends the mark being painted: it joins the proposed cut ([`ViewerState::add_mark`]).
+    pub fn end_mark(&mut self) -> bool {
+        let Some((side, vs)) = self.painting.take() else { return false };
+        self.gen.lines += 1;
+        self.add_mark(side, &vs)
+    }
+
+    /// Adds a side mark on these mesh vertices (deduplicated; one vertex for a click) to the
+    /// proposed cut and proposes it again at once, as one undoable step. Refused, with a status
+    /// message, when there is no proposed cut (a cut starts from a stroke) or the same mark is
+    /// already there. The library checks the rest: a mark it refuses
+    /// ([`harmseg::HarmsegError::InvalidMark`], e.g. one in another part) is dropped again and
+    /// the previous proposal stays, with the library's message in the status line.
+    pub fn add_mark(&mut self, side: Side, vertices: &[usize]) -> bool {
+        if self.data.is_none() || self.is_loading() {
+            return false;
+        }
+        let mark = dedup_mark(vertices);
+        if mark.is_empty() {
+            return false;
+        }
+        if self.pending.strokes.is_empty() {
+            self.status = format!(
+                "{} mark refused: there is no proposed cut yet; a cut starts from a stroke (left-drag in stroke mode, key 1)",
+                side.name()
+            );
+            return false;
+        }
+        if self.pending.marks.side(side).contains(&mark) {
+            self.status = format!("already an {} mark there", side.name());
+            return false;
+        }
+        let before = self.pending.clone();
+        let mut after = before.clone();
+        after.marks.side_mut(side).push(mark);
+        self.push_input(before, after.clone());
+        self.set_pending_as(after, TicketKind::Mark);
+        true
+    }
+
+    /// The proposal's job failed with [`harmseg::HarmsegError::InvalidMark`]: when the last step
+    /// of the history added the mark the library refused, that step is dropped and the proposal
+    /// of the strokes and marks before it stays (or is computed again, when a newer mark had
+    /// superseded it); the library's message goes to the status line. Returns false when the
+    /// last step added no mark (then the failure is a stroke's).
+    pub(crate) fn refuse_mark(&mut self, error: &str) -> bool {
+        let added_mark = matches!(
+            self.undo_stack.last(),
+            Some(Action::Input { before, after, .. })
+                if *after == self.pending && before.strokes == after.strokes && before.marks != after.marks
+        );
+        if !added_mark {
+            return false;
+        }
+        let Some(Action::Input { before, shown, .. }) = self.undo_stack.pop() else { return false };
+        self.pending = before;
+        self.gen.lines += 1;
+        let fits = |p: &Arc<Proposal>| p.is_for(&self.pending) && p.params == self.params;
+        let keep = self.proposal.clone().filter(fits).or(shown.filter(fits));
+        match keep {
+            Some(p) => {
+                if self.proposal.as_ref().is_none_or(|q| !Arc::ptr_eq(q, &p)) {
+                    self.set_proposal(Some(p));
+                }
+            }
+            None if !self.pending.strokes.is_empty() => self.start_propose_as(TicketKind::Mark),
+            None => self.set_proposal(None),
+        }
+        self.status = format!("mark refused, the cut stays as it was before the mark: {error}");
+        if let Some(t) = self.propose_job.as_mut() {
+            t.note = Some(self.status.clone());
+        }
+        true
     }
 
     /// A whole stroke through the given vertices (for scripted use and tests).
@@ -90,16 +187,28 @@ impl ViewerState {
         self.redo_stack.clear();
     }
 
-    /// Sets the pending strokes and (re)computes their proposal.
-    pub(crate) fn set_pending(&mut self, strokes: Vec<Stroke>) {
-        self.pending = strokes;
+    /// Records a change of the pending strokes and marks, with the proposal shown for `before`.
+    fn push_input(&mut self, before: Draft, after: Draft) {
+        let shown = self.proposal.clone().filter(|p| p.is_for(&before));
+        self.push_action(Action::Input { before, after, shown });
+    }
+
+    /// Sets the pending strokes and marks and (re)computes their proposal.
+    pub(crate) fn set_pending(&mut self, draft: Draft) {
+        self.set_pending_as(draft, TicketKind::Propose);
+    }
+
+    /// [`ViewerState::set_pending`], the job labelled `kind` (a stroke's or a mark's).
+    fn set_pending_as(&mut self, draft: Draft, kind: TicketKind) {
+        self.pending = draft;
         self.error = None;
-        if self.pending.is_empty() {
+        self.gen.lines += 1;
+        if self.pending.strokes.is_empty() {
             self.cancel_propose();
             self.set_proposal(None);
             return;
         }
-        self.start_propose();
+        self.start_propose_as(kind);
     }
 
     /// After a parameter change: re-scores the proposal when the field is the same (number of
@@ -110,7 +219,7 @@ impl ViewerState {
         let base = match &self.propose_job {
             Some(t) if matches!(t.kind, TicketKind::Rescore | TicketKind::ChooseRow) => t.base.clone(),
             Some(_) => None,
-            None => self.proposal.clone().filter(|p| p.strokes == self.pending),
+            None => self.proposal.clone().filter(|p| p.is_for(&self.pending)),
         };
         let field_changed = match &base {
             Some(b) => !b.params.same_field(&self.params),
@@ -129,10 +238,10 @@ impl ViewerState {
             }
             return;
         }
-        if !self.pending.is_empty() {
+        if !self.pending.strokes.is_empty() {
             self.start_propose();
         }
-        if field_changed && self.pending.is_empty() {
+        if field_changed && self.pending.strokes.is_empty() {
             self.start_prepare(None);
         }
     }
@@ -143,7 +252,7 @@ impl ViewerState {
     /// proposal itself is being computed.
     pub fn select_row(&mut self, row: usize) {
         let running = self.propose_job.as_ref().map(|t| t.kind);
-        if matches!(running, Some(TicketKind::Propose | TicketKind::Rescore)) {
+        if matches!(running, Some(TicketKind::Propose | TicketKind::Mark | TicketKind::Rescore)) {
             self.status = "still solving: pick a row when the cut is shown".into();
             return;
         }
@@ -156,7 +265,7 @@ impl ViewerState {
         if row >= base.seg.values.len() {
             return;
         }
-        if self.proposal.as_ref().is_some_and(|p| p.row == row && p.strokes == base.strokes) {
+        if self.proposal.as_ref().is_some_and(|p| p.row == row && p.strokes == base.strokes && p.marks == base.marks) {
             // Already shown: a running pick of another row is dropped.
             self.cancel_propose();
             return;
@@ -193,8 +302,8 @@ impl ViewerState {
         }
         let after = Arc::new(p.seg.labels.clone());
         let n = after.iter().max().map_or(0, |m| m + 1);
-        // Exactly the shown segmentation: the library records its strokes, parameters, boundary
-        // mode and picked row, as the document does.
+        // Exactly the shown segmentation: the library records its strokes, marks, parameters,
+        // boundary mode and picked row, as the document does.
         if !self.send(Command::Accept { seg: p.seg.clone() }) {
             return false;
         }
@@ -203,6 +312,8 @@ impl ViewerState {
         self.n_parts = n;
         let cut = CutRecord {
             strokes: p.seg.strokes.clone(),
+            inside: p.seg.inside.clone(),
+            outside: p.seg.outside.clone(),
             params: p.seg.params().cloned().unwrap_or_else(|| p.params.params.clone()),
             boundary: p.seg.boundary(),
             row: p.seg.picked,
@@ -218,7 +329,8 @@ impl ViewerState {
             before,
             after: (after, n),
         });
-        self.pending.clear();
+        self.pending = Draft::default();
+        self.gen.lines += 1;
         self.dirty = true;
         self.status = format!("cut accepted: {n} parts");
         self.set_proposal(None);
@@ -230,17 +342,14 @@ impl ViewerState {
     pub fn discard(&mut self) -> bool {
         if let Some(p) = self.proposal.clone() {
             self.push_action(Action::Discard { proposal: p });
-            self.pending.clear();
+            self.pending = Draft::default();
             self.cancel_propose();
             self.set_proposal(None);
             self.status = "cut discarded".into();
             true
         } else if self.propose_job.is_some() || !self.pending.is_empty() {
             let before = std::mem::take(&mut self.pending);
-            self.push_action(Action::Stroke {
-                before,
-                after: Vec::new(),
-            });
+            self.push_action(Action::Input { before, after: Draft::default(), shown: None });
             self.cancel_propose();
             self.set_proposal(None);
             true
@@ -250,22 +359,27 @@ impl ViewerState {
     }
 
     pub(crate) fn restore_proposal(&mut self, p: Arc<Proposal>) {
-        self.pending = p.strokes.clone();
+        self.pending = Draft { strokes: p.strokes.clone(), marks: p.marks.clone() };
         self.cancel_propose();
         self.set_proposal(Some(p));
     }
 
-    /// Undoes the last stroke, discard or cut (Ctrl+Z). Never waits: the document changes at
+    /// Undoes the last stroke, mark, discard or cut (Ctrl+Z). Never waits: the document changes at
     /// once, running work is cancelled, the worker follows.
     pub fn undo(&mut self) -> bool {
         if !self.can_undo() {
             return false;
         }
         let Some(a) = self.undo_stack.pop() else { return false };
+        let mut restore = None;
         match &a {
-            Action::Stroke { before, .. } => {
-                let before = before.clone();
-                self.set_pending(before);
+            Action::Input { before, shown, .. } => {
+                // The proposal shown before the step, at once when it still has the current
+                // parameters; otherwise computed again.
+                match shown.clone().filter(|p| p.params == self.params) {
+                    Some(p) => restore = Some(p),
+                    None => self.set_pending(before.clone()),
+                }
             }
             Action::Discard { proposal } => self.restore_proposal(proposal.clone()),
             Action::Accept { proposal, before, .. } => {
@@ -285,6 +399,9 @@ impl ViewerState {
                 self.start_prepare(Some(vec![proposal.part]));
             }
         }
+        if let Some(p) = restore {
+            self.restore_proposal(p);
+        }
         self.redo_stack.push(a);
         self.status = format!("undone: {} parts", self.n_parts);
         true
@@ -297,12 +414,17 @@ impl ViewerState {
         }
         let Some(a) = self.redo_stack.pop() else { return false };
         match &a {
-            Action::Stroke { after, .. } => {
-                let after = after.clone();
-                self.set_pending(after);
+            Action::Input { before, after, .. } => {
+                let kind = if before.strokes == after.strokes && before.marks != after.marks {
+                    TicketKind::Mark
+                } else {
+                    TicketKind::Propose
+                };
+                self.set_pending_as(after.clone(), kind);
             }
             Action::Discard { .. } => {
-                self.pending.clear();
+                self.pending = Draft::default();
+                self.gen.lines += 1;
                 self.cancel_propose();
                 self.set_proposal(None);
             }
@@ -325,7 +447,8 @@ impl ViewerState {
                 self.gen.labels += 1;
                 self.cuts.push(cut);
                 self.parts.push(part);
-                self.pending.clear();
+                self.pending = Draft::default();
+                self.gen.lines += 1;
                 self.cancel_propose();
                 self.dirty = true;
                 self.set_proposal(None);

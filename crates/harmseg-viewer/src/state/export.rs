@@ -60,8 +60,8 @@ impl ViewerState {
 
     /// The document as the library's session (docs/SESSION.md): the mesh file (`None` for the
     /// generated sample, which then replays on the sample) with the hash taken when it was read,
-    /// the parameters for the next stroke, every accepted cut with its strokes (file vertex
-    /// ids), parameters, boundary mode and picked row, the parts' names, colours and visibility,
+    /// the parameters for the next stroke, every accepted cut with its strokes and side marks
+    /// (file vertex ids), parameters, boundary mode and picked row, the parts' names, colours and visibility,
     /// and the labels (file triangles).
     pub fn session(&self) -> Result<Session, String> {
         let d = self.data.as_ref().ok_or("no mesh is open")?;
@@ -72,10 +72,17 @@ impl ViewerState {
         s.cuts = self
             .cuts
             .iter()
-            .map(|c| SessionCut {
-                strokes: c.strokes.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect(),
-                params: Some(SessionParams::new(&c.params, c.boundary)),
-                row: c.row,
+            .map(|c| {
+                let to_file = |lists: &[Vec<usize>]| -> Vec<Vec<usize>> {
+                    lists.iter().map(|l| l.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
+                };
+                SessionCut {
+                    strokes: to_file(&c.strokes),
+                    inside: to_file(&c.inside),
+                    outside: to_file(&c.outside),
+                    params: Some(SessionParams::new(&c.params, c.boundary)),
+                    row: c.row,
+                }
             })
             .collect();
         s.parts = self.parts.iter().map(SessionPart::from).collect();

@@ -38,6 +38,8 @@ pub(crate) struct Job {
 pub enum TicketKind {
     Prepare,
     Propose,
+    /// A proposal computed again for a new side mark (the same job as a stroke's).
+    Mark,
     Rescore,
     /// Another row of the candidates' table, cut by the library from the kept field.
     ChooseRow,
@@ -57,6 +59,9 @@ pub(crate) struct Ticket {
     pub(crate) prepared: bool,
     /// The proposal it re-scores.
     pub(crate) base: Option<Arc<Proposal>>,
+    /// The status line once its proposal is shown, instead of the timing (a refused mark's
+    /// message, when the marks before it are proposed again).
+    pub(crate) note: Option<String>,
 }
 
 impl Ticket {
@@ -119,6 +124,7 @@ impl Latency {
             match self.kind {
                 TicketKind::Prepare => "prepare",
                 TicketKind::Propose => "propose",
+                TicketKind::Mark => "mark",
                 TicketKind::Rescore => "rescore",
                 TicketKind::ChooseRow => "choose_row",
             },
@@ -139,6 +145,7 @@ impl Latency {
             match self.kind {
                 TicketKind::Rescore => "parameter change",
                 TicketKind::ChooseRow => "row pick",
+                TicketKind::Mark => "side mark",
                 _ => "stroke release",
             },
             ms(self.total),
@@ -330,11 +337,21 @@ impl ViewerState {
                 };
                 let issued = t.issued;
                 let kind = t.kind;
+                let note = t.note.clone();
                 self.propose_job = None;
                 self.last_solve = Some(elapsed);
                 self.latency_pending = Some((lat, issued, now));
-                self.status = if kind == TicketKind::ChooseRow {
+                self.status = if let Some(note) = note {
+                    note
+                } else if kind == TicketKind::ChooseRow {
                     format!("isoline {} as the cut: Enter accepts, Esc discards", proposal.row + 1)
+                } else if !proposal.marks.is_empty() {
+                    format!(
+                        "cut proposed with {} inside and {} outside marks in {:.0} ms: Enter accepts, Esc discards",
+                        proposal.marks.inside.len(),
+                        proposal.marks.outside.len(),
+                        lat.total.as_secs_f64() * 1e3
+                    )
                 } else {
                     format!("cut proposed in {:.0} ms: Enter accepts, Esc discards", lat.total.as_secs_f64() * 1e3)
                 };
@@ -350,8 +367,19 @@ impl ViewerState {
                     }
                 }
             }
-            Reply::Failed { job: Some(job), error } => {
-                if self.propose_job.as_ref().is_some_and(|t| t.id == job && t.kind == TicketKind::ChooseRow) {
+            Reply::Failed { job: Some(job), error, invalid_mark } => {
+                let running = self.propose_job.as_ref().filter(|t| t.id == job).map(|t| t.kind);
+                if invalid_mark && matches!(running, Some(TicketKind::Propose | TicketKind::Mark)) {
+                    // The library refused a mark: the mark is dropped and the previous proposal
+                    // kept (document.rs), unless the failing step was a stroke's (one added onto
+                    // a mark it contradicts): then as any stroke that gives no cut.
+                    self.propose_job = None;
+                    if !self.refuse_mark(&error) {
+                        self.set_proposal(None);
+                        self.status = String::new();
+                        self.error = Some(error);
+                    }
+                } else if self.propose_job.as_ref().is_some_and(|t| t.id == job && t.kind == TicketKind::ChooseRow) {
                     // That row gives no cut: the shown proposal stays.
                     self.propose_job = None;
                     self.status = String::new();
@@ -370,7 +398,7 @@ impl ViewerState {
                     self.stale_replies += 1;
                 }
             }
-            Reply::Failed { job: None, error } => {
+            Reply::Failed { job: None, error, .. } => {
                 self.error = Some(format!("{error} (save the session and reopen it if cuts look wrong)"));
             }
         }
@@ -423,6 +451,7 @@ impl ViewerState {
             issued: Instant::now(),
             prepared: self.prepare_job.is_none(),
             base: None,
+            note: None,
         }
     }
 
@@ -475,17 +504,23 @@ impl ViewerState {
         }
     }
 
-    /// Solves the pending strokes on the worker, superseding a proposal that runs.
+    /// Solves the pending strokes and marks on the worker, superseding a proposal that runs.
     pub(crate) fn start_propose(&mut self) {
+        self.start_propose_as(TicketKind::Propose);
+    }
+
+    /// [`ViewerState::start_propose`], the ticket labelled `kind` (`Propose` or `Mark`).
+    pub(crate) fn start_propose_as(&mut self, kind: TicketKind) {
         self.cancel_propose();
-        if self.data.is_none() || self.pending.is_empty() {
+        if self.data.is_none() || self.pending.strokes.is_empty() {
             return;
         }
         self.gen.lines += 1;
-        let t = self.ticket(TicketKind::Propose, "solving the field");
+        let t = self.ticket(kind, "solving the field");
         let c = Command::Propose {
             job: t.id,
-            strokes: self.pending.clone(),
+            strokes: self.pending.strokes.clone(),
+            marks: self.pending.marks.clone(),
             params: self.params.clone(),
             cancel: t.cancel.clone(),
         };

@@ -66,8 +66,9 @@ impl ViewerState {
         self.worker = Some(Worker::start(l.segmenter, self.wake.clone()));
         self.data = Some(l.data);
         self.session_path = l.session_path;
-        self.pending.clear();
+        self.pending = Draft::default();
         self.drawing = None;
+        self.painting = None;
         self.undo_stack.clear();
         self.redo_stack.clear();
         self.dirty = false;

@@ -1,8 +1,9 @@
 //! The viewer's state and logic, with no GPU and no window, one module per job:
 //!
 //! * [`params`]: the panel's parameters; [`mesh_data`]: what is precomputed for a mesh;
-//! * [`proposal`]: strokes, proposals and their lines (from the library), the cuts' outline;
-//! * [`document`]: strokes, cuts and parts with undo and redo;
+//! * [`proposal`]: strokes, side marks, proposals and their lines (from the library), the cuts'
+//!   outline;
+//! * [`document`]: strokes, marks, cuts and parts with undo and redo;
 //! * [`jobs`]: loading threads and the worker's jobs as the UI tracks them (progress, cancel,
 //!   latency); [`loading`]: opening meshes and sessions; [`export`]: labels, parts, sessions.
 //!
@@ -19,7 +20,7 @@ pub mod proposal;
 pub use jobs::{Activity, JobOutput, Latency, Loaded, Progress, TicketKind};
 pub use mesh_data::MeshData;
 pub use params::CutParams;
-pub use proposal::{boundary_edges, Proposal, Stroke};
+pub use proposal::{boundary_edges, dedup_mark, Draft, Marks, Proposal, Side, Stroke, Tool};
 pub(crate) use document::Action;
 pub(crate) use jobs::{panic_message, Job, Ticket};
 pub(crate) use proposal::build_proposal;
@@ -63,11 +64,15 @@ pub struct ViewerState {
     pub parts: Vec<PartInfo>,
     cuts: Vec<CutRecord>,
     pub params: CutParams,
-    /// Strokes of the pending proposal (computed or being computed).
-    pending: Vec<Stroke>,
+    /// Strokes and side marks of the pending proposal (computed or being computed).
+    pending: Draft,
     proposal: Option<Arc<Proposal>>,
     /// The stroke being drawn.
     pub drawing: Option<Stroke>,
+    /// The side mark being painted: its side and the (snapped) vertices the drag went through.
+    pub painting: Option<(Side, Vec<usize>)>,
+    /// What a left-drag or click on the surface does (the paint modes' keys set it).
+    pub tool: Tool,
     undo_stack: Vec<Action>,
     redo_stack: Vec<Action>,
     propose_job: Option<Ticket>,
@@ -119,9 +124,11 @@ impl ViewerState {
             parts: Vec::new(),
             cuts: Vec::new(),
             params: CutParams::default(),
-            pending: Vec::new(),
+            pending: Draft::default(),
             proposal: None,
             drawing: None,
+            painting: None,
+            tool: Tool::Stroke,
             undo_stack: Vec::new(),
             redo_stack: Vec::new(),
             propose_job: None,
@@ -164,6 +171,14 @@ impl ViewerState {
         self.proposal.as_deref()
     }
     pub fn pending_strokes(&self) -> &[Stroke] {
+        &self.pending.strokes
+    }
+    /// The side marks of the pending proposal (mesh vertex ids).
+    pub fn pending_marks(&self) -> &Marks {
+        &self.pending.marks
+    }
+    /// The pending proposal's strokes and marks.
+    pub fn draft(&self) -> &Draft {
         &self.pending
     }
     /// Labels to show: the proposal's preview if there is one.
@@ -226,10 +241,10 @@ impl ViewerState {
         self.worker.as_ref().map(|w| &w.stats)
     }
     pub fn can_undo(&self) -> bool {
-        !self.undo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
+        !self.undo_stack.is_empty() && !self.is_loading() && self.drawing.is_none() && self.painting.is_none()
     }
     pub fn can_redo(&self) -> bool {
-        !self.redo_stack.is_empty() && !self.is_loading() && self.drawing.is_none()
+        !self.redo_stack.is_empty() && !self.is_loading() && self.drawing.is_none() && self.painting.is_none()
     }
     /// Part colors for the labels in display (the preview's new part included): the part's own
     /// colour when it has one (a session can carry them), else the palette's (sRGB in [0, 1]).

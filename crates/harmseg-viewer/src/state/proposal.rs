@@ -1,7 +1,86 @@
-//! Strokes and proposals: what a stroke hands the library, the proposed cut with its
-//! candidates' lines (the library's level sets, as f32 for drawing), the accepted cuts' outline.
+//! Strokes, side marks and proposals: what a stroke hands the library, the marks of the
+//! proposed cut, the proposed cut with its candidates' lines (the library's level sets, as f32
+//! for drawing), the accepted cuts' outline.
 
 use super::*;
+
+/// Which side a side mark puts its faces on (issue 19, `harmseg::CutInput`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The faces go to the new part (the strokes' start side).
+    Inside,
+    /// The faces stay in the rest of the part.
+    Outside,
+}
+
+impl Side {
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Inside => "inside",
+            Side::Outside => "outside",
+        }
+    }
+}
+
+/// What a left-drag or click on the surface does: draw a stroke, or paint a side mark.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Tool {
+    #[default]
+    Stroke,
+    /// Paint marks of this side (a click: one vertex; a drag: the vertices along it).
+    Mark(Side),
+}
+
+/// The side marks of one cut: each mark a list of mesh vertex ids (the Segmenter's mesh, as
+/// `harmseg::CutInput` takes them), in the order they were painted.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Marks {
+    pub inside: Vec<Vec<usize>>,
+    pub outside: Vec<Vec<usize>>,
+}
+
+impl Marks {
+    pub fn is_empty(&self) -> bool {
+        self.inside.is_empty() && self.outside.is_empty()
+    }
+    pub fn side(&self, side: Side) -> &Vec<Vec<usize>> {
+        match side {
+            Side::Inside => &self.inside,
+            Side::Outside => &self.outside,
+        }
+    }
+    pub fn side_mut(&mut self, side: Side) -> &mut Vec<Vec<usize>> {
+        match side {
+            Side::Inside => &mut self.inside,
+            Side::Outside => &mut self.outside,
+        }
+    }
+    /// The library's input of a cut: these strokes (vertex lists) with these marks.
+    pub fn cut_input(&self, strokes: Vec<Vec<usize>>) -> harmseg::CutInput {
+        harmseg::CutInput::new(strokes).with_marks(self.inside.clone(), self.outside.clone())
+    }
+}
+
+/// A mark's vertices from the vertices a click or drag went through: each once, in the order
+/// they were first reached.
+pub fn dedup_mark(vertices: &[usize]) -> Vec<usize> {
+    let mut seen = std::collections::HashSet::with_capacity(vertices.len());
+    vertices.iter().copied().filter(|v| seen.insert(*v)).collect()
+}
+
+/// What one proposal is made from: the strokes and the side marks (the document's pending cut;
+/// one step of undo and redo changes it).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Draft {
+    pub strokes: Vec<Stroke>,
+    pub marks: Marks,
+}
+
+impl Draft {
+    pub fn is_empty(&self) -> bool {
+        self.strokes.is_empty() && self.marks.is_empty()
+    }
+}
 
 /// One stroke: the mesh vertices it went through and the surface points it was drawn at.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -71,6 +150,8 @@ impl Stroke {
 #[derive(Debug, Clone)]
 pub struct Proposal {
     pub strokes: Vec<Stroke>,
+    /// The side marks it honours (mesh vertex ids; the library's `seg.inside` / `seg.outside`).
+    pub marks: Marks,
     pub params: CutParams,
     /// Shared: the worker accepts it, the UI only reads it (no copy of its arrays per click).
     pub seg: Arc<Segmentation>,
@@ -88,6 +169,11 @@ impl Proposal {
     /// The labels if the proposal is accepted (the library's cut of the shown row).
     pub fn labels(&self) -> &[usize] {
         &self.seg.labels
+    }
+
+    /// Whether it was made from exactly these strokes and marks.
+    pub fn is_for(&self, d: &Draft) -> bool {
+        self.strokes == d.strokes && self.marks == d.marks
     }
 }
 
@@ -132,6 +218,7 @@ pub(crate) fn build_proposal(
     labels: &[usize],
     n_parts: usize,
     strokes: Vec<Stroke>,
+    marks: Marks,
     params: CutParams,
     seg: Segmentation,
     lines: Option<Vec<Vec<[[f32; 3]; 2]>>>,
@@ -146,6 +233,7 @@ pub(crate) fn build_proposal(
     let candidate_segments = lines.unwrap_or_else(|| candidate_lines(&seg));
     Proposal {
         strokes,
+        marks,
         params,
         row: seg.chosen,
         seg: Arc::new(seg),
