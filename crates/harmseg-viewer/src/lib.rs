@@ -1,12 +1,13 @@
 //! harmseg-viewer: the native egui/wgpu app where users draw strokes and cut meshes.
 //!
 //! * [`state`]: the viewer's state and logic without a GPU or window, one module per job: the
-//!   panel's parameters, the mesh's precomputation, strokes and proposals, the document with
-//!   undo and redo, the jobs as the UI tracks them, loading, exports and sessions (the library's
-//!   format, `harmseg::session`); it owns the document and never waits;
-//! * [`worker`]: the background thread that owns the Segmenter: prepares parts ahead, proposes,
-//!   re-scores and cuts another row (the library decides every cut and line), with job ids and
-//!   cancel flags (a cancelled job never publishes);
+//!   panel's parameters, the mesh's precomputation, strokes, side marks and proposals, the
+//!   document with undo and redo, the jobs as the UI tracks them, loading, exports and sessions
+//!   (the library's format, `harmseg::session`); it owns the document and never waits;
+//! * [`worker`]: the background thread that owns the Segmenter: prepares parts ahead, proposes
+//!   (strokes and side marks, one `harmseg::CutInput`), re-scores and cuts another row (the
+//!   library decides every cut and line), with job ids and cancel flags (a cancelled job never
+//!   publishes);
 //! * [`render`]: wgpu renders the 3D view into the app's own textures, shown as an egui image;
 //! * [`app`]: the eframe app (panels, keys and mouse, dialogs, scripted runs);
 //! * [`bvh`]: CPU picking; [`camera`]: the orbit camera; [`sample`]: the generated teddy.

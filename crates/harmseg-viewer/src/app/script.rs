@@ -80,7 +80,8 @@ impl ViewerApp {
                     println!("harmseg-viewer latency: stroke {}: {}", i + 1, l.text());
                 }
                 println!("harmseg-viewer latency-json: {}", l.json());
-                if !marks && !(self.start.inside.is_empty() && self.start.outside.is_empty()) {
+                let has_marks = !self.start.inside.is_empty() || !self.start.outside.is_empty();
+                if !marks && has_marks {
                     if !self.scripted_marks() {
                         std::process::exit(2);
                     }
