@@ -12,6 +12,8 @@ vertex ids and fields address the file (``mesh.vertices``, ``mesh.faces``); the 
 >>> mesh = hs.Mesh.load("161.off")                      # doctest: +SKIP
 >>> seg = hs.segment(mesh, [[head_vertex, body_vertex]])  # doctest: +SKIP
 >>> seg.labels                                          # doctest: +SKIP
+>>> s = hs.Segmenter(mesh)                              # doctest: +SKIP
+>>> seg = s.propose([[a, b]], inside=[v], outside=[[w, x, y]])  # a click, a painted mark  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from ._core import (
     score_isolines,
     segment,
     simulate_strokes,
+    snap_cut,
+    snap_graph,
     stroke_path,
     vertex_normals,
     write_colored_ply,
@@ -63,6 +67,8 @@ __all__ = [
     "score_isolines",
     "segment",
     "simulate_strokes",
+    "snap_cut",
+    "snap_graph",
     "stroke_path",
     "vertex_normals",
     "view",

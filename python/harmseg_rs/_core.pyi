@@ -10,6 +10,12 @@ _Path = Union[str, PathLike[str]]
 _Stroke = Union[Sequence[int], npt.NDArray[np.integer]]
 _Kind = Literal["uniform", "cotangent", "concavity"]
 _Formulation = Literal["least_squares", "dirichlet"]
+_Boundary = Literal["as_cut", "optimize", "exact", "snap"]
+_Protocol = Literal["one-stroke", "corrective", "corrective-marks"]
+#: One side mark: a vertex id (a click) or a sequence of ids (a painted stroke).
+_Mark = Union[int, np.integer, Sequence[Union[int, np.integer]], npt.NDArray[np.integer]]
+#: A cut's side marks: None, a list of marks, or one bare id (one click).
+_Marks = Union[None, int, np.integer, Sequence[_Mark], npt.NDArray[np.integer]]
 
 __version__: str
 
@@ -138,6 +144,14 @@ class Segmentation:
     @property
     def strokes(self) -> list[list[int]]: ...
     @property
+    def inside(self) -> list[list[int]]:
+        """This cut's ``inside`` marks (file vertex ids, one list per mark): their faces are on the
+        new part (label ``n_parts - 1``)."""
+    @property
+    def outside(self) -> list[list[int]]:
+        """This cut's ``outside`` marks (file vertex ids, one list per mark): their faces stay in
+        the rest of the part."""
+    @property
     def refinement(self) -> Optional[Refinement]: ...
     def optimize_boundary(self, levels: int = 1, eta: float = 0.5, lam: float = 1.0) -> Refinement:
         """Density enhancement and the minimum-cut boundary (METHOD.md 8.1-8.2)."""
@@ -157,23 +171,47 @@ class Segmenter:
         sigma: float = 0.5,
         t: Optional[float] = None,
         score_sigma: Optional[float] = None,
-        boundary: Literal["as_cut", "optimize", "exact"] = "as_cut",
+        boundary: _Boundary = "as_cut",
         levels: int = 1,
         eta: float = 0.5,
         lam: float = 1.0,
         exclude_ends: Optional[bool] = None,
         preset: Literal["default", "paper"] = "default",
         end_fraction: Optional[float] = None,
+        marks_in_field: Optional[bool] = None,
+        snap_lambda: Optional[float] = None,
+        band: Optional[float] = None,
+        reach: Optional[float] = None,
+        crease: Optional[float] = None,
+        wall: Optional[float] = None,
     ) -> None:
         """``preset="default"``: the best measured configuration (cotangent weights,
         ``exclude_ends``, ``end_fraction=0.1``: path constraints near the ends, docs/EVALUATION.md);
         ``"paper"``: the paper's exact one (concavity weights, 15 isolines, ``end_fraction=0``).
-        Arguments given override the preset."""
+        Arguments given override the preset.
+
+        ``boundary``: ``"as_cut"`` (the isoline), ``"optimize"`` (METHOD.md 8.1-8.2 with
+        ``levels``, ``eta``, ``lam``), ``"exact"`` (METHOD.md 8.3) or ``"snap"`` (the snapping
+        minimum cut of ``harmseg::snap``, beyond the paper, with ``snap_lambda`` (weight of the
+        concavity capacities), ``band`` (the field's doubt in candidate spacings), ``reach`` (a
+        contradicting mark's reach over its depth), ``crease`` (how much cheaper a concave edge
+        is to cut) and ``wall`` (how much longer a step across a concave edge is for the
+        reach); None takes ``SnapParams::default()``: 1, 1, 2, 1, 4). A proposal with side marks
+        always takes the snapping cut (with the defaults under a mode other than ``"snap"``).
+        ``marks_in_field``: side marks also constrain the field (inside to 1, outside to 0;
+        None: the preset's, False)."""
     @property
     def cuts(self) -> list[list[list[int]]]: ...
     @property
     def cut_rows(self) -> list[Optional[int]]:
         """The candidate row picked for each accepted cut (None: the score's choice)."""
+    @property
+    def cut_marks(self) -> list[tuple[list[list[int]], list[list[int]]]]:
+        """The side marks of each accepted cut, in order: ``(inside, outside)``, each a list of
+        marks of file vertex ids (both empty for a cut without marks); sessions keep them."""
+    @property
+    def boundary(self) -> _Boundary:
+        """The boundary mode of the next cut."""
     @property
     def part_names(self) -> list[str]: ...
     @property
@@ -191,7 +229,13 @@ class Segmenter:
         boundary mode; ``accept`` records the row."""
     def add_stroke(self, stroke: _Stroke) -> Segmentation: ...
     def add_strokes(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
-    def propose(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
+    def propose(self, strokes: Sequence[_Stroke], inside: _Marks = None, outside: _Marks = None) -> Segmentation:
+        """The cut ``strokes`` (and side marks) would make on the part holding the first stroke,
+        not applied (``accept`` applies it). ``inside`` / ``outside``: marks, each one file vertex
+        id (a click) or a list of ids (a painted stroke), whose faces go to the new part / stay
+        in the rest; a cut with marks takes the snapping cut. A bad mark (an id out of range or
+        negative, a vertex both inside and outside, a mark off the cut's part, an empty mark)
+        raises ``HarmsegError`` naming it (``inside mark 0``, ...), and nothing accepted changes."""
     def accept(self, seg: Segmentation) -> None: ...
     def prepare(self, parts: Optional[Sequence[int]] = None) -> None:
         """Weights, assembly and factorization of every piece of ``parts`` (all when None) ahead of
@@ -273,7 +317,13 @@ def segment(
     exclude_ends: Optional[bool] = None,
     preset: Literal["default", "paper"] = "default",
     end_fraction: Optional[float] = None,
-) -> Segmentation: ...
+    inside: _Marks = None,
+    outside: _Marks = None,
+    marks_in_field: Optional[bool] = None,
+) -> Segmentation:
+    """One cut of the whole mesh: labels 1 on the strokes' start side, 0 on the other. With side
+    marks (``inside`` / ``outside`` as in ``Segmenter.propose``) it is a Segmenter's first
+    proposal with the same parameters (the snapping cut with its default parameters)."""
 def read_seg(path: _Path) -> npt.NDArray[np.int64]: ...
 def write_seg(path: _Path, labels: npt.ArrayLike) -> None: ...
 def metrics_cut_discrepancy(mesh: Mesh, a: npt.ArrayLike, b: npt.ArrayLike) -> Optional[float]: ...
@@ -289,7 +339,7 @@ def eval_benchmark(
     psb: _Path,
     ids: Optional[Sequence[int]] = None,
     variants: Optional[Sequence[str]] = None,
-    protocol: Literal["one-stroke", "corrective"] = "one-stroke",
+    protocol: _Protocol = "one-stroke",
     jobs: int = 1,
     max_segs: int = 0,
     out: Optional[_Path] = None,
@@ -298,10 +348,10 @@ def eval_benchmark(
     """The library's benchmark evaluation: (model results as JSON, the report's files)."""
 def eval_model(
     psb: _Path, model: int, variants: Optional[Sequence[str]] = None,
-    protocol: Literal["one-stroke", "corrective"] = "one-stroke", max_segs: int = 0,
+    protocol: _Protocol = "one-stroke", max_segs: int = 0,
 ) -> str:
     """One model of the evaluation (one Dask task), as JSON."""
-def eval_report(results: Sequence[str], protocol: Literal["one-stroke", "corrective"] = "one-stroke",
+def eval_report(results: Sequence[str], protocol: _Protocol = "one-stroke",
                 out: Optional[_Path] = None) -> dict[str, str]:
     """The report's files from model results (JSON)."""
 def eval_variants() -> list[str]: ...
@@ -318,6 +368,47 @@ def boundary_min_cut(
 ) -> tuple[list[int], list[float], list[float], list[tuple[int, int, float]], float, list[bool]]:
     """The METHOD.md 8.2 labelling problem on a band and its exact minimum."""
 def refinement_band(mesh: Mesh, field: Sequence[float], tau: float) -> list[bool]: ...
+def snap_graph(
+    mesh: Mesh,
+    field: Sequence[float],
+    tau: float,
+    half_width: float,
+    strokes: Sequence[_Stroke],
+    inside: _Marks = None,
+    outside: _Marks = None,
+    lam: Optional[float] = None,
+    band: Optional[float] = None,
+    reach: Optional[float] = None,
+    crease: Optional[float] = None,
+    wall: Optional[float] = None,
+) -> tuple[
+    list[int], list[float], list[float], list[tuple[int, int, float]], list[bool], list[int], float, list[bool]
+]:
+    """The snapping cut's labelling problem (``harmseg::snap``) and its exact minimum, all in the
+    ids of ``mesh.repaired`` (the file's when nothing was repaired): ``field`` one value per
+    vertex, ``tau`` the level, ``half_width`` the field's doubt in field units (a Segmenter uses
+    ``band / (n_isolines + 1)``), strokes and marks as vertex ids. Returns (free faces,
+    cost_start, cost_end, pairs ``(k, l, weight)`` between free faces ``k < l``, the side of every
+    face (True: start; free faces hold their field side), the seed faces (around a stroke start
+    or an inside mark), the minimum energy of the free faces' graph, the start labels of the free
+    faces at that minimum). ``lam``, ``reach``, ``crease``, ``wall``: ``SnapParams`` (None: its
+    default: 1, 2, 1, 4); ``band`` is only checked here (> 0), ``half_width`` gives the doubt."""
+def snap_cut(
+    mesh: Mesh,
+    field: Sequence[float],
+    tau: float,
+    half_width: float,
+    strokes: Sequence[_Stroke],
+    inside: _Marks = None,
+    outside: _Marks = None,
+    lam: Optional[float] = None,
+    band: Optional[float] = None,
+    reach: Optional[float] = None,
+    crease: Optional[float] = None,
+    wall: Optional[float] = None,
+) -> npt.NDArray[np.bool_]:
+    """The snapping cut (``harmseg::snap``) in the ids of ``mesh.repaired``: the start side, one
+    flag per face (the minimum of ``snap_graph``, kept where connected to a seed face)."""
 def run_viewer(args: Sequence[str]) -> int:
     """Runs the ``harmseg-viewer`` command line in this process (GIL released) until its window
     closes; returns the exit status. Once per process, on the main thread (winit): ``hs.view``

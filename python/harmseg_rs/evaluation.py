@@ -81,6 +81,10 @@ def _model_ids(psb: Path) -> list[int]:
     return sorted(int(p.stem) for p in (psb / "off").glob("*.off") if p.stem.isdigit())
 
 
+#: The simulated users ``eval_benchmark`` plays (``harmseg eval --protocol``).
+PROTOCOLS = ("one-stroke", "corrective", "corrective-marks")
+
+
 def _eval_task(model: int, psb: str, variants: list[str], protocol: str, max_segs: int) -> str:
     """One Dask task: one model, in the worker's process."""
     from harmseg_rs import _core as core
@@ -103,7 +107,9 @@ def eval_benchmark(
 
     psb: the folder with ``off/<id>.off`` and ``seg/<id>/<id>_<k>.seg`` (default
     ``$HARMSEG_PSB``); ids: model ids (default: all in the folder); variants: named variants
-    or ``BASE:key=value:...``; protocol: ``"one-stroke"`` or ``"corrective"``; jobs: threads
+    or ``BASE:key=value:...``; protocol: ``"one-stroke"``, ``"corrective"`` (up to 5 strokes per
+    segment until IoU 0.9) or ``"corrective-marks"`` (the first stroke, then one side-mark click
+    per correction, each click one input, up to 5 inputs; docs/EVALUATION.md); jobs: threads
     for a local run; max_segs: at most this many human segmentations per model (0: all);
     out: folder to write the four files to; client: a ``dask.distributed.Client`` to run one
     task per model on its cluster (results identical to the local run).
@@ -115,8 +121,10 @@ def eval_benchmark(
         # Fail early, before anything is sent to a cluster.
         if v.split(":")[0] not in known:
             raise _core.HarmsegError(f"invalid parameter: unknown variant '{v}' (known: {', '.join(sorted(known))})")
-    if protocol not in ("one-stroke", "corrective"):
-        raise _core.HarmsegError(f"invalid parameter: unknown protocol '{protocol}' (expected 'one-stroke' or 'corrective')")
+    if protocol not in PROTOCOLS:
+        raise _core.HarmsegError(
+            f"invalid parameter: unknown protocol '{protocol}' (expected 'one-stroke', 'corrective' or 'corrective-marks')"
+        )
     if client is None:
         models, files = _core.eval_benchmark(
             str(psb), list(ids) if ids is not None else None, variants, protocol, jobs, max_segs,

@@ -1,16 +1,26 @@
 //! `harmseg`: the command line over the harmseg library.
 //!
-//!     harmseg segment MESH --stroke A B [--stroke C D ...] [--refine N | --exact] [--strict] [--no-weld] -o OUTDIR
+//!     harmseg segment MESH --stroke A B [--inside ID[,ID...]] [--outside ID[,ID...]] [--stroke C D ...]
+//!                  [--refine N | --exact | --snap] [--strict] [--no-weld] -o OUTDIR
 //!     harmseg info MESH [--strict] [--no-weld]
 //!     harmseg replay SESSION.json -o OUTDIR
-//!     harmseg eval --psb DIR [--ids 1,2,161] [--variant default,paper] [--protocol one-stroke|corrective] [--jobs N] -o OUT
+//!     harmseg eval --psb DIR [--ids 1,2,161] [--variant default,paper] [--protocol one-stroke|corrective|corrective-marks] [--jobs N] -o OUT
+//!
+//! Side marks (issue 19): each `--inside` / `--outside` belongs to the cut of the `--stroke`
+//! before it; one flag is one mark (`--inside 12` a click, `--inside 12,13,14` a painted stroke
+//! of file vertex ids), several flags several marks. The faces around an inside mark go to the new
+//! part (the stroke's start side), those around an outside mark stay in the rest; a cut with marks
+//! takes the snapping cut (`--snap`, with `--snap-lambda`, `--band`, `--reach`, `--crease`,
+//! `--wall`; the defaults otherwise). `session.json` records each cut's marks.
 //!
 //! Errors go to stderr with a non-zero exit code.
 
 use clap::{Args, Parser, Subcommand};
 use harmseg::export::{label_colors, write_colored_ply, write_parts};
 use harmseg::session::Session;
-use harmseg::{Boundary, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, WeightKind};
+use harmseg::{
+    Boundary, CutInput, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, SnapParams, WeightKind,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -113,18 +123,58 @@ struct SegmentArgs {
     /// The `--stroke` values grouped by occurrence (filled from the matches, not a flag).
     #[arg(skip)]
     groups: Vec<Vec<String>>,
+    /// An inside mark for the cut of the `--stroke` before it: file vertex ids, comma-separated
+    /// (one id: a click; several: a painted stroke). Its faces go to the new part (the stroke's
+    /// start side). Repeat for more marks.
+    #[arg(long = "inside", value_name = "ID[,ID...]", action = clap::ArgAction::Append)]
+    inside: Vec<String>,
+    /// An outside mark for the cut of the `--stroke` before it (as `--inside`): its faces stay
+    /// in the rest of the part.
+    #[arg(long = "outside", value_name = "ID[,ID...]", action = clap::ArgAction::Append)]
+    outside: Vec<String>,
+    /// Each `--inside` / `--outside` value with the stroke before it, 0-based; `None` when no
+    /// `--stroke` comes before it (filled from the matches, not a flag).
+    #[arg(skip)]
+    inside_at: Vec<Option<usize>>,
+    #[arg(skip)]
+    outside_at: Vec<Option<usize>>,
     /// Output folder (created if missing).
     #[arg(short, long)]
     output: PathBuf,
     /// Optimize each cut's boundary: density enhancement with N levels, then the minimum cut.
     /// Labels are carried back to the original faces; with one stroke the refined mesh and its
     /// parts are written to OUTDIR/refined too.
-    #[arg(long, value_name = "N", conflicts_with = "exact")]
+    #[arg(long, value_name = "N", conflicts_with_all = ["exact", "snap"])]
     refine: Option<usize>,
     /// Split the triangles along the chosen isoline so the part boundary is the isoline (written
     /// to OUTDIR/refined with one stroke; labels carried back to the original faces).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "snap")]
     exact: bool,
+    /// The snapping cut (beyond the paper, issue 19): a minimum cut on the face graph from the
+    /// field, the concavity and the side marks, so the boundary may leave the isoline for a
+    /// nearby crease. Cuts with marks take it anyway (with the default parameters).
+    #[arg(long)]
+    snap: bool,
+    /// Weight of the snapping cut's edge capacities against its data term (with --snap; default
+    /// the library's, 1).
+    #[arg(long, requires = "snap")]
+    snap_lambda: Option<f64>,
+    /// Half-width of the field's doubt, in candidate spacings (with --snap; default 1).
+    #[arg(long, requires = "snap")]
+    band: Option<f64>,
+    /// A contradicting mark's reach, over its depth (with --snap; default 2).
+    #[arg(long, requires = "snap")]
+    reach: Option<f64>,
+    /// How much cheaper a concave edge is to cut (with --snap; default 1).
+    #[arg(long, requires = "snap")]
+    crease: Option<f64>,
+    /// How much longer a step across a concave edge is for a mark's reach (with --snap;
+    /// default 4).
+    #[arg(long, requires = "snap")]
+    wall: Option<f64>,
+    /// Side marks also constrain the field (inside vertices to 1, outside to 0).
+    #[arg(long)]
+    marks_in_field: bool,
     /// Starting configuration: `default` (the best measured, docs/EVALUATION.md) or `paper`
     /// (the paper's exact configuration); the flags below override it.
     #[arg(long, default_value = "default", value_parser = ["default", "paper"])]
@@ -177,11 +227,17 @@ fn main() -> ExitCode {
     let r = match cli.command {
         Command::Segment(mut a) => {
             // clap keeps each --stroke occurrence's values together: one stroke per occurrence.
-            a.groups = matches
-                .subcommand_matches("segment")
+            let sub = matches.subcommand_matches("segment");
+            a.groups = sub
                 .and_then(|m| m.get_occurrences::<String>("strokes"))
                 .map(|occ| occ.map(|o| o.cloned().collect()).collect())
                 .unwrap_or_default();
+            // Each mark goes with the last --stroke before it on the command line.
+            if let Some(m) = sub {
+                let starts = stroke_starts(m, &a.groups);
+                a.inside_at = mark_strokes(m, "inside", &starts);
+                a.outside_at = mark_strokes(m, "outside", &starts);
+            }
             segment(a)
         }
         Command::Info { mesh, load } => info(&mesh, &load.options()),
@@ -195,6 +251,58 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The command-line index of each `--stroke` occurrence's first value.
+fn stroke_starts(m: &clap::ArgMatches, groups: &[Vec<String>]) -> Vec<usize> {
+    let idx: Vec<usize> = m.indices_of("strokes").map(|i| i.collect()).unwrap_or_default();
+    let mut starts = Vec::with_capacity(groups.len());
+    let mut k = 0;
+    for g in groups {
+        if let Some(&i) = idx.get(k) {
+            starts.push(i);
+        }
+        k += g.len();
+    }
+    starts
+}
+
+/// For each value of the mark flag `name`, the stroke occurrence before it (`None`: before any).
+fn mark_strokes(m: &clap::ArgMatches, name: &str, starts: &[usize]) -> Vec<Option<usize>> {
+    m.indices_of(name)
+        .map(|idx| idx.map(|i| starts.iter().rposition(|&s| s < i)).collect())
+        .unwrap_or_default()
+}
+
+/// The marks of stroke `i` from the values of `--inside` (or `--outside`): each value one mark of
+/// comma-separated file vertex ids.
+fn marks_of(i: usize, values: &[String], at: &[Option<usize>], inside: bool) -> harmseg::Result<Vec<Vec<usize>>> {
+    let flag = if inside { "inside" } else { "outside" };
+    if let Some(v) = values.iter().zip(at).find(|(_, a)| a.is_none()).map(|(v, _)| v) {
+        return Err(HarmsegError::InvalidMark(format!(
+            "--{flag} {v} comes before any --stroke (a mark belongs to the cut of the --stroke before it)"
+        )));
+    }
+    values
+        .iter()
+        .zip(at)
+        .filter(|(_, a)| **a == Some(i))
+        .enumerate()
+        .map(|(k, (v, _))| {
+            v.split(',')
+                .map(|t| {
+                    t.trim().parse::<usize>().map_err(|_| {
+                        HarmsegError::InvalidMark(format!(
+                            "stroke {}: {flag} mark {k} (--{flag} {}): '{}' is not a vertex id (a mark is ID[,ID...], vertex ids of the file)",
+                            i + 1,
+                            v.trim(),
+                            t.trim()
+                        ))
+                    })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// A vertex id of the file, or `x,y,z` snapped to the nearest vertex; the mesh's vertex id.
@@ -267,6 +375,15 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     if let Some(f) = &a.formulation {
         params.formulation = Formulation::parse(f, a.weight)?;
     }
+    params.marks_in_field = a.marks_in_field;
+    // Each cut's marks, in the mesh's ids (errors name the mark and its stroke).
+    let marks = (0..strokes.len())
+        .map(|i| {
+            let file = CutInput::default()
+                .with_marks(marks_of(i, &a.inside, &a.inside_at, true)?, marks_of(i, &a.outside, &a.outside_at, false)?);
+            file.from_file(&mesh).map_err(|e| at_stroke(i, e))
+        })
+        .collect::<harmseg::Result<Vec<_>>>()?;
     let mut s = Segmenter::new(mesh.clone(), params)?;
     if let Some(levels) = a.refine {
         s.boundary = Boundary::Optimize { levels, eta: a.eta, lambda: a.lambda };
@@ -274,15 +391,37 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     if a.exact {
         s.boundary = Boundary::Exact;
     }
+    if a.snap {
+        let d = SnapParams::default();
+        s.boundary = Boundary::Snap(SnapParams {
+            lambda: a.snap_lambda.unwrap_or(d.lambda),
+            band: a.band.unwrap_or(d.band),
+            reach: a.reach.unwrap_or(d.reach),
+            crease: a.crease.unwrap_or(d.crease),
+            wall: a.wall.unwrap_or(d.wall),
+        });
+    }
     println!("{}: {} vertices, {} faces", a.mesh.display(), mesh.n_file_vertices(), mesh.n_file_faces());
     if mesh.repairs().changed() {
         println!("repaired: {}", mesh.repairs());
     }
     let mut last = None;
-    for (i, st) in strokes.iter().enumerate() {
-        let seg = s.add_stroke(st)?;
+    for (i, (st, mk)) in strokes.iter().zip(marks).enumerate() {
+        let input = CutInput::new(vec![st.clone()]).with_marks(mk.inside, mk.outside);
+        let seg = s.propose(&input).map_err(|e| at_stroke(i, e))?;
+        s.accept(&seg)?;
         let (p, q) = (mesh.vertex_to_file(st[0]), mesh.vertex_to_file(st[st.len() - 1]));
-        println!("\nstroke {} ({p} -> {q}): isoline {} of {} chosen, u = {}", i + 1, seg.chosen + 1, seg.values.len(), seg.values[seg.chosen]);
+        let with = match (input.inside.len(), input.outside.len()) {
+            (0, 0) => String::new(),
+            (ni, no) => format!(", {ni} inside and {no} outside mark{}", if ni + no == 1 { "" } else { "s" }),
+        };
+        println!(
+            "\nstroke {} ({p} -> {q}{with}): isoline {} of {} chosen, u = {}",
+            i + 1,
+            seg.chosen + 1,
+            seg.values.len(),
+            seg.values[seg.chosen]
+        );
         print_table(&seg);
         last = Some(seg);
     }
@@ -299,6 +438,14 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     print_parts(&mesh.labels_to_file(s.labels()));
     println!("wrote {}: labels.seg, colored.ply, session.json and {} part files", a.output.display(), files.len());
     Ok(())
+}
+
+/// A mark's error with the stroke whose cut it belongs to.
+fn at_stroke(i: usize, e: HarmsegError) -> HarmsegError {
+    match e {
+        HarmsegError::InvalidMark(m) if !m.starts_with("stroke ") => HarmsegError::InvalidMark(format!("stroke {}: {m}", i + 1)),
+        e => e,
+    }
 }
 
 fn info(path: &Path, opts: &LoadOptions) -> harmseg::Result<()> {

@@ -215,3 +215,99 @@ fn negative_coordinates_are_stroke_points() {
     assert!(o.status.success(), "stderr: {stderr}");
     assert!(stdout.contains("2 parts"), "{stdout}");
 }
+
+/// Every file triangle around one of `vs` has label `label`.
+fn around_have(m: &harmseg::Mesh, labels: &[usize], vs: &[usize], label: usize) -> bool {
+    m.file_faces().iter().zip(labels).all(|(t, &l)| !t.iter().any(|v| vs.contains(v)) || l == label)
+}
+
+#[test]
+fn inside_and_outside_marks_end_on_their_side_and_replay() {
+    let d = scratch("marks");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let m = harmseg::Mesh::load(&mesh).unwrap();
+    // Ring k of the neck tube is at z = 4k / 60, its vertex j is k * 24 + j. The stroke runs from
+    // the top apex to the bottom one: the new part is above the neck at z = 2. `low` is below the
+    // neck (the cut misses it), `high` and `high2` just above it (the cut takes them).
+    let (low, high, high2) = (25 * 24, 36 * 24 + 6, 36 * 24 + 7);
+    let (t, b) = (top.to_string(), bottom.to_string());
+    let plain = d.join("plain");
+    let (o, _, stderr) = run(bin().arg("segment").arg(&mesh).args(["--stroke", &t, &b, "-o"]).arg(&plain));
+    assert!(o.status.success(), "stderr: {stderr}");
+    let l0 = harmseg::io::read_seg(&plain.join("labels.seg")).unwrap();
+    assert!(around_have(&m, &l0, &[low], 0) && around_have(&m, &l0, &[high, high2], 1), "without marks: the other sides");
+
+    // A painted outside mark above the neck, where the cut took it, stays out.
+    let only = d.join("outside");
+    let painted = format!("{high},{high2}");
+    let (o, _, stderr) =
+        run(bin().arg("segment").arg(&mesh).args(["--stroke", &t, &b, "--outside", &painted, "-o"]).arg(&only));
+    assert!(o.status.success(), "stderr: {stderr}");
+    let l1 = harmseg::io::read_seg(&only.join("labels.seg")).unwrap();
+    assert!(around_have(&m, &l1, &[high, high2], 0), "the outside mark stays in the rest");
+
+    // A click below the neck goes to the new part (with an outside mark further down); a second
+    // stroke, on the rest from the bottom apex up, has its own outside mark.
+    let out = d.join("out");
+    let lower = format!("{},{}", 15 * 24 + 6, 15 * 24 + 7);
+    let (o, stdout, stderr) = run(bin()
+        .arg("segment")
+        .arg(&mesh)
+        .args(["--stroke", &t, &b, "--inside", &low.to_string(), "--outside", &lower])
+        .args(["--stroke", &b, &(15 * 24).to_string(), "--outside", &(12 * 24 + 12).to_string(), "-o"])
+        .arg(&out));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(stdout.contains("1 inside and 1 outside marks"), "{stdout}");
+    let labels = harmseg::io::read_seg(&out.join("labels.seg")).unwrap();
+    assert!(around_have(&m, &labels, &[low], 1), "the inside click is on the new part");
+    assert!(around_have(&m, &labels, &[15 * 24 + 6, 15 * 24 + 7], 0), "the outside mark is not");
+    assert!(around_have(&m, &labels, &[12 * 24 + 12], 0), "the second cut's outside mark stays in the rest");
+    assert_eq!(labels.iter().max(), Some(&2));
+    // The session records each cut's marks, and replays to the same labels.
+    let doc = std::fs::read_to_string(out.join("session.json")).unwrap();
+    let s = harmseg::session::Session::load(&out.join("session.json")).unwrap();
+    assert_eq!(s.cuts.len(), 2, "{doc}");
+    assert_eq!((s.cuts[0].inside.clone(), s.cuts[0].outside.clone()), (vec![vec![low]], vec![vec![15 * 24 + 6, 15 * 24 + 7]]));
+    assert_eq!((s.cuts[1].inside.clone(), s.cuts[1].outside.clone()), (vec![], vec![vec![12 * 24 + 12]]));
+    let again = d.join("replayed");
+    let (o, _, stderr) = run(bin().arg("replay").arg(out.join("session.json")).arg("-o").arg(&again));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert_eq!(harmseg::io::read_seg(&again.join("labels.seg")).unwrap(), labels);
+
+    // Several flags are several marks; --snap takes the snapping cut with its parameters.
+    let snap = d.join("snap");
+    let (o, _, stderr) = run(bin()
+        .arg("segment")
+        .arg(&mesh)
+        .args(["--stroke", &t, &b, "--inside", &low.to_string(), "--inside", &(24 * 24 + 12).to_string()])
+        .args(["--snap", "--reach", "1.5", "-o"])
+        .arg(&snap));
+    assert!(o.status.success(), "stderr: {stderr}");
+    let s = harmseg::session::Session::load(&snap.join("session.json")).unwrap();
+    assert_eq!(s.cuts[0].inside, vec![vec![low], vec![24 * 24 + 12]]);
+    let p = s.cuts[0].params.as_ref().unwrap();
+    assert_eq!(p.boundary, "snap");
+    assert_eq!(p.snap.unwrap().reach, 1.5);
+    let labels = harmseg::io::read_seg(&snap.join("labels.seg")).unwrap();
+    assert!(around_have(&m, &labels, &[low, 24 * 24 + 12], 1));
+}
+
+#[test]
+fn bad_marks_give_a_message_naming_the_mark() {
+    let d = scratch("bad-marks");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let out = d.join("out");
+    let out = out.to_str().unwrap();
+    let (t, b) = (top.to_string(), bottom.to_string());
+    expect_failure(&["segment", "--inside", "5", "--stroke", &t, &b, "-o", out], Some(&mesh), &["--inside 5", "before any --stroke"]);
+    expect_failure(&["segment", "--stroke", &t, &b, "--inside", "-1", "-o", out], Some(&mesh), &["inside mark 0", "not a vertex id"]);
+    expect_failure(&["segment", "--stroke", &t, &b, "--outside", "3,x", "-o", out], Some(&mesh), &["outside mark 0", "'x'"]);
+    expect_failure(
+        &["segment", "--stroke", &t, &b, "--inside", "7", "--inside", "99999", "-o", out],
+        Some(&mesh),
+        &["stroke 1", "inside mark 1", "99999", "out of range"],
+    );
+    expect_failure(&["segment", "--stroke", &t, &b, "--inside", "300", "--outside", "300", "-o", out], Some(&mesh), &["both"]);
+    expect_failure(&["segment", "--stroke", &t, &b, "--refine", "1", "--snap", "-o", out], Some(&mesh), &["--snap"]);
+    expect_failure(&["segment", "--stroke", &t, &b, "--reach", "2", "-o", out], Some(&mesh), &["--snap"]);
+}

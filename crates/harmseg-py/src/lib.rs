@@ -93,6 +93,74 @@ fn strokes_from(x: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<usize>>> {
     list.iter().enumerate().map(|(i, s)| index_list(s, &format!("stroke {i}"))).collect()
 }
 
+/// `inside` / `outside` of a cut: None (no marks), a list of marks, each mark one vertex id (a
+/// click) or a sequence of ids (a painted stroke), Python or numpy integers; a bare integer is
+/// one click. File vertex ids; bad values are HarmsegErrors naming the mark.
+fn marks_from(x: Option<&Bound<'_, PyAny>>, inside: bool) -> PyResult<Vec<Vec<usize>>> {
+    let side = if inside { "inside" } else { "outside" };
+    let Some(x) = x.filter(|x| !x.is_none()) else { return Ok(Vec::new()) };
+    let id = |v: &Bound<'_, PyAny>, what: &str| -> PyResult<usize> {
+        if v.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(bad(format!("invalid mark: {what} has {v}, not a vertex id (an integer)")));
+        }
+        let i: i64 = v.extract().map_err(|_| {
+            let r = v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+            bad(format!("invalid mark: {what} has {r}, not a vertex id (an integer)"))
+        })?;
+        usize::try_from(i).map_err(|_| bad(format!("invalid mark: {what} has negative vertex id {i}")))
+    };
+    let is_seq = |v: &Bound<'_, PyAny>| !v.is_instance_of::<pyo3::types::PyString>() && v.try_iter().is_ok();
+    if !is_seq(x) {
+        return Ok(vec![vec![id(x, &format!("{side} mark 0"))?]]);
+    }
+    let marks: Vec<Bound<'_, PyAny>> = x.try_iter()?.collect::<PyResult<_>>()?;
+    marks
+        .iter()
+        .enumerate()
+        .map(|(k, mk)| {
+            let what = format!("{side} mark {k}");
+            if is_seq(mk) {
+                let vs: Vec<Bound<'_, PyAny>> = mk.try_iter()?.collect::<PyResult<_>>()?;
+                vs.iter().map(|v| id(v, &what)).collect()
+            } else {
+                Ok(vec![id(mk, &what)?])
+            }
+        })
+        .collect()
+}
+
+/// A cut's input in file ids -> in `mesh`'s ids (`CutInput::from_file`: errors name the mark).
+fn cut_input(
+    mesh: &hs::Mesh,
+    strokes: &Bound<'_, PyAny>,
+    inside: Option<&Bound<'_, PyAny>>,
+    outside: Option<&Bound<'_, PyAny>>,
+) -> PyResult<hs::CutInput> {
+    let input = hs::CutInput::new(strokes_from(strokes)?).with_marks(marks_from(inside, true)?, marks_from(outside, false)?);
+    input.from_file(mesh).map_err(err)
+}
+
+/// A cut's input in `mesh`'s own ids (no file mapping), for the plain-array functions.
+fn cut_input_raw(
+    strokes: &Bound<'_, PyAny>,
+    inside: Option<&Bound<'_, PyAny>>,
+    outside: Option<&Bound<'_, PyAny>>,
+) -> PyResult<hs::CutInput> {
+    Ok(hs::CutInput::new(strokes_from(strokes)?).with_marks(marks_from(inside, true)?, marks_from(outside, false)?))
+}
+
+/// The snapping cut's parameters: each None takes `SnapParams::default()`'s value.
+fn snap_params(lambda: Option<f64>, band: Option<f64>, reach: Option<f64>, crease: Option<f64>, wall: Option<f64>) -> hs::SnapParams {
+    let d = hs::SnapParams::default();
+    hs::SnapParams {
+        lambda: lambda.unwrap_or(d.lambda),
+        band: band.unwrap_or(d.band),
+        reach: reach.unwrap_or(d.reach),
+        crease: crease.unwrap_or(d.crease),
+        wall: wall.unwrap_or(d.wall),
+    }
+}
+
 fn params(kind: &str, sigma: f64, formulation: &str, weight: f64) -> PyResult<(WeightKind, Formulation)> {
     if !sigma.is_finite() {
         return Err(bad(format!("invalid parameter: sigma must be finite, got {sigma}")));
@@ -406,6 +474,18 @@ impl PySegmentation {
     fn strokes(&self) -> Vec<Vec<usize>> {
         file_strokes(&self.mesh, &self.inner.strokes)
     }
+    /// The side marks of this cut whose faces went to the new part (file vertex ids, one list per
+    /// mark).
+    #[getter]
+    fn inside(&self) -> Vec<Vec<usize>> {
+        file_strokes(&self.mesh, &self.inner.inside)
+    }
+    /// The side marks of this cut whose faces stayed in the rest (file vertex ids, one list per
+    /// mark).
+    #[getter]
+    fn outside(&self) -> Vec<Vec<usize>> {
+        file_strokes(&self.mesh, &self.inner.outside)
+    }
     /// The optimized or exactly split boundary, when the Segmenter was asked for one.
     #[getter]
     fn refinement(&self, py: Python<'_>) -> PyResult<Option<PyRefinement>> {
@@ -484,15 +564,22 @@ fn file_strokes(m: &hs::Mesh, s: &[Vec<usize>]) -> Vec<Vec<usize>> {
     s.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
 }
 
-fn boundary_from(boundary: &str, levels: usize, eta: f64, lam: f64) -> PyResult<hs::Boundary> {
-    match boundary {
-        "as_cut" => Ok(hs::Boundary::AsCut),
-        "optimize" => Ok(hs::Boundary::Optimize { levels, eta, lambda: lam }),
-        "exact" => Ok(hs::Boundary::Exact),
-        other => Err(bad(format!(
-            "invalid parameter: unknown boundary '{other}' (expected 'as_cut', 'optimize' or 'exact')"
-        ))),
-    }
+/// The boundary mode named `boundary`; `snap` takes the snapping cut's parameters (the others
+/// ignore them).
+fn boundary_from(boundary: &str, levels: usize, eta: f64, lam: f64, snap: hs::SnapParams) -> PyResult<hs::Boundary> {
+    // The parameters are checked by each proposal (the library's `Boundary::validate`).
+    let b = match boundary {
+        "as_cut" => hs::Boundary::AsCut,
+        "optimize" => hs::Boundary::Optimize { levels, eta, lambda: lam },
+        "exact" => hs::Boundary::Exact,
+        "snap" => hs::Boundary::Snap(snap),
+        other => {
+            return Err(bad(format!(
+                "invalid parameter: unknown boundary '{other}' (expected 'as_cut', 'optimize', 'exact' or 'snap')"
+            )))
+        }
+    };
+    Ok(b)
 }
 
 /// The parameters of `preset` ("default": the best measured configuration, docs/EVALUATION.md;
@@ -509,6 +596,7 @@ fn make_params(
     score_sigma: Option<f64>,
     exclude_ends: Option<bool>,
     end_fraction: Option<f64>,
+    marks_in_field: Option<bool>,
 ) -> PyResult<Params> {
     let base = match preset {
         "default" => Params::default(),
@@ -535,6 +623,7 @@ fn make_params(
         score_sigma: score_sigma.unwrap_or(base.score_sigma),
         exclude_ends: exclude_ends.unwrap_or(base.exclude_ends),
         end_fraction: end_fraction.unwrap_or(base.end_fraction),
+        marks_in_field: marks_in_field.unwrap_or(base.marks_in_field),
     })
 }
 
@@ -547,7 +636,7 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None))]
+    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -565,10 +654,16 @@ impl PySegmenter {
         exclude_ends: Option<bool>,
         preset: &str,
         end_fraction: Option<f64>,
+        marks_in_field: Option<bool>,
+        snap_lambda: Option<f64>,
+        band: Option<f64>,
+        reach: Option<f64>,
+        crease: Option<f64>,
+        wall: Option<f64>,
     ) -> PyResult<Self> {
-        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction)?;
+        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
-        inner.boundary = boundary_from(boundary, levels, eta, lam)?;
+        inner.boundary = boundary_from(boundary, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
         Ok(PySegmenter { inner })
     }
     /// The strokes of every accepted cut, in order.
@@ -580,6 +675,23 @@ impl PySegmenter {
     #[getter]
     fn cut_rows(&self) -> Vec<Option<usize>> {
         self.inner.cuts().iter().map(|c| c.row).collect()
+    }
+    /// The side marks of each accepted cut, in order: (inside, outside), each a list of marks of
+    /// file vertex ids (both empty for a cut without marks).
+    #[getter]
+    fn cut_marks(&self) -> Vec<(Vec<Vec<usize>>, Vec<Vec<usize>>)> {
+        let m = self.inner.mesh();
+        self.inner.cuts().iter().map(|c| (file_strokes(m, &c.inside), file_strokes(m, &c.outside))).collect()
+    }
+    /// The boundary mode of the next cut: "as_cut", "optimize", "exact" or "snap".
+    #[getter]
+    fn boundary(&self) -> &'static str {
+        match self.inner.boundary {
+            hs::Boundary::AsCut => "as_cut",
+            hs::Boundary::Optimize { .. } => "optimize",
+            hs::Boundary::Exact => "exact",
+            hs::Boundary::Snap(_) => "snap",
+        }
     }
     /// Each part's name, one per label.
     #[getter]
@@ -647,11 +759,21 @@ impl PySegmenter {
         let seg = py.detach(|| inner.add_strokes(&s)).map_err(err)?;
         Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
-    /// The cut a stroke would make, not applied.
-    fn propose(&mut self, py: Python<'_>, strokes: &Bound<'_, PyAny>) -> PyResult<PySegmentation> {
-        let s = self.inner.mesh().strokes_from_file(&strokes_from(strokes)?).map_err(err)?;
+    /// The cut that strokes (and side marks) would make, not applied. `inside` / `outside`: marks
+    /// (each one file vertex id, a click, or a list of ids, a painted stroke) whose faces go to the
+    /// new part / stay in the rest; a cut with marks takes the snapping cut ("snap", with this
+    /// Segmenter's parameters when that is its boundary mode, else the defaults).
+    #[pyo3(signature = (strokes, inside=None, outside=None))]
+    fn propose(
+        &mut self,
+        py: Python<'_>,
+        strokes: &Bound<'_, PyAny>,
+        inside: Option<&Bound<'_, PyAny>>,
+        outside: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PySegmentation> {
+        let input = cut_input(self.inner.mesh(), strokes, inside, outside)?;
         let inner = &mut self.inner;
-        let seg = py.detach(|| inner.propose(&s)).map_err(err)?;
+        let seg = py.detach(|| inner.propose(input)).map_err(err)?;
         Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
     /// Applies a cut returned by `propose`.
@@ -874,7 +996,7 @@ fn score_isolines<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default", end_fraction=None))]
+#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default", end_fraction=None, inside=None, outside=None, marks_in_field=None))]
 #[allow(clippy::too_many_arguments)]
 fn segment(
     py: Python<'_>,
@@ -890,10 +1012,24 @@ fn segment(
     exclude_ends: Option<bool>,
     preset: &str,
     end_fraction: Option<f64>,
+    inside: Option<&Bound<'_, PyAny>>,
+    outside: Option<&Bound<'_, PyAny>>,
+    marks_in_field: Option<bool>,
 ) -> PyResult<PySegmentation> {
-    let s = mesh.strokes_in(&strokes_from(strokes)?)?;
-    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction)?;
-    let seg = py.detach(|| hs::segment(&mesh.inner, &s, &p)).map_err(err)?;
+    let input = cut_input(&mesh.inner, strokes, inside, outside)?;
+    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
+    let m = &mesh.inner;
+    let seg = py
+        .detach(|| {
+            if input.has_marks() {
+                // Marks are the Segmenter's (the snapping cut): its first cut on the whole mesh,
+                // the start side labelled 1 as `segment` labels it.
+                hs::Segmenter::new(m.clone(), p)?.propose(input)
+            } else {
+                hs::segment(m, &input.strokes, &p)
+            }
+        })
+        .map_err(err)?;
     Ok(PySegmentation { inner: seg, mesh: mesh.inner.clone() })
 }
 
@@ -947,6 +1083,69 @@ fn boundary_min_cut(
         })
         .map_err(err)?;
     Ok((g.faces, g.cost_start, g.cost_end, g.pairs, e, labels))
+}
+
+type SnapGraphParts = (Vec<usize>, Vec<f64>, Vec<f64>, Vec<(usize, usize, f64)>, Vec<bool>, Vec<usize>, f64, Vec<bool>);
+
+/// The snapping cut's labelling problem (the `harmseg::snap` module doc) and its exact minimum, on
+/// `mesh.repaired`'s ids: returns (free faces, cost_start, cost_end, pairs (k, l, weight), side of
+/// every face (free faces: their field side), seed faces, min energy of the free faces' graph,
+/// start labels of the free faces at that minimum).
+#[pyfunction]
+#[pyo3(signature = (mesh, field, tau, half_width, strokes, inside=None, outside=None, lam=None, band=None, reach=None, crease=None, wall=None))]
+#[allow(clippy::too_many_arguments)]
+fn snap_graph(
+    py: Python<'_>,
+    mesh: &PyMesh,
+    field: Vec<f64>,
+    tau: f64,
+    half_width: f64,
+    strokes: &Bound<'_, PyAny>,
+    inside: Option<&Bound<'_, PyAny>>,
+    outside: Option<&Bound<'_, PyAny>>,
+    lam: Option<f64>,
+    band: Option<f64>,
+    reach: Option<f64>,
+    crease: Option<f64>,
+    wall: Option<f64>,
+) -> PyResult<SnapGraphParts> {
+    let input = cut_input_raw(strokes, inside, outside)?;
+    let p = snap_params(lam, band, reach, crease, wall);
+    let (g, labels, e) = py
+        .detach(|| -> hs::Result<_> {
+            let g = hs::snap::snap_graph(&mesh.inner, &field, tau, half_width, &input, &p)?;
+            let (labels, e) = hs::boundary::min_cut(&g.graph);
+            Ok((g, labels, e))
+        })
+        .map_err(err)?;
+    let hs::snap::SnapGraph { graph, side, seeds } = g;
+    Ok((graph.faces, graph.cost_start, graph.cost_end, graph.pairs, side, seeds, e, labels))
+}
+
+/// The snapping cut (the `harmseg::snap` module doc) on `mesh.repaired`'s ids: the start side,
+/// one flag per face.
+#[pyfunction]
+#[pyo3(signature = (mesh, field, tau, half_width, strokes, inside=None, outside=None, lam=None, band=None, reach=None, crease=None, wall=None))]
+#[allow(clippy::too_many_arguments)]
+fn snap_cut<'py>(
+    py: Python<'py>,
+    mesh: &PyMesh,
+    field: Vec<f64>,
+    tau: f64,
+    half_width: f64,
+    strokes: &Bound<'py, PyAny>,
+    inside: Option<&Bound<'py, PyAny>>,
+    outside: Option<&Bound<'py, PyAny>>,
+    lam: Option<f64>,
+    band: Option<f64>,
+    reach: Option<f64>,
+    crease: Option<f64>,
+    wall: Option<f64>,
+) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    let input = cut_input_raw(strokes, inside, outside)?;
+    let p = snap_params(lam, band, reach, crease, wall);
+    let side = py.detach(|| hs::snap::snap_cut(&mesh.inner, &field, tau, half_width, &input, &p)).map_err(err)?;
+    Ok(side.into_pyarray(py))
 }
 
 /// The band of METHOD.md 8.1 around the level set `u = tau` (one flag per face).
@@ -1078,6 +1277,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_parts, m)?)?;
     m.add_function(wrap_pyfunction!(boundary_min_cut, m)?)?;
     m.add_function(wrap_pyfunction!(refinement_band, m)?)?;
+    m.add_function(wrap_pyfunction!(snap_graph, m)?)?;
+    m.add_function(wrap_pyfunction!(snap_cut, m)?)?;
     m.add_function(wrap_pyfunction!(write_colored_ply, m)?)?;
     m.add_class::<PyRefinement>()?;
     m.add_function(wrap_pyfunction!(write_seg, m)?)?;
