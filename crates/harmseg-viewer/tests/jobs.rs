@@ -306,3 +306,42 @@ fn a_row_pick_is_a_worker_job_that_newer_input_supersedes() {
     s.poll();
     assert!(s.proposal().is_none(), "a cancelled pick published");
 }
+
+/// A mark proposes again on the worker's job path: the UI does not wait for a slow solve, and a
+/// newer mark cancels the stale proposal, which is never shown.
+#[test]
+fn a_newer_mark_supersedes_a_running_proposal_without_waiting() {
+    use harmseg_viewer::state::Side;
+    let mut s = sample_state();
+    demo_stroke(&mut s);
+    assert!(s.wait_idle(T));
+    let p = s.proposal().unwrap().clone();
+    let m = s.mesh().unwrap().clone();
+    let beside = |toward: [f64; 3]| {
+        harmseg_viewer::sample::vertex_beside_cut(&m, &|f| p.seg.labels[f] == p.new_label, false, 3, toward).unwrap()
+    };
+    let (v1, v2) = (beside([0.0, 0.7, 0.8]), beside([0.0, 0.7, -0.8]));
+    assert_ne!(v1, v2);
+    let stats = s.worker_stats().unwrap().clone();
+    let (cancelled, published, shown) =
+        (stats.cancelled.load(Ordering::SeqCst), stats.published.load(Ordering::SeqCst), s.latencies.len());
+    stats.slow_solve_ms.store(600, Ordering::SeqCst);
+    let t = Instant::now();
+    assert!(s.add_mark(Side::Inside, &[v1]));
+    assert!(t.elapsed() < Duration::from_millis(300), "the UI does not wait for the solve");
+    std::thread::sleep(Duration::from_millis(100));
+    s.poll();
+    assert!(s.is_solving());
+    let t = Instant::now();
+    assert!(s.add_mark(Side::Inside, &[v2]));
+    assert!(t.elapsed() < Duration::from_millis(300), "nor for the running one");
+    stats.slow_solve_ms.store(0, Ordering::SeqCst);
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(stats.cancelled.load(Ordering::SeqCst) > cancelled, "the first mark's job was cancelled");
+    assert_eq!(stats.published.load(Ordering::SeqCst), published + 1, "only the newest proposal is published");
+    assert_eq!(s.latencies.len(), shown + 1);
+    assert_eq!(s.latencies.last().unwrap().kind, TicketKind::Mark);
+    let q = s.proposal().unwrap();
+    assert_eq!(q.seg.inside, vec![vec![v1], vec![v2]], "the shown proposal has both marks");
+}

@@ -604,3 +604,25 @@ fn the_command_line_takes_marks_for_the_stroke_before_them() {
     assert!(harmseg_viewer::parse_args(args(&["--stroke", "1,2", "--inside"])).is_err());
     assert!(harmseg_viewer::parse_args(args(&["--help"])).unwrap().is_none());
 }
+
+#[test]
+fn a_refused_mark_that_superseded_a_running_one_proposes_the_marks_before_it() {
+    let mut s = sample_state();
+    let (rest, _) = demo_proposal_and_marks(&mut s);
+    let l0 = s.proposal().unwrap().seg.labels.clone();
+    // The inside mark's job is superseded at once by a contradicting outside mark on the same
+    // vertex, which the library refuses: the cut with the inside mark alone is proposed instead.
+    assert!(s.add_mark(Side::Inside, &[rest]));
+    assert!(s.add_mark(Side::Outside, &[rest]));
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(s.status.contains("mark refused") && s.status.contains("both"), "{}", s.status);
+    assert_eq!(s.pending_marks().inside, vec![vec![rest]]);
+    assert!(s.pending_marks().outside.is_empty());
+    let p = s.proposal().unwrap();
+    assert_eq!(p.marks, *s.pending_marks(), "the shown proposal is the kept marks'");
+    assert_ne!(p.seg.labels, l0);
+    assert!(s.undo());
+    assert!(s.pending_marks().is_empty(), "one step of history for the kept mark");
+    assert_eq!(s.proposal().unwrap().seg.labels, l0);
+}
