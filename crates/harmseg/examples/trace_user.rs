@@ -1,7 +1,8 @@
 //! Prints what the corrective simulated user does on one model and human segmentation:
-//! `cargo run --release --example trace_user -- PSB MODEL K [VARIANT]`.
+//! `cargo run --release --example trace_user -- PSB MODEL K [VARIANT] [marks]` (`marks`: the
+//! corrective user with marks).
 use harmseg::eval::variant;
-use harmseg::simulate::{reproduce_corrective, CorrectiveOptions, SegmenterCutter};
+use harmseg::simulate::{reproduce_corrective, reproduce_corrective_marks, CorrectiveOptions, SegmenterCutter};
 use harmseg::{Mesh, Segmenter};
 use std::path::Path;
 use std::sync::Arc;
@@ -16,15 +17,12 @@ fn main() -> harmseg::Result<()> {
         harmseg::io::read_seg(&psb.join("seg").join(model).join(format!("{model}_{k}.seg")))?;
     let mut s = Segmenter::new(mesh, p)?;
     s.boundary = b;
-    let run = reproduce_corrective(
-        &mut SegmenterCutter::new(&mut s),
-        &human,
-        &CorrectiveOptions::default(),
-    )?;
+    let play = if a.get(5).is_some_and(|x| x == "marks") { reproduce_corrective_marks } else { reproduce_corrective };
+    let run = play(&mut SegmenterCutter::new(&mut s), &human, &CorrectiveOptions::default())?;
     for t in &run.targets {
         println!(
-            "segment {} (neighbour {:?}): strokes {:?}",
-            t.segment, t.neighbour, t.strokes
+            "segment {} (neighbour {:?}): strokes {:?} clicks {:?}",
+            t.segment, t.neighbour, t.strokes, t.clicks
         );
         println!(
             "   ious {:?} refused {:?} accepted {}",

@@ -131,22 +131,16 @@ pub(crate) fn binary_cut(
         }
     }
     let u = solver.solve_with(&constraints, params.formulation, progress)?;
-    let mut cut = cut_from_field(mesh, u, &input.strokes, params, None, progress)?;
-    if let Some(ctx) = cut.seg.ctx.as_mut().and_then(Arc::get_mut) {
-        ctx.sub_inside = input.inside.clone();
-        ctx.sub_outside = input.outside.clone();
-    }
-    cut.seg.inside = input.inside.clone();
-    cut.seg.outside = input.outside.clone();
-    Ok(cut)
+    cut_from_field(mesh, u, input, params, None, progress)
 }
 
 /// METHOD.md 5-7 on a solved field: candidates, scores, the chosen isoline (or the candidate
-/// `row` the user picked) and the binary cut.
+/// `row` the user picked) and the binary cut. Side marks do not change the level (measured in
+/// docs/EVALUATION.md, "Side marks"); they are kept in the context for the snapping cut.
 pub(crate) fn cut_from_field(
     mesh: &Arc<Mesh>,
     u: Vec<f64>,
-    strokes: &[Vec<usize>],
+    input: &CutInput,
     params: &Params,
     row: Option<usize>,
     progress: &Progress,
@@ -159,6 +153,7 @@ pub(crate) fn cut_from_field(
             mesh.n_vertices()
         )));
     }
+    let strokes = &input.strokes[..];
     let mut edge_strokes: HashMap<usize, Vec<usize>> = HashMap::new();
     for (s, st) in strokes.iter().enumerate() {
         for e in stroke_path_edges(mesh, st)? {
@@ -242,8 +237,8 @@ pub(crate) fn cut_from_field(
         base_labels: vec![0; mesh.n_faces()],
         new_label: 1,
         sub_strokes: strokes.to_vec(),
-        sub_inside: Vec::new(),
-        sub_outside: Vec::new(),
+        sub_inside: input.inside.clone(),
+        sub_outside: input.outside.clone(),
         params: params.clone(),
         boundary: Boundary::AsCut,
         region: None,
@@ -263,8 +258,8 @@ pub(crate) fn cut_from_field(
             field: u,
             cut: cut_lines,
             strokes: strokes.to_vec(),
-            inside: Vec::new(),
-            outside: Vec::new(),
+            inside: input.inside.clone(),
+            outside: input.outside.clone(),
             refinement: None,
             ctx: Some(Arc::new(ctx)),
         },
@@ -422,7 +417,7 @@ impl Segmentation {
 /// mesh, as [`segment`] gives them for its own field.
 pub fn cut_of_field(mesh: &Arc<Mesh>, field: Vec<f64>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     validate_strokes(mesh, strokes)?;
-    Ok(cut_from_field(mesh, field, strokes, params, None, &Progress::none())?.seg)
+    Ok(cut_from_field(mesh, field, &CutInput::new(strokes.to_vec()), params, None, &Progress::none())?.seg)
 }
 
 /// One binary cut of the whole mesh with all `strokes` constraining one field (METHOD.md 4-7).

@@ -285,6 +285,8 @@ enum Agg {
 
 /// The value columns of a result row, in CSV order. Means: the METHOD.md 9 scores of the final
 /// labels; `nos85`/`nos90` strokes per target to reach IoU 0.85/0.9 (capped, the cap when not
+/// reached); `reached1` the share of targets at IoU 0.9 after one input and `never90` the share
+/// that never reach it within the cap (corrective protocols only);
 /// reached); `iou1..3` the mean IoU of the targets after 1/2/3 strokes; `ri1..3` 1 - RI of the
 /// whole run with the cap at 1/2/3 strokes per target. Sums: the counts.
 const COLUMNS: &[(&str, Agg)] = &[
@@ -299,6 +301,8 @@ const COLUMNS: &[(&str, Agg)] = &[
     ("lce_area", Agg::Mean),
     ("nos85", Agg::Mean),
     ("nos90", Agg::Mean),
+    ("reached1", Agg::Mean),
+    ("never90", Agg::Mean),
     ("iou1", Agg::Mean),
     ("iou2", Agg::Mean),
     ("iou3", Agg::Mean),
@@ -572,6 +576,11 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
             set("lce_area", Some(sc.lce_area));
             set("nos85", nos(0.85));
             set("nos90", nos(0.9));
+            let share = |f: &dyn Fn(&crate::simulate::TargetTrace) -> bool| {
+                (n_t > 0).then(|| run.targets.iter().filter(|t| f(t)).count() as f64 / n_t as f64)
+            };
+            set("reached1", share(&|t| t.iou_after(1) >= 0.9));
+            set("never90", if corrective { share(&|t| t.strokes_to(0.9, cap + 1) > cap) } else { None });
             set("iou1", iou_k(1));
             set("iou2", iou_k(2));
             set("iou3", iou_k(3));
@@ -831,13 +840,13 @@ pub fn report(results: &[ModelResult], protocol: &str) -> Report {
          human segmentations).\n\n",
         results.len()
     );
-    md += "| variant | 1 - RI | HD | CD | GCE | LCE | NoS@85 | NoS@90 | IoU@1 | IoU@2 | IoU@3 | 1-RI@1 | 1-RI@2 | 1-RI@3 | \
-           strokes | refused (no isoline) | refused (parts) | refused (other) | failed | skipped |\n|---|";
-    md += &"---:|".repeat(19);
+    md += "| variant | 1 - RI | HD | CD | GCE | LCE | NoS@85 | NoS@90 | at 0.9 with 1 | never 0.9 | IoU@1 | IoU@2 | IoU@3 | \
+           1-RI@1 | 1-RI@2 | 1-RI@3 | inputs | refused (no isoline) | refused (parts) | refused (other) | failed | skipped |\n|---|";
+    md += &"---:|".repeat(21);
     md += "\n";
     for (v, o) in &overall {
         md += &format!(
-            "| {v} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {v} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             f4(g(o, "rand_index_error")),
             f4(g(o, "hd")),
             f4(g(o, "cd")),
@@ -845,6 +854,8 @@ pub fn report(results: &[ModelResult], protocol: &str) -> Report {
             f4(g(o, "lce")),
             f4(g(o, "nos85")),
             f4(g(o, "nos90")),
+            f4(g(o, "reached1")),
+            f4(g(o, "never90")),
             f4(g(o, "iou1")),
             f4(g(o, "iou2")),
             f4(g(o, "iou3")),

@@ -97,7 +97,7 @@ impl Boundary {
 }
 
 impl Boundary {
-    pub(crate) fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<()> {
         if let Boundary::Optimize { eta, lambda, levels } = *self {
             if !(0.0..=1.0).contains(&eta) {
                 return Err(HarmsegError::InvalidParameter(format!("eta must lie in [0, 1], got {eta}")));

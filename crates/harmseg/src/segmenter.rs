@@ -402,7 +402,8 @@ impl Segmenter {
         let none = Progress::none();
         match &ctx.region {
             None => {
-                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &ctx.sub_strokes, params, row, &none)?;
+                let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
+                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &sub, params, row, &none)?;
                 Ok(cut.seg)
             }
             Some((region, full)) => {
@@ -411,18 +412,8 @@ impl Segmenter {
                         "the segmentation was proposed on another mesh than this Segmenter's".into(),
                     ));
                 }
-                let mut cut = cut_from_field(
-                    &region.mesh,
-                    ctx.field.clone(),
-                    &ctx.sub_strokes,
-                    params,
-                    row,
-                    &none,
-                )?;
-                if let Some(c) = cut.seg.ctx.as_mut().and_then(Arc::get_mut) {
-                    c.sub_inside = ctx.sub_inside.clone();
-                    c.sub_outside = ctx.sub_outside.clone();
-                }
+                let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
+                let cut = cut_from_field(&region.mesh, ctx.field.clone(), &sub, params, row, &none)?;
                 let input = CutInput::new(seg.strokes.clone()).with_marks(seg.inside.clone(), seg.outside.clone());
                 finish_proposal(
                     &self.mesh,

@@ -5,29 +5,43 @@
 //! confidence; the marks ([`crate::marks`]) overrule both. Every face `f` gets a side minimizing
 //!
 //! ```text
-//! E = sum_f a_f w_f D_f(side_f) + lambda * sum_{f~g, side_f != side_g} c_fg
+//! E = sum_f a_f (w_f D_f(side_f) + (1 - w_f) M_f(side_f)) + lambda * sum_{f~g, side_f != side_g} c_fg
 //! ```
 //!
-//! * **data term**: with `s_f = clamp((mean u over f - tau) / h, -1, 1)` and `h = band` candidate
-//!   spacings (`band / (N + 1)`), `D_f(start) = max(0, -s_f)` and `D_f(end) = max(0, s_f)`;
-//!   `a_f` is the face's area over the mean face area;
+//! * **field term**: with `s_f = clamp((mean u over f - tau) / h, -1, 1)` and `h = band`
+//!   candidate spacings (`band / (N + 1)`), `D_f(start) = max(0, -s_f)` and
+//!   `D_f(end) = max(0, s_f)`; `a_f` is the face's area over the mean face area;
 //! * **edge capacities** from concavity (METHOD.md 2's kernel on the dihedral angle, times edge
-//!   length): `c_fg = (len / mean len) * k`, `k = 1 / (1 + crease * d / avg(d))` on a concave edge
-//!   (`d = 1 - cos` of the angle between the face normals), `k = 1` on a convex or flat one; a
-//!   boundary is cheap along a valley and costs its length elsewhere;
-//! * **hard links**: the faces around each stroke's start and each `inside` mark's vertices are on
-//!   the start side, those around each stroke's end and each `outside` mark's on the end side;
-//! * **the marks' reach** (what keeps a click from cutting out an island, the shrinking bias of
-//!   graph cuts with point seeds): a mark on the side the field does not give it clears the data
-//!   term around itself. Its reach is `reach` times its depth (its distance from the chosen
-//!   isoline), measured by a crease-aware distance on the face graph whose steps across a concave
-//!   edge cost `1 + wall * d / avg(d)` times their length: the cleared region fills the valley
-//!   the mark sits in and stops at its rim. There `w_f = dist / reach` (0 at the mark, 1 at its
-//!   reach); elsewhere `w_f = 1`.
+//!   length), on each edge between two faces: `c_fg = (len / mean len) * k`, with
+//!   `k = 1 / (1 + crease * d / avg(d))` on a concave edge (`d = |n_f - n_g|^2 / 2 = 1 - cos` of
+//!   the angle between the unit face normals, `avg(d)` its mean over the part's interior edges;
+//!   concave: `n_f . (c_g - c_f) + n_g . (c_f - c_g) > 0` with `c` the centroids) and `k = 1` on a
+//!   convex or flat one: a boundary is cheap along a valley and costs its length elsewhere;
+//! * **hard faces**: the faces around each stroke's start and each `inside` mark's vertices are
+//!   on the start side, those around each stroke's end and each `outside` mark's on the end side
+//!   (a face around vertices of both kinds is free);
+//! * **the marks' reach and pull** (what keeps a click from cutting out an island, the shrinking
+//!   bias of graph cuts with point seeds): a mark whose faces the field puts on the other side
+//!   (`s_f >= 0` against an inside mark, `s_f < 0` against an outside one, for any of its faces)
+//!   takes over the data term around itself. Its reach is `r = reach * depth`, its depth the
+//!   largest distance of its faces from the chosen isoline (Dijkstra between face centroids from
+//!   the faces with a neighbour on the other field side). Around it, a crease-aware distance
+//!   `dist` (Dijkstra between face centroids whose steps across a concave edge cost
+//!   `1 + wall * d / avg(d)` times their length) gives `w_f = dist / r` where it is below 1: the
+//!   field's share grows from 0 at the mark to 1 at its reach, and the mark's pull
+//!   `M_f(side) = 1` on the side away from the mark (0 on its side) takes the rest. Where several
+//!   marks reach a face, the one of smallest `w_f` counts (ties: the first, inside marks before
+//!   outside ones). Elsewhere `w_f = 1`.
 //!
-//! Faces with `|s_f| = 1` and `w_f = 1` keep their side (the band is the field's doubt plus the
-//! marks' reach), so the graph is small. After the cut, start-side faces not connected to a
-//! stroke start or an inside mark go to the end side (METHOD.md 7's connected start side).
+//! Faces with `|s_f| = 1` and `w_f = 1` that are not hard keep their field side, and hard faces
+//! their imposed side: the graph holds only the free faces (the field's doubt plus the marks'
+//! reach; an edge to a fixed face is a unary cost of the free one), so it is small.
+//! [`boundary::min_cut`](crate::boundary::min_cut) solves it exactly. After the cut, start-side
+//! faces not connected (across edges, through start-side faces) to a hard start-side face go to
+//! the end side: METHOD.md 7's start side, grown from the strokes' starts and the inside marks.
+//!
+//! The parameters' defaults and every alternative tried are measured in docs/EVALUATION.md
+//! ("Side marks").
 
 use crate::boundary::{min_cut, BoundaryGraph};
 use crate::dijkstra::MinItem;
@@ -54,12 +68,12 @@ pub struct SnapParams {
 impl Default for SnapParams {
     /// The measured defaults (docs/EVALUATION.md, "Side marks").
     fn default() -> Self {
-        SnapParams { lambda: 1.0, band: 1.0, reach: 2.0, crease: 1.0, wall: 4.0 }
+        SnapParams { lambda: 2.0, band: 3.0, reach: 3.0, crease: 1.0, wall: 4.0 }
     }
 }
 
 impl SnapParams {
-    pub(crate) fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<()> {
         for (name, x) in [
             ("lambda", self.lambda),
             ("band", self.band),
@@ -305,8 +319,9 @@ pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: 
             }
             let dz = g.distances(&src, p.wall, r);
             for f in 0..m {
-                if dz[f] < r && dz[f] / r < w[f] {
-                    w[f] = dz[f] / r;
+                let x = dz[f] / r;
+                if x < w[f] {
+                    w[f] = x;
                     pull[f] = inside;
                 }
             }

@@ -81,11 +81,17 @@ fn two_marks_move_the_cut_onto_a_boundary_that_is_no_isoline() {
     let bottom = m.n_vertices() - 2;
     let top = m.n_vertices() - 1;
     let stroke = vec![vec![bottom, top]];
-    // One stroke alone: the cut is an isoline, a ring of nearly constant z, not the groove.
+    // One stroke alone: the cut is an isoline, a ring of nearly constant z, not the groove; the
+    // snapping cut moves it only within the field's doubt.
     let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+    s.boundary = Boundary::AsCut;
+    let iou_isoline = iou(&side(&s.propose(&stroke).unwrap(), 1), &below);
+    s.boundary = Boundary::snap();
     let alone = s.propose(&stroke).unwrap();
     let iou_alone = iou(&side(&alone, 1), &below);
-    assert!(iou_alone < 0.9, "one stroke alone already follows the slanted groove (IoU {iou_alone})");
+    for x in [iou_isoline, iou_alone] {
+        assert!(x < 0.9, "one stroke alone already follows the slanted groove (IoU {x})");
+    }
     // Two clicks: inside where the groove is high (angle 0), outside where it is low (angle pi),
     // each halfway between the isoline and the groove.
     let input = CutInput::new(stroke.clone())
@@ -239,11 +245,16 @@ fn the_snapping_minimum_equals_brute_force_on_small_meshes() {
         assert!((energy(&g.graph, &labels) - e).abs() < 1e-12);
         // The cut itself honours the marks.
         let start = snap_cut(&m, &u, 0.5, 0.25, &input, &p).unwrap();
+        // (A face around both an inside and an outside vertex, a stroke's start counting as
+        // inside and its end as outside, has no imposed side.)
+        let ins: Vec<usize> = input.inside.iter().flatten().copied().chain([0]).collect();
+        let outs: Vec<usize> = input.outside.iter().flatten().copied().chain([n - 1]).collect();
         for (f, t) in m.faces().iter().enumerate() {
-            if input.inside.iter().flatten().any(|v| t.contains(v)) && !input.outside.iter().flatten().any(|v| t.contains(v)) {
+            let (i, o) = (ins.iter().any(|v| t.contains(v)), outs.iter().any(|v| t.contains(v)));
+            if i && !o {
                 assert!(start[f], "trial {trial}: inside face {f} on the end side");
             }
-            if input.outside.iter().flatten().any(|v| t.contains(v)) && !input.inside.iter().flatten().any(|v| t.contains(v)) {
+            if o && !i {
                 assert!(!start[f], "trial {trial}: outside face {f} on the start side");
             }
         }

@@ -1,0 +1,86 @@
+//! Times proposals with side marks (issue 19) on one mesh, after `prepare` and a first stroke:
+//! the later stroke as cut (the isoline), the same with the snapping cut, with one click and
+//! with three clicks, and the snapping cut alone on the kept field.
+//!
+//!     cargo run --release -p harmseg --example marks_timing -- MESH.off [SUBDIVISIONS] [RUNS]
+//!
+//! `SUBDIVISIONS` midpoint-subdivides the mesh in the process (original vertices first, so the
+//! benchmark's strokes stay put). Strokes as in benchmarks/bench_speed.py (shared/bench.rs); the
+//! clicks are the vertices whose field is nearest `tau / 2` (inside) and `(1 + tau) / 2`
+//! (outside), and the vertex nearest `tau / 4` (a second inside click).
+
+use harmseg::shapes::midpoint_subdivide;
+use harmseg::{Boundary, CutInput, Mesh, Params, Progress, Segmenter};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[path = "shared/bench.rs"]
+mod bench;
+use bench::{bench_strokes, peak_mib};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn main() -> harmseg::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args.get(1).expect("usage: marks_timing MESH.off [SUBDIVISIONS] [RUNS]");
+    let subdiv: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let runs: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let mut mesh = Mesh::load(path)?;
+    for _ in 0..subdiv {
+        mesh = midpoint_subdivide(&mesh);
+    }
+    let mesh = Arc::new(mesh);
+    let [s1, _] = bench_strokes(&mesh);
+    println!("mesh {path} x{subdiv}: {} vertices, {} faces", mesh.n_vertices(), mesh.n_faces());
+    let mut s = Segmenter::new(mesh.clone(), Params::default())?;
+    let t = Instant::now();
+    s.prepare(None, &Progress::none())?;
+    println!("prepare: {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
+    let first = s.propose(&[s1.clone()])?;
+    let tau = first.values[first.chosen];
+    let nearest = |x: f64| {
+        (0..mesh.n_vertices())
+            .filter(|&v| v != s1[0] && v != s1[s1.len() - 1])
+            .min_by(|&a, &b| (first.field[a] - x).abs().total_cmp(&(first.field[b] - x).abs()))
+            .unwrap()
+    };
+    let (inside, outside, inside2) = (nearest(0.5 * tau), nearest(0.5 * (1.0 + tau)), nearest(0.25 * tau));
+    let one = CutInput::new(vec![s1.clone()]).with_marks(vec![vec![inside]], vec![]);
+    let three = CutInput::new(vec![s1.clone()]).with_marks(vec![vec![inside], vec![inside2]], vec![vec![outside]]);
+    let mut time = |s: &mut Segmenter, boundary: Boundary, input: &CutInput| -> harmseg::Result<f64> {
+        s.boundary = boundary;
+        let mut t = Vec::new();
+        for _ in 0..runs {
+            let t0 = Instant::now();
+            s.propose(input)?;
+            t.push(t0.elapsed().as_secs_f64());
+        }
+        Ok(median(t))
+    };
+    let plain = CutInput::new(vec![s1.clone()]);
+    let as_cut = time(&mut s, Boundary::AsCut, &plain)?;
+    let snapped = time(&mut s, Boundary::snap(), &plain)?;
+    let click = time(&mut s, Boundary::snap(), &one)?;
+    let clicks3 = time(&mut s, Boundary::snap(), &three)?;
+    // The snapping cut alone, on the first cut's field (the whole mesh is the part).
+    let h = harmseg::SnapParams::default().band / (s.params.n_isolines + 1) as f64;
+    let mut alone = Vec::new();
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        harmseg::snap::snap_cut(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
+        alone.push(t0.elapsed().as_secs_f64());
+    }
+    println!(
+        "later stroke, as cut: {:.1} ms | snapped: {:.1} ms | + 1 click: {:.1} ms | + 3 clicks: {:.1} ms | the snapping cut alone (3 clicks): {:.1} ms | peak {:.0} MiB",
+        as_cut * 1e3,
+        snapped * 1e3,
+        click * 1e3,
+        clicks3 * 1e3,
+        median(alone) * 1e3,
+        peak_mib()
+    );
+    Ok(())
+}
