@@ -154,7 +154,7 @@ class SnapProblem:
         return faces, cs, ce, pairs
 
 
-def snap_problem(V, F, u, tau, h, strokes, inside=(), outside=(), lam=1.0, reach=2.0, crease=1.0, wall=4.0,
+def snap_problem(V, F, u, tau, h, strokes, inside=(), outside=(), lam=2.0, reach=3.0, crease=1.0, wall=4.0,
                  mark_pull=True) -> SnapProblem:
     """The snapping cut's energy on the mesh (V, F) for the field ``u`` (one value per vertex), the
     level ``tau``, the half-width ``h``, strokes and marks as vertex ids."""

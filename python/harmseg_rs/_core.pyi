@@ -196,7 +196,7 @@ class Segmenter:
         concavity capacities), ``band`` (the field's doubt in candidate spacings), ``reach`` (a
         contradicting mark's reach over its depth), ``crease`` (how much cheaper a concave edge
         is to cut) and ``wall`` (how much longer a step across a concave edge is for the
-        reach); None takes ``SnapParams::default()``: 1, 1, 2, 1, 4). A proposal with side marks
+        reach); None takes ``SnapParams::default()``: 2, 3, 3, 1, 4). A proposal with side marks
         always takes the snapping cut (with the defaults under a mode other than ``"snap"``).
         ``marks_in_field``: side marks also constrain the field (inside to 1, outside to 0;
         None: the preset's, False)."""

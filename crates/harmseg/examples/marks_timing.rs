@@ -67,12 +67,17 @@ fn main() -> harmseg::Result<()> {
     let clicks3 = time(&mut s, Boundary::snap(), &three)?;
     // The snapping cut alone, on the first cut's field (the whole mesh is the part).
     let h = harmseg::SnapParams::default().band / (s.params.n_isolines + 1) as f64;
-    let mut alone = Vec::new();
+    let (mut alone, mut graph, mut free) = (Vec::new(), Vec::new(), 0);
     for _ in 0..runs {
         let t0 = Instant::now();
         harmseg::snap::snap_cut(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
         alone.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let g = harmseg::snap::snap_graph(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
+        graph.push(t0.elapsed().as_secs_f64());
+        free = g.graph.faces.len();
     }
+    println!("the snapping graph alone: {:.1} ms ({free} free faces of {})", median(graph) * 1e3, mesh.n_faces());
     println!(
         "later stroke, as cut: {:.1} ms | snapped: {:.1} ms | + 1 click: {:.1} ms | + 3 clicks: {:.1} ms | the snapping cut alone (3 clicks): {:.1} ms | peak {:.0} MiB",
         as_cut * 1e3,
