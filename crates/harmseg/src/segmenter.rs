@@ -9,7 +9,6 @@ use crate::onering::OneRingSolver;
 use crate::marks::CutInput;
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
-use crate::snap::SnapParams;
 use crate::progress::Progress;
 use crate::strokes::validate_strokes;
 use std::collections::VecDeque;
@@ -663,6 +662,14 @@ fn finish_proposal(
     boundary: Boundary,
     progress: &Progress,
 ) -> Result<Segmentation> {
+    // Marks are honoured by the snapping cut, whatever the mode: a cut with marks under another
+    // mode takes `Boundary::snap()`, and records it (so a session replays it with these
+    // parameters even if the defaults change).
+    let boundary = match boundary {
+        Boundary::Snap(_) => boundary,
+        _ if input.has_marks() => Boundary::snap(),
+        _ => boundary,
+    };
     // The context in full-mesh terms, so refinement labels land on the right faces.
     let ctx = match cut.seg.ctx.take() {
         Some(c) => Arc::new(CutContext {
@@ -675,13 +682,11 @@ fn finish_proposal(
         }),
         None => return Err(HarmsegError::Failed("internal: cut without context".into())),
     };
-    // Marks are honoured by the snapping cut, whatever the mode.
     let snap = match boundary {
         Boundary::Snap(p) => Some(p),
-        _ if !ctx.sub_inside.is_empty() || !ctx.sub_outside.is_empty() => Some(SnapParams::default()),
         _ => None,
     };
-    if boundary != Boundary::AsCut || snap.is_some() {
+    if boundary != Boundary::AsCut {
         progress.stage("refinement", 0.0)?;
     }
     let refinement = match (snap, boundary) {

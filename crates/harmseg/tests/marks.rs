@@ -154,6 +154,9 @@ fn marks_are_recorded_accepted_undone_and_replayed_from_a_session() {
     s.accept(&seg).unwrap();
     assert_eq!(s.cuts()[0].inside, input.inside);
     assert_eq!(s.cuts()[0].outside, input.outside);
+    // Under the default mode (the isoline) a marked cut took the snapping cut, and says so.
+    assert_eq!(s.boundary, Boundary::AsCut);
+    assert_eq!(s.cuts()[0].boundary, Boundary::snap());
     let labels = s.labels().to_vec();
     let dir = std::env::temp_dir().join(format!("harmseg-marks-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
