@@ -16,12 +16,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, peak_mib};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v[v.len() / 2]
-}
+use bench::{bench_strokes, median, peak_mib};
 
 fn main() -> harmseg::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -50,7 +45,7 @@ fn main() -> harmseg::Result<()> {
     let (inside, outside, inside2) = (nearest(0.5 * tau), nearest(0.5 * (1.0 + tau)), nearest(0.25 * tau));
     let one = CutInput::new(vec![s1.clone()]).with_marks(vec![vec![inside]], vec![]);
     let three = CutInput::new(vec![s1.clone()]).with_marks(vec![vec![inside], vec![inside2]], vec![vec![outside]]);
-    let mut time = |s: &mut Segmenter, boundary: Boundary, input: &CutInput| -> harmseg::Result<f64> {
+    let time = |s: &mut Segmenter, boundary: Boundary, input: &CutInput| -> harmseg::Result<f64> {
         s.boundary = boundary;
         let mut t = Vec::new();
         for _ in 0..runs {

@@ -17,12 +17,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, peak_mib};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v[v.len() / 2]
-}
+use bench::{bench_strokes, median, peak_mib};
 
 fn main() -> harmseg::Result<()> {
     let args: Vec<String> = std::env::args().collect();

@@ -40,14 +40,24 @@ impl CutInput {
     pub fn has_marks(&self) -> bool {
         !self.inside.is_empty() || !self.outside.is_empty()
     }
-    /// The same input with every vertex id mapped by `f` (file ids to mesh ids, mesh ids to a
-    /// part's ids); the first error wins.
-    pub fn try_map(&self, mut f: impl FnMut(usize) -> Result<usize>) -> Result<CutInput> {
-        let mut map = |lists: &[Vec<usize>]| -> Result<Vec<Vec<usize>>> {
-            lists.iter().map(|l| l.iter().map(|&v| f(v)).collect()).collect()
-        };
-        Ok(CutInput { strokes: map(&self.strokes)?, inside: map(&self.inside)?, outside: map(&self.outside)? })
-    }
+}
+
+/// `marks` with every vertex id mapped by `f`; `f`'s error is the rest of a message that starts
+/// with the mark's name, and becomes an [`HarmsegError::InvalidMark`].
+pub(crate) fn map_marks(
+    marks: &[Vec<usize>],
+    inside: bool,
+    f: impl Fn(usize) -> std::result::Result<usize, String>,
+) -> Result<Vec<Vec<usize>>> {
+    marks
+        .iter()
+        .enumerate()
+        .map(|(k, mk)| {
+            mk.iter()
+                .map(|&v| f(v).map_err(|tail| HarmsegError::InvalidMark(format!("{}{tail}", mark_name(inside, k)))))
+                .collect()
+        })
+        .collect()
 }
 
 impl CutInput {
@@ -55,22 +65,13 @@ impl CutInput {
     /// CLI, Python and sessions give): the strokes by [`Mesh::strokes_from_file`], each mark's ids
     /// the same way, with errors that name the mark.
     pub fn from_file(&self, mesh: &Mesh) -> Result<CutInput> {
-        let marks = |inside: bool, marks: &[Vec<usize>]| -> Result<Vec<Vec<usize>>> {
-            marks
-                .iter()
-                .enumerate()
-                .map(|(k, mk)| {
-                    mk.iter()
-                        .map(|&v| {
-                            mesh.vertex_from_file(v).map_err(|e| {
-                                let msg = e.to_string();
-                                let msg = msg.strip_prefix("invalid stroke: ").unwrap_or(&msg);
-                                HarmsegError::InvalidMark(format!("{}: {msg}", mark_name(inside, k)))
-                            })
-                        })
-                        .collect()
+        let marks = |inside: bool, marks: &[Vec<usize>]| {
+            map_marks(marks, inside, |v| {
+                mesh.vertex_from_file(v).map_err(|e| {
+                    let msg = e.to_string();
+                    format!(": {}", msg.strip_prefix("invalid stroke: ").unwrap_or(&msg))
                 })
-                .collect()
+            })
         };
         Ok(CutInput {
             strokes: mesh.strokes_from_file(&self.strokes)?,

@@ -525,24 +525,15 @@ impl Segmenter {
                     .collect::<Result<Vec<usize>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let on_piece = |inside: bool, marks: &[Vec<usize>]| -> Result<Vec<Vec<usize>>> {
-            marks
-                .iter()
-                .enumerate()
-                .map(|(k, mk)| {
-                    mk.iter()
-                        .map(|&v| {
-                            region.to_sub(v).ok_or_else(|| {
-                                HarmsegError::InvalidMark(format!(
-                                    "{} has vertex {v}, which is not on the piece of part {part} that the strokes cut \
-                                     (a mark goes with the cut of its own part)",
-                                    crate::marks::mark_name(inside, k)
-                                ))
-                            })
-                        })
-                        .collect()
+        let on_piece = |inside: bool, marks: &[Vec<usize>]| {
+            crate::marks::map_marks(marks, inside, |v| {
+                region.to_sub(v).ok_or_else(|| {
+                    format!(
+                        " has vertex {v}, which is not on the piece of part {part} that the strokes cut \
+                         (a mark goes with the cut of its own part)"
+                    )
                 })
-                .collect()
+            })
         };
         let sub = CutInput {
             strokes: sub_strokes,

@@ -25,3 +25,10 @@ pub fn bench_strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
     let right = (0..n0).max_by(|&a, &b| vs[a][0].partial_cmp(&vs[b][0]).unwrap()).unwrap();
     [vec![8732.min(n0 - 1), 13695.min(n0 - 1)], vec![right, centre]]
 }
+
+/// The median of `v` (the upper one of an even count).
+#[allow(dead_code)] // not every example takes medians
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
