@@ -26,7 +26,7 @@
 
 use harmseg::repair::NONE;
 use harmseg::{
-    harmonic_field, segment, Boundary, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, WeightKind,
+    harmonic_field, segment, Boundary, CutInput, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, SnapParams, WeightKind,
 };
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
@@ -630,6 +630,7 @@ fn setup() -> impl Strategy<Value = Setup> {
         6 => Just(Boundary::AsCut),
         1 => (0usize..3, 0.0f64..=1.0, 0.0f64..4.0).prop_map(|(levels, eta, lambda)| Boundary::Optimize { levels, eta, lambda }),
         1 => Just(Boundary::Exact),
+        1 => (0.0f64..4.0, 0.1f64..5.0, 0.0f64..5.0).prop_map(|(lambda, band, reach)| Boundary::Snap(SnapParams { lambda, band, reach, ..SnapParams::default() })),
     ];
     (kind, formulation, 1usize..24, any::<bool>(), boundary).prop_map(|(kind, formulation, n_isolines, exclude_ends, boundary)| Setup {
         kind,
@@ -717,6 +718,15 @@ proptest! {
                         Ok(r) => prop_assert!(finite(&r.field) && r.original_labels.len() == m.n_faces()),
                         Err(e) => typed_stroke_error(what, &e),
                     },
+                    // The snapping cut of the whole-mesh cut, on its own field and level.
+                    Boundary::Snap(p) => {
+                        let h = p.band / (params.n_isolines + 1) as f64;
+                        let input = CutInput::new(strokes.clone());
+                        match harmseg::snap::snap_cut(&m, &s.field, s.values[s.chosen], h, &input, &p) {
+                            Ok(side) => prop_assert!(side.len() == m.n_faces()),
+                            Err(e) => typed_stroke_error(what, &e),
+                        }
+                    }
                     Boundary::AsCut => {}
                 }
             }
