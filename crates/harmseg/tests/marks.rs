@@ -18,29 +18,14 @@ use std::sync::Arc;
 fn slanted_groove() -> (Arc<Mesh>, Vec<bool>) {
     let (n_around, n_along, len) = (48usize, 120usize, 6.0);
     let groove = |a: f64| 3.0 + 1.2 * a.cos();
-    let mut v = Vec::new();
-    for k in 0..=n_along {
-        let z = len * k as f64 / n_along as f64;
-        for j in 0..n_around {
-            let a = 2.0 * PI * j as f64 / n_around as f64;
-            let r = 1.0 - 0.3 * (-((z - groove(a)) / 0.12).powi(2)).exp();
-            v.push([r * a.cos(), r * a.sin(), z]);
-        }
-    }
-    let id = |k: usize, j: usize| k * n_around + (j % n_around);
-    let mut f = Vec::new();
-    for k in 0..n_along {
-        for j in 0..n_around {
-            f.push([id(k, j), id(k, j + 1), id(k + 1, j + 1)]);
-            f.push([id(k, j), id(k + 1, j + 1), id(k + 1, j)]);
-        }
-    }
-    let (b, t) = (v.len(), v.len() + 1);
-    v.push([0.0, 0.0, -0.5]);
-    v.push([0.0, 0.0, len + 0.5]);
-    for j in 0..n_around {
-        f.push([b, id(0, j + 1), id(0, j)]);
-        f.push([t, id(n_along, j), id(n_along, j + 1)]);
+    // `shapes::tube` of radius 1 (same ids and faces), its rings pressed in along the groove.
+    let plain = tube(n_around, n_along, len, true, |_| 1.0);
+    let f = plain.faces().to_vec();
+    let mut v = plain.vertices().to_vec();
+    for p in v.iter_mut().take(n_around * (n_along + 1)) {
+        let r = 1.0 - 0.3 * (-((p[2] - groove(p[1].atan2(p[0]))) / 0.12).powi(2)).exp();
+        p[0] *= r;
+        p[1] *= r;
     }
     let below: Vec<bool> = f
         .iter()
