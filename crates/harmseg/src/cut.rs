@@ -116,7 +116,8 @@ pub(crate) fn binary_cut(
 ) -> Result<BinaryCut> {
     params.validate()?;
     validate_strokes(mesh, &input.strokes)?;
-    crate::marks::validate_marks(mesh, input)?;
+    // The marks were checked on the full mesh by the Segmenter (a part's ids map one to one), and
+    // the snapping cut checks them again on its own entry.
     let mut constraints = crate::constraints::path_constraints(mesh, &input.strokes, params.end_fraction)?;
     if params.marks_in_field && input.has_marks() {
         constraints.retain(|c| {
