@@ -1,6 +1,8 @@
 //! Times proposals with side marks (issue 19) on one mesh, after `prepare` and a first stroke:
-//! the later stroke as cut (the isoline), the same with the snapping cut, with one click and
-//! with three clicks, and the snapping cut alone on the kept field.
+//! a new stroke (its field solved) as cut (the isoline), with the snapping cut, with one click
+//! and with three clicks; the clicks added to the stroke just proposed (the field and table
+//! reused); the snapping cut alone on the kept field, its graph alone, and its minimum cut by
+//! Boykov-Kolmogorov and by Dinic.
 //!
 //!     cargo run --release -p harmseg --example marks_timing -- MESH.off [SUBDIVISIONS] [RUNS]
 //!
@@ -28,7 +30,7 @@ fn main() -> harmseg::Result<()> {
         mesh = midpoint_subdivide(&mesh);
     }
     let mesh = Arc::new(mesh);
-    let [s1, _] = bench_strokes(&mesh);
+    let [s1, s2] = bench_strokes(&mesh);
     println!("mesh {path} x{subdiv}: {} vertices, {} faces", mesh.n_vertices(), mesh.n_faces());
     let mut s = Segmenter::new(mesh.clone(), Params::default())?;
     let t = Instant::now();
@@ -45,10 +47,13 @@ fn main() -> harmseg::Result<()> {
     let (inside, outside, inside2) = (nearest(0.5 * tau), nearest(0.5 * (1.0 + tau)), nearest(0.25 * tau));
     let one = CutInput::new(vec![s1.clone()]).with_marks(vec![vec![inside]], vec![]);
     let three = CutInput::new(vec![s1.clone()]).with_marks(vec![vec![inside], vec![inside2]], vec![vec![outside]]);
-    let time = |s: &mut Segmenter, boundary: Boundary, input: &CutInput| -> harmseg::Result<f64> {
+    // `before` is proposed (untimed) ahead of each timed proposal: the same strokes reuse the
+    // field and the table (only the marks changed), other strokes solve it.
+    let time = |s: &mut Segmenter, boundary: Boundary, before: &CutInput, input: &CutInput| -> harmseg::Result<f64> {
         s.boundary = boundary;
         let mut t = Vec::new();
         for _ in 0..runs {
+            s.propose(before)?;
             let t0 = Instant::now();
             s.propose(input)?;
             t.push(t0.elapsed().as_secs_f64());
@@ -56,13 +61,17 @@ fn main() -> harmseg::Result<()> {
         Ok(median(t))
     };
     let plain = CutInput::new(vec![s1.clone()]);
-    let as_cut = time(&mut s, Boundary::AsCut, &plain)?;
-    let snapped = time(&mut s, Boundary::snap(), &plain)?;
-    let click = time(&mut s, Boundary::snap(), &one)?;
-    let clicks3 = time(&mut s, Boundary::snap(), &three)?;
+    let other = CutInput::new(vec![s2.clone()]);
+    let as_cut = time(&mut s, Boundary::AsCut, &other, &plain)?;
+    let snapped = time(&mut s, Boundary::snap(), &other, &plain)?;
+    let click = time(&mut s, Boundary::snap(), &other, &one)?;
+    let clicks3 = time(&mut s, Boundary::snap(), &other, &three)?;
+    let click_after = time(&mut s, Boundary::snap(), &plain, &one)?;
+    let clicks3_after = time(&mut s, Boundary::snap(), &plain, &three)?;
     // The snapping cut alone, on the first cut's field (the whole mesh is the part).
     let h = harmseg::SnapParams::default().band / (s.params.n_isolines + 1) as f64;
     let (mut alone, mut graph, mut free) = (Vec::new(), Vec::new(), 0);
+    let (mut bk, mut dinic) = (Vec::new(), Vec::new());
     for _ in 0..runs {
         let t0 = Instant::now();
         harmseg::snap::snap_cut(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
@@ -71,14 +80,32 @@ fn main() -> harmseg::Result<()> {
         let g = harmseg::snap::snap_graph(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
         graph.push(t0.elapsed().as_secs_f64());
         free = g.graph.faces.len();
+        let t0 = Instant::now();
+        let a = harmseg::boundary::min_cut_by(&g.graph, harmseg::boundary::MaxFlow::BoykovKolmogorov);
+        bk.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let b = harmseg::boundary::min_cut_by(&g.graph, harmseg::boundary::MaxFlow::Dinic);
+        dinic.push(t0.elapsed().as_secs_f64());
+        assert_eq!(a.0, b.0, "the two max flows disagree");
     }
-    println!("the snapping graph alone: {:.1} ms ({free} free faces of {})", median(graph) * 1e3, mesh.n_faces());
     println!(
-        "later stroke, as cut: {:.1} ms | snapped: {:.1} ms | + 1 click: {:.1} ms | + 3 clicks: {:.1} ms | the snapping cut alone (3 clicks): {:.1} ms | peak {:.0} MiB",
+        "the snapping graph alone: {:.1} ms ({free} free faces of {}) | its min cut: Boykov-Kolmogorov {:.1} ms, Dinic {:.1} ms",
+        median(graph) * 1e3,
+        mesh.n_faces(),
+        median(bk) * 1e3,
+        median(dinic) * 1e3
+    );
+    println!(
+        "new stroke, as cut: {:.1} ms | snapped: {:.1} ms | + 1 click: {:.1} ms | + 3 clicks: {:.1} ms",
         as_cut * 1e3,
         snapped * 1e3,
         click * 1e3,
-        clicks3 * 1e3,
+        clicks3 * 1e3
+    );
+    println!(
+        "marks added to the stroke just proposed: 1 click: {:.1} ms | 3 clicks: {:.1} ms | the snapping cut alone (3 clicks): {:.1} ms | peak {:.0} MiB",
+        click_after * 1e3,
+        clicks3_after * 1e3,
         median(alone) * 1e3,
         peak_mib()
     );

@@ -38,16 +38,8 @@
 //!   whose two sides cost the same goes to the start side, as METHOD 7's `>= tau*` does).
 //!
 //! # Max flow
-//! [`min_cut`] solves the s-t minimum cut exactly with Dinic's algorithm written here (BFS level
-//! graph, blocking flow by an iterative depth-first search with current-arc pointers, `f64`
-//! capacities). The crates looked at did not fit: `pathfinding`'s `edmonds_karp` needs `Ord`
-//! capacities (no `f64`), is Edmonds-Karp (one BFS per augmenting path, `O(V E^2)`), and stores its
-//! sparse residual graph in nested `BTreeMap`s (the dense variant is an `n x n` matrix: 2.5e9 entries
-//! for 50k nodes); `petgraph`'s `dinics` compares `f64` residuals with exact zero and allocates and
-//! clears `O(V)` per augmenting path; `rs-graph` is GPL. Dinic is deterministic (fixed arc order),
-//! has a polynomial bound (`O(V^2 E)`, no reliance on integer capacities), and a band of 50k faces /
-//! 72k pairs with a noisy field (the stress test in `tests/boundary.rs`) solves in about 0.1-0.2 s
-//! (release build).
+//! [`min_cut`] solves the s-t minimum cut exactly by [`crate::maxflow`] (Boykov-Kolmogorov by
+//! default, Dinic through [`min_cut_by`]; the module doc says why no crate fitted).
 //!
 //! Floating point: a residual capacity `<= eps` counts as saturated, with
 //! `eps = 1e-13 * (largest capacity)`; a bottleneck arc gets exactly 0 (`r - r`). The labelling
@@ -57,7 +49,8 @@
 
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{cross, dot, sub, Mesh, NO_FACE};
-use std::collections::VecDeque;
+pub use crate::maxflow::MaxFlow;
+use crate::maxflow::sink_side;
 use std::io::Write;
 use std::path::Path;
 
@@ -332,37 +325,24 @@ pub fn energy(g: &BoundaryGraph, start: &[bool]) -> f64 {
     e
 }
 
-/// The exact minimizer of [`energy`] by an s-t minimum cut (Dinic's max flow, see the module doc).
-/// Returns the labels of the band nodes (`true` = start side) and their energy.
+/// The exact minimizer of [`energy`] by an s-t minimum cut ([`crate::maxflow`], by
+/// Boykov-Kolmogorov). Returns the labels of the band nodes (`true` = start side) and their energy.
 ///
 /// The graph: source = start side, sink = end side; with `m_k = min(cost_start[k], cost_end[k])`,
 /// arc `s -> k` of capacity `cost_end[k] - m_k` (cut when k is on the end side), arc `k -> t` of
 /// capacity `cost_start[k] - m_k` (cut when k is on the start side), and for each pair `(k, l, w)`
 /// arcs `k -> l` and `l -> k` of capacity `w`. Minimum energy = max flow + `sum_k m_k`.
-/// Among the minimum cuts, the one with the largest start side is returned.
 pub fn min_cut(g: &BoundaryGraph) -> (Vec<bool>, f64) {
+    min_cut_by(g, MaxFlow::default())
+}
+
+/// [`min_cut`] by the given max-flow algorithm (both give the same labels: the nodes that cannot
+/// reach the sink in the residual graph).
+pub fn min_cut_by(g: &BoundaryGraph, algo: MaxFlow) -> (Vec<bool>, f64) {
     let n = g.faces.len();
-    if n == 0 {
-        return (Vec::new(), 0.0);
-    }
-    let (s, t) = (n, n + 1);
-    let mut arcs: Vec<(usize, usize, f64)> = Vec::with_capacity(n + g.pairs.len());
-    for k in 0..n {
-        let (cs, ce) = (cost(&g.cost_start, k), cost(&g.cost_end, k));
-        let m = cs.min(ce);
-        if ce - m > 0.0 {
-            arcs.push((s, k, ce - m));
-        } else if cs - m > 0.0 {
-            arcs.push((k, t, cs - m));
-        }
-    }
-    for (k, l, w) in valid_pairs(g) {
-        arcs.push((k, l, w));
-    }
-    let mut flow = Dinic::new(n + 2, &arcs);
-    flow.max_flow(s, t);
-    let to_sink = flow.reaches(t);
-    let labels: Vec<bool> = (0..n).map(|k| !to_sink[k]).collect();
+    let terminal: Vec<f64> = (0..n).map(|k| cost(&g.cost_end, k) - cost(&g.cost_start, k)).collect();
+    let pairs: Vec<(usize, usize, f64)> = valid_pairs(g).collect();
+    let labels: Vec<bool> = sink_side(&terminal, &pairs, algo).into_iter().map(|t| !t).collect();
     let e = energy(g, &labels);
     (labels, e)
 }
@@ -424,154 +404,3 @@ pub fn write_graph(path: impl AsRef<Path>, g: &BoundaryGraph) -> Result<()> {
     })
 }
 
-// ---------------------------------------------------------------------------------------------
-// Dinic's max flow on f64 capacities
-// ---------------------------------------------------------------------------------------------
-
-/// Residual graph: arc `2i` is the i-th input arc, `2i + 1` its reverse (capacity 0, or the same
-/// capacity for an undirected pair, which is what a pair `k <-> l` needs: one arc pair).
-struct Dinic {
-    /// Head of each arc; the tail of arc `a` is `head[a ^ 1]`.
-    head: Vec<usize>,
-    /// Residual capacity of each arc.
-    res: Vec<f64>,
-    /// CSR: arcs leaving node v are `adj[start[v]..start[v + 1]]`, in input order.
-    start: Vec<usize>,
-    adj: Vec<usize>,
-    /// Residuals `<= eps` count as saturated.
-    eps: f64,
-}
-
-impl Dinic {
-    /// Arcs `(from, to, capacity)`; an arc between two band nodes is undirected (capacity both
-    /// ways), an arc from or to a terminal (index >= n_nodes - 2) is directed.
-    fn new(n_nodes: usize, arcs: &[(usize, usize, f64)]) -> Self {
-        let terminal = n_nodes - 2;
-        let mut head = Vec::with_capacity(2 * arcs.len());
-        let mut res = Vec::with_capacity(2 * arcs.len());
-        let mut deg = vec![0usize; n_nodes + 1];
-        let mut max_cap: f64 = 0.0;
-        for &(a, b, c) in arcs {
-            let both = a < terminal && b < terminal;
-            head.push(b);
-            res.push(c);
-            head.push(a);
-            res.push(if both { c } else { 0.0 });
-            deg[a] += 1;
-            deg[b] += 1;
-            max_cap = max_cap.max(c);
-        }
-        let mut start = vec![0usize; n_nodes + 1];
-        for v in 0..n_nodes {
-            start[v + 1] = start[v] + deg[v];
-        }
-        let mut fill = start.clone();
-        let mut adj = vec![0usize; 2 * arcs.len()];
-        for a in 0..head.len() {
-            let tail = head[a ^ 1];
-            adj[fill[tail]] = a;
-            fill[tail] += 1;
-        }
-        Dinic { head, res, start, adj, eps: 1e-13 * max_cap }
-    }
-
-    /// BFS levels from `s` over arcs with residual > eps; `usize::MAX` = unreached.
-    fn levels(&self, s: usize, t: usize, level: &mut [usize], queue: &mut VecDeque<usize>) -> bool {
-        level.fill(usize::MAX);
-        level[s] = 0;
-        queue.clear();
-        queue.push_back(s);
-        while let Some(v) = queue.pop_front() {
-            // Nodes at t's level or beyond are on no shortest path: stop there.
-            if level[v] >= level[t] {
-                break;
-            }
-            for &a in &self.adj[self.start[v]..self.start[v + 1]] {
-                let w = self.head[a];
-                if self.res[a] > self.eps && level[w] == usize::MAX {
-                    level[w] = level[v] + 1;
-                    if w != t {
-                        queue.push_back(w);
-                    }
-                }
-            }
-        }
-        level[t] != usize::MAX
-    }
-
-    /// Max flow from `s` to `t` (leaves the residual graph in `res`).
-    fn max_flow(&mut self, s: usize, t: usize) -> f64 {
-        let n = self.start.len() - 1;
-        let mut level = vec![usize::MAX; n];
-        let mut queue = VecDeque::with_capacity(n);
-        let mut it = vec![0usize; n];
-        let mut path: Vec<usize> = Vec::new();
-        let mut total = 0.0;
-        while self.levels(s, t, &mut level, &mut queue) {
-            it.copy_from_slice(&self.start[..n]);
-            path.clear();
-            let mut v = s;
-            loop {
-                if v == t {
-                    // Augment along the path by its bottleneck.
-                    let d = path.iter().map(|&a| self.res[a]).fold(f64::INFINITY, f64::min);
-                    let mut first_sat = path.len();
-                    for (i, &a) in path.iter().enumerate() {
-                        self.res[a] = if self.res[a] == d { 0.0 } else { self.res[a] - d };
-                        self.res[a ^ 1] += d;
-                        if self.res[a] <= self.eps && first_sat == path.len() {
-                            first_sat = i;
-                        }
-                    }
-                    total += d;
-                    path.truncate(first_sat);
-                    v = path.last().map_or(s, |&a| self.head[a]);
-                    continue;
-                }
-                // Advance along the current arc of v.
-                let mut advanced = false;
-                while it[v] < self.start[v + 1] {
-                    let a = self.adj[it[v]];
-                    let w = self.head[a];
-                    if self.res[a] > self.eps && level[w] == level[v].wrapping_add(1) {
-                        path.push(a);
-                        v = w;
-                        advanced = true;
-                        break;
-                    }
-                    it[v] += 1;
-                }
-                if !advanced {
-                    // Retreat: v is dead in this phase.
-                    if v == s {
-                        break;
-                    }
-                    level[v] = usize::MAX;
-                    let Some(a) = path.pop() else { break };
-                    v = self.head[a ^ 1];
-                    it[v] += 1;
-                }
-            }
-        }
-        total
-    }
-
-    /// Nodes that can reach `t` in the residual graph (residual > eps).
-    fn reaches(&self, t: usize) -> Vec<bool> {
-        let n = self.start.len() - 1;
-        let mut seen = vec![false; n];
-        seen[t] = true;
-        let mut queue = VecDeque::from([t]);
-        while let Some(w) = queue.pop_front() {
-            for &a in &self.adj[self.start[w]..self.start[w + 1]] {
-                // a: w -> v; its reverse a ^ 1: v -> w.
-                let v = self.head[a];
-                if !seen[v] && self.res[a ^ 1] > self.eps {
-                    seen[v] = true;
-                    queue.push_back(v);
-                }
-            }
-        }
-        seen
-    }
-}

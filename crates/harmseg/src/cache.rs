@@ -77,6 +77,8 @@ pub enum CacheKey {
     Solver(PartKey, WeightKey, FormulationKind),
     /// The one-ring route's factor (least squares only, `field::SolveMethod::OneRing`).
     OneRing(PartKey, WeightKey),
+    /// The part's face graph for the snapping cut (`snap.rs`).
+    FaceGraph(PartKey),
 }
 
 struct Entry<V> {

@@ -7,7 +7,7 @@ use crate::field::{FieldSolve, FieldSolver, SolveMethod};
 use crate::onering::OneRingSolver;
 use crate::isolines::{candidate_values, level_set, Isoline};
 use crate::marks::CutInput;
-use crate::snap::SnapParams;
+use crate::snap::{FaceGraph, SnapParams};
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
 use crate::progress::Progress;
@@ -37,7 +37,7 @@ pub struct Refinement {
 }
 
 /// What a cut was computed on, kept so its boundary can be optimized or split afterwards.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub(crate) struct CutContext {
     /// The (sub)mesh the field lives on, with its field and the chosen value.
     pub(crate) mesh: Arc<Mesh>,
@@ -63,6 +63,8 @@ pub(crate) struct CutContext {
     pub(crate) boundary: Boundary,
     /// The part and the full mesh it belongs to.
     pub(crate) region: Option<(Arc<Region>, Arc<Mesh>)>,
+    /// `mesh`'s face graph for the snapping cut, when the Segmenter keeps it (else built there).
+    pub(crate) face_graph: Option<Arc<FaceGraph>>,
 }
 
 /// One cut: the labels, the field and the candidates' table (the paper's Table 1).
@@ -99,6 +101,7 @@ pub struct Segmentation {
 }
 
 /// The binary cut on one (sub)mesh.
+#[derive(Clone)]
 pub(crate) struct BinaryCut {
     pub(crate) start_side: Vec<bool>,
     pub(crate) seg: Segmentation,
@@ -243,6 +246,7 @@ pub(crate) fn cut_from_field(
         params: params.clone(),
         boundary: Boundary::AsCut,
         region: None,
+        face_graph: None,
     };
     Ok(BinaryCut {
         start_side,
@@ -351,7 +355,7 @@ impl CutContext {
             outside: self.sub_outside.clone(),
         };
         let h = p.band / (self.params.n_isolines + 1) as f64;
-        crate::snap::snap_cut(&self.mesh, &self.field, self.tau, h, &input, p)
+        crate::snap::snap_cut_on(&self.mesh, self.face_graph.as_deref(), &self.field, self.tau, h, &input, p)
     }
 
     /// METHOD.md 8.3 on this cut.

@@ -30,6 +30,7 @@ pub mod io;
 pub mod isolines;
 pub mod laplacian;
 pub mod marks;
+pub mod maxflow;
 pub mod mesh;
 pub mod metrics;
 pub mod multilevel;

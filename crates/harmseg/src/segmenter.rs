@@ -10,6 +10,7 @@ use crate::marks::CutInput;
 use crate::mesh::Mesh;
 use crate::params::{Boundary, Params};
 use crate::progress::Progress;
+use crate::snap::FaceGraph;
 use crate::strokes::validate_strokes;
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -63,6 +64,19 @@ enum Cached {
     /// `None`: the one-ring matrix of this part is not positive definite, so
     /// [`SolveMethod::Auto`] takes the two-ring solver (remembered, not retried every stroke).
     OneRing(Option<Arc<OneRingSolver>>),
+    FaceGraph(Arc<FaceGraph>),
+}
+
+/// The last proposal's cut before its boundary mode, by what it depends on: a proposal that only
+/// changes the side marks (which do not enter the field unless [`Params::marks_in_field`]) reuses
+/// its field and candidates' table.
+struct LastCut {
+    region: Arc<Region>,
+    strokes: Vec<Vec<usize>>,
+    params: Params,
+    /// The marks (submesh ids) when they entered the field.
+    marks: Option<(Vec<Vec<usize>>, Vec<Vec<usize>>)>,
+    cut: BinaryCut,
 }
 
 /// One accepted cut, as a session stores it: its strokes and side marks (vertex ids of the
@@ -126,6 +140,7 @@ pub struct Segmenter {
     one_ring_from: usize,
     /// The route the last solver lookup took (the last proposal's or `prepare`'s).
     last_route: Option<SolveMethod>,
+    last_cut: Option<LastCut>,
 }
 
 impl Segmenter {
@@ -146,6 +161,7 @@ impl Segmenter {
             solve_method: SolveMethod::default(),
             one_ring_from: crate::field::ONE_RING_FROM,
             last_route: None,
+            last_cut: None,
         })
     }
 
@@ -172,6 +188,7 @@ impl Segmenter {
         if method != self.solve_method {
             self.solve_method = method;
             self.cache.clear();
+            self.last_cut = None;
         }
     }
     pub fn solve_method(&self) -> SolveMethod {
@@ -183,6 +200,7 @@ impl Segmenter {
         if n_vertices != self.one_ring_from {
             self.one_ring_from = n_vertices;
             self.cache.clear();
+            self.last_cut = None;
         }
     }
     pub fn one_ring_from(&self) -> usize {
@@ -252,6 +270,17 @@ impl Segmenter {
     /// The region's solver for the current parameters and solve method (the route of
     /// [`SolveMethod::route`]), built (with the two-ring symbolic analysis shared across weight
     /// kinds) and factored if needed.
+    /// The part's face graph for the snapping cut, kept in the cache.
+    fn face_graph(&mut self, region: &Region) -> Arc<FaceGraph> {
+        let key = CacheKey::FaceGraph(region.key.clone());
+        if let Some(Cached::FaceGraph(g)) = self.cache.get(&key) {
+            return g;
+        }
+        let g = Arc::new(FaceGraph::new(&region.mesh));
+        self.cache.insert(key, Cached::FaceGraph(g.clone()), g.bytes());
+        g
+    }
+
     fn solver(&mut self, region: &Region, progress: &Progress) -> Result<Arc<dyn FieldSolve>> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
         let route = self.solve_method.route_from(region.mesh.n_vertices(), kind, formulation, self.one_ring_from)?;
@@ -422,6 +451,7 @@ impl Segmenter {
                     &ctx.base_labels,
                     ctx.new_label,
                     self.boundary,
+                    ctx.face_graph.clone(),
                     &none,
                 )
             }
@@ -510,7 +540,6 @@ impl Segmenter {
         let in_region = in_region.unwrap_or_default();
         let region_faces: Vec<usize> = (0..in_region.len()).filter(|&f| in_region[f]).collect();
         let region = self.region(region_faces)?;
-        let solver = self.solver(&region, progress)?;
         let sub_strokes = strokes
             .iter()
             .map(|st| {
@@ -540,8 +569,38 @@ impl Segmenter {
             inside: on_piece(true, &input.inside)?,
             outside: on_piece(false, &input.outside)?,
         };
-        let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &self.params, progress)?;
-        finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, self.boundary, progress)
+        // The field and the table of the last proposal when only the marks changed.
+        let marks = self.params.marks_in_field.then(|| (sub.inside.clone(), sub.outside.clone()));
+        let reuse = self.last_cut.as_ref().filter(|c| {
+            Arc::ptr_eq(&c.region, &region) && c.strokes == sub.strokes && c.params == self.params && c.marks == marks
+        });
+        let cut = match reuse {
+            Some(last) => {
+                let mut cut = last.cut.clone();
+                if let Some(ctx) = cut.seg.ctx.as_mut() {
+                    let mut c = CutContext::clone(ctx);
+                    c.sub_inside = sub.inside.clone();
+                    c.sub_outside = sub.outside.clone();
+                    *ctx = Arc::new(c);
+                }
+                cut
+            }
+            None => {
+                let solver = self.solver(&region, progress)?;
+                let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &self.params, progress)?;
+                self.last_cut = Some(LastCut {
+                    region: region.clone(),
+                    strokes: sub.strokes.clone(),
+                    params: self.params.clone(),
+                    marks,
+                    cut: cut.clone(),
+                });
+                cut
+            }
+        };
+        let snapping = matches!(self.boundary, Boundary::Snap(_)) || input.has_marks();
+        let graph = snapping.then(|| self.face_graph(&region));
+        finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, self.boundary, graph, progress)
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
@@ -651,6 +710,7 @@ fn finish_proposal(
     base_labels: &[usize],
     n_parts: usize,
     boundary: Boundary,
+    face_graph: Option<Arc<FaceGraph>>,
     progress: &Progress,
 ) -> Result<Segmentation> {
     // Marks are honoured by the snapping cut, whatever the mode: a cut with marks under another
@@ -669,7 +729,8 @@ fn finish_proposal(
             new_label: n_parts,
             boundary,
             region: Some((region.clone(), full.clone())),
-            ..Arc::try_unwrap(c).map_err(|_| HarmsegError::Failed("internal: shared cut context".into()))?
+            face_graph,
+            ..Arc::unwrap_or_clone(c)
         }),
         None => return Err(HarmsegError::Failed("internal: cut without context".into())),
     };

@@ -92,20 +92,34 @@ impl SnapParams {
     }
 }
 
-/// The face graph with the geometry the cut needs.
-struct FaceGraph {
+/// An interior edge between faces `f` and `g`.
+#[derive(Debug, Clone, Copy)]
+struct FaceEdge {
+    f: u32,
+    g: u32,
+    /// Length over the mean length.
+    len: f64,
+    /// `d / avg(d)` on a concave edge, 0 on a convex or flat one.
+    concave: f64,
+    /// Distance between the two face centroids.
+    step: f64,
+}
+
+/// The face graph with the geometry the cut needs (it depends on the mesh alone, so the
+/// Segmenter keeps one per part in its cache).
+#[derive(Debug)]
+pub(crate) struct FaceGraph {
     /// Face areas over their mean.
     area: Vec<f64>,
-    centroid: Vec<[f64; 3]>,
-    /// Interior edges: (f, g, len / mean len, d / avg d, concave).
-    edges: Vec<(usize, usize, f64, f64, bool)>,
+    /// Interior edges.
+    edges: Vec<FaceEdge>,
     /// CSR of each face's interior edges (indices into `edges`).
     offs: Vec<usize>,
-    adj: Vec<usize>,
+    adj: Vec<u32>,
 }
 
 impl FaceGraph {
-    fn new(mesh: &Mesh) -> FaceGraph {
+    pub(crate) fn new(mesh: &Mesh) -> FaceGraph {
         let (v, faces) = (mesh.vertices(), mesh.faces());
         let m = faces.len();
         let mut area = Vec::with_capacity(m);
@@ -145,41 +159,65 @@ impl FaceGraph {
         let k = edges.len().max(1) as f64;
         let mean_len = edges.iter().map(|e| e.2).sum::<f64>() / k;
         let avg_d = edges.iter().map(|e| e.3).sum::<f64>() / k;
-        for e in &mut edges {
-            e.2 = if mean_len > 0.0 { e.2 / mean_len } else { 1.0 };
-            e.3 = if avg_d > 1e-12 { e.3 / avg_d } else { 0.0 };
-        }
+        let edges: Vec<FaceEdge> = edges
+            .into_iter()
+            .map(|(f, g, len, d, concave)| FaceEdge {
+                f: f as u32,
+                g: g as u32,
+                len: if mean_len > 0.0 { len / mean_len } else { 1.0 },
+                concave: if concave && avg_d > 1e-12 { d / avg_d } else { 0.0 },
+                step: norm(sub(centroid[g], centroid[f])),
+            })
+            .collect();
         let mut offs = vec![0usize; m + 1];
-        for &(f, g, ..) in &edges {
-            offs[f + 1] += 1;
-            offs[g + 1] += 1;
+        for e in &edges {
+            offs[e.f as usize + 1] += 1;
+            offs[e.g as usize + 1] += 1;
         }
         for i in 0..m {
             offs[i + 1] += offs[i];
         }
         let mut fill = offs.clone();
-        let mut adj = vec![0usize; offs[m]];
-        for (i, &(f, g, ..)) in edges.iter().enumerate() {
-            adj[fill[f]] = i;
+        let mut adj = vec![0u32; offs[m]];
+        for (i, e) in edges.iter().enumerate() {
+            let (f, g) = (e.f as usize, e.g as usize);
+            adj[fill[f]] = i as u32;
             fill[f] += 1;
-            adj[fill[g]] = i;
+            adj[fill[g]] = i as u32;
             fill[g] += 1;
         }
-        FaceGraph { area, centroid, edges, offs, adj }
+        FaceGraph { area, edges, offs, adj }
+    }
+
+    /// Approximate heap size in bytes.
+    pub(crate) fn bytes(&self) -> usize {
+        self.area.len() * (8 + 8) + self.edges.len() * (std::mem::size_of::<FaceEdge>() + 8)
     }
 
     /// The faces next to `f`, with the interior edge between them.
-    fn around(&self, f: usize) -> impl Iterator<Item = (usize, &(usize, usize, f64, f64, bool))> + '_ {
+    fn around(&self, f: usize) -> impl Iterator<Item = (usize, &FaceEdge)> + '_ {
         self.adj[self.offs[f]..self.offs[f + 1]].iter().map(move |&i| {
-            let e = &self.edges[i];
-            (if e.0 == f { e.1 } else { e.0 }, e)
+            let e = &self.edges[i as usize];
+            (if e.f as usize == f { e.g as usize } else { e.f as usize }, e)
         })
     }
 
     /// Multi-source Dijkstra between face centroids; a step across a concave edge is `1 + wall *
-    /// d` times longer. Stops past `limit`; `INFINITY` beyond.
-    fn distances(&self, sources: &[usize], wall: f64, limit: f64) -> Vec<f64> {
+    /// d` times longer. Stops past `limit` (`INFINITY` beyond), or once every face of `until`
+    /// has its distance (`None`: never).
+    fn distances(&self, sources: &[usize], wall: f64, limit: f64, until: Option<&[usize]>) -> Vec<f64> {
         let mut d = vec![f64::INFINITY; self.area.len()];
+        let mut wanted = vec![false; if until.is_some() { self.area.len() } else { 0 }];
+        let mut left = 0usize;
+        for &f in until.unwrap_or(&[]) {
+            if !wanted[f] {
+                wanted[f] = true;
+                left += 1;
+            }
+        }
+        if until.is_some() && left == 0 {
+            return d;
+        }
         let mut heap = BinaryHeap::new();
         for &s in sources {
             d[s] = 0.0;
@@ -189,9 +227,15 @@ impl FaceGraph {
             if dx > d[x] || dx > limit {
                 continue;
             }
-            for (y, &(_, _, _, dd, concave)) in self.around(x) {
-                let step = norm(sub(self.centroid[y], self.centroid[x])) * if concave { 1.0 + wall * dd } else { 1.0 };
-                let nd = dx + step;
+            if until.is_some() && wanted[x] {
+                wanted[x] = false;
+                left -= 1;
+                if left == 0 {
+                    break;
+                }
+            }
+            for (y, e) in self.around(x) {
+                let nd = dx + e.step * (1.0 + wall * e.concave);
                 if nd < d[y] {
                     d[y] = nd;
                     heap.push(MinItem(nd, y));
@@ -223,7 +267,20 @@ pub struct SnapGraph {
 /// `tau` outside `(0, 1)`, `half_width <= 0` or invalid parameters; [`HarmsegError::InvalidMark`]
 /// and [`HarmsegError::InvalidStroke`] for ids out of range.
 pub fn snap_cut(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: &CutInput, p: &SnapParams) -> Result<Vec<bool>> {
-    let SnapGraph { graph, mut side, seeds } = snap_graph(mesh, field, tau, half_width, input, p)?;
+    snap_cut_on(mesh, None, field, tau, half_width, input, p)
+}
+
+/// [`snap_cut`] with the mesh's face graph when it is kept (`None`: built here).
+pub(crate) fn snap_cut_on(
+    mesh: &Mesh,
+    g: Option<&FaceGraph>,
+    field: &[f64],
+    tau: f64,
+    half_width: f64,
+    input: &CutInput,
+    p: &SnapParams,
+) -> Result<Vec<bool>> {
+    let SnapGraph { graph, mut side, seeds } = snap_graph_on(mesh, g, field, tau, half_width, input, p)?;
     let (labels, _) = min_cut(&graph);
     for (k, &f) in graph.faces.iter().enumerate() {
         side[f] = labels[k];
@@ -246,6 +303,18 @@ pub fn snap_cut(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: &C
 
 /// The labelling problem of [`snap_cut`] (see the module doc), before it is solved.
 pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: &CutInput, p: &SnapParams) -> Result<SnapGraph> {
+    snap_graph_on(mesh, None, field, tau, half_width, input, p)
+}
+
+fn snap_graph_on(
+    mesh: &Mesh,
+    g: Option<&FaceGraph>,
+    field: &[f64],
+    tau: f64,
+    half_width: f64,
+    input: &CutInput,
+    p: &SnapParams,
+) -> Result<SnapGraph> {
     p.validate()?;
     let (n, m) = (mesh.n_vertices(), mesh.n_faces());
     if field.len() != n {
@@ -266,7 +335,14 @@ pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: 
         }
     }
     let faces = mesh.faces();
-    let g = FaceGraph::new(mesh);
+    let built;
+    let g = match g {
+        Some(g) if g.area.len() == faces.len() => g,
+        _ => {
+            built = FaceGraph::new(mesh);
+            &built
+        }
+    };
     let s: Vec<f64> = faces
         .iter()
         .map(|t| (((field[t[0]] + field[t[1]] + field[t[2]]) / 3.0 - tau) / half_width).clamp(-1.0, 1.0))
@@ -302,27 +378,36 @@ pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: 
     let marks: Vec<(bool, &Vec<usize>)> =
         input.inside.iter().map(|x| (true, x)).chain(input.outside.iter().map(|x| (false, x))).collect();
     if !marks.is_empty() {
+        // Each mark's faces, and whether the field puts any of them on the other side.
+        let marked: Vec<(bool, Vec<usize>)> = marks
+            .into_iter()
+            .map(|(inside, mk)| {
+                let mut src: Vec<usize> = mk
+                    .iter()
+                    .flat_map(|&v| mesh.neighbour_edges(v).iter().flat_map(|&e| mesh.edge_faces()[e]))
+                    .filter(|&f| f != NO_FACE)
+                    .collect();
+                src.sort_unstable();
+                src.dedup();
+                (inside, src)
+            })
+            .filter(|(inside, src)| src.iter().any(|&f| (s[f] >= 0.0) != *inside))
+            .collect();
+        let wanted: Vec<usize> = marked.iter().flat_map(|(_, src)| src.iter().copied()).collect();
         let level: Vec<usize> = (0..m).filter(|&f| g.around(f).any(|(h, _)| (s[h] >= 0.0) != (s[f] >= 0.0))).collect();
-        let depth = g.distances(&level, 0.0, f64::INFINITY);
-        for (inside, mk) in marks {
-            let mut at = vec![false; n];
-            mk.iter().for_each(|&v| at[v] = true);
-            let src: Vec<usize> = (0..m).filter(|&f| faces[f].iter().any(|&v| at[v])).collect();
-            let contradicts = src.iter().any(|&f| (s[f] >= 0.0) != inside);
-            if !contradicts {
-                continue;
-            }
+        let depth = g.distances(&level, 0.0, f64::INFINITY, Some(&wanted));
+        for (inside, src) in &marked {
             let deepest = src.iter().map(|&f| depth[f]).filter(|d| d.is_finite()).fold(0.0, f64::max);
             let r = p.reach * deepest;
             if r <= 0.0 {
                 continue;
             }
-            let dz = g.distances(&src, p.wall, r);
+            let dz = g.distances(src, p.wall, r, None);
             for f in 0..m {
                 let x = dz[f] / r;
                 if x < w[f] {
                     w[f] = x;
-                    pull[f] = inside;
+                    pull[f] = *inside;
                 }
             }
         }
@@ -344,8 +429,9 @@ pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: 
         ids.iter().map(|&f| g.area[f] * (w[f] * (-s[f]).max(0.0) + mark_cost(f, true))).collect();
     let mut cost_end: Vec<f64> = ids.iter().map(|&f| g.area[f] * (w[f] * s[f].max(0.0) + mark_cost(f, false))).collect();
     let mut pairs = Vec::new();
-    for &(f, h, len, d, concave) in &g.edges {
-        let c = p.lambda * len * if concave { 1.0 / (1.0 + p.crease * d) } else { 1.0 };
+    for e in &g.edges {
+        let (f, h) = (e.f as usize, e.g as usize);
+        let c = p.lambda * e.len / (1.0 + p.crease * e.concave);
         match (free[f], free[h]) {
             (true, true) => {
                 let (a, b) = (node[f].min(node[h]), node[f].max(node[h]));

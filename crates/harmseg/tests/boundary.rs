@@ -158,10 +158,12 @@ fn min_cut_equals_brute_force_on_mesh_bands() {
         let (eta, lambda) = (rng.f(), [0.0, 0.3, 1.0, 4.0][trial % 4]);
         let g = boundary_graph(m, &u, tau, &band, &start, eta, lambda).unwrap();
         assert!(g.faces.len() <= 16);
-        let (labels, e) = min_cut(&g);
         let best = brute_force(&g);
-        assert!(close(e, best, 1e-12), "trial {trial}: min cut {e} vs brute force {best}");
-        assert_eq!(energy(&g, &labels), e, "trial {trial}: labels do not achieve the returned energy");
+        for algo in [MaxFlow::BoykovKolmogorov, MaxFlow::Dinic] {
+            let (labels, e) = min_cut_by(&g, algo);
+            assert!(close(e, best, 1e-12), "trial {trial}, {algo:?}: min cut {e} vs brute force {best}");
+            assert_eq!(energy(&g, &labels), e, "trial {trial}: labels do not achieve the returned energy");
+        }
         checked += 1;
     }
     assert_eq!(checked, 36);
@@ -190,10 +192,12 @@ fn min_cut_equals_brute_force_on_random_graphs() {
                 p
             },
         };
-        let (labels, e) = min_cut(&g);
         let best = brute_force(&g);
-        assert!(close(e, best, 1e-12), "trial {trial} (n = {n}): min cut {e} vs brute force {best}");
-        assert_eq!(energy(&g, &labels), e);
+        for algo in [MaxFlow::BoykovKolmogorov, MaxFlow::Dinic] {
+            let (labels, e) = min_cut_by(&g, algo);
+            assert!(close(e, best, 1e-12), "trial {trial} (n = {n}), {algo:?}: min cut {e} vs brute force {best}");
+            assert_eq!(energy(&g, &labels), e);
+        }
     }
 }
 
@@ -486,10 +490,50 @@ fn invalid_parameters_are_errors() {
         cost_end: vec![0.5, f64::INFINITY, 0.2],
         pairs: vec![(0, 5, 1.0), (1, 1, 1.0), (0, 1, -2.0), (1, 2, f64::NAN), (0, 2, 0.3)],
     };
-    let (l, e) = min_cut(&odd);
-    assert_eq!(l.len(), 3);
-    assert!(e.is_finite() && e == energy(&odd, &l));
-    assert!(close(e, brute_force(&odd), 1e-12));
+    for algo in [MaxFlow::BoykovKolmogorov, MaxFlow::Dinic] {
+        let (l, e) = min_cut_by(&odd, algo);
+        assert_eq!(l.len(), 3);
+        assert!(e.is_finite() && e == energy(&odd, &l));
+        assert!(close(e, brute_force(&odd), 1e-12));
+    }
+}
+
+/// Boykov-Kolmogorov and Dinic return the same labels (the nodes that cannot reach the sink in
+/// the residual graph, the same for every maximum flow) on graphs too large for brute force:
+/// noisy bands on a grid and on a tube, at three scales, with ties (a quarter of the nodes
+/// without a terminal link).
+#[test]
+fn boykov_kolmogorov_and_dinic_agree_on_large_graphs() {
+    let mut rng = Lcg(77);
+    let meshes = [grid_plane(60, 40, 2.5, 2.0), tube(40, 60, 4.0, true, |z| 1.0 + 0.2 * z)];
+    for trial in 0..12 {
+        let m = &meshes[trial % 2];
+        let u = z_field(m, if trial % 2 == 0 { 2.0 } else { 4.0 }, 0.15, &mut rng);
+        let u: Vec<f64> = if trial % 2 == 0 {
+            m.vertices().iter().map(|v| (v[0] / 2.5 + 0.15 * (2.0 * rng.f() - 1.0)).clamp(0.0, 1.0)).collect()
+        } else {
+            u
+        };
+        let (band, start) = band_and_sides(m, &u, 0.5, 0.3);
+        let mut g = boundary_graph(m, &u, 0.5, &band, &start, 0.5, [0.3, 1.0, 3.0][trial % 3]).unwrap();
+        let scale = [1.0, 1e-5, 1e5][trial % 3];
+        for k in 0..g.faces.len() {
+            if rng.f() < 0.25 {
+                g.cost_start[k] = g.cost_end[k];
+            }
+            g.cost_start[k] *= scale;
+            g.cost_end[k] *= scale;
+        }
+        g.pairs.iter_mut().for_each(|p| p.2 *= scale);
+        assert!(g.faces.len() > 500, "{}", g.faces.len());
+        let (a, ea) = min_cut_by(&g, MaxFlow::BoykovKolmogorov);
+        let (b, eb) = min_cut_by(&g, MaxFlow::Dinic);
+        assert!(close(ea, eb, 1e-12), "trial {trial}: {ea} vs {eb}");
+        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+        assert_eq!(differ, 0, "trial {trial}: {differ} of {} labels differ", a.len());
+        let initial: Vec<bool> = g.faces.iter().map(|&f| start[f]).collect();
+        assert!(ea <= energy(&g, &initial));
+    }
 }
 
 #[test]

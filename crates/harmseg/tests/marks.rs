@@ -270,3 +270,55 @@ fn snapping_a_first_cut_follows_a_nearby_crease() {
     assert!((z - 2.0).abs() < 0.1, "the snapped cut lies at z = {z}, not in the neck at 2");
     assert!(zs.iter().all(|&x| (x - 2.0).abs() < 0.2), "a ragged boundary: {zs:?}");
 }
+
+/// A proposal that only changes the marks reuses the last proposal's field and table; it equals
+/// a fresh Segmenter's proposal of the same input, and nothing stale is reused when the
+/// parameters, the strokes or the part change, or when the marks enter the field.
+#[test]
+fn a_marks_only_proposal_equals_a_fresh_one() {
+    let (m, _) = slanted_groove();
+    let (bottom, top) = (m.n_vertices() - 2, m.n_vertices() - 1);
+    let stroke = vec![vec![bottom, top]];
+    let input = CutInput::new(stroke.clone())
+        .with_marks(vec![vec![ring_vertex(70, 0.0)]], vec![vec![ring_vertex(50, PI)]]);
+    let same = |a: &Segmentation, b: &Segmentation, what: &str| {
+        let differ = a.labels.iter().zip(&b.labels).filter(|(x, y)| x != y).count();
+        assert!(a.labels == b.labels, "{what}: {differ} labels differ");
+        assert_eq!(a.values, b.values, "{what}: candidates");
+        assert_eq!(a.chosen, b.chosen, "{what}: chosen row");
+        assert!(a.field == b.field, "{what}: the fields differ");
+        assert_eq!((&a.inside, &a.outside), (&b.inside, &b.outside), "{what}: marks");
+    };
+    let fresh = |params: Params, input: &CutInput| {
+        let mut s = Segmenter::new(m.clone(), params).unwrap();
+        s.propose(input).unwrap()
+    };
+    let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+    s.propose(&stroke).unwrap();
+    let reused = s.propose(&input).unwrap();
+    same(&reused, &fresh(Params::default(), &input), "marks after their stroke");
+    // A picked row of the reused proposal snaps with its marks too.
+    let row = s.choose_row(&reused, Some(reused.chosen.saturating_sub(1))).unwrap();
+    assert!(faces_around_have(&m, &row.labels, &[ring_vertex(70, 0.0)], 1));
+    // Other parameters: a new field and table.
+    s.params.n_isolines = 9;
+    let p9 = Params { n_isolines: 9, ..Params::default() };
+    same(&s.propose(&input).unwrap(), &fresh(p9.clone(), &input), "after changing n_isolines");
+    // Marks in the field: they change it, so no reuse between two sets of marks.
+    s.params.marks_in_field = true;
+    let pf = Params { marks_in_field: true, ..p9.clone() };
+    let other = CutInput::new(stroke.clone()).with_marks(vec![vec![ring_vertex(75, 0.0)]], vec![]);
+    s.propose(&input).unwrap();
+    same(&s.propose(&other).unwrap(), &fresh(pf, &other), "marks in the field");
+    // Another part: accept a cut, then the same strokes on the rest.
+    s.params = Params::default();
+    let cut = s.propose(&input).unwrap();
+    s.accept(&cut).unwrap();
+    let mut t = Segmenter::new(m.clone(), Params::default()).unwrap();
+    let first = t.propose(&input).unwrap();
+    t.accept(&first).unwrap();
+    let side_stroke = vec![vec![ring_vertex(92, 0.0), ring_vertex(115, PI)]];
+    s.propose(&side_stroke).unwrap();
+    let again = CutInput::new(side_stroke).with_marks(vec![], vec![vec![ring_vertex(100, 1.0)]]);
+    same(&s.propose(&again).unwrap(), &t.propose(&again).unwrap(), "on the rest after a cut");
+}
