@@ -3,7 +3,8 @@
 //! The method is Lian et al.'s "A semi-automatic 3D mesh segmentation based on cross-boundary
 //! strokes", made exact by `METHOD.md`. One module per step, named after it:
 //! [`normals`] (METHOD 1), [`weights`] (2), [`laplacian`] (3), [`field`] (4), [`strokes`] and
-//! [`isolines`] (5), [`select`] (6), [`segment`] (7), [`refine`] and [`boundary`] (8),
+//! [`isolines`] (5), [`select`] (6), [`segment`] (7), [`refine`] and [`boundary`] (8, its max
+//! flow in [`maxflow`]),
 //! [`marks`] and [`snap`] (side marks and the snapping cut, beyond the paper),
 //! [`metrics`] (9). [`mesh`] validates input, [`io`] reads and writes files, [`export`] and
 //! [`session`] get results out, [`simulate`] plays the user for evaluation.

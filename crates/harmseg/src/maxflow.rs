@@ -3,7 +3,7 @@
 //!
 //! The problem: `n` nodes, each with a terminal capacity `t_k` (`t_k > 0`: an arc `s -> k` of
 //! capacity `t_k`; `t_k < 0`: an arc `k -> t` of capacity `-t_k`) and undirected pairs `(k, l, w)`
-//! (arcs `k -> l` and `l -> k` of capacity `w`). [`sink_side`] returns the nodes that can reach the
+//! (arcs `k -> l` and `l -> k` of capacity `w`). `sink_side` returns the nodes that can reach the
 //! sink in the residual graph of a maximum flow: the smallest sink side among all minimum cuts,
 //! the same set for every maximum flow, so both algorithms give the same labels.
 //!
