@@ -74,8 +74,8 @@ struct LastCut {
     region: Arc<Region>,
     strokes: Vec<Vec<usize>>,
     params: Params,
-    /// The marks (submesh ids) when they entered the field.
-    marks: Option<(Vec<Vec<usize>>, Vec<Vec<usize>>)>,
+    /// The marks (submesh ids, inside and outside) when they entered the field.
+    marks: Option<[Vec<Vec<usize>>; 2]>,
     cut: BinaryCut,
 }
 
@@ -570,7 +570,7 @@ impl Segmenter {
             outside: on_piece(false, &input.outside)?,
         };
         // The field and the table of the last proposal when only the marks changed.
-        let marks = self.params.marks_in_field.then(|| (sub.inside.clone(), sub.outside.clone()));
+        let marks = self.params.marks_in_field.then(|| [sub.inside.clone(), sub.outside.clone()]);
         let reuse = self.last_cut.as_ref().filter(|c| {
             Arc::ptr_eq(&c.region, &region) && c.strokes == sub.strokes && c.params == self.params && c.marks == marks
         });
