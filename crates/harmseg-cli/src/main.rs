@@ -156,13 +156,13 @@ struct SegmentArgs {
     #[arg(long)]
     snap: bool,
     /// Weight of the snapping cut's edge capacities against its data term (with --snap; default
-    /// the library's, 1).
+    /// the library's, 2).
     #[arg(long, requires = "snap")]
     snap_lambda: Option<f64>,
-    /// Half-width of the field's doubt, in candidate spacings (with --snap; default 1).
+    /// Half-width of the field's doubt, in candidate spacings (with --snap; default 3).
     #[arg(long, requires = "snap")]
     band: Option<f64>,
-    /// A contradicting mark's reach, over its depth (with --snap; default 2).
+    /// A contradicting mark's reach, over its depth (with --snap; default 3).
     #[arg(long, requires = "snap")]
     reach: Option<f64>,
     /// How much cheaper a concave edge is to cut (with --snap; default 1).

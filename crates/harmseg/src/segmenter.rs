@@ -125,7 +125,8 @@ struct Snapshot {
 pub struct Segmenter {
     mesh: Arc<Mesh>,
     pub params: Params,
-    /// Applied to every proposed cut.
+    /// Applied to every proposed cut (default [`Boundary::AsCut`]; docs/EVALUATION.md, "Side
+    /// marks", says why [`Boundary::snap`] is not the default yet).
     pub boundary: Boundary,
     labels: Vec<usize>,
     n_parts: usize,
@@ -393,6 +394,9 @@ impl Segmenter {
                 progress.check()?;
                 let region = self.region(piece)?;
                 self.solver(&region, progress)?;
+                if matches!(self.boundary, Boundary::Snap(_)) {
+                    self.face_graph(&region);
+                }
             }
         }
         Ok(())

@@ -131,6 +131,7 @@ fn marks_are_recorded_accepted_undone_and_replayed_from_a_session() {
     let (m, _) = slanted_groove();
     let (bottom, top) = (m.n_vertices() - 2, m.n_vertices() - 1);
     let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+    s.boundary = Boundary::AsCut;
     let input = CutInput::new(vec![vec![bottom, top]])
         .with_marks(vec![vec![ring_vertex(70, 0.0)]], vec![vec![ring_vertex(50, PI)]]);
     let seg = s.propose(&input).unwrap();
@@ -139,7 +140,7 @@ fn marks_are_recorded_accepted_undone_and_replayed_from_a_session() {
     s.accept(&seg).unwrap();
     assert_eq!(s.cuts()[0].inside, input.inside);
     assert_eq!(s.cuts()[0].outside, input.outside);
-    // Under the default mode (the isoline) a marked cut took the snapping cut, and says so.
+    // Under the isoline's mode a marked cut took the snapping cut, and says so.
     assert_eq!(s.boundary, Boundary::AsCut);
     assert_eq!(s.cuts()[0].boundary, Boundary::snap());
     let labels = s.labels().to_vec();

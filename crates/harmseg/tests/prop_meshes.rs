@@ -956,6 +956,8 @@ fn segmenter_region_bow_tie() {
         ..Params::default()
     };
     let mut seg = Segmenter::new(m.clone(), params).unwrap();
+    // The isoline's labels (the snapping cut may move this tiny mesh's first cut).
+    seg.boundary = Boundary::AsCut;
     let first = m.strokes_from_file(&[vec![5, 4]]).unwrap();
     seg.add_stroke(&first[0]).expect("the first cut");
     assert_eq!(seg.labels(), &[0, 0, 1, 0, 0, 0, 0, 1, 0, 0]);

@@ -72,6 +72,7 @@ fn other_row(seg: &Segmentation) -> usize {
 fn a_picked_row_cuts_at_that_rows_isoline() {
     let m = Arc::new(two_necks());
     let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+    s.boundary = Boundary::AsCut;
     let seg = s.propose(&[first_stroke()]).unwrap();
     assert_eq!((seg.chosen, seg.picked), (seg.best, None));
     let r = other_row(&seg);
@@ -235,7 +236,9 @@ fn version_1_files_of_the_library_and_of_the_viewer_are_read() {
     });
     let first = s.cuts().len();
     assert_eq!(first, 2);
+    // Version 1 knew no snapping cut: its cuts are isolines.
     let mut t = Segmenter::new(s.mesh().clone(), Params::default()).unwrap();
+    t.boundary = Boundary::AsCut;
     let seg = t.propose(&[first_stroke()]).unwrap();
     let row = other_row(&seg);
     let seg = t.choose_row(&seg, Some(row)).unwrap();
