@@ -43,8 +43,12 @@ def test_reproduce_is_deterministic_and_close_on_the_teddy(psb):
     np.testing.assert_array_equal(l1, l2)
     assert st1 == st2 and (f1, k1) == (f2, k2)
     assert s.n_parts == l1.max() + 1 == len(st1) - f1 + 1
-    # The teddy's 8 parts come out close to the human's.
-    assert hs.metrics.rand_index_error(l1, human) < 0.1
+    # The teddy's parts come out close to the humans' (their own mean 1 - RI is 0.04): on average
+    # over four human segmentations (one alone can lose a cut to a neighbouring level: 161_0
+    # gives 0.11 with the snapping cut, 0.037 with the isoline; docs/EVALUATION.md).
+    errors = [hs.metrics.rand_index_error(hs.Segmenter(mesh).reproduce(h)[0], h)
+              for h in (hs.read_seg(psb / "seg" / "161" / f"161_{i}.seg") for i in range(4))]
+    assert np.mean(errors) < 0.07, errors
 
 
 def test_eval_end_to_end_on_two_models(tmp_path, psb):
@@ -98,8 +102,17 @@ def test_presets(psb):
     np.testing.assert_array_equal(paper.labels, explicit.labels)
     default = hs.segment(mesh, stroke)
     np.testing.assert_array_equal(default.labels, hs.Segmenter(mesh).add_stroke(stroke[0]).labels)
+    # The boundary mode is the preset's: the snapping cut measured best, the paper's isoline.
+    assert hs.Segmenter(mesh).boundary == "snap"
+    assert hs.Segmenter(mesh, preset="paper").boundary == "as_cut"
+    assert hs.Segmenter(mesh, preset="paper", boundary="snap").boundary == "snap"
+    isoline = hs.segment(mesh, stroke, boundary="as_cut")
+    np.testing.assert_array_equal(isoline.labels, hs.Segmenter(mesh, boundary="as_cut").add_stroke(stroke[0]).labels)
+    assert (isoline.labels != default.labels).any(), "the snapping cut moved nothing on the teddy"
+    np.testing.assert_array_equal(paper.labels, hs.segment(mesh, stroke, preset="paper", boundary="as_cut").labels)
     # The default is the best measured configuration of docs/EVALUATION.md.
-    documented = hs.segment(mesh, stroke, preset="paper", kind="cotangent", exclude_ends=True, end_fraction=0.1)
+    documented = hs.segment(mesh, stroke, preset="paper", kind="cotangent", exclude_ends=True, end_fraction=0.1,
+                            boundary="snap")
     np.testing.assert_array_equal(default.labels, documented.labels)
     np.testing.assert_array_equal(default.field, documented.field)
     assert not np.array_equal(default.field, paper.field)

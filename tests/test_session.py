@@ -78,7 +78,7 @@ def start_side(F, u, tau, start):
 def test_a_picked_row_is_its_isolines_start_side_and_is_saved(tmp_path):
     mp = write_mesh(tmp_path)
     mesh = hs.Mesh.load(mp)
-    s = hs.Segmenter(mesh)
+    s = hs.Segmenter(mesh, boundary="as_cut")  # the isoline's start side, unsnapped
     seg = s.propose([FIRST])
     assert seg.picked is None and seg.chosen == seg.best
     row = seg.best + 2 if seg.best + 2 < len(seg.values) else seg.best - 2

@@ -171,7 +171,7 @@ class Segmenter:
         sigma: float = 0.5,
         t: Optional[float] = None,
         score_sigma: Optional[float] = None,
-        boundary: _Boundary = "as_cut",
+        boundary: Optional[_Boundary] = None,
         levels: int = 1,
         eta: float = 0.5,
         lam: float = 1.0,
@@ -190,7 +190,8 @@ class Segmenter:
         ``"paper"``: the paper's exact one (concavity weights, 15 isolines, ``end_fraction=0``).
         Arguments given override the preset.
 
-        ``boundary``: ``"as_cut"`` (the isoline), ``"optimize"`` (METHOD.md 8.1-8.2 with
+        ``boundary``: None for the preset's (``"snap"`` under ``"default"``, the measured best;
+        ``"as_cut"`` under ``"paper"``), ``"as_cut"`` (the isoline), ``"optimize"`` (METHOD.md 8.1-8.2 with
         ``levels``, ``eta``, ``lam``), ``"exact"`` (METHOD.md 8.3) or ``"snap"`` (the snapping
         minimum cut of ``harmseg::snap``, beyond the paper, with ``snap_lambda`` (weight of the
         concavity capacities), ``band`` (the field's doubt in candidate spacings), ``reach`` (a
@@ -320,10 +321,13 @@ def segment(
     inside: _Marks = None,
     outside: _Marks = None,
     marks_in_field: Optional[bool] = None,
+    boundary: Optional[Literal["as_cut", "snap"]] = None,
 ) -> Segmentation:
-    """One cut of the whole mesh: labels 1 on the strokes' start side, 0 on the other. With side
-    marks (``inside`` / ``outside`` as in ``Segmenter.propose``) it is a Segmenter's first
-    proposal with the same parameters (the snapping cut with its default parameters)."""
+    """One cut of the whole mesh: labels 1 on the strokes' start side, 0 on the other; the same
+    as a Segmenter's first proposal with the same parameters. ``boundary``: ``None`` for the
+    preset's (``"snap"``, the snapping cut with its default parameters, under ``"default"``;
+    ``"as_cut"``, the isoline, under ``"paper"``). Side marks (``inside`` / ``outside`` as in
+    ``Segmenter.propose``) always take the snapping cut."""
 def read_seg(path: _Path) -> npt.NDArray[np.int64]: ...
 def write_seg(path: _Path, labels: npt.ArrayLike) -> None: ...
 def metrics_cut_discrepancy(mesh: Mesh, a: npt.ArrayLike, b: npt.ArrayLike) -> Optional[float]: ...

@@ -1,7 +1,7 @@
 //! `harmseg`: the command line over the harmseg library.
 //!
 //!     harmseg segment MESH --stroke A B [--inside ID[,ID...]] [--outside ID[,ID...]] [--stroke C D ...]
-//!                  [--refine N | --exact | --snap] [--strict] [--no-weld] -o OUTDIR
+//!                  [--refine N | --exact | --snap | --as-cut] [--strict] [--no-weld] -o OUTDIR
 //!     harmseg info MESH [--strict] [--no-weld]
 //!     harmseg replay SESSION.json -o OUTDIR
 //!     harmseg eval --psb DIR [--ids 1,2,161] [--variant default,paper] [--protocol one-stroke|corrective|corrective-marks] [--jobs N] -o OUT
@@ -12,6 +12,9 @@
 //! part (the stroke's start side), those around an outside mark stay in the rest; a cut with marks
 //! takes the snapping cut (`--snap`, with `--snap-lambda`, `--band`, `--reach`, `--crease`,
 //! `--wall`; the defaults otherwise). `session.json` records each cut's marks.
+//!
+//! The boundary mode is the library's default, the snapping cut, except under `--preset paper`
+//! (the paper's isoline); `--as-cut`, `--refine`, `--exact` and `--snap` choose one.
 //!
 //! Errors go to stderr with a non-zero exit code.
 
@@ -150,11 +153,15 @@ struct SegmentArgs {
     /// to OUTDIR/refined with one stroke; labels carried back to the original faces).
     #[arg(long, conflicts_with = "snap")]
     exact: bool,
-    /// The snapping cut (beyond the paper, issue 19): a minimum cut on the face graph from the
-    /// field, the concavity and the side marks, so the boundary may leave the isoline for a
-    /// nearby crease. Cuts with marks take it anyway (with the default parameters).
+    /// The snapping cut (beyond the paper, issue 19; the default mode except under `--preset
+    /// paper`): a minimum cut on the face graph from the field, the concavity and the side marks,
+    /// so the boundary may leave the isoline for a nearby crease. Cuts with marks take it anyway
+    /// (with the default parameters).
     #[arg(long)]
     snap: bool,
+    /// The cut as the isoline gives it (METHOD.md 7; the paper preset's mode).
+    #[arg(long, conflicts_with_all = ["snap", "exact", "refine"])]
+    as_cut: bool,
     /// Weight of the snapping cut's edge capacities against its data term (with --snap; default
     /// the library's, 2).
     #[arg(long, requires = "snap")]
@@ -385,6 +392,9 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
         })
         .collect::<harmseg::Result<Vec<_>>>()?;
     let mut s = Segmenter::new(mesh.clone(), params)?;
+    if a.as_cut || a.preset == "paper" {
+        s.boundary = Boundary::AsCut;
+    }
     if let Some(levels) = a.refine {
         s.boundary = Boundary::Optimize { levels, eta: a.eta, lambda: a.lambda };
     }

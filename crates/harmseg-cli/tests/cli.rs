@@ -311,3 +311,39 @@ fn bad_marks_give_a_message_naming_the_mark() {
     expect_failure(&["segment", "--stroke", &t, &b, "--refine", "1", "--snap", "-o", out], Some(&mesh), &["--snap"]);
     expect_failure(&["segment", "--stroke", &t, &b, "--reach", "2", "-o", out], Some(&mesh), &["--snap"]);
 }
+
+/// The boundary mode: the library's default (the snapping cut) with the measured preset, the
+/// isoline under `--preset paper` and with `--as-cut`, as each session records it; and the labels
+/// are the library's for that mode.
+#[test]
+fn the_boundary_mode_follows_the_preset_and_the_flags() {
+    let d = scratch("modes");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let m = std::sync::Arc::new(harmseg::Mesh::load(&mesh).unwrap());
+    let cases: [(&[&str], harmseg::Boundary, harmseg::Params); 4] = [
+        (&[], harmseg::Boundary::snap(), harmseg::Params::default()),
+        (&["--as-cut"], harmseg::Boundary::AsCut, harmseg::Params::default()),
+        (&["--preset", "paper"], harmseg::Boundary::AsCut, harmseg::Params::paper()),
+        (&["--preset", "paper", "--snap"], harmseg::Boundary::snap(), harmseg::Params::paper()),
+    ];
+    for (i, (flags, boundary, params)) in cases.into_iter().enumerate() {
+        let out = d.join(format!("out{i}"));
+        let (o, _, stderr) = run(bin()
+            .args(["segment"])
+            .arg(&mesh)
+            .args(["--stroke", &top.to_string(), &bottom.to_string()])
+            .args(flags)
+            .arg("-o")
+            .arg(&out));
+        assert!(o.status.success(), "{flags:?}: {stderr}");
+        let session = harmseg::session::Session::load(&out.join("session.json")).unwrap();
+        let r = session.replay().unwrap();
+        assert_eq!(r.cuts()[0].boundary, boundary, "{flags:?}");
+        let mut lib = harmseg::Segmenter::new(m.clone(), params).unwrap();
+        lib.boundary = boundary;
+        lib.add_stroke(&[top, bottom]).unwrap();
+        assert_eq!(harmseg::io::read_seg(&out.join("labels.seg")).unwrap(), lib.labels(), "{flags:?}");
+    }
+    let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(["--stroke", "0", "5", "--as-cut", "--snap", "-o"]).arg(d.join("x")));
+    assert!(!o.status.success() && stderr.contains("--as-cut"), "{stderr}");
+}

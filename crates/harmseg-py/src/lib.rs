@@ -564,9 +564,17 @@ fn file_strokes(m: &hs::Mesh, s: &[Vec<usize>]) -> Vec<Vec<usize>> {
     s.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
 }
 
-/// The boundary mode named `boundary`; `snap` takes the snapping cut's parameters (the others
-/// ignore them).
-fn boundary_from(boundary: &str, levels: usize, eta: f64, lam: f64, snap: hs::SnapParams) -> PyResult<hs::Boundary> {
+/// The boundary mode named `boundary` (`None`: the preset's, the snapping cut for "default" and
+/// the isoline for "paper"); `snap` takes the snapping cut's parameters (the others ignore them).
+fn boundary_from(
+    boundary: Option<&str>,
+    preset: &str,
+    levels: usize,
+    eta: f64,
+    lam: f64,
+    snap: hs::SnapParams,
+) -> PyResult<hs::Boundary> {
+    let boundary = boundary.unwrap_or(if preset == "paper" { "as_cut" } else { "snap" });
     // The parameters are checked by each proposal (the library's `Boundary::validate`).
     let b = match boundary {
         "as_cut" => hs::Boundary::AsCut,
@@ -636,7 +644,7 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary="as_cut", levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
+    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary=None, levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
@@ -647,7 +655,7 @@ impl PySegmenter {
         sigma: f64,
         t: Option<f64>,
         score_sigma: Option<f64>,
-        boundary: &str,
+        boundary: Option<&str>,
         levels: usize,
         eta: f64,
         lam: f64,
@@ -663,7 +671,7 @@ impl PySegmenter {
     ) -> PyResult<Self> {
         let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
-        inner.boundary = boundary_from(boundary, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
+        inner.boundary = boundary_from(boundary, preset, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
         Ok(PySegmenter { inner })
     }
     /// The strokes of every accepted cut, in order.
@@ -996,7 +1004,7 @@ fn score_isolines<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default", end_fraction=None, inside=None, outside=None, marks_in_field=None))]
+#[pyo3(signature = (mesh, strokes, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, exclude_ends=None, preset="default", end_fraction=None, inside=None, outside=None, marks_in_field=None, boundary=None))]
 #[allow(clippy::too_many_arguments)]
 fn segment(
     py: Python<'_>,
@@ -1015,16 +1023,20 @@ fn segment(
     inside: Option<&Bound<'_, PyAny>>,
     outside: Option<&Bound<'_, PyAny>>,
     marks_in_field: Option<bool>,
+    boundary: Option<&str>,
 ) -> PyResult<PySegmentation> {
     let input = cut_input(&mesh.inner, strokes, inside, outside)?;
     let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
+    let b = boundary_from(boundary, preset, 1, 0.5, 1.0, hs::SnapParams::default())?;
     let m = &mesh.inner;
     let seg = py
         .detach(|| {
-            if input.has_marks() {
-                // Marks are the Segmenter's (the snapping cut): its first cut on the whole mesh,
-                // the start side labelled 1 as `segment` labels it.
-                hs::Segmenter::new(m.clone(), p)?.propose(input)
+            if input.has_marks() || b != hs::Boundary::AsCut {
+                // The Segmenter's first cut on the whole mesh (the start side labelled 1, as
+                // `segment` labels it), with the preset's boundary mode.
+                let mut s = hs::Segmenter::new(m.clone(), p)?;
+                s.boundary = b;
+                s.propose(input)
             } else {
                 hs::segment(m, &input.strokes, &p)
             }

@@ -137,7 +137,7 @@ fn an_old_viewer_session_still_opens() {
     // Version 1 as the viewer wrote it: the sample (mesh null), per-cut viewer parameters, a row.
     let m = Arc::new(harmseg_viewer::sample::teddy());
     let stroke = head_stroke(&m);
-    let mut lib = Segmenter::new(m.clone(), Params::paper()).unwrap();
+    let mut lib = Segmenter::paper(m.clone()).unwrap();
     let p = lib.propose(std::slice::from_ref(&stroke)).unwrap();
     let params = serde_json::json!({
         "kind": "concavity", "sigma": 0.5, "formulation": "least_squares", "weight": 1000.0,

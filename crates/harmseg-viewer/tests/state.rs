@@ -119,7 +119,7 @@ fn discard_and_another_row() {
     assert_eq!((p.seg.chosen, p.seg.picked), (other, Some(other)));
     // The expectation from an independent source: the library's own cut of that row, on a
     // Segmenter of its own with the same (paper) parameters.
-    let mut lib = Segmenter::new(s.mesh().unwrap().clone(), Params::paper()).unwrap();
+    let mut lib = Segmenter::paper(s.mesh().unwrap().clone()).unwrap();
     let best = lib.propose(&strokes).unwrap();
     assert_eq!(best.chosen, chosen);
     let expected = lib.choose_row(&best, Some(other)).unwrap().labels;
@@ -336,7 +336,8 @@ fn the_parameters_are_the_library_types_and_serialize() {
     assert_eq!(lp, Params::paper());
     // The viewer's defaults are the library's.
     let s = ViewerState::default();
-    assert_eq!((&s.params.params, s.params.boundary), (&Params::default(), Boundary::AsCut));
+    assert_eq!((&s.params.params, s.params.boundary), (&Params::default(), Boundary::snap()));
+    assert_eq!(CutParams::paper(), CutParams::new(Params::paper(), Boundary::AsCut));
 }
 
 #[test]

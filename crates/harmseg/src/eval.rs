@@ -104,6 +104,7 @@ pub const VARIANTS: &[&str] = &[
     "interior",
     "cotangent_interior",
     "snap",
+    "as_cut",
 ];
 
 /// The parameters of a variant: one of [`VARIANTS`], or `BASE:key=value:key=value...` with BASE a
@@ -116,7 +117,8 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
     let base = parts.next().unwrap_or("");
     let paper = Params::paper();
     let (mut p, mut b) = match base {
-        "default" => (Params::default(), Boundary::AsCut),
+        "default" => (Params::default(), Boundary::default()),
+        "as_cut" => (Params::default(), Boundary::AsCut),
         "paper" => (paper, Boundary::AsCut),
         "cotangent" => (
             Params {

@@ -42,7 +42,8 @@ impl Default for Params {
 
 impl Params {
     /// The paper's exact configuration (METHOD.md): concavity weights (sigma 0.5), the
-    /// least-squares field (W = 1000), 15 isolines, t = N'/2, sigma 2, every candidate allowed.
+    /// least-squares field (W = 1000), 15 isolines, t = N'/2, sigma 2, every candidate allowed;
+    /// with the isoline cut, [`Boundary::AsCut`] ([`crate::Segmenter::paper`] sets both).
     pub fn paper() -> Self {
         Params {
             n_isolines: 15,
@@ -69,12 +70,13 @@ impl Params {
     }
 }
 
-/// What happens to the boundary of each accepted cut (METHOD.md 8).
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+/// What happens to the boundary of each accepted cut (METHOD.md 8). The default is the measured
+/// best, [`Boundary::snap`] (docs/EVALUATION.md, "Side marks"); the paper's configuration is
+/// [`Boundary::AsCut`] with [`Params::paper`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Boundary {
     /// The cut as the isoline rule gives it (METHOD.md 7).
-    #[default]
     AsCut,
     /// Density enhancement for `levels` levels, then the minimum-cut labelling (METHOD.md 8.1-8.2);
     /// the labels are carried back to the original faces by majority of area.
@@ -87,6 +89,15 @@ pub enum Boundary {
     /// honoured. A proposal with marks always takes it (with these parameters, or
     /// [`SnapParams::default`] under another mode).
     Snap(SnapParams),
+}
+
+impl Default for Boundary {
+    /// The snapping cut with its measured parameters: on the 57 development models it beats the
+    /// isoline with one stroke (1 - RI 0.0988 against 0.1051) and with corrective strokes
+    /// (NoS@90 3.01 against 3.10), at the same cost (docs/EVALUATION.md, docs/BENCHMARKS.md).
+    fn default() -> Self {
+        Boundary::snap()
+    }
 }
 
 impl Boundary {

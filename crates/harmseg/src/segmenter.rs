@@ -125,8 +125,8 @@ struct Snapshot {
 pub struct Segmenter {
     mesh: Arc<Mesh>,
     pub params: Params,
-    /// Applied to every proposed cut (default [`Boundary::AsCut`]; docs/EVALUATION.md, "Side
-    /// marks", says why [`Boundary::snap`] is not the default yet).
+    /// Applied to every proposed cut (default [`Boundary::default`], the snapping cut; set
+    /// [`Boundary::AsCut`] for the paper's isoline).
     pub boundary: Boundary,
     labels: Vec<usize>,
     n_parts: usize,
@@ -151,7 +151,7 @@ impl Segmenter {
         Ok(Segmenter {
             mesh,
             params,
-            boundary: Boundary::AsCut,
+            boundary: Boundary::default(),
             labels: vec![0; m],
             n_parts: 1,
             cuts: Vec::new(),
@@ -164,6 +164,14 @@ impl Segmenter {
             last_route: None,
             last_cut: None,
         })
+    }
+
+    /// The paper's exact configuration: [`Params::paper`] with [`Boundary::AsCut`] (the isoline
+    /// cut, METHOD.md 7), where [`Segmenter::new`] takes [`Boundary::default`].
+    pub fn paper(mesh: Arc<Mesh>) -> Result<Self> {
+        let mut s = Segmenter::new(mesh, Params::paper())?;
+        s.boundary = Boundary::AsCut;
+        Ok(s)
     }
 
     /// The cache's byte budget (default: a quarter of the machine's memory); least recently used

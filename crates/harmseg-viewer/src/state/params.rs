@@ -5,8 +5,8 @@
 use super::*;
 
 /// The parameters of the next stroke's cut: the method's [`Params`] and the [`Boundary`] mode.
-/// The default is `Params::default()` (the best measured, docs/EVALUATION.md) with the cut as it
-/// is; [`CutParams::paper`] the paper's exact configuration.
+/// The default is `Params::default()` with `Boundary::default()`, the snapping cut (the best
+/// measured, docs/EVALUATION.md); [`CutParams::paper`] the paper's exact configuration.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct CutParams {
     pub params: Params,
