@@ -276,9 +276,6 @@ impl Segmenter {
         Ok(r)
     }
 
-    /// The region's solver for the current parameters and solve method (the route of
-    /// [`SolveMethod::route`]), built (with the two-ring symbolic analysis shared across weight
-    /// kinds) and factored if needed.
     /// The part's face graph for the snapping cut, kept in the cache.
     fn face_graph(&mut self, region: &Region) -> Arc<FaceGraph> {
         let key = CacheKey::FaceGraph(region.key.clone());
@@ -290,6 +287,9 @@ impl Segmenter {
         g
     }
 
+    /// The region's solver for the current parameters and solve method (the route of
+    /// [`SolveMethod::route`]), built (with the two-ring symbolic analysis shared across weight
+    /// kinds) and factored if needed.
     fn solver(&mut self, region: &Region, progress: &Progress) -> Result<Arc<dyn FieldSolve>> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
         let route = self.solve_method.route_from(region.mesh.n_vertices(), kind, formulation, self.one_ring_from)?;
