@@ -394,3 +394,23 @@ def test_segmenter_stroke_across_parts():
     assert s.n_parts == 2
     assert np.array_equal(np.asarray(s.labels), before)
     assert s.redo() is False
+
+
+def test_a_huge_label_is_an_error_not_an_abort(tmp_path):
+    """One label of 2**62 (or just above the face count) in otherwise valid labels: every
+    function that takes labels refuses it with a message before allocating anything for it
+    (issue 17: write_parts and simulate_strokes aborted the interpreter)."""
+    mesh = hs.Mesh(*meshes.capsule())
+    for huge in (2**62, mesh.n_faces):
+        labels = np.zeros(mesh.n_faces, dtype=np.int64)
+        labels[0] = huge
+        calls = [
+            lambda: hs.write_parts(mesh, labels, tmp_path / "parts"),
+            lambda: hs.write_colored_ply(mesh, labels, tmp_path / "c.ply"),
+            lambda: hs.simulate_strokes(mesh, labels),
+            lambda: hs.Segmenter(mesh).reproduce(labels),
+            lambda: hs.metrics.evaluate(mesh, labels, np.zeros(mesh.n_faces, dtype=np.int64)),
+        ]
+        for call in calls:
+            _raises(["contiguous", "label"], call)
+    assert not (tmp_path / "c.ply").exists() and not (tmp_path / "parts").exists()

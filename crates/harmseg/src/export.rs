@@ -33,6 +33,15 @@ pub fn file_labels(mesh: &Mesh, labels: &[usize]) -> Result<Vec<usize>> {
 /// label `0..k-1`; returns `k`.
 pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
     file_labels(mesh, labels)?;
+    // Contiguous labels are below the count: a huge label is refused before anything is
+    // allocated for it.
+    if let Some(&max) = labels.iter().max().filter(|&&m| m >= labels.len()) {
+        return Err(HarmsegError::InvalidParameter(format!(
+            "labels are not contiguous: label {max} is used but there are only {} faces, so some label below it \
+             is unused (labels must be 0..k-1)",
+            labels.len()
+        )));
+    }
     let k = labels.iter().max().map_or(0, |m| m + 1);
     let mut used = vec![false; k];
     for &l in labels {

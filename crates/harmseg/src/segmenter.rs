@@ -442,6 +442,11 @@ impl Segmenter {
         let none = Progress::none();
         match &ctx.region {
             None => {
+                if !Arc::ptr_eq(&ctx.mesh, &self.mesh) {
+                    return Err(HarmsegError::InvalidParameter(
+                        "the segmentation was made on another mesh than this Segmenter's".into(),
+                    ));
+                }
                 let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
                 let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &sub, params, row, &none)?;
                 Ok(cut.seg)

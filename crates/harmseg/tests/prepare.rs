@@ -135,6 +135,18 @@ fn rescore_equals_a_fresh_proposal_without_solving() {
     let mut o = Segmenter::new(other_mesh, Params::default()).unwrap();
     let foreign = o.propose(&[vec![12, 12 * 18]]).unwrap();
     assert!(matches!(s.rescore(&foreign, &Params::default()), Err(HarmsegError::InvalidParameter(_))));
+    // So is a whole-mesh cut of another mesh (`segment`), for a row or a re-score.
+    let whole = harmseg::segment(o.mesh(), &[vec![12, 12 * 18]], &Params::default()).unwrap();
+    for r in [s.choose_row(&whole, Some(0)), s.rescore(&whole, &Params::default())] {
+        match r {
+            Err(HarmsegError::InvalidParameter(msg)) => assert!(msg.contains("another mesh"), "{msg}"),
+            other => panic!("a cut of another mesh was re-cut: {other:?}"),
+        }
+    }
+    // A whole-mesh cut of the Segmenter's own mesh is re-cut; the other Segmenter refuses it.
+    let own = harmseg::segment(s.mesh(), &[first_stroke()], &Params::default()).unwrap();
+    assert_eq!(s.choose_row(&own, Some(0)).unwrap().chosen, 0);
+    assert!(o.choose_row(&own, Some(0)).is_err());
     let other = Params { kind: WeightKind::Uniform, ..Params::default() };
     assert!(matches!(s.rescore(&seg, &other), Err(HarmsegError::InvalidParameter(_))));
     let other = Params { formulation: Formulation::Dirichlet, ..Params::default() };
