@@ -414,3 +414,29 @@ def test_a_huge_label_is_an_error_not_an_abort(tmp_path):
         for call in calls:
             _raises(["contiguous", "label"], call)
     assert not (tmp_path / "c.ply").exists() and not (tmp_path / "parts").exists()
+
+
+@pytest.mark.parametrize("bad", [-1, -3, 2**70, 1.5, True])
+def test_a_negative_or_huge_count_is_a_harmseg_error(bad):
+    """Counts and indices (n_isolines, levels, rows, parts, labels, budgets) raise HarmsegError
+    naming the argument, not OverflowError or TypeError (issue 17)."""
+    mesh = hs.Mesh(*meshes.capsule())
+    stroke = [[0, mesh.n_vertices - 1]]
+    s = hs.Segmenter(mesh)
+    seg = s.propose(stroke)
+    calls = {
+        "n_isolines": [lambda: hs.segment(mesh, stroke, n_isolines=bad),
+                       lambda: hs.Segmenter(mesh, n_isolines=bad),
+                       lambda: s.rescore(seg, n_isolines=bad)],
+        "levels": [lambda: hs.Segmenter(mesh, levels=bad), lambda: seg.optimize_boundary(levels=bad)],
+        "row": [lambda: s.choose_row(seg, bad)],
+        "parts": [lambda: s.prepare([bad])],
+        "label": [lambda: s.set_part(bad, "x")],
+        "bytes": [lambda: s.set_cache_budget(bad)],
+        "one_ring_from": [lambda: setattr(s, "one_ring_from", bad)],
+    }
+    for name, fns in calls.items():
+        for fn in fns:
+            _raises([name], fn)
+    # Nothing changed: the Segmenter still cuts.
+    assert s.propose(stroke).labels.max() == 1

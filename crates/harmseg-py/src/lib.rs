@@ -85,6 +85,32 @@ fn index_list(x: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
         .collect()
 }
 
+/// A non-negative integer argument `name`: a negative, huge or non-integer value is a
+/// `HarmsegError` naming the argument (PyO3's own `usize` extraction raises `OverflowError`).
+fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let refuse = || bad(format!("invalid parameter: {name} must be a non-negative integer, got {v}"));
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(refuse());
+    }
+    let i: i128 = v.extract().map_err(|_| refuse())?;
+    usize::try_from(i).map_err(|_| refuse())
+}
+
+/// [`count`] for an optional argument (None stays None).
+fn opt_count(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    v.filter(|x| !x.is_none()).map(|x| count(name, x)).transpose()
+}
+
+/// Parts or rows as a list of [`count`]s.
+fn counts(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<usize>>> {
+    let Some(v) = v.filter(|x| !x.is_none()) else { return Ok(None) };
+    let items: Vec<Bound<'_, PyAny>> = v
+        .try_iter()
+        .map_err(|_| bad(format!("invalid parameter: {name} must be a list of non-negative integers")))?
+        .collect::<PyResult<_>>()?;
+    items.iter().map(|x| count(name, x)).collect::<PyResult<Vec<_>>>().map(Some)
+}
+
 fn strokes_from(x: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<usize>>> {
     let list: Vec<Bound<'_, PyAny>> = x
         .try_iter()
@@ -492,8 +518,9 @@ impl PySegmentation {
         self.inner.refinement.clone().map(|r| wrap_refinement(py, r, &self.mesh)).transpose()
     }
     /// Density enhancement and the minimum-cut boundary (METHOD.md 8.1-8.2).
-    #[pyo3(signature = (levels=1, eta=0.5, lam=1.0))]
-    fn optimize_boundary(&self, py: Python<'_>, levels: usize, eta: f64, lam: f64) -> PyResult<PyRefinement> {
+    #[pyo3(signature = (levels=None, eta=0.5, lam=1.0))]
+    fn optimize_boundary(&self, py: Python<'_>, levels: Option<&Bound<'_, PyAny>>, eta: f64, lam: f64) -> PyResult<PyRefinement> {
+        let levels = opt_count("levels", levels)?.unwrap_or(1);
         let r = py.detach(|| self.inner.optimize_boundary(levels, eta, lam)).map_err(err)?;
         wrap_refinement(py, Arc::new(r), &self.mesh)
     }
@@ -644,11 +671,11 @@ struct PySegmenter {
 #[pymethods]
 impl PySegmenter {
     #[new]
-    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary=None, levels=1, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
+    #[pyo3(signature = (mesh, n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary=None, levels=None, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         mesh: &PyMesh,
-        n_isolines: Option<usize>,
+        n_isolines: Option<&Bound<'_, PyAny>>,
         formulation: Option<&str>,
         weight: f64,
         kind: Option<&str>,
@@ -656,7 +683,7 @@ impl PySegmenter {
         t: Option<f64>,
         score_sigma: Option<f64>,
         boundary: Option<&str>,
-        levels: usize,
+        levels: Option<&Bound<'_, PyAny>>,
         eta: f64,
         lam: f64,
         exclude_ends: Option<bool>,
@@ -669,6 +696,8 @@ impl PySegmenter {
         crease: Option<f64>,
         wall: Option<f64>,
     ) -> PyResult<Self> {
+        let n_isolines = opt_count("n_isolines", n_isolines)?;
+        let levels = opt_count("levels", levels)?.unwrap_or(1);
         let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
         inner.boundary = boundary_from(boundary, preset, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
@@ -713,7 +742,8 @@ impl PySegmenter {
     }
     /// Names part `label` and, optionally, gives it a colour (r, g, b bytes); saved in sessions.
     #[pyo3(signature = (label, name, color=None))]
-    fn set_part(&mut self, label: usize, name: String, color: Option<[u8; 3]>) -> PyResult<()> {
+    fn set_part(&mut self, label: &Bound<'_, PyAny>, name: String, color: Option<[u8; 3]>) -> PyResult<()> {
+        let label = count("label", label)?;
         let visible = self.inner.parts().get(label).is_none_or(|p| p.visible);
         self.inner.set_part(label, hs::PartInfo { name, color, visible }).map_err(err)
     }
@@ -747,7 +777,8 @@ impl PySegmenter {
     /// The cut candidate `row` of a proposal would make (None: the score's choice), from its
     /// kept field and with this Segmenter's boundary mode; `accept` records the row.
     #[pyo3(signature = (seg, row))]
-    fn choose_row(&self, py: Python<'_>, seg: &PySegmentation, row: Option<usize>) -> PyResult<PySegmentation> {
+    fn choose_row(&self, py: Python<'_>, seg: &PySegmentation, row: Option<&Bound<'_, PyAny>>) -> PyResult<PySegmentation> {
+        let row = opt_count("row", row)?;
         let inner = &self.inner;
         let s = &seg.inner;
         let r = py.detach(|| inner.choose_row(s, row)).map_err(err)?;
@@ -791,7 +822,8 @@ impl PySegmenter {
     /// Works ahead: the weights, assembly and factorization of every connected piece of `parts`
     /// (all parts when None), so that the first stroke on each is a low-rank update.
     #[pyo3(signature = (parts=None))]
-    fn prepare(&mut self, py: Python<'_>, parts: Option<Vec<usize>>) -> PyResult<()> {
+    fn prepare(&mut self, py: Python<'_>, parts: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let parts = counts("parts", parts)?;
         let inner = &mut self.inner;
         py.detach(|| inner.prepare(parts.as_deref(), &hs::Progress::none())).map_err(err)
     }
@@ -801,11 +833,12 @@ impl PySegmenter {
         &self,
         py: Python<'_>,
         seg: &PySegmentation,
-        n_isolines: Option<usize>,
+        n_isolines: Option<&Bound<'_, PyAny>>,
         t: Option<f64>,
         score_sigma: Option<f64>,
         exclude_ends: Option<bool>,
     ) -> PyResult<PySegmentation> {
+        let n_isolines = opt_count("n_isolines", n_isolines)?;
         let cur = &self.inner.params;
         let p = Params {
             n_isolines: n_isolines.unwrap_or(cur.n_isolines),
@@ -829,8 +862,9 @@ impl PySegmenter {
     fn cache_budget(&self) -> usize {
         self.inner.cache_budget()
     }
-    fn set_cache_budget(&mut self, bytes: usize) {
-        self.inner.set_cache_budget(bytes)
+    fn set_cache_budget(&mut self, bytes: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.set_cache_budget(count("bytes", bytes)?);
+        Ok(())
     }
     /// "auto" (default: "onering" on parts of at least 200,000 vertices where it applies, else
     /// "update"), "update" (a kept two-ring factor per part, each stroke a low-rank update),
@@ -852,8 +886,9 @@ impl PySegmenter {
         self.inner.one_ring_from()
     }
     #[setter]
-    fn set_one_ring_from(&mut self, n_vertices: usize) {
-        self.inner.set_one_ring_from(n_vertices)
+    fn set_one_ring_from(&mut self, n_vertices: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.set_one_ring_from(count("one_ring_from", n_vertices)?);
+        Ok(())
     }
     /// The route the last proposal's field took ("update", "onering" or "fresh"; None before any).
     #[getter]
@@ -1010,7 +1045,7 @@ fn segment(
     py: Python<'_>,
     mesh: &PyMesh,
     strokes: &Bound<'_, PyAny>,
-    n_isolines: Option<usize>,
+    n_isolines: Option<&Bound<'_, PyAny>>,
     formulation: Option<&str>,
     weight: f64,
     kind: Option<&str>,
@@ -1026,6 +1061,7 @@ fn segment(
     boundary: Option<&str>,
 ) -> PyResult<PySegmentation> {
     let input = cut_input(&mesh.inner, strokes, inside, outside)?;
+    let n_isolines = opt_count("n_isolines", n_isolines)?;
     let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
     let b = boundary_from(boundary, preset, 1, 0.5, 1.0, hs::SnapParams::default())?;
     let m = &mesh.inner;
