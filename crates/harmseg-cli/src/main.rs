@@ -189,15 +189,17 @@ struct SegmentArgs {
     /// Edge weights (default: the preset's).
     #[arg(long, value_parser = ["uniform", "cotangent", "concavity"])]
     kind: Option<String>,
-    /// Mix of the concavity weights' normal and curvature terms.
-    #[arg(long, default_value_t = 0.5)]
-    sigma: f64,
+    /// Sigma of the concavity weights (default 0.5); applies to the preset's weights when they
+    /// are the concavity weights, else needs `--kind concavity`.
+    #[arg(long)]
+    sigma: Option<f64>,
     /// Field formulation (default: the preset's).
     #[arg(long, value_parser = ["least_squares", "dirichlet"])]
     formulation: Option<String>,
-    /// Constraint weight W of the least-squares field.
-    #[arg(long, default_value_t = 1000.0)]
-    weight: f64,
+    /// Constraint weight W of the least-squares field (default 1000); applies to the preset's
+    /// formulation when it is least squares, else needs `--formulation least_squares`.
+    #[arg(long)]
+    weight: Option<f64>,
     /// Number of candidate isolines (default: the preset's).
     #[arg(long)]
     isolines: Option<usize>,
@@ -376,11 +378,37 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     if let Some(f) = a.end_fraction {
         params.end_fraction = f;
     }
+    // --sigma and --weight refine the weights and the field (the preset's, or those of --kind and
+    // --formulation); a value that would not apply is refused, never ignored.
     if let Some(k) = &a.kind {
-        params.kind = WeightKind::parse(k, a.sigma)?;
+        params.kind = WeightKind::parse(k, a.sigma.unwrap_or(0.5))?;
+    }
+    if let Some(sigma) = a.sigma {
+        match params.kind {
+            WeightKind::Concavity { .. } => params.kind = WeightKind::parse("concavity", sigma)?,
+            other => {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "--sigma sets the concavity weights' sigma, but the weights are {} (--preset {} or --kind): add --kind concavity",
+                    format!("{other:?}").to_lowercase(),
+                    a.preset
+                )))
+            }
+        }
     }
     if let Some(f) = &a.formulation {
-        params.formulation = Formulation::parse(f, a.weight)?;
+        params.formulation = Formulation::parse(f, a.weight.unwrap_or(1000.0))?;
+    }
+    if let Some(weight) = a.weight {
+        match params.formulation {
+            Formulation::LeastSquares { .. } => params.formulation = Formulation::parse("least_squares", weight)?,
+            Formulation::Dirichlet => {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "--weight sets the least-squares constraint weight, but the field is dirichlet (--preset {} or --formulation): \
+                     add --formulation least_squares",
+                    a.preset
+                )))
+            }
+        }
     }
     params.marks_in_field = a.marks_in_field;
     // Each cut's marks, in the mesh's ids (errors name the mark and its stroke).

@@ -347,3 +347,32 @@ fn the_boundary_mode_follows_the_preset_and_the_flags() {
     let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(["--stroke", "0", "5", "--as-cut", "--snap", "-o"]).arg(d.join("x")));
     assert!(!o.status.success() && stderr.contains("--as-cut"), "{stderr}");
 }
+
+/// `--sigma` and `--weight` refine the preset's weights and field (the paper's concavity weights,
+/// least squares), and are refused where they would not apply, never ignored (issue 17).
+#[test]
+fn sigma_and_weight_apply_to_the_preset_or_are_refused() {
+    let d = scratch("sigma");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let stroke = ["--stroke".to_string(), top.to_string(), bottom.to_string()];
+    let params_of = |flags: &[&str], name: &str| {
+        let out = d.join(name);
+        let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(&stroke).args(flags).arg("-o").arg(&out));
+        assert!(o.status.success(), "{flags:?}: {stderr}");
+        let session = harmseg::session::Session::load(&out.join("session.json")).unwrap();
+        session.replay().unwrap().cuts()[0].params.clone()
+    };
+    let p = params_of(&["--preset", "paper", "--sigma", "0.3", "--weight", "50"], "a");
+    assert_eq!(p.kind, harmseg::WeightKind::Concavity { sigma: 0.3 });
+    assert_eq!(p.formulation, harmseg::Formulation::LeastSquares { weight: 50.0 });
+    let p = params_of(&["--kind", "concavity", "--sigma", "0.2"], "b");
+    assert_eq!(p.kind, harmseg::WeightKind::Concavity { sigma: 0.2 });
+    for (flags, word) in [
+        (&["--sigma", "0.3"][..], "--kind concavity"),
+        (&["--preset", "paper", "--kind", "cotangent", "--sigma", "0.3"][..], "--kind concavity"),
+        (&["--preset", "paper", "--formulation", "dirichlet", "--weight", "5"][..], "least_squares"),
+    ] {
+        let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(&stroke).args(flags).arg("-o").arg(d.join("x")));
+        assert!(!o.status.success() && stderr.contains(word), "{flags:?}: {stderr}");
+    }
+}
