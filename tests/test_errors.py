@@ -440,3 +440,15 @@ def test_a_negative_or_huge_count_is_a_harmseg_error(bad):
             _raises([name], fn)
     # Nothing changed: the Segmenter still cuts.
     assert s.propose(stroke).labels.max() == 1
+
+
+def test_vertex_normals_have_one_row_per_file_vertex():
+    """Like ``Mesh.vertices``, labels and strokes, normals address the file's vertices: a vertex
+    the repair dropped gets zeros, the others their normal on the repaired mesh (issue 17)."""
+    V, F = meshes.capsule()
+    clean = np.asarray(hs.vertex_normals(hs.Mesh(V, F)))
+    m = hs.Mesh(np.vstack([V, [[9.0, 9.0, 9.0]]]), F)
+    n = np.asarray(hs.vertex_normals(m))
+    assert n.shape == (m.n_vertices, 3) == (len(V) + 1, 3)
+    np.testing.assert_allclose(n[:-1], clean, atol=1e-12)
+    assert np.all(n[-1] == 0.0)

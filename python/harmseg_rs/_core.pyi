@@ -285,7 +285,8 @@ class Segmenter:
         """Opens the native viewer on this Segmenter (added by ``harmseg_rs``): ``hs.view(self)``."""
 
 def vertex_normals(mesh: Mesh) -> npt.NDArray[np.float64]:
-    """Per vertex of ``mesh.repaired`` (the file's own when nothing was repaired)."""
+    """METHOD.md 1's normals, one row per file vertex like ``mesh.vertices``: a vertex the repair
+    welded shares its twin's normal, one it dropped gets zeros."""
 def edge_weights_csr(
     mesh: Mesh, kind: _Kind = "concavity", sigma: float = 0.5
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64], int]: ...

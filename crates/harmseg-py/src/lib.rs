@@ -933,9 +933,17 @@ impl PySegmenter {
     }
 }
 
+/// METHOD.md 1's normals, one row per file vertex like `Mesh.vertices` (a vertex the repair
+/// welded shares its twin's normal; one it dropped gets zeros).
 #[pyfunction]
 fn vertex_normals<'py>(py: Python<'py>, mesh: &PyMesh) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let n = py.detach(|| hs::vertex_normals(&mesh.inner));
+    let m = &mesh.inner;
+    let n = py.detach(|| {
+        let n = hs::vertex_normals(m);
+        let col = |c: usize| m.vertex_values_to_file(&n.iter().map(|p| p[c]).collect::<Vec<_>>(), 0.0);
+        let (x, y, z) = (col(0), col(1), col(2));
+        (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect::<Vec<[f64; 3]>>()
+    });
     arr2(py, &n)
 }
 
