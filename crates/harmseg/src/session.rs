@@ -448,14 +448,30 @@ impl Session {
         for (label, part) in self.parts.iter().enumerate().take(s.n_parts()) {
             s.set_part(label, part.into())?;
         }
-        if !self.labels.is_empty() && s.mesh().labels_to_file(s.labels()) != self.labels {
-            return Err(HarmsegError::Failed(
-                "replaying the session's cuts does not reproduce its labels (was it made by another version?)".into(),
-            ));
+        if !self.labels.is_empty() {
+            let replayed = s.mesh().labels_to_file(s.labels());
+            let differ = if replayed.len() == self.labels.len() {
+                replayed.iter().zip(&self.labels).filter(|(a, b)| a != b).count()
+            } else {
+                replayed.len().max(self.labels.len())
+            };
+            // A tie broken differently (another CPU, solver or version) moves a few faces; the
+            // user's work still opens. More than that is another segmentation.
+            if differ as f64 > REPLAY_TOLERANCE * self.labels.len() as f64 {
+                return Err(HarmsegError::Failed(format!(
+                    "replaying the session's cuts does not reproduce its labels: {differ} of {} triangles differ, more \
+                     than {}% (was it made by another version?)",
+                    self.labels.len(),
+                    100.0 * REPLAY_TOLERANCE
+                )));
+            }
         }
         Ok(s)
     }
 }
+
+/// The share of triangles whose replayed label may differ from the session's (docs/SESSION.md).
+pub const REPLAY_TOLERANCE: f64 = 0.01;
 
 fn at_cut(i: usize, e: HarmsegError) -> HarmsegError {
     match e {

@@ -3,7 +3,7 @@
 
 use harmseg::session::{Session, FORMAT};
 use harmseg::shapes::tube;
-use harmseg::{Boundary, Mesh, Params, PartInfo, Segmentation, Segmenter};
+use harmseg::{Boundary, HarmsegError, Mesh, Params, PartInfo, Segmentation, Segmenter};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -335,6 +335,36 @@ fn a_session_replays_with_the_load_options_it_was_made_with() {
     let mut json = json;
     json["mesh"].as_object_mut().unwrap().remove("load");
     std::fs::write(&file, serde_json::to_string(&json).unwrap()).unwrap();
-    let welded = Session::load(&file).unwrap().replay();
-    assert!(welded.is_err(), "the welded replay must not reproduce the labels");
+    // (Its labels differ from the halves' by less than the replay's tolerance or by more.)
+    match Session::load(&file).unwrap().replay() {
+        Ok(w) => {
+            assert_eq!(w.mesh().n_components(), 1, "without the record the file is welded");
+            assert_ne!(w.labels(), s.labels(), "the welded replay reproduced the halves' labels exactly");
+        }
+        Err(e) => assert!(e.to_string().contains("triangles differ"), "{e}"),
+    }
+}
+
+/// A replay that reproduces the saved labels up to a few triangles (a tie broken differently
+/// elsewhere) opens the session; one that differs on more than `REPLAY_TOLERANCE` of them is
+/// refused with the count.
+#[test]
+fn a_replay_tolerates_a_few_differing_triangles_and_refuses_more() {
+    let m = Arc::new(two_necks());
+    let s = two_cuts(m.clone());
+    let mut sess = Session::from_segmenter(None, &s).unwrap();
+    let n = sess.labels.len();
+    let few = ((harmseg::session::REPLAY_TOLERANCE * n as f64) as usize).max(1);
+    for f in 0..few {
+        sess.labels[f] = (sess.labels[f] + 1) % s.n_parts();
+    }
+    let r = sess.replay_on(m.clone()).expect("a few differing triangles still open");
+    assert_eq!(r.labels(), s.labels(), "the replayed labels are the cuts'");
+    for f in few..few + n / 10 {
+        sess.labels[f] = (sess.labels[f] + 1) % s.n_parts();
+    }
+    match sess.replay_on(m) {
+        Err(HarmsegError::Failed(msg)) => assert!(msg.contains(&format!("of {n} triangles differ")), "{msg}"),
+        other => panic!("a tenth of the triangles relabelled still replayed: {:?}", other.map(|s| s.n_parts())),
+    }
 }
