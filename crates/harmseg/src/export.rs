@@ -33,27 +33,7 @@ pub fn file_labels(mesh: &Mesh, labels: &[usize]) -> Result<Vec<usize>> {
 /// label `0..k-1`; returns `k`.
 pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
     file_labels(mesh, labels)?;
-    // Contiguous labels are below the count: a huge label is refused before anything is
-    // allocated for it.
-    if let Some(&max) = labels.iter().max().filter(|&&m| m >= labels.len()) {
-        return Err(HarmsegError::InvalidParameter(format!(
-            "labels are not contiguous: label {max} is used but there are only {} faces, so some label below it \
-             is unused (labels must be 0..k-1)",
-            labels.len()
-        )));
-    }
-    let k = labels.iter().max().map_or(0, |m| m + 1);
-    let mut used = vec![false; k];
-    for &l in labels {
-        used[l] = true;
-    }
-    if let Some(missing) = used.iter().position(|u| !u) {
-        return Err(HarmsegError::InvalidParameter(format!(
-            "labels are not contiguous: label {missing} is unused but {} is used (labels must be 0..k-1)",
-            k - 1
-        )));
-    }
-    Ok(k)
+    crate::metrics::contiguous_labels("labels", labels, "labels must be 0..k-1")
 }
 
 /// The file triangles of label `part` as a compact mesh (vertices renumbered in increasing file

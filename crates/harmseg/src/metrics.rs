@@ -59,11 +59,17 @@ fn check_labels(what: &str, l: &[usize], n: Option<usize>) -> Result<usize> {
     if l.is_empty() {
         return bad(format!("{what} is empty (one label per face is needed)"));
     }
-    let contiguity = "the benchmark's evaluation tools require labels 0..k-1 with every label used";
-    let max = *l.iter().max().expect("non-empty");
+    contiguous_labels(what, l, "the benchmark's evaluation tools require labels 0..k-1 with every label used")
+}
+
+/// That `l` uses every label `0..k-1` (`why` ends the message); returns `k` (0 for no labels). A
+/// label at or above the count is refused before anything is allocated for it.
+pub(crate) fn contiguous_labels(what: &str, l: &[usize], why: &str) -> Result<usize> {
+    let bad = |m: String| Err(HarmsegError::InvalidParameter(m));
+    let Some(&max) = l.iter().max() else { return Ok(0) };
     if max >= l.len() {
         return bad(format!(
-            "{what} is not contiguous: it uses label {max} but has only {} faces, so some label below {max} is unused ({contiguity})",
+            "{what} is not contiguous: it uses label {max} but has only {} faces, so some label below {max} is unused ({why})",
             l.len()
         ));
     }
@@ -72,9 +78,7 @@ fn check_labels(what: &str, l: &[usize], n: Option<usize>) -> Result<usize> {
         used[x] = true;
     }
     if let Some(gap) = used.iter().position(|u| !u) {
-        return bad(format!(
-            "{what} is not contiguous: label {gap} is unused but label {max} is used ({contiguity})"
-        ));
+        return bad(format!("{what} is not contiguous: label {gap} is unused but label {max} is used ({why})"));
     }
     Ok(max + 1)
 }
