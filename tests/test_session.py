@@ -139,7 +139,7 @@ def test_python_session_replays_from_another_directory_and_in_the_cli(tmp_path, 
     t = hs.Segmenter.load_session(tmp_path / "work" / "s.json")
     np.testing.assert_array_equal(t.labels, s.labels)
     assert t.part_names == ["part 0", "part 1", "cap"]
-    assert t.part_colors[2] == (10, 200, 30) or list(t.part_colors[2]) == [10, 200, 30]
+    assert t.part_colors[2] == (10, 200, 30)
     assert t.undo() and t.undo() and not t.undo()
     # The CLI replays it too, run from yet another directory with a relative session path.
     out = tmp_path / "cli_out"

@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING, Literal
 
 from . import _core
 from ._core import (
+    Cancel,
+    Cancelled,
     HarmsegError,
     Isoline,
     Mesh,
@@ -30,6 +32,7 @@ from ._core import (
     Segmenter,
     harmonic_field,
     isolines,
+    part_palette,
     read_seg,
     score_isolines,
     segment,
@@ -49,6 +52,8 @@ if TYPE_CHECKING:
     import scipy.sparse
 
 __all__ = [
+    "Cancel",
+    "Cancelled",
     "EvalResult",
     "HarmsegError",
     "Isoline",
@@ -63,6 +68,7 @@ __all__ = [
     "isolines",
     "laplacian",
     "metrics",
+    "part_palette",
     "read_seg",
     "score_isolines",
     "segment",

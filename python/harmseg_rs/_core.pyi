@@ -22,6 +22,19 @@ __version__: str
 class HarmsegError(ValueError):
     """Raised for every bad input; the message names the problem."""
 
+class Cancelled(HarmsegError):
+    """Work stopped because its :class:`Cancel` token was set; nothing it would have changed changed."""
+
+class Cancel:
+    """A cancellation token for :meth:`Segmenter.propose` and :meth:`Segmenter.prepare`: ``cancel()``
+    from any thread stops the work at its next check with :class:`Cancelled`. A client running the
+    Segmenter on a worker thread (Blender, a notebook) drops superseded work with it."""
+
+    def __init__(self) -> None: ...
+    def cancel(self) -> None: ...
+    @property
+    def cancelled(self) -> bool: ...
+
 class Mesh:
     """A triangle mesh read from a file or arrays, repaired on load unless ``strict``.
 
@@ -201,6 +214,31 @@ class Segmenter:
         always takes the snapping cut (with the defaults under a mode other than ``"snap"``).
         ``marks_in_field``: side marks also constrain the field (inside to 1, outside to 0;
         None: the preset's, False)."""
+    def configure(
+        self,
+        n_isolines: Optional[int] = None,
+        formulation: Optional[_Formulation] = None,
+        weight: float = 1000.0,
+        kind: Optional[_Kind] = None,
+        sigma: float = 0.5,
+        t: Optional[float] = None,
+        score_sigma: Optional[float] = None,
+        boundary: Optional[_Boundary] = None,
+        levels: int = 1,
+        eta: float = 0.5,
+        lam: float = 1.0,
+        exclude_ends: Optional[bool] = None,
+        preset: Literal["default", "paper"] = "default",
+        end_fraction: Optional[float] = None,
+        marks_in_field: Optional[bool] = None,
+        snap_lambda: Optional[float] = None,
+        band: Optional[float] = None,
+        reach: Optional[float] = None,
+        crease: Optional[float] = None,
+        wall: Optional[float] = None,
+    ) -> None:
+        """The parameters and boundary mode of the next cuts, with the constructor's arguments and
+        defaults; accepted cuts, undo and cached factorizations stay."""
     @property
     def cuts(self) -> list[list[list[int]]]: ...
     @property
@@ -230,7 +268,9 @@ class Segmenter:
         boundary mode; ``accept`` records the row."""
     def add_stroke(self, stroke: _Stroke) -> Segmentation: ...
     def add_strokes(self, strokes: Sequence[_Stroke]) -> Segmentation: ...
-    def propose(self, strokes: Sequence[_Stroke], inside: _Marks = None, outside: _Marks = None) -> Segmentation:
+    def propose(
+        self, strokes: Sequence[_Stroke], inside: _Marks = None, outside: _Marks = None, *, cancel: Optional[Cancel] = None
+    ) -> Segmentation:
         """The cut ``strokes`` (and side marks) would make on the part holding the first stroke,
         not applied (``accept`` applies it). ``inside`` / ``outside``: marks, each one file vertex
         id (a click) or a list of ids (a painted stroke), whose faces go to the new part / stay
@@ -238,7 +278,7 @@ class Segmenter:
         negative, a vertex both inside and outside, a mark off the cut's part, an empty mark)
         raises ``HarmsegError`` naming it (``inside mark 0``, ...), and nothing accepted changes."""
     def accept(self, seg: Segmentation) -> None: ...
-    def prepare(self, parts: Optional[Sequence[int]] = None) -> None:
+    def prepare(self, parts: Optional[Sequence[int]] = None, *, cancel: Optional[Cancel] = None) -> None:
         """Weights, assembly and factorization of every piece of ``parts`` (all when None) ahead of
         the first stroke, which is then a low-rank update."""
     def rescore(
@@ -414,6 +454,9 @@ def snap_cut(
 ) -> npt.NDArray[np.bool_]:
     """The snapping cut (``harmseg::snap``) in the ids of ``mesh.repaired``: the start side, one
     flag per face (the minimum of ``snap_graph``, kept where connected to a seed face)."""
+def part_palette(n: int) -> list[tuple[int, int, int]]:
+    """The colour of parts ``0..n`` as (r, g, b) bytes: the viewer's palette, which a part whose
+    colour is None takes in every client."""
 def run_viewer(args: Sequence[str]) -> int:
     """Runs the ``harmseg-viewer`` command line in this process (GIL released) until its window
     closes; returns the exit status. Once per process, on the main thread (winit): ``hs.view``

@@ -16,11 +16,15 @@ mod metrics;
 mod viewer;
 
 create_exception!(_core, PyHarmsegError, PyValueError, "Every bad input to harmseg: the message names the problem.");
+create_exception!(_core, PyCancelled, PyHarmsegError, "Work stopped because its Cancel token was set (nothing it would have changed changed).");
 
 pub(crate) fn err(e: HarmsegError) -> PyErr {
+    if matches!(e, HarmsegError::Cancelled) {
+        return PyCancelled::new_err(e.to_string());
+    }
     PyHarmsegError::new_err(e.to_string())
 }
-fn bad(msg: String) -> PyErr {
+pub(crate) fn bad(msg: String) -> PyErr {
     PyHarmsegError::new_err(msg)
 }
 
@@ -87,7 +91,7 @@ fn index_list(x: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
 
 /// A non-negative integer argument `name`: a negative, huge or non-integer value is a
 /// `HarmsegError` naming the argument (PyO3's own `usize` extraction raises `OverflowError`).
-fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
+pub(crate) fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
     let refuse = || bad(format!("invalid parameter: {name} must be a non-negative integer, got {v}"));
     if v.is_instance_of::<pyo3::types::PyBool>() {
         return Err(refuse());
@@ -662,6 +666,71 @@ fn make_params(
     })
 }
 
+/// A cancellation token for long work (`Segmenter.propose`, `Segmenter.prepare`): set it from
+/// any thread with `cancel()` and the work stops at its next check with `harmseg_rs.Cancelled`.
+/// A client running the Segmenter on a worker thread (Blender, a notebook) drops superseded work
+/// with it, like the viewer's worker.
+#[pyclass(name = "Cancel", module = "harmseg_rs._core", frozen)]
+pub struct PyCancel {
+    flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+#[pymethods]
+impl PyCancel {
+    #[new]
+    fn new() -> Self {
+        PyCancel { flag: Default::default() }
+    }
+    /// Asks the work holding this token to stop.
+    fn cancel(&self) {
+        self.flag.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+    /// Whether `cancel()` was called.
+    #[getter]
+    fn cancelled(&self) -> bool {
+        self.flag.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+/// The library's progress hook over an optional token (never cancelled without one).
+fn with_cancel<T>(cancel: Option<&PyCancel>, f: impl FnOnce(&hs::Progress) -> T) -> T {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let flag = cancel.map_or(&never, |c| &*c.flag);
+    f(&hs::Progress { report: &|_: &str, _: f32| {}, cancel: flag })
+}
+
+/// The Segmenter's parameters and boundary mode from the constructor's (and `configure`'s)
+/// arguments: the preset, then each argument given.
+#[allow(clippy::too_many_arguments)]
+fn configuration(
+    n_isolines: Option<&Bound<'_, PyAny>>,
+    formulation: Option<&str>,
+    weight: f64,
+    kind: Option<&str>,
+    sigma: f64,
+    t: Option<f64>,
+    score_sigma: Option<f64>,
+    boundary: Option<&str>,
+    levels: Option<&Bound<'_, PyAny>>,
+    eta: f64,
+    lam: f64,
+    exclude_ends: Option<bool>,
+    preset: &str,
+    end_fraction: Option<f64>,
+    marks_in_field: Option<bool>,
+    snap_lambda: Option<f64>,
+    band: Option<f64>,
+    reach: Option<f64>,
+    crease: Option<f64>,
+    wall: Option<f64>,
+) -> PyResult<(Params, hs::Boundary)> {
+    let n_isolines = opt_count("n_isolines", n_isolines)?;
+    let levels = opt_count("levels", levels)?.unwrap_or(1);
+    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
+    let b = boundary_from(boundary, preset, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
+    Ok((p, b))
+}
+
 /// Successive cuts on one mesh, factorizations cached.
 #[pyclass(name = "Segmenter", module = "harmseg_rs")]
 struct PySegmenter {
@@ -696,12 +765,50 @@ impl PySegmenter {
         crease: Option<f64>,
         wall: Option<f64>,
     ) -> PyResult<Self> {
-        let n_isolines = opt_count("n_isolines", n_isolines)?;
-        let levels = opt_count("levels", levels)?.unwrap_or(1);
-        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
+        let (p, b) = configuration(
+            n_isolines, formulation, weight, kind, sigma, t, score_sigma, boundary, levels, eta, lam, exclude_ends, preset,
+            end_fraction, marks_in_field, snap_lambda, band, reach, crease, wall,
+        )?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
-        inner.boundary = boundary_from(boundary, preset, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
+        inner.boundary = b;
         Ok(PySegmenter { inner })
+    }
+    /// Sets the parameters and boundary mode of the next cuts, with the arguments and defaults of
+    /// the constructor (accepted cuts keep their own; sessions record each cut's). A client's
+    /// parameter panel (Blender's) calls it instead of making a new Segmenter, so the history,
+    /// undo and the cached factorizations stay.
+    #[pyo3(signature = (n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary=None, levels=None, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn configure(
+        &mut self,
+        n_isolines: Option<&Bound<'_, PyAny>>,
+        formulation: Option<&str>,
+        weight: f64,
+        kind: Option<&str>,
+        sigma: f64,
+        t: Option<f64>,
+        score_sigma: Option<f64>,
+        boundary: Option<&str>,
+        levels: Option<&Bound<'_, PyAny>>,
+        eta: f64,
+        lam: f64,
+        exclude_ends: Option<bool>,
+        preset: &str,
+        end_fraction: Option<f64>,
+        marks_in_field: Option<bool>,
+        snap_lambda: Option<f64>,
+        band: Option<f64>,
+        reach: Option<f64>,
+        crease: Option<f64>,
+        wall: Option<f64>,
+    ) -> PyResult<()> {
+        let (p, b) = configuration(
+            n_isolines, formulation, weight, kind, sigma, t, score_sigma, boundary, levels, eta, lam, exclude_ends, preset,
+            end_fraction, marks_in_field, snap_lambda, band, reach, crease, wall,
+        )?;
+        self.inner.params = p;
+        self.inner.boundary = b;
+        Ok(())
     }
     /// The strokes of every accepted cut, in order.
     #[getter]
@@ -737,8 +844,8 @@ impl PySegmenter {
     }
     /// Each part's colour as (r, g, b) bytes, or None for the viewer's palette.
     #[getter]
-    fn part_colors(&self) -> Vec<Option<[u8; 3]>> {
-        self.inner.parts().iter().map(|p| p.color).collect()
+    fn part_colors(&self) -> Vec<Option<(u8, u8, u8)>> {
+        self.inner.parts().iter().map(|p| p.color.map(|[r, g, b]| (r, g, b))).collect()
     }
     /// Names part `label` and, optionally, gives it a colour (r, g, b bytes); saved in sessions.
     #[pyo3(signature = (label, name, color=None))]
@@ -802,17 +909,19 @@ impl PySegmenter {
     /// (each one file vertex id, a click, or a list of ids, a painted stroke) whose faces go to the
     /// new part / stay in the rest; a cut with marks takes the snapping cut ("snap", with this
     /// Segmenter's parameters when that is its boundary mode, else the defaults).
-    #[pyo3(signature = (strokes, inside=None, outside=None))]
+    #[pyo3(signature = (strokes, inside=None, outside=None, *, cancel=None))]
     fn propose(
         &mut self,
         py: Python<'_>,
         strokes: &Bound<'_, PyAny>,
         inside: Option<&Bound<'_, PyAny>>,
         outside: Option<&Bound<'_, PyAny>>,
+        cancel: Option<PyRef<'_, PyCancel>>,
     ) -> PyResult<PySegmentation> {
         let input = cut_input(self.inner.mesh(), strokes, inside, outside)?;
         let inner = &mut self.inner;
-        let seg = py.detach(|| inner.propose(input)).map_err(err)?;
+        let cancel = cancel.as_deref();
+        let seg = py.detach(|| with_cancel(cancel, |p| inner.propose_with(input, p))).map_err(err)?;
         Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
     /// Applies a cut returned by `propose`.
@@ -821,11 +930,12 @@ impl PySegmenter {
     }
     /// Works ahead: the weights, assembly and factorization of every connected piece of `parts`
     /// (all parts when None), so that the first stroke on each is a low-rank update.
-    #[pyo3(signature = (parts=None))]
-    fn prepare(&mut self, py: Python<'_>, parts: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    #[pyo3(signature = (parts=None, *, cancel=None))]
+    fn prepare(&mut self, py: Python<'_>, parts: Option<&Bound<'_, PyAny>>, cancel: Option<PyRef<'_, PyCancel>>) -> PyResult<()> {
         let parts = counts("parts", parts)?;
         let inner = &mut self.inner;
-        py.detach(|| inner.prepare(parts.as_deref(), &hs::Progress::none())).map_err(err)
+        let cancel = cancel.as_deref();
+        py.detach(|| with_cancel(cancel, |p| inner.prepare(parts.as_deref(), p))).map_err(err)
     }
     /// Re-scores a proposal for parameters that do not change the field, without solving.
     #[pyo3(signature = (seg, n_isolines=None, t=None, score_sigma=None, exclude_ends=None))]
@@ -1316,6 +1426,8 @@ fn eval_variants() -> Vec<&'static str> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HarmsegError", m.py().get_type::<PyHarmsegError>())?;
+    m.add("Cancelled", m.py().get_type::<PyCancelled>())?;
+    m.add_class::<PyCancel>()?;
     m.add_class::<PyMesh>()?;
     m.add_class::<PyIsoline>()?;
     m.add_class::<PySegmentation>()?;

@@ -18,6 +18,20 @@ fn run_viewer(py: Python<'_>, args: Vec<String>) -> i32 {
     py.detach(|| harmseg_viewer::main_with_args(args))
 }
 
+/// The colour of each part `0..n` as (r, g, b) bytes: the viewer's palette, which a part whose
+/// colour is None (`Segmenter.part_colors`) takes in every client (the viewer, Blender).
+#[pyfunction]
+fn part_palette(n: &Bound<'_, PyAny>) -> PyResult<Vec<(u8, u8, u8)>> {
+    let n = crate::count("n", n)?;
+    if n > 1 << 24 {
+        return Err(crate::bad(format!("part_palette: n = {n} is more parts than any mesh holds")));
+    }
+    Ok((0..n).map(|k| {
+        let [r, g, b] = harmseg_viewer::palette::part_color_u8(k);
+        (r, g, b)
+    }).collect())
+}
+
 /// The Segmenter's mesh (the same object in Rust: labels and stroke ids are its own).
 #[pyfunction]
 fn _segmenter_mesh(seg: &PySegmenter) -> PyMesh {
@@ -26,6 +40,7 @@ fn _segmenter_mesh(seg: &PySegmenter) -> PyMesh {
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_viewer, m)?)?;
+    m.add_function(wrap_pyfunction!(part_palette, m)?)?;
     m.add_function(wrap_pyfunction!(_segmenter_mesh, m)?)?;
     Ok(())
 }

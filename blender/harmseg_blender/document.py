@@ -1,0 +1,564 @@
+"""harmseg's state for one Blender mesh, over the library's :class:`harmseg_rs.Segmenter`.
+
+The extension is a thin client: every geometric decision (stroke paths, fields, cuts, sessions)
+is the library's. This module only moves arrays between Blender and harmseg_rs:
+
+- **Triangles.** harmseg cuts triangles. A Blender mesh goes to it as its ``loop_triangles``
+  (Blender's own triangulation of quads and n-gons), vertex ids unchanged, so a stroke's vertex
+  ids are Blender's and the library's labels are one per loop triangle.
+- **The n-gon rule.** A polygon takes the label that covers the largest share of its area among
+  its triangles (ties: the smaller label). A triangle mesh's polygons take their triangle's label.
+- **Where the document lives.** On the mesh datablock, so that Blender's undo restores it and it
+  is saved in the .blend file: the integer face attribute ``harmseg_part`` (the accepted parts,
+  one per polygon), the string property ``harmseg_session`` (the library's session JSON,
+  docs/SESSION.md: each accepted cut's strokes, marks, parameters and row, the part names) and
+  ``harmseg_pending`` (the strokes and marks of the proposal being drawn). After an undo or redo
+  (:func:`resync_all`, run by the ``undo_post`` / ``redo_post`` handlers) the Segmenter is
+  brought back in step with what Blender restored: by its own undo / redo where that reaches the
+  restored cuts, else by replaying the stored session.
+- **Background work.** Every Segmenter call runs on one worker thread (the library releases the
+  GIL), so the UI never waits on a solve. A newer proposal cancels the running one through a
+  :class:`harmseg_rs.Cancel` token, and a result that is no longer the latest is dropped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import threading
+import zlib
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import Any, Callable, Optional, Sequence
+
+import numpy as np
+
+import bpy
+import harmseg_rs as hs
+
+PART_ATTR = "harmseg_part"
+PREVIEW_ATTR = "harmseg_preview"
+SESSION_PROP = "harmseg_session"
+PENDING_PROP = "harmseg_pending"
+NAMES_PROP = "harmseg_part_names"
+
+
+class HarmsegBlenderError(Exception):
+    """A refused operation; the message is shown in Blender's error report."""
+
+
+# --------------------------------------------------------------------------------------------
+# Checks and arrays
+
+
+def check_object(obj: Any) -> bpy.types.Mesh:
+    """The mesh of ``obj`` if harmseg can cut it, else :class:`HarmsegBlenderError` saying why.
+
+    Modifiers: harmseg cuts the mesh data, which is what the face attribute, face sets, vertex
+    groups and materials address. An object with a modifier shown in the viewport is refused
+    (the cut would not be the surface the user draws on): apply or hide the modifiers first."""
+    if obj is None:
+        raise HarmsegBlenderError("harmseg: no active object; select a mesh object")
+    if obj.type != "MESH":
+        raise HarmsegBlenderError(f"harmseg cuts mesh objects: {obj.name!r} is a {obj.type.lower()} object")
+    if obj.mode != "OBJECT":
+        raise HarmsegBlenderError(f"harmseg works in Object Mode: {obj.name!r} is in {obj.mode.replace('_', ' ').title()} Mode")
+    shown = [m.name for m in obj.modifiers if m.show_viewport]
+    if shown:
+        raise HarmsegBlenderError(
+            f"harmseg cuts the mesh data, and {obj.name!r} has modifiers that change it in the viewport "
+            f"({', '.join(shown)}): apply them or hide them in the viewport first"
+        )
+    me = obj.data
+    if len(me.polygons) == 0:
+        raise HarmsegBlenderError(f"harmseg: the mesh {me.name!r} has no faces")
+    return me
+
+
+def topology_key(me: bpy.types.Mesh) -> tuple:
+    """Changes when the mesh's vertices, positions or polygons change (an edit since the cuts)."""
+    co = np.empty(len(me.vertices) * 3, np.float32)
+    me.vertices.foreach_get("co", co)
+    lv = np.empty(len(me.loops), np.int32)
+    me.loops.foreach_get("vertex_index", lv)
+    ls = np.empty(len(me.polygons), np.int32)
+    me.polygons.foreach_get("loop_start", ls)
+    return (len(me.vertices), len(me.polygons), len(me.loops), zlib.crc32(co.tobytes()), zlib.crc32(lv.tobytes()), zlib.crc32(ls.tobytes()))
+
+
+def triangulation(me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices (n,3) float64, triangles (t,3), the polygon of each triangle, each triangle's area)."""
+    co = np.empty(len(me.vertices) * 3, np.float32)
+    me.vertices.foreach_get("co", co)
+    me.calc_loop_triangles()
+    t = len(me.loop_triangles)
+    tris = np.empty(t * 3, np.int32)
+    me.loop_triangles.foreach_get("vertices", tris)
+    poly = np.empty(t, np.int32)
+    me.loop_triangles.foreach_get("polygon_index", poly)
+    area = np.empty(t, np.float32)
+    me.loop_triangles.foreach_get("area", area)
+    return co.reshape(-1, 3).astype(np.float64), tris.reshape(-1, 3).astype(np.int64), poly.astype(np.int64), area.astype(np.float64)
+
+
+def polygon_labels(tri_labels: np.ndarray, tri_poly: np.ndarray, tri_area: np.ndarray, n_polys: int) -> np.ndarray:
+    """The n-gon rule: each polygon takes the label of the largest share of its area among its
+    triangles (ties: the smaller label)."""
+    tri_labels = np.asarray(tri_labels, np.int64)
+    out = np.zeros(n_polys, np.int64)
+    if len(tri_labels) == 0:
+        return out
+    if len(tri_poly) == n_polys:
+        out[tri_poly] = tri_labels
+        return out
+    k = int(tri_labels.max()) + 1
+    key = tri_poly * k + tri_labels
+    uniq, inv = np.unique(key, return_inverse=True)
+    area = np.bincount(inv, weights=tri_area)
+    poly, lab = uniq // k, uniq % k
+    order = np.lexsort((lab, -area, poly))
+    p = poly[order]
+    first = order[np.r_[True, p[1:] != p[:-1]]]
+    out[poly[first]] = lab[first]
+    return out
+
+
+def parse_ids(text: str) -> list[int]:
+    """Vertex ids from a scripting property: integers separated by spaces, commas or brackets."""
+    import re
+
+    if re.search(r"[^\d\s,;()\[\]-]", text):
+        raise HarmsegBlenderError(f"harmseg: {text!r} is not a list of vertex ids (integers separated by spaces or commas)")
+    return [int(x) for x in re.findall(r"-?\d+", text)]
+
+
+def parse_points(text: str) -> list[tuple[float, float, float]]:
+    """3D points from a scripting property: ``x y z`` triples separated by ``;``."""
+    pts = []
+    for i, chunk in enumerate(c for c in text.split(";") if c.strip()):
+        vals = chunk.replace(",", " ").replace("(", " ").replace(")", " ").split()
+        try:
+            xyz = tuple(float(v) for v in vals)
+        except ValueError:
+            xyz = ()
+        if len(xyz) != 3:
+            raise HarmsegBlenderError(f"harmseg: point {i} ({chunk.strip()!r}) is not three numbers x y z")
+        pts.append(xyz)
+    return pts
+
+
+def snap_points(obj: bpy.types.Object, points: Sequence[Sequence[float]], tolerance: float = 0.01) -> list[int]:
+    """The vertex nearest to each point (object coordinates) among the corners of the polygon
+    closest to it; a point farther from the surface than ``tolerance`` x the bounding box's
+    diagonal is a stroke off the surface and refused."""
+    me = obj.data
+    co = np.empty(len(me.vertices) * 3, np.float32)
+    me.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    diag = float(np.linalg.norm(co.max(0) - co.min(0))) or 1.0
+    ids: list[int] = []
+    for i, p in enumerate(points):
+        ok, loc, _normal, face = obj.closest_point_on_mesh(p)
+        dist = (loc - type(loc)(p)).length if ok else float("inf")
+        if not ok or dist > tolerance * diag:
+            raise HarmsegBlenderError(
+                f"harmseg: stroke point {i} {tuple(round(float(x), 4) for x in p)} is off the surface of {obj.name!r} "
+                f"({dist:.3g} away; at most {tolerance * diag:.3g})"
+            )
+        verts = list(me.polygons[face].vertices)
+        d = np.linalg.norm(co[verts] - np.array(loc), axis=1)
+        v = verts[int(np.argmin(d))]
+        if not ids or ids[-1] != v:
+            ids.append(v)
+    return ids
+
+
+# --------------------------------------------------------------------------------------------
+# The worker
+
+
+_executor: Optional[ThreadPoolExecutor] = None
+_finished: list[tuple["Document", int, Future]] = []
+_finished_lock = threading.Lock()
+_timer_on = False
+on_result: Optional[Callable[["Document"], None]] = None  # set by the UI: redraw after a result
+
+
+def _worker() -> ThreadPoolExecutor:
+    global _executor
+    if _executor is None:
+        _executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="harmseg")
+    return _executor
+
+
+def shutdown() -> None:
+    """Stops the worker (unregister); running work is cancelled, results dropped."""
+    global _executor
+    for doc in list(_documents.values()):
+        doc.cancel_work()
+    if _executor is not None:
+        _executor.shutdown(wait=True, cancel_futures=True)
+        _executor = None
+    _documents.clear()
+    with _finished_lock:
+        _finished.clear()
+
+
+def _poll() -> Optional[float]:
+    """A bpy.app.timers callback: applies finished background work on the main thread."""
+    global _timer_on
+    with _finished_lock:
+        done = [x for x in _finished if x[2].done()]
+        for x in done:
+            _finished.remove(x)
+        pending = bool(_finished)
+    for doc, gen, fut in done:
+        doc._finish(gen, fut)
+    if pending or any(d.busy for d in _documents.values()):
+        return 0.03
+    _timer_on = False
+    return None
+
+
+def _watch(doc: "Document", gen: int, fut: Future) -> None:
+    global _timer_on
+    with _finished_lock:
+        _finished.append((doc, gen, fut))
+    if not _timer_on:
+        _timer_on = True
+        bpy.app.timers.register(_poll, first_interval=0.03)
+
+
+# --------------------------------------------------------------------------------------------
+# The document
+
+
+_documents: dict[int, "Document"] = {}
+
+
+def find_mesh(uid: int) -> Optional[bpy.types.Mesh]:
+    """The mesh whose ``session_uid`` (stable across renames and undo) is ``uid``."""
+    for me in bpy.data.meshes:
+        if me.session_uid == uid:
+            return me
+    return None
+
+
+def document(obj: Any, params: Optional[dict] = None) -> "Document":
+    """The document of ``obj``'s mesh, made (and its stored session replayed) on first use or
+    after the mesh was edited. Making it writes nothing on the mesh."""
+    me = check_object(obj)
+    doc = _documents.get(me.session_uid)
+    if doc is not None and doc.key != topology_key(me):
+        doc.cancel_work()
+        me.pop(SESSION_PROP, None)
+        me.pop(PENDING_PROP, None)
+        doc = Document(me, params if params is not None else doc.params)
+        doc.warning = "the mesh was edited since its cuts: harmseg started again on the edited mesh"
+        _documents[doc.uid] = doc
+    if doc is None:
+        doc = Document(me, params or {})
+        _documents[doc.uid] = doc
+    if params is not None and params != doc.params:
+        doc.configure(params)
+    return doc
+
+
+class Document:
+    """One mesh's Segmenter, triangulation and proposal."""
+
+    def __init__(self, me: bpy.types.Mesh, params: dict):
+        self.uid = me.session_uid
+        self.key = topology_key(me)
+        V, F, self.tri_poly, self.tri_area = triangulation(me)
+        self.n_polys = len(me.polygons)
+        totals = np.empty(self.n_polys, np.int32)
+        me.polygons.foreach_get("loop_total", totals)
+        self.loop_poly = np.repeat(np.arange(self.n_polys), totals)
+        self.mesh = hs.Mesh(V, F)
+        self.params = dict(params)
+        self.warning: Optional[str] = None
+        self.error: Optional[str] = None
+        self.segmenter = hs.Segmenter(self.mesh, **self.params)
+        stored = me.get(SESSION_PROP)
+        if stored:
+            self.segmenter = self._replay(stored)
+        self.session_text: Optional[str] = stored
+        self.strokes: list[list[int]] = []
+        self.inside: list[list[int]] = []
+        self.outside: list[list[int]] = []
+        self.row: Optional[int] = None
+        self.proposal: Optional[hs.Segmentation] = None
+        self.generation = 0
+        self.busy = False
+        self.seconds: Optional[float] = None  # stroke release to preview, the last proposal
+        self._cancel: Optional[hs.Cancel] = None
+        pending = me.get(PENDING_PROP)
+        if pending:
+            self._set_pending(json.loads(pending))
+
+    # -- the worker ---------------------------------------------------------------------------
+
+    def call(self, fn: Callable[[], Any]) -> Any:
+        """Runs ``fn`` on the worker and waits for it (scripts; the worker keeps the order)."""
+        return _worker().submit(fn).result()
+
+    def cancel_work(self) -> None:
+        if self._cancel is not None:
+            self._cancel.cancel()
+
+    def prepare_in_background(self) -> None:
+        """Factorizes every part ahead of the first stroke, on the worker (cancellable)."""
+        token = hs.Cancel()
+        self._prepare_cancel = token
+
+        def job() -> None:
+            try:
+                self.segmenter.prepare(cancel=token)
+            except hs.Cancelled:
+                pass
+
+        _worker().submit(job)
+
+    def configure(self, params: dict) -> None:
+        self.params = dict(params)
+        self.call(lambda: self.segmenter.configure(**self.params))
+
+    # -- the proposal -------------------------------------------------------------------------
+
+    def pending(self) -> dict:
+        return {"strokes": self.strokes, "inside": self.inside, "outside": self.outside, "row": self.row}
+
+    def _set_pending(self, p: dict) -> None:
+        self.strokes = [list(map(int, s)) for s in p.get("strokes", [])]
+        self.inside = [list(map(int, s)) for s in p.get("inside", [])]
+        self.outside = [list(map(int, s)) for s in p.get("outside", [])]
+        self.row = p.get("row")
+
+    def store_pending(self, me: bpy.types.Mesh) -> None:
+        if self.strokes or self.inside or self.outside:
+            me[PENDING_PROP] = json.dumps(self.pending())
+        else:
+            me.pop(PENDING_PROP, None)
+
+    def request(self, wait: bool) -> None:
+        """Proposes the cut of the pending strokes and marks: on the worker, the newest request
+        cancelling older ones. ``wait``: block until it is done (scripts) and raise its error."""
+        import time
+
+        self.generation += 1
+        gen = self.generation
+        self.cancel_work()
+        self.error = None
+        if not self.strokes:
+            self.proposal = None
+            self.busy = False
+            self.paint()
+            return
+        token = hs.Cancel()
+        self._cancel = token
+        strokes, inside, outside, row = [list(s) for s in self.strokes], [list(s) for s in self.inside], [list(s) for s in self.outside], self.row
+        start = time.perf_counter()
+
+        def job() -> tuple[hs.Segmentation, float]:
+            seg = self.segmenter.propose(strokes, inside or None, outside or None, cancel=token)
+            if row is not None:
+                seg = self.segmenter.choose_row(seg, row)
+            return seg, time.perf_counter() - start
+
+        self.busy = True
+        fut = _worker().submit(job)
+        if wait:
+            try:
+                seg, secs = fut.result()
+            except Exception:
+                self.busy = False
+                raise
+            self._apply(gen, seg, secs)
+        else:
+            _watch(self, gen, fut)
+
+    def _finish(self, gen: int, fut: Future) -> None:
+        try:
+            seg, secs = fut.result()
+        except hs.Cancelled:
+            return
+        except hs.HarmsegError as e:
+            if gen == self.generation:
+                self.busy = False
+                self.error = str(e)
+                if on_result:
+                    on_result(self)
+            return
+        self._apply(gen, seg, secs)
+        if on_result:
+            on_result(self)
+
+    def _apply(self, gen: int, seg: hs.Segmentation, secs: float) -> None:
+        if gen != self.generation:
+            return  # a newer request superseded it
+        self.busy = False
+        self.proposal = seg
+        self.seconds = secs
+        self.paint()
+
+    def wait(self) -> None:
+        """Waits for the running proposal (accept takes the exact, finished one)."""
+        _worker().submit(lambda: None).result()
+        with _finished_lock:
+            mine = [x for x in _finished if x[0] is self]
+            for x in mine:
+                _finished.remove(x)
+        for doc, gen, fut in mine:
+            doc._finish(gen, fut)
+
+    # -- accept, discard, rows ----------------------------------------------------------------
+
+    def accept(self) -> int:
+        """Accepts the proposal; returns the new number of parts."""
+        self.wait()
+        if self.error:
+            raise HarmsegBlenderError(f"harmseg: the proposal failed: {self.error}")
+        if self.proposal is None:
+            raise HarmsegBlenderError("harmseg: nothing to accept: draw a stroke across a boundary first")
+        seg = self.proposal
+        self.call(lambda: self.segmenter.accept(seg))
+        self.discard()
+        self.store()
+        return self.segmenter.n_parts
+
+    def discard(self) -> None:
+        self.strokes, self.inside, self.outside, self.row = [], [], [], None
+        self.generation += 1
+        self.cancel_work()
+        self.proposal = None
+        self.busy = False
+        self.error = None
+        me = self.mesh_data()
+        if me is not None:
+            self.store_pending(me)
+        self.paint()
+
+    def mesh_data(self) -> Optional[bpy.types.Mesh]:
+        return find_mesh(self.uid)
+
+    # -- what is stored on the mesh -----------------------------------------------------------
+
+    def session_json(self) -> str:
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "session.json")
+            self.call(lambda: self.segmenter.save_session(path))
+            with open(path, encoding="utf-8") as f:
+                return f.read()
+
+    def store(self) -> None:
+        """Writes the parts (face attribute, names) and the session onto the mesh."""
+        me = self.mesh_data()
+        if me is None:
+            return
+        self.session_text = self.session_json() if self.segmenter.cuts else None
+        if self.session_text is None:
+            me.pop(SESSION_PROP, None)
+        else:
+            me[SESSION_PROP] = self.session_text
+        self.write_parts(me)
+        self.store_pending(me)
+
+    def polygon_parts(self) -> np.ndarray:
+        return polygon_labels(self.segmenter.labels, self.tri_poly, self.tri_area, self.n_polys)
+
+    def write_parts(self, me: bpy.types.Mesh) -> None:
+        labels = self.polygon_parts().astype(np.int32)
+        attr = me.attributes.get(PART_ATTR)
+        if attr is not None and (attr.domain != "FACE" or attr.data_type != "INT"):
+            me.attributes.remove(attr)
+            attr = None
+        if attr is None:
+            attr = me.attributes.new(PART_ATTR, "INT", "FACE")
+        attr.data.foreach_set("value", labels)
+        me[NAMES_PROP] = list(self.segmenter.part_names)
+        me.update()
+
+    def colours(self, n: int) -> np.ndarray:
+        """(n, 3) sRGB in [0, 1]: each part's colour, the palette's where it has none."""
+        pal = np.array(hs.part_palette(n), np.float64).reshape(-1, 3) / 255.0
+        for i, c in enumerate(self.segmenter.part_colors[:n]):
+            if c is not None:
+                pal[i] = np.array(c) / 255.0
+        return pal
+
+    def paint(self) -> None:
+        """The preview: the parts, and the proposal's new part, as the colour attribute
+        ``harmseg_preview`` (per corner, so solid shading's Attribute colour shows it)."""
+        me = self.mesh_data()
+        if me is None:
+            return
+        tri = self.proposal.labels if self.proposal is not None else self.segmenter.labels
+        labels = polygon_labels(tri, self.tri_poly, self.tri_area, self.n_polys)
+        pal = self.colours(int(labels.max()) + 1)
+        rgba = np.ones((len(self.loop_poly), 4), np.float32)
+        rgba[:, :3] = pal[labels[self.loop_poly]]
+        attr = me.color_attributes.get(PREVIEW_ATTR)
+        if attr is not None and (attr.domain != "CORNER" or attr.data_type != "BYTE_COLOR"):
+            me.color_attributes.remove(attr)
+            attr = None
+        if attr is None:
+            attr = me.color_attributes.new(PREVIEW_ATTR, "BYTE_COLOR", "CORNER")
+        attr.data.foreach_set("color_srgb", rgba.ravel())
+        me.color_attributes.active_color = attr
+        me.update()
+
+    # -- undo ---------------------------------------------------------------------------------
+
+    def _replay(self, stored: str) -> hs.Segmenter:
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "session.json")
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(stored)
+            seg = hs.Segmenter.load_session(path, mesh=self.mesh)
+        seg.configure(**self.params)
+        return seg
+
+    def _signature(self) -> list:
+        s = self.segmenter
+        return [[c, [m[0], m[1]], r] for c, m, r in zip(s.cuts, s.cut_marks, s.cut_rows)]
+
+    def resync(self, me: bpy.types.Mesh, wait: bool = False) -> None:
+        """Brings the Segmenter in step with what Blender's undo or redo restored on the mesh."""
+        stored = me.get(SESSION_PROP)
+        if stored != self.session_text:
+            cuts = json.loads(stored)["cuts"] if stored else []
+            target = [[c["strokes"], [c.get("inside", []), c.get("outside", [])], c.get("row")] for c in cuts]
+
+            def step() -> bool:
+                s = self.segmenter
+                while len(s.cuts) > len(target):
+                    s.undo()
+                while len(s.cuts) < len(target) and s.redo():
+                    pass
+                return self._signature() == target
+
+            self.cancel_work()
+            if not self.call(step):
+                self.segmenter = self.call(lambda: self._replay(stored)) if stored else hs.Segmenter(self.mesh, **self.params)
+            self.session_text = stored
+        pending = json.loads(me[PENDING_PROP]) if me.get(PENDING_PROP) else {}
+        if pending.get("strokes", []) != self.strokes or pending.get("inside", []) != self.inside or pending.get("outside", []) != self.outside or pending.get("row") != self.row:
+            self._set_pending(pending)
+            self.request(wait)
+        else:
+            self.paint()
+
+
+def resync_all(wait: bool = False) -> None:
+    """After Blender's undo or redo: every document back in step with its mesh."""
+    for uid, doc in list(_documents.items()):
+        me = doc.mesh_data()
+        if me is None:
+            doc.cancel_work()
+            del _documents[uid]
+            continue
+        try:
+            doc.resync(me, wait)
+        except hs.HarmsegError as e:
+            doc.error = str(e)
