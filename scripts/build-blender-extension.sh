@@ -27,9 +27,10 @@ while [ $# -gt 0 ]; do
 done
 
 out=$PWD/target/blender
-rm -rf "$out/wheels" "$out/stage"
-mkdir -p "$out/wheels"
+rm -rf "$out/stage"
 if [ -z "$wheel" ]; then
+  rm -rf "$out/wheels"
+  mkdir -p "$out/wheels"
   if [ "$mode" = release ]; then
     # Blender's Python runs on many Linux systems: link against glibc 2.28 with zig.
     "$VENV/bin/python" -m pip install -q --disable-pip-version-check ziglang

@@ -30,6 +30,26 @@ rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then
   echo "pytest collected no tests: that is a failure" >&2
-  exit 1
+  rc=1
 fi
-exit "$rc"
+
+# The Blender extension's headless tests: Blender as the bpy module (5.0.1, which needs
+# numpy < 2) in a venv of its own, the extension installed from the zip the build script makes.
+echo "== Blender extension (bpy, headless)"
+BVENV=${HARMSEG_BLENDER_VENV:-$PWD/.venv-blender}
+[ -x "$BVENV/bin/python" ] || "$PY" -m venv "$BVENV"
+if "$BVENV/bin/python" -m pip install -q --disable-pip-version-check "bpy==5.0.1" "numpy<2" pytest; then
+  HARMSEG_VENV="$VENV" HARMSEG_BLENDER_VENV="$BVENV" bash scripts/build-blender-extension.sh --local
+else
+  echo "bpy==5.0.1 could not be installed into $BVENV: the Blender tests fail under CI=true" >&2
+fi
+set +e
+"$BVENV/bin/python" -m pytest blender/tests -q
+brc=$?
+set -e
+if [ "$brc" -eq 5 ]; then
+  echo "pytest collected no Blender tests: that is a failure" >&2
+  brc=1
+fi
+[ "$rc" -ne 0 ] && exit "$rc"
+exit "$brc"

@@ -75,21 +75,36 @@ def check_object(obj: Any) -> bpy.types.Mesh:
     return me
 
 
-def topology_key(me: bpy.types.Mesh) -> tuple:
-    """Changes when the mesh's vertices, positions or polygons change (an edit since the cuts)."""
+def positions(me: bpy.types.Mesh) -> np.ndarray:
+    """(n, 3) float32 vertex positions, through the attribute (Blender's fast path)."""
     co = np.empty(len(me.vertices) * 3, np.float32)
-    me.vertices.foreach_get("co", co)
+    attr = me.attributes.get("position")
+    if attr is not None:
+        attr.data.foreach_get("vector", co)
+    else:
+        me.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+def corner_vertices(me: bpy.types.Mesh) -> np.ndarray:
+    """The vertex of each corner (loop), through the attribute where Blender has one."""
     lv = np.empty(len(me.loops), np.int32)
-    me.loops.foreach_get("vertex_index", lv)
-    ls = np.empty(len(me.polygons), np.int32)
-    me.polygons.foreach_get("loop_start", ls)
-    return (len(me.vertices), len(me.polygons), len(me.loops), zlib.crc32(co.tobytes()), zlib.crc32(lv.tobytes()), zlib.crc32(ls.tobytes()))
+    attr = me.attributes.get(".corner_vert")
+    if attr is not None:
+        attr.data.foreach_get("value", lv)
+    else:
+        me.loops.foreach_get("vertex_index", lv)
+    return lv
+
+
+def topology_key(me: bpy.types.Mesh) -> tuple:
+    """Changes when the mesh's vertices, positions or corners change (an edit since the cuts)."""
+    return (len(me.vertices), len(me.polygons), len(me.loops), zlib.crc32(positions(me).tobytes()), zlib.crc32(corner_vertices(me).tobytes()))
 
 
 def triangulation(me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(vertices (n,3) float64, triangles (t,3), the polygon of each triangle, each triangle's area)."""
-    co = np.empty(len(me.vertices) * 3, np.float32)
-    me.vertices.foreach_get("co", co)
+    co = positions(me)
     me.calc_loop_triangles()
     t = len(me.loop_triangles)
     tris = np.empty(t * 3, np.int32)
@@ -98,7 +113,7 @@ def triangulation(me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarra
     me.loop_triangles.foreach_get("polygon_index", poly)
     area = np.empty(t, np.float32)
     me.loop_triangles.foreach_get("area", area)
-    return co.reshape(-1, 3).astype(np.float64), tris.reshape(-1, 3).astype(np.int64), poly.astype(np.int64), area.astype(np.float64)
+    return co.astype(np.float64), tris.reshape(-1, 3).astype(np.int64), poly.astype(np.int64), area.astype(np.float64)
 
 
 def polygon_labels(tri_labels: np.ndarray, tri_poly: np.ndarray, tri_area: np.ndarray, n_polys: int) -> np.ndarray:
@@ -111,10 +126,20 @@ def polygon_labels(tri_labels: np.ndarray, tri_poly: np.ndarray, tri_area: np.nd
     if len(tri_poly) == n_polys:
         out[tri_poly] = tri_labels
         return out
-    k = int(tri_labels.max()) + 1
-    key = tri_poly * k + tri_labels
-    uniq, inv = np.unique(key, return_inverse=True)
-    area = np.bincount(inv, weights=tri_area)
+    # Polygons whose triangles agree (all but those along a cut) take that label directly.
+    if np.all(tri_poly[1:] >= tri_poly[:-1]):
+        starts = np.flatnonzero(np.r_[True, tri_poly[1:] != tri_poly[:-1]])
+        lo, hi = np.minimum.reduceat(tri_labels, starts), np.maximum.reduceat(tri_labels, starts)
+        out[tri_poly[starts]] = lo
+        split = np.isin(tri_poly, tri_poly[starts[lo != hi]])
+    else:
+        split = np.ones(len(tri_poly), bool)
+    if not split.any():
+        return out
+    lab_s, poly_s, area_s = tri_labels[split], tri_poly[split], tri_area[split]
+    k = int(lab_s.max()) + 1
+    uniq, inv = np.unique(poly_s * k + lab_s, return_inverse=True)
+    area = np.bincount(inv, weights=area_s)
     poly, lab = uniq // k, uniq % k
     order = np.lexsort((lab, -area, poly))
     p = poly[order]
@@ -152,9 +177,7 @@ def snap_points(obj: bpy.types.Object, points: Sequence[Sequence[float]], tolera
     closest to it; a point farther from the surface than ``tolerance`` x the bounding box's
     diagonal is a stroke off the surface and refused."""
     me = obj.data
-    co = np.empty(len(me.vertices) * 3, np.float32)
-    me.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
+    co = positions(me)
     diag = float(np.linalg.norm(co.max(0) - co.min(0))) or 1.0
     ids: list[int] = []
     for i, p in enumerate(points):
@@ -244,30 +267,47 @@ def find_mesh(uid: int) -> Optional[bpy.types.Mesh]:
     return None
 
 
-def document(obj: Any, params: Optional[dict] = None) -> "Document":
+def document(obj: Any, params: Optional[dict] = None, wait: bool = True) -> "Document":
     """The document of ``obj``'s mesh, made (and its stored session replayed) on first use or
-    after the mesh was edited. Making it writes nothing on the mesh."""
+    after the mesh was edited. Making it writes nothing on the mesh. ``wait=False``: harmseg's
+    mesh and Segmenter are built on the worker (the document is ``ready`` later; work asked of
+    it meanwhile runs after)."""
     me = check_object(obj)
     doc = _documents.get(me.session_uid)
     if doc is not None and doc.key != topology_key(me):
         doc.cancel_work()
         me.pop(SESSION_PROP, None)
         me.pop(PENDING_PROP, None)
-        doc = Document(me, params if params is not None else doc.params)
+        doc = Document(me, params if params is not None else doc.params, wait)
         doc.warning = "the mesh was edited since its cuts: harmseg started again on the edited mesh"
         _documents[doc.uid] = doc
     if doc is None:
-        doc = Document(me, params or {})
+        doc = Document(me, params or {}, wait)
         _documents[doc.uid] = doc
     if params is not None and params != doc.params:
         doc.configure(params)
     return doc
 
 
+class View:
+    """What the UI shows of the Segmenter, published by the worker after each change, so the main
+    thread never touches a Segmenter the worker may be using."""
+
+    def __init__(self, s: Optional[hs.Segmenter], n_tris: int):
+        self.labels = s.labels if s is not None else np.zeros(n_tris, np.int64)
+        self.n_parts = s.n_parts if s is not None else 1
+        self.part_names = list(s.part_names) if s is not None else ["part 0"]
+        self.part_colors = list(s.part_colors) if s is not None else [None]
+        self.cuts = s.cuts if s is not None else []
+        self.cut_marks = s.cut_marks if s is not None else []
+        self.cut_rows = s.cut_rows if s is not None else []
+        self.boundary = s.boundary if s is not None else None
+
+
 class Document:
     """One mesh's Segmenter, triangulation and proposal."""
 
-    def __init__(self, me: bpy.types.Mesh, params: dict):
+    def __init__(self, me: bpy.types.Mesh, params: dict, wait: bool = True):
         self.uid = me.session_uid
         self.key = topology_key(me)
         V, F, self.tri_poly, self.tri_area = triangulation(me)
@@ -275,14 +315,13 @@ class Document:
         totals = np.empty(self.n_polys, np.int32)
         me.polygons.foreach_get("loop_total", totals)
         self.loop_poly = np.repeat(np.arange(self.n_polys), totals)
-        self.mesh = hs.Mesh(V, F)
         self.params = dict(params)
         self.warning: Optional[str] = None
         self.error: Optional[str] = None
-        self.segmenter = hs.Segmenter(self.mesh, **self.params)
+        self.mesh: Optional[hs.Mesh] = None
+        self.segmenter: Optional[hs.Segmenter] = None
+        self.view = View(None, len(F))
         stored = me.get(SESSION_PROP)
-        if stored:
-            self.segmenter = self._replay(stored)
         self.session_text: Optional[str] = stored
         self.strokes: list[list[int]] = []
         self.inside: list[list[int]] = []
@@ -291,11 +330,42 @@ class Document:
         self.proposal: Optional[hs.Segmentation] = None
         self.generation = 0
         self.busy = False
-        self.seconds: Optional[float] = None  # stroke release to preview, the last proposal
+        self.seconds: Optional[float] = None  # stroke release to the proposal, the last one
         self._cancel: Optional[hs.Cancel] = None
+        self._prepare_cancel: Optional[hs.Cancel] = None
         pending = me.get(PENDING_PROP)
         if pending:
             self._set_pending(json.loads(pending))
+
+        def build() -> None:
+            try:
+                self.mesh = hs.Mesh(V, F)
+                seg = hs.Segmenter(self.mesh, **self.params)
+                self.segmenter = self._replay(stored) if stored else seg
+                self.publish()
+            except hs.HarmsegError as e:
+                self.error = str(e)
+                raise
+
+        fut = _worker().submit(build)
+        if wait:
+            fut.result()
+        if pending:
+            self.request(wait)
+
+    @property
+    def ready(self) -> bool:
+        return self.segmenter is not None
+
+    def _segmenter(self) -> hs.Segmenter:
+        """On the worker: the Segmenter, or the reason the mesh could not be loaded."""
+        if self.segmenter is None:
+            raise hs.HarmsegError(self.error or "harmseg could not load the mesh")
+        return self.segmenter
+
+    def publish(self) -> None:
+        """On the worker: the snapshot the UI reads."""
+        self.view = View(self.segmenter, len(self.tri_poly))
 
     # -- the worker ---------------------------------------------------------------------------
 
@@ -304,25 +374,26 @@ class Document:
         return _worker().submit(fn).result()
 
     def cancel_work(self) -> None:
-        if self._cancel is not None:
-            self._cancel.cancel()
+        for token in (self._cancel, self._prepare_cancel):
+            if token is not None:
+                token.cancel()
 
     def prepare_in_background(self) -> None:
-        """Factorizes every part ahead of the first stroke, on the worker (cancellable)."""
+        """Factorizes every part ahead of its first stroke, on the worker; a stroke cancels it."""
         token = hs.Cancel()
         self._prepare_cancel = token
 
         def job() -> None:
             try:
-                self.segmenter.prepare(cancel=token)
-            except hs.Cancelled:
-                pass
+                self._segmenter().prepare(cancel=token)
+            except hs.HarmsegError:
+                pass  # cancelled, or a mesh that did not load (reported elsewhere)
 
         _worker().submit(job)
 
     def configure(self, params: dict) -> None:
         self.params = dict(params)
-        self.call(lambda: self.segmenter.configure(**self.params))
+        self.call(lambda: (self._segmenter().configure(**self.params), self.publish()))
 
     # -- the proposal -------------------------------------------------------------------------
 
@@ -343,7 +414,8 @@ class Document:
 
     def request(self, wait: bool) -> None:
         """Proposes the cut of the pending strokes and marks: on the worker, the newest request
-        cancelling older ones. ``wait``: block until it is done (scripts) and raise its error."""
+        cancelling older ones (and a running prepare). ``wait``: block until it is done
+        (scripts) and raise its error."""
         import time
 
         self.generation += 1
@@ -360,27 +432,28 @@ class Document:
         strokes, inside, outside, row = [list(s) for s in self.strokes], [list(s) for s in self.inside], [list(s) for s in self.outside], self.row
         start = time.perf_counter()
 
-        def job() -> tuple[hs.Segmentation, float]:
-            seg = self.segmenter.propose(strokes, inside or None, outside or None, cancel=token)
+        def job() -> tuple[hs.Segmentation, float, np.ndarray]:
+            s = self._segmenter()
+            seg = s.propose(strokes, inside or None, outside or None, cancel=token)
             if row is not None:
-                seg = self.segmenter.choose_row(seg, row)
-            return seg, time.perf_counter() - start
+                seg = s.choose_row(seg, row)
+            return seg, time.perf_counter() - start, self.colour_corners(seg.labels)  # colours off the main thread
 
         self.busy = True
         fut = _worker().submit(job)
         if wait:
             try:
-                seg, secs = fut.result()
+                seg, secs, rgba = fut.result()
             except Exception:
                 self.busy = False
                 raise
-            self._apply(gen, seg, secs)
+            self._apply(gen, seg, secs, rgba)
         else:
             _watch(self, gen, fut)
 
     def _finish(self, gen: int, fut: Future) -> None:
         try:
-            seg, secs = fut.result()
+            seg, secs, rgba = fut.result()
         except hs.Cancelled:
             return
         except hs.HarmsegError as e:
@@ -390,17 +463,17 @@ class Document:
                 if on_result:
                     on_result(self)
             return
-        self._apply(gen, seg, secs)
+        self._apply(gen, seg, secs, rgba)
         if on_result:
             on_result(self)
 
-    def _apply(self, gen: int, seg: hs.Segmentation, secs: float) -> None:
+    def _apply(self, gen: int, seg: hs.Segmentation, secs: float, rgba: np.ndarray) -> None:
         if gen != self.generation:
             return  # a newer request superseded it
         self.busy = False
         self.proposal = seg
         self.seconds = secs
-        self.paint()
+        self.paint(rgba)
 
     def wait(self) -> None:
         """Waits for the running proposal (accept takes the exact, finished one)."""
@@ -415,22 +488,25 @@ class Document:
     # -- accept, discard, rows ----------------------------------------------------------------
 
     def accept(self) -> int:
-        """Accepts the proposal; returns the new number of parts."""
+        """Accepts the proposal; returns the new number of parts. The new parts are then
+        factorized in the background, ahead of their first stroke."""
         self.wait()
         if self.error:
             raise HarmsegBlenderError(f"harmseg: the proposal failed: {self.error}")
         if self.proposal is None:
             raise HarmsegBlenderError("harmseg: nothing to accept: draw a stroke across a boundary first")
         seg = self.proposal
-        self.call(lambda: self.segmenter.accept(seg))
+        self.call(lambda: (self._segmenter().accept(seg), self.publish()))
         self.discard()
         self.store()
-        return self.segmenter.n_parts
+        self.prepare_in_background()
+        return self.view.n_parts
 
     def discard(self) -> None:
         self.strokes, self.inside, self.outside, self.row = [], [], [], None
         self.generation += 1
-        self.cancel_work()
+        if self._cancel is not None:
+            self._cancel.cancel()
         self.proposal = None
         self.busy = False
         self.error = None
@@ -447,7 +523,7 @@ class Document:
     def session_json(self) -> str:
         with tempfile.TemporaryDirectory() as d:
             path = os.path.join(d, "session.json")
-            self.call(lambda: self.segmenter.save_session(path))
+            self.call(lambda: self._segmenter().save_session(path))
             with open(path, encoding="utf-8") as f:
                 return f.read()
 
@@ -456,7 +532,7 @@ class Document:
         me = self.mesh_data()
         if me is None:
             return
-        self.session_text = self.session_json() if self.segmenter.cuts else None
+        self.session_text = self.session_json() if self.view.cuts else None
         if self.session_text is None:
             me.pop(SESSION_PROP, None)
         else:
@@ -465,46 +541,45 @@ class Document:
         self.store_pending(me)
 
     def polygon_parts(self) -> np.ndarray:
-        return polygon_labels(self.segmenter.labels, self.tri_poly, self.tri_area, self.n_polys)
+        return polygon_labels(self.view.labels, self.tri_poly, self.tri_area, self.n_polys)
 
     def write_parts(self, me: bpy.types.Mesh) -> None:
-        labels = self.polygon_parts().astype(np.int32)
-        attr = me.attributes.get(PART_ATTR)
-        if attr is not None and (attr.domain != "FACE" or attr.data_type != "INT"):
-            me.attributes.remove(attr)
-            attr = None
-        if attr is None:
-            attr = me.attributes.new(PART_ATTR, "INT", "FACE")
-        attr.data.foreach_set("value", labels)
-        me[NAMES_PROP] = list(self.segmenter.part_names)
+        set_face_ints(me, PART_ATTR, self.polygon_parts())
+        me[NAMES_PROP] = list(self.view.part_names)
         me.update()
 
     def colours(self, n: int) -> np.ndarray:
         """(n, 3) sRGB in [0, 1]: each part's colour, the palette's where it has none."""
         pal = np.array(hs.part_palette(n), np.float64).reshape(-1, 3) / 255.0
-        for i, c in enumerate(self.segmenter.part_colors[:n]):
+        for i, c in enumerate(self.view.part_colors[:n]):
             if c is not None:
                 pal[i] = np.array(c) / 255.0
         return pal
 
-    def paint(self) -> None:
+    def colour_corners(self, tri_labels: np.ndarray) -> np.ndarray:
+        """Each corner's linear RGBA for the labels of the triangles (the preview's colours)."""
+        labels = polygon_labels(tri_labels, self.tri_poly, self.tri_area, self.n_polys)
+        linear = srgb_to_linear(self.colours(int(labels.max()) + 1))
+        rgba = np.ones((len(self.loop_poly), 4), np.float32)
+        rgba[:, :3] = linear[labels[self.loop_poly]]
+        return rgba
+
+    def paint(self, rgba: Optional[np.ndarray] = None) -> None:
         """The preview: the parts, and the proposal's new part, as the colour attribute
-        ``harmseg_preview`` (per corner, so solid shading's Attribute colour shows it)."""
+        ``harmseg_preview`` (per corner, so solid shading's Attribute colour shows it);
+        ``rgba``: the corners' colours if already made (on the worker)."""
         me = self.mesh_data()
         if me is None:
             return
-        tri = self.proposal.labels if self.proposal is not None else self.segmenter.labels
-        labels = polygon_labels(tri, self.tri_poly, self.tri_area, self.n_polys)
-        pal = self.colours(int(labels.max()) + 1)
-        rgba = np.ones((len(self.loop_poly), 4), np.float32)
-        rgba[:, :3] = pal[labels[self.loop_poly]]
+        if rgba is None:
+            rgba = self.colour_corners(self.proposal.labels if self.proposal is not None else self.view.labels)
         attr = me.color_attributes.get(PREVIEW_ATTR)
-        if attr is not None and (attr.domain != "CORNER" or attr.data_type != "BYTE_COLOR"):
+        if attr is not None and (attr.domain != "CORNER" or attr.data_type != "FLOAT_COLOR"):
             me.color_attributes.remove(attr)
             attr = None
         if attr is None:
-            attr = me.color_attributes.new(PREVIEW_ATTR, "BYTE_COLOR", "CORNER")
-        attr.data.foreach_set("color_srgb", rgba.ravel())
+            attr = me.color_attributes.new(PREVIEW_ATTR, "FLOAT_COLOR", "CORNER")
+        attr.data.foreach_set("color", rgba.ravel())
         me.color_attributes.active_color = attr
         me.update()
 
@@ -520,7 +595,7 @@ class Document:
         return seg
 
     def _signature(self) -> list:
-        s = self.segmenter
+        s = self._segmenter()
         return [[c, [m[0], m[1]], r] for c, m, r in zip(s.cuts, s.cut_marks, s.cut_rows)]
 
     def resync(self, me: bpy.types.Mesh, wait: bool = False) -> None:
@@ -530,17 +605,18 @@ class Document:
             cuts = json.loads(stored)["cuts"] if stored else []
             target = [[c["strokes"], [c.get("inside", []), c.get("outside", [])], c.get("row")] for c in cuts]
 
-            def step() -> bool:
-                s = self.segmenter
+            def step() -> None:
+                s = self._segmenter()
                 while len(s.cuts) > len(target):
                     s.undo()
                 while len(s.cuts) < len(target) and s.redo():
                     pass
-                return self._signature() == target
+                if self._signature() != target:
+                    self.segmenter = self._replay(stored) if stored else hs.Segmenter(self.mesh, **self.params)
+                self.publish()
 
             self.cancel_work()
-            if not self.call(step):
-                self.segmenter = self.call(lambda: self._replay(stored)) if stored else hs.Segmenter(self.mesh, **self.params)
+            self.call(step)
             self.session_text = stored
         pending = json.loads(me[PENDING_PROP]) if me.get(PENDING_PROP) else {}
         if pending.get("strokes", []) != self.strokes or pending.get("inside", []) != self.inside or pending.get("outside", []) != self.outside or pending.get("row") != self.row:
@@ -548,6 +624,22 @@ class Document:
             self.request(wait)
         else:
             self.paint()
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    c = np.asarray(c, np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def set_face_ints(me: bpy.types.Mesh, name: str, values: np.ndarray) -> None:
+    """An integer face attribute (made, or remade if it has another type), through the fast path."""
+    attr = me.attributes.get(name)
+    if attr is not None and (attr.domain != "FACE" or attr.data_type != "INT"):
+        me.attributes.remove(attr)
+        attr = None
+    if attr is None:
+        attr = me.attributes.new(name, "INT", "FACE")
+    attr.data.foreach_set("value", np.ascontiguousarray(values, np.int32))
 
 
 def resync_all(wait: bool = False) -> None:

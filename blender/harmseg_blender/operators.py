@@ -33,8 +33,8 @@ from .props import params
 Refusal = (HarmsegBlenderError, hs.HarmsegError)
 
 
-def _doc(context) -> docmod.Document:
-    return docmod.document(context.active_object, params(context.scene.harmseg))
+def _doc(context, wait: bool = True) -> docmod.Document:
+    return docmod.document(context.active_object, params(context.scene.harmseg), wait)
 
 
 def _marks(text: str) -> list[list[int]]:
@@ -200,7 +200,7 @@ class HARMSEG_OT_rename_part(_Op, bpy.types.Operator):
 
     def run(self, context):
         doc = _doc(context)
-        doc.call(lambda: doc.segmenter.set_part(self.label, self.name))
+        doc.call(lambda: (doc._segmenter().set_part(self.label, self.name), doc.publish()))
         doc.store()
         return {"FINISHED"}
 
@@ -211,9 +211,9 @@ class HARMSEG_OT_rename_part(_Op, bpy.types.Operator):
 
 def _parts(context) -> tuple[docmod.Document, np.ndarray, list[str]]:
     doc = _doc(context)
-    if doc.segmenter.n_parts < 2:
+    if doc.view.n_parts < 2:
         raise HarmsegBlenderError("harmseg: the mesh is one part: accept a cut first")
-    return doc, doc.polygon_parts(), list(doc.segmenter.part_names)
+    return doc, doc.polygon_parts(), list(doc.view.part_names)
 
 
 class HARMSEG_OT_to_face_sets(_Op, bpy.types.Operator):
@@ -225,10 +225,7 @@ class HARMSEG_OT_to_face_sets(_Op, bpy.types.Operator):
     def run(self, context):
         _doc_, labels, _ = _parts(context)
         me = context.active_object.data
-        attr = me.attributes.get(".sculpt_face_set")
-        if attr is None:
-            attr = me.attributes.new(".sculpt_face_set", "INT", "FACE")
-        attr.data.foreach_set("value", (labels + 1).astype(np.int32))
+        docmod.set_face_ints(me, ".sculpt_face_set", labels + 1)
         me.update()
         self.report({"INFO"}, f"harmseg: {labels.max() + 1} face sets")
         return {"FINISHED"}
@@ -244,8 +241,7 @@ class HARMSEG_OT_to_vertex_groups(_Op, bpy.types.Operator):
         _doc_, labels, names = _parts(context)
         obj = context.active_object
         me = obj.data
-        lv = np.empty(len(me.loops), np.int32)
-        me.loops.foreach_get("vertex_index", lv)
+        lv = docmod.corner_vertices(me)
         loop_part = labels[_doc_.loop_poly]
         for k, name in enumerate(names):
             group = obj.vertex_groups.get(name) or obj.vertex_groups.new(name=name)
@@ -265,12 +261,12 @@ class HARMSEG_OT_to_materials(_Op, bpy.types.Operator):
         doc, labels, names = _parts(context)
         obj = context.active_object
         me = obj.data
-        colours = doc.colours(len(names))
+        colours = docmod.srgb_to_linear(doc.colours(len(names)))
         me.materials.clear()
         for k, name in enumerate(names):
             mname = f"harmseg {obj.name} {name}"
             mat = bpy.data.materials.get(mname) or bpy.data.materials.new(mname)
-            rgb = [float(c) ** 2.2 for c in colours[k]]  # sRGB to linear
+            rgb = [float(c) for c in colours[k]]
             mat.diffuse_color = (*rgb, 1.0)
             if getattr(mat, "node_tree", None) is None and hasattr(mat, "use_nodes"):
                 mat.use_nodes = True
@@ -278,7 +274,7 @@ class HARMSEG_OT_to_materials(_Op, bpy.types.Operator):
             if bsdf is not None:
                 bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
             me.materials.append(mat)
-        me.polygons.foreach_set("material_index", labels.astype(np.int32))
+        docmod.set_face_ints(me, "material_index", labels)
         me.update()
         self.report({"INFO"}, f"harmseg: {len(names)} material slots")
         return {"FINISHED"}
@@ -341,7 +337,7 @@ class HARMSEG_OT_export_seg(_Op, ExportHelper, bpy.types.Operator):
 
     def run(self, context):
         doc = _doc(context)
-        hs.write_seg(self.filepath, doc.segmenter.labels)
+        hs.write_seg(self.filepath, doc.view.labels)
         doc.mesh.save(_mesh_path(self.filepath))
         self.report({"INFO"}, f"harmseg: wrote {self.filepath} and {_mesh_path(self.filepath)}")
         return {"FINISHED"}
@@ -375,13 +371,18 @@ class HARMSEG_OT_open_session(_Op, ImportHelper, bpy.types.Operator):
 
     def run(self, context):
         doc = _doc(context)
-        seg = doc.call(lambda: hs.Segmenter.load_session(self.filepath, mesh=doc.mesh))
-        seg.configure(**doc.params)
+
+        def load() -> None:
+            seg = hs.Segmenter.load_session(self.filepath, mesh=doc.mesh)
+            seg.configure(**doc.params)
+            doc.segmenter = seg
+            doc.publish()
+
         doc.discard()
-        doc.segmenter = seg
+        doc.call(load)
         doc.store()
         doc.paint()
-        self.report({"INFO"}, f"harmseg: {len(seg.cuts)} cuts, {seg.n_parts} parts")
+        self.report({"INFO"}, f"harmseg: {len(doc.view.cuts)} cuts, {doc.view.n_parts} parts")
         return {"FINISHED"}
 
 
@@ -407,7 +408,7 @@ class HARMSEG_OT_draw(bpy.types.Operator):
 
     def invoke(self, context, event):
         try:
-            doc = _doc(context)
+            doc = _doc(context, wait=False)
         except Refusal as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}

@@ -37,7 +37,9 @@ class HARMSEG_PT_main(bpy.types.Panel):
         if doc.error:
             layout.label(text=doc.error, icon="ERROR")
         box = layout.box()
-        if doc.busy:
+        if not doc.ready and not doc.error:
+            box.label(text="Loading the mesh into harmseg...", icon="SORTTIME")
+        elif doc.busy:
             box.label(text="Proposing...", icon="SORTTIME")
         elif doc.proposal is not None:
             seg = doc.proposal
@@ -47,7 +49,7 @@ class HARMSEG_PT_main(bpy.types.Panel):
             row.operator("harmseg.accept", icon="CHECKMARK")
             row.operator("harmseg.discard", icon="X")
         else:
-            box.label(text=f"{doc.segmenter.n_parts} parts, {len(doc.segmenter.cuts)} cuts")
+            box.label(text=f"{doc.view.n_parts} parts, {len(doc.view.cuts)} cuts")
 
 
 class HARMSEG_PT_candidates(bpy.types.Panel):
@@ -110,7 +112,7 @@ class HARMSEG_PT_parts(bpy.types.Panel):
     def draw(self, context):
         doc = _current(context)
         layout = self.layout
-        for k, name in enumerate(doc.segmenter.part_names):
+        for k, name in enumerate(doc.view.part_names):
             op = layout.operator("harmseg.rename_part", text=f"{k}: {name}")
             op.label, op.name = k, name
         col = layout.column(align=True)

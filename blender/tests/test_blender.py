@@ -144,7 +144,7 @@ def test_candidate_rows_preview_and_accept_the_picked_row(clean, psb):
     bpy.ops.harmseg.accept()
     ref.accept(want)
     np.testing.assert_array_equal(part_attr(obj), ref.labels)
-    assert doc.segmenter.cut_rows == [row]
+    assert doc.view.cut_rows == [row]
 
 
 def test_parameters_of_the_panel_reach_the_segmenter(clean, psb):
@@ -155,7 +155,7 @@ def test_parameters_of_the_panel_reach_the_segmenter(clean, psb):
         bpy.ops.harmseg.stroke(vertices="1916 1949")
         ref = hs.Segmenter(m, preset="paper")
         doc = doc_of(clean, obj)
-        assert doc.segmenter.boundary == "as_cut"
+        assert doc.view.boundary == "as_cut"
         np.testing.assert_array_equal(doc.proposal.labels, ref.propose([STROKE]).labels)
     finally:
         s.preset = "default"
@@ -189,45 +189,45 @@ def test_undo_and_redo_keep_the_segmenter_in_step_with_the_mesh(clean, psb):
     bpy.ops.harmseg.accept()
     s1 = snapshot(obj)
     doc = doc_of(ext, obj)
-    labels1 = doc.segmenter.labels.copy()
+    labels1 = doc.view.labels.copy()
     bpy.ops.harmseg.stroke(vertices=" ".join(map(str, strokes[1])))
     bpy.ops.harmseg.accept()
     s2 = snapshot(obj)
-    labels2 = doc.segmenter.labels.copy()
+    labels2 = doc.view.labels.copy()
     seg_obj = doc.segmenter
 
     # Undo the second accept and its stroke: the Segmenter's own undo, no replay.
     restore(obj, s1)
     ext._after_undo()
     doc.wait()
-    assert doc.segmenter is seg_obj and doc.segmenter.n_parts == 2 and doc.proposal is None
-    np.testing.assert_array_equal(doc.segmenter.labels, labels1)
+    assert doc.segmenter is seg_obj and doc.view.n_parts == 2 and doc.proposal is None
+    np.testing.assert_array_equal(doc.view.labels, labels1)
     # Redo: the Segmenter's redo.
     restore(obj, s2)
     ext._after_undo()
-    assert doc.segmenter is seg_obj and doc.segmenter.n_parts == 3
-    np.testing.assert_array_equal(doc.segmenter.labels, labels2)
+    assert doc.segmenter is seg_obj and doc.view.n_parts == 3
+    np.testing.assert_array_equal(doc.view.labels, labels2)
     # Undo to the proposed first stroke: no cut, the proposal shown again.
     restore(obj, s_stroke)
     ext._after_undo()
     doc.wait()
-    assert doc.segmenter.n_parts == 1 and doc.strokes == [strokes[0]] and doc.proposal is not None
+    assert doc.view.n_parts == 1 and doc.strokes == [strokes[0]] and doc.proposal is not None
     # A different cut after the undo, then a restore of the lost branch: replayed from its session.
     bpy.ops.harmseg.stroke(vertices=" ".join(map(str, strokes[2])))
     bpy.ops.harmseg.accept()
     restore(obj, s2)
     ext._after_undo()
-    assert doc.segmenter.cuts == [strokes[0], strokes[1]] or [c[0] for c in doc.segmenter.cuts] == [strokes[0], strokes[1]]
-    np.testing.assert_array_equal(doc.segmenter.labels, labels2)
+    assert doc.view.cuts == [[strokes[0]], [strokes[1]]]
+    np.testing.assert_array_equal(doc.view.labels, labels2)
     # Back to before anything: one part again.
     restore(obj, s0)
     ext._after_undo()
     doc.wait()
-    assert doc.segmenter.n_parts == 1 and not doc.segmenter.cuts and doc.proposal is None
+    assert doc.view.n_parts == 1 and not doc.view.cuts and doc.proposal is None
     # The accepted labels Blender restored and the Segmenter's agree at every step above.
     restore(obj, s2)
     ext._after_undo()
-    np.testing.assert_array_equal(part_attr(obj), doc.segmenter.labels)
+    np.testing.assert_array_equal(part_attr(obj), doc.view.labels)
 
 
 def two_cuts(psb):
@@ -292,7 +292,7 @@ def test_a_session_saved_in_blender_replays_in_the_cli_and_the_reverse(clean, ps
     obj2, _ = load_161(psb)
     bpy.ops.harmseg.open_session(filepath=str(cli_out / "session.json"))
     np.testing.assert_array_equal(part_attr(obj2), hs.read_seg(cli_out / "labels.seg"))
-    assert doc_of(clean, obj2).segmenter.cuts == [[STROKE]]
+    assert doc_of(clean, obj2).view.cuts == [[STROKE]]
 
     # .seg export: one label per triangle of the .off written beside it.
     seg_path = tmp_path / "parts.seg"
@@ -334,7 +334,7 @@ def test_the_n_gon_rule_gives_a_split_polygon_the_label_of_most_of_its_area(clea
         bpy.context.scene.harmseg.boundary = "PRESET"
     me = obj.data
     doc = doc_of(clean, obj)
-    tri_labels = doc.segmenter.labels
+    tri_labels = doc.view.labels
     me.calc_loop_triangles()
     assert len(tri_labels) == len(me.loop_triangles) > len(me.polygons)
     # Independent of the extension's numpy: per polygon, sum its triangles' areas by label.
@@ -436,7 +436,7 @@ def test_proposals_run_in_the_background_and_the_newest_wins(clean, psb):
     token.cancel()
     with pytest.raises(hs.Cancelled):
         doc.call(lambda: doc.segmenter.propose([[1916, 1949]], cancel=token))
-    assert doc.segmenter.n_parts == 1
+    assert doc.view.n_parts == 1
 
 
 def test_a_picture_of_a_cut_renders_headless_with_cycles(clean, psb, tmp_path):
