@@ -8,8 +8,9 @@
 #   bash scripts/build-blender-extension.sh --wheel W  # bundle the wheel W
 #
 # Output: target/blender/harmseg_blender-<version>-<platform>.zip (the path is printed last).
-# Environment: HARMSEG_VENV (the main venv, with maturin; default ./.venv), HARMSEG_BLENDER_VENV
-# (a venv with bpy, for blender_ext.py; default ./.venv-blender).
+# Environment: HARMSEG_VENV (the main venv, with maturin, made if missing; default ./.venv),
+# HARMSEG_BLENDER_VENV (a venv with bpy, whose blender_ext.py packages; default ./.venv-blender;
+# without it, the `blender` on PATH packages).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -25,6 +26,12 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
+
+# maturin, in the main venv (made if missing, as scripts/test.sh makes it).
+if [ ! -x "$VENV/bin/maturin" ] && [ -z "$wheel" ]; then
+  [ -x "$VENV/bin/python" ] || "${PYTHON:-python3}" -m venv "$VENV"
+  "$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.5,<2"
+fi
 
 out=$PWD/target/blender
 rm -rf "$out/stage"
@@ -62,11 +69,18 @@ name=$(basename "$wheel")
 # The packaged manifest names the wheel and its platform.
 sed -i "s|^# wheels = .*|wheels = [\"./wheels/$name\"]\nplatforms = [\"$platform\"]|" "$stage/blender_manifest.toml"
 
-ext=$("$BVENV/bin/python" -c 'import importlib.util, pathlib, sys
-spec = importlib.util.find_spec("bpy")
-if spec is None: sys.exit("build-blender-extension.sh: bpy is not installed in this venv")
-root = pathlib.Path(spec.submodule_search_locations[0])
+# Blender's packager: a Blender on PATH, else blender_ext.py from the bpy wheel of $BVENV.
+if [ -x "$BVENV/bin/python" ] && "$BVENV/bin/python" -c 'import importlib.util, sys; sys.exit(importlib.util.find_spec("bpy") is None)'; then
+  ext=$("$BVENV/bin/python" -c 'import importlib.util, pathlib
+root = pathlib.Path(importlib.util.find_spec("bpy").submodule_search_locations[0])
 print(next(root.glob("*/scripts/addons_core/bl_pkg/cli/blender_ext.py")))')
-"$BVENV/bin/python" "$ext" validate "$stage"
-"$BVENV/bin/python" "$ext" build --source-dir "$stage" --output-dir "$out" --split-platforms
+  package() { "$BVENV/bin/python" "$ext" "$@"; }
+elif command -v blender > /dev/null; then
+  package() { blender --factory-startup --command extension "$@"; }
+else
+  echo "build-blender-extension.sh: needs Blender on PATH or bpy in $BVENV (pip install bpy==5.0.1 'numpy<2')" >&2
+  exit 1
+fi
+package validate "$stage"
+package build --source-dir "$stage" --output-dir "$out" --split-platforms
 ls "$out"/harmseg_blender-*-"${platform//-/_}".zip
