@@ -435,12 +435,32 @@ class HARMSEG_OT_draw(bpy.types.Operator):
                 msg = f"harmseg: {doc.error} | " + msg
         context.area.header_text_set(msg)
 
+    @staticmethod
+    def _in_view(context, event) -> bool:
+        """Whether the mouse is over the 3D view itself, not the sidebar, toolbar or headers
+        (which may overlap it)."""
+
+        def inside(r) -> bool:
+            return r.x <= event.mouse_x < r.x + r.width and r.y <= event.mouse_y < r.y + r.height
+
+        regions = context.area.regions
+        if any(r.type in {"UI", "TOOLS", "HEADER", "TOOL_HEADER", "ASSET_SHELF"} and r.width > 1 and inside(r) for r in regions):
+            return False
+        return any(r.type == "WINDOW" and inside(r) for r in regions)
+
     def _hit(self, context, event) -> Optional[int]:
         from bpy_extras import view3d_utils
 
         obj = context.active_object
-        region, rv3d = context.region, context.region_data
-        xy = (event.mouse_region_x, event.mouse_region_y)
+        # The viewport's main region (drawing may start from the sidebar's button, whose region
+        # is not the one under the mouse).
+        region = next((r for r in context.area.regions if r.type == "WINDOW"), None)
+        rv3d = context.space_data.region_3d
+        if region is None or rv3d is None:
+            return None
+        xy = (event.mouse_x - region.x, event.mouse_y - region.y)
+        if not (0 <= xy[0] < region.width and 0 <= xy[1] < region.height):
+            return None
         origin = view3d_utils.region_2d_to_origin_3d(region, rv3d, xy)
         direction = view3d_utils.region_2d_to_vector_3d(region, rv3d, xy)
         inv = obj.matrix_world.inverted()
@@ -457,21 +477,25 @@ class HARMSEG_OT_draw(bpy.types.Operator):
 
     def modal(self, context, event):
         context.area.tag_redraw()
+        if event.type == "MOUSEMOVE" and self._drawing:
+            v = self._hit(context, event)
+            if v is not None and (not self._path or self._path[-1] != v):
+                self._path.append(v)
+            return {"RUNNING_MODAL"}
+        if event.type == "MOUSEMOVE":
+            return {"PASS_THROUGH"}
         try:
-            doc = _doc(context)
+            doc = _doc(context, wait=False)
         except Refusal as e:
             self.report({"ERROR"}, str(e))
             return self._end(context)
         if event.type == "LEFTMOUSE" and event.value == "PRESS":
+            if not self._in_view(context, event):
+                return {"PASS_THROUGH"}  # the sidebar's buttons (rows, accept) keep working
             self._drawing, self._path, self._points = True, [], []
             self._extend, self._ctrl, self._alt = event.shift, event.ctrl, event.alt
             v = self._hit(context, event)
             if v is not None:
-                self._path.append(v)
-            return {"RUNNING_MODAL"}
-        if event.type == "MOUSEMOVE" and self._drawing:
-            v = self._hit(context, event)
-            if v is not None and (not self._path or self._path[-1] != v):
                 self._path.append(v)
             return {"RUNNING_MODAL"}
         if event.type == "LEFTMOUSE" and event.value == "RELEASE" and self._drawing:
@@ -496,7 +520,7 @@ class HARMSEG_OT_draw(bpy.types.Operator):
                     _propose(doc, before, wait=False)
                 else:
                     raise HarmsegBlenderError("harmseg: the stroke did not cross the surface: drag from one part into the other")
-                bpy.ops.ed.undo_push(message="harmseg stroke")
+                _undo_push("harmseg stroke")
             except Refusal as e:
                 self.report({"ERROR"}, str(e))
             self._status(context, doc)
@@ -511,7 +535,7 @@ class HARMSEG_OT_draw(bpy.types.Operator):
             try:
                 n = doc.accept()
                 self.report({"INFO"}, f"harmseg: {n} parts")
-                bpy.ops.ed.undo_push(message="harmseg accept")
+                _undo_push("harmseg accept")
             except Refusal as e:
                 self.report({"ERROR"}, str(e))
             self._status(context, doc)
@@ -519,7 +543,7 @@ class HARMSEG_OT_draw(bpy.types.Operator):
         if event.type == "ESC" and event.value == "PRESS":
             if doc.strokes:
                 doc.discard()
-                bpy.ops.ed.undo_push(message="harmseg discard")
+                _undo_push("harmseg discard")
                 self._status(context, doc)
                 return {"RUNNING_MODAL"}
             return self._end(context)
@@ -541,6 +565,12 @@ class HARMSEG_OT_draw(bpy.types.Operator):
         if context.area is not None:
             context.area.header_text_set(None)
         return {"FINISHED"}
+
+
+def _undo_push(message: str) -> None:
+    """One undo step for what the drawing operator just did (where Blender has an undo stack)."""
+    if bpy.ops.ed.undo_push.poll():
+        bpy.ops.ed.undo_push(message=message)
 
 
 _shader = None

@@ -481,3 +481,82 @@ def test_a_picture_of_a_cut_renders_headless_with_cycles(clean, psb, tmp_path):
         hue = c / c.sum()
         near = np.abs(px / np.maximum(px.sum(1, keepdims=True), 1e-6) - hue).max(1) < 0.04
         assert near.sum() > 50, mat.name
+
+
+class _Area:
+    def __init__(self):
+        self.header = None
+
+    def header_text_set(self, text):
+        self.header = text
+
+    def tag_redraw(self):
+        pass
+
+
+def test_the_drawing_operator_turns_mouse_input_into_strokes_marks_accept_and_discard(clean, psb):
+    """The modal operator's input handling, with scripted events: the ray cast under the mouse
+    (which needs a window) is replaced by the vertex each event lands on."""
+    import types
+
+    obj, m = load_161(psb)
+    op = types.SimpleNamespace(_drawing=False, _path=[], _points=[], _extend=False, _ctrl=False, _alt=False, _accept_when_ready=False, reports=[])
+    landing = iter([])
+    op._hit = lambda context, event: next(landing)
+    op._in_view = lambda context, event: True
+    op.report = lambda kind, msg: op.reports.append((kind, msg))
+    op._end = lambda context: {"FINISHED"}
+    for name in ("_status", "_after_wait"):
+        setattr(op, name, types.MethodType(getattr(clean.operators.HARMSEG_OT_draw, name), op))
+    ctx = types.SimpleNamespace(active_object=obj, scene=bpy.context.scene, area=_Area())
+
+    def ev(type_, value="NOTHING", shift=False, ctrl=False, alt=False):
+        return types.SimpleNamespace(type=type_, value=value, shift=shift, ctrl=ctrl, alt=alt)
+
+    modal = clean.operators.HARMSEG_OT_draw.modal
+
+    def drag(vertices, **mods):
+        nonlocal landing
+        landing = iter(vertices)
+        assert modal(op, ctx, ev("LEFTMOUSE", "PRESS", **mods)) == {"RUNNING_MODAL"}
+        for _ in vertices[1:]:
+            assert modal(op, ctx, ev("MOUSEMOVE")) == {"RUNNING_MODAL"}
+        assert modal(op, ctx, ev("LEFTMOUSE", "RELEASE")) == {"RUNNING_MODAL"}
+
+    # A drag over 1916 -> 1916 (repeated under the mouse) -> 1949 is the stroke [1916, 1949].
+    drag([1916, 1916, 1949])
+    doc = doc_of(clean, obj)
+    doc.wait()
+    assert doc.strokes == [STROKE] and doc.proposal is not None
+    ref = hs.Segmenter(m)
+    np.testing.assert_array_equal(doc.proposal.labels, ref.propose([STROKE]).labels)
+    # Shift adds a stroke to the cut; Ctrl-click an inside mark, Alt-click an outside one.
+    human = hs.read_seg(psb / "seg" / "161" / "161_0.seg")
+    other = [s for _, _, s in hs.simulate_strokes(m, human)][1]
+    drag(other, shift=True)
+    assert doc.strokes == [STROKE, other]
+    seg = ref.propose([STROKE, other])
+    v_in = int(m.faces[np.flatnonzero(seg.labels == 1)[0]][0])
+    v_out = int(m.faces[np.flatnonzero(seg.labels == 0)[0]][0])
+    drag([v_in], ctrl=True)
+    drag([v_out], alt=True)
+    assert doc.inside == [[v_in]] and doc.outside == [[v_out]]
+    doc.wait()
+    want = ref.propose([STROKE, other], inside=[v_in], outside=[v_out])
+    np.testing.assert_array_equal(doc.proposal.labels, want.labels)
+    # A drag off the surface is refused with a message and changes nothing.
+    drag([None, None])
+    assert any("did not cross the surface" in msg for _, msg in op.reports)
+    assert doc.strokes == [STROKE, other]
+    # Enter accepts (after the proposal is done), Esc discards, a second Esc ends drawing.
+    assert modal(op, ctx, ev("RET", "PRESS")) == {"RUNNING_MODAL"}
+    assert doc.view.n_parts == 2 and not doc.strokes
+    ref.accept(want)
+    np.testing.assert_array_equal(part_attr(obj), ref.labels)
+    drag([1916, 1949])
+    assert doc.strokes
+    assert modal(op, ctx, ev("ESC", "PRESS")) == {"RUNNING_MODAL"}
+    assert not doc.strokes and doc.proposal is None and doc.view.n_parts == 2
+    assert modal(op, ctx, ev("ESC", "PRESS")) == {"FINISHED"}
+    # Other input passes through to Blender (navigation).
+    assert modal(op, ctx, ev("MIDDLEMOUSE", "PRESS")) == {"PASS_THROUGH"}
