@@ -37,3 +37,16 @@ def psb():
             pytest.fail(f"benchmark data not found at {p} under CI=true; set HARMSEG_PSB")
         pytest.skip(f"benchmark data not found at {p}; set HARMSEG_PSB")
     return p
+
+
+def require(module: str, reason: str):
+    """``pytest.importorskip`` that fails under ``CI=true``: CI installs every optional package
+    (scripts/test.sh), so a missing one there is a broken install, not a reason to skip."""
+    if os.environ.get("CI") == "true":
+        import importlib
+
+        try:
+            return importlib.import_module(module)
+        except ImportError as e:
+            pytest.fail(f"{module} is not importable under CI=true ({e}): {reason}")
+    return pytest.importorskip(module, reason=reason)

@@ -183,13 +183,31 @@ def test_session_errors(tmp_path, psb):
         hs.Segmenter.load_session(tmp_path / "ball.json")
 
 
+def carried_back(r, before):
+    """The refinement's labels carried back to the original faces by area, in numpy: each face the
+    refinement covers takes the refined label with the largest share of its area (ties: the
+    smaller label), the others keep ``before``."""
+    V, F = r.mesh.vertices, r.mesh.faces
+    area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    k = int(r.labels.max()) + 1
+    uniq, inv = np.unique(r.parent_face * k + r.labels, return_inverse=True)
+    a = np.bincount(inv, weights=area)
+    face, lab = uniq // k, uniq % k
+    order = np.lexsort((lab, -a, face))
+    f = face[order]
+    first = order[np.r_[True, f[1:] != f[:-1]]]
+    out = np.array(before, np.int64).copy()
+    out[face[first]] = lab[first]
+    return out
+
+
 def test_segmenter_boundary_options(psb):
     mesh = hs.Mesh.load(psb / "off" / "161.off")
     for mode in ("optimize", "exact"):
         s = hs.Segmenter(mesh, boundary=mode, levels=1, preset="paper")
         seg = s.add_stroke([8732, 13695])
         assert seg.refinement is not None
-        np.testing.assert_array_equal(seg.refinement.original_labels, s.labels)
+        np.testing.assert_array_equal(s.labels, carried_back(seg.refinement, np.zeros(mesh.n_faces, np.int64)))
         assert s.n_parts == 2
     with pytest.raises(hs.HarmsegError, match="boundary"):
         hs.Segmenter(mesh, boundary="smooth", preset="paper")

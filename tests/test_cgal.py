@@ -30,6 +30,7 @@ import harmseg_rs as hs
 
 DATA = pathlib.Path(os.environ.get("HARMSEG_CGAL", "/tmp/harmseg-cgal"))
 SUFFIXES = {".off", ".obj", ".ply", ".stl"}
+TINY_SOLID = 40  # triangles: below this a one-stroke cut may fail by the method's own rule
 
 # What a file that is no triangle surface gets: the message must say so.
 NOT_A_SURFACE = (
@@ -110,7 +111,7 @@ def test_cgal_demo_meshes():
                     other_errors.append((name, msg))
                     break
                 if exclude_ends:
-                    cut_failed.append((name, msg))
+                    cut_failed.append((name, msg, mesh.n_faces))
                 else:
                     first_failed.append((name, msg))
         if seg is None:
@@ -142,4 +143,10 @@ def test_cgal_demo_meshes():
     assert not load_errors, f"surface meshes that do not load: {load_errors}"
     assert not other_errors, f"strokes refused for another reason than the method: {other_errors}"
     assert len(loaded) + len(not_surface) == len(files)
-    assert segmented, "no mesh segmented"
+    # The tolerated failures are bounded by what docs/RELIABILITY.md measured: the point sets
+    # (12 files) are no surfaces, and "segmentation failed" only on tiny solids (<= 40 triangles,
+    # where every candidate near a stroke end leaves one side empty).
+    assert len(not_surface) <= 12, f"more files refused as no surface than measured (12): {not_surface}"
+    big = [(n, m, f) for n, m, f in cut_failed if f > TINY_SOLID]
+    assert not big, f"segmentation failed on meshes of more than {TINY_SOLID} triangles: {big}"
+    assert len(segmented) >= 100, f"only {len(segmented)} of {len(loaded)} meshes segmented (measured: 108)"

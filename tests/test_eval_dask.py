@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 import harmseg_rs as hs
+from conftest import require
 
-distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed (pip install 'harmseg_rs[dask]')")
+distributed = require("dask.distributed", "dask[distributed] is not installed (pip install 'harmseg_rs[dask]')")
 
 
 def test_dask_run_equals_local_run(psb, tmp_path):

@@ -14,8 +14,9 @@ import scipy.sparse as sp
 
 import harmseg_rs as hs
 import meshes
+from conftest import require
 
-igl = pytest.importorskip("igl", reason="libigl (pip install libigl) is needed for these checks")
+igl = require("igl", "libigl (pip install libigl) is needed for these checks")
 
 
 def _tube():

@@ -54,6 +54,7 @@ def _every_guarded_test_compared_numbers():
 
 import meshes
 import reference as ref
+from conftest import require
 
 TOL_MATRIX = 1e-12
 TOL_FIELD = 1e-8
@@ -654,7 +655,7 @@ def test_reference_laplacian_rows_sum_to_zero(gen_case, kind):
 
 
 def test_reference_cotangent_matches_igl(gen_case):
-    igl = pytest.importorskip("igl")
+    igl = require("igl", "libigl (pip install libigl) is needed for this check")
     C = sp.csr_matrix(igl.cotmatrix(gen_case.V, gen_case.F))
     W = ref.edge_weights(gen_case.V, gen_case.F, "cotangent")
     # igl's cotmatrix is W off the diagonal and -rowsum(W) on it: -cotmatrix = D - W
@@ -663,7 +664,7 @@ def test_reference_cotangent_matches_igl(gen_case):
 
 
 def test_reference_dirichlet_matches_igl_harmonic(gen_case):
-    igl = pytest.importorskip("igl")
+    igl = require("igl", "libigl (pip install libigl) is needed for this check")
     s = gen_case.strokes[0]
     u = ref.field_dirichlet(gen_case.V, gen_case.F, [s], kind="cotangent")
     ui = igl.harmonic(gen_case.V, gen_case.F, np.array([s[0], s[-1]], dtype=np.int64),

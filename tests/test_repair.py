@@ -6,6 +6,7 @@ import pytest
 
 import harmseg_rs as hs
 import meshes
+from conftest import require
 
 
 def _octahedron():
@@ -66,7 +67,7 @@ def test_maps_round_trip():
 
 
 def test_trimesh_round_trip():
-    trimesh = pytest.importorskip("trimesh")
+    trimesh = require("trimesh", "trimesh (pip install trimesh) is needed for this check")
     V, F = meshes.tube(12, 20)
     tm = trimesh.Trimesh(V, F, process=False)
     m = hs.Mesh.from_trimesh(tm)

@@ -135,14 +135,21 @@ def test_update_equals_the_fresh_direct_path(psb):
         a = hs.Segmenter(mesh, preset="paper")
         b = hs.Segmenter(mesh, preset="paper")
         b.solve_method = "fresh"
+        compared = raised = 0
         for stroke in strokes_for(V, 4, seed=5):
             try:
                 x = a.propose([stroke])
             except hs.HarmsegError:
+                raised += 1
+                with pytest.raises(hs.HarmsegError):  # the fresh path refuses it too
+                    b.propose([stroke])
                 continue
             y = b.propose([stroke])
+            assert a.last_route == "update" and b.last_route == "fresh"
             assert rel(x.field, y.field) <= TOL_FIELD
             assert np.array_equal(np.asarray(x.labels), np.asarray(y.labels))
+            compared += 1
+        assert compared >= 2, f"{name}: {raised} of {compared + raised} strokes raised; too few compared"
     with pytest.raises(hs.HarmsegError):
         b.solve_method = "cholmod"
 

@@ -254,6 +254,9 @@ def test_timeout_and_ctrl_c_end_the_viewer(xenv, mesh, tmp_path, monkeypatch):
     # Ctrl+C while the window is open: the viewer is ended and KeyboardInterrupt raised.
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("SIGINT reaches the main thread only")
+    # A background job (`nohup bash .ci/run &`) starts with SIGINT ignored, and then Python installs
+    # no KeyboardInterrupt handler: install Python's own for this check, and put the old one back.
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
@@ -261,6 +264,7 @@ def test_timeout_and_ctrl_c_end_the_viewer(xenv, mesh, tmp_path, monkeypatch):
             hs.view(mesh, env=xenv, timeout=120)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, old)
     assert _viewer_children() == []
     # The temporary files are gone.
     assert list(tmp_path.iterdir()) == []

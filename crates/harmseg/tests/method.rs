@@ -163,13 +163,23 @@ fn cached_solver_matches_a_fresh_one() {
     let m = neck_tube();
     let k = WeightKind::default();
     let f = Formulation::default();
-    let solver = FieldSolver::new(&m, k, f).unwrap();
+    // A bare solver takes the fresh path; the Segmenter's cached solver keeps a factor and updates.
+    let mut solver = FieldSolver::new(&m, k, f).unwrap();
+    solver.set_method(SolveMethod::Update);
     let a = vec![vec![top(&m), bottom(&m)]];
     let b = vec![vec![5, 900]];
     let _ = solver.solve(&stroke_constraints(&a)).unwrap();
+    // The cached solver kept its numeric base factor: the second stroke was a low-rank update.
+    assert!(solver.is_factored(), "the first solve did not keep a base factor: no update path");
     let ub = solver.solve(&stroke_constraints(&b)).unwrap();
-    let fresh = harmonic_field(&m, &b, k, f).unwrap();
-    assert_eq!(ub, fresh);
+    // The fresh path factors the constrained system itself.
+    let mut fresh_solver = FieldSolver::new(&m, k, f).unwrap();
+    fresh_solver.set_method(SolveMethod::Fresh);
+    let fresh = fresh_solver.solve(&stroke_constraints(&b)).unwrap();
+    assert!(!fresh_solver.is_factored(), "the fresh path built a base factor");
+    let scale = fresh.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let diff = ub.iter().zip(&fresh).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    assert!(diff <= 1e-9 * scale, "update vs fresh: {diff:e}");
     // Least squares: the constraints hold to about 1/W^2 of the Laplacian residual.
     assert!((ub[5] - 1.0).abs() < 1e-3 && ub[900].abs() < 1e-3);
 }

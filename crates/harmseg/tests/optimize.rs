@@ -5,9 +5,27 @@
 use harmseg::mesh::NO_FACE;
 use harmseg::shapes::tube;
 use harmseg::*;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 mod common;
+
+/// The refinement's labels carried back to the original mesh by area, independently of the
+/// library's carry-back: each original face the refinement covers takes the refined label with
+/// the largest share of its area (ties: the smaller label); the other faces keep `before`.
+fn carried_back(r: &Refinement, before: &[usize]) -> Vec<usize> {
+    let areas = harmseg::mesh::face_areas(&r.mesh);
+    let mut per: HashMap<usize, BTreeMap<usize, f64>> = HashMap::new();
+    for (f, (&p, &l)) in r.parent_face.iter().zip(&r.labels).enumerate() {
+        *per.entry(p).or_default().entry(l).or_insert(0.0) += areas[f];
+    }
+    let mut out = before.to_vec();
+    for (p, by_label) in per {
+        let best = by_label.iter().fold((usize::MAX, f64::NEG_INFINITY), |acc, (&l, &a)| if a > acc.1 { (l, a) } else { acc });
+        out[p] = best.0;
+    }
+    out
+}
 
 
 fn fit(m: &Mesh, labels: &[usize], cut: &[Isoline]) -> (f64, f64) {
@@ -83,10 +101,11 @@ fn segmenter_optimizes_or_splits_every_cut() {
         let mut s = Segmenter::new(m.clone(), Params::paper()).unwrap();
         s.boundary = b;
         let first = s.add_stroke(&[ring(5.5) + 1, ring(3.0) + 7]).unwrap();
-        assert!(first.refinement.is_some());
+        let r1 = first.refinement.as_ref().unwrap();
+        assert_eq!(s.labels(), carried_back(r1, &vec![0; m.n_faces()]).as_slice(), "{b:?}: the first cut's labels");
         let second = s.add_stroke(&[ring(3.0) + 3, ring(0.5) + 9]).unwrap();
         let r = second.refinement.as_ref().unwrap();
-        assert_eq!(r.original_labels, s.labels());
+        assert_eq!(s.labels(), carried_back(r, &first.labels).as_slice(), "{b:?}: the second cut's labels");
         assert_eq!(s.n_parts(), 3, "{b:?}");
         let mut counts = [0usize; 3];
         for &l in s.labels() {

@@ -1,13 +1,13 @@
-//! Scale check on a ~1M-triangle teddy (ignored by default: about a minute on 2 cores).
-//! `cargo test --release -p harmseg-viewer --test scale -- --ignored --nocapture`
+//! Scale run on a ~1M-triangle teddy (about a minute on 2 cores): polygonizing, the viewer's
+//! mesh data, picking, loading a PLY into the viewer state, a stroke and an accept, timed.
+//! `cargo run --release -p harmseg-viewer --example scale`
+//! (A benchmark, not a test: speed is measured by benchmarks; it was an ignored test before.)
 
 use harmseg_viewer::state::MeshData;
 use harmseg_viewer::ViewerState;
 use std::time::{Duration, Instant};
 
-#[test]
-#[ignore]
-fn a_million_triangles() {
+fn main() {
     let t = Instant::now();
     let mesh = harmseg_viewer::sample::teddy_with_spacing(0.0068);
     println!("polygonized {} faces in {:.1} s", mesh.n_faces(), t.elapsed().as_secs_f64());
@@ -24,9 +24,10 @@ fn a_million_triangles() {
         worst = worst.max(t.elapsed());
     }
     println!("slowest of 200 picks: {:.1} us", worst.as_secs_f64() * 1e6);
-    assert!(worst < Duration::from_millis(1));
     // The whole stroke -> proposal path on the worker.
-    let path = std::env::temp_dir().join("harmseg-big-teddy.ply");
+    let dir = std::env::temp_dir().join(format!("harmseg-scale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("big-teddy.ply");
     data.mesh.save(&path).unwrap();
     let mut s = ViewerState::default();
     let t = Instant::now();
@@ -40,4 +41,5 @@ fn a_million_triangles() {
     let t = Instant::now();
     assert!(s.accept());
     println!("accept in {:.0} ms; {} parts", t.elapsed().as_secs_f64() * 1e3, s.n_parts());
+    std::fs::remove_dir_all(&dir).ok();
 }
