@@ -211,3 +211,28 @@ def test_a_session_replays_the_file_read_as_it_was(tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(hs.HarmsegError, match="reproduce"):
         hs.Segmenter.load_session(path)
+
+
+def test_a_replay_with_a_few_differing_labels_warns_with_the_count_and_strict_refuses(tmp_path):
+    V, F = necked_tube()
+    mesh = hs.Mesh(V, F)
+    s = hs.Segmenter(mesh)
+    s.accept(s.propose([FIRST]))
+    path = tmp_path / "s.json"
+    s.save_session(path)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an exact replay warns of nothing
+        exact = hs.Segmenter.load_session(path, mesh=mesh, strict=True)
+    np.testing.assert_array_equal(exact.labels, s.labels)
+    doc = json.loads(path.read_text())
+    for f in range(4):
+        doc["labels"][f] = 1 - doc["labels"][f]
+    path.write_text(json.dumps(doc))
+    n = len(doc["labels"])
+    with pytest.warns(UserWarning, match=f"4 of {n} triangles"):
+        t = hs.Segmenter.load_session(path, mesh=mesh)
+    np.testing.assert_array_equal(t.labels, s.labels)  # the replayed labels, the cuts'
+    with pytest.raises(hs.HarmsegError, match=f"4 of {n} triangles differ"):
+        hs.Segmenter.load_session(path, mesh=mesh, strict=True)

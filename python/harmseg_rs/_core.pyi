@@ -261,8 +261,11 @@ class Segmenter:
         """Session version 2 (docs/SESSION.md), the mesh path relative to the session file;
         ``mesh_path=None`` for a mesh made from arrays (replay with ``load_session(path, mesh=)``)."""
     @staticmethod
-    def load_session(path: _Path, mesh: Optional[Mesh] = None) -> Segmenter:
-        """Replays a session of any version, from the CLI, Python or the viewer (onto ``mesh`` if given)."""
+    def load_session(path: _Path, mesh: Optional[Mesh] = None, *, strict: bool = False) -> Segmenter:
+        """Replays a session of any version, from the CLI, Python or the viewer (onto ``mesh`` if
+        given). A replay whose labels differ from the session's in a few triangles (a tie broken
+        differently, up to 1%) opens with a ``UserWarning`` that counts them; ``strict=True``
+        refuses any difference."""
     def choose_row(self, seg: Segmentation, row: Optional[int]) -> Segmentation:
         """The cut candidate ``row`` makes (None: the score's choice), with this Segmenter's
         boundary mode; ``accept`` records the row."""

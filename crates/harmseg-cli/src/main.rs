@@ -60,6 +60,14 @@ enum Command {
         /// Format of the part meshes.
         #[arg(long, default_value = "obj", value_parser = ["obj", "ply", "off"])]
         format: String,
+        /// Replay on this copy of the session's mesh (same vertices and triangles, in the same
+        /// order) instead of the session's mesh file; its hash is not checked.
+        #[arg(long)]
+        mesh: Option<PathBuf>,
+        /// Refuse a replay whose labels differ from the session's at all (by default a few
+        /// differing triangles, up to 1%, open with a warning that counts them).
+        #[arg(long)]
+        strict: bool,
     },
 }
 
@@ -251,7 +259,7 @@ fn main() -> ExitCode {
         }
         Command::Info { mesh, load } => info(&mesh, &load.options()),
         Command::Eval(a) => eval(a),
-        Command::Replay { session, output, format } => replay(&session, &output, &format),
+        Command::Replay { session, output, format, mesh, strict } => replay(&session, &output, &format, mesh.as_deref(), strict),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -525,11 +533,23 @@ fn info(path: &Path, opts: &LoadOptions) -> harmseg::Result<()> {
     }
 }
 
-fn replay(session: &Path, out: &Path, format: &str) -> harmseg::Result<()> {
+fn replay(session: &Path, out: &Path, format: &str, mesh: Option<&Path>, strict: bool) -> harmseg::Result<()> {
+    use harmseg::session::ReplayCheck;
     let sess = Session::load(session)?;
-    let s = sess.replay()?;
+    let on = mesh.map(|p| sess.load_mesh_from(p)).transpose()?;
+    let check = if strict { ReplayCheck::Strict } else { ReplayCheck::Tolerant };
+    let r = sess.replay_checked(on, check, &harmseg::Progress::none())?;
+    if r.differing > 0 {
+        eprintln!(
+            "harmseg: warning: {} of {} triangles got another label than the session saved (a tie broken differently, \
+             e.g. by another CPU or version); the replayed labels are written (--strict refuses)",
+            r.differing, r.total
+        );
+    }
+    let s = r.segmenter;
     // Saved again from the replayed Segmenter: the current schema, the mesh path relative to `out`.
-    let again = Session::from_segmenter(sess.mesh_path().as_deref(), &s)?;
+    let mesh_path = mesh.map(Path::to_path_buf).or_else(|| sess.mesh_path());
+    let again = Session::from_segmenter(mesh_path.as_deref(), &s)?;
     let files = write_outputs(s.mesh(), s.labels(), out, format)?;
     again.save(&out.join("session.json"))?;
     println!("replayed {} cuts of {}", sess.cuts.len(), session.display());

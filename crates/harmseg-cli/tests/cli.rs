@@ -376,3 +376,48 @@ fn sigma_and_weight_apply_to_the_preset_or_are_refused() {
         assert!(!o.status.success() && stderr.contains(word), "{flags:?}: {stderr}");
     }
 }
+
+/// `replay --mesh FILE` replays on another copy of the mesh (elsewhere, under another name); a
+/// session whose labels differ in a few triangles opens with a warning that counts them, and
+/// `--strict` refuses it.
+#[test]
+fn replay_on_another_copy_of_the_mesh_warns_of_differing_labels_and_strict_refuses() {
+    let d = scratch("replay-mesh");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let out = d.join("out");
+    let (o, _, stderr) =
+        run(bin().args(["segment"]).arg(&mesh).args(["--stroke", &top.to_string(), &bottom.to_string(), "-o"]).arg(&out));
+    assert!(o.status.success(), "stderr: {stderr}");
+    let labels = harmseg::io::read_seg(&out.join("labels.seg")).unwrap();
+    // The mesh moves away: the session's path no longer opens, --mesh gives the copy.
+    let copy = d.join("elsewhere").join("copy.off");
+    std::fs::create_dir_all(copy.parent().unwrap()).unwrap();
+    std::fs::rename(&mesh, &copy).unwrap();
+    let (o, _, stderr) = run(bin().arg("replay").arg(out.join("session.json")).arg("-o").arg(d.join("no")));
+    assert!(!o.status.success(), "replayed without its mesh file");
+    assert!(stderr.contains("neck.off"), "{stderr}");
+    let again = d.join("again");
+    let (o, _, stderr) = run(bin().arg("replay").arg(out.join("session.json")).arg("--mesh").arg(&copy).arg("-o").arg(&again));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(!stderr.contains("warning"), "an exact replay warns: {stderr}");
+    assert_eq!(harmseg::io::read_seg(&again.join("labels.seg")).unwrap(), labels);
+    // The session written again points at the copy.
+    let written = harmseg::session::Session::load(&again.join("session.json")).unwrap();
+    assert_eq!(written.mesh_path().unwrap().canonicalize().unwrap(), copy.canonicalize().unwrap());
+    // A few triangles relabelled in the saved session: a warning with the count, or --strict refuses.
+    let path = out.join("session.json");
+    let mut json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let n = json["labels"].as_array().unwrap().len();
+    for f in 0..3 {
+        let l = json["labels"][f].as_u64().unwrap();
+        json["labels"][f] = serde_json::json!(1 - l);
+    }
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    let (o, _, stderr) = run(bin().arg("replay").arg(&path).arg("--mesh").arg(&copy).arg("-o").arg(d.join("warned")));
+    assert!(o.status.success(), "stderr: {stderr}");
+    assert!(stderr.contains(&format!("warning: 3 of {n} triangles")), "{stderr}");
+    assert_eq!(harmseg::io::read_seg(&d.join("warned").join("labels.seg")).unwrap(), labels, "the replayed labels are written");
+    let (o, _, stderr) = run(bin().arg("replay").arg(&path).arg("--mesh").arg(&copy).arg("--strict").arg("-o").arg(d.join("strict")));
+    assert!(!o.status.success(), "--strict opened a differing replay");
+    assert!(stderr.contains(&format!("3 of {n} triangles differ")), "{stderr}");
+}

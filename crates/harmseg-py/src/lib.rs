@@ -866,20 +866,27 @@ impl PySegmenter {
     /// Loads a session file (any version, from the CLI, Python or the viewer) and replays it: the
     /// Segmenter with the same cuts (undo history included), parts and labels. With `mesh`, the
     /// cuts are replayed on that mesh instead of the session's mesh file.
+    /// A replay whose labels differ from the session's in a few triangles (a tie broken
+    /// differently, up to 1%) opens with a `UserWarning` that counts them; `strict=True` refuses
+    /// any difference.
     #[staticmethod]
-    #[pyo3(signature = (path, mesh=None))]
-    fn load_session(py: Python<'_>, path: PathBuf, mesh: Option<&PyMesh>) -> PyResult<Self> {
+    #[pyo3(signature = (path, mesh=None, *, strict=false))]
+    fn load_session(py: Python<'_>, path: PathBuf, mesh: Option<&PyMesh>, strict: bool) -> PyResult<Self> {
         let m = mesh.map(|m| m.inner.clone());
-        let s = py
-            .detach(|| {
-                let sess = hs::session::Session::load(&path)?;
-                match m {
-                    Some(m) => sess.replay_on(m),
-                    None => sess.replay(),
-                }
-            })
+        let check = if strict { hs::session::ReplayCheck::Strict } else { hs::session::ReplayCheck::Tolerant };
+        let r = py
+            .detach(|| hs::session::Session::load(&path)?.replay_checked(m, check, &hs::Progress::none()))
             .map_err(err)?;
-        Ok(PySegmenter { inner: s })
+        if r.differing > 0 {
+            let msg = std::ffi::CString::new(format!(
+                "{} of {} triangles got another label than the session saved (a tie broken differently); the replayed \
+                 labels are kept (strict=True refuses)",
+                r.differing, r.total
+            ))
+            .unwrap_or_default();
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+        }
+        Ok(PySegmenter { inner: r.segmenter })
     }
     /// The cut candidate `row` of a proposal would make (None: the score's choice), from its
     /// kept field and with this Segmenter's boundary mode; `accept` records the row.

@@ -373,13 +373,46 @@ impl Session {
         self.mesh.path.as_ref().map(PathBuf::from)
     }
 
-    /// Loads the mesh (checking its hash), replays every cut and checks the labels.
+    /// Loads the mesh (checking its hash), replays every cut and checks the labels
+    /// ([`ReplayCheck::Tolerant`]).
     pub fn replay(&self) -> Result<Segmenter> {
         self.replay_with(&Progress::none())
     }
 
     /// [`Session::replay`], reporting each stage to `progress`.
     pub fn replay_with(&self, progress: &Progress) -> Result<Segmenter> {
+        Ok(self.replay_checked(None, ReplayCheck::Tolerant, progress)?.segmenter)
+    }
+
+    /// Replays the session on `mesh` (`None`: the session's mesh file, its hash checked) and
+    /// compares the labels with the session's under `check`; the result counts the triangles
+    /// whose label differs, for the caller to warn about.
+    pub fn replay_checked(&self, mesh: Option<Arc<Mesh>>, check: ReplayCheck, progress: &Progress) -> Result<Replayed> {
+        let mesh = match mesh {
+            Some(m) => m,
+            None => self.load_mesh(progress)?,
+        };
+        let segmenter = self.replay_cuts(mesh, progress)?;
+        let (differing, total) = self.differing(&segmenter);
+        let refuse = match check {
+            ReplayCheck::Strict => differing > 0,
+            ReplayCheck::Tolerant => differing as f64 > REPLAY_TOLERANCE * total as f64,
+        };
+        if refuse {
+            let limit = match check {
+                ReplayCheck::Strict => "none may (strict)".to_string(),
+                ReplayCheck::Tolerant => format!("more than {}%", 100.0 * REPLAY_TOLERANCE),
+            };
+            return Err(HarmsegError::Failed(format!(
+                "replaying the session's cuts does not reproduce its labels: {differing} of {total} triangles differ, \
+                 {limit} (was it made by another version?)"
+            )));
+        }
+        Ok(Replayed { segmenter, differing, total })
+    }
+
+    /// The session's mesh file, read as it was (its load options), refused if its hash changed.
+    fn load_mesh(&self, progress: &Progress) -> Result<Arc<Mesh>> {
         let mesh_path = self.mesh_path().ok_or_else(|| {
             HarmsegError::InvalidParameter(
                 "the session's mesh has no file (it was made from arrays or the generated sample): replay it on the mesh"
@@ -396,8 +429,13 @@ impl Session {
                 )));
             }
         }
-        let mesh = Arc::new(Mesh::load_with(&mesh_path, &self.mesh.load.unwrap_or_default())?);
-        self.replay_on_with(mesh, progress)
+        Ok(Arc::new(Mesh::load_with(&mesh_path, &self.mesh.load.unwrap_or_default())?))
+    }
+
+    /// Loads `path` as the session's mesh was loaded (its load options), without the hash check:
+    /// another copy of the mesh (`harmseg replay --mesh`). Its counts are checked by the replay.
+    pub fn load_mesh_from(&self, path: &Path) -> Result<Arc<Mesh>> {
+        Ok(Arc::new(Mesh::load_with(path, &self.mesh.load.unwrap_or_default())?))
     }
 
     /// Replays every cut on `mesh` (the mesh the session was made on, e.g. from arrays) and
@@ -408,6 +446,11 @@ impl Session {
 
     /// [`Session::replay_on`], reporting each cut to `progress`.
     pub fn replay_on_with(&self, mesh: Arc<Mesh>, progress: &Progress) -> Result<Segmenter> {
+        Ok(self.replay_checked(Some(mesh), ReplayCheck::Tolerant, progress)?.segmenter)
+    }
+
+    /// Every cut replayed on `mesh`, with the session's parameters and parts.
+    fn replay_cuts(&self, mesh: Arc<Mesh>, progress: &Progress) -> Result<Segmenter> {
         // A version 1 viewer file has no counts (0 and 0).
         let known = self.mesh.n_vertices > 0 || self.mesh.n_faces > 0;
         if known && (mesh.n_file_vertices() != self.mesh.n_vertices || mesh.n_file_faces() != self.mesh.n_faces) {
@@ -448,30 +491,48 @@ impl Session {
         for (label, part) in self.parts.iter().enumerate().take(s.n_parts()) {
             s.set_part(label, part.into())?;
         }
-        if !self.labels.is_empty() {
-            let replayed = s.mesh().labels_to_file(s.labels());
-            let differ = if replayed.len() == self.labels.len() {
-                replayed.iter().zip(&self.labels).filter(|(a, b)| a != b).count()
-            } else {
-                replayed.len().max(self.labels.len())
-            };
-            // A tie broken differently (another CPU, solver or version) moves a few faces; the
-            // user's work still opens. More than that is another segmentation.
-            if differ as f64 > REPLAY_TOLERANCE * self.labels.len() as f64 {
-                return Err(HarmsegError::Failed(format!(
-                    "replaying the session's cuts does not reproduce its labels: {differ} of {} triangles differ, more \
-                     than {}% (was it made by another version?)",
-                    self.labels.len(),
-                    100.0 * REPLAY_TOLERANCE
-                )));
-            }
-        }
         Ok(s)
+    }
+
+    /// (triangles whose replayed label differs from the session's, the session's triangles);
+    /// (0, 0) for a session without labels (version 1).
+    fn differing(&self, s: &Segmenter) -> (usize, usize) {
+        if self.labels.is_empty() {
+            return (0, 0);
+        }
+        let replayed = s.mesh().labels_to_file(s.labels());
+        let differ = if replayed.len() == self.labels.len() {
+            replayed.iter().zip(&self.labels).filter(|(a, b)| a != b).count()
+        } else {
+            replayed.len().max(self.labels.len())
+        };
+        (differ, self.labels.len())
     }
 }
 
-/// The share of triangles whose replayed label may differ from the session's (docs/SESSION.md).
+/// The share of triangles whose replayed label may differ from the session's under
+/// [`ReplayCheck::Tolerant`] (docs/SESSION.md).
 pub const REPLAY_TOLERANCE: f64 = 0.01;
+
+/// How a replay compares its labels with the session's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReplayCheck {
+    /// A tie broken differently (another CPU, solver or version) moves a few faces and the
+    /// user's work still opens, with the count ([`Replayed::differing`]); more than
+    /// [`REPLAY_TOLERANCE`] of the triangles is another segmentation and refused.
+    #[default]
+    Tolerant,
+    /// Any difference is refused.
+    Strict,
+}
+
+/// A replayed session: the Segmenter and how many of its triangles' labels differ from the
+/// session's (to warn about).
+pub struct Replayed {
+    pub segmenter: Segmenter,
+    pub differing: usize,
+    pub total: usize,
+}
 
 fn at_cut(i: usize, e: HarmsegError) -> HarmsegError {
     match e {

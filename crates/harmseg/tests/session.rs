@@ -360,6 +360,18 @@ fn a_replay_tolerates_a_few_differing_triangles_and_refuses_more() {
     }
     let r = sess.replay_on(m.clone()).expect("a few differing triangles still open");
     assert_eq!(r.labels(), s.labels(), "the replayed labels are the cuts'");
+    // The checked replay counts them for the warning; strict refuses them.
+    use harmseg::session::ReplayCheck;
+    let checked = sess.replay_checked(Some(m.clone()), ReplayCheck::Tolerant, &harmseg::Progress::none()).unwrap();
+    assert_eq!((checked.differing, checked.total), (few, n));
+    match sess.replay_checked(Some(m.clone()), ReplayCheck::Strict, &harmseg::Progress::none()) {
+        Err(HarmsegError::Failed(msg)) => assert!(msg.contains(&format!("{few} of {n} triangles differ")) && msg.contains("strict"), "{msg}"),
+        other => panic!("strict replay opened {few} differing triangles: {:?}", other.map(|r| r.differing)),
+    }
+    // An exact session opens strict, with nothing to warn about.
+    let exact = Session::from_segmenter(None, &s).unwrap();
+    let r = exact.replay_checked(Some(m.clone()), ReplayCheck::Strict, &harmseg::Progress::none()).unwrap();
+    assert_eq!(r.differing, 0);
     for f in few..few + n / 10 {
         sess.labels[f] = (sess.labels[f] + 1) % s.n_parts();
     }
