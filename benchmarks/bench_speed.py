@@ -114,9 +114,9 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
     elif tool == "harmseg_field":
         meshes = [hs.Mesh(V, F) for _ in range(runs)]
         it = iter(meshes)
-        out["first"], out["runs_first"] = timed(lambda: hs.harmonic_field(next(it), [s1]), runs, budget)
+        out["first"], out["runs_first"] = timed(lambda: hs.harmonic_field(next(it), [s1], preset="paper"), runs, budget)
         mesh = meshes[0]
-        out["later"], out["runs_later"] = timed(lambda: hs.harmonic_field(mesh, [s2]), runs, budget)
+        out["later"], out["runs_later"] = timed(lambda: hs.harmonic_field(mesh, [s2], preset="paper"), runs, budget)
     elif tool == "cholmod":
         from sksparse.cholmod import analyze
         import scipy.sparse as sp

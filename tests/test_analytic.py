@@ -223,7 +223,7 @@ def test_least_squares_field_along_tube(kind):
     mesh = hs.Mesh(V, F)
     start = (n_along - 1) * n_around + 2  # a vertex of the top ring
     end = 5  # a vertex of the bottom ring
-    u = np.asarray(hs.harmonic_field(mesh, [[start, end]], kind=kind))
+    u = np.asarray(hs.harmonic_field(mesh, [[start, end]], kind=kind, preset="paper"))
     assert u.shape == (len(V),)
     assert np.all(np.isfinite(u))
     assert u[start] > 0.99
@@ -241,7 +241,7 @@ def test_dirichlet_field_along_tube(kind):
     mesh = hs.Mesh(V, F)
     start = (n_along - 1) * n_around + 2
     end = 5
-    u = np.asarray(hs.harmonic_field(mesh, [[start, end]], formulation="dirichlet", kind=kind))
+    u = np.asarray(hs.harmonic_field(mesh, [[start, end]], formulation="dirichlet", kind=kind, preset="paper"))
     assert u[start] == 1.0 and u[end] == 0.0
     assert u.min() >= -1e-12 and u.max() <= 1 + 1e-12
     ring_mean = u.reshape(n_along, n_around).mean(axis=1)
@@ -254,7 +254,7 @@ def test_dirichlet_field_is_harmonic_at_free_vertices():
     mesh = hs.Mesh(V, F)
     p, q = int(np.argmax(V[:, 0])), int(np.argmin(V[:, 0]))
     for kind in KINDS:
-        u = np.asarray(hs.harmonic_field(mesh, [[p, q]], formulation="dirichlet", kind=kind))
+        u = np.asarray(hs.harmonic_field(mesh, [[p, q]], formulation="dirichlet", kind=kind, preset="paper"))
         W = sp.csr_matrix(hs.edge_weights(mesh, kind=kind), dtype=np.float64)
         Ws = 0.5 * (W + W.T)
         r = np.asarray(Ws.sum(axis=1)).ravel() * u - Ws @ u
@@ -323,7 +323,7 @@ def test_segment_strip_two_connected_sides():
     # the cut line crosses the whole strip: at least its height long
     assert length >= sy - 1e-9
     # the field is the least-squares field of the stroke (same defaults)
-    u = np.asarray(hs.harmonic_field(mesh, [[left, right]]))
+    u = np.asarray(hs.harmonic_field(mesh, [[left, right]], preset="paper"))
     assert np.abs(np.asarray(seg.field) - u).max() <= 1e-12
 
 

@@ -129,11 +129,11 @@ def _sphere():
 
 
 def _field(mesh, strokes):
-    return hs.harmonic_field(mesh, strokes)
+    return hs.harmonic_field(mesh, strokes, preset="paper")
 
 
 def _field_dirichlet(mesh, strokes):
-    return hs.harmonic_field(mesh, strokes, formulation="dirichlet")
+    return hs.harmonic_field(mesh, strokes, formulation="dirichlet", preset="paper")
 
 
 def _segment(mesh, strokes):
@@ -332,7 +332,7 @@ def test_field_finite(name, kind, formulation):
     mesh = hs.Mesh(V, F)
     axis = int(np.argmax(V.max(0) - V.min(0)))
     p, q = int(np.argmax(V[:, axis])), int(np.argmin(V[:, axis]))
-    u = np.asarray(hs.harmonic_field(mesh, [[p, q]], formulation=formulation, kind=kind))
+    u = np.asarray(hs.harmonic_field(mesh, [[p, q]], formulation=formulation, kind=kind, preset="paper"))
     assert u.shape == (len(V),)
     assert np.all(np.isfinite(u))
     assert u[p] > 0.99 and u[q] < 0.01
@@ -364,7 +364,7 @@ def test_component_without_stroke_is_zero(formulation):
     n1 = len(V) // 2
     p = int(np.argmax(V[:n1, 2]))
     q = int(np.argmin(V[:n1, 2]))
-    u = np.asarray(hs.harmonic_field(mesh, [[p, q]], formulation=formulation, kind="cotangent"))
+    u = np.asarray(hs.harmonic_field(mesh, [[p, q]], formulation=formulation, kind="cotangent", preset="paper"))
     assert np.all(np.isfinite(u))
     assert np.abs(u[n1:]).max() <= 1e-9
     assert u[p] > 0.99 and u[q] < 0.01

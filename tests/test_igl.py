@@ -106,7 +106,7 @@ def _farthest_pairs(V, k):
 
 def _check_harmonic(V, F, strokes):
     mesh = hs.Mesh(V, F)
-    u = hs.harmonic_field(mesh, strokes, formulation="dirichlet", kind="cotangent")
+    u = hs.harmonic_field(mesh, strokes, formulation="dirichlet", kind="cotangent", preset="paper")
     u = np.asarray(u)
     assert u.shape == (len(V),)
     assert np.all(np.isfinite(u))

@@ -94,7 +94,7 @@ def assert_terms_match(V, F, u, tau, h, strokes, inside=(), outside=(), **kw):
 def tube_case():
     V, F = necked_tube()
     mesh = hs.Mesh(V, F)
-    u = hs.harmonic_field(mesh, [FIRST], kind="cotangent")
+    u = hs.harmonic_field(mesh, [FIRST], kind="cotangent", preset="paper")
     seg = hs.segment(mesh, [FIRST])
     return V, F, u, seg.tau
 

@@ -318,7 +318,7 @@ def test_stroke_path_array_input(gen_case):
 @pytest.mark.parametrize("formulation", ["least_squares", "dirichlet"])
 def test_field(case, formulation):
     got = np.asarray(hs.harmonic_field(case.mesh, case.strokes, formulation=formulation,
-                                       weight=1000.0, kind="concavity", sigma=0.5))
+                                       weight=1000.0, kind="concavity", sigma=0.5, preset="paper"))
     want = ref_field(case, formulation)
     err = rel_diff(got, want)
     assert err <= TOL_FIELD, f"{case.name} {formulation}: relative field diff {err:.3e}"
@@ -328,7 +328,7 @@ def test_field(case, formulation):
 @pytest.mark.parametrize("kind", ["uniform", "cotangent"])
 def test_field_kinds(gen_case, formulation, kind):
     got = np.asarray(hs.harmonic_field(gen_case.mesh, gen_case.strokes, formulation=formulation,
-                                       weight=1000.0, kind=kind, sigma=0.5))
+                                       weight=1000.0, kind=kind, sigma=0.5, preset="paper"))
     want = ref_field(gen_case, formulation, kind)
     assert rel_diff(got, want) <= TOL_FIELD
 
@@ -336,7 +336,7 @@ def test_field_kinds(gen_case, formulation, kind):
 @pytest.mark.parametrize("weight", [10.0, 1e5])
 def test_field_weight(gen_case, weight):
     got = np.asarray(hs.harmonic_field(gen_case.mesh, gen_case.strokes,
-                                       formulation="least_squares", weight=weight))
+                                       formulation="least_squares", weight=weight, preset="paper"))
     want = ref.field_least_squares(gen_case.V, gen_case.F, gen_case.strokes, W=weight)
     assert rel_diff(got, want) <= TOL_FIELD
 
@@ -349,7 +349,7 @@ def test_field_two_strokes(gen_case):
     s2 = [int(nb[s[0]][0]), int(nb[s[1]][-1])]
     strokes = [s, s2]
     for form in ["least_squares", "dirichlet"]:
-        got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, formulation=form))
+        got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, formulation=form, preset="paper"))
         want = ref.harmonic_field(gen_case.V, gen_case.F, strokes, form)
         assert rel_diff(got, want) <= TOL_FIELD, form
 
@@ -360,7 +360,7 @@ def test_field_pinned_component():
     mesh = hs.Mesh(V, F)
     s = extremes(V[: len(V) // 2], 0)
     for form in ["least_squares", "dirichlet"]:
-        got = np.asarray(hs.harmonic_field(mesh, [s], formulation=form))
+        got = np.asarray(hs.harmonic_field(mesh, [s], formulation=form, preset="paper"))
         want = ref.harmonic_field(V, F, [s], form)
         assert np.all(np.isfinite(got))
         assert rel_diff(got, want) <= TOL_FIELD, form
@@ -718,9 +718,9 @@ def test_segment_benchmark_axes(psb, mid, formulation):
             u = ref.harmonic_field(V, F, strokes, formulation)
         except ref.ReferenceError_:
             with pytest.raises(hs.HarmsegError):
-                hs.harmonic_field(mesh, strokes, formulation=formulation)
+                hs.harmonic_field(mesh, strokes, formulation=formulation, preset="paper")
             continue
-        assert rel_diff(hs.harmonic_field(mesh, strokes, formulation=formulation), u) <= TOL_FIELD, what
+        assert rel_diff(hs.harmonic_field(mesh, strokes, formulation=formulation, preset="paper"), u) <= TOL_FIELD, what
         try:
             ref.segment_from_field(V, F, strokes, u)
         except ref.ReferenceError_:
@@ -738,11 +738,11 @@ def test_field_shared_start(gen_case):
     nb = ref.Topology(gen_case.F, len(gen_case.V)).neighbours()
     strokes = [s, [s[0], int(nb[s[1]][0])]]
     for form in ["least_squares", "dirichlet"]:
-        got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, formulation=form))
+        got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, formulation=form, preset="paper"))
         want = ref.harmonic_field(gen_case.V, gen_case.F, strokes, form)
         assert rel_diff(got, want) <= TOL_FIELD, form
     # a small W makes the double penalty visible (~1e-4 with W = 10, ~5e-9 with W = 1000)
-    got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, weight=10.0))
+    got = np.asarray(hs.harmonic_field(gen_case.mesh, strokes, weight=10.0, preset="paper"))
     want = ref.field_least_squares(gen_case.V, gen_case.F, strokes, W=10.0)
     assert rel_diff(got, want) <= TOL_FIELD
     want = ref_segment(gen_case, "least_squares", "concavity", strokes)

@@ -340,11 +340,18 @@ def stroke_path(mesh: Mesh, stroke: _Stroke) -> npt.NDArray[np.int64]: ...
 def harmonic_field(
     mesh: Mesh,
     strokes: Sequence[_Stroke],
-    formulation: _Formulation = "least_squares",
+    formulation: Optional[_Formulation] = None,
     weight: float = 1000.0,
-    kind: _Kind = "concavity",
+    kind: Optional[_Kind] = None,
     sigma: float = 0.5,
-) -> npt.NDArray[np.float64]: ...
+    preset: Literal["default", "paper"] = "default",
+    end_fraction: Optional[float] = None,
+) -> npt.NDArray[np.float64]:
+    """The harmonic field of the strokes (METHOD.md 4) with the defaults of :func:`segment` and
+    :class:`Segmenter`: ``harmonic_field(mesh, s)`` is ``segment(mesh, s).field``. ``preset``
+    "default" (cotangent weights, least squares, the path near each end constrained,
+    ``end_fraction=0.1``) or "paper" (concavity weights, the ends only); arguments given
+    override it."""
 def isolines(mesh: Mesh, u: npt.ArrayLike, values: Union[float, npt.ArrayLike]) -> list[Isoline]: ...
 def score_isolines(
     radii: Sequence[float], t: Optional[float] = None, sigma: float = 2.0

@@ -1110,23 +1110,31 @@ fn stroke_path<'py>(py: Python<'py>, mesh: &PyMesh, stroke: &Bound<'py, PyAny>) 
     Ok(labels_arr(py, &p.iter().map(|&v| mesh.inner.vertex_to_file(v)).collect::<Vec<_>>()))
 }
 
+/// The harmonic field of `strokes` (METHOD.md 4) with the defaults of `segment` and the
+/// Segmenter: the preset's weights, formulation and constraints (`end_fraction`: under
+/// "default", the path near each end; under "paper", the ends only), so that
+/// `harmonic_field(mesh, s)` is `segment(mesh, s).field`.
 #[pyfunction]
-#[pyo3(signature = (mesh, strokes, formulation="least_squares", weight=1000.0, kind="concavity", sigma=0.5))]
+#[pyo3(signature = (mesh, strokes, formulation=None, weight=1000.0, kind=None, sigma=0.5, preset="default", end_fraction=None))]
+#[allow(clippy::too_many_arguments)]
 fn harmonic_field<'py>(
     py: Python<'py>,
     mesh: &PyMesh,
     strokes: &Bound<'py, PyAny>,
-    formulation: &str,
+    formulation: Option<&str>,
     weight: f64,
-    kind: &str,
+    kind: Option<&str>,
     sigma: f64,
+    preset: &str,
+    end_fraction: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let s = mesh.strokes_in(&strokes_from(strokes)?)?;
-    let (k, f) = params(kind, sigma, formulation, weight)?;
+    let p = make_params(preset, None, formulation, weight, kind, sigma, None, None, None, end_fraction, None)?;
     let u = py
         .detach(|| -> hs::Result<Vec<f64>> {
             hs::strokes::validate_strokes(&mesh.inner, &s)?;
-            mesh.solver(k, f)?.solve(&hs::field::stroke_constraints(&s))
+            let constraints = hs::constraints::path_constraints(&mesh.inner, &s, p.end_fraction)?;
+            mesh.solver(p.kind, p.formulation)?.solve(&constraints)
         })
         .map_err(err)?;
     Ok(mesh.inner.vertex_values_to_file(&u, 0.0).into_pyarray(py))
