@@ -215,6 +215,16 @@ struct SegmentArgs {
     /// 0.1; the paper's 0).
     #[arg(long)]
     end_fraction: Option<f64>,
+    /// Centre t of the centre-ness term (METHOD.md 6; default: N'/2 over the N' candidates).
+    #[arg(long)]
+    t: Option<f64>,
+    /// Sigma of the score's concavity kernel (METHOD.md 6; default 2).
+    #[arg(long)]
+    score_sigma: Option<f64>,
+    /// Never choose the first or last candidate (`--exclude-ends`, or `--exclude-ends=false`;
+    /// default: the preset's, true for `default`, false for `paper`).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    exclude_ends: Option<bool>,
     /// eta of the boundary energy (with --refine).
     #[arg(long, default_value_t = 0.5)]
     eta: f64,
@@ -385,6 +395,15 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
     }
     if let Some(f) = a.end_fraction {
         params.end_fraction = f;
+    }
+    if let Some(t) = a.t {
+        params.t = Some(t);
+    }
+    if let Some(sigma) = a.score_sigma {
+        params.score_sigma = sigma;
+    }
+    if let Some(e) = a.exclude_ends {
+        params.exclude_ends = e;
     }
     // --sigma and --weight refine the weights and the field (the preset's, or those of --kind and
     // --formulation); a value that would not apply is refused, never ignored.

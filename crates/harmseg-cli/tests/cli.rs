@@ -421,3 +421,43 @@ fn replay_on_another_copy_of_the_mesh_warns_of_differing_labels_and_strict_refus
     assert!(!o.status.success(), "--strict opened a differing replay");
     assert!(stderr.contains(&format!("3 of {n} triangles differ")), "{stderr}");
 }
+
+/// Every field of the library's `Params` has a flag, and each reaches the session's parameters
+/// (the ones the replay uses); a bad value is refused with its name.
+#[test]
+fn every_params_field_has_a_flag_that_reaches_the_cut() {
+    let d = scratch("params-flags");
+    let (mesh, top, bottom) = neck_mesh(&d);
+    let stroke = ["--stroke".to_string(), top.to_string(), bottom.to_string()];
+    let params_of = |flags: &[&str], name: &str| {
+        let out = d.join(name);
+        let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(&stroke).args(flags).arg("-o").arg(&out));
+        assert!(o.status.success(), "{flags:?}: {stderr}");
+        let session = harmseg::session::Session::load(&out.join("session.json")).unwrap();
+        session.cuts[0].params.as_ref().unwrap().params().unwrap().0
+    };
+    let base = params_of(&[], "base");
+    assert_eq!(base, harmseg::Params::default());
+    let p = params_of(
+        &[
+            "--isolines", "9", "--kind", "uniform", "--formulation", "dirichlet", "--t", "3.5", "--score-sigma", "1.5",
+            "--exclude-ends=false", "--end-fraction", "0.2", "--marks-in-field",
+        ],
+        "all",
+    );
+    assert_eq!(p.n_isolines, 9);
+    assert_eq!(p.kind, harmseg::WeightKind::Uniform);
+    assert_eq!(p.formulation, harmseg::Formulation::Dirichlet);
+    assert_eq!(p.t, Some(3.5));
+    assert_eq!(p.score_sigma, 1.5);
+    assert!(!p.exclude_ends && base.exclude_ends, "--exclude-ends=false did not override the preset");
+    assert_eq!(p.end_fraction, 0.2);
+    assert!(p.marks_in_field);
+    let paper = params_of(&["--preset", "paper", "--exclude-ends"], "paper");
+    assert!(paper.exclude_ends && !harmseg::Params::paper().exclude_ends);
+    let out = d.join("bad");
+    let out = out.to_str().unwrap();
+    let (t, b) = (top.to_string(), bottom.to_string());
+    expect_failure(&["segment", "--stroke", &t, &b, "--score-sigma", "0", "-o", out], Some(&mesh), &["score_sigma"]);
+    expect_failure(&["segment", "--stroke", &t, &b, "--t", "nan", "-o", out], Some(&mesh), &["t must be finite"]);
+}

@@ -65,6 +65,12 @@ impl Params {
                 self.n_isolines
             )));
         }
+        if !(self.score_sigma.is_finite() && self.score_sigma > 0.0) {
+            return Err(HarmsegError::InvalidParameter(format!("score_sigma must be positive and finite, got {}", self.score_sigma)));
+        }
+        if let Some(t) = self.t.filter(|t| !t.is_finite()) {
+            return Err(HarmsegError::InvalidParameter(format!("t must be finite, got {t}")));
+        }
         self.kind.validate()?;
         self.formulation.validate()
     }
