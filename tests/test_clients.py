@@ -89,3 +89,20 @@ def test_part_palette_is_the_viewers_and_part_colors_are_tuples(tmp_path):
     s.accept(s.propose([FIRST]))
     s.set_part(1, "cap", (10, 200, 30))
     assert s.part_colors == [None, (10, 200, 30)]
+
+
+def test_a_segmenter_refuses_a_segmentation_of_another_segmenter_or_mesh():
+    V, F = necked_tube()
+    mesh = hs.Mesh(V, F)
+    a, b = hs.Segmenter(mesh), hs.Segmenter(mesh)
+    seg = a.propose([FIRST])
+    for call in (lambda: b.accept(seg), lambda: b.choose_row(seg, 1)):
+        with pytest.raises(hs.HarmsegError, match="another Segmenter"):
+            call()
+    other = hs.Segmenter(hs.Mesh(V[:, [1, 0, 2]].copy(), F))
+    for call in (lambda: other.accept(seg), lambda: other.choose_row(seg, 1)):
+        with pytest.raises(hs.HarmsegError, match="another"):
+            call()
+    assert b.n_parts == 1 and other.n_parts == 1
+    a.accept(seg)
+    assert a.n_parts == 2

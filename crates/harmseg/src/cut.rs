@@ -65,6 +65,9 @@ pub(crate) struct CutContext {
     pub(crate) region: Option<(Arc<Region>, Arc<Mesh>)>,
     /// `mesh`'s face graph for the snapping cut, when the Segmenter keeps it (else built there).
     pub(crate) face_graph: Option<Arc<FaceGraph>>,
+    /// The Segmenter that proposed the cut (its unique id), 0 for [`segment`]'s: a Segmenter
+    /// accepts, re-scores and re-rows only its own proposals.
+    pub(crate) owner: u64,
 }
 
 /// One cut: the labels, the field and the candidates' table (the paper's Table 1).
@@ -247,6 +250,7 @@ pub(crate) fn cut_from_field(
         boundary: Boundary::AsCut,
         region: None,
         face_graph: None,
+        owner: 0,
     };
     Ok(BinaryCut {
         start_side,

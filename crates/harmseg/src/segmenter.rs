@@ -142,13 +142,20 @@ pub struct Segmenter {
     /// The route the last solver lookup took (the last proposal's or `prepare`'s).
     last_route: Option<SolveMethod>,
     last_cut: Option<LastCut>,
+    /// Unique per Segmenter (never 0, which marks [`crate::segment`]'s cuts): its proposals carry
+    /// it, and it accepts, re-scores and re-rows only its own.
+    id: u64,
 }
+
+/// The next [`Segmenter`] id.
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl Segmenter {
     pub fn new(mesh: Arc<Mesh>, params: Params) -> Result<Self> {
         params.validate()?;
         let m = mesh.n_faces();
         Ok(Segmenter {
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             mesh,
             params,
             boundary: Boundary::default(),
@@ -164,6 +171,23 @@ impl Segmenter {
             last_route: None,
             last_cut: None,
         })
+    }
+
+    /// Refuses a cut this Segmenter did not propose: another Segmenter's (even on the same mesh:
+    /// its labels assume another history), or a `segment` cut of another mesh (one of this mesh
+    /// is a fresh Segmenter's first cut, checked by the base labels).
+    fn check_owner(&self, seg: &Segmentation) -> Result<()> {
+        match seg.ctx.as_deref() {
+            Some(c) if c.owner == self.id => Ok(()),
+            Some(c) if c.owner == 0 && Arc::ptr_eq(&c.mesh, &self.mesh) => Ok(()),
+            Some(c) if c.owner == 0 => Err(HarmsegError::InvalidParameter(
+                "the segmentation was made by segment() on another mesh than this Segmenter's".into(),
+            )),
+            Some(_) => Err(HarmsegError::InvalidParameter(
+                "the segmentation was proposed by another Segmenter: propose it with this one".into(),
+            )),
+            None => Err(HarmsegError::InvalidParameter("the segmentation has no cut context to accept".into())),
+        }
     }
 
     /// The paper's exact configuration: [`Params::paper`] with [`Boundary::AsCut`] (the isoline
@@ -457,6 +481,7 @@ impl Segmenter {
                         "the segmentation was proposed on another mesh than this Segmenter's".into(),
                     ));
                 }
+                self.check_owner(seg)?;
                 let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
                 let cut = cut_from_field(&region.mesh, ctx.field.clone(), &sub, params, row, &none)?;
                 let input = CutInput::new(seg.strokes.clone()).with_marks(seg.inside.clone(), seg.outside.clone());
@@ -469,6 +494,7 @@ impl Segmenter {
                     ctx.new_label,
                     self.boundary,
                     ctx.face_graph.clone(),
+                    self.id,
                     &none,
                 )
             }
@@ -617,7 +643,7 @@ impl Segmenter {
         };
         let snapping = matches!(self.boundary, Boundary::Snap(_)) || input.has_marks();
         let graph = snapping.then(|| self.face_graph(&region));
-        finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, self.boundary, graph, progress)
+        finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, self.boundary, graph, self.id, progress)
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
@@ -630,6 +656,7 @@ impl Segmenter {
         if seg.labels.len() != self.labels.len() {
             return Err(HarmsegError::InvalidParameter("the segmentation is for another mesh".into()));
         }
+        self.check_owner(seg)?;
         let current = seg
             .ctx
             .as_ref()
@@ -728,6 +755,7 @@ fn finish_proposal(
     n_parts: usize,
     boundary: Boundary,
     face_graph: Option<Arc<FaceGraph>>,
+    owner: u64,
     progress: &Progress,
 ) -> Result<Segmentation> {
     // Marks are honoured by the snapping cut, whatever the mode: a cut with marks under another
@@ -747,6 +775,7 @@ fn finish_proposal(
             boundary,
             region: Some((region.clone(), full.clone())),
             face_graph,
+            owner,
             ..Arc::unwrap_or_clone(c)
         }),
         None => return Err(HarmsegError::Failed("internal: cut without context".into())),

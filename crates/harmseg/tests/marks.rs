@@ -323,3 +323,26 @@ fn a_marks_only_proposal_equals_a_fresh_one() {
     let again = CutInput::new(side_stroke).with_marks(vec![], vec![vec![ring_vertex(100, 1.0)]]);
     same(&s.propose(&again).unwrap(), &t.propose(&again).unwrap(), "on the rest after a cut");
 }
+
+/// A Segmenter accepts, re-scores and re-rows only the cuts it proposed: another Segmenter's on
+/// the same mesh (whose labels assume another history) or `segment()`'s are refused.
+#[test]
+fn a_segmenter_refuses_another_segmenters_proposal() {
+    let m = Arc::new(tube(24, 60, 4.0, true, |z| 1.0 - 0.55 * (-((z - 2.0) / 0.35).powi(2)).exp()));
+    let (top, bottom) = (m.n_vertices() - 1, m.n_vertices() - 2);
+    let mut a = Segmenter::new(m.clone(), Params::default()).unwrap();
+    let mut b = Segmenter::new(m.clone(), Params::default()).unwrap();
+    let seg = a.propose(&CutInput::new(vec![vec![top, bottom]])).unwrap();
+    for e in [b.accept(&seg).unwrap_err(), b.choose_row(&seg, Some(1)).unwrap_err()] {
+        assert!(e.to_string().contains("another Segmenter"), "{e}");
+    }
+    assert_eq!(b.n_parts(), 1);
+    // segment()'s cut of another mesh (a copy with the same counts) is refused too.
+    let copy = Arc::new((*m).clone());
+    let whole = harmseg::segment(&copy, &[vec![top, bottom]], &Params::default()).unwrap();
+    assert!(b.accept(&whole).unwrap_err().to_string().contains("another mesh"));
+    // Its own proposal, and a row picked from it, are accepted.
+    let row = a.choose_row(&seg, Some(seg.chosen)).unwrap();
+    a.accept(&row).unwrap();
+    assert_eq!(a.n_parts(), 2);
+}
