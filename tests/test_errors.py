@@ -432,7 +432,7 @@ def test_a_negative_or_huge_count_is_a_harmseg_error(bad):
         "row": [lambda: s.choose_row(seg, bad)],
         "parts": [lambda: s.prepare([bad])],
         "label": [lambda: s.set_part(bad, "x")],
-        "bytes": [lambda: s.set_cache_budget(bad)],
+        "cache_budget": [lambda: setattr(s, "cache_budget", bad)],
         "one_ring_from": [lambda: setattr(s, "one_ring_from", bad)],
     }
     for name, fns in calls.items():

@@ -169,7 +169,7 @@ def test_prepare_after_accept_and_the_budget():
     assert seg.cache_bytes > one
     with pytest.raises(hs.HarmsegError):
         seg.prepare([5])
-    seg.set_cache_budget(one // 2)
+    seg.cache_budget = one // 2
     assert seg.cache_budget == one // 2
     assert seg.cache_bytes <= one // 2
     seg.propose([[top, int(np.argsort(V[:, 2])[-200])]])

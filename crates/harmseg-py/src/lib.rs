@@ -979,8 +979,10 @@ impl PySegmenter {
     fn cache_budget(&self) -> usize {
         self.inner.cache_budget()
     }
+    /// Sets the cache's byte budget (`s.cache_budget = n`, like every setting: a property).
+    #[setter]
     fn set_cache_budget(&mut self, bytes: &Bound<'_, PyAny>) -> PyResult<()> {
-        self.inner.set_cache_budget(count("bytes", bytes)?);
+        self.inner.set_cache_budget(count("cache_budget", bytes)?);
         Ok(())
     }
     /// "auto" (default: "onering" on parts of at least 200,000 vertices where it applies, else
