@@ -195,14 +195,14 @@ struct SegmentArgs {
     #[arg(long, default_value = "default", value_parser = ["default", "paper"])]
     preset: String,
     /// Edge weights (default: the preset's).
-    #[arg(long, value_parser = ["uniform", "cotangent", "concavity"])]
+    #[arg(long, value_parser = harmseg::WeightKind::NAMES)]
     kind: Option<String>,
     /// Sigma of the concavity weights (default 0.5); applies to the preset's weights when they
     /// are the concavity weights, else needs `--kind concavity`.
     #[arg(long)]
     sigma: Option<f64>,
     /// Field formulation (default: the preset's).
-    #[arg(long, value_parser = ["least_squares", "dirichlet"])]
+    #[arg(long, value_parser = harmseg::Formulation::NAMES)]
     formulation: Option<String>,
     /// Constraint weight W of the least-squares field (default 1000); applies to the preset's
     /// formulation when it is least squares, else needs `--formulation least_squares`.
@@ -416,7 +416,7 @@ fn segment(a: SegmentArgs) -> harmseg::Result<()> {
             other => {
                 return Err(HarmsegError::InvalidParameter(format!(
                     "--sigma sets the concavity weights' sigma, but the weights are {} (--preset {} or --kind): add --kind concavity",
-                    format!("{other:?}").to_lowercase(),
+                    other.name(),
                     a.preset
                 )))
             }

@@ -607,18 +607,7 @@ fn boundary_from(
 ) -> PyResult<hs::Boundary> {
     let boundary = boundary.unwrap_or(if preset == "paper" { "as_cut" } else { "snap" });
     // The parameters are checked by each proposal (the library's `Boundary::validate`).
-    let b = match boundary {
-        "as_cut" => hs::Boundary::AsCut,
-        "optimize" => hs::Boundary::Optimize { levels, eta, lambda: lam },
-        "exact" => hs::Boundary::Exact,
-        "snap" => hs::Boundary::Snap(snap),
-        other => {
-            return Err(bad(format!(
-                "invalid parameter: unknown boundary '{other}' (expected 'as_cut', 'optimize', 'exact' or 'snap')"
-            )))
-        }
-    };
-    Ok(b)
+    hs::Boundary::parse(boundary, levels, eta, lam, snap).map_err(err)
 }
 
 /// The parameters of `preset` ("default": the best measured configuration, docs/EVALUATION.md;
@@ -642,15 +631,8 @@ fn make_params(
         "paper" => Params::paper(),
         other => return Err(bad(format!("invalid parameter: unknown preset '{other}' (expected 'default' or 'paper')"))),
     };
-    let kind_name = kind.unwrap_or(match base.kind {
-        WeightKind::Uniform => "uniform",
-        WeightKind::Cotangent => "cotangent",
-        WeightKind::Concavity { .. } => "concavity",
-    });
-    let formulation_name = formulation.unwrap_or(match base.formulation {
-        Formulation::LeastSquares { .. } => "least_squares",
-        Formulation::Dirichlet => "dirichlet",
-    });
+    let kind_name = kind.unwrap_or(base.kind.name());
+    let formulation_name = formulation.unwrap_or(base.formulation.name());
     // sigma is checked even when the weights do not use it (a bad value is a bad input).
     WeightKind::parse("concavity", sigma).map_err(err)?;
     let (kind, formulation) = params(kind_name, sigma, formulation_name, weight)?;
@@ -830,12 +812,7 @@ impl PySegmenter {
     /// The boundary mode of the next cut: "as_cut", "optimize", "exact" or "snap".
     #[getter]
     fn boundary(&self) -> &'static str {
-        match self.inner.boundary {
-            hs::Boundary::AsCut => "as_cut",
-            hs::Boundary::Optimize { .. } => "optimize",
-            hs::Boundary::Exact => "exact",
-            hs::Boundary::Snap(_) => "snap",
-        }
+        self.inner.boundary.name()
     }
     /// Each part's name, one per label.
     #[getter]

@@ -232,11 +232,7 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             WeightKind::Concavity { sigma } => sigma,
             _ => 0.5,
         };
-        let name = kind_name.unwrap_or_else(|| match p.kind {
-            WeightKind::Uniform => "uniform".into(),
-            WeightKind::Cotangent => "cotangent".into(),
-            WeightKind::Concavity { .. } => "concavity".into(),
-        });
+        let name = kind_name.unwrap_or_else(|| p.kind.name().into());
         p.kind = WeightKind::parse(&name, sigma.unwrap_or(cur_sigma))?;
     }
     if formulation_name.is_some() || weight.is_some() {
@@ -244,28 +240,12 @@ pub fn variant(spec: &str) -> Result<(Params, Boundary)> {
             Formulation::LeastSquares { weight } => weight,
             Formulation::Dirichlet => 1000.0,
         };
-        let name = formulation_name.unwrap_or_else(|| match p.formulation {
-            Formulation::LeastSquares { .. } => "least_squares".into(),
-            Formulation::Dirichlet => "dirichlet".into(),
-        });
+        let name = formulation_name.unwrap_or_else(|| p.formulation.name().into());
         p.formulation = Formulation::parse(&name, weight.unwrap_or(cur_w))?;
     }
     if let Some(bn) = boundary_name {
-        b = match bn.as_str() {
-            "as_cut" => Boundary::AsCut,
-            "optimize" => Boundary::Optimize {
-                levels,
-                eta,
-                lambda,
-            },
-            "exact" => Boundary::Exact,
-            "snap" => Boundary::Snap(snap),
-            other => {
-                return Err(HarmsegError::InvalidParameter(format!(
-                    "variant '{spec}': unknown boundary '{other}'"
-                )))
-            }
-        };
+        b = Boundary::parse(&bn, levels, eta, lambda, snap)
+            .map_err(|e| HarmsegError::InvalidParameter(format!("variant '{spec}': {e}")))?;
     } else if let Boundary::Optimize { .. } = b {
         b = Boundary::Optimize {
             levels,

@@ -158,6 +158,17 @@ impl Formulation {
         }
     }
 
+    /// The names [`Formulation::parse`] takes and [`Formulation::name`] gives.
+    pub const NAMES: [&'static str; 2] = ["least_squares", "dirichlet"];
+
+    /// `least_squares` or `dirichlet`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Formulation::LeastSquares { .. } => "least_squares",
+            Formulation::Dirichlet => "dirichlet",
+        }
+    }
+
     /// Parses `least_squares` (with `weight`) or `dirichlet`.
     pub fn parse(name: &str, weight: f64) -> Result<Self> {
         let f = match name {

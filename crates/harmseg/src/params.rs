@@ -107,6 +107,35 @@ impl Default for Boundary {
 }
 
 impl Boundary {
+    /// The names [`Boundary::parse`] takes and [`Boundary::name`] gives (every client's option).
+    pub const NAMES: [&'static str; 4] = ["as_cut", "optimize", "exact", "snap"];
+
+    /// `as_cut`, `optimize`, `exact` or `snap`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Boundary::AsCut => "as_cut",
+            Boundary::Optimize { .. } => "optimize",
+            Boundary::Exact => "exact",
+            Boundary::Snap(_) => "snap",
+        }
+    }
+
+    /// The mode named `name`, with the parameters of the modes that take them (`levels`, `eta`,
+    /// `lambda` for `optimize`, `snap` for `snap`); checked by [`Boundary::validate`] where used.
+    pub fn parse(name: &str, levels: usize, eta: f64, lambda: f64, snap: SnapParams) -> Result<Self> {
+        Ok(match name {
+            "as_cut" => Boundary::AsCut,
+            "optimize" => Boundary::Optimize { levels, eta, lambda },
+            "exact" => Boundary::Exact,
+            "snap" => Boundary::Snap(snap),
+            other => {
+                return Err(HarmsegError::InvalidParameter(format!(
+                    "unknown boundary mode '{other}' (expected 'as_cut', 'optimize', 'exact' or 'snap')"
+                )))
+            }
+        })
+    }
+
     /// [`Boundary::Snap`] with the measured parameters.
     pub fn snap() -> Self {
         Boundary::Snap(SnapParams::default())

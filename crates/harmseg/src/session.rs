@@ -73,20 +73,18 @@ pub struct SessionParams {
 impl SessionParams {
     pub fn new(p: &Params, b: Boundary) -> Self {
         let (kind, sigma) = match p.kind {
-            WeightKind::Uniform => ("uniform", 0.5),
-            WeightKind::Cotangent => ("cotangent", 0.5),
-            WeightKind::Concavity { sigma } => ("concavity", sigma),
+            WeightKind::Concavity { sigma } => (p.kind.name(), sigma),
+            other => (other.name(), 0.5),
         };
         let (formulation, weight) = match p.formulation {
-            Formulation::LeastSquares { weight } => ("least_squares", weight),
-            Formulation::Dirichlet => ("dirichlet", 1000.0),
+            Formulation::LeastSquares { weight } => (p.formulation.name(), weight),
+            Formulation::Dirichlet => (p.formulation.name(), 1000.0),
         };
-        let (boundary, levels, eta, lambda) = match b {
-            Boundary::AsCut => ("as_cut", 1, 0.5, 1.0),
-            Boundary::Optimize { levels, eta, lambda } => ("optimize", levels, eta, lambda),
-            Boundary::Exact => ("exact", 1, 0.5, 1.0),
-            Boundary::Snap(_) => ("snap", 1, 0.5, 1.0),
+        let (levels, eta, lambda) = match b {
+            Boundary::Optimize { levels, eta, lambda } => (levels, eta, lambda),
+            _ => (1, 0.5, 1.0),
         };
+        let boundary = b.name();
         let snap = match b {
             Boundary::Snap(p) => Some(p),
             _ => None,
@@ -121,17 +119,7 @@ impl SessionParams {
             end_fraction: self.end_fraction,
             marks_in_field: self.marks_in_field,
         };
-        let b = match self.boundary.as_str() {
-            "as_cut" => Boundary::AsCut,
-            "optimize" => Boundary::Optimize { levels: self.levels, eta: self.eta, lambda: self.lambda },
-            "exact" => Boundary::Exact,
-            "snap" => Boundary::Snap(self.snap.unwrap_or_default()),
-            other => {
-                return Err(HarmsegError::InvalidParameter(format!(
-                    "unknown boundary mode '{other}' (expected 'as_cut', 'optimize', 'exact' or 'snap')"
-                )))
-            }
-        };
+        let b = Boundary::parse(&self.boundary, self.levels, self.eta, self.lambda, self.snap.unwrap_or_default())?;
         b.validate()?;
         Ok((p, b))
     }

@@ -25,6 +25,19 @@ impl Default for WeightKind {
 }
 
 impl WeightKind {
+    /// The names [`WeightKind::parse`] takes and [`WeightKind::name`] gives, for every client's
+    /// options (CLI, Python, viewer, sessions, the evaluation's variants).
+    pub const NAMES: [&'static str; 3] = ["uniform", "cotangent", "concavity"];
+
+    /// `uniform`, `cotangent` or `concavity`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WeightKind::Uniform => "uniform",
+            WeightKind::Cotangent => "cotangent",
+            WeightKind::Concavity { .. } => "concavity",
+        }
+    }
+
     /// Parses `uniform`, `cotangent` or `concavity` (with `sigma`, used only by concavity).
     pub fn parse(kind: &str, sigma: f64) -> Result<Self> {
         let k = match kind {

@@ -145,11 +145,7 @@ impl ViewerApp {
                         ui.label("weights");
                         let concavity = WeightKind::Concavity { sigma: mem.sigma };
                         egui::ComboBox::from_id_salt("kind")
-                            .selected_text(match lp.kind {
-                                WeightKind::Concavity { .. } => "concavity",
-                                WeightKind::Cotangent => "cotangent",
-                                WeightKind::Uniform => "uniform",
-                            })
+                            .selected_text(lp.kind.name())
                             .show_ui(ui, |ui| {
                                 let is_concavity = matches!(lp.kind, WeightKind::Concavity { .. });
                                 if ui.selectable_label(is_concavity, "concavity").clicked() && !is_concavity {
