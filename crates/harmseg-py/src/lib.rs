@@ -758,38 +758,15 @@ impl PySegmenter {
     /// Sets the parameters and boundary mode of the next cuts, with the arguments and defaults of
     /// the constructor (accepted cuts keep their own; sessions record each cut's). A client's
     /// parameter panel (Blender's) calls it instead of making a new Segmenter, so the history,
-    /// undo and the cached factorizations stay.
-    #[pyo3(signature = (n_isolines=None, formulation=None, weight=1000.0, kind=None, sigma=0.5, t=None, score_sigma=None, boundary=None, levels=None, eta=0.5, lam=1.0, exclude_ends=None, preset="default", end_fraction=None, marks_in_field=None, snap_lambda=None, band=None, reach=None, crease=None, wall=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn configure(
-        &mut self,
-        n_isolines: Option<&Bound<'_, PyAny>>,
-        formulation: Option<&str>,
-        weight: f64,
-        kind: Option<&str>,
-        sigma: f64,
-        t: Option<f64>,
-        score_sigma: Option<f64>,
-        boundary: Option<&str>,
-        levels: Option<&Bound<'_, PyAny>>,
-        eta: f64,
-        lam: f64,
-        exclude_ends: Option<bool>,
-        preset: &str,
-        end_fraction: Option<f64>,
-        marks_in_field: Option<bool>,
-        snap_lambda: Option<f64>,
-        band: Option<f64>,
-        reach: Option<f64>,
-        crease: Option<f64>,
-        wall: Option<f64>,
-    ) -> PyResult<()> {
-        let (p, b) = configuration(
-            n_isolines, formulation, weight, kind, sigma, t, score_sigma, boundary, levels, eta, lam, exclude_ends, preset,
-            end_fraction, marks_in_field, snap_lambda, band, reach, crease, wall,
-        )?;
-        self.inner.params = p;
-        self.inner.boundary = b;
+    /// undo and the cached factorizations stay. The arguments go through the constructor itself,
+    /// so both take the same names, defaults and checks.
+    #[pyo3(signature = (**kwargs))]
+    fn configure(&mut self, py: Python<'_>, kwargs: Option<&Bound<'_, pyo3::types::PyDict>>) -> PyResult<()> {
+        let mesh = PyMesh { inner: self.inner.mesh().clone(), solvers: std::sync::Mutex::new(Default::default()) };
+        let made = py.get_type::<PySegmenter>().call((mesh,), kwargs)?;
+        let made = made.cast::<PySegmenter>()?.borrow();
+        self.inner.params = made.inner.params.clone();
+        self.inner.boundary = made.inner.boundary;
         Ok(())
     }
     /// The strokes of every accepted cut, in order.
