@@ -681,38 +681,6 @@ fn with_cancel<T>(cancel: Option<&PyCancel>, f: impl FnOnce(&hs::Progress) -> T)
     f(&hs::Progress { report: &|_: &str, _: f32| {}, cancel: flag })
 }
 
-/// The Segmenter's parameters and boundary mode from the constructor's (and `configure`'s)
-/// arguments: the preset, then each argument given.
-#[allow(clippy::too_many_arguments)]
-fn configuration(
-    n_isolines: Option<&Bound<'_, PyAny>>,
-    formulation: Option<&str>,
-    weight: f64,
-    kind: Option<&str>,
-    sigma: f64,
-    t: Option<f64>,
-    score_sigma: Option<f64>,
-    boundary: Option<&str>,
-    levels: Option<&Bound<'_, PyAny>>,
-    eta: f64,
-    lam: f64,
-    exclude_ends: Option<bool>,
-    preset: &str,
-    end_fraction: Option<f64>,
-    marks_in_field: Option<bool>,
-    snap_lambda: Option<f64>,
-    band: Option<f64>,
-    reach: Option<f64>,
-    crease: Option<f64>,
-    wall: Option<f64>,
-) -> PyResult<(Params, hs::Boundary)> {
-    let n_isolines = opt_count("n_isolines", n_isolines)?;
-    let levels = opt_count("levels", levels)?.unwrap_or(1);
-    let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
-    let b = boundary_from(boundary, preset, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
-    Ok((p, b))
-}
-
 /// Successive cuts on one mesh, factorizations cached.
 #[pyclass(name = "Segmenter", module = "harmseg_rs")]
 struct PySegmenter {
@@ -747,10 +715,10 @@ impl PySegmenter {
         crease: Option<f64>,
         wall: Option<f64>,
     ) -> PyResult<Self> {
-        let (p, b) = configuration(
-            n_isolines, formulation, weight, kind, sigma, t, score_sigma, boundary, levels, eta, lam, exclude_ends, preset,
-            end_fraction, marks_in_field, snap_lambda, band, reach, crease, wall,
-        )?;
+        let n_isolines = opt_count("n_isolines", n_isolines)?;
+        let levels = opt_count("levels", levels)?.unwrap_or(1);
+        let p = make_params(preset, n_isolines, formulation, weight, kind, sigma, t, score_sigma, exclude_ends, end_fraction, marks_in_field)?;
+        let b = boundary_from(boundary, preset, levels, eta, lam, snap_params(snap_lambda, band, reach, crease, wall))?;
         let mut inner = hs::Segmenter::new(mesh.inner.clone(), p).map_err(err)?;
         inner.boundary = b;
         Ok(PySegmenter { inner })
