@@ -344,9 +344,7 @@ fn resolve_point(mesh: &Mesh, s: &str) -> harmseg::Result<usize> {
     if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
         return Err(HarmsegError::InvalidStroke(format!("'{s}' is not an x,y,z point of three finite numbers")));
     }
-    let d = |p: &[f64; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-    let v = mesh.vertices();
-    Ok((0..v.len()).min_by(|&a, &b| d(&v[a]).total_cmp(&d(&v[b]))).unwrap_or(0))
+    Ok(mesh.nearest_vertex([c[0], c[1], c[2]]))
 }
 
 fn print_table(seg: &Segmentation) {

@@ -24,8 +24,8 @@ fn sample_state() -> ViewerState {
 
 /// The demo stroke's vertices (head to belly) on the sample.
 fn demo_vertices(m: &Arc<harmseg::Mesh>) -> Vec<usize> {
-    let a = harmseg_viewer::app::nearest_vertex(m, [0.0, 1.62, 0.7]);
-    let b = harmseg_viewer::app::nearest_vertex(m, [0.0, 0.2, 0.75]);
+    let a = m.nearest_vertex([0.0, 1.62, 0.7]);
+    let b = m.nearest_vertex([0.0, 0.2, 0.75]);
     harmseg::stroke_path(m, &[a, b]).unwrap()
 }
 
@@ -110,8 +110,8 @@ fn a_cancelled_job_never_publishes_in_the_ui() {
     stats.publish_cancelled.store(true, Ordering::SeqCst);
     stats.slow_solve_ms.store(300, Ordering::SeqCst);
     let m = s.mesh().unwrap().clone();
-    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
-    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
     s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
     assert!(s.is_solving());
     std::thread::sleep(Duration::from_millis(50));
@@ -161,8 +161,8 @@ fn undo_while_a_solve_runs_returns_at_once() {
     stats.slow_solve_ms.store(3000, Ordering::SeqCst);
     // A second stroke whose solve holds the worker for 3 s.
     let m = s.mesh().unwrap().clone();
-    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
-    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
     s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
     assert!(s.is_solving());
     std::thread::sleep(Duration::from_millis(50));

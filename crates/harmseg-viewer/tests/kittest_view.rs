@@ -360,8 +360,8 @@ fn undo_while_a_solve_runs_returns_within_a_frame() {
     let stats = h.state().state.worker_stats().unwrap().clone();
     stats.slow_solve_ms.store(5000, std::sync::atomic::Ordering::SeqCst);
     let m = h.state().state.mesh().unwrap().clone();
-    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
-    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
     let path = harmseg::stroke_path(&m, &[hand, chest]).unwrap();
     h.state_mut().state.add_stroke_vertices(&path, false);
     h.step();

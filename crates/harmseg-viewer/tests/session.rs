@@ -5,7 +5,7 @@
 
 use harmseg::session::Session;
 use harmseg::{Mesh, Params, Segmenter};
-use harmseg_viewer::app::{demo_stroke, nearest_vertex};
+use harmseg_viewer::app::demo_stroke;
 use harmseg_viewer::state::CutParams;
 use harmseg_viewer::ViewerState;
 use std::path::PathBuf;
@@ -28,15 +28,15 @@ fn folder_with_teddy(name: &str) -> (PathBuf, PathBuf) {
 
 /// The arm stroke of the sample (right hand to chest), along its shortest path.
 fn arm_stroke(m: &Mesh) -> Vec<usize> {
-    let hand = nearest_vertex(m, [1.35, -0.1, 0.35]);
-    let chest = nearest_vertex(m, [0.25, 0.2, 0.7]);
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
     harmseg::stroke_path(m, &[hand, chest]).unwrap()
 }
 
 /// The demo stroke (head front to belly front), along its shortest path.
 fn head_stroke(m: &Mesh) -> Vec<usize> {
-    let a = nearest_vertex(m, [0.0, 1.62, 0.7]);
-    let b = nearest_vertex(m, [0.0, 0.2, 0.75]);
+    let a = m.nearest_vertex([0.0, 1.62, 0.7]);
+    let b = m.nearest_vertex([0.0, 0.2, 0.75]);
     harmseg::stroke_path(m, &[a, b]).unwrap()
 }
 

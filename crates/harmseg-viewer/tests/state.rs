@@ -233,8 +233,8 @@ fn a_second_stroke_cuts_a_further_part() {
     assert!(s.accept());
     // From the right hand to the chest: cuts the arm off the body part.
     let m = s.mesh().unwrap().clone();
-    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
-    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
     let path = harmseg::stroke_path(&m, &[hand, chest]).unwrap();
     s.add_stroke_vertices(&path, false);
     assert!(s.wait_idle(T));
@@ -520,14 +520,14 @@ fn a_refused_mark_keeps_the_proposal() {
     demo_stroke(&mut s);
     assert!(s.wait_idle(T));
     assert!(s.accept());
-    let hand = harmseg_viewer::app::nearest_vertex(&m, [1.35, -0.1, 0.35]);
-    let chest = harmseg_viewer::app::nearest_vertex(&m, [0.25, 0.2, 0.7]);
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
     s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
     assert!(s.wait_idle(T));
     let p = s.proposal().unwrap().clone();
     assert_eq!(p.part, 0);
     // A mark on the head, another part than the cut's: the library refuses it.
-    let top = harmseg_viewer::app::nearest_vertex(&m, [0.0, 2.0, 0.0]);
+    let top = m.nearest_vertex([0.0, 2.0, 0.0]);
     assert!(faces_of(&m, top).iter().all(|&f| s.labels()[f] == 1), "the vertex is in the head part");
     assert!(s.add_mark(Side::Inside, &[top]));
     assert!(s.is_solving());

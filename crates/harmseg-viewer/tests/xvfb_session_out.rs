@@ -70,8 +70,8 @@ fn read_json(p: &Path) -> serde_json::Value {
 fn sample_stroke() -> (usize, usize) {
     let m = harmseg_viewer::sample::teddy();
     (
-        m.vertex_to_file(harmseg_viewer::app::nearest_vertex(&m, [0.0, 1.62, 0.7])),
-        m.vertex_to_file(harmseg_viewer::app::nearest_vertex(&m, [0.0, 0.2, 0.75])),
+        m.vertex_to_file(m.nearest_vertex([0.0, 1.62, 0.7])),
+        m.vertex_to_file(m.nearest_vertex([0.0, 0.2, 0.75])),
     )
 }
 
@@ -155,8 +155,8 @@ fn a_session_opens_by_a_relative_path_from_another_working_directory() {
     harmseg::session::Session::from_segmenter(Some(&mesh_path), &seg).unwrap().save(&session).unwrap();
     let before = seg.labels().to_vec();
     // The second stroke: right hand to chest, inside the body.
-    let hand = harmseg_viewer::app::nearest_vertex(&mesh, [1.35, -0.1, 0.35]);
-    let chest = harmseg_viewer::app::nearest_vertex(&mesh, [0.25, 0.2, 0.7]);
+    let hand = mesh.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = mesh.nearest_vertex([0.25, 0.2, 0.7]);
     let ab = format!("{hand},{chest}");
 
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());

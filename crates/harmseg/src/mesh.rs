@@ -434,6 +434,22 @@ impl Mesh {
     pub fn n_components(&self) -> usize {
         self.n_components
     }
+    /// The vertex nearest to the point `p` (the first of equals): a stroke point given as
+    /// coordinates (the CLI's `x,y,z`, the viewer's scripted strokes).
+    pub fn nearest_vertex(&self, p: [f64; 3]) -> usize {
+        let d2 = |v: &[f64; 3]| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2);
+        (0..self.vertices.len()).min_by(|&a, &b| d2(&self.vertices[a]).total_cmp(&d2(&self.vertices[b]))).unwrap_or(0)
+    }
+    /// The interior edges whose two faces have different labels, with those faces: each
+    /// `(edge, [f, g])` (a labeling's cut; the mesh's own boundary edges are never in it).
+    /// `labels` has one label per face.
+    pub fn label_boundary_edges<'a>(&'a self, labels: &'a [usize]) -> impl Iterator<Item = (usize, [usize; 2])> + 'a {
+        self.edge_faces
+            .iter()
+            .enumerate()
+            .filter(move |(_, &[f, g])| g != NO_FACE && labels[f] != labels[g])
+            .map(|(e, &fg)| (e, fg))
+    }
     /// Number of boundary edges (edges with one face).
     pub fn n_boundary_edges(&self) -> usize {
         self.edge_faces.iter().filter(|f| f[1] == NO_FACE).count()

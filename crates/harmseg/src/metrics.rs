@@ -22,7 +22,7 @@
 
 use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
-use crate::mesh::{dot, face_areas, norm, sub, Mesh, NO_FACE};
+use crate::mesh::{dot, face_areas, norm, sub, Mesh};
 
 /// Every score of one test segmentation against one human segmentation (METHOD.md 9).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -226,12 +226,10 @@ fn average_radius(mesh: &Mesh, areas: &[f64]) -> f64 {
 /// labels (boundary edges are never cut). Returns a per-vertex mask.
 fn cut_vertices(mesh: &Mesh, l: &[usize]) -> Vec<bool> {
     let mut cut = vec![false; mesh.n_vertices()];
-    for (e, &[f, g]) in mesh.edge_faces().iter().enumerate() {
-        if g != NO_FACE && l[f] != l[g] {
-            let [p, q] = mesh.edges()[e];
-            cut[p] = true;
-            cut[q] = true;
-        }
+    for (e, _) in mesh.label_boundary_edges(l) {
+        let [p, q] = mesh.edges()[e];
+        cut[p] = true;
+        cut[q] = true;
     }
     cut
 }
@@ -454,10 +452,7 @@ pub fn boundary_fit(mesh: &Mesh, labels: &[usize], isolines: &[crate::Isoline]) 
     };
     let v = mesh.vertices();
     let (mut sum, mut n, mut len) = (0.0, 0usize, 0.0);
-    for (e, ef) in mesh.edge_faces().iter().enumerate() {
-        if ef[1] == NO_FACE || labels[ef[0]] == labels[ef[1]] {
-            continue;
-        }
+    for (e, _) in mesh.label_boundary_edges(labels) {
         let [a, b] = mesh.edges()[e];
         let mid = [(v[a][0] + v[b][0]) / 2.0, (v[a][1] + v[b][1]) / 2.0, (v[a][2] + v[b][2]) / 2.0];
         sum += segs.iter().map(|&(p, q)| dist(mid, p, q)).fold(f64::INFINITY, f64::min);

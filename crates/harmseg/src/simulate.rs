@@ -7,7 +7,7 @@ use crate::dijkstra::distances;
 use crate::error::{HarmsegError, Result};
 use crate::export::check_labels;
 use crate::marks::CutInput;
-use crate::mesh::{face_areas, norm, sub, Mesh, NO_FACE};
+use crate::mesh::{face_areas, norm, sub, Mesh};
 
 /// One simulated stroke: cut `segment` off, drawn from inside it to inside `neighbour`.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,17 +31,12 @@ fn segment_geometry(
         area[labels[f]] += a;
     }
     let mut shared = vec![vec![0.0f64; k]; k];
-    for (e, ef) in mesh.edge_faces().iter().enumerate() {
-        if ef[1] == NO_FACE {
-            continue;
-        }
-        let (a, b) = (labels[ef[0]], labels[ef[1]]);
-        if a != b {
-            let [p, q] = mesh.edges()[e];
-            let len = norm(sub(vx[p], vx[q]));
-            shared[a][b] += len;
-            shared[b][a] += len;
-        }
+    for (e, [f, g]) in mesh.label_boundary_edges(labels) {
+        let (a, b) = (labels[f], labels[g]);
+        let [p, q] = mesh.edges()[e];
+        let len = norm(sub(vx[p], vx[q]));
+        shared[a][b] += len;
+        shared[b][a] += len;
     }
     (area, shared)
 }

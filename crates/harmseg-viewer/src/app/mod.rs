@@ -8,7 +8,7 @@ mod panels;
 mod script;
 
 pub use dialogs::save_png;
-pub use script::{demo_stroke, nearest_vertex};
+pub use script::demo_stroke;
 
 use crate::render::{GpuView, ViewOptions};
 use crate::palette;

@@ -208,16 +208,9 @@ impl ViewerApp {
 pub fn demo_stroke(state: &mut ViewerState) {
     let Some(d) = &state.data else { return };
     let m = d.mesh.clone();
-    let a = nearest_vertex(&m, [0.0, 1.62, 0.7]);
-    let b = nearest_vertex(&m, [0.0, 0.2, 0.75]);
+    let a = m.nearest_vertex([0.0, 1.62, 0.7]);
+    let b = m.nearest_vertex([0.0, 0.2, 0.75]);
     let path = harmseg::stroke_path(&m, &[a, b]).unwrap_or_else(|_| vec![a, b]);
     state.add_stroke_vertices(&path, false);
 }
 
-/// The vertex closest to a point.
-pub fn nearest_vertex(m: &harmseg::Mesh, p: [f64; 3]) -> usize {
-    let d2 = |v: &[f64; 3]| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2);
-    (0..m.n_vertices())
-        .min_by(|&a, &b| d2(&m.vertices()[a]).total_cmp(&d2(&m.vertices()[b])))
-        .unwrap_or(0)
-}

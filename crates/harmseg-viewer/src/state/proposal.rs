@@ -179,24 +179,18 @@ impl Proposal {
 
 /// The edges between faces of different labels, at least one of them `visible`, as f32 segments.
 pub fn boundary_edges(mesh: &Mesh, labels: &[usize], visible: &dyn Fn(usize) -> bool) -> Vec<[[f32; 3]; 2]> {
-    let (faces, v) = (mesh.faces(), mesh.vertices());
+    let v = mesh.vertices();
     let p = |i: usize| v[i].map(|c| c as f32);
-    let mut out = Vec::new();
-    if labels.len() != faces.len() {
-        return out;
+    if labels.len() != mesh.n_faces() {
+        return Vec::new();
     }
-    for (f, t) in faces.iter().enumerate() {
-        for g in mesh.face_neighbours(f) {
-            if g <= f || labels[g] == labels[f] || !(visible(labels[f]) || visible(labels[g])) {
-                continue;
-            }
-            let shared: Vec<usize> = t.iter().copied().filter(|x| faces[g].contains(x)).collect();
-            if let [a, b] = shared[..] {
-                out.push([p(a), p(b)]);
-            }
-        }
-    }
-    out
+    mesh.label_boundary_edges(labels)
+        .filter(|&(_, [f, g])| visible(labels[f]) || visible(labels[g]))
+        .map(|(e, _)| {
+            let [a, b] = mesh.edges()[e];
+            [p(a), p(b)]
+        })
+        .collect()
 }
 
 /// The library's candidate level sets ([`Segmentation::candidate_segments`]) as f32 segments
