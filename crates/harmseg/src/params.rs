@@ -21,7 +21,7 @@ pub struct Params {
     pub score_sigma: f64,
     /// Beyond the paper: never choose the first or last candidate. Their concavity uses clamped
     /// neighbours (METHOD.md 6), which makes a radius that merely grows towards the stroke's middle
-    /// look concave at the ends (docs/eval/summary.md, variant `interior`). Default false.
+    /// look concave at the ends (docs/eval/summary.md, variant `interior`). True in [`Params::default`], false in [`Params::paper`].
     pub exclude_ends: bool,
     /// Beyond the paper: also constrain this fraction of each stroke's path vertices next to each
     /// end (to 1 near the start, 0 near the end; `crate::constraints`). 0 in the paper.
