@@ -16,6 +16,8 @@ if [ -f crates/harmseg-viewer/install-deps.sh ]; then bash crates/harmseg-viewer
 
 echo "== cargo test (library and viewer)"
 cargo test --release --workspace --exclude harmseg-py
+# The measured experiments (multilevel PCG), behind the library's `experiments` feature.
+cargo test --release -p harmseg --features experiments --test multilevel
 
 echo "== build and install the wheel"
 VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH" maturin develop --release -q

@@ -284,8 +284,12 @@ fn a_row_pick_is_a_worker_job_that_newer_input_supersedes() {
     assert!(s.error.is_none(), "{:?}", s.error);
     let shown = s.proposal().unwrap();
     assert_eq!((shown.row, shown.seg.picked), (b, Some(b)));
-    let lib = Segmenter::new(s.mesh().unwrap().clone(), Params::default()).unwrap();
-    assert_eq!(shown.seg.labels, lib.choose_row(&p.seg, Some(b)).unwrap().labels);
+    // The library's own cut of that row, on a Segmenter of its own (it re-rows only its own
+    // proposals) with the same parameters and strokes.
+    let mut lib = Segmenter::new(s.mesh().unwrap().clone(), Params::default()).unwrap();
+    let own = lib.propose(&p.seg.strokes).unwrap();
+    assert_eq!(own.labels, p.seg.labels);
+    assert_eq!(shown.seg.labels, lib.choose_row(&own, Some(b)).unwrap().labels);
     assert_eq!(
         s.latencies.iter().filter(|l| l.kind == TicketKind::ChooseRow).count(),
         1,

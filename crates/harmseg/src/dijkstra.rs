@@ -24,8 +24,32 @@ impl Ord for MinItem {
 /// Multi-source Dijkstra: the distance of every vertex to the nearest of `sources`, moving only
 /// through vertices with `allowed[v]` (all when `None`); `f64::INFINITY` where none is reachable.
 pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>) -> Vec<f64> {
+    search(mesh, sources, allowed, None).0
+}
+
+/// The shortest path along mesh edges from `a` to `b` (both included), `None` when `b` is not
+/// reachable (METHOD.md 5's stroke paths).
+pub(crate) fn shortest_path(mesh: &Mesh, a: usize, b: usize) -> Option<Vec<usize>> {
+    let (d, pred) = search(mesh, &[a], None, Some(b));
+    if !d[b].is_finite() {
+        return None;
+    }
+    let mut path = vec![b];
+    let mut x = b;
+    while x != a {
+        x = pred[x];
+        path.push(x);
+    }
+    path.reverse();
+    Some(path)
+}
+
+/// The one Dijkstra: distances and predecessors (`usize::MAX` for a source or an unreached
+/// vertex), stopping once `target` is settled.
+fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>) -> (Vec<f64>, Vec<usize>) {
     let v = mesh.vertices();
     let mut d = vec![f64::INFINITY; v.len()];
+    let mut pred = vec![usize::MAX; v.len()];
     let mut heap = BinaryHeap::new();
     for &s in sources {
         d[s] = 0.0;
@@ -35,6 +59,9 @@ pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>
         if dx > d[x] {
             continue;
         }
+        if target == Some(x) {
+            break;
+        }
         for &y in mesh.neighbours(x) {
             if allowed.is_some_and(|a| !a[y]) {
                 continue;
@@ -42,9 +69,10 @@ pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>
             let nd = dx + norm(sub(v[y], v[x]));
             if nd < d[y] {
                 d[y] = nd;
+                pred[y] = x;
                 heap.push(MinItem(nd, y));
             }
         }
     }
-    d
+    (d, pred)
 }

@@ -34,9 +34,13 @@ pub mod marks;
 pub mod maxflow;
 pub mod mesh;
 pub mod metrics;
+/// Experiment (feature `experiments`): multilevel PCG, measured in docs/BENCHMARKS.md.
+#[cfg(feature = "experiments")]
 pub mod multilevel;
 pub mod normals;
 pub mod onering;
+/// Experiment (feature `experiments`): orderings measured against AMD.
+#[cfg(feature = "experiments")]
 pub mod ordering;
 pub mod params;
 pub mod progress;

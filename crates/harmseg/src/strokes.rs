@@ -1,10 +1,9 @@
 //! Strokes: validation and the path a stroke draws along the surface (METHOD.md sections 4-5;
 //! the Dijkstra rules are in `docs/CHOICES.md`).
 
-use crate::dijkstra::MinItem as Item;
+use crate::dijkstra::shortest_path;
 use crate::error::{HarmsegError, Result};
 use crate::mesh::Mesh;
-use std::collections::BinaryHeap;
 
 /// Checks every stroke: at least two vertices, all in range and on one connected component,
 /// distinct ends, and no vertex that is both some stroke's start and some stroke's end.
@@ -46,47 +45,6 @@ pub fn validate_strokes(mesh: &Mesh, strokes: &[Vec<usize>]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// Shortest path along mesh edges from `a` to `b` (inclusive), Euclidean edge lengths.
-fn shortest_path(mesh: &Mesh, a: usize, b: usize) -> Option<Vec<usize>> {
-    let n = mesh.n_vertices();
-    let v = mesh.vertices();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut pred = vec![usize::MAX; n];
-    let mut done = vec![false; n];
-    let mut heap = BinaryHeap::new();
-    dist[a] = 0.0;
-    heap.push(Item(0.0, a));
-    while let Some(Item(d, x)) = heap.pop() {
-        if done[x] {
-            continue;
-        }
-        done[x] = true;
-        if x == b {
-            break;
-        }
-        for &y in mesh.neighbours(x) {
-            let (dx, dy, dz) = (v[y][0] - v[x][0], v[y][1] - v[x][1], v[y][2] - v[x][2]);
-            let nd = d + (dx * dx + dy * dy + dz * dz).sqrt();
-            if nd < dist[y] {
-                dist[y] = nd;
-                pred[y] = x;
-                heap.push(Item(nd, y));
-            }
-        }
-    }
-    if !done[b] {
-        return None;
-    }
-    let mut path = vec![b];
-    let mut x = b;
-    while x != a {
-        x = pred[x];
-        path.push(x);
-    }
-    path.reverse();
-    Some(path)
 }
 
 /// The vertices of a stroke's path: through its vertices in order, shortest along mesh edges
