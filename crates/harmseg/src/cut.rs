@@ -15,7 +15,7 @@ use crate::refine::{band, labels_to_parent, refine_band, split_exact, Refined};
 use crate::segmenter::Region;
 use crate::select::score_isolines;
 use crate::strokes::{stroke_path_edges, validate_strokes};
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// A cut's boundary after optimization or the exact split: the refined mesh of the part that was
@@ -283,23 +283,8 @@ pub(crate) fn connected_to_starts(mesh: &Mesh, high: &[bool], starts: &[usize]) 
     for &p in starts {
         is_start[p] = true;
     }
-    let mut side = vec![false; faces.len()];
-    let mut queue = VecDeque::new();
-    for (f, t) in faces.iter().enumerate() {
-        if high[f] && t.iter().any(|&v| is_start[v]) {
-            side[f] = true;
-            queue.push_back(f);
-        }
-    }
-    while let Some(f) = queue.pop_front() {
-        for g in mesh.face_neighbours(f) {
-            if high[g] && !side[g] {
-                side[g] = true;
-                queue.push_back(g);
-            }
-        }
-    }
-    side
+    let seeds = (0..faces.len()).filter(|&f| faces[f].iter().any(|&v| is_start[v]));
+    mesh.flood_faces(seeds, |f| high[f])
 }
 
 impl CutContext {

@@ -450,6 +450,54 @@ impl Mesh {
             .filter(move |(_, &[f, g])| g != NO_FACE && labels[f] != labels[g])
             .map(|(e, &fg)| (e, fg))
     }
+    /// The faces reached from `seeds` through shared edges without leaving `inside` (seeds
+    /// outside it are not taken): a flood fill over the faces, as a mask.
+    pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
+        let mut reached = vec![false; self.faces.len()];
+        let mut queue = std::collections::VecDeque::new();
+        for f in seeds {
+            if inside(f) && !reached[f] {
+                reached[f] = true;
+                queue.push_back(f);
+            }
+        }
+        while let Some(f) = queue.pop_front() {
+            for g in self.face_neighbours(f) {
+                if !reached[g] && inside(g) {
+                    reached[g] = true;
+                    queue.push_back(g);
+                }
+            }
+        }
+        reached
+    }
+    /// The edge-connected pieces of the faces in `set`, each its sorted face list, in the order
+    /// of their lowest face.
+    pub fn face_pieces(&self, set: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+        let mut seen = vec![false; self.faces.len()];
+        let mut out = Vec::new();
+        for f0 in 0..self.faces.len() {
+            if seen[f0] || !set(f0) {
+                continue;
+            }
+            seen[f0] = true;
+            let mut piece = vec![f0];
+            let mut i = 0;
+            while i < piece.len() {
+                let f = piece[i];
+                i += 1;
+                for g in self.face_neighbours(f) {
+                    if !seen[g] && set(g) {
+                        seen[g] = true;
+                        piece.push(g);
+                    }
+                }
+            }
+            piece.sort_unstable();
+            out.push(piece);
+        }
+        out
+    }
     /// Number of boundary edges (edges with one face).
     pub fn n_boundary_edges(&self) -> usize {
         self.edge_faces.iter().filter(|f| f[1] == NO_FACE).count()

@@ -12,7 +12,6 @@ use crate::params::{Boundary, Params};
 use crate::progress::Progress;
 use crate::snap::FaceGraph;
 use crate::strokes::validate_strokes;
-use std::collections::VecDeque;
 use std::sync::Arc;
 
 /// A connected piece of one part, as a submesh (its solvers are cached on their own).
@@ -379,29 +378,7 @@ impl Segmenter {
 
     /// The edge-connected pieces of part `part`, each as its sorted face list.
     fn pieces(&self, part: usize) -> Vec<Vec<usize>> {
-        let m = self.mesh.n_faces();
-        let mut seen = vec![false; m];
-        let mut out = Vec::new();
-        for f0 in 0..m {
-            if seen[f0] || self.labels[f0] != part {
-                continue;
-            }
-            seen[f0] = true;
-            let mut piece = vec![f0];
-            let mut queue = VecDeque::from([f0]);
-            while let Some(f) = queue.pop_front() {
-                for g in self.mesh.face_neighbours(f) {
-                    if !seen[g] && self.labels[g] == part {
-                        seen[g] = true;
-                        piece.push(g);
-                        queue.push_back(g);
-                    }
-                }
-            }
-            piece.sort_unstable();
-            out.push(piece);
-        }
-        out
+        self.mesh.face_pieces(|f| self.labels[f] == part)
     }
 
     /// Works ahead: builds the weights, the assembly, the symbolic analysis and the numeric factor
@@ -548,20 +525,7 @@ impl Segmenter {
         // no edge, a bow tie that the region's submesh cannot be.
         let seeds: Vec<usize> =
             (0..faces.len()).filter(|&f| self.labels[f] == part && faces[f].contains(&p)).collect();
-        let grow = |seed: usize| -> Vec<bool> {
-            let mut piece = vec![false; faces.len()];
-            piece[seed] = true;
-            let mut queue: VecDeque<usize> = VecDeque::from([seed]);
-            while let Some(f) = queue.pop_front() {
-                for g in full.face_neighbours(f) {
-                    if !piece[g] && self.labels[g] == part {
-                        piece[g] = true;
-                        queue.push_back(g);
-                    }
-                }
-            }
-            piece
-        };
+        let grow = |seed: usize| -> Vec<bool> { full.flood_faces([seed], |g| self.labels[g] == part) };
         let mut in_region: Option<Vec<bool>> = None;
         let mut tried = vec![false; faces.len()];
         for &seed in &seeds {

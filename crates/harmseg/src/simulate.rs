@@ -398,29 +398,7 @@ impl CorrectiveRun {
 
 /// Face-connected pieces of the faces with `set[f]`, each sorted, in order of their lowest face.
 fn face_pieces(mesh: &Mesh, set: &[bool]) -> Vec<Vec<usize>> {
-    let mut seen = vec![false; set.len()];
-    let mut out = Vec::new();
-    for f0 in 0..set.len() {
-        if seen[f0] || !set[f0] {
-            continue;
-        }
-        seen[f0] = true;
-        let mut piece = vec![f0];
-        let mut i = 0;
-        while i < piece.len() {
-            let f = piece[i];
-            i += 1;
-            for g in mesh.face_neighbours(f) {
-                if set[g] && !seen[g] {
-                    seen[g] = true;
-                    piece.push(g);
-                }
-            }
-        }
-        piece.sort_unstable();
-        out.push(piece);
-    }
-    out
+    mesh.face_pieces(|f| set[f])
 }
 
 fn flags(n: usize, faces: &[usize]) -> Vec<bool> {

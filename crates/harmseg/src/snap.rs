@@ -48,7 +48,7 @@ use crate::dijkstra::MinItem;
 use crate::error::{HarmsegError, Result};
 use crate::marks::CutInput;
 use crate::mesh::{cross, dot, norm, sub, Mesh, NO_FACE};
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::BinaryHeap;
 
 /// The snapping cut's parameters (the fields of [`crate::Boundary::Snap`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -286,19 +286,7 @@ pub(crate) fn snap_cut_on(
         side[f] = labels[k];
     }
     // The start side is what is connected to a stroke start or an inside mark.
-    let m = side.len();
-    let mut keep = vec![false; m];
-    let mut queue: VecDeque<usize> = seeds.iter().copied().filter(|&f| side[f]).collect();
-    queue.iter().for_each(|&f| keep[f] = true);
-    while let Some(f) = queue.pop_front() {
-        for h in mesh.face_neighbours(f) {
-            if side[h] && !keep[h] {
-                keep[h] = true;
-                queue.push_back(h);
-            }
-        }
-    }
-    Ok(keep)
+    Ok(mesh.flood_faces(seeds.iter().copied(), |f| side[f]))
 }
 
 /// The labelling problem of [`snap_cut`] (see the module doc), before it is solved.
