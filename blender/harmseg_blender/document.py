@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 import threading
 import zlib
@@ -150,8 +151,6 @@ def polygon_labels(tri_labels: np.ndarray, tri_poly: np.ndarray, tri_area: np.nd
 
 def parse_ids(text: str) -> list[int]:
     """Vertex ids from a scripting property: integers separated by spaces, commas or brackets."""
-    import re
-
     if re.search(r"[^\d\s,;()\[\]-]", text):
         raise HarmsegBlenderError(f"harmseg: {text!r} is not a list of vertex ids (integers separated by spaces or commas)")
     return [int(x) for x in re.findall(r"-?\d+", text)]
@@ -497,12 +496,13 @@ class Document:
             raise HarmsegBlenderError("harmseg: nothing to accept: draw a stroke across a boundary first")
         seg = self.proposal
         self.call(lambda: (self._segmenter().accept(seg), self.publish()))
-        self.discard()
+        # The preview already shows the accepted labels (the proposal's own): no repaint.
+        self.discard(repaint=False)
         self.store()
         self.prepare_in_background()
         return self.view.n_parts
 
-    def discard(self) -> None:
+    def discard(self, repaint: bool = True) -> None:
         self.strokes, self.inside, self.outside, self.row = [], [], [], None
         self.generation += 1
         if self._cancel is not None:
@@ -513,7 +513,8 @@ class Document:
         me = self.mesh_data()
         if me is not None:
             self.store_pending(me)
-        self.paint()
+        if repaint:
+            self.paint()
 
     def mesh_data(self) -> Optional[bpy.types.Mesh]:
         return find_mesh(self.uid)

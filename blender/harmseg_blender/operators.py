@@ -83,8 +83,7 @@ class HARMSEG_OT_stroke(_Op, bpy.types.Operator):
         if self.extend:
             doc.strokes = doc.strokes + [ids]
         else:
-            doc.strokes, doc.row = [ids], None
-            doc.inside, doc.outside = [], []
+            doc.strokes, doc.inside, doc.outside = [ids], [], []
         if self.inside:
             doc.inside = doc.inside + _marks(self.inside)
         if self.outside:

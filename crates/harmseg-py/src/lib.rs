@@ -224,7 +224,11 @@ impl PyMesh {
         self.inner.strokes_from_file(s).map_err(err)
     }
     fn wrap(m: hs::Mesh) -> Self {
-        PyMesh { inner: Arc::new(m), solvers: Mutex::new(HashMap::new()) }
+        PyMesh::of(Arc::new(m))
+    }
+    /// A Python mesh over a mesh the library already holds (a Segmenter's), no solver cached yet.
+    pub(crate) fn of(m: Arc<hs::Mesh>) -> Self {
+        PyMesh { inner: m, solvers: Mutex::new(HashMap::new()) }
     }
     /// The cached solver for these parameters (assembly + symbolic analysis once per mesh).
     fn solver(&self, kind: WeightKind, f: Formulation) -> hs::Result<Arc<FieldSolver>> {
@@ -730,7 +734,7 @@ impl PySegmenter {
     /// so both take the same names, defaults and checks.
     #[pyo3(signature = (**kwargs))]
     fn configure(&mut self, py: Python<'_>, kwargs: Option<&Bound<'_, pyo3::types::PyDict>>) -> PyResult<()> {
-        let mesh = PyMesh { inner: self.inner.mesh().clone(), solvers: std::sync::Mutex::new(Default::default()) };
+        let mesh = PyMesh::of(self.inner.mesh().clone());
         let made = py.get_type::<PySegmenter>().call((mesh,), kwargs)?;
         let made = made.cast::<PySegmenter>()?.borrow();
         self.inner.params = made.inner.params.clone();

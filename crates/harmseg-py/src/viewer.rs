@@ -7,8 +7,6 @@
 
 use crate::{PyMesh, PySegmenter};
 use pyo3::prelude::*;
-use std::collections::HashMap;
-use std::sync::Mutex;
 
 /// Runs the viewer with these command-line arguments (without the program name) until its window
 /// closes; returns the exit status. It must run on the process's main thread, once per process
@@ -35,7 +33,7 @@ fn part_palette(n: &Bound<'_, PyAny>) -> PyResult<Vec<(u8, u8, u8)>> {
 /// The Segmenter's mesh (the same object in Rust: labels and stroke ids are its own).
 #[pyfunction]
 fn _segmenter_mesh(seg: &PySegmenter) -> PyMesh {
-    PyMesh { inner: seg.inner.mesh().clone(), solvers: Mutex::new(HashMap::new()) }
+    PyMesh::of(seg.inner.mesh().clone())
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
