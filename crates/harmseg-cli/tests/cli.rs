@@ -348,6 +348,21 @@ fn the_boundary_mode_follows_the_preset_and_the_flags() {
     assert!(!o.status.success() && stderr.contains("--as-cut"), "{stderr}");
 }
 
+/// `segment` with one stroke from `top` to `bottom` and `flags` into `out`: the parameters its
+/// session's replay cut with.
+fn cut_params(mesh: &Path, top: usize, bottom: usize, flags: &[&str], out: &Path) -> harmseg::Params {
+    let (o, _, stderr) = run(bin()
+        .args(["segment"])
+        .arg(mesh)
+        .args(["--stroke", &top.to_string(), &bottom.to_string()])
+        .args(flags)
+        .arg("-o")
+        .arg(out));
+    assert!(o.status.success(), "{flags:?}: {stderr}");
+    let session = harmseg::session::Session::load(&out.join("session.json")).unwrap();
+    session.replay().unwrap().cuts()[0].params.clone()
+}
+
 /// `--sigma` and `--weight` refine the preset's weights and field (the paper's concavity weights,
 /// least squares), and are refused where they would not apply, never ignored (issue 17).
 #[test]
@@ -355,13 +370,7 @@ fn sigma_and_weight_apply_to_the_preset_or_are_refused() {
     let d = scratch("sigma");
     let (mesh, top, bottom) = neck_mesh(&d);
     let stroke = ["--stroke".to_string(), top.to_string(), bottom.to_string()];
-    let params_of = |flags: &[&str], name: &str| {
-        let out = d.join(name);
-        let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(&stroke).args(flags).arg("-o").arg(&out));
-        assert!(o.status.success(), "{flags:?}: {stderr}");
-        let session = harmseg::session::Session::load(&out.join("session.json")).unwrap();
-        session.replay().unwrap().cuts()[0].params.clone()
-    };
+    let params_of = |flags: &[&str], name: &str| cut_params(&mesh, top, bottom, flags, &d.join(name));
     let p = params_of(&["--preset", "paper", "--sigma", "0.3", "--weight", "50"], "a");
     assert_eq!(p.kind, harmseg::WeightKind::Concavity { sigma: 0.3 });
     assert_eq!(p.formulation, harmseg::Formulation::LeastSquares { weight: 50.0 });
@@ -428,14 +437,7 @@ fn replay_on_another_copy_of_the_mesh_warns_of_differing_labels_and_strict_refus
 fn every_params_field_has_a_flag_that_reaches_the_cut() {
     let d = scratch("params-flags");
     let (mesh, top, bottom) = neck_mesh(&d);
-    let stroke = ["--stroke".to_string(), top.to_string(), bottom.to_string()];
-    let params_of = |flags: &[&str], name: &str| {
-        let out = d.join(name);
-        let (o, _, stderr) = run(bin().args(["segment"]).arg(&mesh).args(&stroke).args(flags).arg("-o").arg(&out));
-        assert!(o.status.success(), "{flags:?}: {stderr}");
-        let session = harmseg::session::Session::load(&out.join("session.json")).unwrap();
-        session.cuts[0].params.as_ref().unwrap().params().unwrap().0
-    };
+    let params_of = |flags: &[&str], name: &str| cut_params(&mesh, top, bottom, flags, &d.join(name));
     let base = params_of(&[], "base");
     assert_eq!(base, harmseg::Params::default());
     let p = params_of(
