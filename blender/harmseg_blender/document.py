@@ -574,12 +574,7 @@ class Document:
             return
         if rgba is None:
             rgba = self.colour_corners(self.proposal.labels if self.proposal is not None else self.view.labels)
-        attr = me.color_attributes.get(PREVIEW_ATTR)
-        if attr is not None and (attr.domain != "CORNER" or attr.data_type != "FLOAT_COLOR"):
-            me.color_attributes.remove(attr)
-            attr = None
-        if attr is None:
-            attr = me.color_attributes.new(PREVIEW_ATTR, "FLOAT_COLOR", "CORNER")
+        attr = ensure_attribute(me.color_attributes, PREVIEW_ATTR, "FLOAT_COLOR", "CORNER")
         attr.data.foreach_set("color", rgba.ravel())
         me.color_attributes.active_color = attr
         me.update()
@@ -632,14 +627,19 @@ def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
+def ensure_attribute(attributes: Any, name: str, data_type: str, domain: str) -> Any:
+    """The attribute `name` of `attributes` (a mesh's attributes or colour attributes), made, or
+    remade if it has another type or domain."""
+    attr = attributes.get(name)
+    if attr is not None and (attr.domain != domain or attr.data_type != data_type):
+        attributes.remove(attr)
+        attr = None
+    return attr if attr is not None else attributes.new(name, data_type, domain)
+
+
 def set_face_ints(me: bpy.types.Mesh, name: str, values: np.ndarray) -> None:
     """An integer face attribute (made, or remade if it has another type), through the fast path."""
-    attr = me.attributes.get(name)
-    if attr is not None and (attr.domain != "FACE" or attr.data_type != "INT"):
-        me.attributes.remove(attr)
-        attr = None
-    if attr is None:
-        attr = me.attributes.new(name, "INT", "FACE")
+    attr = ensure_attribute(me.attributes, name, "INT", "FACE")
     attr.data.foreach_set("value", np.ascontiguousarray(values, np.int32))
 
 

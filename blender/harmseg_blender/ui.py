@@ -16,10 +16,15 @@ def _current(context):
     return docmod._documents.get(obj.data.session_uid)
 
 
-class HARMSEG_PT_main(bpy.types.Panel):
+class _Tab:
+    """Where every harmseg panel sits: the 3D viewport's sidebar, tab "harmseg"."""
+
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "harmseg"
+
+
+class HARMSEG_PT_main(_Tab, bpy.types.Panel):
     bl_label = "harmseg"
 
     def draw(self, context):
@@ -52,10 +57,7 @@ class HARMSEG_PT_main(bpy.types.Panel):
             box.label(text=f"{doc.view.n_parts} parts, {len(doc.view.cuts)} cuts")
 
 
-class HARMSEG_PT_candidates(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "harmseg"
+class HARMSEG_PT_candidates(_Tab, bpy.types.Panel):
     bl_label = "Candidates"
     bl_parent_id = "HARMSEG_PT_main"
 
@@ -83,10 +85,7 @@ class HARMSEG_PT_candidates(bpy.types.Panel):
         op.wait = False
 
 
-class HARMSEG_PT_parameters(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "harmseg"
+class HARMSEG_PT_parameters(_Tab, bpy.types.Panel):
     bl_label = "Parameters"
     bl_parent_id = "HARMSEG_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
@@ -98,10 +97,7 @@ class HARMSEG_PT_parameters(bpy.types.Panel):
             col.prop(s, name)
 
 
-class HARMSEG_PT_parts(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "harmseg"
+class HARMSEG_PT_parts(_Tab, bpy.types.Panel):
     bl_label = "Parts"
     bl_parent_id = "HARMSEG_PT_main"
 
