@@ -72,6 +72,9 @@ def test_the_extension_installs_from_its_zip_and_registers_the_scripting_names(e
         assert hasattr(bpy.ops.harmseg, name), name
         getattr(bpy.ops.harmseg, name).get_rna_type()  # raises if not registered
     assert ext._after_undo in bpy.app.handlers.undo_post and ext._after_undo in bpy.app.handlers.redo_post
+    for name in ("HARMSEG_PT_main", "HARMSEG_PT_candidates", "HARMSEG_PT_parameters", "HARMSEG_PT_parts"):
+        panel = getattr(bpy.types, name)  # registered
+        assert (panel.bl_space_type, panel.bl_region_type, panel.bl_category) == ("VIEW_3D", "UI", "harmseg"), name
     assert bpy.context.preferences.addons.get("bl_ext.user_default.harmseg_blender") is not None
 
 
