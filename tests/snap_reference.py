@@ -1,6 +1,6 @@
 """An independent numpy/scipy reference of the snapping cut (beyond the paper, issue 19).
 
-Written from the module doc of ``crates/harmseg/src/snap.rs`` (the spec), not from its code.
+Written from the module doc of ``crates/harmseg/src/cut/snap.rs`` (the spec), not from its code.
 Every face ``f`` of the mesh gets a side (True: the strokes' start side) minimizing
 
     E = sum_f a_f w_f D_f(side_f) + lambda * sum_{f~g, side_f != side_g} c_fg
@@ -22,7 +22,7 @@ Every face ``f`` of the mesh gets a side (True: the strokes' start side) minimiz
   start-side faces not edge-connected through start-side faces to a seed (a face around a stroke
   start or an inside mark) go to the end side.
 
-What the doc leaves open, and the reading taken here (each is what snap.rs does too):
+What the doc leaves open, and the reading taken here (each is what cut/snap.rs does too):
 
 * a face around both a start-side and an end-side vertex (an inside mark next to an outside one)
   is not hard: it is free;
@@ -32,7 +32,7 @@ What the doc leaves open, and the reading taken here (each is what snap.rs does 
 * with several contradicting marks a face takes the smallest ``w`` and the side of that mark
   (ties to the first, inside marks before outside ones).
 
-``mark_pull``: snap.rs also gives the contradicting mark's side the data term the mark cleared:
+``mark_pull``: cut/snap.rs also gives the contradicting mark's side the data term the mark cleared:
 a face within a mark's reach pays ``a_f (1 - w_f)`` on the side away from the mark. The module
 doc does not say so (its energy has only ``a_f w_f D_f``); with ``mark_pull=False`` this reference
 is the doc's energy as written.

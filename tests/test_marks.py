@@ -1,5 +1,5 @@
 """Side marks and the snapping cut from Python (issue 19): the snapping energy against an
-independent numpy/scipy reference (tests/snap_reference.py, from snap.rs's module doc) and its
+independent numpy/scipy reference (tests/snap_reference.py, from cut/snap.rs's module doc) and its
 minimum against brute force, marks ending on their side through ``Segmenter.propose`` and
 ``hs.segment``, bad marks as ``HarmsegError`` naming the mark with nothing accepted changed,
 sessions with marks through Python and the CLI, and the corrective user with marks."""

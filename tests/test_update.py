@@ -1,7 +1,7 @@
 """Segmenter.prepare() and the low-rank update (issue 8) against the scipy reference.
 
 A prepared Segmenter keeps one Cholesky factor per part and solves every stroke as a low-rank
-update of it (METHOD.md 4, crates/harmseg/src/field.rs). Its fields must equal the reference's
+update of it (METHOD.md 4, crates/harmseg/src/field/solver.rs). Its fields must equal the reference's
 least-squares and Dirichlet fields (tests/reference.py, SuperLU of the same systems) to 1e-8
 relative, with the same chosen isoline and the same labels, over several strokes on one
 prepared Segmenter; the fresh direct path ("fresh") must agree with it; re-scoring must equal a
@@ -89,7 +89,7 @@ def test_prepared_updates_equal_the_reference(psb, formulation):
 @pytest.mark.parametrize("kind", ["uniform", "cotangent"])
 def test_one_ring_route_equals_the_reference(psb, kind):
     """solve_method="onering" (the route "auto" takes on large parts): the one-ring factor and its
-    low-rank update (crates/harmseg/src/onering.rs) against the scipy reference's SuperLU of the
+    low-rank update (crates/harmseg/src/field/onering.rs) against the scipy reference's SuperLU of the
     two-ring least-squares system."""
     for name, V, F in cases(psb):
         seg = hs.Segmenter(hs.Mesh(V, F), preset="paper", kind=kind)

@@ -1,7 +1,7 @@
 //! The real `harmseg` binary, end to end: a good run and the bad inputs, each with a clear
 //! message on stderr and a non-zero exit code.
 
-use harmseg::shapes::tube;
+use harmseg::mesh::shapes::tube;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

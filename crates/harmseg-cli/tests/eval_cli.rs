@@ -1,7 +1,7 @@
 //! `harmseg eval` end to end on two models of a small benchmark folder (the PSB layout), and its
 //! bad inputs.
 
-use harmseg::shapes::tube;
+use harmseg::mesh::shapes::tube;
 use std::path::PathBuf;
 use std::process::Command;
 

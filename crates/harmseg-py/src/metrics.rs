@@ -1,10 +1,11 @@
-//! Python bindings of `harmseg::metrics` (METHOD.md section 9): `_core.metrics_*` functions,
+//! Python bindings of `harmseg::eval::metrics` (METHOD.md section 9): `_core.metrics_*` functions,
 //! wrapped by `python/harmseg_rs/metrics.py`. Labels are 1-D integer arrays (or sequences), one
 //! per face, 0-based and contiguous; areas a 1-D float array. Every bad input raises
 //! `harmseg_rs.HarmsegError`.
 
-use crate::{err, PyMesh};
-use harmseg::{metrics as hm, HarmsegError};
+use crate::err;
+use crate::mesh::PyMesh;
+use harmseg::{eval::metrics as hm, HarmsegError};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -5,7 +5,8 @@
 //! schema the viewer reads and writes) for the viewer to open, and `Segmenter.load_session(out,
 //! mesh=...)` replays the one the viewer writes back onto the caller's mesh.
 
-use crate::{PyMesh, PySegmenter};
+use crate::mesh::PyMesh;
+use crate::segmenter::PySegmenter;
 use pyo3::prelude::*;
 
 /// Runs the viewer with these command-line arguments (without the program name) until its window
@@ -20,7 +21,7 @@ fn run_viewer(py: Python<'_>, args: Vec<String>) -> i32 {
 /// colour is None (`Segmenter.part_colors`) takes in every client (the viewer, Blender).
 #[pyfunction]
 fn part_palette(n: &Bound<'_, PyAny>) -> PyResult<Vec<(u8, u8, u8)>> {
-    let n = crate::count("n", n)?;
+    let n = crate::convert::count("n", n)?;
     if n > 1 << 24 {
         return Err(crate::bad(format!("part_palette: n = {n} is more parts than any mesh holds")));
     }

@@ -6,7 +6,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use harmseg::field::stroke_constraints;
-use harmseg::isolines::{candidate_values, isolines};
+use harmseg::cut::isolines::{candidate_values, isolines};
+use harmseg::mesh::shapes;
 use harmseg::*;
 use std::hint::black_box;
 use std::path::PathBuf;

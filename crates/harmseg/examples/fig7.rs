@@ -5,7 +5,7 @@
 //!
 //! For benchmark mesh 161 (the teddy) use START = 8732 (head) and END = 13695 (body).
 
-use harmseg::metrics::boundary_fit;
+use harmseg::eval::metrics::boundary_fit;
 use harmseg::{segment, Mesh, Params};
 use std::sync::Arc;
 

@@ -11,7 +11,7 @@
 //! clicks are the vertices whose field is nearest `tau / 2` (inside) and `(1 + tau) / 2`
 //! (outside), and the vertex nearest `tau / 4` (a second inside click).
 
-use harmseg::shapes::midpoint_subdivide;
+use harmseg::mesh::shapes::midpoint_subdivide;
 use harmseg::{Boundary, CutInput, Mesh, Params, Progress, Segmenter};
 use std::sync::Arc;
 use std::time::Instant;
@@ -74,17 +74,17 @@ fn main() -> harmseg::Result<()> {
     let (mut bk, mut dinic) = (Vec::new(), Vec::new());
     for _ in 0..runs {
         let t0 = Instant::now();
-        harmseg::snap::snap_cut(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
+        harmseg::cut::snap::snap_cut(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
         alone.push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
-        let g = harmseg::snap::snap_graph(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
+        let g = harmseg::cut::snap::snap_graph(&mesh, &first.field, tau, h, &three, &harmseg::SnapParams::default())?;
         graph.push(t0.elapsed().as_secs_f64());
         free = g.graph.faces.len();
         let t0 = Instant::now();
-        let a = harmseg::boundary::min_cut_by(&g.graph, harmseg::boundary::MaxFlow::BoykovKolmogorov);
+        let a = harmseg::cut::boundary::min_cut_by(&g.graph, harmseg::cut::boundary::MaxFlow::BoykovKolmogorov);
         bk.push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
-        let b = harmseg::boundary::min_cut_by(&g.graph, harmseg::boundary::MaxFlow::Dinic);
+        let b = harmseg::cut::boundary::min_cut_by(&g.graph, harmseg::cut::boundary::MaxFlow::Dinic);
         dinic.push(t0.elapsed().as_secs_f64());
         assert_eq!(a.0, b.0, "the two max flows disagree");
     }

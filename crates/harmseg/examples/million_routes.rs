@@ -15,7 +15,7 @@
 
 use harmseg::cut::cut_of_field;
 use harmseg::field::{stroke_constraints, SolveMethod};
-use harmseg::multilevel::MultilevelSolver;
+use harmseg::field::multilevel::MultilevelSolver;
 use harmseg::{FieldSolver, Mesh, Params};
 use std::io::Write;
 use std::path::Path;
@@ -156,7 +156,7 @@ fn main() -> harmseg::Result<()> {
             let ss = bench_strokes(&mesh);
             let refine: Option<usize> = std::env::var("REFINE").ok().and_then(|v| v.parse().ok());
             let t = Instant::now();
-            let mut solver = harmseg::onering::OneRingSolver::new(&mesh, p.kind)?;
+            let mut solver = harmseg::field::onering::OneRingSolver::new(&mesh, p.kind)?;
             if let Some(r) = refine {
                 solver.refine_steps = r;
             }

@@ -21,7 +21,7 @@ fn main() -> harmseg::Result<()> {
     let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default()).unwrap();
     println!("{n} vertices: AMD factor {} entries, symbolic {:.0} ms", amd.len_val(), t.elapsed().as_secs_f64() * 1e3);
     let t = Instant::now();
-    let (fwd, inv) = harmseg::ordering::nested_dissection(n, &cp, &ri);
+    let (fwd, inv) = harmseg::field::ordering::nested_dissection(n, &cp, &ri);
     let tnd = t.elapsed().as_secs_f64() * 1e3;
     let perm = PermRef::new_checked(&fwd, &inv, n);
     let t = Instant::now();

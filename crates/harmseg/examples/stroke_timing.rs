@@ -7,7 +7,7 @@
 //! (default 5) for each step.
 
 use harmseg::field::stroke_constraints;
-use harmseg::isolines::{candidate_values, isolines};
+use harmseg::cut::isolines::{candidate_values, isolines};
 use harmseg::*;
 use std::time::Instant;
 

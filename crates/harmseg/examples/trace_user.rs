@@ -2,7 +2,7 @@
 //! `cargo run --release --example trace_user -- PSB MODEL K [VARIANT] [marks]` (`marks`: the
 //! corrective user with marks).
 use harmseg::eval::variant;
-use harmseg::simulate::{reproduce_corrective, reproduce_corrective_marks, CorrectiveOptions, SegmenterCutter};
+use harmseg::eval::simulate::{reproduce_corrective, reproduce_corrective_marks, CorrectiveOptions, SegmenterCutter};
 use harmseg::{Mesh, Segmenter};
 use std::path::Path;
 use std::sync::Arc;
@@ -33,7 +33,7 @@ fn main() -> harmseg::Result<()> {
         "failed {} skipped {} 1-RI {:.4}",
         run.failed,
         run.skipped,
-        harmseg::metrics::rand_index_error(&run.labels, &human)?
+        harmseg::eval::metrics::rand_index_error(&run.labels, &human)?
     );
     Ok(())
 }

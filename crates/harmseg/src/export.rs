@@ -2,7 +2,7 @@
 //! distinct colour per label. All writes go through [`crate::io`], so they are atomic.
 //!
 //! Exports address the file: they write the file's vertices and triangles (including the
-//! triangles the repair set aside, [`crate::repair`]), one label per file triangle. Labels may be
+//! triangles the repair set aside, [`crate::mesh::repair`](mod@crate::mesh::repair)), one label per file triangle. Labels may be
 //! given per face of the repaired mesh (what a [`crate::Segmenter`] holds) or per file triangle.
 
 use crate::error::{HarmsegError, Result};
@@ -33,7 +33,7 @@ pub fn file_labels(mesh: &Mesh, labels: &[usize]) -> Result<Vec<usize>> {
 /// label `0..k-1`; returns `k`.
 pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
     file_labels(mesh, labels)?;
-    crate::metrics::contiguous_labels("labels", labels, "labels must be 0..k-1")
+    crate::eval::contiguous_labels("labels", labels, "labels must be 0..k-1")
 }
 
 /// The file triangles of label `part` as a compact mesh (vertices renumbered in increasing file

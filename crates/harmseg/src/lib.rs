@@ -1,13 +1,20 @@
 //! harmseg: interactive mesh segmentation from cross-boundary strokes.
 //!
 //! The method is Lian et al.'s "A semi-automatic 3D mesh segmentation based on cross-boundary
-//! strokes", made exact by `METHOD.md`. One module per step, named after it:
-//! [`normals`] (METHOD 1), [`weights`] (2), [`laplacian`] (3), [`field`] (4), [`strokes`] and
-//! [`isolines`] (5), [`select`] (6), [`segment`] (7), [`refine`] and [`boundary`] (8, its max
-//! flow in [`maxflow`]),
-//! [`marks`] and [`snap`] (side marks and the snapping cut, beyond the paper),
-//! [`metrics`] (9). [`mesh`] validates input, [`io`] reads and writes files, [`export`] and
-//! [`session`] get results out, [`simulate`] plays the user for evaluation.
+//! strokes", made exact by `METHOD.md`. The modules follow its pipeline, one folder per stage and
+//! one file per step, named after it:
+//!
+//! | stage | module | METHOD.md |
+//! |---|---|---|
+//! | the mesh, repaired from the user's file | [`mesh`] (`topology`, `repair`, `origin`, [`mesh::normals`], `shapes`) | 1 |
+//! | reading and writing files | [`io`] (one module per format, `.seg`, atomic writes) | |
+//! | the harmonic field | [`field`] ([`field::weights`], [`field::laplacian`](mod@field::laplacian), [`field::strokes`], [`field::constraints`], [`field::formulation`], [`field::solver`], [`field::onering`], [`field::route`]) | 2-4 |
+//! | one cut | [`cut`] ([`cut::isolines`](mod@cut::isolines), [`cut::select`], [`cut::binary`], [`cut::refine`], [`cut::boundary`] with [`cut::maxflow`]; [`cut::marks`] and [`cut::snap`] beyond the paper; [`cut::params`]) | 5-8 |
+//! | successive cuts, the document | [`segmenter`] (the [`Segmenter`], its cache), [`session`] (saved work) | 7 |
+//! | results out | [`export`] (parts, coloured meshes, labels per file triangle) | |
+//! | judging it | [`eval`] ([`eval::metrics`], [`eval::simulate`], [`eval::benchmark`]) | 9 |
+//!
+//! [`progress`] reports progress and carries cancellation; [`error`] is the one error type.
 //!
 //! ```no_run
 //! use harmseg::{Mesh, Params, segment};
@@ -18,56 +25,20 @@
 //! # Ok::<(), harmseg::HarmsegError>(())
 //! ```
 
-pub mod boundary;
-pub mod cache;
-pub mod constraints;
 pub mod cut;
-mod dijkstra;
 pub mod error;
 pub mod eval;
 pub mod export;
 pub mod field;
 pub mod io;
-pub mod isolines;
-pub mod laplacian;
-pub mod marks;
-pub mod maxflow;
 pub mod mesh;
-pub mod metrics;
-/// Experiment (feature `experiments`): multilevel PCG, measured in docs/BENCHMARKS.md.
-#[cfg(feature = "experiments")]
-pub mod multilevel;
-pub mod normals;
-pub mod onering;
-/// Experiment (feature `experiments`): orderings measured against AMD.
-#[cfg(feature = "experiments")]
-pub mod ordering;
-pub mod params;
 pub mod progress;
-pub mod refine;
-pub mod repair;
-pub mod segment;
 pub mod segmenter;
 pub mod session;
-pub mod select;
-pub mod shapes;
-pub mod snap;
-pub mod simulate;
-pub mod strokes;
-pub mod weights;
 
+pub use cut::{cut_of_field, isolines, score_isolines, segment, Boundary, CutInput, Isoline, Params, Refinement, Scores, Segmentation, SnapParams};
 pub use error::{HarmsegError, Result};
-pub use field::{harmonic_field, FieldSolver, Formulation, FormulationKind, SolveMethod, SymbolicSystem};
+pub use field::{edge_weights, harmonic_field, laplacian, stroke_path, FieldSolver, Formulation, FormulationKind, SolveMethod, SymbolicSystem, WeightKind};
+pub use mesh::{vertex_normals, LoadOptions, Mesh, Origin, RepairReport};
 pub use progress::Progress;
-pub use isolines::{isolines, Isoline};
-pub use laplacian::laplacian;
-pub use marks::CutInput;
-pub use mesh::Mesh;
-pub use snap::SnapParams;
-pub use repair::{LoadOptions, Origin, RepairReport};
-pub use normals::vertex_normals;
-pub use segment::{segment, Boundary, CutRecord, Params, PartInfo, Refinement, Segmentation, Segmenter};
-pub use cache::default_budget;
-pub use select::{score_isolines, Scores};
-pub use strokes::stroke_path;
-pub use weights::{edge_weights, WeightKind};
+pub use segmenter::{default_budget, CutRecord, PartInfo, Segmenter};

@@ -5,15 +5,12 @@
 //! both earlier variants (the library's and the viewer's) are read too.
 
 use crate::error::{HarmsegError, Result};
-use crate::field::Formulation;
+use crate::field::{Formulation, WeightKind};
 use crate::io::write_atomic;
-use crate::mesh::Mesh;
+use crate::mesh::{LoadOptions, Mesh};
 use crate::progress::Progress;
-use crate::repair::LoadOptions;
-use crate::marks::CutInput;
-use crate::segment::{Boundary, Params, PartInfo, Segmenter};
-use crate::snap::SnapParams;
-use crate::weights::WeightKind;
+use crate::cut::{Boundary, CutInput, Params, SnapParams};
+use crate::segmenter::{PartInfo, Segmenter};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};

@@ -2,9 +2,9 @@
 //! evaluation of the energy, the minimum cut against brute force, parameter validation, and a
 //! timing on a 50k-face band. One test writes a graph to the temp dir for the scipy comparison.
 
-use harmseg::boundary::*;
+use harmseg::cut::boundary::*;
 use harmseg::mesh::NO_FACE;
-use harmseg::shapes::{grid_plane, tube};
+use harmseg::mesh::shapes::{grid_plane, tube};
 use harmseg::{HarmsegError, Mesh};
 use std::time::Instant;
 

@@ -3,8 +3,8 @@
 //! cluster (JSON) bit for bit.
 
 use harmseg::eval::{eval_model, report, EvalOptions, ModelResult, Protocol};
-use harmseg::shapes::tube;
-use harmseg::simulate::{reproduce_corrective, CorrectiveOptions, Cutter, SegmenterCutter};
+use harmseg::mesh::shapes::tube;
+use harmseg::eval::simulate::{reproduce_corrective, CorrectiveOptions, Cutter, SegmenterCutter};
 use harmseg::{Mesh, Params, Result, Segmenter};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -147,7 +147,7 @@ fn a_perfect_proposal_needs_exactly_one_stroke() {
     }
     assert_eq!((run.failed, run.skipped), (0, 0));
     assert_eq!(
-        harmseg::metrics::rand_index_error(&run.labels, &human).unwrap(),
+        harmseg::eval::metrics::rand_index_error(&run.labels, &human).unwrap(),
         0.0
     );
 }
@@ -195,7 +195,7 @@ fn the_corrective_user_is_deterministic() {
     assert_eq!(a, b);
     assert!(!a.targets.is_empty());
     // Close on this easy shape.
-    assert!(harmseg::metrics::rand_index_error(&a.labels, &human).unwrap() < 0.05);
+    assert!(harmseg::eval::metrics::rand_index_error(&a.labels, &human).unwrap() < 0.05);
 }
 
 /// A small benchmark folder with two models (the layout of the PSB).

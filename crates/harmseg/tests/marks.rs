@@ -4,10 +4,10 @@
 
 mod common;
 
-use harmseg::boundary::{energy, min_cut};
+use harmseg::cut::boundary::{energy, min_cut};
 use harmseg::session::Session;
-use harmseg::shapes::{grid_plane, tube};
-use harmseg::snap::{snap_cut, snap_graph};
+use harmseg::mesh::shapes::{grid_plane, tube};
+use harmseg::cut::snap::{snap_cut, snap_graph};
 use harmseg::*;
 use std::f64::consts::PI;
 use std::sync::Arc;

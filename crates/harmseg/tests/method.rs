@@ -3,7 +3,7 @@
 //! (`tests/test_reference.py`).
 
 use harmseg::field::stroke_constraints;
-use harmseg::shapes::{grid_plane, tube};
+use harmseg::mesh::shapes::{grid_plane, tube};
 use harmseg::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -84,7 +84,7 @@ fn linear_field_on_a_tube_gives_evenly_spaced_rings() {
     let m = tube(n, 12, len, false, |_| r);
     let u: Vec<f64> = m.vertices().iter().map(|v| v[2] / len).collect();
     let polygon = 2.0 * n as f64 * r * (PI / n as f64).sin();
-    let values = harmseg::isolines::candidate_values(15);
+    let values = harmseg::cut::isolines::candidate_values(15);
     let mut zs = Vec::new();
     for &tau in &values {
         let lines = isolines(&m, &u, tau).unwrap();

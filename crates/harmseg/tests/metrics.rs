@@ -1,8 +1,9 @@
 //! METHOD.md section 9: the evaluation metrics on its test vectors, hand-computed Cut Discrepancy
 //! values, identities, symmetries and error cases.
 
-use harmseg::metrics::{self, Scores};
-use harmseg::{shapes, HarmsegError, Mesh};
+use harmseg::eval::metrics::{self, Scores};
+use harmseg::mesh::shapes;
+use harmseg::{HarmsegError, Mesh};
 
 const EST: [usize; 6] = [0, 0, 1, 1, 2, 2];
 const REF: [usize; 6] = [0, 1, 3, 2, 2, 2];

@@ -1,17 +1,17 @@
-//! The multilevel PCG experiment (`harmseg::multilevel`, docs/BENCHMARKS.md "A million vertices:
+//! The multilevel PCG experiment (`harmseg::field::multilevel`, docs/BENCHMARKS.md "A million vertices:
 //! routes measured") converges to the exact least-squares field on a nested pair of meshes.
 
 use harmseg::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod};
-use harmseg::multilevel::MultilevelSolver;
-use harmseg::shapes::tube;
+use harmseg::field::multilevel::MultilevelSolver;
+use harmseg::mesh::shapes::tube;
 use harmseg::WeightKind;
 
 
 #[test]
 fn multilevel_converges_to_the_exact_field() {
     let coarse = tube(16, 20, 2.0, true, |t| 1.0 + 0.2 * (4.0 * t).sin());
-    let fine = harmseg::shapes::midpoint_subdivide(&coarse);
-    let finer = harmseg::shapes::midpoint_subdivide(&fine);
+    let fine = harmseg::mesh::shapes::midpoint_subdivide(&coarse);
+    let finer = harmseg::mesh::shapes::midpoint_subdivide(&fine);
     let strokes = vec![vec![5, coarse.n_vertices() - 7]];
     let cons = stroke_constraints(&strokes);
     for kind in [WeightKind::Uniform, WeightKind::Concavity { sigma: 0.5 }] {

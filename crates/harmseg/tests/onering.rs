@@ -1,12 +1,12 @@
-//! The one-ring route (`harmseg::onering`, issue 8 item 4) against the exact two-ring direct
+//! The one-ring route (`harmseg::field::onering`, issue 8 item 4) against the exact two-ring direct
 //! solve: the same least-squares field to rounding and the same cut (chosen isoline, >= 99.9%
 //! identical labels) on PSB 161 subdivided once (55k vertices, 1-to-4 midpoint subdivision made
 //! here), on small meshes with several strokes and components, for the symmetric weight kinds.
 
 use harmseg::cut::cut_of_field;
 use harmseg::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod};
-use harmseg::onering::OneRingSolver;
-use harmseg::shapes::{grid_plane, tube};
+use harmseg::field::onering::OneRingSolver;
+use harmseg::mesh::shapes::{grid_plane, tube};
 use harmseg::{Mesh, Params, WeightKind};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -66,7 +66,7 @@ fn one_ring_refuses_asymmetric_weights() {
 #[test]
 fn one_ring_keeps_the_cut_on_subdivided_161() {
     let Some(root) = common::psb("one_ring_keeps_the_cut_on_subdivided_161") else { return };
-    let mesh = Arc::new(harmseg::shapes::midpoint_subdivide(&Mesh::load(root.join("off/161.off")).unwrap()));
+    let mesh = Arc::new(harmseg::mesh::shapes::midpoint_subdivide(&Mesh::load(root.join("off/161.off")).unwrap()));
     assert_eq!(mesh.n_vertices(), 55_298);
     let params = Params { kind: WeightKind::Cotangent, ..Params::paper() };
     let Formulation::LeastSquares { weight } = params.formulation else { unreachable!() };

@@ -3,7 +3,8 @@
 //! is the isoline, and the Segmenter applies either to every cut.
 
 use harmseg::mesh::NO_FACE;
-use harmseg::shapes::tube;
+use harmseg::mesh::shapes::tube;
+use harmseg::eval::metrics;
 use harmseg::*;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;

@@ -1,8 +1,7 @@
 //! Working ahead, progress and cancellation, re-scoring and the cache's budget (issue 8 items 2-3).
 
-use harmseg::cache::LruCache;
 use harmseg::field::{FieldSolver, SolveMethod};
-use harmseg::shapes::tube;
+use harmseg::mesh::shapes::tube;
 use harmseg::{Formulation, HarmsegError, Mesh, Params, Progress, Segmenter, WeightKind};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -212,18 +211,3 @@ fn eviction_respects_a_small_budget() {
     assert!(big.cache_bytes() > budget);
 }
 
-#[test]
-fn lru_evicts_the_least_recently_used() {
-    let mut c: LruCache<&str, u32> = LruCache::new(30);
-    c.insert("a", 1, 10);
-    c.insert("b", 2, 10);
-    c.insert("c", 3, 10);
-    assert_eq!(c.get(&"a"), Some(1));
-    c.insert("d", 4, 10); // over 30: b is the least recently used
-    assert!(!c.contains(&"b") && c.contains(&"a") && c.contains(&"c") && c.contains(&"d"));
-    assert_eq!(c.bytes(), 30);
-    c.resize(&"a", 25); // a grows: c and d go, a stays (it fits alone)
-    assert!(c.contains(&"a") && c.len() == 1 && c.bytes() == 25);
-    c.resize(&"a", 40); // alone over the budget: it goes too
-    assert!(c.is_empty() && c.bytes() == 0);
-}

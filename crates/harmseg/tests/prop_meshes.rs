@@ -24,7 +24,7 @@
 //! Deterministic (fixed seeds, no failure persistence) and bounded: see the `cases` counts.
 //! `HARMSEG_PROP_CASES` multiplies them for a longer local run.
 
-use harmseg::repair::NONE;
+use harmseg::mesh::NONE;
 use harmseg::{
     harmonic_field, segment, Boundary, CutInput, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, SnapParams, WeightKind,
 };
@@ -431,7 +431,7 @@ fn repaired(input: &Input, opts: &LoadOptions) -> Option<Mesh> {
             let near = |a: [f64; 3], b: [f64; 3]| {
                 bits(a) == bits(b)
                     || (r.collapsed_edges > 0
-                        && (0..3).all(|k| (a[k] - b[k]).abs() <= 4.0 * harmseg::repair::COLLAPSE_RATIO * extent))
+                        && (0..3).all(|k| (a[k] - b[k]).abs() <= 4.0 * harmseg::mesh::repair::COLLAPSE_RATIO * extent))
             };
             assert_eq!(o.face_to_mesh.len(), input.f.len());
             assert_eq!(o.face_to_file.len(), m.n_faces());
@@ -722,7 +722,7 @@ proptest! {
                     Boundary::Snap(p) => {
                         let h = p.band / (params.n_isolines + 1) as f64;
                         let input = CutInput::new(strokes.clone());
-                        match harmseg::snap::snap_cut(&m, &s.field, s.values[s.chosen], h, &input, &p) {
+                        match harmseg::cut::snap::snap_cut(&m, &s.field, s.values[s.chosen], h, &input, &p) {
                             Ok(side) => prop_assert!(side.len() == m.n_faces()),
                             Err(e) => typed_stroke_error(what, &e),
                         }

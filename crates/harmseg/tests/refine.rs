@@ -1,10 +1,10 @@
-//! Tests of `harmseg::refine` (METHOD.md 8.1 density enhancement, 8.3 exact split) on generated
+//! Tests of `harmseg::cut::refine` (METHOD.md 8.1 density enhancement, 8.3 exact split) on generated
 //! meshes (a closed capped tube, an open grid) and, when the benchmark folder is present, on the
 //! PSB teddy (161.off) with the field of a stroke 8732 -> 13695 and tau = 0.5.
 
 use harmseg::mesh::NO_FACE;
-use harmseg::refine::*;
-use harmseg::shapes::{grid_plane, tube};
+use harmseg::cut::refine::*;
+use harmseg::mesh::shapes::{grid_plane, tube};
 use harmseg::{harmonic_field, isolines, Formulation, Mesh, WeightKind};
 use std::collections::{HashMap, HashSet};
 use std::sync::OnceLock;

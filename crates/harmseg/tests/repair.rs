@@ -2,7 +2,7 @@
 //! that the result is a valid manifold mesh, that strict mode refuses the defect, and that labels
 //! map back to the file's triangles.
 
-use harmseg::repair::NONE;
+use harmseg::mesh::NONE;
 use harmseg::{HarmsegError, LoadOptions, Mesh, Params, Segmenter};
 use std::sync::Arc;
 
@@ -228,8 +228,8 @@ fn point_cloud_and_bad_input_get_clear_errors() {
 #[test]
 fn a_stroke_cuts_its_own_component_and_the_others_keep_their_part() {
     // Two tubes side by side; the stroke runs along the second.
-    let a = harmseg::shapes::tube(16, 24, 4.0, true, |_| 1.0);
-    let b = harmseg::shapes::tube(16, 24, 4.0, true, |_| 1.0);
+    let a = harmseg::mesh::shapes::tube(16, 24, 4.0, true, |_| 1.0);
+    let b = harmseg::mesh::shapes::tube(16, 24, 4.0, true, |_| 1.0);
     let na = a.n_vertices();
     let mut v: V = a.vertices().to_vec();
     v.extend(b.vertices().iter().map(|p| [p[0] + 5.0, p[1], p[2]]));

@@ -2,7 +2,7 @@
 //! sets (issue 11 items 1-2): round trips with relative paths, both version 1 variants, refusals.
 
 use harmseg::session::{Session, FORMAT};
-use harmseg::shapes::tube;
+use harmseg::mesh::shapes::tube;
 use harmseg::{Boundary, HarmsegError, Mesh, Params, PartInfo, Segmentation, Segmenter};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! formulations.
 
 use harmseg::field::{stroke_constraints, FieldSolver, Formulation, SolveMethod};
-use harmseg::shapes::{grid_plane, tube};
+use harmseg::mesh::shapes::{grid_plane, tube};
 use harmseg::{Mesh, Params, Segmenter, WeightKind};
 use std::sync::Arc;
 
@@ -103,8 +103,9 @@ fn update_equals_fresh_dirichlet_random_strokes() {
     }
 }
 
-/// Many constraints (a stroke's path ends held, as `end_fraction` does): past
-/// `UPDATE_MAX_COLUMNS` the update path refactors; either way the field is the fresh one.
+/// Many constraints (a stroke's path ends held, as `end_fraction` does): past the update's
+/// column limit (16 columns, a private tuning constant of `field::solver`) the update path
+/// refactors; either way the field is the fresh one. 4 and 15 stay under it, 40 goes past.
 #[test]
 fn many_constraints_equal_fresh() {
     let m = tube(20, 30, 3.0, true, |t| 1.0 + 0.2 * t);
@@ -113,7 +114,7 @@ fn many_constraints_equal_fresh() {
         s.set_method(SolveMethod::Update);
         let mut fresh = FieldSolver::new(&m, WeightKind::default(), f).unwrap();
         fresh.set_method(SolveMethod::Fresh);
-        for count in [4usize, harmseg::field::UPDATE_MAX_COLUMNS - 1, 40] {
+        for count in [4usize, 15, 40] {
             let c: Vec<(usize, f64)> = (0..count).map(|i| (i * 7 % m.n_vertices(), if i % 2 == 0 { 1.0 } else { 0.0 })).collect();
             let (a, b) = (s.solve(&c).unwrap(), fresh.solve(&c).unwrap());
             assert!(rel_diff(&a, &b) <= 1e-8, "{f:?}, {count} constraints: {:e}", rel_diff(&a, &b));
@@ -147,7 +148,7 @@ fn update_keeps_the_cuts_of_simulated_strokes() {
     let seg_file = root.join("seg/161/161_0.seg");
     let human: Vec<usize> =
         std::fs::read_to_string(seg_file).unwrap().split_whitespace().map(|t| t.parse().unwrap()).collect();
-    let sim = harmseg::simulate::simulate_strokes(&mesh, &human).unwrap();
+    let sim = harmseg::eval::simulate::simulate_strokes(&mesh, &human).unwrap();
     assert!(sim.len() >= 3);
     for f in [Formulation::default(), Formulation::Dirichlet] {
         let params = Params { formulation: f, ..Params::default() };

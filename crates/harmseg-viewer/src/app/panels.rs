@@ -16,7 +16,7 @@ impl ViewerApp {
                     d.mesh.n_file_vertices(),
                     d.mesh.n_file_faces()
                 ));
-                // What the repair on load changed (harmseg::repair), one line per repair.
+                // What the repair on load changed (harmseg::mesh::repair), one line per repair.
                 let r = d.mesh.repairs();
                 if r.changed() || r.non_orientable_components > 0 {
                     egui::CollapsingHeader::new(format!("Repaired: {r}"))

@@ -118,13 +118,13 @@ fn format_of(path: &Path, writing: bool) -> Result<Format> {
 ///   `x`, `y`, `z` of any numeric type, in any order, among any others; element `face` with an
 ///   integer list property `vertex_indices` or `vertex_index`. Other elements are skipped.
 /// * **STL** (ASCII and binary): three vertices per triangle, as the file stores them (the
-///   repair welds them, [`crate::repair`]). STL stores `f32`, converted exactly to `f64`.
+///   repair welds them, [`crate::mesh::repair`](mod@crate::mesh::repair)). STL stores `f32`, converted exactly to `f64`.
 /// * **glTF 2.0** (`.gltf` with embedded or external buffers, `.glb`): every triangle primitive
 ///   (triangles, strips and fans) of every node of the default scene (or of every scene's nodes
 ///   when there is no default), node transforms applied; primitives follow in node order.
 ///
 /// Nothing is welded here: vertices are the file's own, in file order (OBJ, OFF, PLY) or in
-/// order of appearance (STL, glTF). [`crate::repair`] welds and repairs.
+/// order of appearance (STL, glTF). [`crate::mesh::repair`](mod@crate::mesh::repair) welds and repairs.
 ///
 /// # Errors
 /// [`HarmsegError::UnsupportedFormat`] for an unknown extension, [`HarmsegError::Io`] when the

@@ -10,7 +10,7 @@ use crate::error::{HarmsegError, Result};
 /// OBJ through tobj (`single_index: false`, so vertices are never split at UV or normal seams;
 /// `use_f64`, so coordinates are exact; n-gons fan-triangulated; `o`/`g`/`usemtl` groups and
 /// negative indices as tobj reads them). Vertex ids are the file's `v` lines, in file order,
-/// nothing welded (welding is the repair's, [`crate::repair`]). tobj numbers each group's
+/// nothing welded (welding is the repair's, [`crate::mesh::repair`](mod@crate::mesh::repair)). tobj numbers each group's
 /// vertices by first use, so every `v` line is handed to it with its own line number as its
 /// colour, which comes back with each group's vertices.
 pub(super) fn parse_obj(path: &Path, text: &str) -> Result<MeshArrays> {

@@ -1,7 +1,7 @@
 //! Shared by the integration tests: the PSB benchmark folder and generated meshes.
 #![allow(dead_code)] // each test binary uses its own part of it
 
-use harmseg::shapes::{grid_plane, tube};
+use harmseg::mesh::shapes::{grid_plane, tube};
 use harmseg::Mesh;
 use std::path::PathBuf;
 

@@ -1,0 +1,34 @@
+//! The harmonic field constrained by the strokes' ends (METHOD.md 2-4): the edge weights
+//! (`weights`, METHOD 2), the Laplacian (`laplacian`, METHOD 3), the strokes and their paths
+//! (`strokes`) and the constrained vertices they give (`constraints`), the system
+//! (`formulation`: least squares or Dirichlet, METHOD 4) and its solvers: the two-ring factor with
+//! its low-rank update per stroke (`solver`), the one-ring factor (`onering`), the kernels they
+//! share (`kernels`) and the one place that picks the route (`route`).
+//!
+//! With the `experiments` feature, `multilevel` and `ordering` hold measured alternatives
+//! (docs/BENCHMARKS.md, "A million vertices: routes measured").
+
+pub mod constraints;
+pub mod formulation;
+mod kernels;
+pub mod laplacian;
+/// Experiment (feature `experiments`): multilevel PCG, measured in docs/BENCHMARKS.md.
+#[cfg(feature = "experiments")]
+pub mod multilevel;
+pub mod onering;
+/// Experiment (feature `experiments`): orderings measured against AMD.
+#[cfg(feature = "experiments")]
+pub mod ordering;
+pub mod route;
+pub mod solver;
+pub mod strokes;
+pub mod weights;
+
+pub use constraints::{path_constraints, stroke_constraints, validate_end_fraction, Constraint};
+pub use formulation::{FieldSolve, Formulation, FormulationKind};
+pub use laplacian::laplacian;
+pub use onering::OneRingSolver;
+pub use route::{SolveMethod, ONE_RING_FROM};
+pub use solver::{harmonic_field, FieldSolver, SymbolicSystem};
+pub use strokes::{stroke_path, stroke_path_edges, validate_strokes};
+pub use weights::{edge_weights, WeightKind};

@@ -1,0 +1,461 @@
+//! The least-squares field (METHOD.md 4) through a factor of the *one-ring* Laplacian, exact to
+//! rounding, for symmetric edge weights (uniform, cotangent) (issue 8 item 4; docs/BENCHMARKS.md
+//! "A million vertices: routes measured").
+//!
+//! With symmetric weights the row-normalized Laplacian is `L = D^-1 K`, `K = D - W` symmetric
+//! positive semidefinite (the weighted graph Laplacian; for cotangent weights the P1 stiffness
+//! matrix), so `L^T L = K D^-2 K`. With `M = K + mu sum_k e_rk e_rk^T` (`r_k` the vertex of largest `d` in
+//! component `k`, `mu` the mean of `D`), `M` is positive definite and
+//! `M D^-2 M = K D^-2 K + sum_k [e_rk a_k] [[mu^2 / d_rk^2, mu], [mu, 0]] [e_rk a_k]^T`,
+//! `a_k = K e_rk / d_rk^2`. So the stroke system `A = L^T L + W^2 sum_c e_c e_c^T` is
+//! `B + U S U^T` with `B = M D^-2 M`, `B^-1 = M^-1 D^2 M^-1`: one sparse Cholesky of the one-ring
+//! `M` (a third of the two-ring `L^T L`'s factor entries on the subdivided PSB 161) serves every
+//! stroke, and a stroke is the Woodbury system of [`crate::field::solver`] with the columns `e_c` of the
+//! constrained vertices and `e_rk, a_k` of the components they lie in; `Y = D M^-1 U`,
+//! `G = Y^T Y`, `u = M^-1 D Y w`, then iterative refinement against `L^T L` applied through `L`.
+
+use crate::error::{HarmsegError, Result};
+use super::constraints::Constraint;
+use super::formulation::{FieldSolve, Formulation};
+use crate::mesh::Mesh;
+use crate::progress::Progress;
+use super::weights::{edge_weight_values, WeightKind};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, Mat, Par, Side};
+
+/// The factor of the one-ring `M` of one mesh and symmetric weight kind (see the module's doc).
+pub struct OneRingSolver {
+    n: usize,
+    /// `K` (symmetric, full CSC; also its CSR).
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    kval: Vec<f64>,
+    /// `D` (the weights' row sums).
+    d: Vec<f64>,
+    mu: f64,
+    symbolic: SymbolicCholesky<usize>,
+    factor: Vec<f64>,
+    /// The supernode of each permuted row (empty for a simplicial factor), for the sparse forward
+    /// solves of the constraints' columns.
+    super_of_row: Vec<u32>,
+    component_root: Vec<usize>,
+    vertex_component: Vec<usize>,
+    /// `D M^-1 [e_r a]` of each component's root, kept (stroke-independent) when the mesh has
+    /// at most [`CACHED_COMPONENTS`] components.
+    root_y: Vec<Mat<f64>>,
+    /// Iterative refinement steps (at most; each stops early once converged).
+    pub refine_steps: usize,
+}
+
+/// Below this many vertices one step of iterative refinement against `L^T L` (applied through
+/// `L`) follows the solve, from it none (a step costs two more solves: 0.6 s at 885k). Measured
+/// (docs/BENCHMARKS.md, "The automatic choice"): without refinement the field is within 3e-7 of
+/// the two-ring field on the PSB dev set (228 strokes of tests/onering.rs), 1.3e-9 at 55k and
+/// 4.3e-8 at 221k vertices (PSB 161 loop-subdivided), 3.5e-7 at 885k; one step brings the dev
+/// set to 2.1e-8 (a second changes nothing: the two-ring field's own rounding), the cut is the
+/// same either way.
+pub(crate) const NO_REFINE_FROM: usize = 500_000;
+
+/// Meshes with at most this many connected components keep their roots' solved columns.
+pub(crate) const CACHED_COMPONENTS: usize = 4;
+
+/// Whether `kind`'s weights are symmetric (`w_ij = w_ji`): uniform and cotangent, not concavity.
+fn symmetric(kind: WeightKind) -> bool {
+    matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
+}
+
+fn oom<E>(_: E) -> HarmsegError {
+    HarmsegError::Failed("out of memory for the one-ring Cholesky factor".into())
+}
+
+impl OneRingSolver {
+    /// Assembles `K`, orders it (AMD) and factors `M`. Errors when the weights are not symmetric
+    /// (concavity weights: use the two-ring [`crate::FieldSolver`]) or a vertex's weights do not
+    /// sum to a positive number.
+    pub fn new(mesh: &Mesh, kind: WeightKind) -> Result<Self> {
+        Self::with_progress(mesh, kind, &Progress::none())
+    }
+
+    /// Whether this route can solve `formulation` with `kind` weights: the least-squares field
+    /// with symmetric weights (uniform, cotangent), not the paper's concavity weights.
+    pub fn supports(kind: WeightKind, formulation: Formulation) -> bool {
+        matches!(formulation, Formulation::LeastSquares { .. }) && symmetric(kind)
+    }
+
+    /// [`OneRingSolver::new`], reporting "weights", "assembly", "ordering" and "factorization" to
+    /// `progress` (the stages of [`crate::FieldSolver`]) and stopping with
+    /// [`HarmsegError::Cancelled`] between them.
+    pub fn with_progress(mesh: &Mesh, kind: WeightKind, progress: &Progress) -> Result<Self> {
+        let n = mesh.n_vertices();
+        if !symmetric(kind) {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "the one-ring solver needs symmetric weights (uniform or cotangent), not {kind:?}"
+            )));
+        }
+        progress.stage("weights", 0.0)?;
+        let w = edge_weight_values(mesh, kind)?;
+        progress.stage("assembly", 0.0)?;
+        let offs = mesh.neighbour_offsets();
+        let d = super::laplacian::weight_sums(mesh, kind, &w)?;
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(offs[n] + n);
+        let mut kval = Vec::with_capacity(offs[n] + n);
+        col_ptr.push(0);
+        for i in 0..n {
+            let (wi, di) = (&w[offs[i]..offs[i + 1]], d[i]);
+            let nb = mesh.neighbours(i);
+            let mut put_diag = false;
+            for (slot, &j) in nb.iter().enumerate() {
+                let k = mesh.neighbours(j).binary_search(&i).map_err(|_| HarmsegError::Failed("internal: one-ring is not symmetric".into()))?;
+                let wji = w[offs[j] + k];
+                let wij = wi[slot];
+                if (wij - wji).abs() > 1e-12 * (wij.abs() + wji.abs()) {
+                    return Err(HarmsegError::InvalidParameter(format!(
+                        "the one-ring solver needs symmetric weights ({kind:?}: w_{i}{j} = {wij}, w_{j}{i} = {wji})"
+                    )));
+                }
+                if !put_diag && j > i {
+                    row_idx.push(i);
+                    kval.push(di);
+                    put_diag = true;
+                }
+                row_idx.push(j);
+                kval.push(-wij);
+            }
+            if !put_diag {
+                row_idx.push(i);
+                kval.push(di);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let vertex_component = mesh.vertex_component().to_vec();
+        // Each component's root is its vertex of largest `d`: the root's correction has the
+        // entry `mu^2 / d_r^2`, which a vertex of tiny `d` (a sliver's corner) would blow up and
+        // with it the Woodbury system's condition (PSB 343 cut twice: the lowest vertex, d = 6.9e-3
+        // against a mean of ~1, left 4e-2 of the field, and refinement diverged).
+        let mut component_root = vec![usize::MAX; mesh.n_components()];
+        for (v, &c) in vertex_component.iter().enumerate() {
+            if component_root[c] == usize::MAX || d[v] > d[component_root[c]] {
+                component_root[c] = v;
+            }
+        }
+        let mu = d.iter().sum::<f64>() / n.max(1) as f64;
+        let par = if n >= super::kernels::PARALLEL_FROM { Par::rayon(0) } else { Par::Seq };
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
+        progress.stage("ordering", 0.0)?;
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+            .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        let mut mval = kval.clone();
+        for &r in &component_root {
+            let p = (col_ptr[r]..col_ptr[r + 1]).find(|&p| row_idx[p] == r).unwrap();
+            mval[p] += mu;
+        }
+        progress.stage("factorization", 0.0)?;
+        let mut factor = Vec::new();
+        factor.try_reserve_exact(symbolic.len_val()).map_err(oom)?;
+        factor.resize(symbolic.len_val(), 0.0);
+        {
+            let mat = SparseColMatRef::new(pattern.as_ref(), &mval);
+            let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).map_err(oom)?;
+            symbolic
+                .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), par, MemStack::new(&mut buf), Default::default())
+                .map_err(|e| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e:?})")))?;
+        }
+        let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
+        let super_of_row = super::kernels::supernode_of_rows(&symbolic, n);
+        let mut s = OneRingSolver {
+            n,
+            col_ptr,
+            row_idx,
+            kval,
+            d,
+            mu,
+            symbolic,
+            factor,
+            super_of_row,
+            component_root,
+            vertex_component,
+            root_y: Vec::new(),
+            refine_steps,
+        };
+        if s.component_root.len() <= CACHED_COMPONENTS {
+            s.root_y = (0..s.component_root.len()).map(|c| s.root_columns(c)).collect::<Result<_>>()?;
+        }
+        progress.stage("factorization", 1.0)?;
+        Ok(s)
+    }
+
+    pub fn n_vertices(&self) -> usize {
+        self.n
+    }
+
+    /// Approximate heap size in bytes (the factor, `K`, the ordering and the kept root columns).
+    pub fn bytes(&self) -> usize {
+        let n = self.n;
+        8 * (self.factor.len() + 2 * self.kval.len() + self.col_ptr.len() + 4 * n)
+            + 4 * self.super_of_row.len()
+            + 8 * 6 * n
+            + self.root_y.iter().map(|y| 8 * y.nrows() * y.ncols()).sum::<usize>()
+    }
+
+    /// The columns `e_r` and `a = K e_r / d_r^2` of component `c`'s root.
+    fn root_u(&self, c: usize) -> Mat<f64> {
+        let r = self.component_root[c];
+        let mut u = Mat::<f64>::zeros(self.n, 2);
+        u[(r, 0)] = 1.0;
+        let dr2 = self.d[r] * self.d[r];
+        for p in self.col_ptr[r]..self.col_ptr[r + 1] {
+            u[(self.row_idx[p], 1)] = self.kval[p] / dr2;
+        }
+        u
+    }
+
+    /// `D M^-1` of [`OneRingSolver::root_u`].
+    fn root_columns(&self, c: usize) -> Result<Mat<f64>> {
+        let mut y = self.root_u(c);
+        self.msolve(&mut y)?;
+        self.dscale(&mut y);
+        Ok(y)
+    }
+
+    fn dscale(&self, y: &mut Mat<f64>) {
+        for j in 0..y.ncols() {
+            for i in 0..self.n {
+                y[(i, j)] *= self.d[i];
+            }
+        }
+    }
+
+    /// Entries of the one-ring Cholesky factor.
+    pub fn factor_len(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
+    /// `M^-1` on the columns of `x`, in place.
+    fn msolve(&self, x: &mut Mat<f64>) -> Result<()> {
+        // Sequential: faer's threaded supernodal solve took 6x longer for 4 right-hand sides
+        // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one; two halves
+        // of 14 columns on two threads took as long as one thread (141 against 135 ms at 221k).
+        let llt = LltRef::new(&self.symbolic, &self.factor);
+        let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq)).map_err(oom)?;
+        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut buf));
+        Ok(())
+    }
+
+    /// `M^-1 [e_v ...]` of the vertices `vs`: a sparse forward solve up the elimination tree for
+    /// each (only the supernodes on its path), then one multi-column backward solve; full solves
+    /// for a simplicial factor. A later stroke's field with 14 constrained vertices took 987 ms
+    /// this way against 1,349 ms with one full multi-column solve at 885k vertices (306 against
+    /// 332 ms at 221k; `examples/update_timing.rs`, the "solve" stage, one run each; end to end
+    /// from Python the difference was within the runs' spread).
+    fn minv_units(&self, vs: &[usize]) -> Result<Mat<f64>> {
+        let n = self.n;
+        let k = vs.len();
+        let sn = match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) if self.super_of_row.len() == n => sn,
+            _ => {
+                let mut y = Mat::<f64>::zeros(n, k);
+                for (j, &v) in vs.iter().enumerate() {
+                    y[(v, j)] = 1.0;
+                }
+                self.msolve(&mut y)?;
+                return Ok(y);
+            }
+        };
+        let inv = self.symbolic.perm().map(|p| p.arrays().1);
+        let mut z = Mat::<f64>::zeros(n, k);
+        for (j, &v) in vs.iter().enumerate() {
+            let x = super::kernels::sparse_forward(sn, &self.factor, &self.super_of_row, inv.map_or(v, |inv| inv[v]));
+            for (o, xi) in z.col_mut(j).iter_mut().zip(&x) {
+                *o = *xi;
+            }
+        }
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.factor);
+        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(k, Par::Seq)).map_err(oom)?;
+        llt.l_transpose_solve_with_conj(Conj::No, z.as_mut(), Par::Seq, MemStack::new(&mut buf));
+        Ok(match inv {
+            Some(inv) => Mat::<f64>::from_fn(n, k, |i, j| z[(inv[i], j)]),
+            None => z,
+        })
+    }
+
+    /// `y = K x`.
+    fn kmul(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .map(|j| (self.col_ptr[j]..self.col_ptr[j + 1]).map(|p| self.kval[p] * x[self.row_idx[p]]).sum())
+            .collect()
+    }
+
+    /// The least-squares field `min |L u|^2 + W^2 sum ((u_c - x_c)^2)` (a vertex given twice is
+    /// penalized twice; a component without a constraint gets 0), as [`crate::FieldSolver`] with
+    /// `Formulation::LeastSquares { weight }`.
+    pub fn solve(&self, constraints: &[Constraint], weight: f64) -> Result<Vec<f64>> {
+        let n = self.n;
+        let w2 = weight * weight;
+        let (cons, mult) = super::constraints::check_constraints(constraints, n)?;
+        let nc = cons.len();
+        let mut covered: Vec<usize> = cons.iter().map(|c| self.vertex_component[c.0]).collect();
+        covered.sort_unstable();
+        covered.dedup();
+        let roots: Vec<usize> = covered.iter().map(|&c| self.component_root[c]).collect();
+        let k = nc + 2 * roots.len();
+        // Y = D M^-1 U with U = [e_c ..., then e_r, a = K e_r / d_r^2 for each covered component];
+        // the roots' columns are kept from the factorization.
+        let vs: Vec<usize> = cons.iter().map(|c| c.0).collect();
+        let mut yc = self.minv_units(&vs)?;
+        self.dscale(&mut yc);
+        let mut y = Mat::<f64>::zeros(n, k);
+        y.as_mut().submatrix_mut(0, 0, n, nc).copy_from(&yc);
+        drop(yc);
+        for (t, &c) in covered.iter().enumerate() {
+            let yr = match self.root_y.get(c) {
+                Some(yr) => yr.clone(),
+                None => self.root_columns(c)?,
+            };
+            y.as_mut().submatrix_mut(0, nc + 2 * t, n, 2).copy_from(&yr);
+        }
+        // S (block diagonal).
+        let mut s = Mat::<f64>::zeros(k, k);
+        for j in 0..nc {
+            s[(j, j)] = w2 * mult[j];
+        }
+        for (t, &r) in roots.iter().enumerate() {
+            let (e, a) = (nc + 2 * t, nc + 2 * t + 1);
+            s[(e, e)] = -self.mu * self.mu / (self.d[r] * self.d[r]);
+            s[(e, a)] = -self.mu;
+            s[(a, e)] = -self.mu;
+        }
+        let g = gram(&y);
+        let ism = Mat::<f64>::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 }) + &s * &g;
+        let lu = ism.full_piv_lu();
+        let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * mult[j] * cons[j].1 } else { 0.0 });
+        lu.solve_in_place(w.as_mut());
+        // u = M^-1 D Y w.
+        let mut u = combine(&y, &w, None);
+        for i in 0..n {
+            u[(i, 0)] *= self.d[i];
+        }
+        self.msolve(&mut u)?;
+        let mut u: Vec<f64> = (0..n).map(|i| u[(i, 0)]).collect();
+        let bnorm = cons.iter().zip(&mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
+        for _ in 0..self.refine_steps {
+            // r = b - A u, A u = L^T L u + W^2 sum m e_c u_c, L = D^-1 K (K symmetric).
+            let mut lu_ = self.kmul(&u);
+            for i in 0..n {
+                lu_[i] /= self.d[i] * self.d[i];
+            }
+            let mut r = self.kmul(&lu_);
+            let rnorm = super::kernels::penalty_residual(&mut r, &u, &cons, &mult, w2);
+            if rnorm <= 1e-15 * bnorm {
+                break;
+            }
+            // h = D M^-1 r, y' = (I + S G)^-1 S Y^T h, d = M^-1 D (h - Y y').
+            let mut h = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
+            self.msolve(&mut h)?;
+            for i in 0..n {
+                h[(i, 0)] *= self.d[i];
+            }
+            let gq = Mat::<f64>::from_fn(k, 1, |j, _| coldot(&y, j, &h, 0));
+            let mut yy = &s * &gq;
+            lu.solve_in_place(yy.as_mut());
+            let mut dd = combine(&y, &yy, Some(&h));
+            for i in 0..n {
+                dd[(i, 0)] *= self.d[i];
+            }
+            self.msolve(&mut dd)?;
+            let (mut dn, mut un) = (0.0f64, 0.0f64);
+            for (i, ui) in u.iter_mut().enumerate() {
+                *ui += dd[(i, 0)];
+                dn = dn.max(dd[(i, 0)].abs());
+                un = un.max(ui.abs());
+            }
+            if dn <= 1e-14 * un {
+                break;
+            }
+        }
+        if let Some(i) = u.iter().position(|x| !x.is_finite()) {
+            return Err(HarmsegError::Failed(format!("the field is not finite at vertex {i}")));
+        }
+        Ok(u)
+    }
+}
+
+impl FieldSolve for OneRingSolver {
+    /// The least-squares field of [`OneRingSolver::solve`]; the dirichlet formulation is refused.
+    fn solve_with(&self, constraints: &[Constraint], formulation: Formulation, progress: &Progress) -> Result<Vec<f64>> {
+        match formulation {
+            Formulation::LeastSquares { weight } => {
+                formulation.validate()?;
+                progress.stage("solve", 0.0)?;
+                let u = self.solve(constraints, weight)?;
+                progress.stage("solve", 1.0)?;
+                Ok(u)
+            }
+            Formulation::Dirichlet => Err(HarmsegError::InvalidParameter(
+                "the one-ring solver solves the least-squares field only, not the dirichlet one".into(),
+            )),
+        }
+    }
+}
+
+/// `Y^T Y` in row blocks of [`GRAM_BLOCK`] (one dense product each), the blocks summed with
+/// Neumaier's compensation: `G`'s entries are large (the biharmonic Green's function) and the
+/// small Woodbury system cancels them, so a plain product over the n rows lost 8.8e-5 of the field
+/// at 885k vertices (1.2e-8 on the PSB dev set), where this keeps 4e-7 (as a compensated sum
+/// over every row does, at three times the cost: 70 ms against 25 ms for 16 columns at 221k).
+fn gram(y: &Mat<f64>) -> Mat<f64> {
+    let (n, k) = (y.nrows(), y.ncols());
+    let (mut s, mut c) = (Mat::<f64>::zeros(k, k), Mat::<f64>::zeros(k, k));
+    for r0 in (0..n).step_by(GRAM_BLOCK) {
+        let b = y.as_ref().submatrix(r0, 0, GRAM_BLOCK.min(n - r0), k);
+        let p = b.transpose() * b;
+        for j in 0..k {
+            for i in 0..k {
+                let (x, t) = (p[(i, j)], s[(i, j)] + p[(i, j)]);
+                c[(i, j)] += if s[(i, j)].abs() >= x.abs() { (s[(i, j)] - t) + x } else { (x - t) + s[(i, j)] };
+                s[(i, j)] = t;
+            }
+        }
+    }
+    s + c
+}
+
+/// Rows per block of [`gram`].
+const GRAM_BLOCK: usize = 1024;
+
+/// Column dot product with Neumaier's compensated summation: `G`'s entries are large (the
+/// biharmonic Green's function) and the small Woodbury system cancels them, so a plain sum over
+/// the n products lost up to 1e-3 of the field at 885k vertices.
+fn coldot(a: &Mat<f64>, i: usize, b: &Mat<f64>, j: usize) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for (x, y) in a.col(i).iter().zip(b.col(j).iter()) {
+        let p = x * y;
+        let t = s + p;
+        c += if s.abs() >= p.abs() { (s - t) + p } else { (p - t) + s };
+        s = t;
+    }
+    s + c
+}
+
+/// `base - Y c` (or `Y c` without a base), one column.
+fn combine(y: &Mat<f64>, c: &Mat<f64>, base: Option<&Mat<f64>>) -> Mat<f64> {
+    let n = y.nrows();
+    let mut out = match base {
+        Some(b) => b.clone(),
+        None => Mat::<f64>::zeros(n, 1),
+    };
+    let sign = if base.is_some() { -1.0 } else { 1.0 };
+    for j in 0..y.ncols() {
+        let cj = sign * c[(j, 0)];
+        if cj != 0.0 {
+            for (o, x) in out.col_mut(0).iter_mut().zip(y.col(j).iter()) {
+                *o += cj * x;
+            }
+        }
+    }
+    out
+}

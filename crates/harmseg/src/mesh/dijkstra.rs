@@ -1,0 +1,78 @@
+//! Shortest distances along mesh edges (Euclidean edge lengths), shared by the stroke paths
+//! (METHOD.md 5), Cut Discrepancy (METHOD.md 9) and the simulated user.
+
+use super::topology::{norm, sub, Mesh};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// A heap entry `(distance, vertex)`; `BinaryHeap` pops the smallest distance first, ties by the
+/// smaller vertex id (the rule of docs/CHOICES.md).
+#[derive(PartialEq)]
+pub(crate) struct MinItem(pub f64, pub usize);
+impl Eq for MinItem {}
+impl PartialOrd for MinItem {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for MinItem {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
+    }
+}
+
+/// Multi-source Dijkstra: the distance of every vertex to the nearest of `sources`, moving only
+/// through vertices with `allowed[v]` (all when `None`); `f64::INFINITY` where none is reachable.
+pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>) -> Vec<f64> {
+    search(mesh, sources, allowed, None).0
+}
+
+/// The shortest path along mesh edges from `a` to `b` (both included), `None` when `b` is not
+/// reachable (METHOD.md 5's stroke paths).
+pub(crate) fn shortest_path(mesh: &Mesh, a: usize, b: usize) -> Option<Vec<usize>> {
+    let (d, pred) = search(mesh, &[a], None, Some(b));
+    if !d[b].is_finite() {
+        return None;
+    }
+    let mut path = vec![b];
+    let mut x = b;
+    while x != a {
+        x = pred[x];
+        path.push(x);
+    }
+    path.reverse();
+    Some(path)
+}
+
+/// The one Dijkstra: distances and predecessors (`usize::MAX` for a source or an unreached
+/// vertex), stopping once `target` is settled.
+fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>) -> (Vec<f64>, Vec<usize>) {
+    let v = mesh.vertices();
+    let mut d = vec![f64::INFINITY; v.len()];
+    let mut pred = vec![usize::MAX; v.len()];
+    let mut heap = BinaryHeap::new();
+    for &s in sources {
+        d[s] = 0.0;
+        heap.push(MinItem(0.0, s));
+    }
+    while let Some(MinItem(dx, x)) = heap.pop() {
+        if dx > d[x] {
+            continue;
+        }
+        if target == Some(x) {
+            break;
+        }
+        for &y in mesh.neighbours(x) {
+            if allowed.is_some_and(|a| !a[y]) {
+                continue;
+            }
+            let nd = dx + norm(sub(v[y], v[x]));
+            if nd < d[y] {
+                d[y] = nd;
+                pred[y] = x;
+                heap.push(MinItem(nd, y));
+            }
+        }
+    }
+    (d, pred)
+}

@@ -1,0 +1,579 @@
+//! The triangle mesh: validated arrays plus the topology every later step needs (edges, the
+//! one-ring `N(i)` of METHOD.md's notation, edge-connected components).
+//!
+//! Validation rules are listed in `docs/CHOICES.md`; each failure is a
+//! [`HarmsegError::InvalidMesh`] whose message names the face or vertex.
+
+use crate::error::{HarmsegError, Result};
+use super::origin::{LoadOptions, Origin, RepairReport, NONE};
+use std::path::Path;
+use std::sync::Arc;
+
+/// No face on this side of an edge (a boundary edge).
+pub const NO_FACE: usize = usize::MAX;
+
+/// A validated, manifold-edged triangle mesh with its topology.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    vertices: Vec<[f64; 3]>,
+    faces: Vec<[usize; 3]>,
+    /// Undirected edges `(a, b)`, `a < b`, sorted.
+    edges: Vec<[usize; 2]>,
+    /// The one or two faces of each edge; the second is [`NO_FACE`] on a boundary edge.
+    edge_faces: Vec<[usize; 2]>,
+    /// Edge ids of each face: (f0,f1), (f1,f2), (f2,f0).
+    face_edges: Vec<[usize; 3]>,
+    /// CSR one-ring: neighbours of `i` are `nbrs[nbr_offsets[i]..nbr_offsets[i+1]]`, sorted.
+    nbr_offsets: Vec<usize>,
+    nbrs: Vec<usize>,
+    /// Edge id of each one-ring entry.
+    nbr_edges: Vec<usize>,
+    face_component: Vec<usize>,
+    vertex_component: Vec<usize>,
+    n_components: usize,
+    /// The file this mesh was repaired from, when it differs from it (see [`super::repair`]).
+    origin: Option<Arc<Origin>>,
+    /// The options it was built with by [`Mesh::from_arrays`] / [`Mesh::load_with`] (`None`
+    /// from [`Mesh::new`]).
+    load_options: Option<LoadOptions>,
+}
+
+impl Mesh {
+    /// Builds and validates a mesh from `(n,3)` vertices and `(m,3)` faces (0-based indices).
+    ///
+    /// Errors: an index out of range, a non-finite coordinate, a face repeating a vertex, a face of
+    /// zero area, a duplicate face, an edge shared by more than two faces, a vertex no face uses,
+    /// an empty mesh.
+    pub fn new(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>) -> Result<Self> {
+        let n = vertices.len();
+        let bad = |msg: String| Err(HarmsegError::InvalidMesh(msg));
+        if n == 0 || faces.is_empty() {
+            return bad(format!("the mesh is empty ({} vertices, {} faces)", n, faces.len()));
+        }
+        for (i, v) in vertices.iter().enumerate() {
+            if !v.iter().all(|c| c.is_finite()) {
+                return bad(format!("vertex {i} has a non-finite coordinate ({}, {}, {})", v[0], v[1], v[2]));
+            }
+        }
+        let mut used = vec![false; n];
+        // The first face that duplicates an earlier one, among those before the first face with
+        // an index out of range (found by sorting the faces' keys, bucketed by lowest vertex).
+        let first_out_of_range = faces.iter().position(|t| t.iter().any(|&v| v >= n)).unwrap_or(faces.len());
+        let first_duplicate = {
+            let (start, sorted) = bucketed(n, || {
+                faces[..first_out_of_range].iter().enumerate().map(|(f, t)| {
+                    let mut key = *t;
+                    key.sort_unstable();
+                    (key[0], (key[1], key[2], f))
+                })
+            });
+            (0..n)
+                .flat_map(|b| sorted[start[b]..start[b + 1]].windows(2))
+                .filter(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+                .map(|w| w[1].2)
+                .min()
+        };
+        for (f, t) in faces.iter().enumerate() {
+            for &v in t {
+                if v >= n {
+                    return bad(format!("face {f} has vertex index {v} out of range (the mesh has {n} vertices)"));
+                }
+            }
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                return bad(format!("face {f} is degenerate: it repeats a vertex ({}, {}, {})", t[0], t[1], t[2]));
+            }
+            let c = cross(sub(vertices[t[1]], vertices[t[0]]), sub(vertices[t[2]], vertices[t[0]]));
+            if dot(c, c) == 0.0 {
+                return bad(format!("face {f} is degenerate: it has zero area (vertices {}, {}, {})", t[0], t[1], t[2]));
+            }
+            if first_duplicate == Some(f) {
+                return bad(format!("face {f} duplicates an earlier face (vertices {}, {}, {})", t[0], t[1], t[2]));
+            }
+            for &v in t {
+                used[v] = true;
+            }
+        }
+        if let Some(v) = used.iter().position(|u| !u) {
+            return bad(format!("vertex {v} is used by no face (unreferenced vertex); remove unreferenced vertices first"));
+        }
+
+        // Edges: the 3m half-edges sorted by their undirected key (bucketed by lower vertex).
+        let (start, by_low) = bucketed(n, || {
+            faces.iter().enumerate().flat_map(|(f, t)| {
+                (0..3).map(move |k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    (a.min(b), (a.max(b), f, k))
+                })
+            })
+        });
+        let half: Vec<(usize, usize, usize, usize)> =
+            (0..n).flat_map(|a| by_low[start[a]..start[a + 1]].iter().map(move |&(b, f, k)| (a, b, f, k))).collect();
+        drop(by_low);
+        let mut edges = Vec::with_capacity(half.len() / 2 + 1);
+        let mut edge_faces = Vec::with_capacity(half.len() / 2 + 1);
+        let mut face_edges = vec![[0usize; 3]; faces.len()];
+        let mut i = 0;
+        while i < half.len() {
+            let (a, b) = (half[i].0, half[i].1);
+            let mut j = i;
+            while j < half.len() && half[j].0 == a && half[j].1 == b {
+                j += 1;
+            }
+            if j - i > 2 {
+                let fs: Vec<String> = half[i..j].iter().map(|h| h.2.to_string()).collect();
+                return bad(format!("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", j - i, fs.join(", ")));
+            }
+            let e = edges.len();
+            edges.push([a, b]);
+            edge_faces.push([half[i].2, if j - i == 2 { half[i + 1].2 } else { NO_FACE }]);
+            for h in &half[i..j] {
+                face_edges[h.2][h.3] = e;
+            }
+            i = j;
+        }
+
+        // One-ring CSR, sorted by neighbour id.
+        let mut deg = vec![0usize; n + 1];
+        for &[a, b] in &edges {
+            deg[a] += 1;
+            deg[b] += 1;
+        }
+        let mut nbr_offsets = vec![0usize; n + 1];
+        for v in 0..n {
+            nbr_offsets[v + 1] = nbr_offsets[v] + deg[v];
+        }
+        let mut fill = nbr_offsets.clone();
+        let mut nbrs = vec![0usize; 2 * edges.len()];
+        let mut nbr_edges = vec![0usize; 2 * edges.len()];
+        // Edges are sorted by (a, b): pushing b into a's list is sorted; a into b's list also comes
+        // in increasing a. Interleave both by a stable two-pass fill.
+        for (e, &[a, b]) in edges.iter().enumerate() {
+            nbrs[fill[b]] = a;
+            nbr_edges[fill[b]] = e;
+            fill[b] += 1;
+        }
+        for (e, &[a, b]) in edges.iter().enumerate() {
+            nbrs[fill[a]] = b;
+            nbr_edges[fill[a]] = e;
+            fill[a] += 1;
+        }
+        // Neighbours below v come first (from the first pass, increasing), then above (increasing).
+
+        // Components: union-find over faces through shared edges.
+        let mut parent: Vec<usize> = (0..faces.len()).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for ef in &edge_faces {
+            if ef[1] != NO_FACE {
+                let (ra, rb) = (find(&mut parent, ef[0]), find(&mut parent, ef[1]));
+                if ra != rb {
+                    parent[ra.max(rb)] = ra.min(rb);
+                }
+            }
+        }
+        let mut face_component = vec![usize::MAX; faces.len()];
+        let mut root_id = vec![usize::MAX; faces.len()];
+        let mut n_components = 0;
+        for f in 0..faces.len() {
+            let r = find(&mut parent, f);
+            if root_id[r] == usize::MAX {
+                root_id[r] = n_components;
+                n_components += 1;
+            }
+            face_component[f] = root_id[r];
+        }
+        let mut vertex_component = vec![usize::MAX; n];
+        for (f, t) in faces.iter().enumerate() {
+            for &v in t {
+                let c = face_component[f];
+                if vertex_component[v] == usize::MAX {
+                    vertex_component[v] = c;
+                } else if vertex_component[v] != c {
+                    // Two edge-connected pieces meet at a single vertex (a "bow tie").
+                    return bad(format!(
+                        "vertex {v} is non-manifold: pieces of the surface meet only at this vertex"
+                    ));
+                }
+            }
+        }
+        Ok(Mesh {
+            vertices,
+            faces,
+            edges,
+            edge_faces,
+            face_edges,
+            nbr_offsets,
+            nbrs,
+            nbr_edges,
+            face_component,
+            vertex_component,
+            n_components,
+            origin: None,
+            load_options: None,
+        })
+    }
+
+    /// The options [`Mesh::from_arrays`] or [`Mesh::load_with`] built this mesh with (`None`
+    /// for [`Mesh::new`], which validates without repairing or welding).
+    pub fn load_options(&self) -> Option<LoadOptions> {
+        self.load_options
+    }
+
+    pub(crate) fn set_load_options(&mut self, opts: LoadOptions) {
+        self.load_options = Some(opts);
+    }
+
+    pub(crate) fn set_origin(&mut self, origin: Origin) {
+        self.origin = Some(Arc::new(origin));
+    }
+
+    /// The file this mesh was repaired from; `None` when the mesh is the file's triangles as
+    /// they are (the maps are then the identity).
+    pub fn origin(&self) -> Option<&Arc<Origin>> {
+        self.origin.as_ref()
+    }
+
+    /// What the repair changed (all zero, but `components`, when nothing).
+    pub fn repairs(&self) -> RepairReport {
+        match &self.origin {
+            Some(o) => o.report,
+            None => RepairReport { components: self.n_components, ..Default::default() },
+        }
+    }
+
+    /// Number of triangles in the file (what every label array counts).
+    pub fn n_file_faces(&self) -> usize {
+        self.origin.as_ref().map_or(self.faces.len(), |o| o.file_faces.len())
+    }
+
+    /// Number of vertices in the file (what stroke vertex ids count).
+    pub fn n_file_vertices(&self) -> usize {
+        self.origin.as_ref().map_or(self.vertices.len(), |o| o.file_vertices.len())
+    }
+
+    /// The file's vertices (this mesh's own when it is the file as it is).
+    pub fn file_vertices(&self) -> &[[f64; 3]] {
+        self.origin.as_ref().map_or(&self.vertices, |o| &o.file_vertices)
+    }
+
+    /// The file's triangles, in file order (a k-gon gives k-2 triangles in fan order).
+    pub fn file_faces(&self) -> &[[usize; 3]] {
+        self.origin.as_ref().map_or(&self.faces, |o| &o.file_faces)
+    }
+
+    /// One label per file triangle from one label per face of this mesh; set-aside triangles
+    /// take their neighbour's label.
+    pub fn labels_to_file(&self, labels: &[usize]) -> Vec<usize> {
+        match &self.origin {
+            Some(o) => o.labels_to_file(labels),
+            None => labels.to_vec(),
+        }
+    }
+
+    /// One value per file vertex from one per vertex of this mesh; a file vertex no face uses
+    /// gets `fill`.
+    pub fn vertex_values_to_file(&self, values: &[f64], fill: f64) -> Vec<f64> {
+        match &self.origin {
+            Some(o) => o.vertex_to_mesh.iter().map(|&v| if v == NONE { fill } else { values[v] }).collect(),
+            None => values.to_vec(),
+        }
+    }
+
+    /// One label per face of this mesh from one per file triangle.
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidParameter`] when `labels` does not have one entry per file triangle.
+    pub fn labels_from_file(&self, labels: &[usize]) -> Result<Vec<usize>> {
+        if labels.len() != self.n_file_faces() {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "{} labels for a mesh whose file has {} triangles",
+                labels.len(),
+                self.n_file_faces()
+            )));
+        }
+        Ok(match &self.origin {
+            Some(o) => o.face_to_file.iter().map(|&f| labels[f]).collect(),
+            None => labels.to_vec(),
+        })
+    }
+
+    /// One value per vertex of this mesh from one per file vertex.
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidParameter`] when `values` does not have one entry per file vertex.
+    pub fn vertex_values_from_file(&self, values: &[f64]) -> Result<Vec<f64>> {
+        if values.len() != self.n_file_vertices() {
+            return Err(HarmsegError::InvalidParameter(format!(
+                "{} values for a mesh whose file has {} vertices",
+                values.len(),
+                self.n_file_vertices()
+            )));
+        }
+        Ok(match &self.origin {
+            Some(o) => o.vertex_to_file.iter().map(|&v| values[v]).collect(),
+            None => values.to_vec(),
+        })
+    }
+
+    /// The same mesh without its [`Mesh::origin`]: the repaired mesh as a file of its own.
+    pub fn without_origin(&self) -> Mesh {
+        Mesh { origin: None, load_options: None, ..self.clone() }
+    }
+
+    /// This mesh's vertex for a file vertex id (the first copy of a split vertex).
+    ///
+    /// # Errors
+    /// [`HarmsegError::InvalidStroke`] when the id is out of range or names a vertex no
+    /// triangle uses.
+    pub fn vertex_from_file(&self, v: usize) -> Result<usize> {
+        let n = self.n_file_vertices();
+        if v >= n {
+            return Err(HarmsegError::InvalidStroke(format!(
+                "vertex {v} is out of range (the mesh has {n} vertices)"
+            )));
+        }
+        match &self.origin {
+            None => Ok(v),
+            Some(o) => match o.vertex_to_mesh[v] {
+                NONE => Err(HarmsegError::InvalidStroke(format!(
+                    "vertex {v} is used by no face of the mesh (the repair dropped it)"
+                ))),
+                m => Ok(m),
+            },
+        }
+    }
+
+    /// Strokes in file vertex ids -> strokes in this mesh's ids.
+    pub fn strokes_from_file(&self, strokes: &[Vec<usize>]) -> Result<Vec<Vec<usize>>> {
+        strokes.iter().map(|s| s.iter().map(|&v| self.vertex_from_file(v)).collect()).collect()
+    }
+
+    /// The file vertex of one of this mesh's vertices.
+    pub fn vertex_to_file(&self, v: usize) -> usize {
+        self.origin.as_ref().map_or(v, |o| o.vertex_to_file[v])
+    }
+
+    /// The file triangle of one of this mesh's faces.
+    pub fn face_to_file(&self, f: usize) -> usize {
+        self.origin.as_ref().map_or(f, |o| o.face_to_file[f])
+    }
+
+    /// Writes the mesh (OBJ, OFF or PLY by extension), atomically.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        crate::io::write_mesh(path.as_ref(), &self.vertices, &self.faces)
+    }
+
+    pub fn vertices(&self) -> &[[f64; 3]] {
+        &self.vertices
+    }
+    pub fn faces(&self) -> &[[usize; 3]] {
+        &self.faces
+    }
+    pub fn n_vertices(&self) -> usize {
+        self.vertices.len()
+    }
+    pub fn n_faces(&self) -> usize {
+        self.faces.len()
+    }
+    /// Undirected edges `(a, b)` with `a < b`, sorted.
+    pub fn edges(&self) -> &[[usize; 2]] {
+        &self.edges
+    }
+    /// The faces of each edge; the second is [`NO_FACE`] on a boundary edge.
+    pub fn edge_faces(&self) -> &[[usize; 2]] {
+        &self.edge_faces
+    }
+    /// Edge ids of a face's sides (f0,f1), (f1,f2), (f2,f0).
+    pub fn face_edges(&self) -> &[[usize; 3]] {
+        &self.face_edges
+    }
+    /// `N(i)`: the neighbours of vertex `i`, sorted by id.
+    pub fn neighbours(&self, i: usize) -> &[usize] {
+        &self.nbrs[self.nbr_offsets[i]..self.nbr_offsets[i + 1]]
+    }
+    /// Edge ids aligned with [`Mesh::neighbours`].
+    pub fn neighbour_edges(&self, i: usize) -> &[usize] {
+        &self.nbr_edges[self.nbr_offsets[i]..self.nbr_offsets[i + 1]]
+    }
+    /// CSR offsets of the one-ring (length n+1), aligned with [`Mesh::neighbours`].
+    pub fn neighbour_offsets(&self) -> &[usize] {
+        &self.nbr_offsets
+    }
+    pub fn face_component(&self) -> &[usize] {
+        &self.face_component
+    }
+    pub fn vertex_component(&self) -> &[usize] {
+        &self.vertex_component
+    }
+    pub fn n_components(&self) -> usize {
+        self.n_components
+    }
+    /// The vertex nearest to the point `p` (the first of equals): a stroke point given as
+    /// coordinates (the CLI's `x,y,z`, the viewer's scripted strokes).
+    pub fn nearest_vertex(&self, p: [f64; 3]) -> usize {
+        let d2 = |v: &[f64; 3]| (v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2);
+        (0..self.vertices.len()).min_by(|&a, &b| d2(&self.vertices[a]).total_cmp(&d2(&self.vertices[b]))).unwrap_or(0)
+    }
+    /// The interior edges whose two faces have different labels, with those faces: each
+    /// `(edge, [f, g])` (a labeling's cut; the mesh's own boundary edges are never in it).
+    /// `labels` has one label per face.
+    pub fn label_boundary_edges<'a>(&'a self, labels: &'a [usize]) -> impl Iterator<Item = (usize, [usize; 2])> + 'a {
+        self.edge_faces
+            .iter()
+            .enumerate()
+            .filter(move |(_, &[f, g])| g != NO_FACE && labels[f] != labels[g])
+            .map(|(e, &fg)| (e, fg))
+    }
+    /// The faces reached from `seeds` through shared edges without leaving `inside` (seeds
+    /// outside it are not taken): a flood fill over the faces, as a mask.
+    pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
+        let mut reached = vec![false; self.faces.len()];
+        let mut queue = std::collections::VecDeque::new();
+        for f in seeds {
+            if inside(f) && !reached[f] {
+                reached[f] = true;
+                queue.push_back(f);
+            }
+        }
+        while let Some(f) = queue.pop_front() {
+            for g in self.face_neighbours(f) {
+                if !reached[g] && inside(g) {
+                    reached[g] = true;
+                    queue.push_back(g);
+                }
+            }
+        }
+        reached
+    }
+    /// The edge-connected pieces of the faces in `set`, each its sorted face list, in the order
+    /// of their lowest face.
+    pub fn face_pieces(&self, set: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+        let mut seen = vec![false; self.faces.len()];
+        let mut out = Vec::new();
+        for f0 in 0..self.faces.len() {
+            if seen[f0] || !set(f0) {
+                continue;
+            }
+            seen[f0] = true;
+            let mut piece = vec![f0];
+            let mut i = 0;
+            while i < piece.len() {
+                let f = piece[i];
+                i += 1;
+                for g in self.face_neighbours(f) {
+                    if !seen[g] && set(g) {
+                        seen[g] = true;
+                        piece.push(g);
+                    }
+                }
+            }
+            piece.sort_unstable();
+            out.push(piece);
+        }
+        out
+    }
+    /// Number of boundary edges (edges with one face).
+    pub fn n_boundary_edges(&self) -> usize {
+        self.edge_faces.iter().filter(|f| f[1] == NO_FACE).count()
+    }
+    /// Faces that share an edge with face `f`.
+    pub fn face_neighbours(&self, f: usize) -> impl Iterator<Item = usize> + '_ {
+        self.face_edges[f].iter().filter_map(move |&e| {
+            let [a, b] = self.edge_faces[e];
+            let o = if a == f { b } else { a };
+            (o != NO_FACE).then_some(o)
+        })
+    }
+    /// Edge id of `(a, b)` if it is an edge.
+    pub fn edge_id(&self, a: usize, b: usize) -> Option<usize> {
+        let nb = self.neighbours(a);
+        nb.binary_search(&b).ok().map(|k| self.neighbour_edges(a)[k])
+    }
+
+    /// The sub-mesh made of `faces` (ids into this mesh, increasing), with its vertices renumbered in
+    /// increasing original id. Returns it with the map from its vertex ids to this mesh's.
+    pub fn submesh(&self, faces: &[usize]) -> Result<(Mesh, Vec<usize>)> {
+        let mut map = vec![usize::MAX; self.vertices.len()];
+        for &f in faces {
+            for &v in &self.faces[f] {
+                map[v] = 0;
+            }
+        }
+        let mut to_full = Vec::new();
+        for (v, m) in map.iter_mut().enumerate() {
+            if *m == 0 {
+                *m = to_full.len();
+                to_full.push(v);
+            }
+        }
+        let verts = to_full.iter().map(|&v| self.vertices[v]).collect();
+        let fs = faces.iter().map(|&f| self.faces[f].map(|v| map[v])).collect();
+        Ok((Mesh::new(verts, fs)?, to_full))
+    }
+}
+
+#[inline]
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+#[inline]
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// The area of each face of `mesh`: half the norm of `(v1 - v0) x (v2 - v0)`.
+pub fn face_areas(mesh: &Mesh) -> Vec<f64> {
+    let v = mesh.vertices();
+    mesh.faces().iter().map(|t| 0.5 * norm(cross(sub(v[t[1]], v[t[0]]), sub(v[t[2]], v[t[0]])))).collect()
+}
+
+/// Distance between two points.
+#[inline]
+pub fn norm_of(a: [f64; 3], b: [f64; 3]) -> f64 {
+    norm(sub(a, b))
+}
+
+/// Items grouped by bucket (`0..n_buckets`), each bucket sorted: a counting sort by bucket, then
+/// sorts of the (small) buckets; returns the buckets' starts (`n_buckets + 1`) and the items.
+/// `items` is called twice (count, then fill), so nothing but the result is allocated. Linear in
+/// the items for the buckets meshes make (a vertex's corners, a vertex's edges), where one global
+/// sort of millions of tuples was the load's hot spot.
+pub(crate) fn bucketed<T: Ord + Copy + Default, I: Iterator<Item = (usize, T)>>(
+    n_buckets: usize,
+    items: impl Fn() -> I,
+) -> (Vec<usize>, Vec<T>) {
+    let mut start = vec![0usize; n_buckets + 1];
+    for (b, _) in items() {
+        start[b + 1] += 1;
+    }
+    for b in 0..n_buckets {
+        start[b + 1] += start[b];
+    }
+    let mut fill = start.clone();
+    let mut out = vec![T::default(); start[n_buckets]];
+    for (b, t) in items() {
+        out[fill[b]] = t;
+        fill[b] += 1;
+    }
+    drop(fill);
+    for b in 0..n_buckets {
+        let run = &mut out[start[b]..start[b + 1]];
+        if run.len() > 1 {
+            run.sort_unstable();
+        }
+    }
+    (start, out)
+}
