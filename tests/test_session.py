@@ -236,3 +236,28 @@ def test_a_replay_with_a_few_differing_labels_warns_with_the_count_and_strict_re
     np.testing.assert_array_equal(t.labels, s.labels)  # the replayed labels, the cuts'
     with pytest.raises(hs.HarmsegError, match=f"4 of {n} triangles differ"):
         hs.Segmenter.load_session(path, mesh=mesh, strict=True)
+
+
+def test_a_session_as_text_equals_the_file_and_replays_from_anywhere(tmp_path, monkeypatch):
+    mp = write_mesh(tmp_path / "data")
+    s = hs.Segmenter(hs.Mesh.load(mp))
+    s.add_stroke(FIRST)
+    s.add_stroke(SECOND)
+    s.set_part(1, "neck", (1, 2, 3))
+    text = s.session_json(mp)
+    s.save_session(tmp_path / "s.json", mp)
+    from_text, from_file = json.loads(text), json.loads((tmp_path / "s.json").read_text())
+    # The same document; only the mesh path differs: absolute in the text, relative in the file.
+    assert pathlib.Path(from_text["mesh"]["path"]) == mp.resolve()
+    assert from_file["mesh"]["path"] == "data/meshes/necks.off"
+    from_text["mesh"]["path"] = from_file["mesh"]["path"]
+    assert from_text == from_file
+    monkeypatch.chdir(tmp_path / "data")  # the text's absolute path replays from any folder
+    t = hs.Segmenter.from_session_json(text)
+    np.testing.assert_array_equal(t.labels, s.labels)
+    assert t.part_names[1] == "neck" and t.cuts == s.cuts
+    # Onto a mesh, strict, and refused when it is not a session.
+    u = hs.Segmenter.from_session_json(text, mesh=s.mesh, strict=True)
+    np.testing.assert_array_equal(u.labels, s.labels)
+    with pytest.raises(hs.HarmsegError, match="session"):
+        hs.Segmenter.from_session_json('{"format": "something else"}')

@@ -24,9 +24,7 @@ is the library's. This module only moves arrays between Blender and harmseg_rs:
 from __future__ import annotations
 
 import json
-import os
 import re
-import tempfile
 import threading
 import zlib
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -522,11 +520,7 @@ class Document:
     # -- what is stored on the mesh -----------------------------------------------------------
 
     def session_json(self) -> str:
-        with tempfile.TemporaryDirectory() as d:
-            path = os.path.join(d, "session.json")
-            self.call(lambda: self._segmenter().save_session(path))
-            with open(path, encoding="utf-8") as f:
-                return f.read()
+        return self.call(lambda: self._segmenter().session_json())
 
     def store(self) -> None:
         """Writes the parts (face attribute, names) and the session onto the mesh."""
@@ -582,11 +576,7 @@ class Document:
     # -- undo ---------------------------------------------------------------------------------
 
     def _replay(self, stored: str) -> hs.Segmenter:
-        with tempfile.TemporaryDirectory() as d:
-            path = os.path.join(d, "session.json")
-            with open(path, "w", encoding="utf-8") as f:
-                f.write(stored)
-            seg = hs.Segmenter.load_session(path, mesh=self.mesh)
+        seg = hs.Segmenter.from_session_json(stored, mesh=self.mesh)
         seg.configure(**self.params)
         return seg
 

@@ -260,6 +260,12 @@ class Segmenter:
     def save_session(self, path: _Path, mesh_path: Optional[_Path] = None) -> None:
         """Session version 2 (docs/SESSION.md), the mesh path relative to the session file;
         ``mesh_path=None`` for a mesh made from arrays (replay with ``load_session(path, mesh=)``)."""
+    def session_json(self, mesh_path: Optional[_Path] = None) -> str:
+        """The session as JSON text (what ``save_session`` writes, the mesh path absolute), for a
+        client that keeps it in memory rather than in a file."""
+    @staticmethod
+    def from_session_json(text: str, mesh: Optional[Mesh] = None, *, strict: bool = False) -> Segmenter:
+        """Replays a session from its JSON text, as ``load_session`` does from a file."""
     @staticmethod
     def load_session(path: _Path, mesh: Optional[Mesh] = None, *, strict: bool = False) -> Segmenter:
         """Replays a session of any version, from the CLI, Python or the viewer (onto ``mesh`` if
@@ -320,6 +326,9 @@ class Segmenter:
         """Back to one part with no history; cached factorizations are kept."""
     def undo(self) -> bool: ...
     def redo(self) -> bool: ...
+    @property
+    def mesh(self) -> Mesh:
+        """The mesh this Segmenter cuts (its ids are the Segmenter's)."""
     @property
     def labels(self) -> npt.NDArray[np.int64]: ...
     @property
@@ -473,4 +482,3 @@ def run_viewer(args: Sequence[str]) -> int:
     """Runs the ``harmseg-viewer`` command line in this process (GIL released) until its window
     closes; returns the exit status. Once per process, on the main thread (winit): ``hs.view``
     runs it in a child process."""
-def _segmenter_mesh(seg: Segmenter) -> Mesh: ...

@@ -109,7 +109,7 @@ def view(
     """
     if isinstance(obj, Segmenter):
         segmenter: Optional[Segmenter] = obj
-        mesh = _core._segmenter_mesh(obj)
+        mesh = obj.mesh
     elif isinstance(obj, Mesh):
         segmenter, mesh = None, obj
     else:

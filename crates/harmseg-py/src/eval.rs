@@ -50,7 +50,7 @@ pub(crate) fn eval_benchmark(
                 Some(i) => i,
                 None => hs::eval::model_ids(&psb)?,
             };
-            let results = hs::eval::eval_models(&psb, &ids, &opts, jobs, progress)?;
+            let results = hs::eval::eval_models_with_bar(&psb, &ids, &opts, jobs, progress)?;
             let rep = hs::eval::report(&results, opts.protocol.name());
             if let Some(o) = &out {
                 rep.write(o)?;

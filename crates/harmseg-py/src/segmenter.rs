@@ -146,6 +146,22 @@ impl PySegmenter {
         let inner = &self.inner;
         py.detach(|| hs::session::Session::from_segmenter(mesh_path.as_deref(), inner)?.save(&path)).map_err(err)
     }
+    /// The session as JSON text (what `save_session` writes, with the mesh path absolute), for
+    /// a client that keeps it in memory rather than in a file (Blender stores it on the mesh).
+    #[pyo3(signature = (mesh_path=None))]
+    fn session_json(&self, py: Python<'_>, mesh_path: Option<PathBuf>) -> PyResult<String> {
+        let inner = &self.inner;
+        py.detach(|| hs::session::Session::from_segmenter(mesh_path.as_deref(), inner)?.to_json_absolute()).map_err(err)
+    }
+    /// Replays a session from its JSON text (`session_json`, or a session file's contents; a
+    /// relative mesh path is taken from the current folder), as `load_session` does.
+    #[staticmethod]
+    #[pyo3(signature = (text, mesh=None, *, strict=false))]
+    fn from_session_json(py: Python<'_>, text: &str, mesh: Option<&PyMesh>, strict: bool) -> PyResult<Self> {
+        let here = std::env::current_dir().unwrap_or_default();
+        let session = hs::session::Session::from_json(text.as_bytes(), &here).map_err(err)?;
+        replay(py, session, mesh, strict)
+    }
     /// Loads a session file (any version, from the CLI, Python or the viewer) and replays it: the
     /// Segmenter with the same cuts (undo history included), parts and labels. With `mesh`, the
     /// cuts are replayed on that mesh instead of the session's mesh file.
@@ -155,21 +171,8 @@ impl PySegmenter {
     #[staticmethod]
     #[pyo3(signature = (path, mesh=None, *, strict=false))]
     fn load_session(py: Python<'_>, path: PathBuf, mesh: Option<&PyMesh>, strict: bool) -> PyResult<Self> {
-        let m = mesh.map(|m| m.inner.clone());
-        let check = if strict { hs::session::ReplayCheck::Strict } else { hs::session::ReplayCheck::Tolerant };
-        let r = py
-            .detach(|| hs::session::Session::load(&path)?.replay_checked(m, check, &hs::Progress::none()))
-            .map_err(err)?;
-        if r.differing > 0 {
-            let msg = std::ffi::CString::new(format!(
-                "{} of {} triangles got another label than the session saved (a tie broken differently); the replayed \
-                 labels are kept (strict=True refuses)",
-                r.differing, r.total
-            ))
-            .unwrap_or_default();
-            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
-        }
-        Ok(PySegmenter { inner: r.segmenter })
+        let session = py.detach(|| hs::session::Session::load(&path)).map_err(err)?;
+        replay(py, session, mesh, strict)
     }
     /// The cut candidate `row` of a proposal would make (None: the score's choice), from its
     /// kept field and with this Segmenter's boundary mode; `accept` records the row.
@@ -324,6 +327,11 @@ impl PySegmenter {
     fn redo(&mut self) -> bool {
         self.inner.redo()
     }
+    /// The mesh this Segmenter cuts (the same mesh in Rust: its ids are the Segmenter's).
+    #[getter]
+    fn mesh(&self) -> PyMesh {
+        PyMesh::of(self.inner.mesh().clone())
+    }
     /// (m,) int64 labels, one per triangle of the file.
     #[getter]
     fn labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
@@ -333,4 +341,22 @@ impl PySegmenter {
     fn n_parts(&self) -> usize {
         self.inner.n_parts()
     }
+}
+
+/// Replays a session (onto `mesh` if given): a replay whose labels differ in a few triangles
+/// opens with a `UserWarning` that counts them; `strict` refuses any difference.
+fn replay(py: Python<'_>, session: hs::session::Session, mesh: Option<&PyMesh>, strict: bool) -> PyResult<PySegmenter> {
+    let m = mesh.map(|m| m.inner.clone());
+    let check = if strict { hs::session::ReplayCheck::Strict } else { hs::session::ReplayCheck::Tolerant };
+    let r = py.detach(|| session.replay_checked(m, check, &hs::Progress::none())).map_err(err)?;
+    if r.differing > 0 {
+        let msg = std::ffi::CString::new(format!(
+            "{} of {} triangles got another label than the session saved (a tie broken differently); the replayed \
+             labels are kept (strict=True refuses)",
+            r.differing, r.total
+        ))
+        .unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+    }
+    Ok(PySegmenter { inner: r.segmenter })
 }

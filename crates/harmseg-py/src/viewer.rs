@@ -5,8 +5,6 @@
 //! schema the viewer reads and writes) for the viewer to open, and `Segmenter.load_session(out,
 //! mesh=...)` replays the one the viewer writes back onto the caller's mesh.
 
-use crate::mesh::PyMesh;
-use crate::segmenter::PySegmenter;
 use pyo3::prelude::*;
 
 /// Runs the viewer with these command-line arguments (without the program name) until its window
@@ -31,15 +29,8 @@ fn part_palette(n: &Bound<'_, PyAny>) -> PyResult<Vec<(u8, u8, u8)>> {
     }).collect())
 }
 
-/// The Segmenter's mesh (the same object in Rust: labels and stroke ids are its own).
-#[pyfunction]
-fn _segmenter_mesh(seg: &PySegmenter) -> PyMesh {
-    PyMesh::of(seg.inner.mesh().clone())
-}
-
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_viewer, m)?)?;
     m.add_function(wrap_pyfunction!(part_palette, m)?)?;
-    m.add_function(wrap_pyfunction!(_segmenter_mesh, m)?)?;
     Ok(())
 }

@@ -1,17 +1,19 @@
 //! The background worker: one long-lived thread per open mesh that owns the [`Segmenter`].
 //!
-//! The UI thread owns the document (labels, parts, cuts, undo and redo, as plain data) and never
-//! waits: it sends [`Command`]s over a channel and reads [`Reply`]s once per frame. The worker
-//! runs the commands in the order they were sent, so its Segmenter follows the document (an undo
-//! applied at once in the UI reaches the worker after whatever it is doing).
+//! The Segmenter is the document: the worker owns it, and after every change to it (accept, undo,
+//! redo, a part renamed or hidden) publishes a [`Reply::Document`], the library's
+//! [`harmseg::Document`] snapshot that the UI shows and saves. The UI keeps no copy of its own and
+//! never waits: it sends [`Command`]s over a channel and reads [`Reply`]s once per frame; the
+//! worker runs the commands in the order they were sent.
 //!
 //! Every job that computes something (prepare, propose, rescore) carries a job id and a cancel
 //! flag. A job whose flag is set is skipped if it has not started, stopped at the library's next
 //! check if it has, and never publishes: its reply is [`Reply::Cancelled`]. The UI also drops any
 //! reply whose id is not the job it is waiting for (a superseded job that finished anyway).
 
-use crate::state::{build_proposal, CutParams, Marks, Proposal, Stroke};
-use harmseg::{Segmentation, Segmenter};
+use crate::state::params::CutParams;
+use crate::state::proposal::{build_proposal, Marks, Proposal, Stroke};
+use harmseg::{Document, PartInfo, Segmentation, Segmenter};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
@@ -61,6 +63,8 @@ pub enum Command {
     /// The Segmenter's undo / redo of the last cut.
     Undo,
     Redo,
+    /// Renames, recolours or hides a part ([`Segmenter::set_part`]).
+    SetPart { label: usize, info: PartInfo },
 }
 
 /// What the worker sends back.
@@ -82,6 +86,9 @@ pub enum Reply {
     },
     /// The job was cancelled: no result.
     Cancelled { job: JobId },
+    /// The document after an accept, undo, redo or part change (sent after each of them, also
+    /// when the library refused it).
+    Document(Arc<Document>),
     /// A job failed (`job` is `None` for accept, undo and redo). `invalid_mark`: the library
     /// refused a side mark ([`harmseg::HarmsegError::InvalidMark`]; `error` is its message).
     Failed { job: Option<JobId>, error: String, invalid_mark: bool },
@@ -204,7 +211,7 @@ fn run(
         if let Err(p) = r {
             ctx.send(Reply::Failed {
                 job,
-                error: format!("internal error: {}", crate::state::panic_message(p)),
+                error: format!("the worker failed: {} (save the session and reopen it)", panic_message(p)),
                 invalid_mark: false,
             });
         }
@@ -410,31 +417,39 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
         }
         Command::Accept { seg: s } => {
             if let Err(e) = seg.accept(&s) {
-                ctx.send(Reply::Failed {
-                    job: None,
-                    error: format!("accepting the cut on the worker: {e}"),
-                    invalid_mark: false,
-                });
+                ctx.send(Reply::Failed { job: None, error: format!("the cut was not accepted: {e}"), invalid_mark: false });
             }
+            ctx.send(Reply::Document(Arc::new(seg.document())));
         }
         Command::Undo => {
             if !seg.undo() {
-                ctx.send(Reply::Failed {
-                    job: None,
-                    error: "internal: the worker had no cut to undo".into(),
-                    invalid_mark: false,
-                });
+                ctx.send(Reply::Failed { job: None, error: "there was no cut to undo".into(), invalid_mark: false });
             }
+            ctx.send(Reply::Document(Arc::new(seg.document())));
         }
         Command::Redo => {
             if !seg.redo() {
-                ctx.send(Reply::Failed {
-                    job: None,
-                    error: "internal: the worker had no cut to redo".into(),
-                    invalid_mark: false,
-                });
+                ctx.send(Reply::Failed { job: None, error: "there was no cut to redo".into(), invalid_mark: false });
             }
+            ctx.send(Reply::Document(Arc::new(seg.document())));
         }
+        Command::SetPart { label, info } => {
+            if let Err(e) = seg.set_part(label, info) {
+                ctx.send(Reply::Failed { job: None, error: e.to_string(), invalid_mark: false });
+            }
+            ctx.send(Reply::Document(Arc::new(seg.document())));
+        }
+    }
+}
+
+/// The message of a caught panic.
+pub(crate) fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
     }
 }
 

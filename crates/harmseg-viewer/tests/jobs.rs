@@ -173,14 +173,18 @@ fn undo_while_a_solve_runs_returns_at_once() {
     assert!(s.undo());
     let dt = t.elapsed();
     assert!(dt < Duration::from_millis(200), "undo took {dt:?}");
-    assert_eq!(s.n_parts(), 1, "the cut is undone at once");
-    assert!(s.proposal().is_some(), "its proposal is back");
+    let p = s.proposal().expect("its proposal is back at once");
+    assert_eq!(s.display_labels(), &p.seg.labels[..], "and shown at once");
+    assert_eq!(s.n_parts(), 2, "the document is the worker's: it undoes the cut after the solve");
+    assert!(s.document_pending());
     // The worker catches up: a redo and a new cut on the whole mesh agree with the document.
     stats.slow_solve_ms.store(0, Ordering::SeqCst);
     assert!(s.wait_idle(T));
     assert!(s.error.is_none(), "{:?}", s.error);
+    assert_eq!(s.n_parts(), 1, "the worker undid the cut and published the document");
+    assert!(!s.document().can_undo);
     assert!(s.redo());
-    assert_eq!(s.n_parts(), 2);
+    assert_eq!(s.n_parts(), 2, "the redone cut is shown at once");
     assert!(s.wait_idle(T));
     s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
     assert!(s.wait_idle(T));

@@ -381,8 +381,9 @@ fn undo_while_a_solve_runs_returns_within_a_frame() {
     h.key_press_modifiers(ctrl(), Key::Z);
     h.step();
     let dt2 = t.elapsed();
-    assert_eq!(h.state().state.n_parts(), 1, "the cut is undone");
-    assert!(h.state().state.proposal().is_some(), "the cut's proposal is back");
+    let p = h.state().state.proposal().expect("the cut's proposal is back at once").clone();
+    assert_eq!(h.state().state.display_labels(), &p.seg.labels[..], "and shown at once");
+    assert!(h.state().state.document_pending(), "the worker's Segmenter undoes the cut after its solve");
     println!("a frame {frame:?}; undo frames {dt1:?} and {dt2:?}");
     assert!(dt1 < budget && dt2 < budget, "undo frames {dt1:?}, {dt2:?} (a frame: {frame:?})");
     // Frames keep coming while the worker finishes the cancelled solve.
@@ -397,6 +398,7 @@ fn undo_while_a_solve_runs_returns_within_a_frame() {
     // The worker catches up with the document: redo the cut, then cut the arm off the body.
     stats.slow_solve_ms.store(0, std::sync::atomic::Ordering::SeqCst);
     wait_idle(&mut h);
+    assert_eq!(h.state().state.n_parts(), 1, "the cut is undone in the published document");
     h.key_press_modifiers(ctrl() | Modifiers::SHIFT, Key::Z);
     h.step();
     assert_eq!(h.state().state.n_parts(), 2, "redo");

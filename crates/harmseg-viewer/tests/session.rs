@@ -70,13 +70,14 @@ fn a_session_saved_by_the_viewer_replays_in_the_library() {
     s.add_stroke_vertices(&arm_stroke(&m), false);
     assert!(s.wait_idle(T));
     assert!(s.accept(), "{:?}", s.error);
-    s.parts[1].name = "head".into();
-    s.parts[2].color = Some([10, 200, 30]);
+    s.rename_part(1, "head");
+    s.set_part_color(2, Some([10, 200, 30]));
     s.set_part_visible(0, false);
     assert_eq!(s.part_color_u8(2), [10, 200, 30], "a part's own colour is shown");
     assert_eq!(s.part_color_u8(1), harmseg_viewer::palette::part_color_u8(1));
 
     let path = dir.join("sessions").join("viewer.json");
+    assert!(s.wait_idle(T), "the worker publishes the document");
     s.save_session(&path).unwrap();
     assert!(!s.dirty);
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -100,7 +101,7 @@ fn a_session_saved_by_the_viewer_replays_in_the_library() {
     let r = open(&path);
     assert_eq!(r.labels(), s.labels());
     assert_eq!(r.cuts(), s.cuts());
-    assert_eq!(r.parts, s.parts);
+    assert_eq!(r.document().parts, s.document().parts);
 }
 
 #[test]
@@ -125,8 +126,8 @@ fn a_session_written_by_the_library_opens_in_the_viewer() {
     assert_eq!(s.n_parts(), 3);
     assert_eq!(s.cuts(), seg.cuts());
     assert_eq!(s.cuts()[1].row, Some(other));
-    assert_eq!(s.parts, seg.parts());
-    assert_eq!(s.parts[1].name, "head");
+    assert_eq!(s.document().parts, seg.parts());
+    assert_eq!(s.part(1).unwrap().name, "head");
     assert_eq!(s.session_path.as_deref(), Some(path.as_path()));
     // The next stroke's parameters are the session's.
     assert_eq!(s.params, CutParams::default());
@@ -156,7 +157,7 @@ fn an_old_viewer_session_still_opens() {
 
     let s = open(&path);
     assert_eq!(s.labels(), lib.labels());
-    assert_eq!(s.parts[1].name, "head");
+    assert_eq!(s.part(1).unwrap().name, "head");
     assert_eq!(s.cuts().len(), 1);
 }
 
@@ -196,6 +197,7 @@ fn a_session_with_marks_written_by_the_library_opens_in_the_viewer() {
     assert!(s.error.is_none(), "{:?} {}", s.error, s.status);
     assert!(s.accept());
     let out = dir.join("sessions").join("marks2.json");
+    assert!(s.wait_idle(T), "the worker publishes the document");
     s.save_session(&out).unwrap();
     let lib = Session::load(&out).unwrap();
     assert_eq!(lib.cuts[0].inside, vec![vec![mesh.vertex_to_file(below)]]);

@@ -126,6 +126,8 @@ fn discard_and_another_row() {
     assert_eq!(p.seg.labels, expected, "the viewer shows the library's cut of the picked row");
     assert_ne!(expected, before, "another isoline gives other labels");
     assert!(s.accept());
+    assert_eq!(s.labels(), &expected[..], "the accepted labels are shown at once");
+    assert!(s.wait_idle(T), "the worker publishes the document with the cut");
     assert_eq!(s.labels(), &expected[..]);
     assert_eq!(s.cuts()[0].row, Some(other));
 }
@@ -139,7 +141,7 @@ fn session_round_trip_and_exports() {
     s.select_row(if chosen > 0 { chosen - 1 } else { chosen + 1 });
     assert!(s.wait_idle(T));
     assert!(s.accept());
-    s.parts[1].name = "head".into();
+    s.rename_part(1, "head");
     // Exports address the mesh's file: the sample's generated arrays, before the repair.
     let labels = s.mesh().unwrap().labels_to_file(s.labels());
 
@@ -160,6 +162,7 @@ fn session_round_trip_and_exports() {
     assert!(objs[1].to_string_lossy().contains("head"));
 
     let session = tmp("teddy_session.json");
+    assert!(s.wait_idle(T), "the worker publishes the document");
     s.save_session(&session).unwrap();
     let mut r = ViewerState::default();
     r.open_path(&session);
@@ -167,7 +170,7 @@ fn session_round_trip_and_exports() {
     assert!(r.error.is_none(), "{:?}", r.error);
     assert_eq!(r.labels(), s.labels(), "the session reopens with its cuts");
     assert_eq!(r.n_parts(), 2);
-    assert_eq!(r.parts[1].name, "head");
+    assert_eq!(r.part(1).unwrap().name, "head");
     assert_eq!(r.cuts(), s.cuts());
     // The file is the library's session, without a mesh file: it replays on the sample.
     let lib = harmseg::session::Session::load(&session).unwrap();
@@ -350,8 +353,10 @@ fn an_exact_split_cut_is_recorded_and_saved() {
     assert!(s.wait_idle(T));
     assert!(s.error.is_none(), "{:?}", s.error);
     assert!(s.accept());
+    assert!(s.wait_idle(T), "the worker publishes the document with the cut");
     assert_eq!(s.cuts()[0].boundary, harmseg::Boundary::Exact);
     let path = tmp("exact_session.json");
+    assert!(s.wait_idle(T), "the worker publishes the document");
     s.save_session(&path).unwrap();
     let lib = harmseg::session::Session::load(&path).unwrap();
     assert_eq!(lib.cuts[0].params.as_ref().unwrap().boundary, "exact");
@@ -454,6 +459,7 @@ fn a_mark_reproposes_and_its_faces_end_on_its_side() {
     assert!(s.wait_idle(T));
     // Accepting records the marks (the library's CutRecord).
     assert!(s.accept());
+    assert!(s.wait_idle(T), "the worker publishes the document with the cut");
     let c = &s.cuts()[0];
     assert_eq!((c.inside.clone(), c.outside.clone()), (vec![vec![rest], path], vec![vec![head]]));
     assert!(s.pending_marks().is_empty(), "the next cut starts without marks");
@@ -489,8 +495,10 @@ fn undo_and_redo_of_a_mark() {
 
     // Accept, undo the cut: its proposal comes back with its mark; undo again drops the mark.
     assert!(s.accept());
+    assert!(s.wait_idle(T), "the worker publishes the document with the cut");
     assert_eq!(s.cuts()[0].inside, vec![vec![rest]]);
     assert!(s.undo());
+    assert!(s.wait_idle(T), "the worker undoes the cut and publishes the document");
     assert_eq!(s.n_parts(), 1);
     assert_eq!(s.pending_marks().inside, vec![vec![rest]], "the undone cut's marks are pending again");
     assert_eq!(s.proposal().unwrap().seg.labels, l1);
@@ -503,6 +511,8 @@ fn undo_and_redo_of_a_mark() {
     assert!(s.redo() && s.redo());
     assert!(s.wait_idle(T));
     assert!(s.redo());
+    assert_eq!(s.n_parts(), 2, "the redone cut is shown at once");
+    assert!(s.wait_idle(T), "the worker redoes it and publishes the document");
     assert_eq!((s.n_parts(), s.cuts()[0].inside.clone()), (2, vec![vec![rest]]));
     assert_eq!(s.labels(), &l1[..]);
 }
@@ -568,6 +578,7 @@ fn a_session_with_marks_round_trips_through_the_viewer() {
     assert!(s.error.is_none(), "{:?}", s.error);
     assert!(s.accept());
     let path = tmp("marks_session.json");
+    assert!(s.wait_idle(T), "the worker publishes the document");
     s.save_session(&path).unwrap();
     // The library's session holds the marks, in file vertex ids.
     let m = s.mesh().unwrap().clone();
@@ -586,6 +597,7 @@ fn a_session_with_marks_round_trips_through_the_viewer() {
     assert_eq!(r.labels(), s.labels());
     // Saved again from the reopened viewer: the same marks.
     let again = tmp("marks_session_again.json");
+    assert!(r.wait_idle(T), "the worker publishes the document");
     r.save_session(&again).unwrap();
     let lib2 = harmseg::session::Session::load(&again).unwrap();
     assert_eq!((&lib2.cuts[0].inside, &lib2.cuts[0].outside), (&lib.cuts[0].inside, &lib.cuts[0].outside));

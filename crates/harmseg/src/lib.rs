@@ -41,4 +41,4 @@ pub use error::{HarmsegError, Result};
 pub use field::{edge_weights, harmonic_field, laplacian, stroke_path, FieldSolver, Formulation, FormulationKind, SolveMethod, SymbolicSystem, WeightKind};
 pub use mesh::{vertex_normals, LoadOptions, Mesh, Origin, RepairReport};
 pub use progress::Progress;
-pub use segmenter::{default_budget, CutRecord, PartInfo, Segmenter};
+pub use segmenter::{default_budget, CutRecord, Document, PartInfo, Segmenter};

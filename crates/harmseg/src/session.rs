@@ -10,7 +10,7 @@ use crate::io::write_atomic;
 use crate::mesh::{LoadOptions, Mesh};
 use crate::progress::Progress;
 use crate::cut::{Boundary, CutInput, Params, SnapParams};
-use crate::segmenter::{PartInfo, Segmenter};
+use crate::segmenter::{Document, PartInfo, Segmenter};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::{Component, Path, PathBuf};
@@ -226,7 +226,6 @@ fn folder(session_path: &Path) -> PathBuf {
 impl Session {
     /// A session of `mesh` with no cuts yet: the mesh file (an absolute path, `None` when there
     /// is none) and its SHA-256, the parameters for the next stroke, one part, all labels 0.
-    /// Clients that keep their own document (the viewer) fill in `cuts`, `parts` and `labels`.
     pub fn for_mesh(mesh: &Mesh, path: Option<String>, sha256: Option<String>, params: SessionParams) -> Self {
         Session {
             format: FORMAT.into(),
@@ -249,7 +248,6 @@ impl Session {
     /// Records the state of a Segmenter whose mesh was read from `mesh_path` (`None`: a mesh with
     /// no file, which replays only with [`Session::replay_on`]).
     pub fn from_segmenter(mesh_path: Option<&Path>, s: &Segmenter) -> Result<Self> {
-        let m = s.mesh();
         let (path, sha256) = match mesh_path {
             Some(p) => {
                 let abs = std::fs::canonicalize(p).map_err(|e| HarmsegError::io(p, e))?;
@@ -257,13 +255,22 @@ impl Session {
             }
             None => (None, None),
         };
+        Ok(Session::of_document(s.mesh(), path, sha256, SessionParams::new(&s.params, s.boundary), &s.document()))
+    }
+
+    /// The session of a Segmenter's [`Document`] on `mesh`: the mesh file (an absolute path,
+    /// `None` when there is none) and the SHA-256 taken when it was read, the parameters for the
+    /// next stroke, every cut with its strokes and marks, the parts and the labels, in file
+    /// vertex ids and file triangles so that the session addresses the file itself. The one
+    /// place a session is assembled: [`Session::from_segmenter`] and the viewer (which keeps the
+    /// Segmenter on its worker and saves the document it publishes) both come here.
+    pub fn of_document(mesh: &Mesh, path: Option<String>, sha256: Option<String>, params: SessionParams, doc: &Document) -> Self {
         let to_file = |strokes: &[Vec<usize>]| -> Vec<Vec<usize>> {
-            strokes.iter().map(|st| st.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
+            strokes.iter().map(|st| st.iter().map(|&v| mesh.vertex_to_file(v)).collect()).collect()
         };
-        Ok(Session {
-            // File vertex ids and file triangles, so the session addresses the file itself.
-            cuts: s
-                .cuts()
+        Session {
+            cuts: doc
+                .cuts
                 .iter()
                 .map(|c| SessionCut {
                     strokes: to_file(&c.strokes),
@@ -273,18 +280,29 @@ impl Session {
                     row: c.row,
                 })
                 .collect(),
-            parts: s.parts().iter().map(SessionPart::from).collect(),
-            labels: m.labels_to_file(s.labels()),
-            ..Session::for_mesh(m, path, sha256, SessionParams::new(&s.params, s.boundary))
-        })
+            parts: doc.parts.iter().map(SessionPart::from).collect(),
+            labels: mesh.labels_to_file(&doc.labels),
+            ..Session::for_mesh(mesh, path, sha256, params)
+        }
     }
 
     /// The session as JSON text, with the mesh path relative to the folder `dir`.
     pub fn to_json(&self, dir: &Path) -> Result<String> {
+        self.encode(Some(dir))
+    }
+
+    /// The session as JSON text with the mesh path absolute, for a session kept in memory
+    /// (Blender stores it on the mesh) rather than in a file; [`Session::from_json`] reads it
+    /// back from anywhere.
+    pub fn to_json_absolute(&self) -> Result<String> {
+        self.encode(None)
+    }
+
+    fn encode(&self, dir: Option<&Path>) -> Result<String> {
         let mut out = self.clone();
         out.format = FORMAT.into();
         out.version = VERSION;
-        if let Some(p) = &self.mesh.path {
+        if let (Some(p), Some(dir)) = (&self.mesh.path, dir) {
             let abs = Path::new(p);
             out.mesh.path = Some(match relative_to(abs, dir) {
                 Some(r) => r.to_string_lossy().into_owned(),

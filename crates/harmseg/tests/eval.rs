@@ -252,3 +252,27 @@ fn model_results_survive_json_bit_for_bit_and_make_the_same_report() {
     assert!(a.summary_md.contains("| default |") && a.summary_md.contains("| paper |"));
     let _ = std::fs::remove_dir_all(&psb);
 }
+
+/// The models of a run report through the library's `Progress` ("models", the fraction done)
+/// and a cancelled run stops before the next model, with `Cancelled`.
+#[test]
+fn eval_models_reports_progress_and_stops_when_cancelled() {
+    use harmseg::{HarmsegError, Progress};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Mutex;
+    let opts = EvalOptions { variants: vec!["default".into()], protocol: Protocol::OneStroke, max_segs: 1 };
+    let seen = Mutex::new(Vec::<(String, f32)>::new());
+    let report = |s: &str, f: f32| seen.lock().unwrap().push((s.to_string(), f));
+    // Two models that do not exist: each fails, and each counts as done.
+    let never = AtomicBool::new(false);
+    let missing = std::env::temp_dir().join("harmseg-no-psb-here");
+    let r = harmseg::eval::eval_models(&missing, &[1, 2], &opts, 1, &Progress { report: &report, cancel: &never });
+    assert!(r.is_err(), "the models cannot be read");
+    let stages = seen.lock().unwrap().clone();
+    assert_eq!(stages.first(), Some(&("models".to_string(), 0.0)));
+    assert_eq!(stages.last(), Some(&("models".to_string(), 1.0)), "{stages:?}");
+    let cancel = AtomicBool::new(true);
+    cancel.store(true, Ordering::Relaxed);
+    let r = harmseg::eval::eval_models(&missing, &[1, 2], &opts, 1, &Progress { report: &report, cancel: &cancel });
+    assert!(matches!(r, Err(HarmsegError::Cancelled)), "{r:?}");
+}

@@ -79,6 +79,13 @@ impl ViewerApp {
         if !ctx.input(|i| i.viewport().close_requested()) {
             return;
         }
+        if self.state.document_pending() {
+            // The worker is still applying a change: close once it has published it, so the
+            // session has it.
+            ctx.send_viewport_cmd(ViewportCommand::CancelClose);
+            self.close_when_settled = true;
+            return;
+        }
         self.session_out_tried = true;
         if self.state.data.is_none() {
             // Nothing to write (the mesh never opened): no file tells the caller so.
@@ -108,6 +115,9 @@ impl ViewerApp {
     }
 
     pub(super) fn handle_close(&mut self, ctx: &egui::Context) {
+        if self.close_when_settled {
+            return; // `logic` closes once the worker has published the document
+        }
         if ctx.input(|i| i.viewport().close_requested()) && self.state.dirty && !self.allow_close {
             ctx.send_viewport_cmd(ViewportCommand::CancelClose);
             self.confirm_quit = true;

@@ -241,6 +241,8 @@ pub struct ViewerApp {
     frame_log: bool,
     /// `--session-out`: whether a write was tried, and the error of a failed one.
     session_out_tried: bool,
+    /// A close waits for the worker to publish the document (the session must have it).
+    close_when_settled: bool,
     session_out_error: Option<String>,
     /// The panel's memory of sigma, W and the boundary levels.
     param_memory: panels::ParamMemory,
@@ -295,6 +297,7 @@ impl ViewerApp {
             script_seen: 0,
             frame_log: std::env::var_os("HARMSEG_VIEWER_FRAME_LOG").is_some_and(|v| v == "1"),
             session_out_tried: false,
+            close_when_settled: false,
             session_out_error: None,
             param_memory: Default::default(),
         }
@@ -332,6 +335,10 @@ impl eframe::App for ViewerApp {
     // Runs every frame, also while the window is minimized (when `ui` does not).
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
         self.write_session_on_close(ctx);
+        if self.close_when_settled && !self.state.document_pending() {
+            self.close_when_settled = false;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
     }
 
     // A close that never went through a close request (none seen): write the session anyway.
@@ -339,7 +346,12 @@ impl eframe::App for ViewerApp {
         if let (Some(out), false, true) =
             (self.start.session_out.clone(), self.session_out_tried, self.state.data.is_some())
         {
-            if let Err(e) = self.state.save_session(&out) {
+            // The window is gone: waiting for the worker's last change blocks nothing now.
+            self.state.settle_document(Duration::from_secs(60));
+            if let Err(e) = self.state.save_session(&out).and_then(|_| match self.state.document_pending() {
+                true => Err("the worker did not apply the last change in time".into()),
+                false => Ok(()),
+            }) {
                 eprintln!("harmseg-viewer: could not write the session to {}: {e}", out.display());
                 std::process::exit(2);
             }

@@ -385,7 +385,7 @@ impl ViewerApp {
                 let c = self.state.part_color_u8(l);
                 let (r, _) = ui.allocate_exact_size(egui::vec2(14.0, 14.0), Sense::hover());
                 ui.painter().rect_filled(r, 3.0, Color32::from_rgb(c[0], c[1], c[2]));
-                let name = self.state.parts.get(l).map_or(String::new(), |p| p.name.clone());
+                let name = self.state.part(l).map_or(String::new(), |p| p.name.clone());
                 match &mut self.rename {
                     Some((rl, text)) if *rl == l => {
                         let resp = ui.text_edit_singleline(text);
@@ -417,13 +417,7 @@ impl ViewerApp {
             self.state.set_part_visible(l, v);
         }
         if let Some((l, name)) = rename_done {
-            if let Some(p) = self.state.parts.get_mut(l) {
-                if !name.trim().is_empty() && p.name != name.trim() {
-                    p.name = name.trim().to_string();
-                    // A new name is saved with the session: unsaved until then.
-                    self.state.dirty = true;
-                }
-            }
+            self.state.rename_part(l, &name);
             self.rename = None;
         }
     }

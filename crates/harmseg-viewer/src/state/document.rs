@@ -1,5 +1,7 @@
-//! The document: strokes, side marks, the proposal, accepted cuts and parts, with undo and redo
-//! of every stroke, mark, discard and cut. Never waits: the worker follows the document.
+//! Editing the document: strokes, side marks and the proposal (the UI's own input), and the
+//! accepted cuts and parts, which live in the worker's Segmenter: accept, undo and redo of a cut
+//! and part changes are commands to it, and the document it publishes back is what the UI shows.
+//! Undo and redo cover every stroke, mark, discard and cut. Never waits.
 
 use super::*;
 
@@ -10,14 +12,9 @@ pub(crate) enum Action {
     Input { before: Draft, after: Draft, shown: Option<Arc<Proposal>> },
     /// A proposal was discarded (Esc).
     Discard { proposal: Arc<Proposal> },
-    /// A proposal was accepted: the labels before and after, so undo and redo apply at once.
-    Accept {
-        proposal: Arc<Proposal>,
-        cut: CutRecord,
-        part: PartInfo,
-        before: (Arc<Vec<usize>>, usize),
-        after: (Arc<Vec<usize>>, usize),
-    },
+    /// A proposal was accepted: undo shows it again at once (the Segmenter undoes the cut), redo
+    /// shows its labels at once (the Segmenter redoes it).
+    Accept { proposal: Arc<Proposal> },
 }
 
 impl ViewerState {
@@ -296,39 +293,20 @@ impl ViewerState {
         let Some(p) = self.proposal.clone() else {
             return false;
         };
-        if p.seg.labels.len() != self.labels.len() {
+        if p.seg.labels.len() != self.labels().len() {
             self.error = Some("the proposal is for another mesh".into());
             return false;
         }
-        let after = Arc::new(p.seg.labels.clone());
-        let n = after.iter().max().map_or(0, |m| m + 1);
         // Exactly the shown segmentation: the library records its strokes, marks, parameters,
-        // boundary mode and picked row, as the document does.
-        if !self.send(Command::Accept { seg: p.seg.clone() }) {
+        // boundary mode and picked row, and publishes the document with the cut.
+        if !self.send_doc(Command::Accept { seg: p.seg.clone() }) {
             return false;
         }
-        let before = (Arc::new(std::mem::replace(&mut self.labels, after.to_vec())), self.n_parts);
-        self.gen.accepted += 1;
-        self.n_parts = n;
-        let cut = CutRecord {
-            strokes: p.seg.strokes.clone(),
-            inside: p.seg.inside.clone(),
-            outside: p.seg.outside.clone(),
-            params: p.seg.params().cloned().unwrap_or_else(|| p.params.params.clone()),
-            boundary: p.seg.boundary(),
-            row: p.seg.picked,
-        };
-        let part = PartInfo::new(n - 1);
-        self.cuts.push(cut.clone());
-        self.parts.push(part.clone());
+        let n = p.new_label + 1;
         let parts = vec![p.part, p.new_label];
-        self.push_action(Action::Accept {
-            proposal: p,
-            cut,
-            part,
-            before,
-            after: (after, n),
-        });
+        self.accepting = Some(p.clone());
+        self.gen.accepted += 1;
+        self.push_action(Action::Accept { proposal: p });
         self.pending = Draft::default();
         self.gen.lines += 1;
         self.dirty = true;
@@ -336,6 +314,15 @@ impl ViewerState {
         self.set_proposal(None);
         self.start_prepare(Some(parts));
         true
+    }
+
+    /// Sends a command that changes the Segmenter's document; its [`Reply::Document`] follows.
+    fn send_doc(&mut self, c: Command) -> bool {
+        let sent = self.send(c);
+        if sent {
+            self.doc_in_flight += 1;
+        }
+        sent
     }
 
     /// Discards the proposal (Esc).
@@ -382,18 +369,15 @@ impl ViewerState {
                 }
             }
             Action::Discard { proposal } => self.restore_proposal(proposal.clone()),
-            Action::Accept { proposal, before, .. } => {
-                if !self.send(Command::Undo) {
+            Action::Accept { proposal } => {
+                if !self.send_doc(Command::Undo) {
                     self.undo_stack.push(a);
                     return false;
                 }
                 let proposal = proposal.clone();
-                self.labels = before.0.to_vec();
+                self.accepting = None;
                 self.gen.accepted += 1;
-                self.n_parts = before.1;
                 self.gen.labels += 1;
-                self.cuts.pop();
-                self.parts.pop();
                 self.dirty = true;
                 self.restore_proposal(proposal.clone());
                 self.start_prepare(Some(vec![proposal.part]));
@@ -403,7 +387,7 @@ impl ViewerState {
             self.restore_proposal(p);
         }
         self.redo_stack.push(a);
-        self.status = format!("undone: {} parts", self.n_parts);
+        self.status = "undone".into();
         true
     }
 
@@ -428,25 +412,15 @@ impl ViewerState {
                 self.cancel_propose();
                 self.set_proposal(None);
             }
-            Action::Accept {
-                proposal,
-                cut,
-                part,
-                after,
-                ..
-            } => {
-                if !self.send(Command::Redo) {
+            Action::Accept { proposal } => {
+                if !self.send_doc(Command::Redo) {
                     self.redo_stack.push(a);
                     return false;
                 }
-                let (cut, part) = (cut.clone(), part.clone());
                 let parts = vec![proposal.part, proposal.new_label];
-                self.labels = after.0.to_vec();
+                self.accepting = Some(proposal.clone());
                 self.gen.accepted += 1;
-                self.n_parts = after.1;
                 self.gen.labels += 1;
-                self.cuts.push(cut);
-                self.parts.push(part);
                 self.pending = Draft::default();
                 self.gen.lines += 1;
                 self.cancel_propose();
@@ -456,15 +430,42 @@ impl ViewerState {
             }
         }
         self.undo_stack.push(a);
-        self.status = format!("redone: {} parts", self.n_parts);
+        self.status = format!("redone: {} parts", self.n_parts());
         true
     }
 
+    /// Shows or hides part `label` (the Segmenter records it; the session saves it).
     pub fn set_part_visible(&mut self, label: usize, visible: bool) {
-        if let Some(p) = self.parts.get_mut(label) {
-            p.visible = visible;
+        self.edit_part(label, |p| p.visible = visible);
+    }
+
+    /// Renames part `label` (a blank name is ignored). Unsaved until the session is saved.
+    pub fn rename_part(&mut self, label: usize, name: &str) {
+        let name = name.trim();
+        if name.is_empty() || self.part(label).is_some_and(|p| p.name == name) {
+            return;
+        }
+        self.edit_part(label, |p| p.name = name.to_string());
+        self.dirty = true;
+    }
+
+    /// Recolours part `label` (`None`: the palette's colour).
+    pub fn set_part_color(&mut self, label: usize, color: Option<[u8; 3]>) {
+        self.edit_part(label, |p| p.color = color);
+        self.dirty = true;
+    }
+
+    /// A change to one part, sent to the Segmenter and shown at once until it publishes it.
+    fn edit_part(&mut self, label: usize, change: impl FnOnce(&mut PartInfo)) {
+        // A part of the cut just accepted may not be published yet: it starts as the library's
+        // new part does.
+        let Some(mut info) = self.part(label).cloned().or_else(|| (label < self.n_parts()).then(|| PartInfo::new(label))) else {
+            return;
+        };
+        change(&mut info);
+        if self.send_doc(Command::SetPart { label, info: info.clone() }) {
+            self.part_edits.push((label, info));
             self.gen.palette += 1;
         }
     }
-
 }

@@ -9,7 +9,7 @@ impl ViewerState {
     /// (the library maps the repaired mesh's labels back, `harmseg::export::file_labels`).
     pub fn export_seg(&mut self, path: &Path) -> Result<(), String> {
         let d = self.data.as_ref().ok_or("no mesh")?;
-        let labels = harmseg::export::file_labels(&d.mesh, &self.labels).map_err(|e| e.to_string())?;
+        let labels = harmseg::export::file_labels(&d.mesh, self.labels()).map_err(|e| e.to_string())?;
         harmseg::io::write_seg(path, &labels).map_err(|e| e.to_string())?;
         self.dirty = false;
         self.status = format!("labels written to {}", path.display());
@@ -26,7 +26,7 @@ impl ViewerState {
             .extension()
             .map(|e| e.to_string_lossy().to_lowercase())
             .unwrap_or_default();
-        let labels = harmseg::export::file_labels(m, &self.labels).map_err(|e| e.to_string())?;
+        let labels = harmseg::export::file_labels(m, self.labels()).map_err(|e| e.to_string())?;
         if ext == "ply" {
             let colors: Vec<[u8; 3]> = labels.iter().map(|&l| self.part_color_u8(l)).collect();
             harmseg::io::write_ply_with_face_colors(path, m.file_vertices(), m.file_faces(), &colors)
@@ -39,9 +39,9 @@ impl ViewerState {
             .map_or("part".into(), |s| s.to_string_lossy().to_string());
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut out = Vec::new();
-        for label in 0..self.n_parts {
+        for label in 0..self.n_parts() {
             let (verts, faces) = harmseg::export::part_mesh(m, &labels, label);
-            let name: String = self.parts.get(label).map_or(String::new(), |p| {
+            let name: String = self.part(label).map_or(String::new(), |p| {
                 p.name
                     .chars()
                     .map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' })
@@ -58,40 +58,31 @@ impl ViewerState {
         Ok(out)
     }
 
-    /// The document as the library's session (docs/SESSION.md): the mesh file (`None` for the
-    /// generated sample, which then replays on the sample) with the hash taken when it was read,
-    /// the parameters for the next stroke, every accepted cut with its strokes and side marks
-    /// (file vertex ids), parameters, boundary mode and picked row, the parts' names, colours and visibility,
-    /// and the labels (file triangles).
+    /// The document as the library's session (docs/SESSION.md), assembled by the library from
+    /// the document the worker's Segmenter published ([`harmseg::session::Session::of_document`]):
+    /// the mesh file (`None` for the generated sample, which then replays on the sample) with the
+    /// hash taken when it was read, and the parameters for the next stroke. Refused while the
+    /// worker still has a change to publish (the session would miss it).
     pub fn session(&self) -> Result<Session, String> {
         let d = self.data.as_ref().ok_or("no mesh is open")?;
-        let m = &d.mesh;
-        let (params, boundary) = (self.params.params.clone(), self.params.boundary);
+        if self.document_pending() {
+            return Err("the last change is still being applied: save again in a moment".into());
+        }
         let path = d.path.as_ref().map(|p| p.to_string_lossy().into_owned());
-        let mut s = Session::for_mesh(m, path, d.sha256.clone(), SessionParams::new(&params, boundary));
-        s.cuts = self
-            .cuts
-            .iter()
-            .map(|c| {
-                let to_file = |lists: &[Vec<usize>]| -> Vec<Vec<usize>> {
-                    lists.iter().map(|l| l.iter().map(|&v| m.vertex_to_file(v)).collect()).collect()
-                };
-                SessionCut {
-                    strokes: to_file(&c.strokes),
-                    inside: to_file(&c.inside),
-                    outside: to_file(&c.outside),
-                    params: Some(SessionParams::new(&c.params, c.boundary)),
-                    row: c.row,
-                }
-            })
-            .collect();
-        s.parts = self.parts.iter().map(SessionPart::from).collect();
-        s.labels = m.labels_to_file(&self.labels);
-        Ok(s)
+        let params = SessionParams::new(&self.params.params, self.params.boundary);
+        Ok(Session::of_document(&d.mesh, path, d.sha256.clone(), params, &self.doc))
     }
 
     /// Saves the session (the library writes it atomically, the mesh path relative to `path`).
+    /// While the worker still has a change to publish (a cut just accepted), the save waits for
+    /// it without blocking: it is written when the document arrives (an error then shows in
+    /// [`ViewerState::error`]).
     pub fn save_session(&mut self, path: &Path) -> Result<(), String> {
+        if self.document_pending() && self.data.is_some() {
+            self.deferred_save = Some(path.to_path_buf());
+            self.status = format!("saving to {} once the last change is applied", path.display());
+            return Ok(());
+        }
         self.session()?.save(path).map_err(|e| e.to_string())?;
         self.dirty = false;
         self.session_path = Some(path.to_path_buf());

@@ -14,8 +14,6 @@ pub enum JobOutput {
 pub struct Loaded {
     pub data: MeshData,
     pub segmenter: Segmenter,
-    pub cuts: Vec<CutRecord>,
-    pub parts: Vec<PartInfo>,
     pub params: CutParams,
     pub session_path: Option<PathBuf>,
 }
@@ -173,15 +171,6 @@ impl Progress {
     }
 }
 
-pub(crate) fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".into()
-    }
-}
 
 impl ViewerState {
     // ---- jobs ----------------------------------------------------------------------------
@@ -203,7 +192,7 @@ impl ViewerState {
             .spawn(move || {
                 crate::worker::lower_priority();
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&progress)))
-                    .unwrap_or_else(|p| Err(format!("internal error: {}", panic_message(p))));
+                    .unwrap_or_else(|p| Err(format!("loading failed: {}", panic_message(p))));
                 let _ = tx.send(JobMsg::Done(r));
                 wake();
             })
@@ -357,6 +346,23 @@ impl ViewerState {
                 };
                 self.set_proposal(Some(Arc::new(*proposal)));
             }
+            Reply::Document(doc) => {
+                self.doc_in_flight = self.doc_in_flight.saturating_sub(1);
+                self.doc = doc;
+                self.gen.accepted += 1;
+                self.gen.labels += 1;
+                self.gen.palette += 1;
+                if self.doc_in_flight == 0 {
+                    // Everything sent is published: the document shows it all.
+                    self.accepting = None;
+                    self.part_edits.clear();
+                    if let Some(path) = self.deferred_save.take() {
+                        if let Err(e) = self.save_session(&path) {
+                            self.error = Some(e);
+                        }
+                    }
+                }
+            }
             Reply::Cancelled { job } => {
                 // The UI drops a ticket when it cancels it; this one was already forgotten.
                 if self.ticket_mut(job).is_some() {
@@ -411,6 +417,20 @@ impl ViewerState {
             l.frame = arrived.elapsed();
             self.latencies.push(l);
         }
+    }
+
+    /// Blocks until the worker has published every document change sent (on exit, before the
+    /// last save), up to `timeout`; false when it has not.
+    pub fn settle_document(&mut self, timeout: Duration) -> bool {
+        let t0 = Instant::now();
+        while self.document_pending() {
+            if t0.elapsed() > timeout || self.worker.is_none() {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+            self.poll();
+        }
+        true
     }
 
     /// Blocks until no job runs (tests and scripted runs), up to `timeout`.
@@ -484,7 +504,7 @@ impl ViewerState {
             return;
         }
         let what = match &parts {
-            None if self.n_parts <= 1 => "preparing the mesh".to_string(),
+            None if self.n_parts() <= 1 => "preparing the mesh".to_string(),
             None => "preparing the parts".to_string(),
             Some(p) => format!(
                 "preparing part{} {}",

@@ -54,11 +54,11 @@ impl ViewerState {
             l.data.mesh.n_vertices(),
             l.data.mesh.n_faces()
         );
-        self.labels = l.segmenter.labels().to_vec();
+        self.doc = Arc::new(l.segmenter.document());
+        self.doc_in_flight = 0;
+        self.accepting = None;
+        self.part_edits.clear();
         self.gen.accepted += 1;
-        self.n_parts = l.segmenter.n_parts();
-        self.parts = l.parts;
-        self.cuts = l.cuts;
         self.params = l.params;
         // The old worker ends after its current command (its jobs are cancelled first).
         self.cancel_propose();
@@ -87,8 +87,6 @@ fn fresh(data: MeshData, params: CutParams) -> Result<JobOutput, String> {
     segmenter.boundary = params.boundary;
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
-        cuts: Vec::new(),
-        parts: segmenter.parts().to_vec(),
         segmenter,
         params,
         session_path: None,
@@ -127,8 +125,6 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
     data.sha256 = sha256;
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
-        cuts: segmenter.cuts().to_vec(),
-        parts: segmenter.parts().to_vec(),
         params: CutParams::new(segmenter.params.clone(), segmenter.boundary),
         segmenter,
         session_path: Some(path.to_path_buf()),

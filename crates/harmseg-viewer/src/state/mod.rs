@@ -22,16 +22,15 @@ pub use mesh_data::MeshData;
 pub use params::CutParams;
 pub use proposal::{boundary_edges, dedup_mark, Draft, Marks, Proposal, Side, Stroke, Tool};
 pub(crate) use document::Action;
-pub(crate) use jobs::{panic_message, Job, Ticket};
-pub(crate) use proposal::build_proposal;
+pub(crate) use jobs::{Job, Ticket};
 
 use crate::bvh::{Bvh, Hit, Ray};
 use crate::camera::Camera;
 use crate::palette;
 use glam::Vec3;
-use crate::worker::{Command, JobId, Reply, Worker, WorkerStats};
-use harmseg::session::{Session, SessionCut, SessionParams, SessionPart};
-use harmseg::{Boundary, Mesh, Params, Segmentation, Segmenter};
+use crate::worker::{panic_message, Command, JobId, Reply, Worker, WorkerStats};
+use harmseg::session::{Session, SessionParams};
+use harmseg::{Document, Mesh, Segmenter};
 pub use harmseg::{CutRecord, PartInfo};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -59,10 +58,19 @@ pub struct ViewerState {
     pub data: Option<MeshData>,
     /// The background worker that owns the Segmenter of the open mesh.
     worker: Option<Worker>,
-    labels: Vec<usize>,
-    n_parts: usize,
-    pub parts: Vec<PartInfo>,
-    cuts: Vec<CutRecord>,
+    /// The document as the worker's Segmenter last published it ([`Reply::Document`]): labels,
+    /// cuts, parts and undo state. The UI keeps no copy of its own.
+    doc: Arc<Document>,
+    /// Document commands (accept, undo, redo, part changes) sent and not yet published back.
+    doc_in_flight: usize,
+    /// The proposal just accepted (or redone), shown as the labels until the worker publishes
+    /// the document with it (so the display never falls back to the labels before it).
+    accepting: Option<Arc<Proposal>>,
+    /// Part changes sent and not yet published back, shown at once.
+    part_edits: Vec<(usize, PartInfo)>,
+    /// A session save asked for while the worker still had a change to publish: written as
+    /// soon as it has.
+    deferred_save: Option<PathBuf>,
     pub params: CutParams,
     /// Strokes and side marks of the pending proposal (computed or being computed).
     pending: Draft,
@@ -119,10 +127,11 @@ impl ViewerState {
         ViewerState {
             data: None,
             worker: None,
-            labels: Vec::new(),
-            n_parts: 0,
-            parts: Vec::new(),
-            cuts: Vec::new(),
+            doc: Arc::new(Document::empty(0)),
+            doc_in_flight: 0,
+            accepting: None,
+            part_edits: Vec::new(),
+            deferred_save: None,
             params: CutParams::default(),
             pending: Draft::default(),
             proposal: None,
@@ -157,15 +166,36 @@ impl ViewerState {
     pub fn mesh(&self) -> Option<&Arc<Mesh>> {
         self.data.as_ref().map(|d| &d.mesh)
     }
-    /// Accepted labels, one per face.
+    /// Accepted labels, one per face: the published document's, or the proposal just accepted
+    /// until the worker publishes it.
     pub fn labels(&self) -> &[usize] {
-        &self.labels
+        match &self.accepting {
+            Some(p) => &p.seg.labels,
+            None => &self.doc.labels,
+        }
     }
     pub fn n_parts(&self) -> usize {
-        self.n_parts
+        match &self.accepting {
+            Some(p) => p.new_label + 1,
+            None => self.doc.n_parts,
+        }
     }
+    /// The accepted cuts, as the worker's Segmenter recorded them.
     pub fn cuts(&self) -> &[CutRecord] {
-        &self.cuts
+        &self.doc.cuts
+    }
+    /// The document the worker last published.
+    pub fn document(&self) -> &Arc<Document> {
+        &self.doc
+    }
+    /// Whether the worker has document changes still to publish.
+    pub fn document_pending(&self) -> bool {
+        self.doc_in_flight > 0
+    }
+    /// Part `label`'s name, colour and visibility: the change just made to it, else the
+    /// document's.
+    pub fn part(&self, label: usize) -> Option<&PartInfo> {
+        self.part_edits.iter().rev().find(|e| e.0 == label).map(|e| &e.1).or_else(|| self.doc.parts.get(label))
     }
     pub fn proposal(&self) -> Option<&Proposal> {
         self.proposal.as_deref()
@@ -185,14 +215,14 @@ impl ViewerState {
     pub fn display_labels(&self) -> &[usize] {
         match &self.proposal {
             Some(p) => &p.seg.labels,
-            None => &self.labels,
+            None => self.labels(),
         }
     }
     /// Number of labels the display uses.
     pub fn display_label_count(&self) -> usize {
         match &self.proposal {
             Some(p) => p.new_label + 1,
-            None => self.n_parts,
+            None => self.n_parts(),
         }
     }
     pub fn is_solving(&self) -> bool {
@@ -207,7 +237,7 @@ impl ViewerState {
     }
     /// Loading, preparing or solving.
     pub fn busy(&self) -> bool {
-        self.is_solving() || self.is_loading() || self.is_preparing()
+        self.is_solving() || self.is_loading() || self.is_preparing() || self.document_pending()
     }
     /// What runs now, for the progress bar: the load first, then the proposal, then the
     /// preparation.
@@ -249,35 +279,35 @@ impl ViewerState {
     /// Part colors for the labels in display (the preview's new part included): the part's own
     /// colour when it has one (a session can carry them), else the palette's (sRGB in [0, 1]).
     pub fn part_color(&self, label: usize) -> [f32; 3] {
-        match self.parts.get(label).and_then(|p| p.color) {
+        match self.part(label).and_then(|p| p.color) {
             Some(c) => c.map(|x| x as f32 / 255.0),
             None => palette::part_color(label),
         }
     }
     /// [`ViewerState::part_color`] as 8-bit sRGB.
     pub fn part_color_u8(&self, label: usize) -> [u8; 3] {
-        match self.parts.get(label).and_then(|p| p.color) {
+        match self.part(label).and_then(|p| p.color) {
             Some(c) => c,
             None => palette::part_color_u8(label),
         }
     }
     pub fn part_visible(&self, label: usize) -> bool {
-        self.parts.get(label).is_none_or(|p| p.visible)
+        self.part(label).is_none_or(|p| p.visible)
     }
     /// Face counts per accepted label (counted once per change of the labels).
     pub fn part_face_counts(&mut self) -> Vec<usize> {
-        let key = (self.gen.labels, self.gen.mesh, self.n_parts);
-        let cache = &mut self.counts_cache;
-        if cache.0 != Some(key) {
-            let mut c = vec![0usize; self.n_parts];
-            for &l in &self.labels {
+        let n = self.n_parts();
+        let key = (self.gen.accepted, self.gen.mesh, n);
+        if self.counts_cache.0 != Some(key) {
+            let mut c = vec![0usize; n];
+            for &l in self.labels() {
                 if l < c.len() {
                     c[l] += 1;
                 }
             }
-            *cache = (Some(key), c);
+            self.counts_cache = (Some(key), c);
         }
-        cache.1.clone()
+        self.counts_cache.1.clone()
     }
 
     /// The outline of the accepted cuts: the mesh edges between faces of different accepted
@@ -288,7 +318,7 @@ impl ViewerState {
         let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
         if cache.0 != Some(key) {
             let segs = match &self.data {
-                Some(d) if self.n_parts > 1 => boundary_edges(&d.mesh, &self.labels, &|l| self.part_visible(l)),
+                Some(d) if self.n_parts() > 1 => boundary_edges(&d.mesh, self.labels(), &|l| self.part_visible(l)),
                 _ => Vec::new(),
             };
             *cache = (Some(key), Arc::new(segs));
@@ -302,7 +332,7 @@ impl ViewerState {
     pub fn pick(&self, ray: &Ray) -> Option<Hit> {
         let d = self.data.as_ref()?;
         let labels = self.display_labels();
-        let all_visible = self.parts.iter().all(|p| p.visible);
+        let all_visible = (0..self.n_parts()).all(|l| self.part_visible(l));
         if all_visible {
             d.bvh.cast(ray)
         } else {

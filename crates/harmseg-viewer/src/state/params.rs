@@ -2,7 +2,7 @@
 //! them), so the viewer's configuration is exactly the library's. The panel maps its widgets onto
 //! them (`crate::app`).
 
-use super::*;
+use harmseg::{Boundary, Params};
 
 /// The parameters of the next stroke's cut: the method's [`Params`] and the [`Boundary`] mode.
 /// The default is `Params::default()` with `Boundary::default()`, the snapping cut (the best

@@ -2,7 +2,9 @@
 //! proposed cut, the proposed cut with its candidates' lines (the library's level sets, as f32
 //! for drawing), the accepted cuts' outline.
 
-use super::*;
+use super::params::CutParams;
+use harmseg::{Mesh, Segmentation};
+use std::sync::Arc;
 
 /// Which side a side mark puts its faces on (issue 19, `harmseg::CutInput`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -8,6 +8,7 @@
 //! the results, so a run split over machines gives the same files as a local one.
 
 use crate::error::{HarmsegError, Result};
+use crate::progress::{Progress, TextBar};
 use crate::field::{Formulation, WeightKind};
 use super::metrics::{evaluate, rand_index_error};
 use crate::cut::{Boundary, Params};
@@ -15,11 +16,9 @@ use crate::segmenter::Segmenter;
 use super::simulate::{reproduce_corrective, reproduce_corrective_marks, CorrectiveOptions, CorrectiveRun, SegmenterCutter};
 use crate::Mesh;
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
 
 /// The benchmark's categories, 20 model ids each (ids 1-20 are Human, ...).
 pub const CATEGORIES: [&str; 20] = [
@@ -601,62 +600,18 @@ pub fn eval_model(psb: &Path, model: usize, opts: &EvalOptions) -> Result<ModelR
     })
 }
 
-/// A text progress bar on stderr.
-pub struct ProgressBar {
-    total: usize,
-    start: Instant,
-    enabled: bool,
-}
-
-impl ProgressBar {
-    pub fn new(total: usize, enabled: bool) -> Self {
-        ProgressBar {
-            total,
-            start: Instant::now(),
-            enabled,
-        }
-    }
-    pub fn tick(&self, done: usize) {
-        if !self.enabled {
-            return;
-        }
-        let el = self.start.elapsed().as_secs_f64();
-        let width = 30;
-        let filled = if self.total > 0 {
-            width * done / self.total
-        } else {
-            width
-        };
-        let left = if done > 0 {
-            el / done as f64 * (self.total - done) as f64
-        } else {
-            0.0
-        };
-        let mut e = std::io::stderr();
-        let _ = write!(
-            e,
-            "\r[{}{}] {done}/{} models, {el:.0}s elapsed, ~{left:.0}s left",
-            "#".repeat(filled),
-            " ".repeat(width - filled),
-            self.total
-        );
-        if done == self.total {
-            let _ = writeln!(e);
-        }
-        let _ = e.flush();
-    }
-}
-
-/// [`eval_model`] for every id, on `jobs` threads, with a progress bar; results in id order.
+/// [`eval_model`] for every id, on `jobs` threads; results in id order. Reports the stage
+/// "models" to `progress` (the fraction of models done) and stops with
+/// [`HarmsegError::Cancelled`] when it is cancelled (the models running finish first).
 pub fn eval_models(
     psb: &Path,
     ids: &[usize],
     opts: &EvalOptions,
     jobs: usize,
-    progress: bool,
+    progress: &Progress,
 ) -> Result<Vec<ModelResult>> {
-    let bar = ProgressBar::new(ids.len(), progress);
-    bar.tick(0);
+    let total = ids.len().max(1) as f32;
+    progress.stage("models", 0.0)?;
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let out: Mutex<Vec<Option<Result<ModelResult>>>> =
@@ -664,21 +619,38 @@ pub fn eval_models(
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, ids.len().max(1)) {
             s.spawn(|| loop {
+                if progress.check().is_err() {
+                    break;
+                }
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 if i >= ids.len() {
                     break;
                 }
                 let r = eval_model(psb, ids[i], opts);
-                out.lock().unwrap()[i] = Some(r);
-                bar.tick(done.fetch_add(1, Ordering::Relaxed) + 1);
+                out.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(r);
+                let _ = progress.stage("models", (done.fetch_add(1, Ordering::Relaxed) + 1) as f32 / total);
             });
         }
     });
+    progress.check()?;
     out.into_inner()
-        .unwrap()
+        .unwrap_or_else(|p| p.into_inner())
         .into_iter()
-        .map(|r| r.expect("every model ran"))
+        .zip(ids)
+        .map(|(r, id)| r.unwrap_or_else(|| Err(HarmsegError::Failed(format!("model {id} did not run")))))
         .collect()
+}
+
+/// [`eval_models`] with a [`TextBar`] on stderr when `bar` is set (the command line's and
+/// Python's `progress=True`).
+pub fn eval_models_with_bar(psb: &Path, ids: &[usize], opts: &EvalOptions, jobs: usize, bar: bool) -> Result<Vec<ModelResult>> {
+    if !bar {
+        return eval_models(psb, ids, opts, jobs, &Progress::none());
+    }
+    let bar = TextBar::new("models");
+    let report = |stage: &str, f: f32| bar.report(stage, f);
+    let never = std::sync::atomic::AtomicBool::new(false);
+    eval_models(psb, ids, opts, jobs, &Progress { report: &report, cancel: &never })
 }
 
 /// The tables of a run, from the models' results alone.
@@ -927,7 +899,7 @@ pub fn run(
             psb.display()
         )));
     }
-    let results = eval_models(psb, &ids, opts, jobs, progress)?;
+    let results = eval_models_with_bar(psb, &ids, opts, jobs, progress)?;
     let rep = report(&results, opts.protocol.name());
     if let Some(out) = out {
         rep.write(out)?;

@@ -104,6 +104,36 @@ pub struct Segmenter {
     id: u64,
 }
 
+/// A snapshot of a [`Segmenter`]'s document ([`Segmenter::document`]): what every client shows
+/// and what a session saves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Document {
+    /// One label per face of the (repaired) mesh, 0-based and contiguous.
+    pub labels: Arc<Vec<usize>>,
+    pub n_parts: usize,
+    /// Every accepted cut, in order.
+    pub cuts: Vec<CutRecord>,
+    /// One entry per part (label).
+    pub parts: Vec<PartInfo>,
+    /// Whether the Segmenter has a cut to undo / to redo.
+    pub can_undo: bool,
+    pub can_redo: bool,
+}
+
+impl Document {
+    /// The document of a mesh of `n_faces` faces with no cut: one part, every label 0.
+    pub fn empty(n_faces: usize) -> Self {
+        Document {
+            labels: Arc::new(vec![0; n_faces]),
+            n_parts: 1,
+            cuts: Vec::new(),
+            parts: vec![PartInfo::new(0)],
+            can_undo: false,
+            can_redo: false,
+        }
+    }
+}
+
 /// The next [`Segmenter`] id.
 static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
@@ -228,6 +258,20 @@ impl Segmenter {
         })?;
         *slot = info;
         Ok(())
+    }
+    /// The document as clients show it: a snapshot of the labels, cuts, parts and undo state.
+    /// A client that runs the Segmenter on a worker thread (the viewer, Blender) publishes one
+    /// after every change and keeps no copy of its own; [`crate::session::Session::of_document`]
+    /// saves one.
+    pub fn document(&self) -> Document {
+        Document {
+            labels: Arc::new(self.labels.clone()),
+            n_parts: self.n_parts,
+            cuts: self.cuts.clone(),
+            parts: self.parts.clone(),
+            can_undo: self.can_undo(),
+            can_redo: self.can_redo(),
+        }
     }
     /// Whether there is a cut to undo / to redo.
     pub fn can_undo(&self) -> bool {
