@@ -159,6 +159,7 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
     // Undo gives one part, redo two.
     h.key_press_modifiers(ctrl(), Key::Z);
     h.step();
+    wait_idle(&mut h); // the worker's Segmenter undoes the cut and publishes the document
     assert_eq!(h.state().state.n_parts(), 1, "undo");
     h.key_press_modifiers(ctrl() | Modifiers::SHIFT, Key::Z);
     h.step();

@@ -385,7 +385,7 @@ impl ViewerApp {
                 let c = self.state.part_color_u8(l);
                 let (r, _) = ui.allocate_exact_size(egui::vec2(14.0, 14.0), Sense::hover());
                 ui.painter().rect_filled(r, 3.0, Color32::from_rgb(c[0], c[1], c[2]));
-                let name = self.state.part(l).map_or(String::new(), |p| p.name.clone());
+                let name = self.state.part_name(l);
                 match &mut self.rename {
                     Some((rl, text)) if *rl == l => {
                         let resp = ui.text_edit_singleline(text);

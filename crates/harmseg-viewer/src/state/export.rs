@@ -41,12 +41,11 @@ impl ViewerState {
         let mut out = Vec::new();
         for label in 0..self.n_parts() {
             let (verts, faces) = harmseg::export::part_mesh(m, &labels, label);
-            let name: String = self.part(label).map_or(String::new(), |p| {
-                p.name
-                    .chars()
-                    .map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' })
-                    .collect()
-            });
+            let name: String = self
+                .part_name(label)
+                .chars()
+                .map(|c| if c.is_alphanumeric() || c == '-' { c } else { '_' })
+                .collect();
             let file = dir.join(format!(
                 "{stem}_{label}_{name}.{}",
                 if ext.is_empty() { "obj" } else { &ext }

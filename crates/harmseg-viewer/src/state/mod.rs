@@ -291,6 +291,10 @@ impl ViewerState {
             None => palette::part_color_u8(label),
         }
     }
+    /// Part `label`'s name (a part of a cut not yet published has the library's default name).
+    pub fn part_name(&self, label: usize) -> String {
+        self.part(label).map_or_else(|| PartInfo::new(label).name, |p| p.name.clone())
+    }
     pub fn part_visible(&self, label: usize) -> bool {
         self.part(label).is_none_or(|p| p.visible)
     }
