@@ -72,7 +72,7 @@ fn eval_runs_end_to_end_on_two_models() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{stderr}");
-        assert!(stderr.contains("2/2 models"), "a progress bar: {stderr}");
+        assert!(stderr.contains("100% models"), "a progress bar: {stderr}");
         outs.push(out);
     }
     let read = |p: &PathBuf, n: &str| std::fs::read_to_string(p.join(n)).unwrap();

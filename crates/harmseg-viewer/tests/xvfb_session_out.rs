@@ -95,6 +95,17 @@ fn scripted_stroke_accepted_and_session_written_on_close() {
     let o = xvfb_run(&["--stroke".as_ref(), ab.as_ref(), "--accept".as_ref(), "--session-out".as_ref(), out.as_os_str()]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("harmseg-viewer accepted: 2 parts"), "{}", text(&o));
+    // One frame-rate summary of the whole run, as JSON.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let fps: Vec<serde_json::Value> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("harmseg-viewer fps-json: "))
+        .map(|j| serde_json::from_str(j).unwrap())
+        .collect();
+    assert_eq!(fps.len(), 1, "{}", text(&o));
+    let (frames, rate) = (fps[0]["frames"].as_u64().unwrap(), fps[0]["fps"].as_f64().unwrap());
+    let (slowest, app) = (fps[0]["slowest_frame_ms"].as_f64().unwrap(), fps[0]["slowest_app_ms"].as_f64().unwrap());
+    assert!(frames > 0 && rate > 0.0 && app > 0.0 && slowest > 0.0, "{}", text(&o));
     let s = read_json(&out);
     assert_eq!(s["format"], "harmseg-session");
     let cuts = s["cuts"].as_array().expect("cuts");

@@ -75,11 +75,23 @@ pub struct FrameStats {
     pub busy_view_time: Duration,
     /// Over the last second, for the status bar.
     recent: std::collections::VecDeque<(Instant, Duration)>,
+    /// Every frame of the run, busy or idle: count, summed and longest interval, and the
+    /// longest app work in any frame (the `fps-json` line).
+    pub frames: usize,
+    pub time: Duration,
+    pub slowest_any: Duration,
+    pub app_slowest_any: Duration,
 }
 
 impl FrameStats {
     fn frame(&mut self, busy: bool, app_time: Duration, view_time: Duration) {
         let now = Instant::now();
+        self.app_slowest_any = self.app_slowest_any.max(app_time);
+        if let Some(prev) = self.last {
+            self.frames += 1;
+            self.time += now - prev;
+            self.slowest_any = self.slowest_any.max(now - prev);
+        }
         if let (Some(prev), true) = (self.last, busy) {
             let dt = now - prev;
             self.busy_frames += 1;
@@ -97,6 +109,19 @@ impl FrameStats {
             self.recent.pop_front();
         }
         self.last = Some(now);
+    }
+
+    /// The whole run as one JSON object: `{"frames": N, "fps": F, "slowest_frame_ms": S,
+    /// "slowest_app_ms": A}`, A the largest app work in any frame (busy or idle).
+    pub fn json(&self) -> String {
+        let fps = if self.frames > 0 { self.frames as f64 / self.time.as_secs_f64().max(1e-9) } else { 0.0 };
+        format!(
+            "{{\"frames\": {}, \"fps\": {:.2}, \"slowest_frame_ms\": {:.3}, \"slowest_app_ms\": {:.3}}}",
+            self.frames,
+            fps,
+            self.slowest_any.as_secs_f64() * 1e3,
+            self.app_slowest_any.as_secs_f64() * 1e3
+        )
     }
 
     /// Mean frames per second over the frames drawn while the worker was busy.

@@ -94,6 +94,7 @@ impl ViewerApp {
                     self.script = Script::Stroke(i + 1);
                 } else {
                     println!("harmseg-viewer fps: {}", self.frames.text());
+                    println!("harmseg-viewer fps-json: {}", self.frames.json());
                     if self.start.accept {
                         if !self.state.accept() {
                             eprintln!(
