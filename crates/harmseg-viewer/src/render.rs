@@ -234,6 +234,9 @@ pub struct GpuView {
     pub adapter_info: String,
     /// Frames actually rendered (not skipped as unchanged).
     pub frames_rendered: u64,
+    /// The last frame's time in each step of `render`: labels, field, lines (built and
+    /// uploaded), and the draw's encoding and submission (`HARMSEG_VIEWER_FRAME_LOG` prints them).
+    pub timing: [std::time::Duration; 4],
     /// Why the mesh could not be uploaded, if it could not.
     pub upload_error: Option<String>,
 }
@@ -391,6 +394,7 @@ impl GpuView {
             last: None,
             adapter_info,
             frames_rendered: 0,
+            timing: Default::default(),
             upload_error: None,
         })
     }
@@ -480,10 +484,21 @@ impl GpuView {
             self.seen.mesh = state.gen.mesh;
         }
         let Some(mb) = &self.mesh else { return };
+        let t0 = std::time::Instant::now();
+        self.timing = Default::default();
         if self.seen.labels != state.gen.labels {
-            let l: Vec<u32> = state.display_labels().iter().map(|&l| l.min(u32::MAX as usize) as u32).collect();
+            // A proposal's labels come ready from the worker; the accepted ones are converted here
+            // (once per accept, undo or redo).
+            let converted;
+            let l: &[u32] = match state.proposal() {
+                Some(p) => &p.gpu_labels,
+                None => {
+                    converted = crate::state::proposal::gpu_labels(state.display_labels());
+                    &converted
+                }
+            };
             if l.len() == mb.n_faces as usize && !l.is_empty() {
-                self.queue.write_buffer(&mb.labels, 0, bytemuck::cast_slice(&l));
+                self.queue.write_buffer(&mb.labels, 0, bytemuck::cast_slice(l));
             }
             self.seen.labels = state.gen.labels;
         }
@@ -497,16 +512,24 @@ impl GpuView {
             self.queue.write_buffer(&mb.palette, 0, bytemuck::cast_slice(&pal));
             self.seen.palette = state.gen.palette;
         }
+        self.timing[0] = t0.elapsed();
+        let t0 = std::time::Instant::now();
         if self.seen.field != state.gen.field {
-            let f: Vec<f32> = match state.proposal() {
-                Some(p) if p.seg.field.len() == mb.n_vertices => p.seg.field.iter().map(|&x| x as f32).collect(),
-                _ => vec![0.0; mb.n_vertices],
+            let zeros;
+            let f: &[f32] = match state.proposal() {
+                Some(p) if p.gpu_field.len() == mb.n_vertices => &p.gpu_field,
+                _ => {
+                    zeros = vec![0.0; mb.n_vertices];
+                    &zeros
+                }
             };
             if !f.is_empty() {
-                self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(&f));
+                self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(f));
             }
             self.seen.field = state.gen.field;
         }
+        self.timing[1] = t0.elapsed();
+        let t0 = std::time::Instant::now();
         let line_key = state.gen.lines ^ ((opts.show_candidates as u64) << 63) ^ ((ppp.to_bits() as u64) << 20);
         if self.seen.lines != line_key {
             let segs = line_segments(state, opts, ppp);
@@ -522,6 +545,7 @@ impl GpuView {
             };
             self.seen.lines = line_key;
         }
+        self.timing[2] = t0.elapsed();
     }
 
     fn ensure_targets(&mut self, size: [u32; 2]) {
@@ -615,6 +639,7 @@ impl GpuView {
             viewport: [size[0] as f32, size[1] as f32, 0.004 * cam.scene_radius, 0.0],
             flags: [opts.wireframe as u32, show_field as u32, self.mesh.as_ref().map_or(1, |m| m.palette_len), 0],
         };
+        let t_draw = std::time::Instant::now();
         self.queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&g));
         let t = self.targets.as_ref()?;
         let mut enc =
@@ -658,6 +683,7 @@ impl GpuView {
             }
         }
         self.queue.submit([enc.finish()]);
+        self.timing[3] = t_draw.elapsed();
         self.last = Some(key);
         self.frames_rendered += 1;
         self.texture_id

@@ -460,6 +460,10 @@ impl eframe::App for ViewerApp {
                 self.view_time.as_secs_f64() * 1e3,
                 self.frames.last.map_or(0.0, |l| (frame_start - l).as_secs_f64() * 1e3),
             );
+            if let Some(g) = &self.gpu {
+                let [l, f, lines, draw] = g.timing.map(|d| d.as_secs_f64() * 1e3);
+                eprintln!("harmseg-viewer frame: of the 3D view: labels {l:.1} ms, field {f:.1}, lines {lines:.1}, draw and submit {draw:.1}");
+            }
         }
         self.frames.frame(
             self.state.is_solving() || self.state.is_preparing(),

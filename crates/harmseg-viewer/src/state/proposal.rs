@@ -165,6 +165,10 @@ pub struct Proposal {
     /// The row of the table whose isoline makes the cut (`seg.chosen`: the score's choice until
     /// the user picks another, which the library cuts, [`Segmenter::choose_row`]).
     pub row: usize,
+    /// The labels and the field as the GPU takes them (u32 per face, f32 per vertex), built on
+    /// the worker so that the frame that shows the proposal only copies them.
+    pub gpu_labels: Arc<Vec<u32>>,
+    pub gpu_field: Arc<Vec<f32>>,
 }
 
 impl Proposal {
@@ -207,6 +211,11 @@ pub(crate) fn candidate_lines(seg: &Segmentation) -> Vec<Vec<[[f32; 3]; 2]>> {
     }
 }
 
+/// Labels as the GPU takes them: one u32 per face.
+pub fn gpu_labels(labels: &[usize]) -> Vec<u32> {
+    labels.iter().map(|&l| l.min(u32::MAX as usize) as u32).collect()
+}
+
 /// Builds the proposal from the library's segmentation: the part it cut, and the candidates'
 /// lines (`lines`: already known for the same field and candidates, e.g. another row's cut;
 /// otherwise asked of the library).
@@ -227,7 +236,11 @@ pub(crate) fn build_proposal(
         .find(|(n, o)| n != o)
         .map_or(0, |(_, &o)| o);
     let candidate_segments = lines.unwrap_or_else(|| candidate_lines(&seg));
+    let gpu_labels = Arc::new(gpu_labels(&seg.labels));
+    let gpu_field = Arc::new(seg.field.iter().map(|&x| x as f32).collect());
     Proposal {
+        gpu_labels,
+        gpu_field,
         strokes,
         marks,
         params,
