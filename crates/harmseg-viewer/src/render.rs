@@ -487,15 +487,10 @@ impl GpuView {
         let t0 = std::time::Instant::now();
         self.timing = Default::default();
         if self.seen.labels != state.gen.labels {
-            // A proposal's labels come ready from the worker; the accepted ones are converted here
-            // (once per accept, undo or redo).
-            let converted;
+            // The proposal's or the accepted labels, ready from the worker.
             let l: &[u32] = match state.proposal() {
                 Some(p) => &p.gpu_labels,
-                None => {
-                    converted = crate::state::proposal::gpu_labels(state.display_labels());
-                    &converted
-                }
+                None => state.gpu_labels(),
             };
             if l.len() == mb.n_faces as usize && !l.is_empty() {
                 self.queue.write_buffer(&mb.labels, 0, bytemuck::cast_slice(l));

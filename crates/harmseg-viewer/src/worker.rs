@@ -2,7 +2,8 @@
 //!
 //! The Segmenter is the document: the worker owns it, and after every change to it (accept, undo,
 //! redo, a part renamed or hidden) publishes a [`Reply::Document`], the library's
-//! [`harmseg::Document`] snapshot that the UI shows and saves. The UI keeps no copy of its own and
+//! [`harmseg::Document`] snapshot that the UI shows and saves, with its display data
+//! ([`DocumentView`]: GPU labels, face counts, outline) built here. The UI keeps no copy of its own and
 //! never waits: it sends [`Command`]s over a channel and reads [`Reply`]s once per frame; the
 //! worker runs the commands in the order they were sent.
 //!
@@ -12,8 +13,8 @@
 //! reply whose id is not the job it is waiting for (a superseded job that finished anyway).
 
 use crate::state::params::CutParams;
-use crate::state::proposal::{build_proposal, Marks, Proposal, Stroke};
-use harmseg::{Document, PartInfo, Segmentation, Segmenter};
+use crate::state::proposal::{build_proposal, DocumentView, Marks, Proposal, Stroke};
+use harmseg::{PartInfo, Segmentation, Segmenter};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
@@ -87,8 +88,8 @@ pub enum Reply {
     /// The job was cancelled: no result.
     Cancelled { job: JobId },
     /// The document after an accept, undo, redo or part change (sent after each of them, also
-    /// when the library refused it).
-    Document(Arc<Document>),
+    /// when the library refused it), with what showing it needs.
+    Document(Arc<DocumentView>),
     /// A job failed (`job` is `None` for accept, undo and redo). `invalid_mark`: the library
     /// refused a side mark ([`harmseg::HarmsegError::InvalidMark`]; `error` is its message).
     Failed { job: Option<JobId>, error: String, invalid_mark: bool },
@@ -419,25 +420,25 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             if let Err(e) = seg.accept(&s) {
                 ctx.send(Reply::Failed { job: None, error: format!("the cut was not accepted: {e}"), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(seg.document())));
+            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
         }
         Command::Undo => {
             if !seg.undo() {
                 ctx.send(Reply::Failed { job: None, error: "there was no cut to undo".into(), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(seg.document())));
+            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
         }
         Command::Redo => {
             if !seg.redo() {
                 ctx.send(Reply::Failed { job: None, error: "there was no cut to redo".into(), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(seg.document())));
+            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
         }
         Command::SetPart { label, info } => {
             if let Err(e) = seg.set_part(label, info) {
                 ctx.send(Reply::Failed { job: None, error: e.to_string(), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(seg.document())));
+            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
         }
     }
 }

@@ -57,7 +57,9 @@ fn stroke_cut_accept_undo_redo() {
     assert!(head.iter().all(|&l| l == head[0]), "the head is cut");
     assert!(body.iter().all(|&l| l != head[0]), "the body is on the other side");
     assert!(s.dirty);
-    // The accepted cut is outlined: mesh edges whose two faces have different labels.
+    // The accepted cut is outlined (traced on the worker, with the document it publishes): mesh
+    // edges whose two faces have different labels.
+    assert!(s.wait_idle(T));
     let outline = s.accepted_outline();
     assert!(outline.len() > 20, "{} outline edges", outline.len());
     let m = s.mesh().unwrap().clone();
@@ -78,9 +80,10 @@ fn stroke_cut_accept_undo_redo() {
     assert_eq!(s.accepted_outline().len(), outline.len());
 
     assert!(s.undo());
+    assert!(s.proposal().is_some(), "undoing the cut shows its proposal again, at once");
+    assert!(s.wait_idle(T), "the worker undoes the cut and publishes the document");
     assert_eq!(s.n_parts(), 1);
     assert!(s.accepted_outline().is_empty(), "one part: no outline");
-    assert!(s.proposal().is_some(), "undoing the cut shows its proposal again");
     assert!(s.undo(), "undo the stroke");
     assert!(s.proposal().is_none());
     assert!(!s.undo(), "nothing left to undo");

@@ -69,7 +69,7 @@ impl ViewerState {
         }
         let path = d.path.as_ref().map(|p| p.to_string_lossy().into_owned());
         let params = SessionParams::new(&self.params.params, self.params.boundary);
-        Ok(Session::of_document(&d.mesh, path, d.sha256.clone(), params, &self.doc))
+        Ok(Session::of_document(&d.mesh, path, d.sha256.clone(), params, &self.doc.document))
     }
 
     /// Saves the session (the library writes it atomically, the mesh path relative to `path`).

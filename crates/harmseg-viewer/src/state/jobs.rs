@@ -14,6 +14,8 @@ pub enum JobOutput {
 pub struct Loaded {
     pub data: MeshData,
     pub segmenter: Segmenter,
+    /// The Segmenter's document with its display data (built on the loading thread).
+    pub document: DocumentView,
     pub params: CutParams,
     pub session_path: Option<PathBuf>,
 }

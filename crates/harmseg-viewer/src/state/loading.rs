@@ -54,7 +54,7 @@ impl ViewerState {
             l.data.mesh.n_vertices(),
             l.data.mesh.n_faces()
         );
-        self.doc = Arc::new(l.segmenter.document());
+        self.doc = Arc::new(l.document);
         self.doc_in_flight = 0;
         self.accepting = None;
         self.part_edits.clear();
@@ -85,8 +85,10 @@ impl ViewerState {
 fn fresh(data: MeshData, params: CutParams) -> Result<JobOutput, String> {
     let mut segmenter = Segmenter::new(data.mesh.clone(), params.params.clone()).map_err(|e| e.to_string())?;
     segmenter.boundary = params.boundary;
+    let document = DocumentView::of(segmenter.mesh(), segmenter.document());
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
+        document,
         segmenter,
         params,
         session_path: None,
@@ -123,8 +125,10 @@ fn load_session(path: &Path, pr: &Progress) -> Result<JobOutput, String> {
     pr.report("building the BVH");
     let mut data = MeshData::from_arc(segmenter.mesh().clone(), name, mesh_path);
     data.sha256 = sha256;
+    let document = DocumentView::of(segmenter.mesh(), segmenter.document());
     Ok(JobOutput::Loaded(Box::new(Loaded {
         data,
+        document,
         params: CutParams::new(segmenter.params.clone(), segmenter.boundary),
         segmenter,
         session_path: Some(path.to_path_buf()),

@@ -20,7 +20,7 @@ pub mod proposal;
 pub use jobs::{Activity, JobOutput, Latency, Loaded, Progress, TicketKind};
 pub use mesh_data::MeshData;
 pub use params::CutParams;
-pub use proposal::{boundary_edges, dedup_mark, Draft, Marks, Proposal, Side, Stroke, Tool};
+pub use proposal::{boundary_edges, dedup_mark, DocumentView, Draft, Marks, Proposal, Side, Stroke, Tool};
 pub(crate) use document::Action;
 pub(crate) use jobs::{Job, Ticket};
 
@@ -60,7 +60,7 @@ pub struct ViewerState {
     worker: Option<Worker>,
     /// The document as the worker's Segmenter last published it ([`Reply::Document`]): labels,
     /// cuts, parts and undo state. The UI keeps no copy of its own.
-    doc: Arc<Document>,
+    doc: Arc<DocumentView>,
     /// Document commands (accept, undo, redo, part changes) sent and not yet published back.
     doc_in_flight: usize,
     /// The proposal just accepted (or redone), shown as the labels until the worker publishes
@@ -108,8 +108,6 @@ pub struct ViewerState {
     pub stale_replies: usize,
     /// How long the last background preparation took.
     pub last_prepare: Option<Duration>,
-    /// Face counts per part and the generations they were counted at.
-    counts_cache: (Option<(u64, u64, usize)>, Vec<usize>),
     /// The accepted cuts' outline and the generations it was traced at.
     outline_cache: std::sync::Mutex<(Option<(u64, u64, u64)>, Segments)>,
 }
@@ -127,7 +125,7 @@ impl ViewerState {
         ViewerState {
             data: None,
             worker: None,
-            doc: Arc::new(Document::empty(0)),
+            doc: Arc::new(DocumentView { document: Document::empty(0), gpu_labels: Vec::new(), counts: vec![0], outline: Vec::new() }),
             doc_in_flight: 0,
             accepting: None,
             part_edits: Vec::new(),
@@ -156,7 +154,6 @@ impl ViewerState {
             latencies: Vec::new(),
             stale_replies: 0,
             last_prepare: None,
-            counts_cache: Default::default(),
             outline_cache: Default::default(),
         }
     }
@@ -171,22 +168,29 @@ impl ViewerState {
     pub fn labels(&self) -> &[usize] {
         match &self.accepting {
             Some(p) => &p.seg.labels,
-            None => &self.doc.labels,
+            None => &self.doc.document.labels,
         }
     }
     pub fn n_parts(&self) -> usize {
         match &self.accepting {
             Some(p) => p.new_label + 1,
-            None => self.doc.n_parts,
+            None => self.doc.document.n_parts,
         }
     }
     /// The accepted cuts, as the worker's Segmenter recorded them.
     pub fn cuts(&self) -> &[CutRecord] {
-        &self.doc.cuts
+        &self.doc.document.cuts
     }
     /// The document the worker last published.
-    pub fn document(&self) -> &Arc<Document> {
-        &self.doc
+    pub fn document(&self) -> &Document {
+        &self.doc.document
+    }
+    /// The accepted labels as the GPU takes them (built on the worker).
+    pub fn gpu_labels(&self) -> &[u32] {
+        match &self.accepting {
+            Some(p) => &p.gpu_labels,
+            None => &self.doc.gpu_labels,
+        }
     }
     /// Whether the worker has document changes still to publish.
     pub fn document_pending(&self) -> bool {
@@ -195,7 +199,7 @@ impl ViewerState {
     /// Part `label`'s name, colour and visibility: the change just made to it, else the
     /// document's.
     pub fn part(&self, label: usize) -> Option<&PartInfo> {
-        self.part_edits.iter().rev().find(|e| e.0 == label).map(|e| &e.1).or_else(|| self.doc.parts.get(label))
+        self.part_edits.iter().rev().find(|e| e.0 == label).map(|e| &e.1).or_else(|| self.doc.document.parts.get(label))
     }
     pub fn proposal(&self) -> Option<&Proposal> {
         self.proposal.as_deref()
@@ -298,33 +302,29 @@ impl ViewerState {
     pub fn part_visible(&self, label: usize) -> bool {
         self.part(label).is_none_or(|p| p.visible)
     }
-    /// Face counts per accepted label (counted once per change of the labels).
-    pub fn part_face_counts(&mut self) -> Vec<usize> {
-        let n = self.n_parts();
-        let key = (self.gen.accepted, self.gen.mesh, n);
-        if self.counts_cache.0 != Some(key) {
-            let mut c = vec![0usize; n];
-            for &l in self.labels() {
-                if l < c.len() {
-                    c[l] += 1;
-                }
-            }
-            self.counts_cache = (Some(key), c);
+    /// Face counts per accepted label (counted on the worker).
+    pub fn part_face_counts(&self) -> Vec<usize> {
+        match &self.accepting {
+            Some(p) => p.counts.clone(),
+            None => self.doc.counts.clone(),
         }
-        self.counts_cache.1.clone()
     }
 
     /// The outline of the accepted cuts: the mesh edges between faces of different accepted
-    /// labels, at least one of them in a visible part, as line segments for the 3D view (display
-    /// only; traced once per change of the labels or of the parts' visibility).
+    /// labels, at least one of them in a visible part, as line segments for the 3D view (traced
+    /// on the worker; filtered here once per change of the labels or of the parts' visibility,
+    /// a pass over the outline, not the mesh).
     pub fn accepted_outline(&self) -> Segments {
         let key = (self.gen.accepted, self.gen.mesh, self.gen.palette);
         let Ok(mut cache) = self.outline_cache.lock() else { return Arc::default() };
         if cache.0 != Some(key) {
-            let segs = match &self.data {
-                Some(d) if self.n_parts() > 1 => boundary_edges(&d.mesh, self.labels(), &|l| self.part_visible(l)),
-                _ => Vec::new(),
-            };
+            let segs = self
+                .doc
+                .outline
+                .iter()
+                .filter(|(_, [a, b])| self.part_visible(*a) || self.part_visible(*b))
+                .map(|(s, _)| *s)
+                .collect();
             *cache = (Some(key), Arc::new(segs));
         }
         cache.1.clone()

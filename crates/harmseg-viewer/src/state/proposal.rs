@@ -3,7 +3,7 @@
 //! for drawing), the accepted cuts' outline.
 
 use super::params::CutParams;
-use harmseg::{Mesh, Segmentation};
+use harmseg::{Document, Mesh, Segmentation};
 use std::sync::Arc;
 
 /// Which side a side mark puts its faces on (issue 19, `harmseg::CutInput`).
@@ -169,6 +169,8 @@ pub struct Proposal {
     /// the worker so that the frame that shows the proposal only copies them.
     pub gpu_labels: Arc<Vec<u32>>,
     pub gpu_field: Arc<Vec<f32>>,
+    /// Faces per label of `seg.labels` (the parts list while it is being accepted).
+    pub counts: Vec<usize>,
 }
 
 impl Proposal {
@@ -181,6 +183,48 @@ impl Proposal {
     pub fn is_for(&self, d: &Draft) -> bool {
         self.strokes == d.strokes && self.marks == d.marks
     }
+}
+
+/// The document the worker's Segmenter published, with what showing it needs, built on the
+/// worker (or the loading thread) so that the UI thread does no pass over the mesh: the labels as
+/// the GPU takes them, each part's face count, and the accepted cuts' outline (every edge between
+/// faces of different labels, with the two labels, so that hiding a part filters it).
+#[derive(Debug, Clone)]
+pub struct DocumentView {
+    pub document: Document,
+    pub gpu_labels: Vec<u32>,
+    pub counts: Vec<usize>,
+    pub outline: Vec<([[f32; 3]; 2], [usize; 2])>,
+}
+
+impl DocumentView {
+    pub fn of(mesh: &Mesh, document: Document) -> Self {
+        let labels = &document.labels;
+        let outline = if labels.len() == mesh.n_faces() {
+            let v = mesh.vertices();
+            let p = |i: usize| v[i].map(|c| c as f32);
+            mesh.label_boundary_edges(labels)
+                .map(|(e, [f, g])| {
+                    let [a, b] = mesh.edges()[e];
+                    ([p(a), p(b)], [labels[f], labels[g]])
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        DocumentView { gpu_labels: gpu_labels(labels), counts: label_counts(labels, document.n_parts), outline, document }
+    }
+}
+
+/// Faces per label, for `n` labels.
+pub fn label_counts(labels: &[usize], n: usize) -> Vec<usize> {
+    let mut c = vec![0usize; n];
+    for &l in labels {
+        if l < n {
+            c[l] += 1;
+        }
+    }
+    c
 }
 
 /// The edges between faces of different labels, at least one of them `visible`, as f32 segments.
@@ -238,7 +282,9 @@ pub(crate) fn build_proposal(
     let candidate_segments = lines.unwrap_or_else(|| candidate_lines(&seg));
     let gpu_labels = Arc::new(gpu_labels(&seg.labels));
     let gpu_field = Arc::new(seg.field.iter().map(|&x| x as f32).collect());
+    let counts = label_counts(&seg.labels, n_parts + 1);
     Proposal {
+        counts,
         gpu_labels,
         gpu_field,
         strokes,
