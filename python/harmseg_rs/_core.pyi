@@ -206,7 +206,7 @@ class Segmenter:
         ``boundary``: None for the preset's (``"snap"`` under ``"default"``, the measured best;
         ``"as_cut"`` under ``"paper"``), ``"as_cut"`` (the isoline), ``"optimize"`` (METHOD.md 8.1-8.2 with
         ``levels``, ``eta``, ``lam``), ``"exact"`` (METHOD.md 8.3) or ``"snap"`` (the snapping
-        minimum cut of ``harmseg::snap``, beyond the paper, with ``snap_lambda`` (weight of the
+        minimum cut of ``harmseg::cut::snap``, beyond the paper, with ``snap_lambda`` (weight of the
         concavity capacities), ``band`` (the field's doubt in candidate spacings), ``reach`` (a
         contradicting mark's reach over its depth), ``crease`` (how much cheaper a concave edge
         is to cut) and ``wall`` (how much longer a step across a concave edge is for the
@@ -450,7 +450,7 @@ def snap_graph(
 ) -> tuple[
     list[int], list[float], list[float], list[tuple[int, int, float]], list[bool], list[int], float, list[bool]
 ]:
-    """The snapping cut's labelling problem (``harmseg::snap``) and its exact minimum, all in the
+    """The snapping cut's labelling problem (``harmseg::cut::snap``) and its exact minimum, all in the
     ids of ``mesh.repaired`` (the file's when nothing was repaired): ``field`` one value per
     vertex, ``tau`` the level, ``half_width`` the field's doubt in field units (a Segmenter uses
     ``band / (n_isolines + 1)``), strokes and marks as vertex ids. Returns (free faces,
@@ -473,7 +473,7 @@ def snap_cut(
     crease: Optional[float] = None,
     wall: Optional[float] = None,
 ) -> npt.NDArray[np.bool_]:
-    """The snapping cut (``harmseg::snap``) in the ids of ``mesh.repaired``: the start side, one
+    """The snapping cut (``harmseg::cut::snap``) in the ids of ``mesh.repaired``: the start side, one
     flag per face (the minimum of ``snap_graph``, kept where connected to a seed face)."""
 def part_palette(n: int) -> list[tuple[int, int, int]]:
     """The colour of parts ``0..n`` as (r, g, b) bytes: the viewer's palette, which a part whose

@@ -3,7 +3,7 @@
 The definitions are the Princeton Segmentation Benchmark's own (``segEval``): Cut Discrepancy,
 Hamming distance by area with its parts Rm and Rf, Rand index reported as ``1 - RI``, and the
 global / local consistency errors by face counts and by areas. The computation is in Rust
-(``harmseg::metrics``); these are thin wrappers.
+(``harmseg::eval::metrics``); these are thin wrappers.
 
 Labels are one integer per face, **0-based and contiguous** (a segmentation with ``k`` segments
 uses every label ``0..k-1``), as in the benchmark's ``.seg`` files: the benchmark's tools require
