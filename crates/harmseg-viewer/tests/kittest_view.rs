@@ -461,7 +461,10 @@ fn paint_modes_mark_the_surface_and_propose_again() {
         .unwrap();
     let at = h.state().screen_pos(m.vertices()[rest]).expect("the vertex on screen");
     click(&mut h, at);
-    assert!(h.state().state.is_solving(), "a click marks and proposes again: {}", h.state().state.status);
+    // Proposed again: still solving, or (a mark re-proposes in milliseconds) already shown.
+    let st = &h.state().state;
+    let reproposed = st.proposal().is_some_and(|p| p.marks.inside.iter().any(|mk| mk.contains(&rest)));
+    assert!(st.is_solving() || reproposed, "a click marks and proposes again: {}", st.status);
     wait_idle(&mut h);
     let app = h.state();
     assert!(app.state.error.is_none(), "{:?}", app.state.error);

@@ -33,7 +33,7 @@ pub fn file_labels(mesh: &Mesh, labels: &[usize]) -> Result<Vec<usize>> {
 /// label `0..k-1`; returns `k`.
 pub fn check_labels(mesh: &Mesh, labels: &[usize]) -> Result<usize> {
     file_labels(mesh, labels)?;
-    crate::eval::contiguous_labels("labels", labels, "labels must be 0..k-1")
+    crate::eval::metrics::contiguous_labels("labels", labels, "labels must be 0..k-1")
 }
 
 /// The file triangles of label `part` as a compact mesh (vertices renumbered in increasing file

@@ -2,20 +2,24 @@
 //! help), `input` (keys, mouse and the 3D view), `dialogs` (files, unsaved work, quitting,
 //! screenshots), `script` (the scripted runs); this module holds the app and its frame.
 
+mod demo;
 mod dialogs;
 mod input;
 mod panels;
+mod param_memory;
+mod png;
 mod script;
 
-pub use dialogs::save_png;
-pub use script::demo_stroke;
+pub use demo::demo_stroke;
+use param_memory::ParamMemory;
+pub use png::save_png;
 
 use crate::render::{GpuView, ViewOptions};
 use crate::palette;
 use crate::state::{CutParams, Side, Tool, ViewerState};
 use eframe::egui::{self, Color32, Key, Modifiers, PointerButton, Pos2, Rect, RichText, Sense, ViewportCommand};
 use glam::Vec3;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -270,7 +274,7 @@ pub struct ViewerApp {
     close_when_settled: bool,
     session_out_error: Option<String>,
     /// The panel's memory of sigma, W and the boundary levels.
-    param_memory: panels::ParamMemory,
+    param_memory: ParamMemory,
 }
 
 impl ViewerApp {

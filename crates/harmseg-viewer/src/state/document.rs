@@ -3,19 +3,14 @@
 //! and part changes are commands to it, and the document it publishes back is what the UI shows.
 //! Undo and redo cover every stroke, mark, discard and cut. Never waits.
 
-use super::*;
-
-#[derive(Debug, Clone)]
-pub(crate) enum Action {
-    /// The pending strokes or marks changed (a stroke was drawn, a mark painted). `shown`: the
-    /// proposal that was shown for `before`, which undo shows again at once (no solve).
-    Input { before: Draft, after: Draft, shown: Option<Arc<Proposal>> },
-    /// A proposal was discarded (Esc).
-    Discard { proposal: Arc<Proposal> },
-    /// A proposal was accepted: undo shows it again at once (the Segmenter undoes the cut), redo
-    /// shows its labels at once (the Segmenter redoes it).
-    Accept { proposal: Arc<Proposal> },
-}
+use super::history::Action;
+use super::proposal::{dedup_mark, Draft, Proposal, Side, Stroke};
+use super::tickets::TicketKind;
+use super::viewer::ViewerState;
+use crate::bvh::Hit;
+use crate::worker::Command;
+use harmseg::PartInfo;
+use std::sync::Arc;
 
 impl ViewerState {
     // ---- strokes and cuts ----------------------------------------------------------------

@@ -1,6 +1,8 @@
 //! Saving: labels (`.seg`), parts (PLY / OBJ) and the session (the library's format).
 
-use super::*;
+use super::viewer::ViewerState;
+use harmseg::session::{Session, SessionParams};
+use std::path::{Path, PathBuf};
 
 impl ViewerState {
     // ---- saving --------------------------------------------------------------------------

@@ -1,7 +1,18 @@
 //! Opening a mesh, the sample or a session on a loading thread (never the UI thread): a session
 //! is the library's file, replayed by the library.
 
-use super::*;
+use super::mesh_data::MeshData;
+use super::params::CutParams;
+use super::proposal::{DocumentView, Draft};
+use super::tickets::{JobOutput, Loaded, Progress};
+use super::viewer::ViewerState;
+use crate::camera::Camera;
+use crate::worker::Worker;
+use harmseg::session::Session;
+use harmseg::{Mesh, Segmenter};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 impl ViewerState {
     // ---- loading -------------------------------------------------------------------------

@@ -1,6 +1,10 @@
 //! A loaded mesh with what the viewer precomputes for it (BVH, normals, vertex -> faces).
 
-use super::*;
+use crate::bvh::{Bvh, Hit};
+use glam::Vec3;
+use harmseg::Mesh;
+use std::path::PathBuf;
+use std::sync::Arc;
 
 /// A loaded mesh with what the viewer precomputes for it.
 pub struct MeshData {
@@ -8,8 +12,8 @@ pub struct MeshData {
     pub bvh: Arc<Bvh>,
     pub normals: Vec<[f32; 3]>,
     /// CSR vertex -> faces.
-    vf_offsets: Vec<u32>,
-    vf: Vec<u32>,
+    pub(super) vf_offsets: Vec<u32>,
+    pub(super) vf: Vec<u32>,
     /// File name (or "sample teddy").
     pub name: String,
     /// The file it came from (made absolute when it was read); `None` for the generated sample.

@@ -9,4 +9,3 @@ pub mod simulate;
 pub use benchmark::{category, eval_model, eval_models, eval_models_with_bar, model_ids, report, run, variant, EvalOptions, ModelResult, Protocol, Report, Row, CATEGORIES, VARIANTS};
 pub use metrics::{boundary_fit, consistency_error, cut_discrepancy, evaluate, hamming, rand_index_error};
 pub use simulate::{simulate_strokes, SimulatedStroke};
-pub(crate) use metrics::contiguous_labels;

@@ -1,7 +1,7 @@
 //! glTF 2.0 and GLB through the `gltf` crate: every triangle primitive of the scene's nodes,
 //! with the nodes' transforms applied.
 
-use super::MeshArrays;
+use super::arrays::MeshArrays;
 use crate::error::{HarmsegError, Result};
 use base64::Engine as _;
 use gltf::mesh::Mode;

@@ -36,6 +36,7 @@ use std::path::Path;
 
 use crate::error::{HarmsegError, Result};
 
+mod arrays;
 mod atomic;
 mod gltf;
 mod obj;
@@ -44,12 +45,11 @@ mod ply;
 mod seg;
 mod stl;
 
+use arrays::text_of;
 pub use atomic::write_atomic;
 pub use ply::write_ply_with_face_colors;
 pub use seg::{read_seg, write_seg};
 
-/// Vertices and triangles, the result of every mesh reader.
-type MeshArrays = (Vec<[f64; 3]>, Vec<[usize; 3]>);
 
 const READ_FORMATS: &str = "obj, off, ply, stl, gltf, glb";
 const WRITE_FORMATS: &str = "obj, off, ply";
@@ -174,10 +174,3 @@ pub fn write_mesh(path: &Path, vertices: &[[f64; 3]], faces: &[[usize; 3]]) -> R
 // ---------------------------------------------------------------------------------------------
 // Text helpers
 // ---------------------------------------------------------------------------------------------
-
-/// The file as text: invalid UTF-8 (only possible in comments or names that matter to no
-/// parser here) is replaced, a leading byte order mark is dropped.
-fn text_of(bytes: &[u8]) -> std::borrow::Cow<'_, str> {
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    String::from_utf8_lossy(bytes)
-}

@@ -4,7 +4,7 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::MeshArrays;
+use super::arrays::MeshArrays;
 use crate::error::{HarmsegError, Result};
 
 /// OBJ through tobj (`single_index: false`, so vertices are never split at UV or normal seams;

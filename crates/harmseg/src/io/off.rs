@@ -4,7 +4,7 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::MeshArrays;
+use super::arrays::MeshArrays;
 use crate::error::{HarmsegError, Result};
 
 /// A token for an error message, shortened if long.

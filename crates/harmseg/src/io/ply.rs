@@ -13,7 +13,7 @@ use ply_rs_bw::ply::{
 use ply_rs_bw::writer::Writer as PlyWriter;
 
 use super::atomic::write_atomic;
-use super::MeshArrays;
+use super::arrays::MeshArrays;
 use crate::error::{HarmsegError, Result};
 
 /// Writes a binary little-endian PLY with per-face colours: vertices `double x, y, z`, faces

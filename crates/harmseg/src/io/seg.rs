@@ -5,7 +5,7 @@ use std::fs;
 use std::path::Path;
 
 use super::atomic::write_atomic;
-use super::text_of;
+use super::arrays::text_of;
 use crate::error::{HarmsegError, Result};
 
 /// Reads a face-label `.seg` file: one non-negative integer per line, line `i` (counting from

@@ -4,7 +4,7 @@
 use std::io::{self, Cursor};
 use std::path::Path;
 
-use super::MeshArrays;
+use super::arrays::MeshArrays;
 use crate::error::{HarmsegError, Result};
 
 pub(super) fn parse_stl(path: &Path, mut bytes: Vec<u8>) -> Result<MeshArrays> {
