@@ -272,3 +272,18 @@ fn needles_with_nearly_coincident_ends_are_collapsed_not_cut_out() {
     assert_eq!(m.vertex_from_file(6).unwrap(), m.vertex_from_file(4).unwrap());
     check_maps(&m);
 }
+
+/// `Mesh::vertex_faces` against a brute-force scan of the faces: every vertex of a capped tube
+/// (interior, rim and cap centre vertices) and of a grid plane (corners, border, interior).
+#[test]
+fn vertex_faces_are_the_faces_that_use_the_vertex() {
+    use harmseg::mesh::shapes::{grid_plane, tube};
+    for m in [tube(12, 9, 2.0, true, |_| 1.0), grid_plane(5, 4, 1.0, 1.0)] {
+        for v in 0..m.n_vertices() {
+            let brute: Vec<usize> = (0..m.n_faces()).filter(|&f| m.faces()[f].contains(&v)).collect();
+            assert_eq!(m.vertex_faces(v), brute, "vertex {v}");
+        }
+    }
+    let g = grid_plane(5, 4, 1.0, 1.0);
+    assert_eq!(g.vertex_faces(6 + 1).len(), 6, "an interior grid vertex has six triangles");
+}

@@ -1,4 +1,4 @@
-//! A loaded mesh with what the viewer precomputes for it (BVH, normals, vertex -> faces).
+//! A loaded mesh with what the viewer precomputes for it (BVH, normals).
 
 use crate::bvh::{Bvh, Hit};
 use glam::Vec3;
@@ -11,9 +11,6 @@ pub struct MeshData {
     pub mesh: Arc<Mesh>,
     pub bvh: Arc<Bvh>,
     pub normals: Vec<[f32; 3]>,
-    /// CSR vertex -> faces.
-    pub(super) vf_offsets: Vec<u32>,
-    pub(super) vf: Vec<u32>,
     /// File name (or "sample teddy").
     pub name: String,
     /// The file it came from (made absolute when it was read); `None` for the generated sample.
@@ -36,24 +33,6 @@ impl MeshData {
             .iter()
             .map(|n| n.map(|c| c as f32))
             .collect();
-        let n = mesh.n_vertices();
-        let mut vf_offsets = vec![0u32; n + 1];
-        for t in mesh.faces() {
-            for &v in t {
-                vf_offsets[v + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            vf_offsets[i + 1] += vf_offsets[i];
-        }
-        let mut fill = vf_offsets.clone();
-        let mut vf = vec![0u32; 3 * mesh.n_faces()];
-        for (f, t) in mesh.faces().iter().enumerate() {
-            for &v in t {
-                vf[fill[v] as usize] = f as u32;
-                fill[v] += 1;
-            }
-        }
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for p in mesh.vertices() {
             let p = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
@@ -66,21 +45,12 @@ impl MeshData {
             mesh,
             bvh: Arc::new(bvh),
             normals,
-            vf_offsets,
-            vf,
             name,
             path,
             sha256: None,
             center,
             radius,
         }
-    }
-
-    /// Faces that use vertex `v`.
-    pub fn vertex_faces(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
-        self.vf[self.vf_offsets[v] as usize..self.vf_offsets[v + 1] as usize]
-            .iter()
-            .map(|&f| f as usize)
     }
 
     /// The mesh vertex nearest to a hit (the face's corner with the largest weight).

@@ -369,11 +369,7 @@ fn snap_graph_on(
         let marked: Vec<(bool, Vec<usize>)> = marks
             .into_iter()
             .map(|(inside, mk)| {
-                let mut src: Vec<usize> = mk
-                    .iter()
-                    .flat_map(|&v| mesh.neighbour_edges(v).iter().flat_map(|&e| mesh.edge_faces()[e]))
-                    .filter(|&f| f != NO_FACE)
-                    .collect();
+                let mut src: Vec<usize> = mk.iter().flat_map(|&v| mesh.vertex_faces(v)).collect();
                 src.sort_unstable();
                 src.dedup();
                 (inside, src)

@@ -429,6 +429,20 @@ impl Mesh {
             .filter(move |(_, &[f, g])| g != NO_FACE && labels[f] != labels[g])
             .map(|(e, &fg)| (e, fg))
     }
+    /// The faces that use vertex `v`, in increasing order (through its edges: each edge of the
+    /// one-ring names its one or two faces). The one vertex-to-face adjacency: the side marks,
+    /// the snapping cut and the clients take it from here.
+    pub fn vertex_faces(&self, v: usize) -> Vec<usize> {
+        let mut faces: Vec<usize> = self
+            .neighbour_edges(v)
+            .iter()
+            .flat_map(|&e| self.edge_faces[e])
+            .filter(|&f| f != NO_FACE)
+            .collect();
+        faces.sort_unstable();
+        faces.dedup();
+        faces
+    }
     /// The faces reached from `seeds` through shared edges without leaving `inside` (seeds
     /// outside it are not taken): a flood fill over the faces, as a mask.
     pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
