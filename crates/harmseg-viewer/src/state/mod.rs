@@ -28,6 +28,6 @@ pub mod viewer;
 pub use harmseg::{CutRecord, PartInfo};
 pub use mesh_data::MeshData;
 pub use params::CutParams;
-pub use proposal::{boundary_edges, dedup_mark, DocumentView, Draft, Marks, Proposal, Side, Stroke, Tool};
+pub use proposal::{dedup_mark, DocumentView, Draft, Marks, Proposal, Side, Stroke, Tool};
 pub use tickets::{Activity, JobOutput, Latency, Loaded, Progress, TicketKind};
 pub use viewer::{Generations, Segments, ViewerState};

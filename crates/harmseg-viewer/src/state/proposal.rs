@@ -227,22 +227,6 @@ pub fn label_counts(labels: &[usize], n: usize) -> Vec<usize> {
     c
 }
 
-/// The edges between faces of different labels, at least one of them `visible`, as f32 segments.
-pub fn boundary_edges(mesh: &Mesh, labels: &[usize], visible: &dyn Fn(usize) -> bool) -> Vec<[[f32; 3]; 2]> {
-    let v = mesh.vertices();
-    let p = |i: usize| v[i].map(|c| c as f32);
-    if labels.len() != mesh.n_faces() {
-        return Vec::new();
-    }
-    mesh.label_boundary_edges(labels)
-        .filter(|&(_, [f, g])| visible(labels[f]) || visible(labels[g]))
-        .map(|(e, _)| {
-            let [a, b] = mesh.edges()[e];
-            [p(a), p(b)]
-        })
-        .collect()
-}
-
 /// The library's candidate level sets ([`Segmentation::candidate_segments`]) as f32 segments
 /// for drawing (none when the segmentation carries no field).
 pub(crate) fn candidate_lines(seg: &Segmentation) -> Vec<Vec<[[f32; 3]; 2]>> {
