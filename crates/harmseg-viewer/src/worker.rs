@@ -200,6 +200,8 @@ fn run(
 ) {
     lower_priority();
     let ctx = Ctx { tx: &tx, wake: &*wake };
+    // The document last published, whose label-derived display data a part change reuses.
+    let mut published: Option<Arc<DocumentView>> = None;
     while let Ok(cmd) = rx.recv() {
         let job = match &cmd {
             Command::Prepare { job, .. }
@@ -208,7 +210,7 @@ fn run(
             | Command::ChooseRow { job, .. } => Some(*job),
             _ => None,
         };
-        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| handle(&mut seg, cmd, &ctx, &stats)));
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| handle(&mut seg, cmd, &ctx, &stats, &mut published)));
         if let Err(p) = r {
             ctx.send(Reply::Failed {
                 job,
@@ -278,7 +280,7 @@ fn publish(
     }
 }
 
-fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
+fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats, published: &mut Option<Arc<DocumentView>>) {
     match cmd {
         Command::Prepare {
             job,
@@ -420,27 +422,35 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats) {
             if let Err(e) = seg.accept(&s) {
                 ctx.send(Reply::Failed { job: None, error: format!("the cut was not accepted: {e}"), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
+            publish_document(seg, ctx, published);
         }
         Command::Undo => {
             if !seg.undo() {
                 ctx.send(Reply::Failed { job: None, error: "there was no cut to undo".into(), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
+            publish_document(seg, ctx, published);
         }
         Command::Redo => {
             if !seg.redo() {
                 ctx.send(Reply::Failed { job: None, error: "there was no cut to redo".into(), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
+            publish_document(seg, ctx, published);
         }
         Command::SetPart { label, info } => {
             if let Err(e) = seg.set_part(label, info) {
                 ctx.send(Reply::Failed { job: None, error: e.to_string(), invalid_mark: false });
             }
-            ctx.send(Reply::Document(Arc::new(DocumentView::of(seg.mesh(), seg.document()))));
+            publish_document(seg, ctx, published);
         }
     }
+}
+
+/// Sends the Segmenter's document with its display data (after an accept, undo, redo or part
+/// change, also a refused one), and keeps it for the next.
+fn publish_document(seg: &Segmenter, ctx: &Ctx, published: &mut Option<Arc<DocumentView>>) {
+    let view = Arc::new(DocumentView::after(published.as_deref(), seg.mesh(), seg.document()));
+    *published = Some(view.clone());
+    ctx.send(Reply::Document(view));
 }
 
 /// The message of a caught panic.

@@ -642,3 +642,27 @@ fn a_refused_mark_that_superseded_a_running_one_proposes_the_marks_before_it() {
     assert!(s.pending_marks().is_empty(), "one step of history for the kept mark");
     assert_eq!(s.proposal().unwrap().seg.labels, l0);
 }
+
+/// A part change keeps the labels: its document view shares the previous view's GPU labels and
+/// outline (no second pass over the mesh); a cut rebuilds them.
+#[test]
+fn a_document_view_reuses_what_unchanged_labels_gave() {
+    use harmseg_viewer::state::DocumentView;
+    let m = Arc::new(harmseg::mesh::shapes::tube(16, 30, 3.0, true, |_| 1.0));
+    let mut seg = Segmenter::new(m.clone(), Params::default()).unwrap();
+    let first = DocumentView::of(&m, seg.document());
+    let mut head = seg.parts()[0].clone();
+    head.name = "body".into();
+    seg.set_part(0, head).unwrap();
+    let renamed = DocumentView::after(Some(&first), &m, seg.document());
+    assert_eq!(renamed.document.parts[0].name, "body");
+    assert!(Arc::ptr_eq(&renamed.gpu_labels, &first.gpu_labels));
+    assert!(Arc::ptr_eq(&renamed.outline, &first.outline));
+    let p = seg.propose(vec![vec![5, m.n_vertices() - 6]]).unwrap();
+    seg.accept(&p).unwrap();
+    let cut = DocumentView::after(Some(&renamed), &m, seg.document());
+    assert!(!Arc::ptr_eq(&cut.outline, &first.outline));
+    let fresh = DocumentView::of(&m, seg.document());
+    assert_eq!((&cut.gpu_labels, &cut.outline, &cut.counts), (&fresh.gpu_labels, &fresh.outline, &fresh.counts));
+    assert!(!cut.outline.is_empty() && cut.counts.len() == 2);
+}

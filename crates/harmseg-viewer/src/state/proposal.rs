@@ -192,12 +192,26 @@ impl Proposal {
 #[derive(Debug, Clone)]
 pub struct DocumentView {
     pub document: Document,
-    pub gpu_labels: Vec<u32>,
+    pub gpu_labels: Arc<Vec<u32>>,
     pub counts: Vec<usize>,
-    pub outline: Vec<([[f32; 3]; 2], [usize; 2])>,
+    pub outline: Arc<Vec<([[f32; 3]; 2], [usize; 2])>>,
 }
 
 impl DocumentView {
+    /// The view of `document`, reusing what `previous` derived from the labels when they did not
+    /// change (a part renamed or hidden, a refused accept): no second pass over the mesh.
+    pub fn after(previous: Option<&DocumentView>, mesh: &Mesh, document: Document) -> Self {
+        match previous {
+            Some(p) if p.document.labels == document.labels && p.document.n_parts == document.n_parts => DocumentView {
+                document,
+                gpu_labels: p.gpu_labels.clone(),
+                counts: p.counts.clone(),
+                outline: p.outline.clone(),
+            },
+            _ => DocumentView::of(mesh, document),
+        }
+    }
+
     pub fn of(mesh: &Mesh, document: Document) -> Self {
         let labels = &document.labels;
         let outline = if labels.len() == mesh.n_faces() {
@@ -212,7 +226,12 @@ impl DocumentView {
         } else {
             Vec::new()
         };
-        DocumentView { gpu_labels: gpu_labels(labels), counts: label_counts(labels, document.n_parts), outline, document }
+        DocumentView {
+            gpu_labels: Arc::new(gpu_labels(labels)),
+            counts: label_counts(labels, document.n_parts),
+            outline: Arc::new(outline),
+            document,
+        }
     }
 }
 

@@ -102,7 +102,12 @@ impl ViewerState {
         ViewerState {
             data: None,
             worker: None,
-            doc: Arc::new(DocumentView { document: Document::empty(0), gpu_labels: Vec::new(), counts: vec![0], outline: Vec::new() }),
+            doc: Arc::new(DocumentView {
+                document: Document::empty(0),
+                gpu_labels: Arc::default(),
+                counts: vec![0],
+                outline: Arc::default(),
+            }),
             doc_in_flight: 0,
             accepting: None,
             part_edits: Vec::new(),
