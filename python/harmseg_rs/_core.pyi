@@ -126,6 +126,9 @@ class Segmentation:
     @property
     def labels(self) -> npt.NDArray[np.int64]: ...
     @property
+    def is_preview(self) -> bool:
+        """True for ``Segmenter.preview``'s cuts from a coarse proxy (``accept`` refuses them)."""
+    @property
     def chosen(self) -> int:
         """The candidate that makes the cut: the score's choice, or the row picked with
         ``Segmenter.choose_row``."""
@@ -286,6 +289,20 @@ class Segmenter:
         in the rest; a cut with marks takes the snapping cut. A bad mark (an id out of range or
         negative, a vertex both inside and outside, a mark off the cut's part, an empty mark)
         raises ``HarmsegError`` naming it (``inside mark 0``, ...), and nothing accepted changes."""
+    def preview(
+        self, strokes: Sequence[_Stroke], inside: _Marks = None, outside: _Marks = None, *, cancel: Optional[Cancel] = None
+    ) -> Segmentation:
+        """A quick look at the cut ``propose`` would make, with the same arguments: the field is
+        solved on the part's coarse proxy and prolonged to the part, where the candidates and the
+        cut are computed (parts of at least ``preview_sizes[0]`` vertices; a smaller part, or
+        strokes whose exact field is already known, get the exact proposal). ``is_preview`` says
+        which it is; ``accept`` refuses a preview."""
+    @property
+    def preview_sizes(self) -> tuple[int, int]:
+        """``(from_vertices, proxy_vertices)``: parts of at least ``from_vertices`` vertices
+        preview on a proxy of about ``proxy_vertices`` vertices."""
+    @preview_sizes.setter
+    def preview_sizes(self, sizes: tuple[int, int]) -> None: ...
     def accept(self, seg: Segmentation) -> None: ...
     def prepare(self, parts: Optional[Sequence[int]] = None, *, cancel: Optional[Cancel] = None) -> None:
         """Weights, assembly and factorization of every piece of ``parts`` (all when None) ahead of

@@ -67,6 +67,11 @@ impl PySegmentation {
         labels_arr(py, &self.mesh.labels_to_file(&self.inner.labels))
     }
     /// 0-based index of the candidate that makes the cut (the score's choice or the picked row).
+    /// True for `Segmenter.preview`'s cuts from a coarse proxy (which `accept` refuses).
+    #[getter]
+    fn is_preview(&self) -> bool {
+        self.inner.preview
+    }
     #[getter]
     fn chosen(&self) -> usize {
         self.inner.chosen

@@ -217,6 +217,38 @@ impl PySegmenter {
         let seg = py.detach(|| with_cancel(cancel, |p| inner.propose_with(input, p))).map_err(err)?;
         Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
     }
+    /// A quick look at the cut `propose` would make, with the same arguments: the field is
+    /// solved on the part's coarse proxy and prolonged (parts of at least `preview_sizes[0]`
+    /// vertices; smaller ones get the exact proposal). The result's `is_preview` says which it
+    /// is; `accept` refuses a preview.
+    #[pyo3(signature = (strokes, inside=None, outside=None, *, cancel=None))]
+    fn preview(
+        &mut self,
+        py: Python<'_>,
+        strokes: &Bound<'_, PyAny>,
+        inside: Option<&Bound<'_, PyAny>>,
+        outside: Option<&Bound<'_, PyAny>>,
+        cancel: Option<PyRef<'_, PyCancel>>,
+    ) -> PyResult<PySegmentation> {
+        let input = cut_input(self.inner.mesh(), strokes, inside, outside)?;
+        let inner = &mut self.inner;
+        let cancel = cancel.as_deref();
+        let seg = py.detach(|| with_cancel(cancel, |p| inner.preview_with(input, p))).map_err(err)?;
+        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
+    }
+    /// `(from_vertices, proxy_vertices)`: parts of at least `from_vertices` vertices preview on a
+    /// proxy of about `proxy_vertices` vertices.
+    #[getter]
+    fn preview_sizes(&self) -> (usize, usize) {
+        self.inner.preview_sizes()
+    }
+    #[setter]
+    fn set_preview_sizes(&mut self, sizes: (Bound<'_, PyAny>, Bound<'_, PyAny>)) -> PyResult<()> {
+        let from = count("preview_sizes[0]", &sizes.0)?;
+        let vertices = count("preview_sizes[1]", &sizes.1)?;
+        self.inner.set_preview(from, vertices);
+        Ok(())
+    }
     /// Applies a cut returned by `propose`.
     fn accept(&mut self, seg: &PySegmentation) -> PyResult<()> {
         self.inner.accept(&seg.inner).map_err(err)

@@ -3,7 +3,7 @@
 //! cut (METHOD.md 8) through the context it keeps.
 
 use crate::error::{HarmsegError, Result};
-use crate::field::{FieldSolve, FieldSolver, OneRingSolver, SolveMethod, stroke_path_edges, validate_strokes};
+use crate::field::{constraints_of_paths, stroke_path, FieldSolve, FieldSolver, OneRingSolver, SolveMethod, validate_strokes};
 use super::isolines::{candidate_values, level_set, Isoline};
 use super::marks::CutInput;
 use super::snap::{FaceGraph, SnapParams};
@@ -52,6 +52,8 @@ pub(crate) struct CutContext {
     /// What [`crate::Segmenter::rescore`] needs: the strokes in `mesh`'s ids, the parameters that made
     /// the field, and the part it was computed on (`None` for [`segment`]'s whole-mesh cut).
     pub(crate) sub_strokes: Vec<Vec<usize>>,
+    /// Their paths along the edges ([`stroke_paths`]).
+    pub(crate) sub_paths: Arc<[Vec<usize>]>,
     /// The side marks in `mesh`'s ids.
     pub(crate) sub_inside: Vec<Vec<usize>>,
     pub(crate) sub_outside: Vec<Vec<usize>>,
@@ -97,8 +99,14 @@ pub struct Segmentation {
     pub outside: Vec<Vec<usize>>,
     /// The optimized or exactly split boundary, when the Segmenter's [`Boundary`] asks for one.
     pub refinement: Option<Arc<Refinement>>,
+    /// True for a preview ([`crate::Segmenter::preview`]): the field came from the part's coarse
+    /// proxy. A preview shows where the cut will go; it cannot be accepted.
+    pub preview: bool,
     pub(crate) ctx: Option<Arc<CutContext>>,
 }
+
+/// Parts with at least this many faces trace their candidate level sets in parallel.
+const PARALLEL_LEVEL_SETS_FROM: usize = 50_000;
 
 /// The binary cut on one (sub)mesh.
 #[derive(Clone)]
@@ -114,14 +122,28 @@ pub(crate) fn binary_cut(
     mesh: &Arc<Mesh>,
     solver: &dyn FieldSolve,
     input: &CutInput,
+    paths: &Arc<[Vec<usize>]>,
     params: &Params,
     progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
-    validate_strokes(mesh, &input.strokes)?;
+    let constraints = field_constraints(input, paths, params)?;
+    let u = solver.solve_with(&constraints, params.formulation, progress)?;
+    cut_from_field(mesh, u, input, paths, params, None, progress)
+}
+
+/// The path along the edges of each stroke ([`stroke_path`]), checked.
+pub(crate) fn stroke_paths(mesh: &Mesh, strokes: &[Vec<usize>]) -> Result<Arc<[Vec<usize>]>> {
+    validate_strokes(mesh, strokes)?;
+    strokes.iter().map(|st| stroke_path(mesh, st)).collect::<Result<Vec<_>>>().map(Into::into)
+}
+
+/// The constrained vertices of `input`'s field on `mesh` (METHOD.md 4): its strokes' paths, and
+/// its marks with [`Params::marks_in_field`].
+pub(crate) fn field_constraints(input: &CutInput, paths: &[Vec<usize>], params: &Params) -> Result<Vec<crate::field::Constraint>> {
     // The marks were checked on the full mesh by the Segmenter (a part's ids map one to one), and
     // the snapping cut checks them again on its own entry.
-    let mut constraints = crate::field::path_constraints(mesh, &input.strokes, params.end_fraction)?;
+    let mut constraints = constraints_of_paths(&input.strokes, paths, params.end_fraction)?;
     if params.marks_in_field && input.has_marks() {
         constraints.retain(|c| {
             !input.inside.iter().chain(&input.outside).any(|mk| mk.contains(&c.0))
@@ -134,8 +156,7 @@ pub(crate) fn binary_cut(
             }
         }
     }
-    let u = solver.solve_with(&constraints, params.formulation, progress)?;
-    cut_from_field(mesh, u, input, params, None, progress)
+    Ok(constraints)
 }
 
 /// METHOD.md 5-7 on a solved field: candidates, scores, the chosen isoline (or the candidate
@@ -145,6 +166,7 @@ pub(crate) fn cut_from_field(
     mesh: &Arc<Mesh>,
     u: Vec<f64>,
     input: &CutInput,
+    paths: &Arc<[Vec<usize>]>,
     params: &Params,
     row: Option<usize>,
     progress: &Progress,
@@ -159,8 +181,11 @@ pub(crate) fn cut_from_field(
     }
     let strokes = &input.strokes[..];
     let mut edge_strokes: HashMap<usize, Vec<usize>> = HashMap::new();
-    for (s, st) in strokes.iter().enumerate() {
-        for e in stroke_path_edges(mesh, st)? {
+    if paths.len() != strokes.len() {
+        return Err(HarmsegError::Failed("internal: one path per stroke expected".into()));
+    }
+    for (s, path) in paths.iter().enumerate() {
+        for e in path.windows(2).filter_map(|w| mesh.edge_id(w[0], w[1])) {
             edge_strokes.entry(e).or_default().push(s);
         }
     }
@@ -168,13 +193,21 @@ pub(crate) fn cut_from_field(
     let mut radii = Vec::new();
     let mut cuts: Vec<Vec<Isoline>> = Vec::new();
     let taus = candidate_values(params.n_isolines);
-    for (ti, &tau) in taus.iter().enumerate() {
-        progress.stage("isolines", ti as f32 / taus.len() as f32)?;
+    progress.stage("isolines", 0.0)?;
+    // The level sets are independent: on a large part they are traced on all cores.
+    let sets: Vec<Vec<Isoline>> = if mesh.n_faces() >= PARALLEL_LEVEL_SETS_FROM {
+        use rayon::prelude::*;
+        taus.par_iter().map(|&tau| level_set(mesh, &u, tau)).collect()
+    } else {
+        taus.iter().map(|&tau| level_set(mesh, &u, tau)).collect()
+    };
+    progress.stage("isolines", 1.0)?;
+    for (&tau, set) in taus.iter().zip(sets) {
         let mut crossed = vec![false; strokes.len()];
         let mut length = 0.0;
         let mut counted = Vec::new();
         // Every component counts, open ones ending on an earlier cut included (METHOD.md 7).
-        for comp in level_set(mesh, &u, tau) {
+        for comp in set {
             let mut hits = false;
             for e in &comp.edges {
                 if let Some(ss) = edge_strokes.get(e) {
@@ -241,6 +274,7 @@ pub(crate) fn cut_from_field(
         base_labels: vec![0; mesh.n_faces()],
         new_label: 1,
         sub_strokes: strokes.to_vec(),
+        sub_paths: paths.clone(),
         sub_inside: input.inside.clone(),
         sub_outside: input.outside.clone(),
         params: params.clone(),
@@ -267,6 +301,7 @@ pub(crate) fn cut_from_field(
             inside: input.inside.clone(),
             outside: input.outside.clone(),
             refinement: None,
+            preview: false,
             ctx: Some(Arc::new(ctx)),
         },
     })
@@ -408,7 +443,8 @@ impl Segmentation {
 /// mesh, as [`segment`] gives them for its own field.
 pub fn cut_of_field(mesh: &Arc<Mesh>, field: Vec<f64>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     validate_strokes(mesh, strokes)?;
-    Ok(cut_from_field(mesh, field, &CutInput::new(strokes.to_vec()), params, None, &Progress::none())?.seg)
+    let paths = stroke_paths(mesh, strokes)?;
+    Ok(cut_from_field(mesh, field, &CutInput::new(strokes.to_vec()), &paths, params, None, &Progress::none())?.seg)
 }
 
 /// One binary cut of the whole mesh with all `strokes` constraining one field (METHOD.md 4-7).
@@ -416,7 +452,7 @@ pub fn cut_of_field(mesh: &Arc<Mesh>, field: Vec<f64>, strokes: &[Vec<usize>], p
 /// [`Segmentation::optimize_boundary`] and [`Segmentation::split_exact`] need.
 pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     params.validate()?;
-    validate_strokes(mesh, strokes)?;
+    let paths = stroke_paths(mesh, strokes)?;
     let none = Progress::none();
     let n = mesh.n_vertices();
     // The Segmenter's automatic route: the one-ring factor on large meshes where it applies (the
@@ -424,11 +460,11 @@ pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Res
     // path (a new solver's default), which factors once, as the update would.
     if SolveMethod::Auto.route(n, params.kind, params.formulation)? == SolveMethod::OneRing {
         match OneRingSolver::with_progress(mesh, params.kind, &none) {
-            Ok(solver) => return Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), params, &none)?.seg),
+            Ok(solver) => return Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), &paths, params, &none)?.seg),
             Err(e @ HarmsegError::Cancelled) => return Err(e),
             Err(_) => {}
         }
     }
     let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), params, &none)?.seg)
+    Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), &paths, params, &none)?.seg)
 }

@@ -47,13 +47,22 @@ pub fn path_constraints(
     end_fraction: f64,
 ) -> Result<Vec<Constraint>> {
     validate_end_fraction(end_fraction)?;
+    if end_fraction == 0.0 {
+        return Ok(stroke_constraints(strokes));
+    }
+    let paths = strokes.iter().map(|st| stroke_path(mesh, st)).collect::<Result<Vec<_>>>()?;
+    constraints_of_paths(strokes, &paths, end_fraction)
+}
+
+/// [`path_constraints`] with the strokes' paths ([`stroke_path`]) already found.
+pub(crate) fn constraints_of_paths(strokes: &[Vec<usize>], paths: &[Vec<usize>], end_fraction: f64) -> Result<Vec<Constraint>> {
+    validate_end_fraction(end_fraction)?;
     let ends = stroke_constraints(strokes);
     if end_fraction == 0.0 {
         return Ok(ends);
     }
     let mut value: BTreeMap<usize, Option<f64>> = BTreeMap::new();
-    for st in strokes {
-        let path = stroke_path(mesh, st)?;
+    for path in paths {
         let n = path.len();
         let k = ((end_fraction * n as f64).floor() as usize).min(n.saturating_sub(2) / 2);
         // Path positions 1..=k from the start (u = 1) and from the end (u = 0).

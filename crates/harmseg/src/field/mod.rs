@@ -19,15 +19,18 @@ pub mod onering;
 /// Experiment (feature `experiments`): orderings measured against AMD.
 #[cfg(feature = "experiments")]
 pub mod ordering;
+pub mod proxy;
 pub mod route;
 pub mod solver;
 pub mod strokes;
 pub mod weights;
 
+pub(crate) use constraints::constraints_of_paths;
 pub use constraints::{path_constraints, stroke_constraints, validate_end_fraction, Constraint};
 pub use formulation::{FieldSolve, Formulation, FormulationKind};
 pub use laplacian::laplacian;
 pub use onering::OneRingSolver;
+pub use proxy::{Proxy, ProxySolver};
 pub use route::{SolveMethod, ONE_RING_FROM};
 pub use solver::{harmonic_field, FieldSolver, SymbolicSystem};
 pub use strokes::{stroke_path, stroke_path_edges, validate_strokes};

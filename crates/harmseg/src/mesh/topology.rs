@@ -467,6 +467,14 @@ impl Mesh {
     /// The edge-connected pieces of the faces in `set`, each its sorted face list, in the order
     /// of their lowest face.
     pub fn face_pieces(&self, set: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+        self.pieces_joined(set, |_, _| true)
+    }
+    /// The edge-connected pieces of every label's faces (`labels`: one per face), each as its
+    /// sorted faces, in the order of their lowest face: the parts' pieces in one pass.
+    pub fn label_pieces(&self, labels: &[usize]) -> Vec<Vec<usize>> {
+        self.pieces_joined(|_| true, |f, g| labels[f] == labels[g])
+    }
+    fn pieces_joined(&self, set: impl Fn(usize) -> bool, join: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
         let mut seen = vec![false; self.faces.len()];
         let mut out = Vec::new();
         for f0 in 0..self.faces.len() {
@@ -480,7 +488,7 @@ impl Mesh {
                 let f = piece[i];
                 i += 1;
                 for g in self.face_neighbours(f) {
-                    if !seen[g] && set(g) {
+                    if !seen[g] && set(g) && join(f, g) {
                         seen[g] = true;
                         piece.push(g);
                     }

@@ -44,6 +44,8 @@ pub(crate) enum CacheKey {
     OneRing(PartKey, WeightKey),
     /// The part's face graph for the snapping cut (`cut/snap.rs`).
     FaceGraph(PartKey),
+    /// The part's coarse proxy for previews and its factor (`field/proxy.rs`), by its size.
+    Proxy(PartKey, WeightKey, FormulationKind, usize),
 }
 
 struct Entry<V> {

@@ -6,9 +6,9 @@ mod cache;
 pub use self::cache::default_budget;
 use self::cache::{CacheKey, LruCache, WeightKey};
 use crate::mesh::{Mesh, PartKey, Region};
-use crate::cut::{BinaryCut, Boundary, CutContext, CutInput, FaceGraph, Params, Segmentation, binary_cut, cut_from_field};
+use crate::cut::{BinaryCut, Boundary, CutContext, CutInput, FaceGraph, Params, Segmentation, binary_cut, cut_from_field, field_constraints, stroke_paths};
 use crate::error::{HarmsegError, Result};
-use crate::field::{FieldSolve, FieldSolver, OneRingSolver, SolveMethod, SymbolicSystem, validate_strokes};
+use crate::field::{FieldSolve, FieldSolver, OneRingSolver, ProxySolver, SolveMethod, SymbolicSystem, validate_strokes};
 use crate::progress::Progress;
 use std::sync::Arc;
 
@@ -22,6 +22,8 @@ enum Cached {
     /// [`SolveMethod::Auto`] takes the two-ring solver (remembered, not retried every stroke).
     OneRing(Option<Arc<OneRingSolver>>),
     FaceGraph(Arc<FaceGraph>),
+    /// `None`: no proxy could be built for this part, so its previews are exact proposals.
+    Proxy(Option<Arc<ProxySolver>>),
 }
 
 /// The last proposal's cut before its boundary mode, by what it depends on: a proposal that only
@@ -34,6 +36,12 @@ struct LastCut {
     /// The marks (submesh ids, inside and outside) when they entered the field.
     marks: Option<[Vec<Vec<usize>>; 2]>,
     cut: BinaryCut,
+}
+
+/// Every part's edge-connected pieces (see [`Segmenter::piece_index`]).
+struct PieceIndex {
+    of_face: Vec<u32>,
+    keys: Vec<PartKey>,
 }
 
 /// One accepted cut, as a session stores it: its strokes and side marks (vertex ids of the
@@ -99,6 +107,15 @@ pub struct Segmenter {
     /// The route the last solver lookup took (the last proposal's or `prepare`'s).
     last_route: Option<SolveMethod>,
     last_cut: Option<LastCut>,
+    /// Face -> piece of its part for the current labels, with each piece's key (`None` after
+    /// the labels change: rebuilt on the next proposal).
+    pieces: Option<Arc<PieceIndex>>,
+    /// The last strokes' paths on their region ([`Segmenter::paths`]).
+    last_paths: Option<(Arc<Region>, Vec<Vec<usize>>, Arc<[Vec<usize>]>)>,
+    /// Parts with at least this many vertices get a coarse proxy for previews, of about
+    /// `proxy_vertices` vertices ([`Segmenter::set_preview`]).
+    preview_from: usize,
+    proxy_vertices: usize,
     /// Unique per Segmenter (never 0, which marks [`crate::segment`]'s cuts): its proposals carry
     /// it, and it accepts, re-scores and re-rows only its own.
     id: u64,
@@ -157,6 +174,10 @@ impl Segmenter {
             one_ring_from: crate::field::ONE_RING_FROM,
             last_route: None,
             last_cut: None,
+            last_paths: None,
+            pieces: None,
+            preview_from: crate::field::proxy::PREVIEW_FROM,
+            proxy_vertices: crate::field::proxy::PROXY_VERTICES,
         })
     }
 
@@ -226,6 +247,18 @@ impl Segmenter {
     pub fn one_ring_from(&self) -> usize {
         self.one_ring_from
     }
+    /// Which parts get previews from a coarse proxy: those with at least `from` vertices, with a
+    /// proxy of about `vertices` vertices (defaults [`crate::field::proxy::PREVIEW_FROM`] and
+    /// [`crate::field::proxy::PROXY_VERTICES`]). A smaller part's preview is its exact proposal.
+    pub fn set_preview(&mut self, from: usize, vertices: usize) {
+        self.preview_from = from;
+        self.proxy_vertices = vertices.max(4);
+    }
+    /// `(from, vertices)` of [`Segmenter::set_preview`].
+    pub fn preview_sizes(&self) -> (usize, usize) {
+        (self.preview_from, self.proxy_vertices)
+    }
+
     /// The route the last proposal's field took (or the last part [`Segmenter::prepare`] built):
     /// `Update`, `OneRing` or `Fresh`, never `Auto`; `None` before any.
     pub fn last_route(&self) -> Option<SolveMethod> {
@@ -281,8 +314,7 @@ impl Segmenter {
         !self.redo_stack.is_empty()
     }
 
-    fn region(&mut self, faces: Vec<usize>) -> Result<Arc<Region>> {
-        let key = PartKey::new(faces);
+    fn region_of(&mut self, key: PartKey) -> Result<Arc<Region>> {
         if let Some(Cached::Region(r)) = self.cache.get(&CacheKey::Region(key.clone())) {
             return Ok(r);
         }
@@ -378,10 +410,60 @@ impl Segmenter {
         Ok(solver)
     }
 
-    /// The edge-connected pieces of part `part`, each as its sorted face list.
-    fn pieces(&self, part: usize) -> Vec<Vec<usize>> {
-        self.mesh.face_pieces(|f| self.labels[f] == part)
+    /// The region's coarse proxy and its factor for previews (`None` for a part under
+    /// `preview_from` vertices, or one the clustering could not serve), built if needed.
+    fn proxy(&mut self, region: &Region, progress: &Progress) -> Result<Option<Arc<ProxySolver>>> {
+        if region.mesh.n_vertices() < self.preview_from {
+            return Ok(None);
+        }
+        let (kind, formulation) = (self.params.kind, self.params.formulation);
+        let key = CacheKey::Proxy(region.key.clone(), WeightKey::from(kind), formulation.kind(), self.proxy_vertices);
+        if let Some(Cached::Proxy(p)) = self.cache.get(&key) {
+            return Ok(p);
+        }
+        let built = match ProxySolver::build(&region.mesh, self.proxy_vertices, kind, formulation, progress) {
+            Ok(p) => Some(Arc::new(p)),
+            Err(e @ HarmsegError::Cancelled) => return Err(e),
+            // No usable proxy: this part's previews are exact.
+            Err(_) => None,
+        };
+        let bytes = built.as_ref().map_or(64, |p| p.bytes());
+        self.cache.insert(key, Cached::Proxy(built.clone()), bytes);
+        Ok(built)
     }
+
+    /// The paths of `strokes` (submesh ids) on `region`, kept for the next call with the same
+    /// ones (a preview and its exact proposal, a proposal that only changes the marks).
+    fn paths(&mut self, region: &Arc<Region>, strokes: &[Vec<usize>]) -> Result<Arc<[Vec<usize>]>> {
+        if let Some((r, s, p)) = &self.last_paths {
+            if Arc::ptr_eq(r, region) && s == strokes {
+                return Ok(p.clone());
+            }
+        }
+        let paths = stroke_paths(&region.mesh, strokes)?;
+        self.last_paths = Some((region.clone(), strokes.to_vec(), paths.clone()));
+        Ok(paths)
+    }
+
+    /// Face -> piece for the current labels, built once per change of the labels (one pass over
+    /// the faces), so a proposal finds its region without a flood fill.
+    fn piece_index(&mut self) -> Arc<PieceIndex> {
+        if let Some(p) = &self.pieces {
+            return p.clone();
+        }
+        let pieces = self.mesh.label_pieces(&self.labels);
+        let mut of_face = vec![0u32; self.labels.len()];
+        for (i, piece) in pieces.iter().enumerate() {
+            for &f in piece {
+                of_face[f] = i as u32;
+            }
+        }
+        let keys = pieces.into_iter().map(PartKey::new).collect();
+        let p = Arc::new(PieceIndex { of_face, keys });
+        self.pieces = Some(p.clone());
+        p
+    }
+
 
     /// Works ahead: builds the weights, the assembly, the symbolic analysis and the numeric factor
     /// of every connected piece of `parts` (all parts when `None`) for the current parameters, so
@@ -400,10 +482,14 @@ impl Segmenter {
                 self.n_parts
             )));
         }
+        let index = self.piece_index();
         for part in parts {
-            for piece in self.pieces(part) {
+            let keys: Vec<PartKey> = index.keys.iter().filter(|k| self.labels[k.faces()[0]] == part).cloned().collect();
+            for key in keys {
                 progress.check()?;
-                let region = self.region(piece)?;
+                let region = self.region_of(key)?;
+                // The proxy first: previews can start while the exact factor is built.
+                self.proxy(&region, progress)?;
                 self.solver(&region, progress)?;
                 if matches!(self.boundary, Boundary::Snap(_)) {
                     self.face_graph(&region);
@@ -431,6 +517,12 @@ impl Segmenter {
     }
 
     fn recut(&self, seg: &Segmentation, params: &Params, row: Option<usize>) -> Result<Segmentation> {
+        let mut out = self.recut_field(seg, params, row)?;
+        out.preview = seg.preview;
+        Ok(out)
+    }
+
+    fn recut_field(&self, seg: &Segmentation, params: &Params, row: Option<usize>) -> Result<Segmentation> {
         params.validate()?;
         self.boundary.validate()?;
         let ctx = seg.context()?;
@@ -451,7 +543,7 @@ impl Segmenter {
                     ));
                 }
                 let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
-                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &sub, params, row, &none)?;
+                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &sub, &ctx.sub_paths, params, row, &none)?;
                 Ok(cut.seg)
             }
             Some((region, full)) => {
@@ -462,7 +554,7 @@ impl Segmenter {
                 }
                 self.check_owner(seg)?;
                 let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
-                let cut = cut_from_field(&region.mesh, ctx.field.clone(), &sub, params, row, &none)?;
+                let cut = cut_from_field(&region.mesh, ctx.field.clone(), &sub, &ctx.sub_paths, params, row, &none)?;
                 let input = CutInput::new(seg.strokes.clone()).with_marks(seg.inside.clone(), seg.outside.clone());
                 finish_proposal(
                     &self.mesh,
@@ -497,58 +589,63 @@ impl Segmenter {
     /// [`HarmsegError::Cancelled`] when it is cancelled (a cancelled proposal changes nothing but
     /// the caches).
     pub fn propose_with(&mut self, input: impl Into<CutInput>, progress: &Progress) -> Result<Segmentation> {
-        let input: CutInput = input.into();
+        self.proposal(input.into(), false, progress)
+    }
+
+    /// A quick look at the cut [`Segmenter::propose`] would make, with the same arguments: the
+    /// field is solved on the part's coarse proxy (`field/proxy.rs`, built by
+    /// [`Segmenter::prepare`] or here) and prolonged to the part, where the candidates, the
+    /// choice and the boundary are computed as for the exact proposal. The result has
+    /// [`Segmentation::preview`] set and cannot be accepted: propose the exact cut for that.
+    ///
+    /// A part under the preview size ([`Segmenter::set_preview`]), one without a usable proxy,
+    /// a stroke shorter than a proxy cell, or strokes whose exact field the Segmenter already
+    /// holds (a proposal that only changes the marks) get the exact proposal, with `preview` false.
+    pub fn preview(&mut self, input: impl Into<CutInput>) -> Result<Segmentation> {
+        self.preview_with(input, &Progress::none())
+    }
+
+    /// [`Segmenter::preview`] with progress and cancellation.
+    pub fn preview_with(&mut self, input: impl Into<CutInput>, progress: &Progress) -> Result<Segmentation> {
+        self.proposal(input.into(), true, progress)
+    }
+
+    fn proposal(&mut self, input: CutInput, preview: bool, progress: &Progress) -> Result<Segmentation> {
         let strokes = &input.strokes[..];
         self.params.validate()?;
         self.boundary.validate()?;
         let full = self.mesh.clone();
         validate_strokes(&full, strokes)?;
         crate::cut::validate_marks(&full, &input)?;
-        let faces = full.faces();
         // The part: the lowest label whose faces use both ends of the first stroke.
         let (p, q) = (strokes[0][0], *strokes[0].last().unwrap_or(&strokes[0][0]));
-        let labels_at = |v: usize| -> Vec<usize> {
-            let mut l: Vec<usize> =
-                faces.iter().enumerate().filter(|(_, t)| t.contains(&v)).map(|(f, _)| self.labels[f]).collect();
+        let (fp, fq) = (full.vertex_faces(p), full.vertex_faces(q));
+        let labels_at = |fs: &[usize]| -> Vec<usize> {
+            let mut l: Vec<usize> = fs.iter().map(|&f| self.labels[f]).collect();
             l.sort_unstable();
             l.dedup();
             l
         };
-        let (lp, lq) = (labels_at(p), labels_at(q));
+        let (lp, lq) = (labels_at(&fp), labels_at(&fq));
         let part = *lp.iter().find(|l| lq.contains(l)).ok_or_else(|| {
             HarmsegError::InvalidStroke(format!(
                 "the stroke's ends lie in different parts (vertex {p} in part(s) {lp:?}, vertex {q} in part(s) {lq:?}); \
                  a stroke cuts the one part that holds both of its ends"
             ))
         })?;
-        // The region: the edge-connected piece of that part that uses p, grown from one face.
-        // Where several pieces of the part touch only at p, it is the first (by lowest face) that
-        // also uses q, else the first: seeding from every face at p would join pieces that share
-        // no edge, a bow tie that the region's submesh cannot be.
-        let seeds: Vec<usize> =
-            (0..faces.len()).filter(|&f| self.labels[f] == part && faces[f].contains(&p)).collect();
-        let grow = |seed: usize| -> Vec<bool> { full.flood_faces([seed], |g| self.labels[g] == part) };
-        let mut in_region: Option<Vec<bool>> = None;
-        let mut tried = vec![false; faces.len()];
-        for &seed in &seeds {
-            if tried[seed] {
-                continue;
-            }
-            let piece = grow(seed);
-            for &f in &seeds {
-                tried[f] |= piece[f];
-            }
-            let holds_q = (0..faces.len()).any(|f| piece[f] && faces[f].contains(&q));
-            if holds_q || in_region.is_none() {
-                in_region = Some(piece);
-            }
-            if holds_q {
-                break;
-            }
-        }
-        let in_region = in_region.unwrap_or_default();
-        let region_faces: Vec<usize> = (0..in_region.len()).filter(|&f| in_region[f]).collect();
-        let region = self.region(region_faces)?;
+        // The region: the edge-connected piece of that part that uses p. Where several pieces of
+        // the part touch only at p, it is the first (by lowest face at p) that also uses q, else
+        // the first: joining pieces that share no edge would make a bow tie that the region's
+        // submesh cannot be.
+        let index = self.piece_index();
+        let seeds: Vec<u32> = fp.iter().filter(|&&f| self.labels[f] == part).map(|&f| index.of_face[f]).collect();
+        let piece = seeds
+            .iter()
+            .copied()
+            .find(|&id| fq.iter().any(|&g| index.of_face[g] == id))
+            .or_else(|| seeds.first().copied())
+            .ok_or_else(|| HarmsegError::Failed("internal: the stroke's start has no face of its part".into()))?;
+        let region = self.region_of(index.keys[piece as usize].clone())?;
         let sub_strokes = strokes
             .iter()
             .map(|st| {
@@ -580,12 +677,32 @@ impl Segmenter {
         };
         // The field and the table of the last proposal when only the marks changed.
         let marks = self.params.marks_in_field.then(|| [sub.inside.clone(), sub.outside.clone()]);
-        let reuse = self.last_cut.as_ref().filter(|c| {
-            Arc::ptr_eq(&c.region, &region) && c.strokes == sub.strokes && c.params == self.params && c.marks == marks
-        });
-        let cut = match reuse {
-            Some(last) => {
-                let mut cut = last.cut.clone();
+        let reuse = self
+            .last_cut
+            .as_ref()
+            .filter(|c| {
+                Arc::ptr_eq(&c.region, &region) && c.strokes == sub.strokes && c.params == self.params && c.marks == marks
+            })
+            .map(|c| c.cut.clone());
+        let proxy = if preview && reuse.is_none() { self.proxy(&region, progress)? } else { None };
+        let paths = self.paths(&region, &sub.strokes)?;
+        let coarse = match proxy {
+            Some(px) => {
+                let constraints = field_constraints(&sub, &paths, &self.params)?;
+                match px.solve(&constraints, self.params.formulation, progress) {
+                    Ok(u) => Some(cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, progress)?),
+                    Err(e @ HarmsegError::Cancelled) => return Err(e),
+                    // A stroke the proxy cannot resolve: the exact proposal.
+                    Err(_) => None,
+                }
+            }
+            None => None,
+        };
+        let is_preview = coarse.is_some();
+        let reuse = if is_preview { None } else { reuse };
+        let cut = match (coarse, reuse) {
+            (Some(cut), _) => cut,
+            (None, Some(mut cut)) => {
                 if let Some(ctx) = cut.seg.ctx.as_mut() {
                     let mut c = CutContext::clone(ctx);
                     c.sub_inside = sub.inside.clone();
@@ -594,9 +711,9 @@ impl Segmenter {
                 }
                 cut
             }
-            None => {
+            (None, None) => {
                 let solver = self.solver(&region, progress)?;
-                let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &self.params, progress)?;
+                let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &paths, &self.params, progress)?;
                 self.last_cut = Some(LastCut {
                     region: region.clone(),
                     strokes: sub.strokes.clone(),
@@ -609,7 +726,13 @@ impl Segmenter {
         };
         let snapping = matches!(self.boundary, Boundary::Snap(_)) || input.has_marks();
         let graph = snapping.then(|| self.face_graph(&region));
-        finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, self.boundary, graph, self.id, progress)
+        // A preview skips the boundary optimization (the exact proposal's job) unless marks ask
+        // for the snapping cut: measured in docs/BENCHMARKS.md, "Previews".
+        let boundary = if is_preview && !input.has_marks() { Boundary::AsCut } else { self.boundary };
+        let mut seg =
+            finish_proposal(&full, &region, cut, &input, &self.labels, self.n_parts, boundary, graph, self.id, progress)?;
+        seg.preview = is_preview;
+        Ok(seg)
     }
 
     /// Applies a proposed cut (from [`Segmenter::propose`] on the current state).
@@ -623,6 +746,11 @@ impl Segmenter {
             return Err(HarmsegError::InvalidParameter("the segmentation is for another mesh".into()));
         }
         self.check_owner(seg)?;
+        if seg.preview {
+            return Err(HarmsegError::InvalidParameter(
+                "a preview cannot be accepted: its field comes from a coarse proxy; propose the exact cut and accept that".into(),
+            ));
+        }
         let current = seg
             .ctx
             .as_ref()
@@ -655,6 +783,7 @@ impl Segmenter {
             row: seg.picked,
         };
         let old = std::mem::replace(&mut self.labels, seg.labels.clone());
+        self.pieces = None;
         self.undo_stack.push(Snapshot { labels: old, n_parts: self.n_parts });
         self.cuts.push(record);
         self.parts.push(PartInfo::new(self.n_parts));
@@ -679,6 +808,7 @@ impl Segmenter {
     /// cut on the whole mesh only refactors numerically).
     pub fn reset(&mut self) {
         self.labels.iter_mut().for_each(|l| *l = 0);
+        self.pieces = None;
         self.n_parts = 1;
         self.cuts.clear();
         self.parts = vec![PartInfo::new(0)];
@@ -692,6 +822,7 @@ impl Segmenter {
             return false;
         };
         let cur = std::mem::replace(&mut self.labels, before.labels);
+        self.pieces = None;
         self.redo_stack.push((Snapshot { labels: cur, n_parts: self.n_parts }, cut, part));
         self.n_parts = before.n_parts;
         true
@@ -701,6 +832,7 @@ impl Segmenter {
     pub fn redo(&mut self) -> bool {
         let Some((after, cut, part)) = self.redo_stack.pop() else { return false };
         let cur = std::mem::replace(&mut self.labels, after.labels);
+        self.pieces = None;
         self.undo_stack.push(Snapshot { labels: cur, n_parts: self.n_parts });
         self.cuts.push(cut);
         self.parts.push(part);
