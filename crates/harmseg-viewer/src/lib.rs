@@ -42,7 +42,7 @@ pub fn native_options() -> eframe::NativeOptions {
 /// The command line's usage text.
 pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screenshot OUT.png] [--demo-cut]
                       [--stroke A,B [--inside ID[,ID...]] [--outside ID[,ID...]] [--repeat K] [--cold]
-                      [--accept]] [--session-out OUT.json]
+                      [--accept]] [--session-out OUT.json] [--preview-from N]
 
   --screenshot OUT.png    save a PNG of the window once the mesh is shown, then quit
   --demo-cut              first cut the sample's head off (with --screenshot)
@@ -59,6 +59,8 @@ pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screensh
   --cold                  draw the first stroke as soon as the mesh is shown, while it is prepared
   --accept                with --stroke: accept the (last) stroke's proposal, as Enter does, then
                           quit (or take the screenshot)
+  --preview-from N        parts of at least N vertices show a preview from a coarse proxy before
+                          the exact cut (default 100000; 0: every part)
   --session-out OUT.json  when the window closes, write the session to OUT.json (atomically, also
                           with no cuts) instead of asking to save; if that fails the viewer asks
                           (a scripted run exits with status 2)";
@@ -135,6 +137,10 @@ pub fn parse_args(args: Vec<String>) -> Result<Option<StartOptions>, String> {
                     _ => return fail(&format!("{a} needs vertex ids ID[,ID...]")),
                 }
             }
+            "--preview-from" => match args.next().and_then(|s| s.parse().ok()) {
+                Some(n) => start.preview_from = Some(n),
+                None => return fail("--preview-from needs a vertex count"),
+            },
             "--repeat" => match args.next().and_then(|s| s.parse().ok()) {
                 Some(k) => start.repeat = k,
                 None => return fail("--repeat needs a count"),

@@ -75,6 +75,8 @@ pub enum Reply {
     /// A stage of a job and its fraction done (0..1).
     Progress { job: JobId, stage: String, fraction: f32 },
     Prepared { job: JobId, elapsed: Duration },
+    /// A proposal job's result; a propose job sends its preview first (`proposal.seg.preview`),
+    /// then the exact proposal under the same job id.
     Proposal {
         job: JobId,
         proposal: Box<Proposal>,
@@ -111,6 +113,9 @@ pub struct WorkerStats {
     /// Test hook: before each solve the worker sleeps this many milliseconds without watching the
     /// cancel flag (as a factorization runs to its end), to make a solve slow on a small mesh.
     pub slow_solve_ms: AtomicU64,
+    /// Test hook: after a preview is sent the worker sleeps this many milliseconds before the
+    /// exact proposal (without watching the cancel flag), to keep a preview shown on a small mesh.
+    pub slow_exact_ms: AtomicU64,
     /// Test hook: a proposal that was cancelled while it ran is sent anyway, as when it finished
     /// just before its flag was set; the UI must drop it by its job id.
     pub publish_cancelled: AtomicBool,
@@ -360,7 +365,30 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats, pub
             let lib_strokes: Vec<Vec<usize>> = strokes.iter().map(|s| s.for_library(seg.mesh().vertices())).collect();
             let input = marks.cut_input(lib_strokes);
             let t_lib = Instant::now();
-            let r = lib::propose_with(seg, input, &pr, stats);
+            // The preview first (the part's coarse proxy): published under the same job, then
+            // replaced by the exact proposal. On a small part the preview is the exact proposal.
+            let r = match lib::preview_with(seg, input.clone(), &pr) {
+                Ok(p) if p.preview => {
+                    let library = t_lib.elapsed();
+                    if watch && cancel.load(Ordering::SeqCst) {
+                        return cancelled(job, ctx, stats);
+                    }
+                    let p = build_proposal(seg.labels(), seg.n_parts(), strokes.clone(), marks.clone(), params.clone(), p, None);
+                    ctx.send(Reply::Proposal { job, proposal: Box::new(p), started: t0, elapsed: t0.elapsed(), library });
+                    let slow = stats.slow_exact_ms.load(Ordering::SeqCst);
+                    if slow > 0 {
+                        std::thread::sleep(Duration::from_millis(slow));
+                    }
+                    lib::propose_with(seg, input, &pr, stats)
+                }
+                Ok(exact) => {
+                    stats.solves.fetch_add(1, Ordering::SeqCst);
+                    Ok(exact)
+                }
+                Err(e) if lib::is_cancelled(&e) => return cancelled(job, ctx, stats),
+                // A stroke the preview cannot cut: the exact proposal says why (or cuts it).
+                Err(_) => lib::propose_with(seg, input, &pr, stats),
+            };
             let library = t_lib.elapsed();
             if (watch && cancel.load(Ordering::SeqCst)) || r.as_ref().err().is_some_and(lib::is_cancelled) {
                 return cancelled(job, ctx, stats);
@@ -485,6 +513,11 @@ mod lib {
     pub fn propose_with(seg: &mut Segmenter, input: CutInput, pr: &Progress, stats: &WorkerStats) -> Result<Segmentation> {
         stats.solves.fetch_add(1, Ordering::SeqCst);
         seg.propose_with(input, pr)
+    }
+
+    /// The preview of `input` (not counted as a solve: its exact proposal is).
+    pub fn preview_with(seg: &mut Segmenter, input: CutInput, pr: &Progress) -> Result<Segmentation> {
+        seg.preview_with(input, pr)
     }
 
     pub fn rescore(seg: &Segmenter, base: &Segmentation, params: &Params) -> Result<Segmentation> {

@@ -353,3 +353,110 @@ fn a_newer_mark_supersedes_a_running_proposal_without_waiting() {
     let q = s.proposal().unwrap();
     assert_eq!(q.seg.inside, vec![vec![v1], vec![v2]], "the shown proposal has both marks");
 }
+
+/// The sample with previews on every part (`preview_from` 0), loaded and prepared.
+fn previewing_state() -> ViewerState {
+    let mut s = ViewerState::default();
+    s.preview_from = Some(0);
+    s.open_sample();
+    assert!(s.wait_idle(T), "the sample did not load");
+    assert!(s.error.is_none(), "{:?}", s.error);
+    s
+}
+
+/// Polls until `pred` holds (with frames shown), up to `T`.
+fn poll_until(s: &mut ViewerState, what: &str, pred: impl Fn(&ViewerState) -> bool) {
+    let t0 = Instant::now();
+    while !pred(s) {
+        assert!(t0.elapsed() < T, "{what}");
+        std::thread::sleep(Duration::from_millis(2));
+        s.poll();
+        s.frame_shown();
+    }
+}
+
+#[test]
+fn a_preview_is_shown_marked_then_replaced_by_the_exact_proposal_of_the_same_input() {
+    let mut s = previewing_state();
+    let stats = s.worker_stats().unwrap().clone();
+    stats.slow_exact_ms.store(400, Ordering::SeqCst);
+    demo_stroke(&mut s);
+    poll_until(&mut s, "a preview is shown", |s| s.proposal().is_some());
+    let preview = s.proposal().unwrap().clone();
+    assert!(preview.seg.preview, "the first proposal shown is the preview");
+    assert!(s.is_solving() && s.showing_preview(), "the exact proposal is still being computed");
+    assert!(s.status.contains("preview"), "{}", s.status);
+    assert!(s.wait_idle(T));
+    let exact = s.proposal().unwrap().clone();
+    assert!(!exact.seg.preview);
+    assert!(!s.showing_preview());
+    // The same strokes and marks; two latencies, the preview's marked.
+    assert_eq!(preview.strokes, exact.strokes);
+    assert_eq!(preview.marks, exact.marks);
+    assert_eq!(preview.seg.strokes, exact.seg.strokes);
+    assert_eq!(s.latencies.len(), 2, "{:?}", s.latencies);
+    assert!(s.latencies[0].preview && !s.latencies[1].preview);
+    assert!(s.latencies[0].json().contains("\"kind\": \"preview\""));
+    assert!(s.latencies[1].json().contains("\"kind\": \"propose\""));
+    assert_eq!(stats.solves.load(Ordering::SeqCst), 1, "a preview and its exact proposal are one solve");
+    // The preview agrees with the exact cut on most faces.
+    let agree = preview.seg.labels.iter().zip(&exact.seg.labels).filter(|(a, b)| a == b).count() as f64
+        / exact.seg.labels.len() as f64;
+    assert!(agree > 0.9, "agreement {agree}");
+}
+
+#[test]
+fn accept_during_a_preview_waits_and_records_the_exact_proposal() {
+    let mut s = previewing_state();
+    let stats = s.worker_stats().unwrap().clone();
+    stats.slow_exact_ms.store(400, Ordering::SeqCst);
+    demo_stroke(&mut s);
+    poll_until(&mut s, "a preview is shown", |s| s.proposal().is_some());
+    assert!(s.showing_preview());
+    assert!(!s.accept(), "a preview is not accepted");
+    assert!(s.accept_waits());
+    assert!(s.status.contains("waiting for the exact cut"), "{}", s.status);
+    assert_eq!(s.n_parts(), 1);
+    // A row pick on the preview waits for the exact cut too.
+    s.select_row(0);
+    assert!(s.showing_preview(), "the exact job still runs");
+    assert!(s.wait_idle(T));
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert!(!s.accept_waits());
+    assert_eq!(s.n_parts(), 2, "the exact proposal was accepted on arrival");
+    // What was accepted is the exact cut: the library's own exact proposal of the stroke.
+    let m = s.mesh().unwrap().clone();
+    let strokes = s.cuts()[0].strokes.clone();
+    let mut lib = Segmenter::new(m, s.cuts()[0].params.clone()).unwrap();
+    lib.boundary = s.cuts()[0].boundary;
+    let exact = lib.propose(&strokes[..]).unwrap();
+    assert_eq!(s.labels(), &exact.labels[..], "the accepted labels are the exact proposal's");
+}
+
+#[test]
+fn new_input_during_a_preview_forgets_the_waiting_accept_and_a_stale_preview_is_never_shown() {
+    let mut s = previewing_state();
+    let stats = s.worker_stats().unwrap().clone();
+    // The worker sends even cancelled jobs' proposals: the UI alone must drop them.
+    stats.publish_cancelled.store(true, Ordering::SeqCst);
+    stats.slow_exact_ms.store(400, Ordering::SeqCst);
+    let m = s.mesh().unwrap().clone();
+    demo_stroke(&mut s);
+    poll_until(&mut s, "a preview is shown", |s| s.proposal().is_some());
+    assert!(!s.accept());
+    assert!(s.accept_waits());
+    // A new stroke supersedes the first: the waiting accept is dropped.
+    let hand = m.nearest_vertex([1.35, -0.1, 0.35]);
+    let chest = m.nearest_vertex([0.25, 0.2, 0.7]);
+    s.add_stroke_vertices(&harmseg::stroke_path(&m, &[hand, chest]).unwrap(), false);
+    assert!(!s.accept_waits());
+    assert!(s.wait_idle(T));
+    std::thread::sleep(Duration::from_millis(600));
+    s.poll();
+    s.frame_shown();
+    let p = s.proposal().expect("the newer stroke's proposal");
+    assert!(!p.seg.preview, "the exact proposal of the newer input stays shown");
+    assert_eq!(p.strokes, s.pending_strokes());
+    assert_eq!(s.n_parts(), 1, "nothing was accepted");
+    assert!(s.stale_replies >= 1, "the first job's exact proposal arrived late and was dropped");
+}

@@ -50,6 +50,9 @@ pub struct StartOptions {
     /// When the window closes (by the user or a script), write the session here (atomically,
     /// also with no cuts) instead of asking to save; a failed write asks (or, scripted, exits 2).
     pub session_out: Option<PathBuf>,
+    /// Parts of at least this many vertices preview on a coarse proxy first (`None`: the
+    /// library's default, [`harmseg::field::proxy::PREVIEW_FROM`]).
+    pub preview_from: Option<usize>,
 }
 
 impl StartOptions {
@@ -292,6 +295,7 @@ impl ViewerApp {
         if let Some(e) = &gpu_error {
             eprintln!("harmseg-viewer: no 3D view: {e}");
         }
+        state.preview_from = start.preview_from;
         match &start.path {
             Some(p) => state.open_path(p),
             None => state.open_sample(),

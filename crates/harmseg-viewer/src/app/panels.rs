@@ -329,6 +329,14 @@ impl ViewerApp {
         let s = &p.seg;
         let (chosen, row) = (s.chosen, p.row);
         let mut clicked = None;
+        if s.preview {
+            ui.label(
+                RichText::new("PREVIEW (coarse proxy): the exact cut follows")
+                    .strong()
+                    .color(egui::Color32::from_rgb(230, 170, 40)),
+            )
+            .on_hover_text("solved on a coarse copy of the part; Enter waits for the exact cut and accepts that");
+        }
         ui.label(format!(
             "Candidates ({} isolines cross the strokes); * = chosen:",
             s.values.len()

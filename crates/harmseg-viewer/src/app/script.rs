@@ -51,10 +51,17 @@ impl ViewerApp {
                 }
             }
             Script::Stroke(i) | Script::Marks(i) => {
+                let marks = matches!(self.script, Script::Marks(_));
+                // A preview is printed once shown; its exact proposal ends the step.
+                while let Some(l) = self.state.latencies.get(self.script_seen).copied().filter(|l| l.preview) {
+                    self.script_seen += 1;
+                    let what = if marks { "preview of the marks of stroke" } else { "preview of stroke" };
+                    println!("harmseg-viewer latency: {what} {}: {}", i + 1, l.text());
+                    println!("harmseg-viewer latency-json: {}", l.json());
+                }
                 if self.state.is_solving() {
                     return;
                 }
-                let marks = matches!(self.script, Script::Marks(_));
                 if marks && self.state.pending_marks() != &self.script_marks() {
                     // The library refused a mark: the previous cut stays, without it.
                     eprintln!("harmseg-viewer: the marks of scripted stroke {}: {}", i + 1, self.state.status);

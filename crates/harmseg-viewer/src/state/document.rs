@@ -244,6 +244,10 @@ impl ViewerState {
     /// proposal itself is being computed.
     pub fn select_row(&mut self, row: usize) {
         let running = self.propose_job.as_ref().map(|t| t.kind);
+        if self.showing_preview() {
+            self.status = "computing the exact cut: pick a row when it is shown".into();
+            return;
+        }
         if matches!(running, Some(TicketKind::Propose | TicketKind::Mark | TicketKind::Rescore)) {
             self.status = "still solving: pick a row when the cut is shown".into();
             return;
@@ -281,6 +285,12 @@ impl ViewerState {
     /// The labels change at once; the worker applies the cut after what it is doing, then
     /// prepares both new parts.
     pub fn accept(&mut self) -> bool {
+        if self.showing_preview() {
+            // The preview is never recorded: accept the exact proposal when it arrives.
+            self.accept_when_exact = true;
+            self.status = "waiting for the exact cut to accept it…".into();
+            return false;
+        }
         if self.is_solving() {
             self.status = "still solving: accept when the cut is shown".into();
             return false;

@@ -152,6 +152,7 @@ impl ViewerState {
                     return;
                 };
                 let now = Instant::now();
+                let preview = proposal.seg.preview;
                 let lat = Latency {
                     kind: t.kind,
                     total: now - t.issued,
@@ -161,10 +162,21 @@ impl ViewerState {
                     delivery: now.saturating_duration_since(started + elapsed),
                     frame: Duration::ZERO,
                     prepared: t.prepared,
+                    preview,
                 };
                 let issued = t.issued;
                 let kind = t.kind;
                 let note = t.note.clone();
+                if preview {
+                    // Shown at once, marked; the job runs on to the exact proposal.
+                    self.latency_pending = Some((lat, issued, now));
+                    self.status = format!(
+                        "preview in {:.0} ms: computing the exact cut…",
+                        lat.total.as_secs_f64() * 1e3
+                    );
+                    self.set_proposal(Some(Arc::new(*proposal)));
+                    return;
+                }
                 self.propose_job = None;
                 self.last_solve = Some(elapsed);
                 self.latency_pending = Some((lat, issued, now));
@@ -183,6 +195,9 @@ impl ViewerState {
                     format!("cut proposed in {:.0} ms: Enter accepts, Esc discards", lat.total.as_secs_f64() * 1e3)
                 };
                 self.set_proposal(Some(Arc::new(*proposal)));
+                if std::mem::take(&mut self.accept_when_exact) {
+                    self.accept();
+                }
             }
             Reply::Document(doc) => {
                 self.doc_in_flight = self.doc_in_flight.saturating_sub(1);
@@ -231,6 +246,7 @@ impl ViewerState {
                 } else if self.propose_job.as_ref().is_some_and(|t| t.id == job) {
                     // The stroke gave no cut: it stays in the history (undo removes it).
                     self.propose_job = None;
+                    self.accept_when_exact = false;
                     self.set_proposal(None);
                     self.status = String::new();
                     self.error = Some(error);
@@ -323,6 +339,7 @@ impl ViewerState {
 
     /// Cancels the running proposal (its result will never be shown).
     pub(crate) fn cancel_propose(&mut self) {
+        self.accept_when_exact = false;
         if let Some(t) = self.propose_job.take() {
             t.cancel();
         }

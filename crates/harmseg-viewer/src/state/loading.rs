@@ -74,7 +74,12 @@ impl ViewerState {
         // The old worker ends after its current command (its jobs are cancelled first).
         self.cancel_propose();
         self.cancel_prepare();
-        self.worker = Some(Worker::start(l.segmenter, self.wake.clone()));
+        let mut segmenter = l.segmenter;
+        if let Some(from) = self.preview_from {
+            let (_, vertices) = segmenter.preview_sizes();
+            segmenter.set_preview(from, vertices);
+        }
+        self.worker = Some(Worker::start(segmenter, self.wake.clone()));
         self.data = Some(l.data);
         self.session_path = l.session_path;
         self.pending = Draft::default();

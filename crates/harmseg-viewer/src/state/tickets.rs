@@ -122,6 +122,8 @@ pub struct Latency {
     pub frame: Duration,
     /// Whether the part had been prepared in the background when the stroke was released.
     pub prepared: bool,
+    /// A preview from the part's coarse proxy (its exact proposal follows).
+    pub preview: bool,
 }
 
 impl Latency {
@@ -131,6 +133,7 @@ impl Latency {
         format!(
             "{{\"kind\": \"{}\", \"total_ms\": {:.3}, \"queued_ms\": {:.3}, \"worker_ms\": {:.3}, \"library_ms\": {:.3}, \"delivery_ms\": {:.3}, \"frame_ms\": {:.3}, \"prepared\": {}}}",
             match self.kind {
+                _ if self.preview => "preview",
                 TicketKind::Prepare => "prepare",
                 TicketKind::Propose => "propose",
                 TicketKind::Mark => "mark",
@@ -150,13 +153,14 @@ impl Latency {
     pub fn text(&self) -> String {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         format!(
-            "{} -> shown proposal {:.1} ms (queued {:.1} ms, worker {:.1} ms of which library {:.1} ms, delivery {:.1} ms, showing frame {:.1} ms{})",
+            "{} -> shown {} {:.1} ms (queued {:.1} ms, worker {:.1} ms of which library {:.1} ms, delivery {:.1} ms, showing frame {:.1} ms{})",
             match self.kind {
                 TicketKind::Rescore => "parameter change",
                 TicketKind::ChooseRow => "row pick",
                 TicketKind::Mark => "side mark",
                 _ => "stroke release",
             },
+            if self.preview { "preview" } else { "proposal" },
             ms(self.total),
             ms(self.queued),
             ms(self.worker),

@@ -43,6 +43,12 @@ pub struct ViewerState {
     /// The proposal just accepted (or redone), shown as the labels until the worker publishes
     /// the document with it (so the display never falls back to the labels before it).
     pub(super) accepting: Option<Arc<Proposal>>,
+    /// Accept was asked for while a preview was shown: the exact proposal is accepted on arrival
+    /// (new input, a discard or a failure forgets it).
+    pub(super) accept_when_exact: bool,
+    /// Parts of at least this many vertices preview on a coarse proxy first, for the meshes
+    /// opened from now on (`None`: the library's default).
+    pub preview_from: Option<usize>,
     /// Part changes sent and not yet published back, shown at once.
     pub(super) part_edits: Vec<(usize, PartInfo)>,
     /// A session save asked for while the worker still had a change to publish: written as
@@ -110,6 +116,8 @@ impl ViewerState {
             }),
             doc_in_flight: 0,
             accepting: None,
+            accept_when_exact: false,
+            preview_from: None,
             part_edits: Vec::new(),
             deferred_save: None,
             params: CutParams::default(),
@@ -213,6 +221,14 @@ impl ViewerState {
     }
     pub fn is_solving(&self) -> bool {
         self.propose_job.is_some()
+    }
+    /// Whether the shown proposal is a preview whose exact proposal is being computed.
+    pub fn showing_preview(&self) -> bool {
+        self.is_solving() && self.proposal.as_ref().is_some_and(|p| p.seg.preview)
+    }
+    /// Whether an accept waits for the exact proposal (asked for while a preview was shown).
+    pub fn accept_waits(&self) -> bool {
+        self.accept_when_exact
     }
     pub fn is_loading(&self) -> bool {
         self.load_job.is_some()
