@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | the mesh, repaired from the user's file | [`mesh`] (`topology`, `repair`, `origin`, [`mesh::normals`], `shapes`) | 1 |
 //! | reading and writing files | [`io`] (one module per format, `.seg`, atomic writes) | |
-//! | the harmonic field | [`field`] ([`field::weights`], [`field::laplacian`](mod@field::laplacian), [`field::strokes`], [`field::constraints`], [`field::formulation`], [`field::solver`], [`field::onering`], [`field::route`]) | 2-4 |
+//! | the harmonic field | [`field`] ([`field::weights`], [`field::laplacian`](mod@field::laplacian), [`field::strokes`], [`field::constraints`], [`field::formulation`], [`field::solver`], [`field::onering`], [`field::route`]; [`field::proxy`], a part's coarse proxy for previews) | 2-4 |
 //! | one cut | [`cut`] ([`cut::isolines`](mod@cut::isolines), [`cut::select`], [`cut::binary`], [`cut::refine`], [`cut::boundary`] with [`cut::maxflow`]; [`cut::marks`] and [`cut::snap`] beyond the paper; [`cut::params`]) | 5-8 |
 //! | successive cuts, the document | [`segmenter`] (the [`Segmenter`], its cache), [`session`] (saved work) | 7 |
 //! | results out | [`export`] (parts, coloured meshes, labels per file triangle) | |

@@ -57,6 +57,23 @@ fn the_proxys_map_sends_every_vertex_to_a_proxy_vertex_of_its_own_cell() {
 }
 
 #[test]
+fn a_proxy_builds_on_every_psb_model_and_keeps_its_pieces() {
+    let Some(root) = common::psb("a_proxy_builds_on_every_psb_model_and_keeps_its_pieces") else { return };
+    let ids = harmseg::eval::benchmark::model_ids(&root).unwrap();
+    assert!(ids.len() >= 50, "{} models", ids.len());
+    for id in ids {
+        let m = Mesh::load(root.join(format!("off/{id}.off"))).unwrap();
+        for target in [500, 2000] {
+            let p = Proxy::build(&m, target).unwrap_or_else(|e| panic!("model {id} at {target}: {e}"));
+            let np = p.mesh().n_vertices();
+            assert_eq!(p.map().len(), m.n_vertices());
+            assert!(p.map().iter().all(|&q| (q as usize) < np), "model {id}");
+            assert_eq!(p.mesh().n_components(), m.n_components(), "model {id} at {target}");
+        }
+    }
+}
+
+#[test]
 fn the_prolonged_field_of_a_linear_function_is_within_a_cell_of_it() {
     let m = necked();
     let p = Proxy::build(&m, 600).unwrap();

@@ -3,7 +3,8 @@
 //! (`strokes`) and the constrained vertices they give (`constraints`), the system
 //! (`formulation`: least squares or Dirichlet, METHOD 4) and its solvers: the two-ring factor with
 //! its low-rank update per stroke (`solver`), the one-ring factor (`onering`), the kernels they
-//! share (`kernels`) and the one place that picks the route (`route`).
+//! share (`kernels`) and the one place that picks the route (`route`); `proxy` is a part's coarse
+//! copy whose field previews a cut.
 //!
 //! With the `experiments` feature, `multilevel` and `ordering` hold measured alternatives
 //! (docs/BENCHMARKS.md, "A million vertices: routes measured").

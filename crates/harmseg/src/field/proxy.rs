@@ -9,11 +9,12 @@
 //!    cell is connected on the surface and never bridges a gap between two sheets;
 //! 3. triangles: each face whose three vertices lie in three different cells gives the triangle of
 //!    those cells' seeds; duplicates, zero-area triangles and any that would make an edge with three
-//!    faces are dropped; a seed left with no triangle gives its vertices to a neighbouring cell.
+//!    faces are dropped, and the rest is repaired as a user's file is (`mesh/repair.rs`: a bow tie
+//!    of cells is split); a seed left with no triangle gives its vertices to a neighbouring cell.
 //!
-//! [`Proxy::map`] sends every vertex to its cell's proxy vertex (the constraints go through it);
-//! the field is prolonged by inverse-distance weights of the three nearest proxy vertices among the
-//! cell's and its proxy neighbours'.
+//! [`Proxy::map`] sends every vertex to its cell's proxy vertex; the field is prolonged linearly:
+//! each vertex takes the barycentric weights of its nearest point on the proxy's triangles around
+//! its cell's proxy vertex and that vertex's neighbours.
 
 use super::constraints::Constraint;
 use super::formulation::Formulation;
@@ -21,7 +22,7 @@ use super::route::SolveMethod;
 use super::solver::FieldSolver;
 use super::weights::WeightKind;
 use crate::error::{HarmsegError, Result};
-use crate::mesh::{cross, dot, norm, sub, Mesh, MinItem};
+use crate::mesh::{cross, dot, norm, sub, LoadOptions, Mesh, MinItem};
 use crate::progress::Progress;
 use std::collections::{BinaryHeap, HashMap};
 
@@ -128,23 +129,29 @@ impl Proxy {
             seen.insert(key, ());
             tris.push(c.map(|s| s as usize));
         }
-        if tris.len() < 4 {
-            return Err(HarmsegError::Failed(format!(
-                "the proxy of a {n}-vertex part has only {} triangles",
-                tris.len()
-            )));
-        }
-        // Seeds with a triangle become the proxy's vertices; the others' cells go to a neighbour.
-        let mut proxy_id = vec![UNSET; seeds.len()];
-        let mut verts = Vec::new();
-        for t in &mut tris {
-            for s in t.iter_mut() {
-                if proxy_id[*s] == UNSET {
-                    proxy_id[*s] = verts.len() as u32;
-                    verts.push(vs[seeds[*s]]);
-                }
-                *s = proxy_id[*s] as usize;
+        // Seeds with a triangle become the proxy's vertices (repaired as a user's file would be:
+        // a bow tie of cells is split). Where that leaves a component of the part in several
+        // proxy pieces, the largest is kept and the others' cells go to a neighbour.
+        let (mut proxy, mut proxy_id) = assemble(vs, &seeds, &tris)?;
+        if proxy.n_components() > mesh.n_components() {
+            // Per component of the part, the proxy piece with the most triangles.
+            let piece_of = |f: usize| proxy.face_component()[f];
+            let mut size = vec![0usize; proxy.n_components()];
+            for f in 0..proxy.n_faces() {
+                size[piece_of(f)] += 1;
             }
+            let mut best: Vec<Option<usize>> = vec![None; mesh.n_components()];
+            for f in 0..proxy.n_faces() {
+                let fine = mesh.vertex_component()[seeds[tris[proxy.face_to_file(f)][0]]];
+                if best[fine].is_none_or(|b| size[piece_of(f)] > size[b]) {
+                    best[fine] = Some(piece_of(f));
+                }
+            }
+            let kept: Vec<[usize; 3]> = (0..proxy.n_faces())
+                .filter(|&f| best.contains(&Some(piece_of(f))))
+                .map(|f| tris[proxy.face_to_file(f)])
+                .collect();
+            (proxy, proxy_id) = assemble(vs, &seeds, &kept)?;
         }
         let mut map: Vec<u32> = cell.iter().map(|&c| proxy_id[c as usize]).collect();
         let orphan_sources: Vec<usize> = (0..n).filter(|&v| map[v] != UNSET).collect();
@@ -164,7 +171,6 @@ impl Proxy {
                 "the proxy leaves vertex {v} without a proxy vertex (its component has no proxy triangle)"
             )));
         }
-        let proxy = Mesh::new(verts, tris)?;
         if proxy.n_components() > mesh.n_components() {
             return Err(HarmsegError::Failed(format!(
                 "the proxy falls into {} pieces where the part has {}",
@@ -175,12 +181,20 @@ impl Proxy {
         let prolong = (0..n)
             .map(|v| {
                 let o = map[v] as usize;
-                let mut near: Vec<(f64, u32)> = std::iter::once(o)
-                    .chain(proxy.neighbours(o).iter().copied())
-                    .map(|p| (norm(sub(vs[v], proxy.vertices()[p])), p as u32))
-                    .collect();
-                near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-                idw(&near)
+                // The nearest point on the proxy's triangles around the cell's vertex and its
+                // neighbours, by its barycentric weights (a linear function on the proxy is
+                // reproduced at that point).
+                let mut best: Option<(f64, [(u32, f32); 3])> = None;
+                for q in std::iter::once(o).chain(proxy.neighbours(o).iter().copied()) {
+                    for f in proxy.vertex_faces(q) {
+                        let t = proxy.faces()[f];
+                        let (d, w) = closest_on_triangle(vs[v], t.map(|i| proxy.vertices()[i]));
+                        if best.is_none_or(|b| d < b.0) {
+                            best = Some((d, [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))));
+                        }
+                    }
+                }
+                best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |b| b.1)
             })
             .collect();
         Ok(Proxy { mesh: proxy, map, prolong })
@@ -226,7 +240,13 @@ impl Proxy {
     }
 }
 
-/// A proxy and its factored solver (what the Segmenter keeps per part).
+/// A proxy and its factored solver (what the Segmenter keeps per part): the field of METHOD.md 4
+/// with the proxy's own weights, its constraints moved to the proxy by [`Proxy::restrict`].
+///
+/// Measured against the alternative of projecting the part's own energy onto the proxy's
+/// piecewise-linear space (Galerkin, `|L P c|^2` with the part's `L`): the same label agreement
+/// on subdivided PSB models (0.975) at four times the cost per stroke (docs/BENCHMARKS.md,
+/// "Previews").
 pub struct ProxySolver {
     pub proxy: Proxy,
     solver: FieldSolver,
@@ -235,13 +255,7 @@ pub struct ProxySolver {
 impl ProxySolver {
     /// The proxy of `mesh` with about `target` vertices and its factor for `kind` and
     /// `formulation`.
-    pub fn build(
-        mesh: &Mesh,
-        target: usize,
-        kind: WeightKind,
-        formulation: Formulation,
-        progress: &Progress,
-    ) -> Result<Self> {
+    pub fn build(mesh: &Mesh, target: usize, kind: WeightKind, formulation: Formulation, progress: &Progress) -> Result<Self> {
         let proxy = Proxy::build(mesh, target)?;
         progress.check()?;
         let mut solver = FieldSolver::new(proxy.mesh(), kind, formulation)?;
@@ -270,6 +284,32 @@ impl ProxySolver {
     }
 }
 
+/// The proxy mesh of dual triangles `tris` (seed indices) and each seed's proxy vertex (`UNSET`
+/// for a seed in no triangle).
+fn assemble(vs: &[[f64; 3]], seeds: &[usize], tris: &[[usize; 3]]) -> Result<(Mesh, Vec<u32>)> {
+    if tris.len() < 4 {
+        return Err(HarmsegError::Failed(format!("the proxy has only {} triangles", tris.len())));
+    }
+    let mut slot = vec![UNSET; seeds.len()];
+    let mut verts = Vec::new();
+    let mut faces = Vec::with_capacity(tris.len());
+    for t in tris {
+        faces.push(t.map(|s| {
+            if slot[s] == UNSET {
+                slot[s] = verts.len() as u32;
+                verts.push(vs[seeds[s]]);
+            }
+            slot[s] as usize
+        }));
+    }
+    let proxy = Mesh::from_arrays(verts, faces, &LoadOptions::default())?;
+    let proxy_id = slot
+        .iter()
+        .map(|&k| if k == UNSET { UNSET } else { proxy.vertex_from_file(k as usize).map_or(UNSET, |p| p as u32) })
+        .collect();
+    Ok((proxy, proxy_id))
+}
+
 /// Multi-source Dijkstra along edges: `owner[v]` = the index in `sources` of the nearest source
 /// (`UNSET` where none is reachable).
 fn nearest_seed(mesh: &Mesh, sources: &[usize], owner: &mut [u32]) {
@@ -296,18 +336,41 @@ fn nearest_seed(mesh: &Mesh, sources: &[usize], owner: &mut [u32]) {
     }
 }
 
-/// Inverse-distance weights of the (up to) three nearest of `near` (sorted by distance); a
-/// vertex on a proxy vertex takes it alone.
-fn idw(near: &[(f64, u32)]) -> [(u32, f32); 3] {
-    let mut out = [(near[0].1, 0.0f32); 3];
-    if near[0].0 <= 1e-12 * (1.0 + near.last().map_or(0.0, |x| x.0)) {
-        out[0].1 = 1.0;
-        return out;
+/// The point of triangle `t` nearest to `p`: its squared distance and barycentric weights (the
+/// projection onto the plane, clamped to the triangle's nearest edge or corner when outside).
+fn closest_on_triangle(p: [f64; 3], t: [[f64; 3]; 3]) -> (f64, [f64; 3]) {
+    let (ab, ac, ap) = (sub(t[1], t[0]), sub(t[2], t[0]), sub(p, t[0]));
+    let (d00, d01, d11) = (dot(ab, ab), dot(ab, ac), dot(ac, ac));
+    let (d20, d21) = (dot(ap, ab), dot(ap, ac));
+    let den = d00 * d11 - d01 * d01;
+    let inside = if den > 0.0 {
+        let v = (d11 * d20 - d01 * d21) / den;
+        let w = (d00 * d21 - d01 * d20) / den;
+        (v >= 0.0 && w >= 0.0 && v + w <= 1.0).then_some([1.0 - v - w, v, w])
+    } else {
+        None
+    };
+    let at = |w: [f64; 3]| {
+        let q = [0, 1, 2].map(|k| w[0] * t[0][k] + w[1] * t[1][k] + w[2] * t[2][k]);
+        let d = sub(p, q);
+        (dot(d, d), w)
+    };
+    if let Some(w) = inside {
+        return at(w);
     }
-    let k = near.len().min(3);
-    let total: f64 = near[..k].iter().map(|x| 1.0 / x.0).sum();
-    for (i, x) in near[..k].iter().enumerate() {
-        out[i] = (x.1, (1.0 / x.0 / total) as f32);
+    // Outside: the nearest point of the three edges.
+    let mut best = at([1.0, 0.0, 0.0]);
+    for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+        let e = sub(t[b], t[a]);
+        let ee = dot(e, e);
+        let s = if ee > 0.0 { (dot(sub(p, t[a]), e) / ee).clamp(0.0, 1.0) } else { 0.0 };
+        let mut w = [0.0; 3];
+        w[a] = 1.0 - s;
+        w[b] = s;
+        let c = at(w);
+        if c.0 < best.0 {
+            best = c;
+        }
     }
-    out
+    best
 }
