@@ -36,18 +36,26 @@ fn the_proxys_map_sends_every_vertex_to_a_proxy_vertex_of_its_own_cell() {
             let np = p.mesh().n_vertices();
             assert_eq!(p.map().len(), m.n_vertices(), "{name}: one entry per vertex");
             assert!(p.map().iter().all(|&q| (q as usize) < np), "{name}: a map entry out of the proxy");
-            // Every proxy vertex is some vertex's image, and is a vertex of the mesh whose cell it
-            // names: the vertex at its position maps to it.
-            let mut hit = vec![false; np];
-            for &q in p.map() {
-                hit[q as usize] = true;
+            // Every proxy vertex is some vertex's image, and sits at the centroid of the vertices
+            // that map to it (its cell; a cell given to a neighbour moves no proxy vertex, so
+            // allow those a distance of a cell).
+            let mut hit = vec![0usize; np];
+            let mut sum = vec![[0.0f64; 3]; np];
+            for (v, &q) in p.map().iter().enumerate() {
+                hit[q as usize] += 1;
+                for k in 0..3 {
+                    sum[q as usize][k] += m.vertices()[v][k];
+                }
             }
-            assert!(hit.iter().all(|&h| h), "{name}: a proxy vertex no vertex maps to");
-            for (q, pos) in p.mesh().vertices().iter().enumerate() {
-                let v = m.nearest_vertex(*pos);
-                assert_eq!(m.vertices()[v], *pos, "{name}: proxy vertex {q} is not a mesh vertex");
-                assert_eq!(p.map()[v] as usize, q, "{name}: the seed of proxy vertex {q} maps elsewhere");
-            }
+            assert!(hit.iter().all(|&h| h > 0), "{name}: a proxy vertex no vertex maps to");
+            let exact = (0..np)
+                .filter(|&q| {
+                    let c = sum[q].map(|x| x / hit[q] as f64);
+                    let pq = p.mesh().vertices()[q];
+                    (0..3).all(|k| (c[k] - pq[k]).abs() < 1e-9 * (1.0 + pq[k].abs()))
+                })
+                .count();
+            assert!(exact * 10 >= np * 9, "{name} at {target}: only {exact} of {np} proxy vertices at their cell's centroid");
             // Components never merge or split: a vertex maps into the proxy component of its own.
             assert_eq!(p.mesh().n_components(), m.n_components(), "{name} at {target}");
             // About the asked size (within a factor of 3 either way, or all vertices).

@@ -8,9 +8,11 @@
 //! 2. cells: every vertex joins the seed nearest along mesh edges (multi-source Dijkstra), so a
 //!    cell is connected on the surface and never bridges a gap between two sheets;
 //! 3. triangles: each face whose three vertices lie in three different cells gives the triangle of
-//!    those cells' seeds; duplicates, zero-area triangles and any that would make an edge with three
-//!    faces are dropped, and the rest is repaired as a user's file is (`mesh/repair.rs`: a bow tie
-//!    of cells is split); a seed left with no triangle gives its vertices to a neighbouring cell.
+//!    those cells, each a proxy vertex at its cell's centroid (smoother than the seeds: fewer
+//!    spurious creases for the concavity weights; docs/BENCHMARKS.md, "Previews"); duplicates,
+//!    zero-area triangles and any that would make an edge with three faces are dropped, and the
+//!    rest is repaired as a user's file is (`mesh/repair.rs`: a bow tie of cells is split, a
+//!    stray piece dropped); a cell left with no triangle gives its vertices to a neighbouring one.
 //!
 //! [`Proxy::map`] sends every vertex to its cell's proxy vertex; the field is prolonged linearly:
 //! each vertex takes the barycentric weights of its nearest point on the proxy's triangles around
@@ -132,7 +134,21 @@ impl Proxy {
         // Seeds with a triangle become the proxy's vertices (repaired as a user's file would be:
         // a bow tie of cells is split). Where that leaves a component of the part in several
         // proxy pieces, the largest is kept and the others' cells go to a neighbour.
-        let (mut proxy, mut proxy_id) = assemble(vs, &seeds, &tris)?;
+        // Each proxy vertex sits at its cell's centroid (a smoother coarse surface than the seeds:
+        // fewer spurious creases for the concavity weights).
+        let mut centroid = vec![[0.0f64; 3]; seeds.len()];
+        let mut count = vec![0usize; seeds.len()];
+        for v in 0..n {
+            let c = cell[v] as usize;
+            for k in 0..3 {
+                centroid[c][k] += vs[v][k];
+            }
+            count[c] += 1;
+        }
+        for (c, k) in centroid.iter_mut().zip(&count) {
+            *c = c.map(|x| x / (*k).max(1) as f64);
+        }
+        let (mut proxy, mut proxy_id) = assemble(&centroid, &tris)?;
         if proxy.n_components() > mesh.n_components() {
             // Per component of the part, the proxy piece with the most triangles.
             let piece_of = |f: usize| proxy.face_component()[f];
@@ -151,7 +167,7 @@ impl Proxy {
                 .filter(|&f| best.contains(&Some(piece_of(f))))
                 .map(|f| tris[proxy.face_to_file(f)])
                 .collect();
-            (proxy, proxy_id) = assemble(vs, &seeds, &kept)?;
+            (proxy, proxy_id) = assemble(&centroid, &kept)?;
         }
         let mut map: Vec<u32> = cell.iter().map(|&c| proxy_id[c as usize]).collect();
         let orphan_sources: Vec<usize> = (0..n).filter(|&v| map[v] != UNSET).collect();
@@ -286,18 +302,18 @@ impl ProxySolver {
 
 /// The proxy mesh of dual triangles `tris` (seed indices) and each seed's proxy vertex (`UNSET`
 /// for a seed in no triangle).
-fn assemble(vs: &[[f64; 3]], seeds: &[usize], tris: &[[usize; 3]]) -> Result<(Mesh, Vec<u32>)> {
+fn assemble(points: &[[f64; 3]], tris: &[[usize; 3]]) -> Result<(Mesh, Vec<u32>)> {
     if tris.len() < 4 {
         return Err(HarmsegError::Failed(format!("the proxy has only {} triangles", tris.len())));
     }
-    let mut slot = vec![UNSET; seeds.len()];
+    let mut slot = vec![UNSET; points.len()];
     let mut verts = Vec::new();
     let mut faces = Vec::with_capacity(tris.len());
     for t in tris {
         faces.push(t.map(|s| {
             if slot[s] == UNSET {
                 slot[s] = verts.len() as u32;
-                verts.push(vs[seeds[s]]);
+                verts.push(points[s]);
             }
             slot[s] as usize
         }));
