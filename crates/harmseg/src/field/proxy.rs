@@ -194,25 +194,39 @@ impl Proxy {
                 mesh.n_components()
             )));
         }
-        let prolong = (0..n)
-            .map(|v| {
-                let o = map[v] as usize;
-                // The nearest point on the proxy's triangles around the cell's vertex and its
-                // neighbours, by its barycentric weights (a linear function on the proxy is
-                // reproduced at that point).
-                let mut best: Option<(f64, [(u32, f32); 3])> = None;
-                for q in std::iter::once(o).chain(proxy.neighbours(o).iter().copied()) {
-                    for f in proxy.vertex_faces(q) {
+        // For each proxy vertex, the triangles around it and its neighbours (once each).
+        let around: Vec<Vec<usize>> = (0..proxy.n_vertices())
+            .map(|o| {
+                let mut fs: Vec<usize> = std::iter::once(o)
+                    .chain(proxy.neighbours(o).iter().copied())
+                    .flat_map(|q| proxy.vertex_faces(q))
+                    .collect();
+                fs.sort_unstable();
+                fs.dedup();
+                fs
+            })
+            .collect();
+        let prolong = {
+            use rayon::prelude::*;
+            (0..n)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|v| {
+                    // The nearest point on those triangles of the cell's proxy vertex, by its
+                    // barycentric weights (a linear function on the proxy is reproduced there).
+                    let o = map[v] as usize;
+                    let mut best: Option<(f64, [(u32, f32); 3])> = None;
+                    for &f in &around[o] {
                         let t = proxy.faces()[f];
                         let (d, w) = closest_on_triangle(vs[v], t.map(|i| proxy.vertices()[i]));
                         if best.is_none_or(|b| d < b.0) {
                             best = Some((d, [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))));
                         }
                     }
-                }
-                best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |b| b.1)
-            })
-            .collect();
+                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |b| b.1)
+                })
+                .collect()
+        };
         Ok(Proxy { mesh: proxy, map, prolong })
     }
 
