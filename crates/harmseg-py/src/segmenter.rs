@@ -211,11 +211,7 @@ impl PySegmenter {
         outside: Option<&Bound<'_, PyAny>>,
         cancel: Option<PyRef<'_, PyCancel>>,
     ) -> PyResult<PySegmentation> {
-        let input = cut_input(self.inner.mesh(), strokes, inside, outside)?;
-        let inner = &mut self.inner;
-        let cancel = cancel.as_deref();
-        let seg = py.detach(|| with_cancel(cancel, |p| inner.propose_with(input, p))).map_err(err)?;
-        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
+        self.cut(py, strokes, inside, outside, cancel, false)
     }
     /// A quick look at the cut `propose` would make, with the same arguments: the field is
     /// solved on the part's coarse proxy and prolonged (parts of at least `preview_sizes[0]`
@@ -230,11 +226,7 @@ impl PySegmenter {
         outside: Option<&Bound<'_, PyAny>>,
         cancel: Option<PyRef<'_, PyCancel>>,
     ) -> PyResult<PySegmentation> {
-        let input = cut_input(self.inner.mesh(), strokes, inside, outside)?;
-        let inner = &mut self.inner;
-        let cancel = cancel.as_deref();
-        let seg = py.detach(|| with_cancel(cancel, |p| inner.preview_with(input, p))).map_err(err)?;
-        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
+        self.cut(py, strokes, inside, outside, cancel, true)
     }
     /// `(from_vertices, proxy_vertices)`: parts of at least `from_vertices` vertices preview on a
     /// proxy of about `proxy_vertices` vertices.
@@ -391,4 +383,27 @@ fn replay(py: Python<'_>, session: hs::session::Session, mesh: Option<&PyMesh>, 
         PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
     }
     Ok(PySegmenter { inner: r.segmenter })
+}
+
+impl PySegmenter {
+    /// `propose` (or, with `preview`, `preview`) with the GIL released.
+    fn cut(
+        &mut self,
+        py: Python<'_>,
+        strokes: &Bound<'_, PyAny>,
+        inside: Option<&Bound<'_, PyAny>>,
+        outside: Option<&Bound<'_, PyAny>>,
+        cancel: Option<PyRef<'_, PyCancel>>,
+        preview: bool,
+    ) -> PyResult<PySegmentation> {
+        let input = cut_input(self.inner.mesh(), strokes, inside, outside)?;
+        let inner = &mut self.inner;
+        let cancel = cancel.as_deref();
+        let seg = py
+            .detach(|| {
+                with_cancel(cancel, |p| if preview { inner.preview_with(input, p) } else { inner.propose_with(input, p) })
+            })
+            .map_err(err)?;
+        Ok(PySegmentation { inner: seg, mesh: self.inner.mesh().clone() })
+    }
 }

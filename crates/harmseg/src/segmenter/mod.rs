@@ -38,6 +38,13 @@ struct LastCut {
     cut: BinaryCut,
 }
 
+/// The last strokes' paths along the edges, on their region (submesh ids).
+struct LastPaths {
+    region: Arc<Region>,
+    strokes: Vec<Vec<usize>>,
+    paths: Arc<[Vec<usize>]>,
+}
+
 /// Every part's edge-connected pieces (see [`Segmenter::piece_index`]).
 struct PieceIndex {
     of_face: Vec<u32>,
@@ -111,7 +118,7 @@ pub struct Segmenter {
     /// the labels change: rebuilt on the next proposal).
     pieces: Option<Arc<PieceIndex>>,
     /// The last strokes' paths on their region ([`Segmenter::paths`]).
-    last_paths: Option<(Arc<Region>, Vec<Vec<usize>>, Arc<[Vec<usize>]>)>,
+    last_paths: Option<LastPaths>,
     /// Parts with at least this many vertices get a coarse proxy for previews, of about
     /// `proxy_vertices` vertices ([`Segmenter::set_preview`]).
     preview_from: usize,
@@ -435,13 +442,13 @@ impl Segmenter {
     /// The paths of `strokes` (submesh ids) on `region`, kept for the next call with the same
     /// ones (a preview and its exact proposal, a proposal that only changes the marks).
     fn paths(&mut self, region: &Arc<Region>, strokes: &[Vec<usize>]) -> Result<Arc<[Vec<usize>]>> {
-        if let Some((r, s, p)) = &self.last_paths {
-            if Arc::ptr_eq(r, region) && s == strokes {
-                return Ok(p.clone());
+        if let Some(last) = &self.last_paths {
+            if Arc::ptr_eq(&last.region, region) && last.strokes == strokes {
+                return Ok(last.paths.clone());
             }
         }
         let paths = stroke_paths(&region.mesh, strokes)?;
-        self.last_paths = Some((region.clone(), strokes.to_vec(), paths.clone()));
+        self.last_paths = Some(LastPaths { region: region.clone(), strokes: strokes.to_vec(), paths: paths.clone() });
         Ok(paths)
     }
 
