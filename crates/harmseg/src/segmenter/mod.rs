@@ -696,10 +696,14 @@ impl Segmenter {
         let coarse = match proxy {
             Some(px) => {
                 let constraints = field_constraints(&sub, &paths, &self.params)?;
-                match px.solve(&constraints, self.params.formulation, progress) {
-                    Ok(u) => Some(cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, progress)?),
+                let cut = px
+                    .solve(&constraints, self.params.formulation, progress)
+                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, progress));
+                match cut {
+                    Ok(cut) => Some(cut),
                     Err(e @ HarmsegError::Cancelled) => return Err(e),
-                    // A stroke the proxy cannot resolve: the exact proposal.
+                    // A stroke the proxy cannot resolve, or a proxy field whose levels miss a
+                    // stroke: the exact proposal (which says why if it cannot cut either).
                     Err(_) => None,
                 }
             }
