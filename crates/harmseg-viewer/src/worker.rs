@@ -374,6 +374,7 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats, pub
                         return cancelled(job, ctx, stats);
                     }
                     let p = build_proposal(seg.labels(), seg.n_parts(), strokes.clone(), marks.clone(), params.clone(), p, None);
+                    stats.published.fetch_add(1, Ordering::SeqCst);
                     ctx.send(Reply::Proposal { job, proposal: Box::new(p), started: t0, elapsed: t0.elapsed(), library });
                     let slow = stats.slow_exact_ms.load(Ordering::SeqCst);
                     if slow > 0 {
