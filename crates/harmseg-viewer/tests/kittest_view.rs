@@ -521,3 +521,35 @@ fn paint_modes_mark_the_surface_and_propose_again() {
     assert_eq!(h.state().state.tool, Tool::Stroke);
     results.unwrap();
 }
+
+#[test]
+fn a_preview_is_marked_in_the_panel_and_enter_waits_for_the_exact_cut() {
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_eframe(|cc| ViewerApp::new(cc, StartOptions { preview_from: Some(0), ..StartOptions::default() }));
+    wait_idle(&mut h);
+    let stats = h.state().state.worker_stats().unwrap().clone();
+    stats.slow_exact_ms.store(1500, std::sync::atomic::Ordering::SeqCst);
+    harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
+    let t0 = Instant::now();
+    while h.state().state.proposal().is_none() {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no preview was shown");
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    h.step();
+    assert!(h.state().state.showing_preview());
+    assert!(h.query_by_label_contains("PREVIEW").is_some(), "the panel marks the preview");
+    h.key_press(Key::Enter);
+    h.step();
+    assert!(h.state().state.accept_waits(), "status: {}", h.state().state.status);
+    assert_eq!(h.state().state.n_parts(), 1, "a preview is never accepted");
+    stats.slow_exact_ms.store(0, std::sync::atomic::Ordering::SeqCst);
+    wait_idle(&mut h);
+    let app = h.state();
+    assert!(app.state.error.is_none(), "{:?}", app.state.error);
+    assert_eq!(app.state.n_parts(), 2, "the exact cut was accepted when it arrived");
+    assert!(h.query_by_label_contains("PREVIEW").is_none());
+}
