@@ -26,7 +26,7 @@ use super::weights::WeightKind;
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{cross, dot, norm, sub, LoadOptions, Mesh, MinItem};
 use crate::progress::Progress;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::{BinaryHeap, HashMap, HashSet};
 
 /// A part's coarse mesh, the map of its vertices to the proxy and the prolongation (see the
 /// module's doc).
@@ -102,38 +102,6 @@ impl Proxy {
         // 2. Cells: the nearest seed along edges.
         let mut cell = vec![UNSET; n];
         nearest_seed(mesh, &seeds, &mut cell);
-        // 3. The dual triangles.
-        let mut tris: Vec<[usize; 3]> = Vec::new();
-        let mut seen: HashMap<[u32; 3], ()> = HashMap::new();
-        let mut edge_use: HashMap<[u32; 2], u8> = HashMap::new();
-        for t in mesh.faces() {
-            let c = [cell[t[0]], cell[t[1]], cell[t[2]]];
-            if c[0] == c[1] || c[1] == c[2] || c[0] == c[2] {
-                continue;
-            }
-            let mut key = c;
-            key.sort_unstable();
-            if seen.contains_key(&key) {
-                continue;
-            }
-            let p = c.map(|s| vs[seeds[s as usize]]);
-            let cr = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-            if dot(cr, cr) == 0.0 {
-                continue;
-            }
-            let edges = [[key[0], key[1]], [key[1], key[2]], [key[0], key[2]]];
-            if edges.iter().any(|e| edge_use.get(e).is_some_and(|&u| u >= 2)) {
-                continue;
-            }
-            for e in edges {
-                *edge_use.entry(e).or_insert(0) += 1;
-            }
-            seen.insert(key, ());
-            tris.push(c.map(|s| s as usize));
-        }
-        // Seeds with a triangle become the proxy's vertices (repaired as a user's file would be:
-        // a bow tie of cells is split). Where that leaves a component of the part in several
-        // proxy pieces, the largest is kept and the others' cells go to a neighbour.
         // Each proxy vertex sits at its cell's centroid (a smoother coarse surface than the seeds:
         // fewer spurious creases for the concavity weights).
         let mut centroid = vec![[0.0f64; 3]; seeds.len()];
@@ -148,6 +116,38 @@ impl Proxy {
         for (c, k) in centroid.iter_mut().zip(&count) {
             *c = c.map(|x| x / (*k).max(1) as f64);
         }
+        // 3. The dual triangles.
+        let mut tris: Vec<[usize; 3]> = Vec::new();
+        let mut seen: HashSet<[u32; 3]> = HashSet::new();
+        let mut edge_use: HashMap<[u32; 2], u8> = HashMap::new();
+        for t in mesh.faces() {
+            let c = [cell[t[0]], cell[t[1]], cell[t[2]]];
+            if c[0] == c[1] || c[1] == c[2] || c[0] == c[2] {
+                continue;
+            }
+            let mut key = c;
+            key.sort_unstable();
+            if seen.contains(&key) {
+                continue;
+            }
+            let p = c.map(|s| centroid[s as usize]);
+            let cr = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            if dot(cr, cr) == 0.0 {
+                continue;
+            }
+            let edges = [[key[0], key[1]], [key[1], key[2]], [key[0], key[2]]];
+            if edges.iter().any(|e| edge_use.get(e).is_some_and(|&u| u >= 2)) {
+                continue;
+            }
+            for e in edges {
+                *edge_use.entry(e).or_insert(0) += 1;
+            }
+            seen.insert(key);
+            tris.push(c.map(|s| s as usize));
+        }
+        // Seeds with a triangle become the proxy's vertices (repaired as a user's file would be:
+        // a bow tie of cells is split). Where that leaves a component of the part in several
+        // proxy pieces, the largest is kept and the others' cells go to a neighbour.
         let (mut proxy, mut proxy_id) = assemble(&centroid, &tris)?;
         if proxy.n_components() > mesh.n_components() {
             // Per component of the part, the proxy piece with the most triangles.
@@ -156,15 +156,15 @@ impl Proxy {
             for f in 0..proxy.n_faces() {
                 size[piece_of(f)] += 1;
             }
-            let mut best: Vec<Option<usize>> = vec![None; mesh.n_components()];
+            let mut largest: Vec<Option<usize>> = vec![None; mesh.n_components()];
             for f in 0..proxy.n_faces() {
                 let fine = mesh.vertex_component()[seeds[tris[proxy.face_to_file(f)][0]]];
-                if best[fine].is_none_or(|b| size[piece_of(f)] > size[b]) {
-                    best[fine] = Some(piece_of(f));
+                if largest[fine].is_none_or(|b| size[piece_of(f)] > size[b]) {
+                    largest[fine] = Some(piece_of(f));
                 }
             }
             let kept: Vec<[usize; 3]> = (0..proxy.n_faces())
-                .filter(|&f| best.contains(&Some(piece_of(f))))
+                .filter(|&f| largest.contains(&Some(piece_of(f))))
                 .map(|f| tris[proxy.face_to_file(f)])
                 .collect();
             (proxy, proxy_id) = assemble(&centroid, &kept)?;
