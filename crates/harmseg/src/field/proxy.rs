@@ -24,9 +24,9 @@ use super::route::SolveMethod;
 use super::solver::FieldSolver;
 use super::weights::WeightKind;
 use crate::error::{HarmsegError, Result};
-use crate::mesh::{cross, dot, norm, sub, LoadOptions, Mesh, MinItem};
+use crate::mesh::{cross, dot, nearest_source, norm, sub, LoadOptions, Mesh};
 use crate::progress::Progress;
-use std::collections::{BinaryHeap, HashMap, HashSet};
+use std::collections::{HashMap, HashSet};
 
 /// A part's coarse mesh, the map of its vertices to the proxy and the prolongation (see the
 /// module's doc).
@@ -100,8 +100,7 @@ impl Proxy {
             }
         }
         // 2. Cells: the nearest seed along edges.
-        let mut cell = vec![UNSET; n];
-        nearest_seed(mesh, &seeds, &mut cell);
+        let cell: Vec<u32> = nearest_source(mesh, &seeds).into_iter().map(|k| k as u32).collect();
         // Each proxy vertex sits at its cell's centroid (a smoother coarse surface than the seeds:
         // fewer spurious creases for the concavity weights).
         let mut centroid = vec![[0.0f64; 3]; seeds.len()];
@@ -174,11 +173,10 @@ impl Proxy {
         if orphan_sources.len() < n {
             // Each vertex of a dropped cell takes the proxy vertex of the nearest kept one.
             let kept: Vec<u32> = map.clone();
-            let mut near = vec![UNSET; n];
-            nearest_seed(mesh, &orphan_sources, &mut near);
+            let near = nearest_source(mesh, &orphan_sources);
             for v in 0..n {
-                if map[v] == UNSET && near[v] != UNSET {
-                    map[v] = kept[orphan_sources[near[v] as usize]];
+                if map[v] == UNSET && near[v] != usize::MAX {
+                    map[v] = kept[orphan_sources[near[v]]];
                 }
             }
         }
@@ -338,32 +336,6 @@ fn assemble(points: &[[f64; 3]], tris: &[[usize; 3]]) -> Result<(Mesh, Vec<u32>)
         .map(|&k| if k == UNSET { UNSET } else { proxy.vertex_from_file(k as usize).map_or(UNSET, |p| p as u32) })
         .collect();
     Ok((proxy, proxy_id))
-}
-
-/// Multi-source Dijkstra along edges: `owner[v]` = the index in `sources` of the nearest source
-/// (`UNSET` where none is reachable).
-fn nearest_seed(mesh: &Mesh, sources: &[usize], owner: &mut [u32]) {
-    let vs = mesh.vertices();
-    let mut dist = vec![f64::INFINITY; vs.len()];
-    let mut heap = BinaryHeap::with_capacity(sources.len());
-    for (k, &s) in sources.iter().enumerate() {
-        dist[s] = 0.0;
-        owner[s] = k as u32;
-        heap.push(MinItem(0.0, s));
-    }
-    while let Some(MinItem(d, v)) = heap.pop() {
-        if d > dist[v] {
-            continue;
-        }
-        for &w in mesh.neighbours(v) {
-            let nd = d + norm(sub(vs[w], vs[v]));
-            if nd < dist[w] {
-                dist[w] = nd;
-                owner[w] = owner[v];
-                heap.push(MinItem(nd, w));
-            }
-        }
-    }
 }
 
 /// The point of triangle `t` nearest to `p`: its squared distance and barycentric weights (the

@@ -44,6 +44,30 @@ pub(crate) fn shortest_path(mesh: &Mesh, a: usize, b: usize) -> Option<Vec<usize
     Some(path)
 }
 
+/// For every vertex, the index in `sources` of the source nearest along the edges (`usize::MAX`
+/// where none is reachable): the cells of a surface clustering (`field/proxy.rs`). Read off the
+/// predecessors of one multi-source search.
+pub(crate) fn nearest_source(mesh: &Mesh, sources: &[usize]) -> Vec<usize> {
+    let (_, pred) = search(mesh, sources, None, None);
+    let mut owner = vec![usize::MAX; pred.len()];
+    for (k, &s) in sources.iter().enumerate() {
+        owner[s] = k;
+    }
+    let mut chain = Vec::new();
+    for v in 0..pred.len() {
+        let mut x = v;
+        while owner[x] == usize::MAX && pred[x] != usize::MAX {
+            chain.push(x);
+            x = pred[x];
+        }
+        let o = owner[x];
+        for y in chain.drain(..) {
+            owner[y] = o;
+        }
+    }
+    owner
+}
+
 /// The one Dijkstra: distances and predecessors (`usize::MAX` for a source or an unreached
 /// vertex), stopping once `target` is settled.
 fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>) -> (Vec<f64>, Vec<usize>) {
