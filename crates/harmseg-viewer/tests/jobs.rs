@@ -375,13 +375,20 @@ fn poll_until(s: &mut ViewerState, what: &str, pred: impl Fn(&ViewerState) -> bo
     }
 }
 
-#[test]
-fn a_preview_is_shown_marked_then_replaced_by_the_exact_proposal_of_the_same_input() {
+/// [`previewing_state`] with the demo stroke drawn and its preview shown, the exact proposal held
+/// back 400 ms on the worker.
+fn demo_preview_shown() -> (ViewerState, Arc<harmseg_viewer::worker::WorkerStats>) {
     let mut s = previewing_state();
     let stats = s.worker_stats().unwrap().clone();
     stats.slow_exact_ms.store(400, Ordering::SeqCst);
     demo_stroke(&mut s);
     poll_until(&mut s, "a preview is shown", |s| s.proposal().is_some());
+    (s, stats)
+}
+
+#[test]
+fn a_preview_is_shown_marked_then_replaced_by_the_exact_proposal_of_the_same_input() {
+    let (mut s, stats) = demo_preview_shown();
     let preview = s.proposal().unwrap().clone();
     assert!(preview.seg.preview, "the first proposal shown is the preview");
     assert!(s.is_solving() && s.showing_preview(), "the exact proposal is still being computed");
@@ -407,11 +414,7 @@ fn a_preview_is_shown_marked_then_replaced_by_the_exact_proposal_of_the_same_inp
 
 #[test]
 fn accept_during_a_preview_waits_and_records_the_exact_proposal() {
-    let mut s = previewing_state();
-    let stats = s.worker_stats().unwrap().clone();
-    stats.slow_exact_ms.store(400, Ordering::SeqCst);
-    demo_stroke(&mut s);
-    poll_until(&mut s, "a preview is shown", |s| s.proposal().is_some());
+    let (mut s, _) = demo_preview_shown();
     assert!(s.showing_preview());
     assert!(!s.accept(), "a preview is not accepted");
     assert!(s.accept_waits());
