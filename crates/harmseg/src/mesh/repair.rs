@@ -32,7 +32,7 @@
 
 use crate::error::{HarmsegError, Result};
 use super::origin::{LoadOptions, Origin, RepairReport, NONE};
-use super::topology::{bucketed, cross, dot, sub, Mesh};
+use super::topology::{bucketed, cross, dot, sub, EdgeTable, Mesh};
 use std::path::Path;
 
 /// Twice a triangle's area at most this times its squared longest side makes it degenerate
@@ -92,6 +92,20 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
             return bad(format!("face {f} has vertex index {v} out of range (the mesh has {n} vertices)"));
         }
     }
+    if opts.strict {
+        return repaired(vertices, faces, opts);
+    }
+    match already_clean(vertices, faces, opts.weld) {
+        Ok(mesh) => mesh,
+        Err((vertices, faces)) => repaired(vertices, faces, opts),
+    }
+}
+
+/// The repairs of the module docs, on faces whose indices are in range: what [`repair`] does
+/// when [`already_clean`] finds something to repair (and always in strict mode).
+fn repaired(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions) -> Result<Mesh> {
+    let bad = |m: String| Err(HarmsegError::InvalidMesh(m));
+    let n = vertices.len();
     // 1. Weld: rep[v] is the first vertex at v's position.
     let mut rep: Vec<usize> = (0..n).collect();
     let mut welded = 0;
@@ -450,6 +464,36 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
     Ok(mesh)
 }
 
+/// The fast path of a file with nothing to repair (most files): the mesh when every repair
+/// below would leave the file as it is, else the arrays back. The checks, on two threads: every
+/// coordinate finite, no two vertices at one position (when welding), no degenerate triangle;
+/// and the [`EdgeTable`]'s, built once and kept for the mesh: every vertex used, every edge
+/// manifold, no duplicate triangle, one consistently oriented fan at every vertex. (One fan at every
+/// vertex rules out the bow tie [`Mesh::new`] refuses, so its result is the mesh.)
+#[allow(clippy::type_complexity)]
+fn already_clean(
+    vertices: Vec<[f64; 3]>,
+    faces: Vec<[usize; 3]>,
+    weld: bool,
+) -> std::result::Result<Result<Mesh>, (Vec<[f64; 3]>, Vec<[usize; 3]>)> {
+    let (points_ok, table) = rayon::join(
+        || {
+            let finite = vertices.iter().all(|p| p.iter().all(|c| c.is_finite()));
+            let distinct = !weld || {
+                let key = |p: &[f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+                let mut seen = std::collections::HashSet::with_capacity(vertices.len());
+                vertices.iter().all(|p| seen.insert(key(p)))
+            };
+            finite && distinct && !faces.iter().any(|t| is_needle(&vertices, t))
+        },
+        || EdgeTable::build(vertices.len(), &faces).ok().filter(|t| t.manifold_oriented),
+    );
+    match table {
+        Some(table) if points_ok => Ok(Mesh::from_edge_table(vertices, faces, table)),
+        _ => Err((vertices, faces)),
+    }
+}
+
 /// Twice the area at most `NEEDLE_RATIO` (1e-10) times the squared longest side.
 fn is_needle(v: &[[f64; 3]], t: &[usize; 3]) -> bool {
     let (a, b, c) = (v[t[0]], v[t[1]], v[t[2]]);
@@ -605,6 +649,138 @@ impl UnionFind {
         let (ra, rb) = (self.find(a), self.find(b));
         if ra != rb {
             self.parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::{grid_plane, midpoint_subdivide, tube};
+
+    type Arrays = (Vec<[f64; 3]>, Vec<[usize; 3]>);
+
+    /// Every array of the two meshes, and neither has an origin.
+    fn assert_same(a: &Mesh, b: &Mesh) {
+        assert_eq!(a.vertices(), b.vertices());
+        assert_eq!(a.faces(), b.faces());
+        assert_eq!(a.edges(), b.edges());
+        assert_eq!(a.edge_faces(), b.edge_faces());
+        assert_eq!(a.face_edges(), b.face_edges());
+        assert_eq!(a.neighbour_offsets(), b.neighbour_offsets());
+        for v in 0..a.n_vertices() {
+            assert_eq!(a.neighbours(v), b.neighbours(v));
+            assert_eq!(a.neighbour_edges(v), b.neighbour_edges(v));
+        }
+        assert_eq!(a.face_component(), b.face_component());
+        assert_eq!(a.vertex_component(), b.vertex_component());
+        assert!(a.origin().is_none() && b.origin().is_none());
+    }
+
+    /// Clean files: open and closed surfaces, two components, and each with its vertices
+    /// renumbered, its faces reordered and each face's corners rotated.
+    fn clean_files() -> Vec<Arrays> {
+        let ring = tube(9, 6, 2.0, false, |z| 1.0 + 0.2 * z);
+        let closed = tube(11, 7, 3.0, true, |z| 1.0 + 0.3 * (2.0 * z).sin());
+        let mut two = (closed.vertices().to_vec(), closed.faces().to_vec());
+        let grid = grid_plane(4, 3, 1.0, 1.0);
+        let shift = two.0.len();
+        two.0.extend(grid.vertices().iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
+        two.1.extend(grid.faces().iter().map(|t| t.map(|v| v + shift)));
+        let mut files: Vec<Arrays> = [grid_plane(6, 5, 2.0, 1.0), ring, midpoint_subdivide(&closed), closed]
+            .iter()
+            .map(|m| (m.vertices().to_vec(), m.faces().to_vec()))
+            .collect();
+        files.push(two);
+        let shuffled: Vec<Arrays> = files
+            .iter()
+            .map(|(v, f)| {
+                let n = v.len();
+                // A fixed permutation: v -> (7 v + 3) mod n for n coprime to 7, else reversed.
+                let new_id: Vec<usize> = if n % 7 != 0 { (0..n).map(|i| (7 * i + 3) % n).collect() } else { (0..n).rev().collect() };
+                let mut nv = vec![[0.0; 3]; n];
+                for i in 0..n {
+                    nv[new_id[i]] = v[i];
+                }
+                let mut nf: Vec<[usize; 3]> =
+                    f.iter().enumerate().map(|(k, t)| { let t = t.map(|x| new_id[x]); [t[k % 3], t[(k + 1) % 3], t[(k + 2) % 3]] }).collect();
+                nf.reverse();
+                (nv, nf)
+            })
+            .collect();
+        files.extend(shuffled);
+        files
+    }
+
+    #[test]
+    fn the_fast_path_gives_the_full_repairs_mesh_on_clean_files() {
+        for (k, (v, f)) in clean_files().into_iter().enumerate() {
+            for weld in [true, false] {
+                let opts = LoadOptions { strict: false, weld };
+                let full = repaired(v.clone(), f.clone(), &opts).unwrap();
+                assert!(full.origin().is_none(), "file {k}: the full repair changed a clean file");
+                let fast = match already_clean(v.clone(), f.clone(), weld) {
+                    Ok(mesh) => mesh.unwrap(),
+                    Err(_) => panic!("file {k} (weld {weld}): the fast path refused a clean file"),
+                };
+                assert_same(&fast, &full);
+                assert_same(&repair(v.clone(), f.clone(), &opts).unwrap(), &full);
+            }
+        }
+    }
+
+    /// The closed tube with one defect of each kind the repair fixes or reports.
+    fn defective_files() -> Vec<(&'static str, Arrays)> {
+        let m = tube(10, 6, 2.0, true, |_| 1.0);
+        let (v, f) = (m.vertices().to_vec(), m.faces().to_vec());
+        let n = v.len();
+        let edit = |name, g: &dyn Fn(&mut Vec<[f64; 3]>, &mut Vec<[usize; 3]>)| {
+            let (mut v, mut f) = (v.clone(), f.clone());
+            g(&mut v, &mut f);
+            (name, (v, f))
+        };
+        let t0 = f[0];
+        vec![
+            edit("weld", &|v, f| {
+                v.push(v[f[0][0]]);
+                f[0][0] = n;
+            }),
+            edit("unreferenced vertex", &|v, _| v.push([9.0, 9.0, 9.0])),
+            edit("non-finite unreferenced vertex", &|v, _| v.push([f64::NAN, 0.0, 0.0])),
+            edit("repeated vertex", &|_, f| f.push([t0[0], t0[0], t0[1]])),
+            edit("needle", &|v, f| {
+                v.extend([[5.0, 0.0, 0.0], [6.0, 0.0, 0.0], [7.0, 1e-12, 0.0]]);
+                f.push([n, n + 1, n + 2]);
+            }),
+            edit("duplicate face", &|_, f| f.push(t0)),
+            edit("duplicate face, reversed", &|_, f| f.push([t0[0], t0[2], t0[1]])),
+            edit("non-manifold edge", &|v, f| {
+                v.push([0.0, 0.0, -5.0]);
+                f.push([t0[0], t0[1], n]);
+            }),
+            edit("two faces on the same vertices, both ways (a pillow)", &|v, f| {
+                v.extend([[5.0, 0.0, 0.0], [6.0, 0.0, 0.0], [5.0, 1.0, 0.0]]);
+                f.extend([[n, n + 1, n + 2], [n, n + 2, n + 1]]);
+            }),
+            edit("flipped face", &|_, f| f[3].swap(1, 2)),
+            edit("bow tie", &|v, f| {
+                v.extend([[3.0, 3.0, 3.0], [3.0, 4.0, 3.0]]);
+                f.push([t0[0], n, n + 1]);
+            }),
+        ]
+    }
+
+    #[test]
+    fn every_defect_sends_the_file_to_the_full_repair() {
+        for (name, (v, f)) in defective_files() {
+            let opts = LoadOptions::default();
+            assert!(already_clean(v.clone(), f.clone(), true).is_err(), "{name}: the fast path took a defective file");
+            let mesh = repair(v.clone(), f.clone(), &opts).unwrap();
+            let r = mesh.repairs();
+            assert!(r.changed() || r.non_orientable_components > 0, "{name}: nothing reported ({r:?})");
+            let full = repaired(v, f, &opts).unwrap();
+            assert_eq!(mesh.repairs(), full.repairs(), "{name}");
+            assert_eq!(mesh.faces(), full.faces(), "{name}");
         }
     }
 }

@@ -97,40 +97,16 @@ impl Mesh {
             return bad(format!("vertex {v} is used by no face (unreferenced vertex); remove unreferenced vertices first"));
         }
 
-        // Edges: the 3m half-edges sorted by their undirected key (bucketed by lower vertex).
-        let (start, by_low) = bucketed(n, || {
-            faces.iter().enumerate().flat_map(|(f, t)| {
-                (0..3).map(move |k| {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    (a.min(b), (a.max(b), f, k))
-                })
-            })
-        });
-        let half: Vec<(usize, usize, usize, usize)> =
-            (0..n).flat_map(|a| by_low[start[a]..start[a + 1]].iter().map(move |&(b, f, k)| (a, b, f, k))).collect();
-        drop(by_low);
-        let mut edges = Vec::with_capacity(half.len() / 2 + 1);
-        let mut edge_faces = Vec::with_capacity(half.len() / 2 + 1);
-        let mut face_edges = vec![[0usize; 3]; faces.len()];
-        let mut i = 0;
-        while i < half.len() {
-            let (a, b) = (half[i].0, half[i].1);
-            let mut j = i;
-            while j < half.len() && half[j].0 == a && half[j].1 == b {
-                j += 1;
-            }
-            if j - i > 2 {
-                let fs: Vec<String> = half[i..j].iter().map(|h| h.2.to_string()).collect();
-                return bad(format!("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", j - i, fs.join(", ")));
-            }
-            let e = edges.len();
-            edges.push([a, b]);
-            edge_faces.push([half[i].2, if j - i == 2 { half[i + 1].2 } else { NO_FACE }]);
-            for h in &half[i..j] {
-                face_edges[h.2][h.3] = e;
-            }
-            i = j;
-        }
+        let table = EdgeTable::build(n, &faces).map_err(HarmsegError::InvalidMesh)?;
+        Mesh::from_edge_table(vertices, faces, table)
+    }
+
+    /// The mesh of faces that passed [`Mesh::new`]'s face checks, from their [`EdgeTable`]: the
+    /// one-rings and components, and the bow-tie check.
+    pub(crate) fn from_edge_table(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, table: EdgeTable) -> Result<Self> {
+        let n = vertices.len();
+        let bad = |msg: String| Err(HarmsegError::InvalidMesh(msg));
+        let EdgeTable { edges, edge_faces, face_edges, .. } = table;
 
         // One-ring CSR, sorted by neighbour id.
         let mut deg = vec![0usize; n + 1];
@@ -566,6 +542,138 @@ pub fn face_areas(mesh: &Mesh) -> Vec<f64> {
 #[inline]
 pub fn norm_of(a: [f64; 3], b: [f64; 3]) -> f64 {
     norm(sub(a, b))
+}
+
+/// The edges of a mesh's faces, from one pass over each vertex's corners, and whether the faces
+/// are already what the repair makes ([`super::repair`]'s fast path).
+pub(crate) struct EdgeTable {
+    /// Undirected edges `(a, b)`, `a < b`, sorted.
+    pub edges: Vec<[usize; 2]>,
+    /// The one or two faces of each edge (the lower id first); [`NO_FACE`] on a boundary edge.
+    pub edge_faces: Vec<[usize; 2]>,
+    /// Edge ids of each face: (f0,f1), (f1,f2), (f2,f0).
+    pub face_edges: Vec<[usize; 3]>,
+    /// Every vertex has corners, every edge of two faces has different vertices across it (no
+    /// duplicate face), and the faces around each vertex form one consistently oriented fan:
+    /// nothing for the repair's steps 3-6 to do.
+    pub manifold_oriented: bool,
+}
+
+impl EdgeTable {
+    /// Builds the table of `faces` (indices below `n`, no face repeating a vertex). The edges of
+    /// vertex `a` come from its corners: each corner's two sides give the other ends `b > a`,
+    /// sorted, so the edges come out in `(a, b)` order without a global sort.
+    ///
+    /// # Errors
+    /// The message for the first edge (in `(a, b)` order) shared by more than two faces.
+    pub fn build(n: usize, faces: &[[usize; 3]]) -> std::result::Result<Self, String> {
+        // The corners (3 f + s) of each vertex, increasing.
+        let mut start = vec![0usize; n + 1];
+        for t in faces {
+            for &v in t {
+                start[v + 1] += 1;
+            }
+        }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        let mut corners = vec![0usize; 3 * faces.len()];
+        {
+            let mut fill = start.clone();
+            for (f, t) in faces.iter().enumerate() {
+                for (s, &v) in t.iter().enumerate() {
+                    corners[fill[v]] = 3 * f + s;
+                    fill[v] += 1;
+                }
+            }
+        }
+        let mut edges = Vec::with_capacity(3 * faces.len() / 2 + 1);
+        let mut edge_faces = Vec::with_capacity(3 * faces.len() / 2 + 1);
+        let mut face_edges = vec![[0usize; 3]; faces.len()];
+        let mut clean = true;
+        // (b, face, side) of the sides at `a` whose other end is above it.
+        let mut sides: Vec<(usize, usize, usize)> = Vec::new();
+        // (previous vertex, next vertex) of each corner at `a`, by previous vertex.
+        let mut fan: Vec<(usize, usize)> = Vec::new();
+        let mut nexts: Vec<usize> = Vec::new();
+        for a in 0..n {
+            let around = &corners[start[a]..start[a + 1]];
+            if around.is_empty() {
+                clean = false;
+                continue;
+            }
+            sides.clear();
+            for &c in around {
+                let (f, s) = (c / 3, c % 3);
+                let t = &faces[f];
+                // Side s runs a -> next; side s + 2 runs prev -> a.
+                let (next, prev) = (t[(s + 1) % 3], t[(s + 2) % 3]);
+                if next > a {
+                    sides.push((next, f, s));
+                }
+                if prev > a {
+                    sides.push((prev, f, (s + 2) % 3));
+                }
+            }
+            sides.sort_unstable();
+            let mut i = 0;
+            while i < sides.len() {
+                let b = sides[i].0;
+                let mut j = i + 1;
+                while j < sides.len() && sides[j].0 == b {
+                    j += 1;
+                }
+                if j - i > 2 {
+                    let fs: Vec<String> = sides[i..j].iter().map(|h| h.1.to_string()).collect();
+                    return Err(format!("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", j - i, fs.join(", ")));
+                }
+                let e = edges.len();
+                edges.push([a, b]);
+                let (f, sf) = (sides[i].1, sides[i].2);
+                if j - i == 2 {
+                    let (g, sg) = (sides[i + 1].1, sides[i + 1].2);
+                    edge_faces.push([f, g]);
+                    face_edges[g][sg] = e;
+                    // The same vertex across the edge: two faces on the same three vertices.
+                    if faces[f][(sf + 2) % 3] == faces[g][(sg + 2) % 3] {
+                        clean = false;
+                    }
+                } else {
+                    edge_faces.push([f, NO_FACE]);
+                }
+                face_edges[f][sf] = e;
+                i = j;
+            }
+            if clean {
+                // One fan, oriented: the corner after a corner is the one whose previous vertex
+                // is its next (the face across that edge, when the two run it both ways). From
+                // the start of an open fan (a previous vertex no corner has as its next), or from
+                // any corner of a closed one, the walk must reach every corner. As no edge at `a`
+                // has more than two sides, it never meets a corner twice; and it cannot pass an
+                // edge whose two faces run it the same way (two corners without a successor, or
+                // without a predecessor), so this also checks the orientation.
+                fan.clear();
+                fan.extend(around.iter().map(|&c| {
+                    let t = &faces[c / 3];
+                    (t[(c % 3 + 2) % 3], t[(c % 3 + 1) % 3])
+                }));
+                fan.sort_unstable();
+                nexts.clear();
+                nexts.extend(fan.iter().map(|p| p.1));
+                nexts.sort_unstable();
+                let first = (0..fan.len()).find(|&k| nexts.binary_search(&fan[k].0).is_err()).unwrap_or(0);
+                let (mut at, mut seen) = (first, 1);
+                while let Ok(k) = fan.binary_search_by(|p| p.0.cmp(&fan[at].1)) {
+                    if k == first || seen == fan.len() {
+                        break;
+                    }
+                    (at, seen) = (k, seen + 1);
+                }
+                clean = seen == fan.len();
+            }
+        }
+        Ok(EdgeTable { edges, edge_faces, face_edges, manifold_oriented: clean })
+    }
 }
 
 /// Items grouped by bucket (`0..n_buckets`), each bucket sorted: a counting sort by bucket, then
