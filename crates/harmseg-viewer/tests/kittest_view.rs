@@ -553,3 +553,79 @@ fn a_preview_is_marked_in_the_panel_and_enter_waits_for_the_exact_cut() {
     assert_eq!(app.state.n_parts(), 2, "the exact cut was accepted when it arrived");
     assert!(h.query_by_label_contains("PREVIEW").is_none());
 }
+
+#[test]
+fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
+    // 1.28M faces (the sample subdivided three times). What the worker prepares (labels as the
+    // GPU takes them, outlines, candidate lines) costs 10-100 ms per pass over the faces here, on
+    // the UI thread a frozen frame; what the UI thread itself does per frame must not grow with
+    // the mesh. Bounds: 12 ms of the UI thread's CPU outside the 3D view (measured 5-7 ms, most
+    // of it the panel's text for a new table; one pass over the edges for the outline adds
+    // 10 ms here), and the 50 ms for the view's uploads.
+    let teddy = harmseg_viewer::sample::teddy();
+    let big = (0..3).fold(teddy, |m, _| harmseg::mesh::shapes::midpoint_subdivide(&m));
+    let dir = std::env::temp_dir().join(format!("harmseg-kittest-large-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("teddy_x64.ply");
+    harmseg::io::write_mesh(&path, big.vertices(), big.faces()).unwrap();
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_eframe(|cc| ViewerApp::new(cc, StartOptions { path: Some(path.clone()), ..StartOptions::default() }));
+    wait_idle(&mut h);
+    assert_eq!(h.state().state.mesh().map(|m| m.n_faces()), Some(big.n_faces()), "{:?}", h.state().state.error);
+    const BOUNDS: [Duration; 2] = [Duration::from_millis(12), Duration::from_millis(50)];
+    let mut worst = [(Duration::ZERO, ""); 2];
+    let mut watch = |h: &mut Harness<'static, ViewerApp>, phase: &'static str| {
+        for (w, d) in worst.iter_mut().zip(h.state_mut().frames.take_worst()) {
+            if d > w.0 {
+                *w = (d, phase);
+            }
+        }
+    };
+    // A stroke: its preview, then the exact proposal (held back a second, so that a frame shows
+    // the preview however long a frame's submission blocks), arrive.
+    let stats = h.state().state.worker_stats().unwrap().clone();
+    stats.slow_exact_ms.store(1000, std::sync::atomic::Ordering::SeqCst);
+    h.state_mut().frames.take_worst();
+    harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
+    let t0 = Instant::now();
+    let mut saw_preview = false;
+    loop {
+        h.step();
+        watch(&mut h, "proposal");
+        let s = &h.state().state;
+        saw_preview |= s.showing_preview();
+        if s.proposal().is_some() && !s.showing_preview() && !s.busy() {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(180), "no exact proposal: {}", s.status);
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(saw_preview, "a part this large previews first");
+    stats.slow_exact_ms.store(0, std::sync::atomic::Ordering::SeqCst);
+    // Accept, then undo: each publishes a new document.
+    for (key, mods, phase, parts) in [(Key::Enter, Modifiers::NONE, "accept", 2), (Key::Z, ctrl(), "undo", 1)] {
+        h.key_press_modifiers(mods, key);
+        let t0 = Instant::now();
+        loop {
+            h.step();
+            watch(&mut h, phase);
+            if h.state().state.n_parts() == parts && !h.state().state.busy() {
+                break;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(120), "{phase} did not finish: {}", h.state().state.status);
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        for _ in 0..3 {
+            h.step();
+            watch(&mut h, phase);
+        }
+    }
+    println!("the longest app work outside the 3D view: {:?} ({}); in it, besides the submission: {:?} ({})", worst[0].0, worst[0].1, worst[1].0, worst[1].1);
+    for ((w, phase), (bound, what)) in worst.iter().zip(BOUNDS.iter().zip(["outside the 3D view", "in the 3D view besides the submission"])) {
+        assert!(w <= bound, "a frame took {w:?} of app work {what} in the {phase} phase (bound {bound:?})");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

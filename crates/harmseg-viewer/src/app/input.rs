@@ -200,11 +200,13 @@ impl ViewerApp {
             (rect.height() * ppp).round() as u32,
         ];
         let t_view = Instant::now();
+        let cpu_view = super::thread_cpu_time();
         let tex = match &mut self.gpu {
             Some(g) if size[0] > 0 && size[1] > 0 => g.render(&self.state, &self.view, size, ppp),
             _ => None,
         };
         self.view_time = t_view.elapsed();
+        self.view_cpu = super::thread_cpu_time().saturating_sub(cpu_view);
         let painter = ui.painter_at(rect);
         match tex {
             Some(id) => {

@@ -88,12 +88,23 @@ pub struct FrameStats {
     pub time: Duration,
     pub slowest_any: Duration,
     pub app_slowest_any: Duration,
+    /// The longest app work in any frame (or pass of one) since [`FrameStats::take_worst`]:
+    /// outside the 3D view's render call (the worker's messages, input, panels), in the UI
+    /// thread's CPU time (a frame the scheduler held back while the worker and the driver used
+    /// both cores does not count); and the render call's wall time less the draw's submission
+    /// (the uploads; the driver may block a submission while it rasterizes). Tests bound them
+    /// frame by frame.
+    worst: [Duration; 2],
 }
 
 impl FrameStats {
-    fn frame(&mut self, busy: bool, app_time: Duration, view_time: Duration) {
+    fn frame(&mut self, busy: bool, app_time: Duration, view_time: Duration, submit_time: Duration, cpu_outside_view: Duration) {
         let now = Instant::now();
         self.app_slowest_any = self.app_slowest_any.max(app_time);
+        let split = [cpu_outside_view, view_time.saturating_sub(submit_time)];
+        for (w, d) in self.worst.iter_mut().zip(split) {
+            *w = (*w).max(d);
+        }
         if let Some(prev) = self.last {
             self.frames += 1;
             self.time += now - prev;
@@ -131,6 +142,12 @@ impl FrameStats {
         )
     }
 
+    /// The longest app work since the last call, outside the 3D view and in it besides the
+    /// submission (see the field), and starts over.
+    pub fn take_worst(&mut self) -> [Duration; 2] {
+        std::mem::take(&mut self.worst)
+    }
+
     /// Mean frames per second over the frames drawn while the worker was busy.
     pub fn busy_fps(&self) -> Option<f64> {
         (self.busy_frames > 0).then(|| self.busy_frames as f64 / self.busy_time.as_secs_f64().max(1e-9))
@@ -166,6 +183,30 @@ impl FrameStats {
             None => format!("no frame was drawn while the worker ran{idle}"),
         }
     }
+}
+
+/// The calling thread's CPU time (Linux; elsewhere the wall time since the first call).
+pub fn thread_cpu_time() -> Duration {
+    #[cfg(target_os = "linux")]
+    {
+        #[repr(C)]
+        struct Timespec {
+            tv_sec: i64,
+            tv_nsec: i64,
+        }
+        extern "C" {
+            fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+        }
+        const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+        let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: the system call writes the one struct it is given, laid out as the kernel's
+        // 64-bit timespec.
+        if unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0 {
+            return Duration::new(ts.tv_sec.max(0) as u64, ts.tv_nsec.clamp(0, 999_999_999) as u32);
+        }
+    }
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    START.get_or_init(Instant::now).elapsed()
 }
 
 /// The candidates' table's most height in the panel (points); more rows scroll.
@@ -263,8 +304,9 @@ pub struct ViewerApp {
     last_title: String,
     /// The frame rate while the worker computes.
     pub frames: FrameStats,
-    /// This frame's time in the 3D view's render call.
+    /// This frame's time in the 3D view's render call, wall and the UI thread's CPU.
     view_time: Duration,
+    view_cpu: Duration,
     /// The scripted stroke's path (computed once).
     script_path: Option<Vec<usize>>,
     /// The measured latencies the script has printed.
@@ -326,6 +368,7 @@ impl ViewerApp {
             last_title: String::new(),
             frames: FrameStats::default(),
             view_time: Duration::ZERO,
+            view_cpu: Duration::ZERO,
             script_path: None,
             script_seen: 0,
             frame_log: std::env::var_os("HARMSEG_VIEWER_FRAME_LOG").is_some_and(|v| v == "1"),
@@ -394,6 +437,7 @@ impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         let frame_start = Instant::now();
+        let cpu_start = thread_cpu_time();
         self.state.poll();
         let t_poll = frame_start.elapsed();
         while let Ok((kind, path)) = self.dialog_rx.try_recv() {
@@ -473,10 +517,18 @@ impl eframe::App for ViewerApp {
                 eprintln!("harmseg-viewer frame: of the 3D view: labels {l:.1} ms, field {f:.1}, lines {lines:.1}, draw and submit {draw:.1}");
             }
         }
+        let cpu_outside_view = (thread_cpu_time() - cpu_start).saturating_sub(std::mem::take(&mut self.view_cpu));
+        let view_time = std::mem::take(&mut self.view_time);
+        let submit_time = match &self.gpu {
+            Some(g) if !view_time.is_zero() => g.timing[3],
+            _ => Duration::ZERO,
+        };
         self.frames.frame(
             self.state.is_solving() || self.state.is_preparing(),
             frame_start.elapsed(),
-            std::mem::take(&mut self.view_time),
+            view_time,
+            submit_time,
+            cpu_outside_view,
         );
         self.run_script(&ctx);
     }
