@@ -47,7 +47,7 @@ pub(crate) struct CutContext {
     /// Full-mesh face id of each face of `mesh`.
     pub(crate) to_full_face: Vec<usize>,
     /// Full-mesh labels before the cut, and the label of the start side.
-    pub(crate) base_labels: Vec<usize>,
+    pub(crate) base_labels: Arc<Vec<usize>>,
     pub(crate) new_label: usize,
     /// What [`crate::Segmenter::rescore`] needs: the strokes in `mesh`'s ids, the parameters that made
     /// the field, and the part it was computed on (`None` for [`segment`]'s whole-mesh cut).
@@ -271,7 +271,7 @@ pub(crate) fn cut_from_field(
         starts,
         cut_faces: cut_lines.iter().flat_map(|l| l.faces.iter().copied()).collect(),
         to_full_face: (0..mesh.n_faces()).collect(),
-        base_labels: vec![0; mesh.n_faces()],
+        base_labels: Arc::new(vec![0; mesh.n_faces()]),
         new_label: 1,
         sub_strokes: strokes.to_vec(),
         sub_paths: paths.clone(),
@@ -326,7 +326,7 @@ impl CutContext {
         let labels: Vec<usize> =
             start.iter().zip(&r.parent_face).map(|(&s, &p)| if s { self.new_label } else { part_label(p) }).collect();
         let on_sub = labels_to_parent(&r, &labels, self.mesh.n_faces());
-        let mut original_labels = self.base_labels.clone();
+        let mut original_labels = self.base_labels.to_vec();
         for (sf, &l) in on_sub.iter().enumerate() {
             original_labels[self.to_full_face[sf]] = l;
         }

@@ -15,12 +15,64 @@ pub(crate) const PARALLEL_FROM: usize = 100_000;
 /// (13.8k vertices), 1.4e-10 (55k) and 2e-9 (221k) in max norm (docs/BENCHMARKS.md).
 pub(crate) const REFINE_FROM: usize = 150_000;
 
+/// A column of a half solve: its values (dense) and the ranges of rows where they may be nonzero,
+/// increasing. A sparse forward solve's column is nonzero only on the supernodes of its path up
+/// the elimination tree; the products below run over those rows only, in increasing order, so
+/// they give the dense loops' values (the terms they skip are zeros) at a fraction of the cost.
+pub(crate) struct HalfColumn {
+    pub x: Vec<f64>,
+    pub rows: Vec<std::ops::Range<usize>>,
+}
+
+impl HalfColumn {
+    /// A dense column (every row may be nonzero).
+    pub fn dense(x: Vec<f64>) -> Self {
+        let n = x.len();
+        HalfColumn { x, rows: vec![0..n] }
+    }
+
+    /// `self . t` for a dense `t`.
+    pub fn dot(&self, t: &[f64]) -> f64 {
+        self.rows.iter().flat_map(|r| r.clone()).map(|i| self.x[i] * t[i]).sum()
+    }
+
+    /// `self . other`, over the rows both may be nonzero on. Their ranges are whole supernodes
+    /// (or one full range), so two ranges are equal, nested or apart.
+    pub fn dot_column(&self, other: &HalfColumn) -> f64 {
+        let (a, b) = (&self.rows, &other.rows);
+        let (mut i, mut j) = (0, 0);
+        let mut common: Vec<std::ops::Range<usize>> = Vec::new();
+        while i < a.len() && j < b.len() {
+            let (lo, hi) = (a[i].start.max(b[j].start), a[i].end.min(b[j].end));
+            if lo < hi {
+                common.push(lo..hi);
+            }
+            if a[i].end <= b[j].end {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+        common.into_iter().flatten().map(|r| self.x[r] * other.x[r]).sum()
+    }
+
+    /// `out += c self`.
+    pub fn add_to(&self, c: f64, out: &mut [f64]) {
+        for r in &self.rows {
+            for (o, y) in out[r.clone()].iter_mut().zip(&self.x[r.clone()]) {
+                *o += c * y;
+            }
+        }
+    }
+}
+
 /// `L^-1 e_i` for a supernodal Cholesky factor `L` (values `l`, `super_of_row` the supernode of
 /// each row), `i` a permuted index: a sparse forward solve that touches only the supernodes on the
 /// path from `i`'s up the elimination tree (the rest of the result is 0).
-pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], i: usize) -> Vec<f64> {
+pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], i: usize) -> HalfColumn {
     let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
     let mut x = vec![0.0; super_of_row.len()];
+    let mut rows = Vec::new();
     x[i] = 1.0;
     let mut s = super_of_row[i] as usize;
     loop {
@@ -29,6 +81,7 @@ pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], 
         let pattern = node.pattern();
         let m = node.val();
         let size = m.ncols();
+        rows.push(start..start + size);
         // x_top <- Ls_top^-1 x_top, then x[pattern] -= Ls_bot x_top (column by column).
         for j in 0..size {
             let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
@@ -61,7 +114,7 @@ pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], 
             None => break,
         }
     }
-    x
+    HalfColumn { x, rows }
 }
 
 /// The supernode of each (permuted) row of a supernodal analysis, for [`sparse_forward`]; empty

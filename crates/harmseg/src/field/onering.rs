@@ -269,9 +269,10 @@ impl OneRingSolver {
         let inv = self.symbolic.perm().map(|p| p.arrays().1);
         let mut z = Mat::<f64>::zeros(n, k);
         for (j, &v) in vs.iter().enumerate() {
-            let x = super::kernels::sparse_forward(sn, &self.factor, &self.super_of_row, inv.map_or(v, |inv| inv[v]));
-            for (o, xi) in z.col_mut(j).iter_mut().zip(&x) {
-                *o = *xi;
+            let y = super::kernels::sparse_forward(sn, &self.factor, &self.super_of_row, inv.map_or(v, |inv| inv[v]));
+            let mut col = z.col_mut(j);
+            for i in y.rows.iter().flat_map(|r| r.clone()) {
+                col[i] = y.x[i];
             }
         }
         let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.factor);

@@ -29,7 +29,7 @@ use super::laplacian::laplacian;
 use crate::progress::Progress;
 use super::constraints::{check_constraints, stroke_constraints, Constraint};
 use super::formulation::{FieldSolve, Formulation, FormulationKind};
-use super::kernels::{penalty_residual, sparse_forward, supernode_of_rows, PARALLEL_FROM, REFINE_FROM};
+use super::kernels::{penalty_residual, sparse_forward, supernode_of_rows, HalfColumn, PARALLEL_FROM, REFINE_FROM};
 use super::route::SolveMethod;
 use crate::mesh::Mesh;
 use super::weights::{edge_weight_values, WeightKind};
@@ -405,13 +405,11 @@ impl FieldSolver {
         let h = Halves::new(self, base);
         let ys = h.columns(&q)?;
         progress.check()?;
-        let g = Mat::<f64>::from_fn(k, k, |i, j| h.qt_one(&ys[j], &ys, &q, i));
+        let g = h.gram(&ys, &q);
         let comb = |coef: &[f64], out: &mut [f64]| {
             for (y, &c) in ys.iter().zip(coef) {
                 if c != 0.0 {
-                    for (o, yi) in out.iter_mut().zip(y) {
-                        *o += c * yi;
-                    }
+                    y.add_to(c, out);
                 }
             }
         };
@@ -613,7 +611,7 @@ impl<'a> Halves<'a> {
 
     /// `Y_j = left(e_{q_j})`: sparse forward solves up the elimination tree (supernodal), or one
     /// multi-column full solve (simplicial).
-    fn columns(&self, q: &[usize]) -> Result<Vec<Vec<f64>>> {
+    fn columns(&self, q: &[usize]) -> Result<Vec<HalfColumn>> {
         let n = self.s.n;
         let Some(sn) = self.sn else {
             let mut z = Mat::<f64>::zeros(n, q.len());
@@ -621,7 +619,7 @@ impl<'a> Halves<'a> {
                 z[(v, j)] = 1.0;
             }
             self.s.llt_solve(&self.base.l, z.as_mut())?;
-            return Ok((0..q.len()).map(|j| z.col(j).iter().copied().collect()).collect());
+            return Ok((0..q.len()).map(|j| HalfColumn::dense(z.col(j).iter().copied().collect())).collect());
         };
         let inv = self.perm().map(|p| p.1);
         Ok(q.iter().map(|&v| sparse_forward(sn, &self.base.l, &self.base.super_of_row, inv.map_or(v, |inv| inv[v]))).collect())
@@ -662,15 +660,35 @@ impl<'a> Halves<'a> {
     }
 
     /// Entry `i` of `Q^T right-solved(t)`: `Y_i . t` (supernodal) or `t[q_i]` (simplicial).
-    fn qt_one(&self, t: &[f64], ys: &[Vec<f64>], q: &[usize], i: usize) -> f64 {
+    fn qt_one(&self, t: &[f64], ys: &[HalfColumn], q: &[usize], i: usize) -> f64 {
         match self.sn {
-            Some(_) => ys[i].iter().zip(t).map(|(a, b)| a * b).sum(),
+            Some(_) => ys[i].dot(t),
             None => t[q[i]],
         }
     }
 
-    fn qt(&self, t: &[f64], ys: &[Vec<f64>], q: &[usize]) -> Vec<f64> {
+    fn qt(&self, t: &[f64], ys: &[HalfColumn], q: &[usize]) -> Vec<f64> {
         (0..q.len()).map(|i| self.qt_one(t, ys, q, i)).collect()
+    }
+
+    /// `G = Q^T B^-1 Q`: `Y^T Y` (supernodal; symmetric, each pair once, over the rows both
+    /// columns may be nonzero on) or `Q^T Z` (simplicial).
+    fn gram(&self, ys: &[HalfColumn], q: &[usize]) -> Mat<f64> {
+        let k = q.len();
+        match self.sn {
+            Some(_) => {
+                let mut g = Mat::<f64>::zeros(k, k);
+                for j in 0..k {
+                    for i in 0..=j {
+                        let v = ys[i].dot_column(&ys[j]);
+                        g[(i, j)] = v;
+                        g[(j, i)] = v;
+                    }
+                }
+                g
+            }
+            None => Mat::<f64>::from_fn(k, k, |i, j| self.qt_one(&ys[j].x, ys, q, i)),
+        }
     }
 }
 

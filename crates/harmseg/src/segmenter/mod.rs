@@ -85,7 +85,7 @@ impl PartInfo {
 /// The labels before a cut, and what the cut added (for redo).
 #[derive(Debug, Clone)]
 struct Snapshot {
-    labels: Vec<usize>,
+    labels: Arc<Vec<usize>>,
     n_parts: usize,
 }
 
@@ -100,7 +100,9 @@ pub struct Segmenter {
     /// Applied to every proposed cut (default [`Boundary::default`], the snapping cut; set
     /// [`Boundary::AsCut`] for the paper's isoline).
     pub boundary: Boundary,
-    labels: Vec<usize>,
+    /// Shared with every proposal's context and every published [`Document`]: replaced, never
+    /// written in place.
+    labels: Arc<Vec<usize>>,
     n_parts: usize,
     /// Each accepted cut, in order, and one entry per part.
     cuts: Vec<CutRecord>,
@@ -170,7 +172,7 @@ impl Segmenter {
             mesh,
             params,
             boundary: Boundary::default(),
-            labels: vec![0; m],
+            labels: Arc::new(vec![0; m]),
             n_parts: 1,
             cuts: Vec::new(),
             parts: vec![PartInfo::new(0)],
@@ -305,7 +307,7 @@ impl Segmenter {
     /// saves one.
     pub fn document(&self) -> Document {
         Document {
-            labels: Arc::new(self.labels.clone()),
+            labels: self.labels.clone(),
             n_parts: self.n_parts,
             cuts: self.cuts.clone(),
             parts: self.parts.clone(),
@@ -765,7 +767,7 @@ impl Segmenter {
         let current = seg
             .ctx
             .as_ref()
-            .is_some_and(|c| c.new_label == self.n_parts && c.base_labels == self.labels);
+            .is_some_and(|c| c.new_label == self.n_parts && (Arc::ptr_eq(&c.base_labels, &self.labels) || c.base_labels == self.labels));
         if !current {
             return Err(HarmsegError::InvalidParameter(
                 "this cut was not proposed from the Segmenter's current parts (a stale proposal after \
@@ -793,7 +795,7 @@ impl Segmenter {
             boundary: ctx.boundary,
             row: seg.picked,
         };
-        let old = std::mem::replace(&mut self.labels, seg.labels.clone());
+        let old = std::mem::replace(&mut self.labels, Arc::new(seg.labels.clone()));
         self.pieces = None;
         self.undo_stack.push(Snapshot { labels: old, n_parts: self.n_parts });
         self.cuts.push(record);
@@ -818,7 +820,7 @@ impl Segmenter {
     /// Back to one part with no history, keeping the cached factorizations (so the next first
     /// cut on the whole mesh only refactors numerically).
     pub fn reset(&mut self) {
-        self.labels.iter_mut().for_each(|l| *l = 0);
+        self.labels = Arc::new(vec![0; self.labels.len()]);
         self.pieces = None;
         self.n_parts = 1;
         self.cuts.clear();
@@ -860,7 +862,7 @@ fn finish_proposal(
     region: &Arc<Region>,
     mut cut: BinaryCut,
     input: &CutInput,
-    base_labels: &[usize],
+    base_labels: &Arc<Vec<usize>>,
     n_parts: usize,
     boundary: Boundary,
     face_graph: Option<Arc<FaceGraph>>,
@@ -879,7 +881,7 @@ fn finish_proposal(
     let ctx = match cut.seg.ctx.take() {
         Some(c) => Arc::new(CutContext {
             to_full_face: region.faces().to_vec(),
-            base_labels: base_labels.to_vec(),
+            base_labels: base_labels.clone(),
             new_label: n_parts,
             boundary,
             region: Some((region.clone(), full.clone())),
