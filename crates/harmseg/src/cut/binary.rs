@@ -4,7 +4,7 @@
 
 use crate::error::{HarmsegError, Result};
 use crate::field::{constraints_of_paths, stroke_path, FieldSolve, FieldSolver, OneRingSolver, SolveMethod, validate_strokes};
-use super::isolines::{candidate_values, level_set, Isoline};
+use super::isolines::{candidate_values, level_sets, Isoline};
 use super::marks::CutInput;
 use super::snap::{FaceGraph, SnapParams};
 use crate::mesh::{Mesh, Region};
@@ -195,12 +195,7 @@ pub(crate) fn cut_from_field(
     let taus = candidate_values(params.n_isolines);
     progress.stage("isolines", 0.0)?;
     // The level sets are independent: on a large part they are traced on all cores.
-    let sets: Vec<Vec<Isoline>> = if mesh.n_faces() >= PARALLEL_LEVEL_SETS_FROM {
-        use rayon::prelude::*;
-        taus.par_iter().map(|&tau| level_set(mesh, &u, tau)).collect()
-    } else {
-        taus.iter().map(|&tau| level_set(mesh, &u, tau)).collect()
-    };
+    let sets = level_sets(mesh, &u, &taus, mesh.n_faces() >= PARALLEL_LEVEL_SETS_FROM);
     progress.stage("isolines", 1.0)?;
     for (&tau, set) in taus.iter().zip(sets) {
         let mut crossed = vec![false; strokes.len()];
@@ -415,12 +410,12 @@ impl Segmentation {
     /// Only the part that was cut carries the field, so the lines lie on it.
     pub fn candidate_segments(&self) -> Result<Vec<Vec<[[f64; 3]; 2]>>> {
         let ctx = self.context()?;
-        Ok(self
-            .values
-            .iter()
-            .map(|&tau| {
+        let sets = level_sets(&ctx.mesh, &ctx.field, &self.values, ctx.mesh.n_faces() >= PARALLEL_LEVEL_SETS_FROM);
+        Ok(sets
+            .into_iter()
+            .map(|set| {
                 let mut segs = Vec::new();
-                for line in level_set(&ctx.mesh, &ctx.field, tau) {
+                for line in set {
                     let p = &line.points;
                     let n = p.len();
                     let m = if line.closed { n } else { n.saturating_sub(1) };

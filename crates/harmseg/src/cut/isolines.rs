@@ -54,22 +54,63 @@ pub fn isolines(mesh: &Mesh, u: &[f64], value: f64) -> Result<Vec<Isoline>> {
 /// [`isolines`] for several values, concatenated in the order of `values`.
 pub fn isolines_many(mesh: &Mesh, u: &[f64], values: &[f64]) -> Result<Vec<Isoline>> {
     check_field(mesh, u)?;
-    let mut out = Vec::new();
-    for &t in values {
-        out.extend(isolines(mesh, u, t)?);
+    if let Some(t) = values.iter().find(|t| !t.is_finite()) {
+        return Err(HarmsegError::InvalidParameter(format!("isoline value {t} is not finite")));
     }
-    Ok(out)
+    Ok(level_sets(mesh, u, values, false).into_iter().flatten().collect())
 }
 
 pub(crate) fn level_set(mesh: &Mesh, u: &[f64], tau: f64) -> Vec<Isoline> {
+    trace(mesh, u, tau, 0..mesh.n_faces())
+}
+
+/// [`level_set`] of each of `taus`, in their order: one pass over the faces finds the faces
+/// each level straddles (`min u < tau <= max u` over the face's vertices), then each level is
+/// traced from those faces only, in increasing order as [`level_set`] meets them, so the result
+/// is the same. With `parallel`, the levels are traced on all cores.
+pub(crate) fn level_sets(mesh: &Mesh, u: &[f64], taus: &[f64], parallel: bool) -> Vec<Vec<Isoline>> {
+    let mut order: Vec<usize> = (0..taus.len()).collect();
+    order.sort_by(|&a, &b| taus[a].total_cmp(&taus[b]));
+    let sorted: Vec<f64> = order.iter().map(|&i| taus[i]).collect();
+    let faces = mesh.faces();
+    let straddled = |range: std::ops::Range<usize>| {
+        let mut starts: Vec<Vec<usize>> = vec![Vec::new(); taus.len()];
+        for f in range {
+            let t = faces[f];
+            let (a, b, c) = (u[t[0]], u[t[1]], u[t[2]]);
+            let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+            for &k in &order[sorted.partition_point(|&x| x <= lo)..sorted.partition_point(|&x| x <= hi)] {
+                starts[k].push(f);
+            }
+        }
+        starts
+    };
+    if !parallel {
+        let starts = straddled(0..faces.len());
+        return (0..taus.len()).map(|k| trace(mesh, u, taus[k], starts[k].iter().copied())).collect();
+    }
+    use rayon::prelude::*;
+    // Chunks of faces on all cores; each level's faces stay in increasing order (chunk by chunk).
+    let chunk = faces.len().div_ceil(4 * rayon::current_num_threads()).max(1);
+    let parts: Vec<Vec<Vec<usize>>> =
+        (0..faces.len().div_ceil(chunk)).into_par_iter().map(|c| straddled(c * chunk..((c + 1) * chunk).min(faces.len()))).collect();
+    (0..taus.len())
+        .into_par_iter()
+        .map(|k| trace(mesh, u, taus[k], parts.iter().flat_map(|p| p[k].iter().copied())))
+        .collect()
+}
+
+/// The level set `u = tau`, its components found from the faces of `starts` (increasing; every
+/// face the level straddles among them).
+fn trace(mesh: &Mesh, u: &[f64], tau: f64, starts: impl Iterator<Item = usize>) -> Vec<Isoline> {
     let v = mesh.vertices();
     let edges = mesh.edges();
     let ef = mesh.edge_faces();
     let fe = mesh.face_edges();
-    let above: Vec<bool> = u.iter().map(|&x| x >= tau).collect();
+    let above = |x: usize| u[x] >= tau;
     let crossed = |e: usize| {
         let [a, b] = edges[e];
-        above[a] != above[b]
+        above(a) != above(b)
     };
     let point = |e: usize| {
         let [a, b] = edges[e];
@@ -80,7 +121,7 @@ pub(crate) fn level_set(mesh: &Mesh, u: &[f64], tau: f64) -> Vec<Isoline> {
     // The two crossed edges of a straddling face.
     let face_crossed = |f: usize| -> Option<[usize; 2]> {
         let t = mesh.faces()[f];
-        let n_above = above[t[0]] as u8 + above[t[1]] as u8 + above[t[2]] as u8;
+        let n_above = above(t[0]) as u8 + above(t[1]) as u8 + above(t[2]) as u8;
         if n_above == 0 || n_above == 3 {
             return None;
         }
@@ -94,7 +135,7 @@ pub(crate) fn level_set(mesh: &Mesh, u: &[f64], tau: f64) -> Vec<Isoline> {
     };
     let mut visited = vec![false; mesh.n_faces()];
     let mut out = Vec::new();
-    for f0 in 0..mesh.n_faces() {
+    for f0 in starts {
         if visited[f0] {
             continue;
         }

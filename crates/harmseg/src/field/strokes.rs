@@ -1,7 +1,7 @@
 //! Strokes: validation and the path a stroke draws along the surface (METHOD.md sections 4-5;
 //! the Dijkstra rules are in `docs/CHOICES.md`).
 
-use crate::mesh::{Mesh, shortest_path};
+use crate::mesh::{shortest_path_in, Mesh, Workspace};
 use crate::error::{HarmsegError, Result};
 
 /// Checks every stroke: at least two vertices, all in range and on one connected component,
@@ -51,11 +51,12 @@ pub fn validate_strokes(mesh: &Mesh, strokes: &[Vec<usize>]) -> Result<()> {
 pub fn stroke_path(mesh: &Mesh, stroke: &[usize]) -> Result<Vec<usize>> {
     validate_strokes(mesh, &[stroke.to_vec()])?;
     let mut path = vec![stroke[0]];
+    let mut ws = Workspace::new(mesh.n_vertices());
     for w in stroke.windows(2) {
         if w[0] == w[1] {
             continue;
         }
-        let seg = shortest_path(mesh, w[0], w[1]).ok_or_else(|| {
+        let seg = shortest_path_in(mesh, w[0], w[1], &mut ws).ok_or_else(|| {
             HarmsegError::InvalidStroke(format!("no path along the mesh joins vertices {} and {}", w[0], w[1]))
         })?;
         path.extend_from_slice(&seg[1..]);

@@ -28,20 +28,49 @@ pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>
 }
 
 /// The shortest path along mesh edges from `a` to `b` (both included), `None` when `b` is not
-/// reachable (METHOD.md 5's stroke paths).
-pub(crate) fn shortest_path(mesh: &Mesh, a: usize, b: usize) -> Option<Vec<usize>> {
-    let (d, pred) = search(mesh, &[a], None, Some(b));
-    if !d[b].is_finite() {
+/// reachable (METHOD.md 5's stroke paths). `ws` is kept across calls: a drawn stroke's hundreds of
+/// short segments then cost their own searches, not an array of the mesh's size each.
+pub(crate) fn shortest_path_in(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) -> Option<Vec<usize>> {
+    ws.reset(mesh.n_vertices());
+    run(mesh, &[a], None, Some(b), ws);
+    if !ws.d[b].is_finite() {
         return None;
     }
     let mut path = vec![b];
     let mut x = b;
     while x != a {
-        x = pred[x];
+        x = ws.pred[x];
         path.push(x);
     }
     path.reverse();
     Some(path)
+}
+
+/// Dijkstra's distances and predecessors, reused across searches on one mesh: a search resets
+/// only the entries the previous one touched.
+pub(crate) struct Workspace {
+    d: Vec<f64>,
+    pred: Vec<usize>,
+    touched: Vec<usize>,
+}
+
+impl Workspace {
+    pub(crate) fn new(n: usize) -> Self {
+        Workspace { d: vec![f64::INFINITY; n], pred: vec![usize::MAX; n], touched: Vec::new() }
+    }
+
+    /// Every entry unreached again, for a mesh of `n` vertices.
+    fn reset(&mut self, n: usize) {
+        if self.d.len() != n {
+            *self = Workspace::new(n);
+            return;
+        }
+        for &v in &self.touched {
+            self.d[v] = f64::INFINITY;
+            self.pred[v] = usize::MAX;
+        }
+        self.touched.clear();
+    }
 }
 
 /// For every vertex, the index in `sources` of the source nearest along the edges (`usize::MAX`
@@ -71,12 +100,19 @@ pub(crate) fn nearest_source(mesh: &Mesh, sources: &[usize]) -> Vec<usize> {
 /// The one Dijkstra: distances and predecessors (`usize::MAX` for a source or an unreached
 /// vertex), stopping once `target` is settled.
 fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>) -> (Vec<f64>, Vec<usize>) {
+    let mut ws = Workspace::new(mesh.n_vertices());
+    run(mesh, sources, allowed, target, &mut ws);
+    (ws.d, ws.pred)
+}
+
+/// [`search`] into `ws` (reset), recording the vertices it reaches.
+fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>, ws: &mut Workspace) {
     let v = mesh.vertices();
-    let mut d = vec![f64::INFINITY; v.len()];
-    let mut pred = vec![usize::MAX; v.len()];
+    let Workspace { d, pred, touched } = ws;
     let mut heap = BinaryHeap::new();
     for &s in sources {
         d[s] = 0.0;
+        touched.push(s);
         heap.push(MinItem(0.0, s));
     }
     while let Some(MinItem(dx, x)) = heap.pop() {
@@ -92,11 +128,13 @@ fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Opti
             }
             let nd = dx + norm(sub(v[y], v[x]));
             if nd < d[y] {
+                if d[y] == f64::INFINITY {
+                    touched.push(y);
+                }
                 d[y] = nd;
                 pred[y] = x;
                 heap.push(MinItem(nd, y));
             }
         }
     }
-    (d, pred)
 }
