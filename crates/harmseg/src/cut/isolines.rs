@@ -205,3 +205,31 @@ fn trace(mesh: &Mesh, u: &[f64], tau: f64, starts: impl Iterator<Item = usize>) 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::{midpoint_subdivide, tube};
+
+    #[test]
+    fn level_sets_in_one_pass_equal_each_level_traced_alone() {
+        let m = midpoint_subdivide(&tube(16, 12, 3.0, true, |z| 1.0 + 0.3 * (2.0 * z).sin()));
+        // A field with several components per level: a wave along the tube and around it.
+        let u: Vec<f64> =
+            m.vertices().iter().map(|p| 0.5 + 0.3 * (2.1 * p[2]).sin() + 0.15 * (3.0 * p[1].atan2(p[0])).cos()).collect();
+        // Unsorted, repeated, and outside the field's range.
+        let taus = [0.6, 0.2, 0.5, 0.5, 0.95, -1.0, 0.35, 0.8];
+        for parallel in [false, true] {
+            let sets = level_sets(&m, &u, &taus, parallel);
+            assert_eq!(sets.len(), taus.len());
+            for (set, &tau) in sets.iter().zip(&taus) {
+                assert_eq!(set, &level_set(&m, &u, tau), "tau {tau}, parallel {parallel}");
+            }
+        }
+        assert!(sets_with_components(&m, &u) > taus.len(), "the field should give several components per level");
+    }
+
+    fn sets_with_components(m: &Mesh, u: &[f64]) -> usize {
+        [0.2, 0.35, 0.5, 0.6, 0.8].iter().map(|&t| level_set(m, u, t).len()).sum()
+    }
+}

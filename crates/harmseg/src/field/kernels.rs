@@ -18,7 +18,8 @@ pub(crate) const REFINE_FROM: usize = 150_000;
 /// A column of a half solve: its values (dense) and the ranges of rows where they may be nonzero,
 /// increasing. A sparse forward solve's column is nonzero only on the supernodes of its path up
 /// the elimination tree; the products below run over those rows only, in increasing order, so
-/// they give the dense loops' values (the terms they skip are zeros) at a fraction of the cost.
+/// they give the dense loops' values bit for bit (the terms they skip are zeros; a product with
+/// no common row is -0.0 where the dense loop gives 0.0) at a fraction of the cost.
 pub(crate) struct HalfColumn {
     pub x: Vec<f64>,
     pub rows: Vec<std::ops::Range<usize>>,
@@ -148,4 +149,46 @@ pub(crate) fn penalty_residual(r: &mut [f64], u: &[f64], cons: &[Constraint], mu
         rnorm = rnorm.max(x.abs());
     }
     rnorm
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A column with the given nonzero row ranges, values from a fixed sequence.
+    fn column(n: usize, rows: &[std::ops::Range<usize>], seed: f64) -> HalfColumn {
+        let mut x = vec![0.0; n];
+        for (k, i) in rows.iter().flat_map(|r| r.clone()).enumerate() {
+            x[i] = ((k as f64 + seed) * 0.7548776662).fract() - 0.5;
+        }
+        HalfColumn { x, rows: rows.to_vec() }
+    }
+
+    fn dense_dot(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| x * y).sum()
+    }
+
+    #[test]
+    fn half_columns_products_equal_the_dense_loops_bit_for_bit() {
+        let n = 40;
+        let a = column(n, &[2..5, 9..14, 20..31, 36..40], 0.1);
+        let b = column(n, &[0..2, 9..14, 31..36, 36..40], 0.3);
+        let c = column(n, &[20..31], 0.7);
+        let full = HalfColumn::dense(column(n, &[0..n], 0.9).x);
+        let t: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        // Bit for bit, but for the sign of a zero (no common row: -0.0 against the dense 0.0).
+        let same = |x: f64, y: f64| if x == 0.0 { y == 0.0 } else { x.to_bits() == y.to_bits() };
+        for (p, q) in [(&a, &b), (&b, &a), (&a, &c), (&b, &c), (&a, &full), (&full, &c), (&full, &full)] {
+            assert!(same(p.dot_column(q), dense_dot(&p.x, &q.x)));
+            assert!(same(p.dot(&t), dense_dot(&p.x, &t)));
+        }
+        assert_ne!(a.dot_column(&b), 0.0, "the columns share rows");
+        let mut out = t.clone();
+        let mut want = t.clone();
+        a.add_to(1.5, &mut out);
+        for (w, y) in want.iter_mut().zip(&a.x) {
+            *w += 1.5 * y;
+        }
+        assert_eq!(out, want);
+    }
 }

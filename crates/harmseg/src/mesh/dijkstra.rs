@@ -138,3 +138,27 @@ fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::{grid_plane, midpoint_subdivide};
+
+    #[test]
+    fn a_reused_workspace_finds_the_paths_of_fresh_searches() {
+        let m = midpoint_subdivide(&grid_plane(9, 7, 2.0, 1.5));
+        let n = m.n_vertices();
+        let mut ws = Workspace::new(n);
+        let pairs: Vec<(usize, usize)> = (0..40).map(|k| ((k * 37 + 5) % n, (k * 91 + 17) % n)).filter(|(a, b)| a != b).collect();
+        for &(a, b) in &pairs {
+            let reused = shortest_path_in(&m, a, b, &mut ws);
+            let fresh = shortest_path_in(&m, a, b, &mut Workspace::new(n));
+            assert_eq!(reused, fresh, "{a} -> {b}");
+            let p = reused.unwrap();
+            assert_eq!((p[0], *p.last().unwrap()), (a, b));
+        }
+        // A workspace of another mesh's size is rebuilt, not indexed out of range.
+        let small = grid_plane(2, 2, 1.0, 1.0);
+        assert_eq!(shortest_path_in(&small, 0, 8, &mut ws).map(|p| p.len()), Some(3));
+    }
+}
