@@ -27,6 +27,7 @@ pub(crate) struct HalfColumn {
 
 impl HalfColumn {
     /// A dense column (every row may be nonzero).
+    #[allow(clippy::single_range_in_vec_init)] // one range of rows, not a Vec of the rows
     pub fn dense(x: Vec<f64>) -> Self {
         let n = x.len();
         HalfColumn { x, rows: vec![0..n] }

@@ -27,6 +27,10 @@
 //! Several components are kept: each stroke acts on its own component (the Segmenter cuts the
 //! connected piece of the part that holds the stroke), the others keep their part.
 //!
+//! A file none of these steps would change (most files) takes a fast path, `already_clean`: the
+//! checks that every step would find nothing, on two threads, with the edges built once and kept
+//! for the mesh (docs/BENCHMARKS.md, "Loading a 1M-face mesh").
+//!
 //! With [`LoadOptions::strict`] nothing is repaired: the file's triangles (welded if asked) must
 //! pass [`Mesh::new`]'s validation, which refuses every defect above with a message naming it.
 
