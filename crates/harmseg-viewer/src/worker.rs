@@ -171,15 +171,11 @@ pub fn lower_priority() {
     }
     #[cfg(target_os = "linux")]
     {
-        extern "C" {
-            fn setpriority(which: i32, who: u32, prio: i32) -> i32;
-            fn gettid() -> i32;
-        }
         // SAFETY: two system calls on the calling thread's own id; no memory is shared.
         unsafe {
-            let tid = gettid();
-            // PRIO_PROCESS (0) with a thread id sets that thread's nice value.
-            let _ = setpriority(0, tid as u32, nice);
+            let tid = libc::gettid();
+            // PRIO_PROCESS with a thread id sets that thread's nice value.
+            let _ = libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice);
         }
     }
 }

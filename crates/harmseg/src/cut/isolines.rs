@@ -226,10 +226,7 @@ mod tests {
                 assert_eq!(set, &level_set(&m, &u, tau), "tau {tau}, parallel {parallel}");
             }
         }
-        assert!(sets_with_components(&m, &u) > taus.len(), "the field should give several components per level");
-    }
-
-    fn sets_with_components(m: &Mesh, u: &[f64]) -> usize {
-        [0.2, 0.35, 0.5, 0.6, 0.8].iter().map(|&t| level_set(m, u, t).len()).sum()
+        let components: usize = [0.2, 0.35, 0.5, 0.6, 0.8].iter().map(|&t| level_set(&m, &u, t).len()).sum();
+        assert!(components > taus.len(), "the field should give several components per level");
     }
 }

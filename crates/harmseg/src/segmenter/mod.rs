@@ -767,7 +767,7 @@ impl Segmenter {
         let current = seg
             .ctx
             .as_ref()
-            .is_some_and(|c| c.new_label == self.n_parts && (Arc::ptr_eq(&c.base_labels, &self.labels) || c.base_labels == self.labels));
+            .is_some_and(|c| c.new_label == self.n_parts && c.base_labels == self.labels);
         if !current {
             return Err(HarmsegError::InvalidParameter(
                 "this cut was not proposed from the Segmenter's current parts (a stale proposal after \
