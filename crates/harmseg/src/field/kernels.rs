@@ -72,8 +72,20 @@ impl HalfColumn {
 /// each row), `i` a permuted index: a sparse forward solve that touches only the supernodes on the
 /// path from `i`'s up the elimination tree (the rest of the result is 0).
 pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], i: usize) -> HalfColumn {
-    let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
     let mut x = vec![0.0; super_of_row.len()];
+    let rows = sparse_forward_in(sn, l, super_of_row, i, &mut x);
+    HalfColumn { x, rows }
+}
+
+/// [`sparse_forward`] into `x`, which must be zero (n entries); returns the row ranges it wrote.
+pub(crate) fn sparse_forward_in(
+    sn: &SymbolicSupernodalCholesky<usize>,
+    l: &[f64],
+    super_of_row: &[u32],
+    i: usize,
+    x: &mut [f64],
+) -> Vec<std::ops::Range<usize>> {
+    let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
     let mut rows = Vec::new();
     x[i] = 1.0;
     let mut s = super_of_row[i] as usize;
@@ -116,7 +128,7 @@ pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], 
             None => break,
         }
     }
-    HalfColumn { x, rows }
+    rows
 }
 
 /// The supernode of each (permuted) row of a supernodal analysis, for [`sparse_forward`]; empty

@@ -22,10 +22,12 @@ use crate::progress::Progress;
 use super::weights::{edge_weight_values, WeightKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Conj, Mat, Par, Side};
+use faer::reborrow::ReborrowMut;
+use faer::{Conj, Mat, MatMut, Par, Side};
 
 /// The factor of the one-ring `M` of one mesh and symmetric weight kind (see the module's doc).
 pub struct OneRingSolver {
@@ -36,6 +38,8 @@ pub struct OneRingSolver {
     kval: Vec<f64>,
     /// `D` (the weights' row sums).
     d: Vec<f64>,
+    /// `D` in the factor's order (the Woodbury columns are kept in that order).
+    dp: Vec<f64>,
     mu: f64,
     symbolic: SymbolicCholesky<usize>,
     factor: Vec<f64>,
@@ -44,7 +48,7 @@ pub struct OneRingSolver {
     super_of_row: Vec<u32>,
     component_root: Vec<usize>,
     vertex_component: Vec<usize>,
-    /// `D M^-1 [e_r a]` of each component's root, kept (stroke-independent) when the mesh has
+    /// `D M^-1 [e_r a]` of each component's root, in the factor's order, kept (stroke-independent) when the mesh has
     /// at most [`CACHED_COMPONENTS`] components.
     root_y: Vec<Mat<f64>>,
     /// Iterative refinement steps (at most; each stops early once converged).
@@ -167,12 +171,17 @@ impl OneRingSolver {
         }
         let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
         let super_of_row = super::kernels::supernode_of_rows(&symbolic, n);
+        let dp = match symbolic.perm() {
+            Some(p) => p.arrays().0.iter().map(|&v| d[v]).collect(),
+            None => d.clone(),
+        };
         let mut s = OneRingSolver {
             n,
             col_ptr,
             row_idx,
             kval,
             d,
+            dp,
             mu,
             symbolic,
             factor,
@@ -198,34 +207,56 @@ impl OneRingSolver {
         let n = self.n;
         8 * (self.factor.len() + 2 * self.kval.len() + self.col_ptr.len() + 4 * n)
             + 4 * self.super_of_row.len()
-            + 8 * 6 * n
+            + 8 * 7 * n
             + self.root_y.iter().map(|y| 8 * y.nrows() * y.ncols()).sum::<usize>()
     }
 
-    /// The columns `e_r` and `a = K e_r / d_r^2` of component `c`'s root.
-    fn root_u(&self, c: usize) -> Mat<f64> {
-        let r = self.component_root[c];
-        let mut u = Mat::<f64>::zeros(self.n, 2);
-        u[(r, 0)] = 1.0;
-        let dr2 = self.d[r] * self.d[r];
-        for p in self.col_ptr[r]..self.col_ptr[r + 1] {
-            u[(self.row_idx[p], 1)] = self.kval[p] / dr2;
-        }
-        u
+    /// The factor's permutation as `(fwd, inv)`: the vertex at position `k` of the factor's order
+    /// is `fwd[k]`, vertex `v` sits at `inv[v]` (`None`: the identity).
+    fn perm(&self) -> Option<(&[usize], &[usize])> {
+        self.symbolic.perm().map(|p| p.arrays())
     }
 
-    /// `D M^-1` of [`OneRingSolver::root_u`].
+    /// Vertex `v`'s position in the factor's order.
+    fn position(&self, v: usize) -> usize {
+        self.perm().map_or(v, |(_, inv)| inv[v])
+    }
+
+    /// `x` (one value per vertex) in the factor's order, as a column.
+    fn to_factor_order(&self, x: &[f64]) -> Mat<f64> {
+        match self.perm() {
+            Some((fwd, _)) => Mat::from_fn(self.n, 1, |k, _| x[fwd[k]]),
+            None => Mat::from_fn(self.n, 1, |k, _| x[k]),
+        }
+    }
+
+    /// A column in the factor's order back to one value per vertex.
+    fn from_factor_order(&self, x: &Mat<f64>) -> Vec<f64> {
+        match self.perm() {
+            Some((_, inv)) => inv.iter().map(|&k| x[(k, 0)]).collect(),
+            None => (0..self.n).map(|k| x[(k, 0)]).collect(),
+        }
+    }
+
+    /// `D M^-1 [e_r a]` of component `c`'s root, `a = K e_r / d_r^2`, in the factor's order.
     fn root_columns(&self, c: usize) -> Result<Mat<f64>> {
-        let mut y = self.root_u(c);
-        self.msolve(&mut y)?;
-        self.dscale(&mut y);
+        let r = self.component_root[c];
+        let mut y = Mat::<f64>::zeros(self.n, 2);
+        y[(self.position(r), 0)] = 1.0;
+        let dr2 = self.d[r] * self.d[r];
+        for p in self.col_ptr[r]..self.col_ptr[r + 1] {
+            y[(self.position(self.row_idx[p]), 1)] = self.kval[p] / dr2;
+        }
+        self.psolve(y.as_mut())?;
+        self.dscale(y.as_mut());
         Ok(y)
     }
 
-    fn dscale(&self, y: &mut Mat<f64>) {
+    /// Rows times `D`, in the factor's order.
+    fn dscale(&self, mut y: MatMut<'_, f64>) {
         for j in 0..y.ncols() {
-            for i in 0..self.n {
-                y[(i, j)] *= self.d[i];
+            for (x, &d) in y.rb_mut().col_mut(j).iter_mut().zip(&self.dp) {
+                *x *= d;
             }
         }
     }
@@ -235,53 +266,58 @@ impl OneRingSolver {
         self.symbolic.len_val()
     }
 
-    /// `M^-1` on the columns of `x`, in place.
-    fn msolve(&self, x: &mut Mat<f64>) -> Result<()> {
-        // Sequential: faer's threaded supernodal solve took 6x longer for 4 right-hand sides
-        // (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one; two halves
-        // of 14 columns on two threads took as long as one thread (141 against 135 ms at 221k).
-        let llt = LltRef::new(&self.symbolic, &self.factor);
-        let mut buf = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq)).map_err(oom)?;
-        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), Par::Seq, MemStack::new(&mut buf));
+    /// `(L L^T)^-1` on the columns of `x`, in place, in the factor's order (`M^-1` without the
+    /// permutations). Sequential: faer's threaded supernodal solve took 6x longer for 4
+    /// right-hand sides (477 ms against 81 ms at 221k vertices, 2 cores) and gained nothing for one.
+    fn psolve(&self, x: MatMut<'_, f64>) -> Result<()> {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) => {
+                let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq)).map_err(oom)?;
+                SupernodalLltRef::<usize, f64>::new(sn, &self.factor).solve_in_place_with_conj(Conj::No, x, Par::Seq, MemStack::new(&mut buf));
+            }
+            SymbolicCholeskyRaw::Simplicial(sy) => {
+                let mut buf = MemBuffer::try_new(sy.solve_in_place_scratch::<f64>(x.ncols())).map_err(oom)?;
+                SimplicialLltRef::<usize, f64>::new(sy, &self.factor).solve_in_place_with_conj(Conj::No, x, Par::Seq, MemStack::new(&mut buf));
+            }
+        }
         Ok(())
     }
 
-    /// `M^-1 [e_v ...]` of the vertices `vs`: a sparse forward solve up the elimination tree for
-    /// each (only the supernodes on its path), then one multi-column backward solve; full solves
-    /// for a simplicial factor. A later stroke's field with 14 constrained vertices took 987 ms
-    /// this way against 1,349 ms with one full multi-column solve at 885k vertices (306 against
-    /// 332 ms at 221k; `examples/update_timing.rs`, the "solve" stage, one run each; end to end
-    /// from Python the difference was within the runs' spread).
-    fn minv_units(&self, vs: &[usize]) -> Result<Mat<f64>> {
-        let n = self.n;
-        let k = vs.len();
+    /// `M^-1 [e_v ...]` of the vertices `vs` into `y` (zero, n by `vs.len()`), in the factor's
+    /// order: a sparse forward solve up the elimination tree for each (only the supernodes on its
+    /// path), then one multi-column backward solve; a full solve for a simplicial factor. From
+    /// [`super::kernels::PARALLEL_FROM`] vertices the columns go in two halves on two threads
+    /// (a 14-column backward solve took 450 ms on one thread, 340 ms as two halves, at 885k
+    /// vertices, 2 cores; docs/BENCHMARKS.md).
+    fn minv_units(&self, vs: &[usize], y: MatMut<'_, f64>) -> Result<()> {
         let sn = match self.symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sn) if self.super_of_row.len() == n => sn,
+            SymbolicCholeskyRaw::Supernodal(sn) if self.super_of_row.len() == self.n => sn,
             _ => {
-                let mut y = Mat::<f64>::zeros(n, k);
+                let mut y = y;
                 for (j, &v) in vs.iter().enumerate() {
-                    y[(v, j)] = 1.0;
+                    y[(self.position(v), j)] = 1.0;
                 }
-                self.msolve(&mut y)?;
-                return Ok(y);
+                return self.psolve(y);
             }
         };
-        let inv = self.symbolic.perm().map(|p| p.arrays().1);
-        let mut z = Mat::<f64>::zeros(n, k);
-        for (j, &v) in vs.iter().enumerate() {
-            let y = super::kernels::sparse_forward(sn, &self.factor, &self.super_of_row, inv.map_or(v, |inv| inv[v]));
-            let mut col = z.col_mut(j);
-            for i in y.rows.iter().flat_map(|r| r.clone()) {
-                col[i] = y.x[i];
+        let half = |mut y: MatMut<'_, f64>, vs: &[usize]| -> Result<()> {
+            for (j, &v) in vs.iter().enumerate() {
+                let col = y.rb_mut().col_mut(j).try_as_col_major_mut().map(|c| c.as_slice_mut());
+                let col = col.ok_or_else(|| HarmsegError::Failed("internal: a column is not contiguous".into()))?;
+                super::kernels::sparse_forward_in(sn, &self.factor, &self.super_of_row, self.position(v), col);
             }
+            let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(vs.len(), Par::Seq)).map_err(oom)?;
+            SupernodalLltRef::<usize, f64>::new(sn, &self.factor).l_transpose_solve_with_conj(Conj::No, y, Par::Seq, MemStack::new(&mut buf));
+            Ok(())
+        };
+        if self.n >= super::kernels::PARALLEL_FROM && vs.len() >= 2 {
+            let h = vs.len() / 2;
+            let (a, b) = y.split_at_col_mut(h);
+            let (ra, rb) = rayon::join(|| half(a, &vs[..h]), || half(b, &vs[h..]));
+            ra.and(rb)
+        } else {
+            half(y, vs)
         }
-        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.factor);
-        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(k, Par::Seq)).map_err(oom)?;
-        llt.l_transpose_solve_with_conj(Conj::No, z.as_mut(), Par::Seq, MemStack::new(&mut buf));
-        Ok(match inv {
-            Some(inv) => Mat::<f64>::from_fn(n, k, |i, j| z[(inv[i], j)]),
-            None => z,
-        })
     }
 
     /// `y = K x`.
@@ -293,7 +329,8 @@ impl OneRingSolver {
 
     /// The least-squares field `min |L u|^2 + W^2 sum ((u_c - x_c)^2)` (a vertex given twice is
     /// penalized twice; a component without a constraint gets 0), as [`crate::FieldSolver`] with
-    /// `Formulation::LeastSquares { weight }`.
+    /// `Formulation::LeastSquares { weight }`. The Woodbury system is solved in the factor's
+    /// order; the field is permuted back once at the end.
     pub fn solve(&self, constraints: &[Constraint], weight: f64) -> Result<Vec<f64>> {
         let n = self.n;
         let w2 = weight * weight;
@@ -307,17 +344,19 @@ impl OneRingSolver {
         // Y = D M^-1 U with U = [e_c ..., then e_r, a = K e_r / d_r^2 for each covered component];
         // the roots' columns are kept from the factorization.
         let vs: Vec<usize> = cons.iter().map(|c| c.0).collect();
-        let mut yc = self.minv_units(&vs)?;
-        self.dscale(&mut yc);
         let mut y = Mat::<f64>::zeros(n, k);
-        y.as_mut().submatrix_mut(0, 0, n, nc).copy_from(&yc);
-        drop(yc);
+        self.minv_units(&vs, y.as_mut().submatrix_mut(0, 0, n, nc))?;
+        self.dscale(y.as_mut().submatrix_mut(0, 0, n, nc));
         for (t, &c) in covered.iter().enumerate() {
+            let computed;
             let yr = match self.root_y.get(c) {
-                Some(yr) => yr.clone(),
-                None => self.root_columns(c)?,
+                Some(yr) => yr,
+                None => {
+                    computed = self.root_columns(c)?;
+                    &computed
+                }
             };
-            y.as_mut().submatrix_mut(0, nc + 2 * t, n, 2).copy_from(&yr);
+            y.as_mut().submatrix_mut(0, nc + 2 * t, n, 2).copy_from(yr);
         }
         // S (block diagonal).
         let mut s = Mat::<f64>::zeros(k, k);
@@ -337,11 +376,9 @@ impl OneRingSolver {
         lu.solve_in_place(w.as_mut());
         // u = M^-1 D Y w.
         let mut u = combine(&y, &w, None);
-        for i in 0..n {
-            u[(i, 0)] *= self.d[i];
-        }
-        self.msolve(&mut u)?;
-        let mut u: Vec<f64> = (0..n).map(|i| u[(i, 0)]).collect();
+        self.dscale(u.as_mut());
+        self.psolve(u.as_mut())?;
+        let mut u = self.from_factor_order(&u);
         let bnorm = cons.iter().zip(&mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
         for _ in 0..self.refine_steps {
             // r = b - A u, A u = L^T L u + W^2 sum m e_c u_c, L = D^-1 K (K symmetric).
@@ -354,24 +391,21 @@ impl OneRingSolver {
             if rnorm <= 1e-15 * bnorm {
                 break;
             }
-            // h = D M^-1 r, y' = (I + S G)^-1 S Y^T h, d = M^-1 D (h - Y y').
-            let mut h = Mat::<f64>::from_fn(n, 1, |i, _| r[i]);
-            self.msolve(&mut h)?;
-            for i in 0..n {
-                h[(i, 0)] *= self.d[i];
-            }
+            // h = D M^-1 r, y' = (I + S G)^-1 S Y^T h, d = M^-1 D (h - Y y'), in the factor's order.
+            let mut h = self.to_factor_order(&r);
+            self.psolve(h.as_mut())?;
+            self.dscale(h.as_mut());
             let gq = Mat::<f64>::from_fn(k, 1, |j, _| coldot(&y, j, &h, 0));
             let mut yy = &s * &gq;
             lu.solve_in_place(yy.as_mut());
             let mut dd = combine(&y, &yy, Some(&h));
-            for i in 0..n {
-                dd[(i, 0)] *= self.d[i];
-            }
-            self.msolve(&mut dd)?;
+            self.dscale(dd.as_mut());
+            self.psolve(dd.as_mut())?;
+            let dd = self.from_factor_order(&dd);
             let (mut dn, mut un) = (0.0f64, 0.0f64);
-            for (i, ui) in u.iter_mut().enumerate() {
-                *ui += dd[(i, 0)];
-                dn = dn.max(dd[(i, 0)].abs());
+            for (ui, &di) in u.iter_mut().zip(&dd) {
+                *ui += di;
+                dn = dn.max(di.abs());
                 un = un.max(ui.abs());
             }
             if dn <= 1e-14 * un {
