@@ -36,7 +36,13 @@ pub struct Mesh {
     /// The options it was built with by [`Mesh::from_arrays`] / [`Mesh::load_with`] (`None`
     /// from [`Mesh::new`]).
     load_options: Option<LoadOptions>,
+    /// The face across each of a face's edges, in [`Mesh::face_edges`]' order ([`NO_FACE_32`]
+    /// on a boundary), built on first use by [`Mesh::flood_faces`].
+    face_adjacency: std::sync::OnceLock<Vec<[u32; 3]>>,
 }
+
+/// [`NO_FACE`] in the flat face adjacency.
+const NO_FACE_32: u32 = u32::MAX;
 
 impl Mesh {
     /// Builds and validates a mesh from `(n,3)` vertices and `(m,3)` faces (0-based indices).
@@ -191,6 +197,7 @@ impl Mesh {
             n_components,
             origin: None,
             load_options: None,
+            face_adjacency: std::sync::OnceLock::new(),
         })
     }
 
@@ -423,22 +430,40 @@ impl Mesh {
     /// outside it are not taken): a flood fill over the faces, as a mask.
     pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
         let mut reached = vec![false; self.faces.len()];
-        let mut queue = std::collections::VecDeque::new();
+        let mut stack: Vec<u32> = Vec::new();
         for f in seeds {
             if inside(f) && !reached[f] {
                 reached[f] = true;
-                queue.push_back(f);
+                stack.push(f as u32);
             }
         }
-        while let Some(f) = queue.pop_front() {
-            for g in self.face_neighbours(f) {
-                if !reached[g] && inside(g) {
-                    reached[g] = true;
-                    queue.push_back(g);
+        // Depth first over a flat adjacency (the mask is the same in any order): at 885k
+        // vertices, 45 ms where a queue over `face_neighbours` took 100 ms (docs/BENCHMARKS.md).
+        let adj = self.face_adjacency();
+        while let Some(f) = stack.pop() {
+            for &g in &adj[f as usize] {
+                if g != NO_FACE_32 && !reached[g as usize] && inside(g as usize) {
+                    reached[g as usize] = true;
+                    stack.push(g);
                 }
             }
         }
         reached
+    }
+    /// The face across each of every face's edges ([`NO_FACE_32`] on a boundary), built once.
+    /// Face ids fit in `u32`: 2^32 faces would take 96 GiB for their corners alone.
+    fn face_adjacency(&self) -> &[[u32; 3]] {
+        self.face_adjacency.get_or_init(|| {
+            (0..self.faces.len())
+                .map(|f| {
+                    self.face_edges[f].map(|e| {
+                        let [a, b] = self.edge_faces[e];
+                        let o = if a == f { b } else { a };
+                        if o == NO_FACE { NO_FACE_32 } else { o as u32 }
+                    })
+                })
+                .collect()
+        })
     }
     /// The edge-connected pieces of the faces in `set`, each its sorted face list, in the order
     /// of their lowest face.
@@ -706,4 +731,60 @@ pub(crate) fn bucketed<T: Ord + Copy + Default, I: Iterator<Item = (usize, T)>>(
         }
     }
     (start, out)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::mesh::shapes::{grid_plane, tube};
+    use crate::mesh::{Mesh, NO_FACE};
+
+    /// The faces reached from `seeds` inside `mask`: a breadth-first search straight over
+    /// `edge_faces`, the reference for `flood_faces`.
+    fn reference_flood(m: &Mesh, seeds: &[usize], mask: &[bool]) -> Vec<bool> {
+        let mut reached = vec![false; m.n_faces()];
+        let mut queue: std::collections::VecDeque<usize> = seeds.iter().copied().filter(|&f| mask[f]).collect();
+        for &f in &queue {
+            reached[f] = true;
+        }
+        while let Some(f) = queue.pop_front() {
+            for e in m.face_edges()[f] {
+                for g in m.edge_faces()[e] {
+                    if g != NO_FACE && g != f && mask[g] && !reached[g] {
+                        reached[g] = true;
+                        queue.push_back(g);
+                    }
+                }
+            }
+        }
+        reached
+    }
+
+    #[test]
+    fn flood_faces_reaches_what_a_breadth_first_search_reaches() {
+        // An open plane (boundary edges) and a closed tube, masks of several densities: the
+        // mask's pieces are many at low density, one at high.
+        let meshes = [grid_plane(30, 20, 3.0, 2.0), tube(24, 30, 3.0, true, |_| 1.0)];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut pieces_seen = 0;
+        for m in &meshes {
+            let nf = m.n_faces();
+            for density in [35u64, 55, 80, 100] {
+                let mask: Vec<bool> = (0..nf).map(|_| next() % 100 < density).collect();
+                let seeds: Vec<usize> = (0..3).map(|_| (next() % nf as u64) as usize).collect();
+                let got = m.flood_faces(seeds.iter().copied(), |f| mask[f]);
+                let want = reference_flood(m, &seeds, &mask);
+                assert_eq!(got, want, "density {density} on a mesh of {nf} faces");
+                assert!(got.iter().zip(&mask).all(|(g, k)| !g || *k), "a reached face outside the mask");
+                pieces_seen += usize::from(want.iter().any(|&r| r) && want.iter().filter(|&&r| r).count() < mask.iter().filter(|&&k| k).count());
+            }
+        }
+        // Some floods stop at the mask's gaps (the test is not only of full masks).
+        assert!(pieces_seen >= 2, "{pieces_seen}");
+    }
 }
