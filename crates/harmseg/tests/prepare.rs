@@ -211,3 +211,65 @@ fn eviction_respects_a_small_budget() {
     assert!(big.cache_bytes() > budget);
 }
 
+
+/// A Segmenter on `m` whose parts all take the one-ring route and get a proxy (the thresholds
+/// of large parts, lowered to this small tube).
+fn large_part_segmenter(m: &Arc<Mesh>) -> Segmenter {
+    let mut s = Segmenter::new(m.clone(), Params::default()).unwrap();
+    s.set_one_ring_from(0);
+    s.set_preview(0, 200);
+    s
+}
+
+#[test]
+fn prepare_builds_the_proxy_and_the_one_ring_factor_together_as_proposals_would() {
+    // `prepare` builds a large part's proxy and one-ring factor on two threads; the proposals
+    // after it must be those of a Segmenter that built them one at a time, when first needed.
+    let m = two_necks();
+    let mut s = large_part_segmenter(&m);
+    let st = stages_of(|p| s.prepare(None, p).unwrap());
+    for want in ["weights", "assembly", "ordering", "factorization"] {
+        assert!(st.iter().any(|x| x == want), "prepare did not report {want}: {st:?}");
+    }
+    // Both are kept: neither a preview nor a proposal builds anything now.
+    let n = s.cache_len();
+    let mut preview = None;
+    let st = stages_of(|p| preview = Some(s.preview_with(&[first_stroke()], p).unwrap()));
+    assert!(!st.iter().any(|x| x == "factorization" || x == "assembly"), "the preview built something: {st:?}");
+    let mut exact = None;
+    let st = stages_of(|p| exact = Some(s.propose_with(&[first_stroke()], p).unwrap()));
+    assert!(!st.iter().any(|x| x == "factorization" || x == "assembly"), "the proposal built something: {st:?}");
+    assert_eq!(s.cache_len(), n);
+    assert_eq!(s.last_route(), Some(SolveMethod::OneRing));
+    let (preview, exact) = (preview.unwrap(), exact.unwrap());
+    assert!(preview.preview && !exact.preview);
+    // As built on demand, one at a time.
+    let mut t = large_part_segmenter(&m);
+    let want_preview = t.preview(&[first_stroke()]).unwrap();
+    let want_exact = t.propose(&[first_stroke()]).unwrap();
+    assert!(want_preview.preview);
+    assert!(preview.field == want_preview.field && preview.labels == want_preview.labels, "the preview differs");
+    assert!(exact.field == want_exact.field && exact.labels == want_exact.labels, "the proposal differs");
+}
+
+#[test]
+fn a_cancelled_parallel_prepare_keeps_nothing_half_built() {
+    let m = two_necks();
+    let want = large_part_segmenter(&m).propose(&[first_stroke()]).unwrap();
+    for stage in ["assembly", "ordering", "factorization"] {
+        let cancel = AtomicBool::new(false);
+        let report = |st: &str, _: f32| {
+            if st == stage {
+                cancel.store(true, Ordering::Relaxed);
+            }
+        };
+        let mut s = large_part_segmenter(&m);
+        let r = s.prepare(None, &Progress { report: &report, cancel: &cancel });
+        assert!(matches!(r, Err(HarmsegError::Cancelled)), "cancel at {stage}: {r:?}");
+        let got = s.propose(&[first_stroke()]).unwrap();
+        assert!(got.field == want.field && got.labels == want.labels, "after a cancel at {stage}, the proposal differs");
+        s.prepare(None, &Progress::none()).unwrap();
+        let again = s.propose(&[first_stroke()]).unwrap();
+        assert!(again.labels == want.labels, "after a cancel at {stage} and a prepare, the proposal differs");
+    }
+}

@@ -8,7 +8,7 @@ use self::cache::{CacheKey, LruCache, WeightKey};
 use crate::mesh::{Mesh, PartKey, Region};
 use crate::cut::{BinaryCut, Boundary, CutContext, CutInput, FaceGraph, Params, Segmentation, binary_cut, cut_from_field, field_constraints, stroke_paths};
 use crate::error::{HarmsegError, Result};
-use crate::field::{FieldSolve, FieldSolver, OneRingSolver, ProxySolver, SolveMethod, SymbolicSystem, validate_strokes};
+use crate::field::{FieldSolve, FieldSolver, Formulation, OneRingSolver, ProxySolver, SolveMethod, SymbolicSystem, WeightKind, validate_strokes};
 use crate::progress::Progress;
 use std::sync::Arc;
 
@@ -367,19 +367,7 @@ impl Segmenter {
             };
             let built = match cached {
                 Some(s) => s,
-                None => {
-                    let s = match OneRingSolver::with_progress(&region.mesh, kind, progress) {
-                        Ok(s) => Some(Arc::new(s)),
-                        Err(e @ HarmsegError::Cancelled) => return Err(e),
-                        // Asked for by name: say why it cannot serve this part.
-                        Err(e) if self.solve_method == SolveMethod::OneRing => return Err(e),
-                        // Auto: not positive definite (or out of memory): the two-ring solver.
-                        Err(_) => None,
-                    };
-                    let bytes = s.as_ref().map_or(64, |s| s.bytes());
-                    self.cache.insert(okey, Cached::OneRing(s.clone()), bytes);
-                    s
-                }
+                None => self.store_one_ring(okey, OneRingSolver::with_progress(&region.mesh, kind, progress))?,
             };
             // (A cached `None` comes from `Auto` only: `OneRing` returned the error above, and
             // changing the method empties the cache.)
@@ -425,20 +413,74 @@ impl Segmenter {
         if region.mesh.n_vertices() < self.preview_from {
             return Ok(None);
         }
-        let (kind, formulation) = (self.params.kind, self.params.formulation);
-        let key = CacheKey::Proxy(region.key.clone(), WeightKey::from(kind), formulation.kind(), self.proxy_vertices);
+        let key = self.proxy_key(region);
         if let Some(Cached::Proxy(p)) = self.cache.get(&key) {
             return Ok(p);
         }
-        let built = match ProxySolver::build(&region.mesh, self.proxy_vertices, kind, formulation, progress) {
-            Ok(p) => Some(Arc::new(p)),
-            Err(e @ HarmsegError::Cancelled) => return Err(e),
-            // No usable proxy: this part's previews are exact.
-            Err(_) => None,
-        };
+        let built = build_proxy(&region.mesh, self.proxy_vertices, self.params.kind, self.params.formulation, progress)?;
+        Ok(self.store_proxy(key, built))
+    }
+
+    fn proxy_key(&self, region: &Region) -> CacheKey {
+        CacheKey::Proxy(region.key.clone(), WeightKey::from(self.params.kind), self.params.formulation.kind(), self.proxy_vertices)
+    }
+
+    fn store_proxy(&mut self, key: CacheKey, built: Option<Arc<ProxySolver>>) -> Option<Arc<ProxySolver>> {
         let bytes = built.as_ref().map_or(64, |p| p.bytes());
         self.cache.insert(key, Cached::Proxy(built.clone()), bytes);
-        Ok(built)
+        built
+    }
+
+    /// The one-ring factor as the cache keeps it: `None` when `Auto` cannot use it on this part
+    /// (not positive definite, out of memory); the error when it was asked for by name.
+    fn store_one_ring(&mut self, key: CacheKey, built: Result<OneRingSolver>) -> Result<Option<Arc<OneRingSolver>>> {
+        let s = match built {
+            Ok(s) => Some(Arc::new(s)),
+            Err(e @ HarmsegError::Cancelled) => return Err(e),
+            // Asked for by name: say why it cannot serve this part.
+            Err(e) if self.solve_method == SolveMethod::OneRing => return Err(e),
+            // Auto: not positive definite (or out of memory): the two-ring solver.
+            Err(_) => None,
+        };
+        let bytes = s.as_ref().map_or(64, |s| s.bytes());
+        self.cache.insert(key, Cached::OneRing(s.clone()), bytes);
+        Ok(s)
+    }
+
+    /// [`Segmenter::prepare`] of one region: its proxy and its exact factor. When the part takes
+    /// the one-ring route and neither is cached, the two are built on two threads: they are
+    /// independent, and the proxy's clustering (single-threaded) then overlaps the one-ring
+    /// ordering (single-threaded too). At 885k vertices `prepare` took 9.7 s one after the
+    /// other (docs/BENCHMARKS.md, "Loading and preparing").
+    fn prepare_region(&mut self, region: &Arc<Region>, progress: &Progress) -> Result<()> {
+        let (kind, formulation) = (self.params.kind, self.params.formulation);
+        let n = region.mesh.n_vertices();
+        let pkey = self.proxy_key(region);
+        let okey = CacheKey::OneRing(region.key.clone(), WeightKey::from(kind));
+        let both = n >= self.preview_from
+            && self.solve_method.route_from(n, kind, formulation, self.one_ring_from)? == SolveMethod::OneRing
+            && !matches!(self.cache.get(&pkey), Some(Cached::Proxy(_)))
+            && !matches!(self.cache.get(&okey), Some(Cached::OneRing(_)));
+        if both {
+            // The proxy builds quietly: the bar follows the exact factor's stages.
+            let quiet = |_: &str, _: f32| {};
+            let proxy_progress = Progress { report: &quiet, cancel: progress.cancel };
+            let (mesh, size) = (&region.mesh, self.proxy_vertices);
+            let (proxy, one_ring) = rayon::join(
+                || build_proxy(mesh, size, kind, formulation, &proxy_progress),
+                || OneRingSolver::with_progress(mesh, kind, progress),
+            );
+            // The proxy is kept even when the factor was cancelled.
+            self.store_proxy(pkey, proxy?);
+            self.store_one_ring(okey, one_ring)?;
+        }
+        // The proxy first: previews can start while the exact factor is built.
+        self.proxy(region, progress)?;
+        self.solver(region, progress)?;
+        if matches!(self.boundary, Boundary::Snap(_)) {
+            self.face_graph(region);
+        }
+        Ok(())
     }
 
     /// The paths of `strokes` (submesh ids) on `region`, kept for the next call with the same
@@ -497,12 +539,7 @@ impl Segmenter {
             for key in keys {
                 progress.check()?;
                 let region = self.region_of(key)?;
-                // The proxy first: previews can start while the exact factor is built.
-                self.proxy(&region, progress)?;
-                self.solver(&region, progress)?;
-                if matches!(self.boundary, Boundary::Snap(_)) {
-                    self.face_graph(&region);
-                }
+                self.prepare_region(&region, progress)?;
             }
         }
         Ok(())
@@ -851,6 +888,16 @@ impl Segmenter {
         self.parts.push(part);
         self.n_parts = after.n_parts;
         true
+    }
+}
+
+/// The proxy of `mesh` for previews with its factor; `None` when the clustering gives no usable
+/// proxy (that part's previews are then exact).
+fn build_proxy(mesh: &Mesh, size: usize, kind: WeightKind, formulation: Formulation, progress: &Progress) -> Result<Option<Arc<ProxySolver>>> {
+    match ProxySolver::build(mesh, size, kind, formulation, progress) {
+        Ok(p) => Ok(Some(Arc::new(p))),
+        Err(e @ HarmsegError::Cancelled) => Err(e),
+        Err(_) => Ok(None),
     }
 }
 
