@@ -68,70 +68,142 @@ impl HalfColumn {
     }
 }
 
-/// `L^-1 e_i` for a supernodal Cholesky factor `L` (values `l`, `super_of_row` the supernode of
-/// each row), `i` a permuted index: a sparse forward solve that touches only the supernodes on the
-/// path from `i`'s up the elimination tree (the rest of the result is 0).
-pub(crate) fn sparse_forward(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], i: usize) -> HalfColumn {
-    let mut x = vec![0.0; super_of_row.len()];
-    let rows = sparse_forward_in(sn, l, super_of_row, i, &mut x);
-    HalfColumn { x, rows }
+/// `L^-1 e_i` for each `i` of `starts`, for a supernodal Cholesky factor `L` (values `l`,
+/// `super_of_row` the supernode of each row), `i` permuted indices: sparse forward solves that
+/// touch only the supernodes on the path from `i`'s up the elimination tree (the rest of each
+/// result is 0), as [`sparse_forward_many_in`] computes them.
+pub(crate) fn sparse_forward_many(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], starts: &[usize]) -> Vec<HalfColumn> {
+    let mut xs: Vec<Vec<f64>> = starts.iter().map(|_| vec![0.0; super_of_row.len()]).collect();
+    let rows = {
+        let mut views: Vec<&mut [f64]> = xs.iter_mut().map(|x| x.as_mut_slice()).collect();
+        sparse_forward_many_in(sn, l, super_of_row, starts, &mut views)
+    };
+    xs.into_iter().zip(rows).map(|(x, rows)| HalfColumn { x, rows }).collect()
 }
 
-/// [`sparse_forward`] into `x`, which must be zero (n entries); returns the row ranges it wrote.
-pub(crate) fn sparse_forward_in(
+/// The sparse forward solves of [`sparse_forward_many`] into `xs` (`starts[c]` into `xs[c]`,
+/// each zero). A column's values are those of its own solve alone (the same operations in the
+/// same order), but the supernodes are visited once, in order, for all the columns whose paths
+/// hold them, so a supernode on several paths (the top of the tree is on all) is read from memory
+/// once and then from cache. Returns each column's row ranges.
+pub(crate) fn sparse_forward_many_in(
     sn: &SymbolicSupernodalCholesky<usize>,
     l: &[f64],
     super_of_row: &[u32],
-    i: usize,
-    x: &mut [f64],
-) -> Vec<std::ops::Range<usize>> {
+    starts: &[usize],
+    xs: &mut [&mut [f64]],
+) -> Vec<Vec<std::ops::Range<usize>>> {
     let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
-    let mut rows = Vec::new();
-    x[i] = 1.0;
-    let mut s = super_of_row[i] as usize;
-    loop {
+    // Each column's path up the elimination tree (increasing supernodes), and their union.
+    let paths: Vec<Vec<usize>> = starts
+        .iter()
+        .map(|&i| {
+            let mut path = vec![super_of_row[i] as usize];
+            while let Some(&row) = llt.supernode(*path.last().unwrap_or(&0)).pattern().first() {
+                path.push(super_of_row[row] as usize);
+            }
+            path
+        })
+        .collect();
+    let mut union: Vec<usize> = paths.iter().flatten().copied().collect();
+    union.sort_unstable();
+    union.dedup();
+    for (x, &i) in xs.iter_mut().zip(starts) {
+        x[i] = 1.0;
+    }
+    let mut next = vec![0usize; starts.len()];
+    let mut rows = vec![Vec::new(); starts.len()];
+    for s in union {
         let node = llt.supernode(s);
-        let start = node.start();
-        let pattern = node.pattern();
-        let m = node.val();
-        let size = m.ncols();
-        rows.push(start..start + size);
-        // x_top <- Ls_top^-1 x_top, then x[pattern] -= Ls_bot x_top (column by column).
-        for j in 0..size {
-            let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
-            let xj = x[start + j] / m[(j, j)];
-            x[start + j] = xj;
-            if xj == 0.0 {
+        let (start, pattern, m) = (node.start(), node.pattern(), node.val());
+        for (c, x) in xs.iter_mut().enumerate() {
+            if paths[c].get(next[c]) != Some(&s) {
                 continue;
             }
-            match col {
-                Some(c) => {
-                    for (r, &lij) in c[j + 1..size].iter().enumerate() {
-                        x[start + j + 1 + r] -= lij * xj;
-                    }
-                    for (&row, &lij) in pattern.iter().zip(&c[size..]) {
-                        x[row] -= lij * xj;
-                    }
-                }
-                None => {
-                    for r in j + 1..size {
-                        x[start + r] -= m[(r, j)] * xj;
-                    }
-                    for (idx, &row) in pattern.iter().enumerate() {
-                        x[row] -= m[(size + idx, j)] * xj;
-                    }
-                }
-            }
-        }
-        match pattern.first() {
-            Some(&row) => s = super_of_row[row] as usize,
-            None => break,
+            next[c] += 1;
+            rows[c].push(start..start + m.ncols());
+            forward_supernode(start, pattern, m, x);
         }
     }
     rows
 }
 
-/// The supernode of each (permuted) row of a supernodal analysis, for [`sparse_forward`]; empty
+/// One supernode of a forward solve: `x_top <- Ls_top^-1 x_top` column by column, then
+/// `x[pattern] -= Ls_bot x_top`.
+fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, x: &mut [f64]) {
+    let size = m.ncols();
+    let mut below: Vec<(&[f64], f64)> = Vec::new();
+    let mut contiguous = true;
+    for j in 0..size {
+        let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
+        let xj = x[start + j] / m[(j, j)];
+        x[start + j] = xj;
+        if xj == 0.0 {
+            continue;
+        }
+        match col {
+            Some(c) => {
+                for (r, &lij) in c[j + 1..size].iter().enumerate() {
+                    x[start + j + 1 + r] -= lij * xj;
+                }
+                below.push((&c[size..], xj));
+            }
+            None => {
+                contiguous = false;
+                for r in j + 1..size {
+                    x[start + r] -= m[(r, j)] * xj;
+                }
+                for (idx, &row) in pattern.iter().enumerate() {
+                    x[row] -= m[(size + idx, j)] * xj;
+                }
+            }
+        }
+    }
+    if contiguous {
+        subtract_below(x, pattern, &below);
+    }
+}
+
+/// `x[pattern[r]] -= sum_j c_j[r] x_j` over the columns `(c_j, x_j)` of `below`, in their order:
+/// each row's terms are subtracted one by one in column order, as the column-by-column loop did
+/// (so the values are the same bit for bit), but a block of [`ROWS`] rows at a time, in registers,
+/// and each row of `x` (scattered through `pattern`) is read and written once instead of once per
+/// column.
+fn subtract_below(x: &mut [f64], pattern: &[usize], below: &[(&[f64], f64)]) {
+    if below.is_empty() {
+        return;
+    }
+    let mut b = 0;
+    while b + ROWS <= pattern.len() {
+        let rows = &pattern[b..b + ROWS];
+        let mut acc = [0.0f64; ROWS];
+        for (a, &row) in acc.iter_mut().zip(rows) {
+            *a = x[row];
+        }
+        for &(c, xj) in below {
+            let c = &c[b..b + ROWS];
+            for t in 0..ROWS {
+                acc[t] -= c[t] * xj;
+            }
+        }
+        for (&a, &row) in acc.iter().zip(rows) {
+            x[row] = a;
+        }
+        b += ROWS;
+    }
+    for (r, &row) in pattern.iter().enumerate().skip(b) {
+        let mut a = x[row];
+        for &(c, xj) in below {
+            a -= c[r] * xj;
+        }
+        x[row] = a;
+    }
+}
+
+/// Rows per block of [`subtract_below`].
+const ROWS: usize = 8;
+
+/// The supernode of each (permuted) row of a supernodal analysis, for [`sparse_forward_many`]; empty
 /// for a simplicial one (or more rows than `u32` counts).
 pub(crate) fn supernode_of_rows(symbolic: &SymbolicCholesky<usize>, n: usize) -> Vec<u32> {
     match symbolic.raw() {
@@ -203,5 +275,92 @@ mod tests {
             *w += 1.5 * y;
         }
         assert_eq!(out, want);
+    }
+
+    /// The old single-column forward solve, column by column (every update of a row below the
+    /// supernode in its own step): the reference the blocked kernel must equal bit for bit.
+    fn forward_column_by_column(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], super_of_row: &[u32], i: usize) -> Vec<f64> {
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
+        let mut x = vec![0.0; super_of_row.len()];
+        x[i] = 1.0;
+        let mut s = super_of_row[i] as usize;
+        loop {
+            let node = llt.supernode(s);
+            let (start, pattern, m) = (node.start(), node.pattern(), node.val());
+            for j in 0..m.ncols() {
+                let xj = x[start + j] / m[(j, j)];
+                x[start + j] = xj;
+                if xj == 0.0 {
+                    continue;
+                }
+                for r in j + 1..m.ncols() {
+                    x[start + r] -= m[(r, j)] * xj;
+                }
+                for (k, &row) in pattern.iter().enumerate() {
+                    x[row] -= m[(m.ncols() + k, j)] * xj;
+                }
+            }
+            match pattern.first() {
+                Some(&row) => s = super_of_row[row] as usize,
+                None => break,
+            }
+        }
+        x
+    }
+
+    #[test]
+    fn the_many_column_forward_solve_equals_each_column_alone_and_the_full_solve() {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
+        use faer::sparse::linalg::SupernodalThreshold;
+        use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+        use faer::{Conj, Mat, Par, Side};
+        // The graph Laplacian of a 40 x 30 grid plane plus a shift, supernodal.
+        let m = crate::mesh::shapes::grid_plane(40, 30, 4.0, 3.0);
+        let n = m.n_vertices();
+        let (mut col_ptr, mut row_idx, mut val) = (vec![0usize], Vec::new(), Vec::new());
+        for i in 0..n {
+            let mut entries: Vec<(usize, f64)> = m.neighbours(i).iter().map(|&j| (j, -1.0)).collect();
+            entries.push((i, m.neighbours(i).len() as f64 + 0.05));
+            entries.sort_by_key(|e| e.0);
+            for (j, v) in entries {
+                row_idx.push(j);
+                val.push(v);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, params).unwrap();
+        let mut l = vec![0.0; symbolic.len_val()];
+        let mat = SparseColMatRef::new(pattern.as_ref(), &val);
+        let mut buf = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
+        symbolic.factorize_numeric_llt(&mut l, mat, Side::Lower, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default()).unwrap();
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
+        let super_of_row = supernode_of_rows(&symbolic, n);
+        assert!(sn.n_supernodes() > 20, "{} supernodes", sn.n_supernodes());
+        // Columns from all over the tree, one twice, and one at the last row (the root).
+        let starts = [0, 17, 400, n / 2, 17, n - 1, 901, 1111];
+        let many = sparse_forward_many(sn, &l, &super_of_row, &starts);
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &l);
+        for (c, &i) in starts.iter().enumerate() {
+            // Bit for bit the old column-by-column solve of this column alone.
+            let alone = forward_column_by_column(sn, &l, &super_of_row, i);
+            let same = many[c].x.iter().zip(&alone).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "column {c} (row {i}) differs from its solve alone");
+            // Zero outside its rows.
+            let mut inside = vec![false; n];
+            for r in many[c].rows.iter().flat_map(|r| r.clone()) {
+                inside[r] = true;
+            }
+            assert!(many[c].x.iter().zip(&inside).all(|(x, &k)| k || *x == 0.0), "column {c} is nonzero outside its rows");
+            // And faer's own dense forward solve of e_i, to rounding.
+            let mut e = Mat::<f64>::zeros(n, 1);
+            e[(i, 0)] = 1.0;
+            let mut buf = MemBuffer::new(sn.solve_in_place_scratch::<f64>(1, Par::Seq));
+            llt.l_solve_with_conj(Conj::No, e.as_mut(), Par::Seq, MemStack::new(&mut buf));
+            let err = (0..n).map(|r| (e[(r, 0)] - many[c].x[r]).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-12, "column {c}: {err:e} from faer's forward solve");
+        }
     }
 }

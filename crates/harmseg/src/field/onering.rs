@@ -301,10 +301,14 @@ impl OneRingSolver {
             }
         };
         let half = |mut y: MatMut<'_, f64>, vs: &[usize]| -> Result<()> {
-            for (j, &v) in vs.iter().enumerate() {
-                let col = y.rb_mut().col_mut(j).try_as_col_major_mut().map(|c| c.as_slice_mut());
-                let col = col.ok_or_else(|| HarmsegError::Failed("internal: a column is not contiguous".into()))?;
-                super::kernels::sparse_forward_in(sn, &self.factor, &self.super_of_row, self.position(v), col);
+            {
+                let starts: Vec<usize> = vs.iter().map(|&v| self.position(v)).collect();
+                let mut cols = Vec::with_capacity(vs.len());
+                for col in y.rb_mut().col_iter_mut() {
+                    let col = col.try_as_col_major_mut().map(|c| c.as_slice_mut());
+                    cols.push(col.ok_or_else(|| HarmsegError::Failed("internal: a column is not contiguous".into()))?);
+                }
+                super::kernels::sparse_forward_many_in(sn, &self.factor, &self.super_of_row, &starts, &mut cols);
             }
             let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(vs.len(), Par::Seq)).map_err(oom)?;
             SupernodalLltRef::<usize, f64>::new(sn, &self.factor).l_transpose_solve_with_conj(Conj::No, y, Par::Seq, MemStack::new(&mut buf));

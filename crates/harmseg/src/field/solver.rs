@@ -29,7 +29,7 @@ use super::laplacian::laplacian;
 use crate::progress::Progress;
 use super::constraints::{check_constraints, stroke_constraints, Constraint};
 use super::formulation::{FieldSolve, Formulation, FormulationKind};
-use super::kernels::{penalty_residual, sparse_forward, supernode_of_rows, HalfColumn, PARALLEL_FROM, REFINE_FROM};
+use super::kernels::{penalty_residual, sparse_forward_many, supernode_of_rows, HalfColumn, PARALLEL_FROM, REFINE_FROM};
 use super::route::SolveMethod;
 use crate::mesh::Mesh;
 use super::weights::{edge_weight_values, WeightKind};
@@ -622,7 +622,8 @@ impl<'a> Halves<'a> {
             return Ok((0..q.len()).map(|j| HalfColumn::dense(z.col(j).iter().copied().collect())).collect());
         };
         let inv = self.perm().map(|p| p.1);
-        Ok(q.iter().map(|&v| sparse_forward(sn, &self.base.l, &self.base.super_of_row, inv.map_or(v, |inv| inv[v]))).collect())
+        let starts: Vec<usize> = q.iter().map(|&v| inv.map_or(v, |inv| inv[v])).collect();
+        Ok(sparse_forward_many(sn, &self.base.l, &self.base.super_of_row, &starts))
     }
 
     /// `left(x)`.
