@@ -3,6 +3,7 @@
 
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{norm, sub, Mesh, NO_FACE};
+use std::collections::HashSet;
 
 /// One connected component of the level set `u = value`.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,7 +80,14 @@ pub(crate) fn level_sets(mesh: &Mesh, u: &[f64], taus: &[f64], parallel: bool) -
             let t = faces[f];
             let (a, b, c) = (u[t[0]], u[t[1]], u[t[2]]);
             let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-            for &k in &order[sorted.partition_point(|&x| x <= lo)..sorted.partition_point(|&x| x <= hi)] {
+            // The levels in (lo, hi]: counted without branches (a binary search's branches
+            // mispredict on every face), and most faces straddle none.
+            let first = sorted.iter().filter(|&&x| x <= lo).count();
+            if sorted.get(first).is_none_or(|&x| x > hi) {
+                continue;
+            }
+            let end = first + sorted[first..].iter().filter(|&&x| x <= hi).count();
+            for &k in &order[first..end] {
                 starts[k].push(f);
             }
         }
@@ -133,14 +141,16 @@ fn trace(mesh: &Mesh, u: &[f64], tau: f64, starts: impl Iterator<Item = usize>) 
         let o = if a == f { b } else { a };
         (o != NO_FACE).then_some(o)
     };
-    let mut visited = vec![false; mesh.n_faces()];
+    // The faces walked so far: only faces the level straddles, a few thousand of a mesh's
+    // millions, so a set rather than a flag per face (15 levels cleared 26 MB at 885k vertices).
+    let mut visited: HashSet<usize> = HashSet::new();
     let mut out = Vec::new();
     for f0 in starts {
-        if visited[f0] {
+        if visited.contains(&f0) {
             continue;
         }
         let Some([e_back, e_fwd]) = face_crossed(f0) else { continue };
-        visited[f0] = true;
+        visited.insert(f0);
         // Walk forward through e_fwd, then (if open) backward through e_back.
         let mut fwd_edges = vec![e_back, e_fwd];
         let mut fwd_faces = vec![f0];
@@ -151,10 +161,9 @@ fn trace(mesh: &Mesh, u: &[f64], tau: f64, starts: impl Iterator<Item = usize>) 
                 closed = true;
                 break;
             }
-            if visited[g] {
+            if !visited.insert(g) {
                 break;
             }
-            visited[g] = true;
             let Some(ce) = face_crossed(g) else { break };
             let next = if ce[0] == e { ce[1] } else { ce[0] };
             fwd_faces.push(g);
@@ -170,10 +179,9 @@ fn trace(mesh: &Mesh, u: &[f64], tau: f64, starts: impl Iterator<Item = usize>) 
             let mut back_faces = Vec::new();
             let (mut f, mut e) = (f0, e_back);
             while let Some(g) = other_face(e, f) {
-                if visited[g] {
+                if !visited.insert(g) {
                     break;
                 }
-                visited[g] = true;
                 let Some(ce) = face_crossed(g) else { break };
                 let next = if ce[0] == e { ce[1] } else { ce[0] };
                 back_faces.push(g);
