@@ -305,12 +305,8 @@ pub(crate) fn cut_from_field(
 /// The faces with `high[f]` connected through such faces to a face that uses a stroke start
 /// (METHOD.md 7's start side).
 pub(crate) fn connected_to_starts(mesh: &Mesh, high: &[bool], starts: &[usize]) -> Vec<bool> {
-    let faces = mesh.faces();
-    let mut is_start = vec![false; mesh.n_vertices()];
-    for &p in starts {
-        is_start[p] = true;
-    }
-    let seeds = (0..faces.len()).filter(|&f| faces[f].iter().any(|&v| is_start[v]));
+    // The faces around each start, from its one-ring (not a pass over every face).
+    let seeds = starts.iter().flat_map(|&p| mesh.vertex_faces(p));
     mesh.flood_faces(seeds, |f| high[f])
 }
 
