@@ -13,6 +13,9 @@
 //! stroke, and a stroke is the Woodbury system of [`crate::field::solver`] with the columns `e_c` of the
 //! constrained vertices and `e_rk, a_k` of the components they lie in; `Y = D M^-1 U`,
 //! `G = Y^T Y`, `u = M^-1 D Y w`, then iterative refinement against `L^T L` applied through `L`.
+//! `Y` and the solves stay in the factor's (fill-reducing) order, `G` does not depend on the
+//! order of the rows, and only the field is permuted back, once: at 885k vertices, permuting the
+//! n-by-14 `Y` back and copying it took 250 ms of a 1.1 s solve.
 
 use crate::error::{HarmsegError, Result};
 use super::constraints::Constraint;

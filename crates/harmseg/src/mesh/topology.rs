@@ -430,21 +430,22 @@ impl Mesh {
     /// outside it are not taken): a flood fill over the faces, as a mask.
     pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
         let mut reached = vec![false; self.faces.len()];
-        let mut stack: Vec<u32> = Vec::new();
+        let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
         for f in seeds {
             if inside(f) && !reached[f] {
                 reached[f] = true;
-                stack.push(f as u32);
+                queue.push_back(f as u32);
             }
         }
-        // Depth first over a flat adjacency (the mask is the same in any order): at 885k
-        // vertices, 45 ms where a queue over `face_neighbours` took 100 ms (docs/BENCHMARKS.md).
+        // Breadth first over a flat adjacency: at 885k vertices, 35-38 ms where the same search
+        // over `face_neighbours` took 100 ms, and depth first 38-45 ms (its stack grows with the
+        // faces, a queue with the front: 2,192 faces at most for a flood of 1.18M).
         let adj = self.face_adjacency();
-        while let Some(f) = stack.pop() {
+        while let Some(f) = queue.pop_front() {
             for &g in &adj[f as usize] {
                 if g != NO_FACE_32 && !reached[g as usize] && inside(g as usize) {
                     reached[g as usize] = true;
-                    stack.push(g);
+                    queue.push_back(g);
                 }
             }
         }

@@ -450,8 +450,9 @@ impl Segmenter {
     /// [`Segmenter::prepare`] of one region: its proxy and its exact factor. When the part takes
     /// the one-ring route and neither is cached, the two are built on two threads: they are
     /// independent, and the proxy's clustering (single-threaded) then overlaps the one-ring
-    /// ordering (single-threaded too). At 885k vertices `prepare` took 9.7 s one after the
-    /// other (docs/BENCHMARKS.md, "Loading and preparing").
+    /// ordering (single-threaded too). At 885k vertices `prepare` went from 9.1-10.3 s one after
+    /// the other to 6.4-7.6 s (docs/BENCHMARKS.md, "Later strokes, previews and prepare at 885k,
+    /// second round").
     fn prepare_region(&mut self, region: &Arc<Region>, progress: &Progress) -> Result<()> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
         let n = region.mesh.n_vertices();
