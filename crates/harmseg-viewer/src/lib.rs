@@ -69,6 +69,7 @@ pub const USAGE: &str = "usage: harmseg-viewer [MESH | SESSION.json] [--screensh
 /// the usage or an error and returns the process's exit status (0 on success). The scripted runs
 /// exit the process themselves on a failure (status 2, 3 or 4).
 pub fn main_with_args(args: Vec<String>) -> i32 {
+    tune_malloc();
     let start = match parse_args(args) {
         Ok(Some(start)) => start,
         Ok(None) => {
@@ -86,6 +87,22 @@ pub fn main_with_args(args: Vec<String>) -> i32 {
             eprintln!("harmseg-viewer: {e}");
             1
         }
+    }
+}
+
+/// Keeps the proposals' arrays of the mesh's size in glibc's heap (the viewer owns its process).
+/// By default glibc maps each allocation over its dynamic threshold afresh and trims the heap's
+/// free top past twice that, so every preview at 885k vertices faulted in about 53 MB of new
+/// pages: 13k page faults. With allocations up to 32 MiB from the heap, and up to 256 MiB of its
+/// free top kept, 30 previews made 5k page faults instead of 400k, in 73-81 against 102-108 ms
+/// (median), for 28 MB more at the peak (docs/BENCHMARKS.md, "Later strokes, previews and
+/// prepare at 885k, second round"). Only with glibc; elsewhere the allocator is left as it is.
+fn tune_malloc() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt sets two of glibc's malloc parameters, under its own lock.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
     }
 }
 

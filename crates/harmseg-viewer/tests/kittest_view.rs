@@ -584,10 +584,12 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
             }
         }
     };
-    // A stroke: its preview, then the exact proposal (held back a second, so that a frame shows
-    // the preview however long a frame's submission blocks), arrive.
+    // A stroke: its preview, then the exact proposal (held back 3 s, so that a frame shows the
+    // preview however long a frame's submission blocks: lavapipe blocked for up to 2 s here
+    // beside the other tests, and with 1 s a faster exact proposal came in the same poll as
+    // the preview, which then was never shown), arrive.
     let stats = h.state().state.worker_stats().unwrap().clone();
-    stats.slow_exact_ms.store(1000, std::sync::atomic::Ordering::SeqCst);
+    stats.slow_exact_ms.store(3000, std::sync::atomic::Ordering::SeqCst);
     h.state_mut().frames.take_worst();
     harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
     let t0 = Instant::now();
