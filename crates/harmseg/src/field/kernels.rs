@@ -129,39 +129,40 @@ pub(crate) fn sparse_forward_many_in(
 }
 
 /// One supernode of a forward solve: `x_top <- Ls_top^-1 x_top` column by column, then
-/// `x[pattern] -= Ls_bot x_top`.
+/// `x[pattern] -= Ls_bot x_top`. faer stores a supernode's values column-major, so the columns
+/// are slices; any other layout takes the same steps element by element.
 fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, x: &mut [f64]) {
     let size = m.ncols();
+    let cols: Option<Vec<&[f64]>> = (0..size).map(|j| m.col(j).try_as_col_major().map(|c| c.as_slice())).collect();
+    let Some(cols) = cols else {
+        for j in 0..size {
+            let xj = x[start + j] / m[(j, j)];
+            x[start + j] = xj;
+            if xj == 0.0 {
+                continue;
+            }
+            for r in j + 1..size {
+                x[start + r] -= m[(r, j)] * xj;
+            }
+            for (idx, &row) in pattern.iter().enumerate() {
+                x[row] -= m[(size + idx, j)] * xj;
+            }
+        }
+        return;
+    };
     let mut below: Vec<(&[f64], f64)> = Vec::new();
-    let mut contiguous = true;
-    for j in 0..size {
-        let col = m.col(j).try_as_col_major().map(|c| c.as_slice());
-        let xj = x[start + j] / m[(j, j)];
+    for (j, c) in cols.into_iter().enumerate() {
+        let xj = x[start + j] / c[j];
         x[start + j] = xj;
         if xj == 0.0 {
             continue;
         }
-        match col {
-            Some(c) => {
-                for (r, &lij) in c[j + 1..size].iter().enumerate() {
-                    x[start + j + 1 + r] -= lij * xj;
-                }
-                below.push((&c[size..], xj));
-            }
-            None => {
-                contiguous = false;
-                for r in j + 1..size {
-                    x[start + r] -= m[(r, j)] * xj;
-                }
-                for (idx, &row) in pattern.iter().enumerate() {
-                    x[row] -= m[(size + idx, j)] * xj;
-                }
-            }
+        for (r, &lij) in c[j + 1..size].iter().enumerate() {
+            x[start + j + 1 + r] -= lij * xj;
         }
+        below.push((&c[size..], xj));
     }
-    if contiguous {
-        subtract_below(x, pattern, &below);
-    }
+    subtract_below(x, pattern, &below);
 }
 
 /// `x[pattern[r]] -= sum_j c_j[r] x_j` over the columns `(c_j, x_j)` of `below`, in their order:
