@@ -234,7 +234,7 @@ impl OneRingSolver {
     }
 
     /// A column in the factor's order back to one value per vertex.
-    fn from_factor_order(&self, x: &Mat<f64>) -> Vec<f64> {
+    fn to_vertex_order(&self, x: &Mat<f64>) -> Vec<f64> {
         match self.perm() {
             Some((_, inv)) => inv.iter().map(|&k| x[(k, 0)]).collect(),
             None => (0..self.n).map(|k| x[(k, 0)]).collect(),
@@ -385,7 +385,7 @@ impl OneRingSolver {
         let mut u = combine(&y, &w, None);
         self.dscale(u.as_mut());
         self.psolve(u.as_mut())?;
-        let mut u = self.from_factor_order(&u);
+        let mut u = self.to_vertex_order(&u);
         let bnorm = cons.iter().zip(&mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
         for _ in 0..self.refine_steps {
             // r = b - A u, A u = L^T L u + W^2 sum m e_c u_c, L = D^-1 K (K symmetric).
@@ -408,7 +408,7 @@ impl OneRingSolver {
             let mut dd = combine(&y, &yy, Some(&h));
             self.dscale(dd.as_mut());
             self.psolve(dd.as_mut())?;
-            let dd = self.from_factor_order(&dd);
+            let dd = self.to_vertex_order(&dd);
             let (mut dn, mut un) = (0.0f64, 0.0f64);
             for (ui, &di) in u.iter_mut().zip(&dd) {
                 *ui += di;
