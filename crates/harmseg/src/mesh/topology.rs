@@ -37,7 +37,7 @@ pub struct Mesh {
     /// from [`Mesh::new`]).
     load_options: Option<LoadOptions>,
     /// The face across each of a face's edges, in [`Mesh::face_edges`]' order ([`NO_FACE_32`]
-    /// on a boundary), built on first use by [`Mesh::flood_faces`].
+    /// on a boundary), built on first use ([`Mesh::flood_faces`], [`Mesh::face_neighbours`]).
     face_adjacency: std::sync::OnceLock<Vec<[u32; 3]>>,
 }
 
@@ -505,13 +505,10 @@ impl Mesh {
     pub fn n_boundary_edges(&self) -> usize {
         self.edge_faces.iter().filter(|f| f[1] == NO_FACE).count()
     }
-    /// Faces that share an edge with face `f`.
+    /// Faces that share an edge with face `f`, in the order of its edges (from the flat
+    /// adjacency [`Mesh::flood_faces`] walks).
     pub fn face_neighbours(&self, f: usize) -> impl Iterator<Item = usize> + '_ {
-        self.face_edges[f].iter().filter_map(move |&e| {
-            let [a, b] = self.edge_faces[e];
-            let o = if a == f { b } else { a };
-            (o != NO_FACE).then_some(o)
-        })
+        self.face_adjacency()[f].iter().filter(|&&g| g != NO_FACE_32).map(|&g| g as usize)
     }
     /// Edge id of `(a, b)` if it is an edge.
     pub fn edge_id(&self, a: usize, b: usize) -> Option<usize> {
