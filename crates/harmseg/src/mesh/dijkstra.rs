@@ -30,20 +30,84 @@ pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>
 /// The shortest path along mesh edges from `a` to `b` (both included), `None` when `b` is not
 /// reachable (METHOD.md 5's stroke paths). `ws` is kept across calls: a drawn stroke's hundreds of
 /// short segments then cost their own searches, not an array of the mesh's size each.
+///
+/// The path is the one of docs/CHOICES.md's Dijkstra, vertex for vertex, found by an A* search
+/// ([`run_to`]): a two-vertex stroke across a part of 885k vertices settled up to the whole part
+/// before (30-260 ms), and the straight-line distance to `b` keeps the search near the path.
 pub(crate) fn shortest_path_in(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) -> Option<Vec<usize>> {
     ws.reset(mesh.n_vertices());
-    run(mesh, &[a], None, Some(b), ws);
+    run_to(mesh, a, b, ws);
     if !ws.d[b].is_finite() {
         return None;
     }
+    Some(dijkstra_path(mesh, a, b, &ws.d, &ws.pred))
+}
+
+/// The path Dijkstra's predecessors give from `a` to `b`, read off exact distances `d` (those of
+/// every vertex within `d[b]` of `a` along the edges, through `b`'s nearer neighbours): Dijkstra
+/// settles in increasing `(distance, id)` and keeps a predecessor unless a later one is strictly
+/// shorter, so `y`'s predecessor is its first-settled neighbour `x` with `d[x] + |xy| == d[y]`.
+/// Where rounding left none, the search's own predecessor `pred[y]` (on a shortest path too).
+fn dijkstra_path(mesh: &Mesh, a: usize, b: usize, d: &[f64], pred: &[usize]) -> Vec<usize> {
+    let v = mesh.vertices();
     let mut path = vec![b];
-    let mut x = b;
-    while x != a {
-        x = ws.pred[x];
+    let mut y = b;
+    while y != a {
+        let key = (d[y], y);
+        let x = mesh
+            .neighbours(y)
+            .iter()
+            .copied()
+            .filter(|&x| (d[x], x) < key && d[x] + norm(sub(v[y], v[x])) == d[y])
+            .min_by(|&p, &q| d[p].total_cmp(&d[q]).then(p.cmp(&q)))
+            .unwrap_or(pred[y]);
         path.push(x);
+        y = x;
     }
     path.reverse();
-    Some(path)
+    path
+}
+
+/// A* from `a` towards `b` into `ws` (reset), with the straight-line distance to `b` as the
+/// (consistent) heuristic. It goes on past `b` until every vertex that could lie on a shortest
+/// path to `b` has its exact distance: all whose distance plus heuristic is within `d[b]` (and
+/// a margin for rounding), so [`dijkstra_path`] can pick Dijkstra's predecessors. A vertex whose
+/// distance a later, shorter relaxation lowers is searched again, so the distances are
+/// Dijkstra's, bit for bit.
+fn run_to(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) {
+    let v = mesh.vertices();
+    let target = v[b];
+    let h = |x: usize| norm(sub(v[x], target));
+    let Workspace { d, pred, touched } = ws;
+    let mut heap = BinaryHeap::new();
+    d[a] = 0.0;
+    touched.push(a);
+    heap.push(MinItem(h(a), a));
+    let mut bound = f64::INFINITY;
+    while let Some(MinItem(fx, x)) = heap.pop() {
+        if fx > bound {
+            break;
+        }
+        let dx = d[x];
+        if fx > dx + h(x) {
+            continue;
+        }
+        if x == b {
+            bound = bound.min(dx + 1e-9 * (dx + h(a)));
+            continue;
+        }
+        for &y in mesh.neighbours(x) {
+            let nd = dx + norm(sub(v[y], v[x]));
+            if nd < d[y] {
+                if d[y] == f64::INFINITY {
+                    touched.push(y);
+                }
+                d[y] = nd;
+                pred[y] = x;
+                heap.push(MinItem(nd + h(y), y));
+            }
+        }
+    }
 }
 
 /// Dijkstra's distances and predecessors, reused across searches on one mesh: a search resets
@@ -143,6 +207,64 @@ fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<
 mod tests {
     use super::*;
     use crate::mesh::shapes::{grid_plane, midpoint_subdivide};
+
+    /// The path of the plain Dijkstra of docs/CHOICES.md (the reference of the A* search).
+    fn dijkstra_reference(m: &Mesh, a: usize, b: usize) -> Option<Vec<usize>> {
+        let (d, pred) = search(m, &[a], None, Some(b));
+        if !d[b].is_finite() {
+            return None;
+        }
+        let mut path = vec![b];
+        while *path.last().unwrap() != a {
+            path.push(pred[*path.last().unwrap()]);
+        }
+        path.reverse();
+        Some(path)
+    }
+
+    #[test]
+    fn the_a_star_search_finds_dijkstras_path_vertex_for_vertex() {
+        use crate::mesh::shapes::tube;
+        // A regular grid (many shortest paths tie), the same grid bent into a tube, and an
+        // irregular plane (its vertices jittered).
+        let grid = midpoint_subdivide(&grid_plane(12, 9, 2.0, 1.5));
+        let bent = tube(24, 30, 3.0, true, |t| 0.5 + 0.3 * (3.0 * t).sin());
+        let jit = {
+            let g = midpoint_subdivide(&grid_plane(14, 11, 2.0, 1.5));
+            let mut vs = g.vertices().to_vec();
+            for (i, p) in vs.iter_mut().enumerate() {
+                let r = ((i * 2654435761) % 1000) as f64 / 1000.0 - 0.5;
+                p[0] += 0.02 * r;
+                p[1] -= 0.015 * r * r;
+                p[2] += 0.05 * (3.0 * p[0]).sin();
+            }
+            Mesh::new(vs, g.faces().to_vec()).unwrap()
+        };
+        for m in [&grid, &bent, &jit] {
+            let n = m.n_vertices();
+            let mut ws = Workspace::new(n);
+            let mut ties = 0;
+            for k in 0..120 {
+                let (a, b) = ((k * 37 + 5) % n, (k * 91 + 17) % n);
+                if a == b {
+                    continue;
+                }
+                let want = dijkstra_reference(m, a, b);
+                assert_eq!(shortest_path_in(m, a, b, &mut ws), want, "{a} -> {b} on {n} vertices");
+                // Count the searches where another path is as short (the ones a careless A*
+                // answers differently).
+                let (d, _) = search(m, &[a], None, None);
+                let p = want.unwrap();
+                ties += p.windows(2).filter(|w| {
+                    let y = w[1];
+                    m.neighbours(y).iter().filter(|&&x| d[x] + norm(sub(m.vertices()[y], m.vertices()[x])) == d[y]).count() > 1
+                }).count().min(1);
+            }
+            if std::ptr::eq(m, &grid) {
+                assert!(ties > 50, "the grid's paths should tie often, {ties} did");
+            }
+        }
+    }
 
     #[test]
     fn a_reused_workspace_finds_the_paths_of_fresh_searches() {
