@@ -176,6 +176,9 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
         holder = {}
 
         def prep():
+            # The previous run's Segmenter goes first: a user holds one, and two prepared
+            # factors at once would count in the peak.
+            holder.pop("seg", None)
             seg = new()
             seg.prepare()
             holder["seg"] = seg

@@ -31,6 +31,7 @@ pub mod eval;
 pub mod export;
 pub mod field;
 pub mod io;
+mod memory;
 pub mod mesh;
 pub mod progress;
 pub mod segmenter;

@@ -30,7 +30,7 @@ use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::reborrow::ReborrowMut;
-use faer::{Conj, Mat, MatMut, Par, Side};
+use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 
 /// The factor of the one-ring `M` of one mesh and symmetric weight kind (see the module's doc).
 pub struct OneRingSolver {
@@ -162,9 +162,7 @@ impl OneRingSolver {
             mval[p] += mu;
         }
         progress.stage("factorization", 0.0)?;
-        let mut factor = Vec::new();
-        factor.try_reserve_exact(symbolic.len_val()).map_err(oom)?;
-        factor.resize(symbolic.len_val(), 0.0);
+        let mut factor = crate::memory::zeroed(symbolic.len_val()).map_err(oom)?;
         {
             let mat = SparseColMatRef::new(pattern.as_ref(), &mval);
             let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).map_err(oom)?;
@@ -351,9 +349,12 @@ impl OneRingSolver {
         // Y = D M^-1 U with U = [e_c ..., then e_r, a = K e_r / d_r^2 for each covered component];
         // the roots' columns are kept from the factorization.
         let vs: Vec<usize> = cons.iter().map(|c| c.0).collect();
-        let mut y = Mat::<f64>::zeros(n, k);
-        self.minv_units(&vs, y.as_mut().submatrix_mut(0, 0, n, nc))?;
-        self.dscale(y.as_mut().submatrix_mut(0, 0, n, nc));
+        // In huge pages where the kernel offers them: at 885k vertices this 127 MB buffer faulted
+        // in 82 ms with 4 KiB pages, 18 ms with 2 MiB ones (`crate::memory`).
+        let mut ybuf = crate::memory::zeroed(n * k).map_err(oom)?;
+        let mut y = MatMut::from_column_major_slice_mut(&mut ybuf, n, k);
+        self.minv_units(&vs, y.rb_mut().submatrix_mut(0, 0, n, nc))?;
+        self.dscale(y.rb_mut().submatrix_mut(0, 0, n, nc));
         for (t, &c) in covered.iter().enumerate() {
             let computed;
             let yr = match self.root_y.get(c) {
@@ -363,7 +364,7 @@ impl OneRingSolver {
                     &computed
                 }
             };
-            y.as_mut().submatrix_mut(0, nc + 2 * t, n, 2).copy_from(yr);
+            y.rb_mut().submatrix_mut(0, nc + 2 * t, n, 2).copy_from(yr);
         }
         // S (block diagonal).
         let mut s = Mat::<f64>::zeros(k, k);
@@ -376,13 +377,14 @@ impl OneRingSolver {
             s[(e, a)] = -self.mu;
             s[(a, e)] = -self.mu;
         }
-        let g = gram(&y);
+        let y = MatRef::from_column_major_slice(&ybuf, n, k);
+        let g = gram(y);
         let ism = Mat::<f64>::from_fn(k, k, |i, j| if i == j { 1.0 } else { 0.0 }) + &s * &g;
         let lu = ism.full_piv_lu();
         let mut w = Mat::<f64>::from_fn(k, 1, |j, _| if j < nc { w2 * mult[j] * cons[j].1 } else { 0.0 });
         lu.solve_in_place(w.as_mut());
         // u = M^-1 D Y w.
-        let mut u = combine(&y, &w, None);
+        let mut u = combine(y, &w, None);
         self.dscale(u.as_mut());
         self.psolve(u.as_mut())?;
         let mut u = self.to_vertex_order(&u);
@@ -402,10 +404,10 @@ impl OneRingSolver {
             let mut h = self.to_factor_order(&r);
             self.psolve(h.as_mut())?;
             self.dscale(h.as_mut());
-            let gq = Mat::<f64>::from_fn(k, 1, |j, _| coldot(&y, j, &h, 0));
+            let gq = Mat::<f64>::from_fn(k, 1, |j, _| coldot(y, j, h.as_ref(), 0));
             let mut yy = &s * &gq;
             lu.solve_in_place(yy.as_mut());
-            let mut dd = combine(&y, &yy, Some(&h));
+            let mut dd = combine(y, &yy, Some(&h));
             self.dscale(dd.as_mut());
             self.psolve(dd.as_mut())?;
             let dd = self.to_vertex_order(&dd);
@@ -449,11 +451,11 @@ impl FieldSolve for OneRingSolver {
 /// small Woodbury system cancels them, so a plain product over the n rows lost 8.8e-5 of the field
 /// at 885k vertices (1.2e-8 on the PSB dev set), where this keeps 4e-7 (as a compensated sum
 /// over every row does, at three times the cost: 70 ms against 25 ms for 16 columns at 221k).
-fn gram(y: &Mat<f64>) -> Mat<f64> {
+fn gram(y: MatRef<'_, f64>) -> Mat<f64> {
     let (n, k) = (y.nrows(), y.ncols());
     let (mut s, mut c) = (Mat::<f64>::zeros(k, k), Mat::<f64>::zeros(k, k));
     for r0 in (0..n).step_by(GRAM_BLOCK) {
-        let b = y.as_ref().submatrix(r0, 0, GRAM_BLOCK.min(n - r0), k);
+        let b = y.submatrix(r0, 0, GRAM_BLOCK.min(n - r0), k);
         let p = b.transpose() * b;
         for j in 0..k {
             for i in 0..k {
@@ -472,7 +474,7 @@ const GRAM_BLOCK: usize = 1024;
 /// Column dot product with Neumaier's compensated summation: `G`'s entries are large (the
 /// biharmonic Green's function) and the small Woodbury system cancels them, so a plain sum over
 /// the n products lost up to 1e-3 of the field at 885k vertices.
-fn coldot(a: &Mat<f64>, i: usize, b: &Mat<f64>, j: usize) -> f64 {
+fn coldot(a: MatRef<'_, f64>, i: usize, b: MatRef<'_, f64>, j: usize) -> f64 {
     let (mut s, mut c) = (0.0f64, 0.0f64);
     for (x, y) in a.col(i).iter().zip(b.col(j).iter()) {
         let p = x * y;
@@ -484,7 +486,7 @@ fn coldot(a: &Mat<f64>, i: usize, b: &Mat<f64>, j: usize) -> f64 {
 }
 
 /// `base - Y c` (or `Y c` without a base), one column.
-fn combine(y: &Mat<f64>, c: &Mat<f64>, base: Option<&Mat<f64>>) -> Mat<f64> {
+fn combine(y: MatRef<'_, f64>, c: &Mat<f64>, base: Option<&Mat<f64>>) -> Mat<f64> {
     let n = y.nrows();
     let mut out = match base {
         Some(b) => b.clone(),

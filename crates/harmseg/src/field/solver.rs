@@ -295,9 +295,7 @@ impl FieldSolver {
             vals[sym.diag[r]] += mu;
         }
         let mat = SparseColMatRef::new(sym.pattern.as_ref(), &vals);
-        let mut l = Vec::new();
-        l.try_reserve_exact(sym.symbolic.len_val()).map_err(oom)?;
-        l.resize(sym.symbolic.len_val(), 0.0);
+        let mut l = crate::memory::zeroed(sym.symbolic.len_val()).map_err(oom)?;
         let mut buf =
             MemBuffer::try_new(sym.symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default())).map_err(oom)?;
         let ok = sym
@@ -567,7 +565,7 @@ impl FieldSolver {
             }
         }
         let mat = SparseColMatRef::new(sym.pattern.as_ref(), &vals);
-        let mut factor = vec![0.0f64; sym.symbolic.len_val()];
+        let mut factor = crate::memory::zeroed(sym.symbolic.len_val()).map_err(oom)?;
         let mut buf =
             MemBuffer::try_new(sym.symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default())).map_err(oom)?;
         sym.symbolic
