@@ -8,7 +8,9 @@
 //! At most [`MAX_PER_END`] path vertices are constrained at each end, spread evenly over those
 //! `floor(f * n)` (always the farthest one): on a fine mesh a stroke's path has many vertices, and
 //! every constrained vertex is one column of the Segmenter's low-rank update (`field.rs`), which
-//! refactors instead past 16 columns. With the cap, a stroke costs at most 14 columns on any mesh.
+//! refactors instead past 16 columns. With the cap, a stroke costs at most 8 columns on any mesh.
+//! The cap was 6 until issue 18: 3 gives the same quality on the PSB dev set (docs/EVALUATION.md,
+//! "Fewer constrained path vertices") and a later stroke 13% faster at 885k vertices.
 
 use crate::error::{HarmsegError, Result};
 use crate::mesh::Mesh;
@@ -16,7 +18,7 @@ use super::strokes::stroke_path;
 use std::collections::BTreeMap;
 
 /// The most path vertices constrained at each end of a stroke (besides the end itself).
-pub const MAX_PER_END: usize = 6;
+pub const MAX_PER_END: usize = 3;
 
 /// Which of the `k` path vertices after an end are constrained: all when `k <= MAX_PER_END`,
 /// else `MAX_PER_END` of them evenly spread, the farthest (`k`) included. Positions `1..=k`.
@@ -91,8 +93,10 @@ mod tests {
     #[test]
     fn kept_positions_are_capped_and_reach_the_farthest() {
         assert_eq!(kept_positions(0), Vec::<usize>::new());
-        assert_eq!(kept_positions(4), vec![1, 2, 3, 4]);
-        assert_eq!(kept_positions(6), vec![1, 2, 3, 4, 5, 6]);
+        assert_eq!(kept_positions(2), vec![1, 2]);
+        assert_eq!(kept_positions(3), vec![1, 2, 3]);
+        assert_eq!(kept_positions(4), vec![2, 3, 4]);
+        assert_eq!(kept_positions(9), vec![3, 6, 9]);
         let p = kept_positions(60);
         assert_eq!(p.len(), MAX_PER_END);
         assert_eq!(*p.last().unwrap(), 60);

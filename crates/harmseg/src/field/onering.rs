@@ -15,7 +15,8 @@
 //! `G = Y^T Y`, `u = M^-1 D Y w`, then iterative refinement against `L^T L` applied through `L`.
 //! `Y` and the solves stay in the factor's (fill-reducing) order, `G` does not depend on the
 //! order of the rows, and only the field is permuted back, once: at 885k vertices, permuting the
-//! n-by-14 `Y` back and copying it took 250 ms of a 1.1 s solve.
+//! n-by-14 `Y` (the cap of 6 path vertices per stroke end then) back and copying it took 250 ms
+//! of a 1.1 s solve.
 
 use crate::error::{HarmsegError, Result};
 use super::constraints::Constraint;
