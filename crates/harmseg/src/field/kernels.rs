@@ -1,6 +1,7 @@
 //! Sparse kernels shared by the field's solvers (the two-ring [`super::FieldSolver`] and the
 //! one-ring [`super::OneRingSolver`]): sparse forward solves with a supernodal factor, the
-//! least-squares residual, and the size thresholds for threads and refinement.
+//! one-ring route's row-major backward solve, the least-squares residual, and the size thresholds
+//! for threads and refinement.
 
 use super::constraints::Constraint;
 use faer::sparse::linalg::cholesky::supernodal::{SupernodalLltRef, SymbolicSupernodalCholesky};
@@ -204,6 +205,148 @@ fn subtract_below(x: &mut [f64], pattern: &[usize], below: &[(&[f64], f64)]) {
 /// Rows per block of [`subtract_below`].
 const ROWS: usize = 8;
 
+/// `X <- L^-T X` for a supernodal Cholesky factor `L` (values `l`) and `X` row-major with `k`
+/// columns (row `r` is `x[r * k..(r + 1) * k]`): the backward half of the one-ring route's
+/// multi-column solve. faer's `l_transpose_solve_with_conj` takes the columns apart (a row's
+/// values in `k` cache lines) and calls a dense product per supernode, most of which are a few
+/// columns wide at a million vertices. Here a row is one run of `k` values, and each supernode
+/// updates its columns from the rows below it 4 columns at a time, in registers, compiled for
+/// AVX2 where the processor has it (no fused multiply-add: the same bits on every processor).
+pub(crate) fn backward_many(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64], k: usize) {
+    match k {
+        0 => {}
+        1..=4 => padded::<4>(sn, l, x, k),
+        _ => padded::<8>(sn, l, x, k),
+    }
+}
+
+/// The row width [`backward_many`] solves `k` columns in without copying them (`k` padded with
+/// zero columns).
+pub(crate) fn backward_width(k: usize) -> usize {
+    match k {
+        0..=4 => 4,
+        5..=8 => 8,
+        _ => k,
+    }
+}
+
+/// [`backward_many`] for `k` columns in `K`-wide rows (`k <= K`: padded with zeros, which stay
+/// zero; `k > K`: `K` columns at a time).
+fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64], k: usize) {
+    if k == K {
+        return backward_dispatch::<K>(sn, l, x);
+    }
+    let n = x.len() / k;
+    let mut p = vec![0.0; n * K];
+    for c0 in (0..k).step_by(K) {
+        let w = K.min(k - c0);
+        for (row, src) in p.chunks_exact_mut(K).zip(x.chunks_exact(k)) {
+            row[..w].copy_from_slice(&src[c0..c0 + w]);
+            row[w..].fill(0.0);
+        }
+        backward_dispatch::<K>(sn, l, &mut p);
+        for (row, dst) in p.chunks_exact(K).zip(x.chunks_exact_mut(k)) {
+            dst[c0..c0 + w].copy_from_slice(&row[..w]);
+        }
+    }
+}
+
+fn backward_dispatch<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { backward_avx2::<K>(sn, l, x) };
+    }
+    backward_rows::<K>(sn, l, x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn backward_avx2<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+    backward_rows::<K>(sn, l, x)
+}
+
+/// The supernodes of [`backward_many`] from the root down.
+#[inline(always)]
+fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+    let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
+    for s in (0..sn.n_supernodes()).rev() {
+        let node = llt.supernode(s);
+        let (start, pattern, m) = (node.start(), node.pattern(), node.val());
+        // faer stores a supernode column-major; any other layout is copied first.
+        match m.try_as_col_major() {
+            Some(cm) => backward_supernode::<K>(start, pattern, cm, x),
+            None => {
+                let owned = m.to_owned();
+                if let Some(cm) = owned.as_ref().try_as_col_major() {
+                    backward_supernode::<K>(start, pattern, cm, x);
+                }
+            }
+        }
+    }
+}
+
+/// One supernode of [`backward_rows`]: for each of its columns `j`,
+/// `x_j -= sum_i L[pattern_i, j] x[pattern_i]` over the rows below (already solved), then its own
+/// triangle, `x_j = (x_j - sum_{r > j} L[r, j] x_r) / L[j, j]` from its last column to its first.
+#[inline(always)]
+fn backward_supernode<const K: usize>(
+    start: usize,
+    pattern: &[usize],
+    cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>,
+    x: &mut [f64],
+) {
+    const J: usize = 4;
+    let size = cm.ncols();
+    let p = pattern.len();
+    let mut j0 = 0;
+    while j0 < size {
+        let jb = J.min(size - j0);
+        let cs: [&[f64]; J] = std::array::from_fn(|b| if b < jb { &cm.col(j0 + b).as_slice()[size..size + p] } else { &[][..] });
+        let mut acc = [[0.0f64; K]; J];
+        if jb == J {
+            for (i, &r) in pattern.iter().enumerate() {
+                let xr: [f64; K] = std::array::from_fn(|t| x[r * K + t]);
+                for b in 0..J {
+                    let c = cs[b][i];
+                    for t in 0..K {
+                        acc[b][t] += c * xr[t];
+                    }
+                }
+            }
+        } else {
+            for (b, cb) in cs.iter().enumerate().take(jb) {
+                for (&c, &r) in cb.iter().zip(pattern) {
+                    for t in 0..K {
+                        acc[b][t] += c * x[r * K + t];
+                    }
+                }
+            }
+        }
+        for (b, a) in acc.iter().enumerate().take(jb) {
+            let xj = &mut x[(start + j0 + b) * K..(start + j0 + b + 1) * K];
+            for t in 0..K {
+                xj[t] -= a[t];
+            }
+        }
+        j0 += jb;
+    }
+    for j in (0..size).rev() {
+        let c = cm.col(j).as_slice();
+        let mut acc = [0.0f64; K];
+        for r in j + 1..size {
+            for t in 0..K {
+                acc[t] += c[r] * x[(start + r) * K + t];
+            }
+        }
+        let d = c[j];
+        let xj = &mut x[(start + j) * K..(start + j + 1) * K];
+        for t in 0..K {
+            xj[t] = (xj[t] - acc[t]) / d;
+        }
+    }
+}
+
 /// The supernode of each (permuted) row of a supernodal analysis, for [`sparse_forward_many`]; empty
 /// for a simplicial one (or more rows than `u32` counts).
 pub(crate) fn supernode_of_rows(symbolic: &SymbolicCholesky<usize>, n: usize) -> Vec<u32> {
@@ -309,14 +452,14 @@ mod tests {
         x
     }
 
-    #[test]
-    fn the_many_column_forward_solve_equals_each_column_alone_and_the_full_solve() {
+    /// A supernodal factor of a 40 x 30 grid plane's graph Laplacian plus a shift: the values,
+    /// the analysis and the supernode of each row.
+    fn grid_factor() -> (Vec<f64>, SymbolicCholesky<usize>, Vec<u32>) {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
         use faer::sparse::linalg::SupernodalThreshold;
         use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-        use faer::{Conj, Mat, Par, Side};
-        // The graph Laplacian of a 40 x 30 grid plane plus a shift, supernodal.
+        use faer::{Par, Side};
         let m = crate::mesh::shapes::grid_plane(40, 30, 4.0, 3.0);
         let n = m.n_vertices();
         let (mut col_ptr, mut row_idx, mut val) = (vec![0usize], Vec::new(), Vec::new());
@@ -337,8 +480,42 @@ mod tests {
         let mat = SparseColMatRef::new(pattern.as_ref(), &val);
         let mut buf = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
         symbolic.factorize_numeric_llt(&mut l, mat, Side::Lower, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default()).unwrap();
-        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
         let super_of_row = supernode_of_rows(&symbolic, n);
+        (l, symbolic, super_of_row)
+    }
+
+    #[test]
+    fn the_row_major_backward_solve_equals_faers_for_any_number_of_columns() {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::{Conj, Mat, Par};
+        let (l, symbolic, super_of_row) = grid_factor();
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
+        let n = super_of_row.len();
+        // Supernodes wider than one block of 4 columns, and narrower ones.
+        let widths: Vec<usize> = (0..sn.n_supernodes()).map(|s| sn.supernode_end()[s] - sn.supernode_begin()[s]).collect();
+        assert!(widths.iter().any(|&w| w > 4) && widths.iter().any(|&w| w % 4 != 0), "{widths:?}");
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &l);
+        // Padded to 4 and to 8, exactly 4 and 8, and past 8 (8 at a time).
+        for k in [1, 3, 4, 6, 8, 11] {
+            let b = Mat::<f64>::from_fn(n, k, |r, c| ((r * 31 + c * 17) as f64 * 0.618).fract() - 0.5);
+            let mut want = b.clone();
+            let mut buf = MemBuffer::new(sn.solve_in_place_scratch::<f64>(k, Par::Seq));
+            llt.l_transpose_solve_with_conj(Conj::No, want.as_mut(), Par::Seq, MemStack::new(&mut buf));
+            let mut x: Vec<f64> = (0..n * k).map(|i| b[(i / k, i % k)]).collect();
+            backward_many(sn, &l, &mut x, k);
+            let scale = (0..n * k).fold(0.0f64, |a, i| a.max(want[(i / k, i % k)].abs()));
+            let err = (0..n * k).fold(0.0f64, |a, i| a.max((x[i] - want[(i / k, i % k)]).abs()));
+            assert!(err <= 1e-12 * scale, "{k} columns: {err:e} from faer's backward solve (scale {scale:e})");
+        }
+    }
+
+    #[test]
+    fn the_many_column_forward_solve_equals_each_column_alone_and_the_full_solve() {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::{Conj, Mat, Par};
+        let (l, symbolic, super_of_row) = grid_factor();
+        let n = super_of_row.len();
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
         assert!(sn.n_supernodes() > 20, "{} supernodes", sn.n_supernodes());
         // Columns from all over the tree, one twice, and one at the last row (the root).
         let starts = [0, 17, 400, n / 2, 17, n - 1, 901, 1111];

@@ -287,7 +287,8 @@ impl OneRingSolver {
 
     /// `M^-1 [e_v ...]` of the vertices `vs` into `y` (zero, n by `vs.len()`), in the factor's
     /// order: a sparse forward solve up the elimination tree for each (only the supernodes on its
-    /// path), then one multi-column backward solve; a full solve for a simplicial factor. From
+    /// path), then one multi-column backward solve with the columns interleaved row by row
+    /// ([`super::kernels::backward_many`]); a full solve for a simplicial factor. From
     /// [`super::kernels::PARALLEL_FROM`] vertices the columns go in two halves on two threads
     /// (a 14-column backward solve took 450 ms on one thread, 340 ms as two halves, at 885k
     /// vertices, 2 cores; docs/BENCHMARKS.md).
@@ -303,17 +304,30 @@ impl OneRingSolver {
             }
         };
         let half = |mut y: MatMut<'_, f64>, vs: &[usize]| -> Result<()> {
-            {
-                let starts: Vec<usize> = vs.iter().map(|&v| self.position(v)).collect();
-                let mut cols = Vec::with_capacity(vs.len());
-                for col in y.rb_mut().col_iter_mut() {
-                    let col = col.try_as_col_major_mut().map(|c| c.as_slice_mut());
-                    cols.push(col.ok_or_else(|| HarmsegError::Failed("internal: a column is not contiguous".into()))?);
-                }
-                super::kernels::sparse_forward_many_in(sn, &self.factor, &self.super_of_row, &starts, &mut cols);
+            let k = vs.len();
+            let starts: Vec<usize> = vs.iter().map(|&v| self.position(v)).collect();
+            let mut cols = Vec::with_capacity(k);
+            for col in y.rb_mut().col_iter_mut() {
+                let col = col.try_as_col_major_mut().map(|c| c.as_slice_mut());
+                cols.push(col.ok_or_else(|| HarmsegError::Failed("internal: a column is not contiguous".into()))?);
             }
-            let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(vs.len(), Par::Seq)).map_err(oom)?;
-            SupernodalLltRef::<usize, f64>::new(sn, &self.factor).l_transpose_solve_with_conj(Conj::No, y, Par::Seq, MemStack::new(&mut buf));
+            let rows = super::kernels::sparse_forward_many_in(sn, &self.factor, &self.super_of_row, &starts, &mut cols);
+            // The backward solve with the columns interleaved row by row
+            // (`kernels::backward_many`); the forward results are nonzero on their paths only.
+            // Rows `w` wide, the columns past `k` zero.
+            let w = super::kernels::backward_width(k);
+            let mut x = crate::memory::zeroed(self.n * w).map_err(oom)?;
+            for (c, (col, rows)) in cols.iter().zip(&rows).enumerate() {
+                for r in rows.iter().flat_map(|r| r.clone()) {
+                    x[r * w + c] = col[r];
+                }
+            }
+            super::kernels::backward_many(sn, &self.factor, &mut x, w);
+            for (c, col) in cols.iter_mut().enumerate() {
+                for (o, row) in col.iter_mut().zip(x.chunks_exact(w)) {
+                    *o = row[c];
+                }
+            }
             Ok(())
         };
         if self.n >= super::kernels::PARALLEL_FROM && vs.len() >= 2 {
