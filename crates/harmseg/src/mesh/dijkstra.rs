@@ -78,17 +78,16 @@ fn run_to(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) {
     let v = mesh.vertices();
     let target = v[b];
     let h = |x: usize| norm(sub(v[x], target));
-    let Workspace { d, pred, touched } = ws;
     let mut heap = BinaryHeap::new();
-    d[a] = 0.0;
-    touched.push(a);
+    ws.d[a] = 0.0;
+    ws.touched.push(a);
     heap.push(MinItem(h(a), a));
     let mut bound = f64::INFINITY;
     while let Some(MinItem(fx, x)) = heap.pop() {
         if fx > bound {
             break;
         }
-        let dx = d[x];
+        let dx = ws.d[x];
         if fx > dx + h(x) {
             continue;
         }
@@ -96,16 +95,36 @@ fn run_to(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) {
             bound = bound.min(dx + 1e-9 * (dx + h(a)));
             continue;
         }
-        for &y in mesh.neighbours(x) {
-            let nd = dx + norm(sub(v[y], v[x]));
-            if nd < d[y] {
-                if d[y] == f64::INFINITY {
-                    touched.push(y);
-                }
-                d[y] = nd;
-                pred[y] = x;
-                heap.push(MinItem(nd + h(y), y));
+        relax(mesh, x, dx, None, ws, &mut heap, |nd, y| nd + h(y));
+    }
+}
+
+/// The edges of `x` (reached at `dx`): a neighbour (of those `allowed`) now reached shorter gets
+/// `x` as its predecessor and goes on the heap at `key(distance, neighbour)`. Shared by Dijkstra
+/// (the key is the distance) and the A* search.
+#[inline(always)]
+fn relax(
+    mesh: &Mesh,
+    x: usize,
+    dx: f64,
+    allowed: Option<&[bool]>,
+    ws: &mut Workspace,
+    heap: &mut BinaryHeap<MinItem>,
+    key: impl Fn(f64, usize) -> f64,
+) {
+    let v = mesh.vertices();
+    for &y in mesh.neighbours(x) {
+        if allowed.is_some_and(|a| !a[y]) {
+            continue;
+        }
+        let nd = dx + norm(sub(v[y], v[x]));
+        if nd < ws.d[y] {
+            if ws.d[y] == f64::INFINITY {
+                ws.touched.push(y);
             }
+            ws.d[y] = nd;
+            ws.pred[y] = x;
+            heap.push(MinItem(key(nd, y), y));
         }
     }
 }
@@ -171,35 +190,20 @@ fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Opti
 
 /// [`search`] into `ws` (reset), recording the vertices it reaches.
 fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>, ws: &mut Workspace) {
-    let v = mesh.vertices();
-    let Workspace { d, pred, touched } = ws;
     let mut heap = BinaryHeap::new();
     for &s in sources {
-        d[s] = 0.0;
-        touched.push(s);
+        ws.d[s] = 0.0;
+        ws.touched.push(s);
         heap.push(MinItem(0.0, s));
     }
     while let Some(MinItem(dx, x)) = heap.pop() {
-        if dx > d[x] {
+        if dx > ws.d[x] {
             continue;
         }
         if target == Some(x) {
             break;
         }
-        for &y in mesh.neighbours(x) {
-            if allowed.is_some_and(|a| !a[y]) {
-                continue;
-            }
-            let nd = dx + norm(sub(v[y], v[x]));
-            if nd < d[y] {
-                if d[y] == f64::INFINITY {
-                    touched.push(y);
-                }
-                d[y] = nd;
-                pred[y] = x;
-                heap.push(MinItem(nd, y));
-            }
-        }
+        relax(mesh, x, dx, allowed, ws, &mut heap, |nd, _| nd);
     }
 }
 
