@@ -251,6 +251,9 @@ fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: 
     }
 }
 
+/// [`backward_rows`], compiled for AVX2 where the processor has it: the library is built for
+/// baseline x86-64 (2 doubles to a vector). The body is `#[inline(always)]` so that it takes the
+/// feature; a closure passed in would not (measured: SSE2 code and no gain).
 fn backward_dispatch<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
