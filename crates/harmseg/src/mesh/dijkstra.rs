@@ -24,7 +24,7 @@ impl Ord for MinItem {
 /// Multi-source Dijkstra: the distance of every vertex to the nearest of `sources`, moving only
 /// through vertices with `allowed[v]` (all when `None`); `f64::INFINITY` where none is reachable.
 pub(crate) fn distances(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>) -> Vec<f64> {
-    search(mesh, sources, allowed, None).0
+    search(mesh, sources, allowed).0
 }
 
 /// The shortest path along mesh edges from `a` to `b` (both included), `None` when `b` is not
@@ -160,7 +160,7 @@ impl Workspace {
 /// where none is reachable): the cells of a surface clustering (`field/proxy.rs`). Read off the
 /// predecessors of one multi-source search.
 pub(crate) fn nearest_source(mesh: &Mesh, sources: &[usize]) -> Vec<usize> {
-    let (_, pred) = search(mesh, sources, None, None);
+    let (_, pred) = search(mesh, sources, None);
     let mut owner = vec![usize::MAX; pred.len()];
     for (k, &s) in sources.iter().enumerate() {
         owner[s] = k;
@@ -181,15 +181,15 @@ pub(crate) fn nearest_source(mesh: &Mesh, sources: &[usize]) -> Vec<usize> {
 }
 
 /// The one Dijkstra: distances and predecessors (`usize::MAX` for a source or an unreached
-/// vertex), stopping once `target` is settled.
-fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>) -> (Vec<f64>, Vec<usize>) {
+/// vertex).
+fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>) -> (Vec<f64>, Vec<usize>) {
     let mut ws = Workspace::new(mesh.n_vertices());
-    run(mesh, sources, allowed, target, &mut ws);
+    run(mesh, sources, allowed, &mut ws);
     (ws.d, ws.pred)
 }
 
 /// [`search`] into `ws` (reset), recording the vertices it reaches.
-fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<usize>, ws: &mut Workspace) {
+fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, ws: &mut Workspace) {
     let mut heap = BinaryHeap::new();
     for &s in sources {
         ws.d[s] = 0.0;
@@ -200,9 +200,6 @@ fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, target: Option<
         if dx > ws.d[x] {
             continue;
         }
-        if target == Some(x) {
-            break;
-        }
         relax(mesh, x, dx, allowed, ws, &mut heap, |nd, _| nd);
     }
 }
@@ -212,9 +209,10 @@ mod tests {
     use super::*;
     use crate::mesh::shapes::{grid_plane, midpoint_subdivide};
 
-    /// The path of the plain Dijkstra of docs/CHOICES.md (the reference of the A* search).
+    /// The path of the plain Dijkstra of docs/CHOICES.md (the reference of the A* search); a
+    /// settled vertex keeps its predecessor, so searching on past `b` changes nothing.
     fn dijkstra_reference(m: &Mesh, a: usize, b: usize) -> Option<Vec<usize>> {
-        let (d, pred) = search(m, &[a], None, Some(b));
+        let (d, pred) = search(m, &[a], None);
         if !d[b].is_finite() {
             return None;
         }
@@ -257,7 +255,7 @@ mod tests {
                 assert_eq!(shortest_path_in(m, a, b, &mut ws), want, "{a} -> {b} on {n} vertices");
                 // Count the searches where another path is as short (the ones a careless A*
                 // answers differently).
-                let (d, _) = search(m, &[a], None, None);
+                let (d, _) = search(m, &[a], None);
                 let p = want.unwrap();
                 ties += p.windows(2).filter(|w| {
                     let y = w[1];
