@@ -131,28 +131,25 @@ pub(crate) fn sparse_forward_many_in(
 
 /// One supernode of a forward solve: `x_top <- Ls_top^-1 x_top` column by column, then
 /// `x[pattern] -= Ls_bot x_top`. faer stores a supernode's values column-major, so the columns
-/// are slices; any other layout takes the same steps element by element.
+/// are slices; any other layout is copied first (as in [`backward_rows`]).
 fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, x: &mut [f64]) {
-    let size = m.ncols();
-    let cols: Option<Vec<&[f64]>> = (0..size).map(|j| m.col(j).try_as_col_major().map(|c| c.as_slice())).collect();
-    let Some(cols) = cols else {
-        for j in 0..size {
-            let xj = x[start + j] / m[(j, j)];
-            x[start + j] = xj;
-            if xj == 0.0 {
-                continue;
-            }
-            for r in j + 1..size {
-                x[start + r] -= m[(r, j)] * xj;
-            }
-            for (idx, &row) in pattern.iter().enumerate() {
-                x[row] -= m[(size + idx, j)] * xj;
+    match m.try_as_col_major() {
+        Some(cm) => forward_columns(start, pattern, cm, x),
+        None => {
+            let owned = m.to_owned();
+            if let Some(cm) = owned.as_ref().try_as_col_major() {
+                forward_columns(start, pattern, cm, x);
             }
         }
-        return;
-    };
+    }
+}
+
+/// [`forward_supernode`] on a column-major supernode.
+fn forward_columns(start: usize, pattern: &[usize], cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>, x: &mut [f64]) {
+    let size = cm.ncols();
     let mut below: Vec<(&[f64], f64)> = Vec::new();
-    for (j, c) in cols.into_iter().enumerate() {
+    for j in 0..size {
+        let c = cm.col(j).as_slice();
         let xj = x[start + j] / c[j];
         x[start + j] = xj;
         if xj == 0.0 {
