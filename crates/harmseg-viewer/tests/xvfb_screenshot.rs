@@ -5,8 +5,10 @@
 //! Needs `xvfb-run` (Debian `xvfb`, `xauth`) and a Vulkan driver (`mesa-vulkan-drivers`):
 //! `crates/harmseg-viewer/install-deps.sh` installs them. Without them the test fails.
 
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
+
+mod common;
+use common::xvfb_run;
 
 /// Fraction of pixels whose chromaticity matches `c` (shading scales a color; the match is on
 /// r:g:b ratios, for pixels neither too dark nor washed out).
@@ -31,38 +33,13 @@ fn color_fraction(img: &image::RgbaImage, c: [u8; 3]) -> f64 {
 
 #[test]
 fn real_binary_under_xvfb_takes_a_screenshot_with_the_mesh_colors() {
-    let bin = env!("CARGO_BIN_EXE_harmseg-viewer");
-    let have = Command::new("sh").arg("-c").arg("command -v xvfb-run").output().map(|o| o.status.success());
-    assert!(
-        have.unwrap_or(false),
-        "xvfb-run is missing: run crates/harmseg-viewer/install-deps.sh (Debian packages xvfb, xauth, mesa-vulkan-drivers)"
-    );
     let dir = std::env::temp_dir().join(format!("harmseg-xvfb-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("viewer.png");
     let _ = std::fs::remove_file(&png);
     let t0 = Instant::now();
-    let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24", bin, "--screenshot"])
-        .arg(&png)
-        .arg("--demo-cut")
-        // Wayland would be preferred if a compositor were around; force X11 under Xvfb.
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting xvfb-run");
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > Duration::from_secs(240) {
-            let _ = child.kill();
-            panic!("the viewer did not exit within 240 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    let out = child.wait_with_output().unwrap();
+    let out = xvfb_run(None, &["--screenshot".as_ref(), png.as_os_str(), "--demo-cut".as_ref()]);
+    let status = out.status;
     let stderr = String::from_utf8_lossy(&out.stderr);
     println!("viewer exited with {status} after {:.1} s", t0.elapsed().as_secs_f64());
     assert!(

@@ -7,41 +7,10 @@
 //! binary tests fail.
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Output;
 
-/// One viewer at a time: `xvfb-run -a` races when two start together, and two viewers would
-/// share the 2 cores.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn xvfb_run(args: &[&std::ffi::OsStr]) -> Output {
-    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let have = Command::new("sh").arg("-c").arg("command -v xvfb-run").output().map(|o| o.status.success());
-    assert!(
-        have.unwrap_or(false),
-        "xvfb-run is missing: run crates/harmseg-viewer/install-deps.sh (Debian packages xvfb, xauth, mesa-vulkan-drivers)"
-    );
-    let t0 = Instant::now();
-    let mut child = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24", env!("CARGO_BIN_EXE_harmseg-viewer")])
-        .args(args)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting xvfb-run");
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        if t0.elapsed() > Duration::from_secs(240) {
-            let _ = child.kill();
-            panic!("the viewer did not exit within 240 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    child.wait_with_output().unwrap()
-}
+mod common;
+use common::xvfb_run;
 
 fn text(o: &Output) -> String {
     format!(
@@ -92,7 +61,7 @@ fn scripted_stroke_accepted_and_session_written_on_close() {
     let out = dir.join("out.json");
     let (a, b) = sample_stroke();
     let ab = format!("{a},{b}");
-    let o = xvfb_run(&["--stroke".as_ref(), ab.as_ref(), "--accept".as_ref(), "--session-out".as_ref(), out.as_os_str()]);
+    let o = xvfb_run(None, &["--stroke".as_ref(), ab.as_ref(), "--accept".as_ref(), "--session-out".as_ref(), out.as_os_str()]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("harmseg-viewer accepted: 2 parts"), "{}", text(&o));
     // One frame-rate summary of the whole run, as JSON.
@@ -124,7 +93,7 @@ fn without_accept_the_session_is_written_with_no_cuts() {
     let out = dir.join("out.json");
     let (a, b) = sample_stroke();
     let ab = format!("{a},{b}");
-    let o = xvfb_run(&["--stroke".as_ref(), ab.as_ref(), "--session-out".as_ref(), out.as_os_str()]);
+    let o = xvfb_run(None, &["--stroke".as_ref(), ab.as_ref(), "--session-out".as_ref(), out.as_os_str()]);
     assert!(o.status.success(), "{}", text(&o));
     let s = read_json(&out);
     assert_eq!(s["cuts"].as_array().map(|c| c.len()), Some(0), "{s}");
@@ -135,12 +104,12 @@ fn a_file_that_cannot_be_opened_exits_non_zero_and_writes_nothing() {
     let dir = scratch("missing");
     let out = dir.join("out.json");
     let missing = dir.join("no-such-mesh.off");
-    let o = xvfb_run(&[missing.as_os_str(), "--stroke".as_ref(), "0,1".as_ref(), "--session-out".as_ref(), out.as_os_str()]);
+    let o = xvfb_run(None, &[missing.as_os_str(), "--stroke".as_ref(), "0,1".as_ref(), "--session-out".as_ref(), out.as_os_str()]);
     assert!(!o.status.success(), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-mesh.off"), "{}", text(&o));
     assert!(!out.exists());
     let png = dir.join("shot.png");
-    let o = xvfb_run(&[missing.as_os_str(), "--screenshot".as_ref(), png.as_os_str()]);
+    let o = xvfb_run(None, &[missing.as_os_str(), "--screenshot".as_ref(), png.as_os_str()]);
     assert!(!o.status.success(), "{}", text(&o));
     assert!(!png.exists());
 }
@@ -170,16 +139,11 @@ fn a_session_opens_by_a_relative_path_from_another_working_directory() {
     let chest = mesh.nearest_vertex([0.25, 0.2, 0.7]);
     let ab = format!("{hand},{chest}");
 
-    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let o = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24", env!("CARGO_BIN_EXE_harmseg-viewer")])
-        .args(["../sessions/head.json", "--stroke", &ab, "--accept", "--session-out", "out.json"])
-        .current_dir(dir.join("work"))
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .output()
-        .expect("starting xvfb-run");
+    let work = dir.join("work");
+    let o = xvfb_run(
+        Some(&work),
+        &["../sessions/head.json".as_ref(), "--stroke".as_ref(), ab.as_ref(), "--accept".as_ref(), "--session-out".as_ref(), "out.json".as_ref()],
+    );
     assert!(o.status.success(), "{}", text(&o));
     let out = dir.join("work").join("out.json");
     assert_eq!(read_json(&out)["mesh"]["path"], "../data/teddy.off", "relative to OUT.json");
@@ -234,7 +198,7 @@ fn scripted_marks_go_with_the_accepted_cut_into_the_session() {
         "--session-out".as_ref(),
         out.as_os_str(),
     ];
-    let run = xvfb_run(&args);
+    let run = xvfb_run(None, &args);
     assert!(run.status.success(), "{}", text(&run));
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(stdout.contains("harmseg-viewer latency: marks of stroke 1"), "{}", text(&run));
@@ -260,7 +224,7 @@ fn a_scripted_mark_the_library_refuses_exits_with_its_message() {
     let (below, _) = sample_marks();
     let ab = format!("{a},{b}");
     let v = below.to_string();
-    let run = xvfb_run(&[
+    let run = xvfb_run(None, &[
         "--stroke".as_ref(),
         ab.as_ref(),
         "--inside".as_ref(),
