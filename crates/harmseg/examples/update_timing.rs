@@ -17,7 +17,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, median, peak_mib};
+use bench::{bench_strokes, median, peak_mib, stages};
 
 fn main() -> harmseg::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -115,20 +115,7 @@ fn main() -> harmseg::Result<()> {
         let mut s = new_seg()?;
         s.prepare(None, &Progress::none())?;
         s.propose(&[s1.clone()])?;
-        let t0 = Instant::now();
-        let log = std::sync::Mutex::new(Vec::<(String, f64)>::new());
-        let report = |st: &str, _f: f32| {
-            let mut l = log.lock().unwrap();
-            if l.last().map(|x| x.0 != st).unwrap_or(true) {
-                l.push((st.to_string(), t0.elapsed().as_secs_f64() * 1e3));
-            }
-        };
-        let cancel = std::sync::atomic::AtomicBool::new(false);
-        s.propose_with(&[s2.clone()], &Progress { report: &report, cancel: &cancel })?;
-        let end = t0.elapsed().as_secs_f64() * 1e3;
-        let l = log.into_inner().unwrap();
-        let stages: Vec<String> = l.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
-        println!("later stroke stages (ms from the call): {} ; end @ {end:.2}", stages.join(", "));
+        println!("later stroke stages (ms from the call): {}", stages(&mut s, &s2)?);
     }
     // The field alone, on a factored two-ring solver (the update route only: it would add its
     // factor to another route's peak).

@@ -1,7 +1,8 @@
 //! Shared by the timing examples (`#[path]` modules: this folder holds no `main.rs`, so cargo
 //! does not build it as an example of its own).
 
-use harmseg::Mesh;
+use harmseg::{Mesh, Progress, Segmenter};
+use std::time::Instant;
 
 /// Peak resident memory of this process (`VmHWM`), in MiB (0 where /proc cannot be read).
 pub fn peak_mib() -> f64 {
@@ -31,4 +32,24 @@ pub fn bench_strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// Proposes `stroke` on `seg` and says when each stage began (ms from the call) and when it
+/// ended: "solve @ 0.10, isolines @ 3.50, ... ; end @ 7.30".
+#[allow(dead_code)] // not every example reports stages
+pub fn stages(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<String> {
+    let t0 = Instant::now();
+    let log = std::sync::Mutex::new(Vec::<(String, f64)>::new());
+    let report = |st: &str, _f: f32| {
+        let mut l = log.lock().unwrap();
+        if l.last().map(|x| x.0 != st).unwrap_or(true) {
+            l.push((st.to_string(), t0.elapsed().as_secs_f64() * 1e3));
+        }
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    seg.propose_with(&[stroke.to_vec()], &Progress { report: &report, cancel: &cancel })?;
+    let end = t0.elapsed().as_secs_f64() * 1e3;
+    let l = log.into_inner().unwrap();
+    let stages: Vec<String> = l.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
+    Ok(format!("{} ; end @ {end:.2}", stages.join(", ")))
 }

@@ -94,6 +94,37 @@ pub(crate) fn sparse_forward_many_in(
     starts: &[usize],
     xs: &mut [&mut [f64]],
 ) -> Vec<Vec<std::ops::Range<usize>>> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { forward_many_avx2(sn, l, super_of_row, starts, xs) };
+    }
+    forward_many(sn, l, super_of_row, starts, xs)
+}
+
+/// [`forward_many`] compiled for AVX2 (as [`backward_dispatch`]; no fused multiply-add, so the
+/// same bits as the baseline build: unit test).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn forward_many_avx2(
+    sn: &SymbolicSupernodalCholesky<usize>,
+    l: &[f64],
+    super_of_row: &[u32],
+    starts: &[usize],
+    xs: &mut [&mut [f64]],
+) -> Vec<Vec<std::ops::Range<usize>>> {
+    forward_many(sn, l, super_of_row, starts, xs)
+}
+
+/// The body of [`sparse_forward_many_in`].
+#[inline(always)]
+fn forward_many(
+    sn: &SymbolicSupernodalCholesky<usize>,
+    l: &[f64],
+    super_of_row: &[u32],
+    starts: &[usize],
+    xs: &mut [&mut [f64]],
+) -> Vec<Vec<std::ops::Range<usize>>> {
     let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
     // Each column's path up the elimination tree (increasing supernodes), and their union.
     let paths: Vec<Vec<usize>> = starts
@@ -132,6 +163,7 @@ pub(crate) fn sparse_forward_many_in(
 /// One supernode of a forward solve: `x_top <- Ls_top^-1 x_top` column by column, then
 /// `x[pattern] -= Ls_bot x_top`. faer stores a supernode's values column-major, so the columns
 /// are slices; any other layout is copied first (as in [`backward_rows`]).
+#[inline(always)]
 fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, x: &mut [f64]) {
     match m.try_as_col_major() {
         Some(cm) => forward_columns(start, pattern, cm, x),
@@ -144,10 +176,14 @@ fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, 
     }
 }
 
-/// [`forward_supernode`] on a column-major supernode.
+/// [`forward_supernode`] on a column-major supernode. The columns below go to
+/// [`subtract_below`] [`BELOW`] at a time (the same bits as all at once: a row's terms keep their
+/// order, and the rows below are not the supernode's own), without an allocation per supernode.
+#[inline(always)]
 fn forward_columns(start: usize, pattern: &[usize], cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>, x: &mut [f64]) {
     let size = cm.ncols();
-    let mut below: Vec<(&[f64], f64)> = Vec::new();
+    let mut below: [(&[f64], f64); BELOW] = [(&[], 0.0); BELOW];
+    let mut nb = 0;
     for j in 0..size {
         let c = cm.col(j).as_slice();
         let xj = x[start + j] / c[j];
@@ -158,16 +194,25 @@ fn forward_columns(start: usize, pattern: &[usize], cm: faer::MatRef<'_, f64, us
         for (r, &lij) in c[j + 1..size].iter().enumerate() {
             x[start + j + 1 + r] -= lij * xj;
         }
-        below.push((&c[size..], xj));
+        below[nb] = (&c[size..], xj);
+        nb += 1;
+        if nb == BELOW {
+            subtract_below(x, pattern, &below);
+            nb = 0;
+        }
     }
-    subtract_below(x, pattern, &below);
+    subtract_below(x, pattern, &below[..nb]);
 }
+
+/// Columns per call of [`subtract_below`] in [`forward_columns`].
+const BELOW: usize = 16;
 
 /// `x[pattern[r]] -= sum_j c_j[r] x_j` over the columns `(c_j, x_j)` of `below`, in their order:
 /// each row's terms are subtracted one by one in column order, as the column-by-column loop did
 /// (so the values are the same bit for bit), but a block of [`ROWS`] rows at a time, in registers,
 /// and each row of `x` (scattered through `pattern`) is read and written once instead of once per
 /// column.
+#[inline(always)]
 fn subtract_below(x: &mut [f64], pattern: &[usize], below: &[(&[f64], f64)]) {
     if below.is_empty() {
         return;
@@ -230,8 +275,9 @@ pub(crate) fn backward_width(k: usize) -> usize {
 /// [`backward_many`] for `k` columns in `K`-wide rows (`k <= K`: padded with zeros, which stay
 /// zero; `k > K`: `K` columns at a time).
 fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64], k: usize) {
+    let all = || (0..sn.n_supernodes()).rev();
     if k == K {
-        return backward_dispatch::<K>(sn, l, x);
+        return backward_dispatch::<K>(sn, l, all(), x, 0);
     }
     let n = x.len() / k;
     let mut p = vec![0.0; n * K];
@@ -241,45 +287,77 @@ fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: 
             row[..w].copy_from_slice(&src[c0..c0 + w]);
             row[w..].fill(0.0);
         }
-        backward_dispatch::<K>(sn, l, &mut p);
+        backward_dispatch::<K>(sn, l, all(), &mut p, 0);
         for (row, dst) in p.chunks_exact(K).zip(x.chunks_exact_mut(k)) {
             dst[c0..c0 + w].copy_from_slice(&row[..w]);
         }
     }
 }
 
-/// [`backward_rows`], compiled for AVX2 where the processor has it: the library is built for
-/// baseline x86-64 (2 doubles to a vector). The body is `#[inline(always)]` so that it takes the
-/// feature; a closure passed in would not (measured: SSE2 code and no gain).
-fn backward_dispatch<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+/// The backward solve of `x` (row-major, `K` wide) on two threads by `split`: the top alone,
+/// from the root down; then group 0 on `x` and group 1 on a copy of the rows from its first on
+/// (the only rows it reads or writes), whose own rows are copied back.
+fn backward_split<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
+    backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x, 0);
+    let r1 = split.cut_row;
+    let mut x1 = x[r1 * K..].to_vec();
+    rayon::join(
+        || backward_dispatch::<K>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x, 0),
+        || backward_dispatch::<K>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut x1, r1),
+    );
+    let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+    for r in &split.groups[1] {
+        let rows = begin[r.start]..end[r.end - 1];
+        x[rows.start * K..rows.end * K].copy_from_slice(&x1[(rows.start - r1) * K..(rows.end - r1) * K]);
+    }
+}
+
+/// The backward step of the supernodes `order` (each after the rows below it) on `x`, row-major
+/// `K` wide from row `off` on (row `r` is `x[(r - off) * K..]`), compiled for AVX2 where the
+/// processor has it: the library is built for baseline x86-64 (2 doubles to a vector). The body
+/// is `#[inline(always)]` so that it takes the feature; a closure passed in would not (measured:
+/// SSE2 code and no gain).
+fn backward_dispatch<const K: usize>(
+    sn: &SymbolicSupernodalCholesky<usize>,
+    l: &[f64],
+    order: impl Iterator<Item = usize>,
+    x: &mut [f64],
+    off: usize,
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2 (checked just above).
-        return unsafe { backward_avx2::<K>(sn, l, x) };
+        return unsafe { backward_avx2::<K>(sn, l, order, x, off) };
     }
-    backward_rows::<K>(sn, l, x)
+    backward_rows::<K>(sn, l, order, x, off)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn backward_avx2<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
-    backward_rows::<K>(sn, l, x)
+unsafe fn backward_avx2<const K: usize>(
+    sn: &SymbolicSupernodalCholesky<usize>,
+    l: &[f64],
+    order: impl Iterator<Item = usize>,
+    x: &mut [f64],
+    off: usize,
+) {
+    backward_rows::<K>(sn, l, order, x, off)
 }
 
-/// The supernodes of [`backward_many`] from the root down.
+/// The supernodes `order` of a backward solve (`(0..n_supernodes).rev()` for all of it).
 #[inline(always)]
-fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64], off: usize) {
     let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
-    for s in (0..sn.n_supernodes()).rev() {
+    for s in order {
         let node = llt.supernode(s);
         let (start, pattern, m) = (node.start(), node.pattern(), node.val());
         // faer stores a supernode column-major; any other layout is copied first.
         match m.try_as_col_major() {
-            Some(cm) => backward_supernode::<K>(start, pattern, cm, x),
+            Some(cm) => backward_supernode::<K>(start, pattern, cm, x, off),
             None => {
                 let owned = m.to_owned();
                 if let Some(cm) = owned.as_ref().try_as_col_major() {
-                    backward_supernode::<K>(start, pattern, cm, x);
+                    backward_supernode::<K>(start, pattern, cm, x, off);
                 }
             }
         }
@@ -295,6 +373,7 @@ fn backward_supernode<const K: usize>(
     pattern: &[usize],
     cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>,
     x: &mut [f64],
+    off: usize,
 ) {
     const J: usize = 4;
     let size = cm.ncols();
@@ -306,7 +385,7 @@ fn backward_supernode<const K: usize>(
         let mut acc = [[0.0f64; K]; J];
         if jb == J {
             for (i, &r) in pattern.iter().enumerate() {
-                let xr: [f64; K] = std::array::from_fn(|t| x[r * K + t]);
+                let xr: [f64; K] = std::array::from_fn(|t| x[(r - off) * K + t]);
                 for b in 0..J {
                     let c = cs[b][i];
                     for t in 0..K {
@@ -318,13 +397,13 @@ fn backward_supernode<const K: usize>(
             for (b, cb) in cs.iter().enumerate().take(jb) {
                 for (&c, &r) in cb.iter().zip(pattern) {
                     for t in 0..K {
-                        acc[b][t] += c * x[r * K + t];
+                        acc[b][t] += c * x[(r - off) * K + t];
                     }
                 }
             }
         }
         for (b, a) in acc.iter().enumerate().take(jb) {
-            let xj = &mut x[(start + j0 + b) * K..(start + j0 + b + 1) * K];
+            let xj = &mut x[(start + j0 + b - off) * K..(start + j0 + b + 1 - off) * K];
             for t in 0..K {
                 xj[t] -= a[t];
             }
@@ -336,14 +415,147 @@ fn backward_supernode<const K: usize>(
         let mut acc = [0.0f64; K];
         for r in j + 1..size {
             for t in 0..K {
-                acc[t] += c[r] * x[(start + r) * K + t];
+                acc[t] += c[r] * x[(start + r - off) * K + t];
             }
         }
         let d = c[j];
-        let xj = &mut x[(start + j) * K..(start + j + 1) * K];
+        let xj = &mut x[(start + j - off) * K..(start + j + 1 - off) * K];
         for t in 0..K {
             xj[t] = (xj[t] - acc[t]) / d;
         }
+    }
+}
+
+/// A split of a supernodal elimination tree between two threads, for the solves of each stroke
+/// at a million vertices: disjoint subtrees in two groups of about equal work (factor entries),
+/// and the `top` above them (their ancestors). A subtree's forward solve changes only its own rows
+/// and the top's; its backward solve reads only those and writes only its own. So the two groups
+/// run at once and the top runs alone (after them forward, before them backward). Group 1's
+/// subtrees all come after group 0's (the tree is in postorder), so it reads and writes only rows
+/// from its first on, and works on a copy of those. faer's threaded solve gained nothing on 2
+/// cores (docs/BENCHMARKS.md).
+pub(crate) struct TreeSplit {
+    /// The top's supernodes, increasing.
+    top: Vec<usize>,
+    /// The top's rows.
+    top_rows: Vec<usize>,
+    /// Each group's subtrees, as ranges of supernodes (a subtree is contiguous: checked in
+    /// [`TreeSplit::new`]), increasing; group 1's after group 0's.
+    groups: [Vec<std::ops::Range<usize>>; 2],
+    /// The first row of group 1's first subtree.
+    cut_row: usize,
+}
+
+impl TreeSplit {
+    /// The split of `sn`'s tree, `None` when it is not in postorder or has no two groups of at
+    /// least a third of the work each.
+    pub fn new(sn: &SymbolicSupernodalCholesky<usize>) -> Option<Self> {
+        let ns = sn.n_supernodes();
+        let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+        let n = if ns == 0 { 0 } else { end[ns - 1] };
+        let mut super_of_row = vec![0usize; n];
+        for s in 0..ns {
+            super_of_row[begin[s]..end[s]].fill(s);
+        }
+        let pattern = |s: usize| sn.supernode(s).pattern();
+        let (mut first, mut count, mut work) = ((0..ns).collect::<Vec<_>>(), vec![1usize; ns], vec![0usize; ns]);
+        let mut children = vec![Vec::new(); ns];
+        let mut roots = Vec::new();
+        for s in 0..ns {
+            let w = end[s] - begin[s];
+            work[s] += w * (w + pattern(s).len());
+            match pattern(s).first().map(|&r| super_of_row[r]) {
+                None => roots.push(s),
+                Some(p) if p > s => {
+                    children[p].push(s);
+                    first[p] = first[p].min(first[s]);
+                    count[p] += count[s];
+                    work[p] += work[s];
+                }
+                Some(_) => return None,
+            }
+        }
+        // Postorder: each subtree is the contiguous range of supernodes below its root.
+        if (0..ns).any(|s| s + 1 - first[s] != count[s]) {
+            return None;
+        }
+        let total: usize = roots.iter().map(|&r| work[r]).sum();
+        let (mut frontier, mut top) = (roots, Vec::new());
+        loop {
+            // The most even cut of the frontier's subtrees, in order, into a prefix and the rest.
+            frontier.sort_unstable();
+            let sum: usize = frontier.iter().map(|&f| work[f]).sum();
+            let (mut prefix, mut best) = (0usize, (0usize, 0usize));
+            for i in 1..frontier.len() {
+                prefix += work[frontier[i - 1]];
+                let even = prefix.min(sum - prefix);
+                if even > best.1 {
+                    best = (i, even);
+                }
+            }
+            if best.0 > 0 && 3 * best.1 >= total {
+                let range = |&f: &usize| first[f]..f + 1;
+                let groups = [frontier[..best.0].iter().map(range).collect(), frontier[best.0..].iter().map(range).collect::<Vec<_>>()];
+                let cut_row = begin[groups[1][0].start];
+                top.sort_unstable();
+                let top_rows = top.iter().flat_map(|&s| begin[s]..end[s]).collect();
+                return Some(TreeSplit { top, top_rows, groups, cut_row });
+            }
+            // Else the largest subtree gives way to its children.
+            let (i, &s) = frontier.iter().enumerate().filter(|(_, &s)| !children[s].is_empty()).max_by_key(|(_, &s)| work[s])?;
+            frontier.swap_remove(i);
+            top.push(s);
+            frontier.extend_from_slice(&children[s]);
+        }
+    }
+}
+
+/// `x <- L^-T L^-1 x` (a full solve of one column, in the factor's order) on two threads by the
+/// tree's `split`. Forward, each group runs on its own copy of `x` and the top's rows add up both
+/// groups' updates (`x + x' - x0`); backward as [`backward_many`]. The result is faer's to
+/// rounding, not bit for bit.
+pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
+    let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+    let x0: Vec<f64> = split.top_rows.iter().map(|&r| x[r]).collect();
+    let mut xb = x.to_vec();
+    rayon::join(
+        || forward_dispatch(sn, l, split.groups[0].iter().flat_map(|r| r.clone()), x),
+        || forward_dispatch(sn, l, split.groups[1].iter().flat_map(|r| r.clone()), &mut xb),
+    );
+    for r in &split.groups[1] {
+        let rows = begin[r.start]..end[r.end - 1];
+        x[rows.clone()].copy_from_slice(&xb[rows]);
+    }
+    for (&r, &v0) in split.top_rows.iter().zip(&x0) {
+        x[r] += xb[r] - v0;
+    }
+    forward_dispatch(sn, l, split.top.iter().copied(), x);
+    backward_split::<1>(sn, l, split, x);
+}
+
+/// The forward step of the supernodes `order` on a dense column, compiled for AVX2 where the
+/// processor has it (as [`backward_dispatch`]).
+fn forward_dispatch(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { forward_dense_avx2(sn, l, order, x) };
+    }
+    forward_dense(sn, l, order, x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn forward_dense_avx2(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64]) {
+    forward_dense(sn, l, order, x)
+}
+
+#[inline(always)]
+fn forward_dense(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64]) {
+    let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
+    for s in order {
+        let node = llt.supernode(s);
+        forward_supernode(node.start(), node.pattern(), node.val(), x);
     }
 }
 
@@ -540,5 +752,46 @@ mod tests {
             let err = (0..n).map(|r| (e[(r, 0)] - many[c].x[r]).abs()).fold(0.0, f64::max);
             assert!(err < 1e-12, "column {c}: {err:e} from faer's forward solve");
         }
+    }
+
+    #[test]
+    fn the_two_thread_full_solve_equals_faers_and_splits_the_tree_into_disjoint_subtrees() {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::{Conj, Mat, Par};
+        let (l, symbolic, super_of_row) = grid_factor();
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
+        let n = super_of_row.len();
+        let split = TreeSplit::new(sn).expect("the grid's tree splits");
+        // Every supernode once: in the top or in one group's subtrees.
+        let mut seen = vec![0u8; sn.n_supernodes()];
+        split.top.iter().for_each(|&s| seen[s] += 1);
+        for g in &split.groups {
+            assert!(!g.is_empty(), "a group has no subtree");
+            g.iter().flat_map(|r| r.clone()).for_each(|s| seen[s] += 1);
+        }
+        assert!(seen.iter().all(|&k| k == 1), "a supernode is missed or in two places");
+        // No group's subtree reaches a row of the other group's: its pattern stays in its own rows
+        // or the top's.
+        let mut owner = vec![2u8; n];
+        for (g, ranges) in split.groups.iter().enumerate() {
+            for s in ranges.iter().flat_map(|r| r.clone()) {
+                owner[sn.supernode_begin()[s]..sn.supernode_end()[s]].fill(g as u8);
+            }
+        }
+        for (g, ranges) in split.groups.iter().enumerate() {
+            for s in ranges.iter().flat_map(|r| r.clone()) {
+                assert!(sn.supernode(s).pattern().iter().all(|&r| owner[r] == g as u8 || owner[r] == 2));
+            }
+        }
+        let b: Vec<f64> = (0..n).map(|r| ((r * 37) as f64 * 0.618).fract() - 0.5).collect();
+        let mut want = Mat::<f64>::from_fn(n, 1, |r, _| b[r]);
+        let llt = SupernodalLltRef::<usize, f64>::new(sn, &l);
+        let mut buf = MemBuffer::new(sn.solve_in_place_scratch::<f64>(1, Par::Seq));
+        llt.solve_in_place_with_conj(Conj::No, want.as_mut(), Par::Seq, MemStack::new(&mut buf));
+        let mut x = b.clone();
+        solve_split(sn, &l, &split, &mut x);
+        let scale = (0..n).fold(0.0f64, |a, r| a.max(want[(r, 0)].abs()));
+        let err = (0..n).fold(0.0f64, |a, r| a.max((x[r] - want[(r, 0)]).abs()));
+        assert!(err <= 1e-12 * scale, "{err:e} from faer's full solve (scale {scale:e})");
     }
 }

@@ -50,6 +50,10 @@ pub struct OneRingSolver {
     /// The supernode of each permuted row (empty for a simplicial factor), for the sparse forward
     /// solves of the constraints' columns.
     super_of_row: Vec<u32>,
+    /// The elimination tree split between two threads for the full solve of each stroke's field,
+    /// from [`super::kernels::PARALLEL_FROM`] vertices (`None` below, or for a tree that does not
+    /// split).
+    split: Option<super::kernels::TreeSplit>,
     component_root: Vec<usize>,
     vertex_component: Vec<usize>,
     /// `D M^-1 [e_r a]` of each component's root, in the factor's order, kept (stroke-independent) when the mesh has
@@ -173,6 +177,10 @@ impl OneRingSolver {
         }
         let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
         let super_of_row = super::kernels::supernode_of_rows(&symbolic, n);
+        let split = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) if n >= super::kernels::PARALLEL_FROM => super::kernels::TreeSplit::new(sn),
+            _ => None,
+        };
         let dp = match symbolic.perm() {
             Some(p) => p.arrays().0.iter().map(|&v| d[v]).collect(),
             None => d.clone(),
@@ -188,6 +196,7 @@ impl OneRingSolver {
             symbolic,
             factor,
             super_of_row,
+            split,
             component_root,
             vertex_component,
             root_y: Vec::new(),
@@ -283,6 +292,18 @@ impl OneRingSolver {
             }
         }
         Ok(())
+    }
+
+    /// [`OneRingSolver::psolve`] of one column, on two threads by the tree's split where there is
+    /// one ([`super::kernels::solve_split`]).
+    fn psolve_one(&self, mut x: MatMut<'_, f64>) -> Result<()> {
+        if let (Some(split), SymbolicCholeskyRaw::Supernodal(sn)) = (&self.split, self.symbolic.raw()) {
+            if let Some(col) = x.rb_mut().col_mut(0).try_as_col_major_mut() {
+                super::kernels::solve_split(sn, &self.factor, split, col.as_slice_mut());
+                return Ok(());
+            }
+        }
+        self.psolve(x)
     }
 
     /// `M^-1 [e_v ...]` of the vertices `vs` into `y` (zero, n by `vs.len()`), in the factor's
@@ -401,7 +422,7 @@ impl OneRingSolver {
         // u = M^-1 D Y w.
         let mut u = combine(y, &w, None);
         self.dscale(u.as_mut());
-        self.psolve(u.as_mut())?;
+        self.psolve_one(u.as_mut())?;
         let mut u = self.to_vertex_order(&u);
         let bnorm = cons.iter().zip(&mult).fold(1.0f64, |a, (&(_, x), &m)| a.max((m * w2 * x).abs()));
         for _ in 0..self.refine_steps {
@@ -417,14 +438,14 @@ impl OneRingSolver {
             }
             // h = D M^-1 r, y' = (I + S G)^-1 S Y^T h, d = M^-1 D (h - Y y'), in the factor's order.
             let mut h = self.to_factor_order(&r);
-            self.psolve(h.as_mut())?;
+            self.psolve_one(h.as_mut())?;
             self.dscale(h.as_mut());
             let gq = Mat::<f64>::from_fn(k, 1, |j, _| coldot(y, j, h.as_ref(), 0));
             let mut yy = &s * &gq;
             lu.solve_in_place(yy.as_mut());
             let mut dd = combine(y, &yy, Some(&h));
             self.dscale(dd.as_mut());
-            self.psolve(dd.as_mut())?;
+            self.psolve_one(dd.as_mut())?;
             let dd = self.to_vertex_order(&dd);
             let (mut dn, mut un) = (0.0f64, 0.0f64);
             for (ui, &di) in u.iter_mut().zip(&dd) {
@@ -466,7 +487,29 @@ impl FieldSolve for OneRingSolver {
 /// small Woodbury system cancels them, so a plain product over the n rows lost 8.8e-5 of the field
 /// at 885k vertices (1.2e-8 on the PSB dev set), where this keeps 4e-7 (as a compensated sum
 /// over every row does, at three times the cost: 70 ms against 25 ms for 16 columns at 221k).
+///
+/// From [`super::kernels::PARALLEL_FROM`] rows the two halves of the rows run on two threads, each
+/// compensated, and their sums are added with the same compensation.
 fn gram(y: MatRef<'_, f64>) -> Mat<f64> {
+    let (n, k) = (y.nrows(), y.ncols());
+    let (s, c) = if n >= super::kernels::PARALLEL_FROM {
+        let h = (n / 2).div_ceil(GRAM_BLOCK) * GRAM_BLOCK;
+        let ((s1, c1), (s2, c2)) = rayon::join(|| gram_sums(y.subrows(0, h)), || gram_sums(y.subrows(h, n - h)));
+        let (mut s, mut c) = (s1, c1 + c2);
+        for j in 0..k {
+            for i in 0..k {
+                add_compensated(&mut s[(i, j)], &mut c[(i, j)], s2[(i, j)]);
+            }
+        }
+        (s, c)
+    } else {
+        gram_sums(y)
+    };
+    s + c
+}
+
+/// The compensated block sums of [`gram`]: the sum and its compensation.
+fn gram_sums(y: MatRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
     let (n, k) = (y.nrows(), y.ncols());
     let (mut s, mut c) = (Mat::<f64>::zeros(k, k), Mat::<f64>::zeros(k, k));
     for r0 in (0..n).step_by(GRAM_BLOCK) {
@@ -474,13 +517,18 @@ fn gram(y: MatRef<'_, f64>) -> Mat<f64> {
         let p = b.transpose() * b;
         for j in 0..k {
             for i in 0..k {
-                let (x, t) = (p[(i, j)], s[(i, j)] + p[(i, j)]);
-                c[(i, j)] += if s[(i, j)].abs() >= x.abs() { (s[(i, j)] - t) + x } else { (x - t) + s[(i, j)] };
-                s[(i, j)] = t;
+                add_compensated(&mut s[(i, j)], &mut c[(i, j)], p[(i, j)]);
             }
         }
     }
-    s + c
+    (s, c)
+}
+
+/// `s += x` with Neumaier's compensation `c`.
+fn add_compensated(s: &mut f64, c: &mut f64, x: f64) {
+    let t = *s + x;
+    *c += if s.abs() >= x.abs() { (*s - t) + x } else { (x - t) + *s };
+    *s = t;
 }
 
 /// Rows per block of [`gram`].
@@ -492,10 +540,7 @@ const GRAM_BLOCK: usize = 1024;
 fn coldot(a: MatRef<'_, f64>, i: usize, b: MatRef<'_, f64>, j: usize) -> f64 {
     let (mut s, mut c) = (0.0f64, 0.0f64);
     for (x, y) in a.col(i).iter().zip(b.col(j).iter()) {
-        let p = x * y;
-        let t = s + p;
-        c += if s.abs() >= p.abs() { (s - t) + p } else { (p - t) + s };
-        s = t;
+        add_compensated(&mut s, &mut c, x * y);
     }
     s + c
 }
@@ -517,4 +562,30 @@ fn combine(y: MatRef<'_, f64>, c: &Mat<f64>, base: Option<&Mat<f64>>) -> Mat<f64
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// From `PARALLEL_FROM` vertices the field's full solves go on two threads by the tree's split
+    /// (`kernels::solve_split`); the field is faer's sequential solve's to rounding. A tube long
+    /// enough to need refinement steps too (below `NO_REFINE_FROM`), with constraints at both ends
+    /// and in the middle.
+    #[test]
+    fn the_field_by_the_split_tree_equals_the_sequential_solve() {
+        let mesh = crate::mesh::shapes::tube(160, 700, 40.0, false, |_| 1.0);
+        let n = mesh.n_vertices();
+        assert!((super::super::kernels::PARALLEL_FROM..NO_REFINE_FROM).contains(&n), "{n} vertices");
+        let mut s = OneRingSolver::new(&mesh, WeightKind::Cotangent).unwrap();
+        assert!(s.split.is_some(), "the tree of a {n}-vertex tube does not split");
+        let cons: Vec<Constraint> = vec![(5, 1.0), (170, 1.0), (n / 2, 0.4), (n - 3, 0.0), (n - 200, 0.0)];
+        let split = s.solve(&cons, 1.0).unwrap();
+        s.split = None;
+        let seq = s.solve(&cons, 1.0).unwrap();
+        let err = split.iter().zip(&seq).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(err <= 1e-9, "{err:e} between the split and the sequential solve");
+        let (lo, hi) = seq.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        assert!(lo < 0.2 && hi > 0.8, "the field spans the constraints ({lo}..{hi})");
+    }
 }

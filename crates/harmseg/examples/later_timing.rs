@@ -1,0 +1,75 @@
+//! Later strokes on a prepared Segmenter: the interactive case the viewer and Python meet after
+//! the first cut. Loads MESH, prepares once, proposes the first bench stroke, then times ROUNDS
+//! rounds of 5 later strokes (each against the same prepared state). Prints the median later
+//! stroke, where the last one's time went, a hash of every proposal's field, candidates and labels
+//! (equal across builds that should agree bit for bit), and the peak resident memory.
+//!
+//!     cargo run --release -p harmseg --example later_timing -- MESH.off [ROUNDS]
+//!
+//! The strokes: from the centre-most of the first 13,826 vertices (PSB 161's own, which loop and
+//! midpoint subdivision keep first) to the extreme one along +x, -x, +y, -y and +z.
+
+use harmseg::{Mesh, Params, Progress, Segmenter};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[path = "shared/bench.rs"]
+mod bench;
+use bench::{bench_strokes, median, peak_mib, stages};
+
+/// FNV-1a over 64-bit words.
+fn fnv(h: &mut u64, x: u64) {
+    for b in x.to_le_bytes() {
+        *h ^= b as u64;
+        *h = h.wrapping_mul(0x100000001b3);
+    }
+}
+
+fn main() -> harmseg::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args.get(1).expect("usage: later_timing MESH.off [ROUNDS]");
+    let rounds: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let t = Instant::now();
+    let mesh = Arc::new(Mesh::load(path)?);
+    println!("mesh {path}: {} vertices, load {:.0} ms", mesh.n_vertices(), t.elapsed().as_secs_f64() * 1e3);
+    let [s1, _] = bench_strokes(&mesh);
+    let n0 = mesh.n_vertices().min(13826);
+    let vs = &mesh.vertices()[..n0];
+    let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]).map(|x| x / n0 as f64);
+    let d2 = |p: &[f64; 3]| (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>();
+    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).total_cmp(&d2(&vs[b]))).unwrap();
+    let extreme = |k: usize, sign: f64| (0..n0).max_by(|&a, &b| (sign * vs[a][k]).total_cmp(&(sign * vs[b][k]))).unwrap();
+    let later: Vec<Vec<usize>> =
+        [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0)].iter().map(|&(k, s)| vec![centre, extreme(k, s)]).collect();
+
+    let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
+    let t = Instant::now();
+    seg.prepare(None, &Progress::none())?;
+    println!("prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
+    let t = Instant::now();
+    seg.propose(std::slice::from_ref(&s1))?;
+    println!("prepared first stroke {:.1} ms (route {:?})", t.elapsed().as_secs_f64() * 1e3, seg.last_route());
+    let mut times = Vec::new();
+    let mut hash = 0xcbf29ce484222325u64;
+    for r in 0..rounds {
+        let mut round = Vec::new();
+        for st in &later {
+            let t = Instant::now();
+            let p = seg.propose(std::slice::from_ref(st))?;
+            round.push(t.elapsed().as_secs_f64() * 1e3);
+            if r == 0 {
+                p.field.iter().for_each(|x| fnv(&mut hash, x.to_bits()));
+                p.labels.iter().for_each(|&l| fnv(&mut hash, l as u64));
+                fnv(&mut hash, p.chosen as u64);
+            }
+        }
+        println!("round {r}: {}", round.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(" "));
+        times.extend(round);
+    }
+    println!("later stroke median {:.2} ms over {} ({} rounds of {})", median(times.clone()), times.len(), rounds, later.len());
+    println!("proposal hash {hash:016x}");
+    // Where a later stroke's time goes.
+    println!("stages (ms from the call): {}", stages(&mut seg, &later[0])?);
+    println!("peak resident {:.0} MiB", peak_mib());
+    Ok(())
+}
