@@ -14,6 +14,9 @@ run takes longer than --budget seconds is run once (marked "1 run").
   Laplacian, L^T L, AMD + symbolic and numeric Cholesky, solve, isolines, selection, cut); later
   stroke = ``Segmenter.propose`` of a second stroke on the same mesh (numeric refactor, solve,
   isolines, selection, cut).
+* harmseg, the issue's cold first stroke: ``hs.Mesh(V, F)`` from the arrays, a ``Segmenter``
+  with ``preset="paper"`` (the reference's configuration) and ``propose``; later stroke = a second
+  ``propose`` on that Segmenter.
 * scipy reference, the same: ``tests/reference.py`` (``reference.segment``; later: the field
   solve with the Laplacian reused, plus isolines and selection).
 * harmseg field only, least squares: ``hs.harmonic_field`` on a fresh mesh (first) and again with
@@ -97,6 +100,16 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
         mesh = hs.Mesh(V, F)
         out["first"], out["runs_first"] = timed(lambda: hs.segment(mesh, [s1]), runs, budget)
         seg = hs.Segmenter(mesh)
+        seg.propose([s1])
+        out["later"], out["runs_later"] = timed(lambda: seg.propose([s2]), runs, budget)
+    elif tool == "harmseg_paper":
+        # The cold first stroke: the mesh from arrays, a Segmenter with the paper preset
+        # (the scipy reference's configuration), propose.
+        def cold():
+            hs.Segmenter(hs.Mesh(V, F), preset="paper").propose([s1])
+
+        out["first"], out["runs_first"] = timed(cold, runs, budget)
+        seg = hs.Segmenter(hs.Mesh(V, F), preset="paper")
         seg.propose([s1])
         out["later"], out["runs_later"] = timed(lambda: seg.propose([s2]), runs, budget)
     elif tool == "scipy":
@@ -223,9 +236,10 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
 
 INTERACTIVE = {"interactive": "auto", "interactive_update": "update", "interactive_onering": "onering",
                "interactive_fresh": "fresh"}
-TOOLS = ["harmseg", "scipy", "harmseg_field", "cholmod", "harmseg_dirichlet", "igl", *INTERACTIVE]
+TOOLS = ["harmseg", "harmseg_paper", "scipy", "harmseg_field", "cholmod", "harmseg_dirichlet", "igl", *INTERACTIVE]
 GROUPS = [
     ("the method, first and later stroke (least squares, concavity)", "harmseg", ["scipy"]),
+    ("the method from arrays, paper preset (mesh + Segmenter + propose)", "harmseg_paper", ["scipy"]),
     ("field only, least squares", "harmseg_field", ["cholmod"]),
     ("field only, dirichlet with cotangent weights", "harmseg_dirichlet", ["igl"]),
 ]

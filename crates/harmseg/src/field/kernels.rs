@@ -277,7 +277,7 @@ pub(crate) fn backward_width(k: usize) -> usize {
 fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64], k: usize) {
     let all = || (0..sn.n_supernodes()).rev();
     if k == K {
-        return backward_dispatch::<K>(sn, l, all(), x, 0);
+        return backward_dispatch::<K>(sn, l, all(), x);
     }
     let n = x.len() / k;
     let mut p = vec![0.0; n * K];
@@ -287,34 +287,15 @@ fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: 
             row[..w].copy_from_slice(&src[c0..c0 + w]);
             row[w..].fill(0.0);
         }
-        backward_dispatch::<K>(sn, l, all(), &mut p, 0);
+        backward_dispatch::<K>(sn, l, all(), &mut p);
         for (row, dst) in p.chunks_exact(K).zip(x.chunks_exact_mut(k)) {
             dst[c0..c0 + w].copy_from_slice(&row[..w]);
         }
     }
 }
 
-/// The backward solve of `x` (row-major, `K` wide) on two threads by `split`: the top alone,
-/// from the root down; then group 0 on `x` and group 1 on a copy of the rows from its first on
-/// (the only rows it reads or writes), whose own rows are copied back.
-fn backward_split<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
-    backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x, 0);
-    let r1 = split.cut_row;
-    let mut x1 = x[r1 * K..].to_vec();
-    rayon::join(
-        || backward_dispatch::<K>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x, 0),
-        || backward_dispatch::<K>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut x1, r1),
-    );
-    let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
-    for r in &split.groups[1] {
-        let rows = begin[r.start]..end[r.end - 1];
-        x[rows.start * K..rows.end * K].copy_from_slice(&x1[(rows.start - r1) * K..(rows.end - r1) * K]);
-    }
-}
-
 /// The backward step of the supernodes `order` (each after the rows below it) on `x`, row-major
-/// `K` wide from row `off` on (row `r` is `x[(r - off) * K..]`), compiled for AVX2 where the
-/// processor has it: the library is built for baseline x86-64 (2 doubles to a vector). The body
+/// `K` wide, compiled for AVX2 where the processor has it: the library is built for baseline x86-64 (2 doubles to a vector). The body
 /// is `#[inline(always)]` so that it takes the feature; a closure passed in would not (measured:
 /// SSE2 code and no gain).
 fn backward_dispatch<const K: usize>(
@@ -322,14 +303,13 @@ fn backward_dispatch<const K: usize>(
     l: &[f64],
     order: impl Iterator<Item = usize>,
     x: &mut [f64],
-    off: usize,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2 (checked just above).
-        return unsafe { backward_avx2::<K>(sn, l, order, x, off) };
+        return unsafe { backward_avx2::<K>(sn, l, order, x) };
     }
-    backward_rows::<K>(sn, l, order, x, off)
+    backward_rows::<K>(sn, l, order, x)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -339,29 +319,82 @@ unsafe fn backward_avx2<const K: usize>(
     l: &[f64],
     order: impl Iterator<Item = usize>,
     x: &mut [f64],
-    off: usize,
 ) {
-    backward_rows::<K>(sn, l, order, x, off)
+    backward_rows::<K>(sn, l, order, x)
 }
 
 /// The supernodes `order` of a backward solve (`(0..n_supernodes).rev()` for all of it).
 #[inline(always)]
-fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64], off: usize) {
+fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64]) {
     let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
+    let mut below = Vec::new();
+    let mut one = |start: usize, pattern: &[usize], cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>, x: &mut [f64]| {
+        if K == 1 {
+            backward_supernode_one(start, pattern, cm, x, &mut below)
+        } else {
+            backward_supernode::<K>(start, pattern, cm, x)
+        }
+    };
     for s in order {
         let node = llt.supernode(s);
         let (start, pattern, m) = (node.start(), node.pattern(), node.val());
         // faer stores a supernode column-major; any other layout is copied first.
         match m.try_as_col_major() {
-            Some(cm) => backward_supernode::<K>(start, pattern, cm, x, off),
+            Some(cm) => one(start, pattern, cm, x),
             None => {
                 let owned = m.to_owned();
                 if let Some(cm) = owned.as_ref().try_as_col_major() {
-                    backward_supernode::<K>(start, pattern, cm, x, off);
+                    one(start, pattern, cm, x);
                 }
             }
         }
     }
+}
+
+/// [`backward_supernode`] for one column (`K = 1`), where there is nothing to vectorize across
+/// columns: the rows below are gathered once into `below`, and each column's sums are dot products
+/// over contiguous values, [`LANES`] partial sums at a time (in a fixed order: the same bits on
+/// every processor).
+#[inline(always)]
+fn backward_supernode_one(
+    start: usize,
+    pattern: &[usize],
+    cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>,
+    x: &mut [f64],
+    below: &mut Vec<f64>,
+) {
+    let size = cm.ncols();
+    below.clear();
+    below.extend(pattern.iter().map(|&r| x[r]));
+    for j in 0..size {
+        let c = cm.col(j).as_slice();
+        x[start + j] -= dot_lanes(&c[size..], below);
+    }
+    for j in (0..size).rev() {
+        let c = cm.col(j).as_slice();
+        let acc = dot_lanes(&c[j + 1..size], &x[start + j + 1..start + size]);
+        x[start + j] = (x[start + j] - acc) / c[j];
+    }
+}
+
+/// Partial sums of [`dot_lanes`].
+const LANES: usize = 8;
+
+/// `a . b` in [`LANES`] partial sums (element `i` into sum `i % LANES`), added in order at the end.
+#[inline(always)]
+fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for t in 0..LANES {
+            acc[t] += x[t] * y[t];
+        }
+    }
+    for (t, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[t] += x * y;
+    }
+    acc.iter().sum()
 }
 
 /// One supernode of [`backward_rows`]: for each of its columns `j`,
@@ -373,7 +406,6 @@ fn backward_supernode<const K: usize>(
     pattern: &[usize],
     cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>,
     x: &mut [f64],
-    off: usize,
 ) {
     const J: usize = 4;
     let size = cm.ncols();
@@ -385,7 +417,7 @@ fn backward_supernode<const K: usize>(
         let mut acc = [[0.0f64; K]; J];
         if jb == J {
             for (i, &r) in pattern.iter().enumerate() {
-                let xr: [f64; K] = std::array::from_fn(|t| x[(r - off) * K + t]);
+                let xr: [f64; K] = std::array::from_fn(|t| x[r * K + t]);
                 for b in 0..J {
                     let c = cs[b][i];
                     for t in 0..K {
@@ -397,13 +429,13 @@ fn backward_supernode<const K: usize>(
             for (b, cb) in cs.iter().enumerate().take(jb) {
                 for (&c, &r) in cb.iter().zip(pattern) {
                     for t in 0..K {
-                        acc[b][t] += c * x[(r - off) * K + t];
+                        acc[b][t] += c * x[r * K + t];
                     }
                 }
             }
         }
         for (b, a) in acc.iter().enumerate().take(jb) {
-            let xj = &mut x[(start + j0 + b - off) * K..(start + j0 + b + 1 - off) * K];
+            let xj = &mut x[(start + j0 + b) * K..(start + j0 + b + 1) * K];
             for t in 0..K {
                 xj[t] -= a[t];
             }
@@ -415,11 +447,11 @@ fn backward_supernode<const K: usize>(
         let mut acc = [0.0f64; K];
         for r in j + 1..size {
             for t in 0..K {
-                acc[t] += c[r] * x[(start + r - off) * K + t];
+                acc[t] += c[r] * x[(start + r) * K + t];
             }
         }
         let d = c[j];
-        let xj = &mut x[(start + j - off) * K..(start + j + 1 - off) * K];
+        let xj = &mut x[(start + j) * K..(start + j + 1) * K];
         for t in 0..K {
             xj[t] = (xj[t] - acc[t]) / d;
         }
@@ -430,20 +462,16 @@ fn backward_supernode<const K: usize>(
 /// at a million vertices: disjoint subtrees in two groups of about equal work (factor entries),
 /// and the `top` above them (their ancestors). A subtree's forward solve changes only its own rows
 /// and the top's; its backward solve reads only those and writes only its own. So the two groups
-/// run at once and the top runs alone (after them forward, before them backward). Group 1's
-/// subtrees all come after group 0's (the tree is in postorder), so it reads and writes only rows
-/// from its first on, and works on a copy of those. faer's threaded solve gained nothing on 2
-/// cores (docs/BENCHMARKS.md).
+/// run at once, each on its own copy of the column, and the top runs alone (after them forward,
+/// before them backward). faer's threaded solve gained nothing on 2 cores (docs/BENCHMARKS.md).
 pub(crate) struct TreeSplit {
     /// The top's supernodes, increasing.
     top: Vec<usize>,
     /// The top's rows.
     top_rows: Vec<usize>,
     /// Each group's subtrees, as ranges of supernodes (a subtree is contiguous: checked in
-    /// [`TreeSplit::new`]), increasing; group 1's after group 0's.
+    /// [`TreeSplit::new`]), increasing.
     groups: [Vec<std::ops::Range<usize>>; 2],
-    /// The first row of group 1's first subtree.
-    cut_row: usize,
 }
 
 impl TreeSplit {
@@ -458,12 +486,16 @@ impl TreeSplit {
             super_of_row[begin[s]..end[s]].fill(s);
         }
         let pattern = |s: usize| sn.supernode(s).pattern();
+        // A supernode's factor entries.
+        let own = |s: usize| {
+            let w = end[s] - begin[s];
+            w * (w + pattern(s).len())
+        };
         let (mut first, mut count, mut work) = ((0..ns).collect::<Vec<_>>(), vec![1usize; ns], vec![0usize; ns]);
         let mut children = vec![Vec::new(); ns];
         let mut roots = Vec::new();
         for s in 0..ns {
-            let w = end[s] - begin[s];
-            work[s] += w * (w + pattern(s).len());
+            work[s] += own(s);
             match pattern(s).first().map(|&r| super_of_row[r]) {
                 None => roots.push(s),
                 Some(p) if p > s => {
@@ -480,39 +512,62 @@ impl TreeSplit {
             return None;
         }
         let total: usize = roots.iter().map(|&r| work[r]).sum();
-        let (mut frontier, mut top) = (roots, Vec::new());
-        loop {
-            // The most even cut of the frontier's subtrees, in order, into a prefix and the rest.
-            frontier.sort_unstable();
-            let sum: usize = frontier.iter().map(|&f| work[f]).sum();
-            let (mut prefix, mut best) = (0usize, (0usize, 0usize));
-            for i in 1..frontier.len() {
-                prefix += work[frontier[i - 1]];
-                let even = prefix.min(sum - prefix);
-                if even > best.1 {
-                    best = (i, even);
-                }
+        // The frontier's subtrees in two groups, largest first into the lighter group: the groups
+        // and the heavier one's work.
+        let assign = |frontier: &[usize]| -> ([Vec<usize>; 2], usize) {
+            let mut order = frontier.to_vec();
+            order.sort_unstable_by_key(|&s| std::cmp::Reverse(work[s]));
+            let (mut groups, mut load) = ([Vec::new(), Vec::new()], [0usize; 2]);
+            for s in order {
+                let g = usize::from(load[1] < load[0]);
+                load[g] += work[s];
+                groups[g].push(s);
             }
-            if best.0 > 0 && 3 * best.1 >= total {
-                let range = |&f: &usize| first[f]..f + 1;
-                let groups = [frontier[..best.0].iter().map(range).collect(), frontier[best.0..].iter().map(range).collect::<Vec<_>>()];
-                let cut_row = begin[groups[1][0].start];
-                top.sort_unstable();
-                let top_rows = top.iter().flat_map(|&s| begin[s]..end[s]).collect();
-                return Some(TreeSplit { top, top_rows, groups, cut_row });
-            }
-            // Else the largest subtree gives way to its children.
+            (groups, load[0].max(load[1]))
+        };
+        // The largest subtree gives way to its children (its root goes to the top) until the
+        // lighter group has at least a third of the work, then for as long as that lowers the
+        // time of a solve: the top's work plus the heavier group's.
+        let (mut frontier, mut top, mut top_work) = (roots, Vec::new(), 0usize);
+        let expand = |frontier: &mut Vec<usize>, top: &mut Vec<usize>, top_work: &mut usize| -> Option<()> {
             let (i, &s) = frontier.iter().enumerate().filter(|(_, &s)| !children[s].is_empty()).max_by_key(|(_, &s)| work[s])?;
             frontier.swap_remove(i);
             top.push(s);
+            *top_work += own(s);
             frontier.extend_from_slice(&children[s]);
+            Some(())
+        };
+        let mut split = assign(&frontier);
+        while 3 * (total - top_work - split.1) < total {
+            expand(&mut frontier, &mut top, &mut top_work)?;
+            split = assign(&frontier);
         }
+        for _ in 0..32 {
+            let (mut f, mut t, mut tw) = (frontier.clone(), top.clone(), top_work);
+            if expand(&mut f, &mut t, &mut tw).is_none() {
+                break;
+            }
+            let g = assign(&f);
+            if tw + g.1 >= top_work + split.1 {
+                break;
+            }
+            (frontier, top, top_work, split) = (f, t, tw, g);
+        }
+        let groups = split.0.map(|g| {
+            let mut ranges: Vec<std::ops::Range<usize>> = g.iter().map(|&f| first[f]..f + 1).collect();
+            ranges.sort_unstable_by_key(|r| r.start);
+            ranges
+        });
+        top.sort_unstable();
+        let top_rows = top.iter().flat_map(|&s| begin[s]..end[s]).collect();
+        Some(TreeSplit { top, top_rows, groups })
     }
 }
 
 /// `x <- L^-T L^-1 x` (a full solve of one column, in the factor's order) on two threads by the
 /// tree's `split`. Forward, each group runs on its own copy of `x` and the top's rows add up both
-/// groups' updates (`x + x' - x0`); backward as [`backward_many`]. The result is faer's to
+/// groups' updates (`x + x' - x0`); backward, the top first, then each group on its own copy.
+/// The result is faer's to
 /// rounding, not bit for bit.
 pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
     let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
@@ -530,7 +585,31 @@ pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], spl
         x[r] += xb[r] - v0;
     }
     forward_dispatch(sn, l, split.top.iter().copied(), x);
-    backward_split::<1>(sn, l, split, x);
+    // Backward: the top, then the groups.
+    backward_dispatch::<1>(sn, l, split.top.iter().rev().copied(), x);
+    xb.copy_from_slice(x);
+    rayon::join(
+        || backward_dispatch::<1>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x),
+        || backward_dispatch::<1>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut xb),
+    );
+    for r in &split.groups[1] {
+        let rows = begin[r.start]..end[r.end - 1];
+        x[rows.clone()].copy_from_slice(&xb[rows]);
+    }
+}
+
+/// `x <- L^-1 x` for one dense column, in the factor's order (every supernode; the zero entries
+/// skip their columns): the forward half of the two-ring route's solves below
+/// [`PARALLEL_FROM`] vertices. faer's `l_solve` calls a dense kernel per supernode, most of which
+/// are a few columns wide.
+pub(crate) fn forward_one(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+    forward_dispatch(sn, l, 0..sn.n_supernodes(), x)
+}
+
+/// `x <- L^-T x` for one dense column, in the factor's order: [`backward_many`]'s kernel one
+/// column wide.
+pub(crate) fn backward_one(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
+    backward_dispatch::<1>(sn, l, (0..sn.n_supernodes()).rev(), x)
 }
 
 /// The forward step of the supernodes `order` on a dense column, compiled for AVX2 where the
@@ -697,7 +776,7 @@ mod tests {
     }
 
     #[test]
-    fn the_row_major_backward_solve_equals_faers_for_any_number_of_columns() {
+    fn the_row_major_backward_solve_and_the_single_column_solves_equal_faers() {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::{Conj, Mat, Par};
         let (l, symbolic, super_of_row) = grid_factor();
@@ -718,6 +797,23 @@ mod tests {
             let scale = (0..n * k).fold(0.0f64, |a, i| a.max(want[(i / k, i % k)].abs()));
             let err = (0..n * k).fold(0.0f64, |a, i| a.max((x[i] - want[(i / k, i % k)]).abs()));
             assert!(err <= 1e-12 * scale, "{k} columns: {err:e} from faer's backward solve (scale {scale:e})");
+        }
+        // One dense column, forward and backward (the two-ring route's single solves).
+        let b: Vec<f64> = (0..n).map(|r| ((r * 13) as f64 * 0.618).fract() - 0.5).collect();
+        for forward in [true, false] {
+            let mut want = Mat::<f64>::from_fn(n, 1, |r, _| b[r]);
+            let mut buf = MemBuffer::new(sn.solve_in_place_scratch::<f64>(1, Par::Seq));
+            let mut x = b.clone();
+            if forward {
+                llt.l_solve_with_conj(Conj::No, want.as_mut(), Par::Seq, MemStack::new(&mut buf));
+                forward_one(sn, &l, &mut x);
+            } else {
+                llt.l_transpose_solve_with_conj(Conj::No, want.as_mut(), Par::Seq, MemStack::new(&mut buf));
+                backward_one(sn, &l, &mut x);
+            }
+            let scale = (0..n).fold(0.0f64, |a, r| a.max(want[(r, 0)].abs()));
+            let err = (0..n).fold(0.0f64, |a, r| a.max((x[r] - want[(r, 0)]).abs()));
+            assert!(err <= 1e-12 * scale, "forward {forward}: {err:e} from faer's solve (scale {scale:e})");
         }
     }
 

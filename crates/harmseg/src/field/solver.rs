@@ -603,6 +603,14 @@ impl<'a> Halves<'a> {
         Halves { s, base, sn }
     }
 
+    /// Whether the single-column solves go through our kernels (`kernels::forward_one`,
+    /// `backward_one`): below [`PARALLEL_FROM`] vertices, where the field's update took 2.18-2.25
+    /// ms with them against 2.47-2.55 ms with faer's (PSB 161, alternated in one process;
+    /// docs/BENCHMARKS.md); from there faer's threaded solves.
+    fn own_kernels(&self) -> bool {
+        self.s.n < PARALLEL_FROM
+    }
+
     fn perm(&self) -> Option<(&'a [usize], &'a [usize])> {
         self.s.sym.symbolic.perm().map(|p| p.arrays())
     }
@@ -632,6 +640,14 @@ impl<'a> Halves<'a> {
             self.s.llt_solve(&self.base.l, m.as_mut())?;
             return Ok(m.col(0).iter().copied().collect());
         };
+        if self.own_kernels() {
+            let mut m: Vec<f64> = match self.perm() {
+                Some((fwd, _)) => fwd.iter().map(|&v| x[v]).collect(),
+                None => x,
+            };
+            super::kernels::forward_one(sn, &self.base.l, &mut m);
+            return Ok(m);
+        }
         let mut m = match self.perm() {
             Some((fwd, _)) => Mat::<f64>::from_fn(n, 1, |i, _| x[fwd[i]]),
             None => Mat::<f64>::from_fn(n, 1, |i, _| x[i]),
@@ -648,6 +664,14 @@ impl<'a> Halves<'a> {
         let Some(sn) = self.sn else {
             return Ok(v);
         };
+        if self.own_kernels() {
+            let mut v = v;
+            super::kernels::backward_one(sn, &self.base.l, &mut v);
+            return Ok(match self.perm() {
+                Some((_, inv)) => inv.iter().map(|&k| v[k]).collect(),
+                None => v,
+            });
+        }
         let mut m = Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
         let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
         let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(1, self.s.par)).map_err(oom)?;
