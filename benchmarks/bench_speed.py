@@ -89,6 +89,17 @@ def timed(fn, runs, budget):
     return statistics.median(times), len(times)
 
 
+def later_strokes(seg, s1, s2, runs):
+    """The median of `runs` later strokes on `seg`, alternating `s2` and `s1`: the Segmenter
+    returns its last proposal again for the same strokes, so one stroke repeated would time that."""
+    later = []
+    for i in range(runs):
+        t0 = time.perf_counter()
+        seg.propose([s2] if i % 2 == 0 else [s1])
+        later.append(time.perf_counter() - t0)
+    return statistics.median(later), runs
+
+
 def worker(tool, psb, subdiv, runs, budget, check_up_to):
     import numpy as np
     import harmseg_rs as hs
@@ -101,7 +112,7 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
         out["first"], out["runs_first"] = timed(lambda: hs.segment(mesh, [s1]), runs, budget)
         seg = hs.Segmenter(mesh)
         seg.propose([s1])
-        out["later"], out["runs_later"] = timed(lambda: seg.propose([s2]), runs, budget)
+        out["later"], out["runs_later"] = later_strokes(seg, s1, s2, runs)
     elif tool == "harmseg_paper":
         # The issue's cold first stroke: the mesh from arrays, a Segmenter with the paper preset
         # (the scipy reference's configuration), propose.
@@ -111,7 +122,7 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
         out["first"], out["runs_first"] = timed(cold, runs, budget)
         seg = hs.Segmenter(hs.Mesh(V, F), preset="paper")
         seg.propose([s1])
-        out["later"], out["runs_later"] = timed(lambda: seg.propose([s2]), runs, budget)
+        out["later"], out["runs_later"] = later_strokes(seg, s1, s2, runs)
     elif tool == "scipy":
         import reference
         out["first"], out["runs_first"] = timed(lambda: reference.segment(V, F, [s1]), runs, budget)
@@ -201,12 +212,7 @@ def worker(tool, psb, subdiv, runs, budget, check_up_to):
         t0 = time.perf_counter()
         a = seg.propose([s1])
         out["prepared"] = time.perf_counter() - t0
-        later = []
-        for i in range(runs):
-            t0 = time.perf_counter()
-            b = seg.propose([s2] if i % 2 == 0 else [s1])
-            later.append(time.perf_counter() - t0)
-        out["later"], out["runs_later"] = statistics.median(later), runs
+        out["later"], out["runs_later"] = later_strokes(seg, s1, s2, runs)
         b = seg.propose([s2])
         out["rescore"], _ = timed(lambda: seg.rescore(b, n_isolines=9), runs, budget)
         out["chosen"] = [int(a.chosen), int(b.chosen)]
