@@ -295,9 +295,9 @@ fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: 
 }
 
 /// The backward step of the supernodes `order` (each after the rows below it) on `x`, row-major
-/// `K` wide, compiled for AVX2 where the processor has it: the library is built for baseline x86-64 (2 doubles to a vector). The body
-/// is `#[inline(always)]` so that it takes the feature; a closure passed in would not (measured:
-/// SSE2 code and no gain).
+/// `K` wide, compiled for AVX2 where the processor has it: the library is built for baseline
+/// x86-64 (2 doubles to a vector). The body is `#[inline(always)]` so that it takes the feature;
+/// a closure passed in would not (measured: SSE2 code and no gain).
 fn backward_dispatch<const K: usize>(
     sn: &SymbolicSupernodalCholesky<usize>,
     l: &[f64],
@@ -567,8 +567,7 @@ impl TreeSplit {
 /// `x <- L^-T L^-1 x` (a full solve of one column, in the factor's order) on two threads by the
 /// tree's `split`. Forward, each group runs on its own copy of `x` and the top's rows add up both
 /// groups' updates (`x + x' - x0`); backward, the top first, then each group on its own copy.
-/// The result is faer's to
-/// rounding, not bit for bit.
+/// The result is faer's to rounding, not bit for bit.
 pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
     let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
     let x0: Vec<f64> = split.top_rows.iter().map(|&r| x[r]).collect();

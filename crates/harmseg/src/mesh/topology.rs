@@ -41,6 +41,9 @@ pub struct Mesh {
     face_adjacency: std::sync::OnceLock<Vec<[u32; 3]>>,
 }
 
+/// Meshes with at least this many faces flood by union-find ([`Mesh::flood_faces`]).
+pub const FLOOD_BY_UNION_FROM: usize = 100_000;
+
 /// [`NO_FACE`] in the flat face adjacency.
 const NO_FACE_32: u32 = u32::MAX;
 
@@ -428,7 +431,56 @@ impl Mesh {
     }
     /// The faces reached from `seeds` through shared edges without leaving `inside` (seeds
     /// outside it are not taken): a flood fill over the faces, as a mask.
+    ///
+    /// From [`FLOOD_BY_UNION_FROM`] faces by union-find in face order rather than a search from
+    /// the seeds: the faces are joined across the edges between `inside` faces (each union by the
+    /// lower root, with path halving), then the pieces of the seeds are kept. Two passes over the
+    /// faces in memory order, where a breadth-first search jumps through the adjacency: half of
+    /// 1,769,472 faces took 26 ms against 55 ms; on PSB 161 (27,648 faces) the search is as fast
+    /// (0.21 against 0.25 ms: it visits the reached faces only) and stays.
     pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
+        if self.faces.len() < FLOOD_BY_UNION_FROM {
+            return self.flood_faces_bfs(seeds, inside);
+        }
+        let m = self.faces.len();
+        let adj = self.face_adjacency();
+        let ins: Vec<bool> = (0..m).map(&inside).collect();
+        let mut parent: Vec<u32> = (0..m as u32).collect();
+        fn find(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                let up = parent[parent[x as usize] as usize];
+                parent[x as usize] = up;
+                x = up;
+            }
+            x
+        }
+        for f in 0..m {
+            if !ins[f] {
+                continue;
+            }
+            for &g in &adj[f] {
+                if g != NO_FACE_32 && (g as usize) < f && ins[g as usize] {
+                    let (a, b) = (find(&mut parent, f as u32), find(&mut parent, g));
+                    if a != b {
+                        let (lo, hi) = (a.min(b), a.max(b));
+                        parent[hi as usize] = lo;
+                    }
+                }
+            }
+        }
+        let mut keep = vec![false; m];
+        for f in seeds {
+            if ins[f] {
+                let r = find(&mut parent, f as u32);
+                keep[r as usize] = true;
+            }
+        }
+        (0..m).map(|f| ins[f] && keep[find(&mut parent, f as u32) as usize]).collect()
+    }
+
+    /// [`Mesh::flood_faces`] breadth first from the seeds (public for its benchmark and test).
+    #[doc(hidden)]
+    pub fn flood_faces_bfs(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
         let mut reached = vec![false; self.faces.len()];
         let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
         for f in seeds {
@@ -437,9 +489,6 @@ impl Mesh {
                 queue.push_back(f as u32);
             }
         }
-        // Breadth first over a flat adjacency: at 885k vertices, 35-38 ms where the same search
-        // over `face_neighbours` took 100 ms, and depth first 38-45 ms (its stack grows with the
-        // faces, a queue with the front: 2,192 faces at most for a flood of 1.18M).
         let adj = self.face_adjacency();
         while let Some(f) = queue.pop_front() {
             for &g in &adj[f as usize] {
@@ -761,7 +810,9 @@ mod tests {
     fn flood_faces_reaches_what_a_breadth_first_search_reaches() {
         // An open plane (boundary edges) and a closed tube, masks of several densities: the
         // mask's pieces are many at low density, one at high.
-        let meshes = [grid_plane(30, 20, 3.0, 2.0), tube(24, 30, 3.0, true, |_| 1.0)];
+        // The third is large enough for the union-find flood (the others take the search).
+        let meshes = [grid_plane(30, 20, 3.0, 2.0), tube(24, 30, 3.0, true, |_| 1.0), grid_plane(260, 220, 26.0, 22.0)];
+        assert!(meshes[1].n_faces() < super::FLOOD_BY_UNION_FROM && meshes[2].n_faces() >= super::FLOOD_BY_UNION_FROM);
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = || {
             state ^= state << 13;
