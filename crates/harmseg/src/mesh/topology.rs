@@ -478,7 +478,8 @@ impl Mesh {
         (0..m).map(|f| ins[f] && keep[find(&mut parent, f as u32) as usize]).collect()
     }
 
-    /// [`Mesh::flood_faces`] breadth first from the seeds (public for its benchmark and test).
+    /// [`Mesh::flood_faces`] breadth first from the seeds, as it runs below
+    /// [`FLOOD_BY_UNION_FROM`] faces (public, hidden, to time the two against each other).
     #[doc(hidden)]
     pub fn flood_faces_bfs(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
         let mut reached = vec![false; self.faces.len()];
