@@ -160,19 +160,27 @@ fn forward_many(
     rows
 }
 
+/// A supernode's values, column-major (its columns are slices).
+type ColMajor<'a> = faer::MatRef<'a, f64, usize, usize, faer::ContiguousFwd>;
+
+/// The supernode `m` column-major: faer stores a supernode so; any other layout is copied into
+/// `owned` first. A view, not a closure taking one, so that the kernels' bodies stay inline in
+/// their AVX2 builds (a closure called from two places was compiled apart, without the feature).
+#[inline(always)]
+fn col_major<'a>(m: faer::MatRef<'a, f64>, owned: &'a mut Option<faer::Mat<f64>>) -> Option<ColMajor<'a>> {
+    match m.try_as_col_major() {
+        Some(cm) => Some(cm),
+        None => owned.insert(m.to_owned()).as_ref().try_as_col_major(),
+    }
+}
+
 /// One supernode of a forward solve: `x_top <- Ls_top^-1 x_top` column by column, then
-/// `x[pattern] -= Ls_bot x_top`. faer stores a supernode's values column-major, so the columns
-/// are slices; any other layout is copied first (as in [`backward_rows`]).
+/// `x[pattern] -= Ls_bot x_top`.
 #[inline(always)]
 fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, x: &mut [f64]) {
-    match m.try_as_col_major() {
-        Some(cm) => forward_columns(start, pattern, cm, x),
-        None => {
-            let owned = m.to_owned();
-            if let Some(cm) = owned.as_ref().try_as_col_major() {
-                forward_columns(start, pattern, cm, x);
-            }
-        }
+    let mut owned = None;
+    if let Some(cm) = col_major(m, &mut owned) {
+        forward_columns(start, pattern, cm, x);
     }
 }
 
@@ -180,7 +188,7 @@ fn forward_supernode(start: usize, pattern: &[usize], m: faer::MatRef<'_, f64>, 
 /// [`subtract_below`] [`BELOW`] at a time (the same bits as all at once: a row's terms keep their
 /// order, and the rows below are not the supernode's own), without an allocation per supernode.
 #[inline(always)]
-fn forward_columns(start: usize, pattern: &[usize], cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>, x: &mut [f64]) {
+fn forward_columns(start: usize, pattern: &[usize], cm: ColMajor<'_>, x: &mut [f64]) {
     let size = cm.ncols();
     let mut below: [(&[f64], f64); BELOW] = [(&[], 0.0); BELOW];
     let mut nb = 0;
@@ -328,25 +336,14 @@ unsafe fn backward_avx2<const K: usize>(
 fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], order: impl Iterator<Item = usize>, x: &mut [f64]) {
     let llt = SupernodalLltRef::<usize, f64>::new(sn, l);
     let mut below = Vec::new();
-    let mut one = |start: usize, pattern: &[usize], cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>, x: &mut [f64]| {
-        if K == 1 {
-            backward_supernode_one(start, pattern, cm, x, &mut below)
-        } else {
-            backward_supernode::<K>(start, pattern, cm, x)
-        }
-    };
     for s in order {
         let node = llt.supernode(s);
-        let (start, pattern, m) = (node.start(), node.pattern(), node.val());
-        // faer stores a supernode column-major; any other layout is copied first.
-        match m.try_as_col_major() {
-            Some(cm) => one(start, pattern, cm, x),
-            None => {
-                let owned = m.to_owned();
-                if let Some(cm) = owned.as_ref().try_as_col_major() {
-                    one(start, pattern, cm, x);
-                }
-            }
+        let mut owned = None;
+        let Some(cm) = col_major(node.val(), &mut owned) else { continue };
+        if K == 1 {
+            backward_supernode_one(node.start(), node.pattern(), cm, x, &mut below)
+        } else {
+            backward_supernode::<K>(node.start(), node.pattern(), cm, x)
         }
     }
 }
@@ -359,7 +356,7 @@ fn backward_rows<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f6
 fn backward_supernode_one(
     start: usize,
     pattern: &[usize],
-    cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>,
+    cm: ColMajor<'_>,
     x: &mut [f64],
     below: &mut Vec<f64>,
 ) {
@@ -404,7 +401,7 @@ fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
 fn backward_supernode<const K: usize>(
     start: usize,
     pattern: &[usize],
-    cm: faer::MatRef<'_, f64, usize, usize, faer::ContiguousFwd>,
+    cm: ColMajor<'_>,
     x: &mut [f64],
 ) {
     const J: usize = 4;
@@ -569,17 +566,13 @@ impl TreeSplit {
 /// groups' updates (`x + x' - x0`); backward, the top first, then each group on its own copy.
 /// The result is faer's to rounding, not bit for bit.
 pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
-    let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
     let x0: Vec<f64> = split.top_rows.iter().map(|&r| x[r]).collect();
     let mut xb = x.to_vec();
     rayon::join(
         || forward_dispatch(sn, l, split.groups[0].iter().flat_map(|r| r.clone()), x),
         || forward_dispatch(sn, l, split.groups[1].iter().flat_map(|r| r.clone()), &mut xb),
     );
-    for r in &split.groups[1] {
-        let rows = begin[r.start]..end[r.end - 1];
-        x[rows.clone()].copy_from_slice(&xb[rows]);
-    }
+    take_group_rows(sn, &split.groups[1], &xb, x);
     for (&r, &v0) in split.top_rows.iter().zip(&x0) {
         x[r] += xb[r] - v0;
     }
@@ -591,9 +584,15 @@ pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], spl
         || backward_dispatch::<1>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x),
         || backward_dispatch::<1>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut xb),
     );
-    for r in &split.groups[1] {
+    take_group_rows(sn, &split.groups[1], &xb, x);
+}
+
+/// `to`'s rows of the subtrees `group` (ranges of supernodes) from `from`.
+fn take_group_rows(sn: &SymbolicSupernodalCholesky<usize>, group: &[std::ops::Range<usize>], from: &[f64], to: &mut [f64]) {
+    let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+    for r in group {
         let rows = begin[r.start]..end[r.end - 1];
-        x[rows.clone()].copy_from_slice(&xb[rows]);
+        to[rows.clone()].copy_from_slice(&from[rows]);
     }
 }
 
