@@ -1,35 +1,118 @@
-//! Fill of the least-squares Cholesky factor with AMD against nested dissection.
+//! Orderings of the one-ring matrix `M` (the field's factor from 100,000 vertices, METHOD.md 4
+//! through `field/onering.rs`): fill, ordering time and numeric factorization time of faer's AMD
+//! against nested dissection (`field/ordering.rs`) and against dissection down to pieces of
+//! about LEAF vertices, each then ordered by AMD.
 //!
-//!     cargo run --release -p harmseg --example ordering_fill -- MESH.off
+//!     cargo run --release -p harmseg --features experiments --example ordering_fill -- MESH.off [LEAF...]
 
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
-use faer::sparse::SymbolicSparseColMat;
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
-use faer::Side;
-use harmseg::{laplacian, Mesh, WeightKind};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Par, Side};
+use harmseg::{Mesh, Params};
 use std::time::Instant;
 
-fn main() -> harmseg::Result<()> {
-    let path = std::env::args().nth(1).expect("MESH.off");
-    let mesh = Mesh::load(&path)?;
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// The one-ring pattern (both triangles and the diagonal) and `M`'s values: the graph Laplacian
+/// plus `mu` on the diagonal, positive definite, of the same pattern as the solver's.
+fn one_ring(mesh: &Mesh) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
     let n = mesh.n_vertices();
-    let l = laplacian(&mesh, WeightKind::default())?;
-    let ltl = &l.transpose() * &l;
-    let (cp, ri, _) = ltl.disassemble();
+    let (mut cp, mut ri, mut val) = (vec![0], Vec::new(), Vec::new());
+    for i in 0..n {
+        let nb = mesh.neighbours(i);
+        let mut put = false;
+        for &j in nb {
+            if !put && j > i {
+                ri.push(i);
+                val.push(nb.len() as f64 + 1.0);
+                put = true;
+            }
+            ri.push(j);
+            val.push(-1.0);
+        }
+        if !put {
+            ri.push(i);
+            val.push(nb.len() as f64 + 1.0);
+        }
+        cp.push(ri.len());
+    }
+    (cp, ri, val)
+}
+
+fn numeric(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &[f64]) -> String {
+    let mut out = Vec::new();
+    for _ in 0..2 {
+        out.push(format!(
+            "faer {:.0} ms ({:.0} ms on one thread), ours {:.0} ms ({:.0} ms on one thread)",
+            numeric_with(sym, pat, val, Par::rayon(0)),
+            numeric_with(sym, pat, val, Par::Seq),
+            ours(sym, pat, val, true),
+            ours(sym, pat, val, false)
+        ));
+    }
+    out.join("; ")
+}
+
+/// `harmseg::field::factor` on `sym`'s supernodal structure.
+fn ours(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &[f64], parallel: bool) -> f64 {
+    let SymbolicCholeskyRaw::Supernodal(sn) = sym.raw() else { return f64::NAN };
+    let (fwd, inv) = sym.perm().unwrap().arrays();
+    let n = fwd.len();
+    let mut super_of_row = vec![0u32; n];
+    for s in 0..sn.n_supernodes() {
+        super_of_row[sn.supernode_begin()[s]..sn.supernode_end()[s]].fill(s as u32);
+    }
+    let t = Instant::now();
+    let lower = harmseg::field::factor::LowerColumns::permuted(pat.col_ptr(), pat.row_idx(), val, fwd, inv);
+    let mut l = vec![0.0; sym.len_val()];
+    harmseg::field::factor::factorize(sn, &super_of_row, &lower, parallel, &mut l).unwrap();
+    ms(t)
+}
+
+fn numeric_with(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &[f64], par: Par) -> f64 {
+    let t = Instant::now();
+    let mut factor = vec![0.0; sym.len_val()];
+    let mat = SparseColMatRef::new(pat.as_ref(), val);
+    let mut buf = MemBuffer::new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
+    sym.factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), par, MemStack::new(&mut buf), Default::default()).unwrap();
+    ms(t)
+}
+
+fn main() -> harmseg::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let mesh = Mesh::load(args.get(1).expect("MESH.off"))?;
+    let _ = Params::default();
+    let n = mesh.n_vertices();
+    let (cp, ri, val) = one_ring(&mesh);
     let pat = SymbolicSparseColMat::new_checked(n, n, cp.clone(), None, ri.clone());
     let t = Instant::now();
     let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default()).unwrap();
-    println!("{n} vertices: AMD factor {} entries, symbolic {:.0} ms", amd.len_val(), t.elapsed().as_secs_f64() * 1e3);
-    let t = Instant::now();
-    let (fwd, inv) = harmseg::field::ordering::nested_dissection(n, &cp, &ri);
-    let tnd = t.elapsed().as_secs_f64() * 1e3;
-    let perm = PermRef::new_checked(&fwd, &inv, n);
-    let t = Instant::now();
-    let nd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Custom(perm), Default::default()).unwrap();
-    println!(
-        "{n} vertices: ND factor {} entries (ordering {tnd:.0} ms, symbolic {:.0} ms)",
-        nd.len_val(),
-        t.elapsed().as_secs_f64() * 1e3
-    );
+    let ta = ms(t);
+    println!("{n} vertices: AMD: factor {} entries, ordering+symbolic {ta:.0} ms, numeric {}", amd.len_val(), numeric(&amd, &pat, &val));
+    drop(amd);
+    // 0: nested dissection to the end; otherwise dissection to pieces of that size, then AMD.
+    let leaves: Vec<usize> = args[2..].iter().filter_map(|s| s.parse().ok()).collect();
+    for leaf in leaves {
+        let t = Instant::now();
+        let (fwd, inv) = if leaf == 0 {
+            harmseg::field::ordering::nested_dissection(n, &cp, &ri)
+        } else {
+            harmseg::field::ordering::dissection_then_amd(n, &cp, &ri, leaf)
+        };
+        let to = ms(t);
+        let perm = PermRef::new_checked(&fwd, &inv, n);
+        let t = Instant::now();
+        let nd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Custom(perm), Default::default()).unwrap();
+        let ts = ms(t);
+        println!(
+            "{n} vertices: ND leaf {leaf}: factor {} entries, ordering {to:.0} ms, symbolic {ts:.0} ms, numeric {}",
+            nd.len_val(),
+            numeric(&nd, &pat, &val)
+        );
+    }
     Ok(())
 }

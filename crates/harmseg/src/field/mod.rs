@@ -10,6 +10,11 @@
 //! (docs/BENCHMARKS.md, "A million vertices: routes measured").
 
 pub mod constraints;
+/// Public with the `experiments` feature, for `examples/ordering_fill.rs`.
+#[cfg(feature = "experiments")]
+pub mod factor;
+#[cfg(not(feature = "experiments"))]
+mod factor;
 pub mod formulation;
 mod kernels;
 pub mod laplacian;

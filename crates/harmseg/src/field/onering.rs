@@ -156,7 +156,6 @@ impl OneRingSolver {
             }
         }
         let mu = d.iter().sum::<f64>() / n.max(1) as f64;
-        let par = if n >= super::kernels::PARALLEL_FROM { Par::rayon(0) } else { Par::Seq };
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
         progress.stage("ordering", 0.0)?;
         let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
@@ -167,20 +166,29 @@ impl OneRingSolver {
             mval[p] += mu;
         }
         progress.stage("factorization", 0.0)?;
-        let mut factor = crate::memory::zeroed(symbolic.len_val()).map_err(oom)?;
-        {
-            let mat = SparseColMatRef::new(pattern.as_ref(), &mval);
-            let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).map_err(oom)?;
-            symbolic
-                .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), par, MemStack::new(&mut buf), Default::default())
-                .map_err(|e| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e:?})")))?;
-        }
-        let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
         let super_of_row = super::kernels::supernode_of_rows(&symbolic, n);
         let split = match symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(sn) if n >= super::kernels::PARALLEL_FROM => super::kernels::TreeSplit::new(sn),
             _ => None,
         };
+        let mut factor = crate::memory::zeroed(symbolic.len_val()).map_err(oom)?;
+        let not_pd = |e: String| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e})"));
+        match (symbolic.raw(), symbolic.perm()) {
+            // From PARALLEL_FROM vertices, on all threads by the elimination tree (field/factor.rs).
+            (SymbolicCholeskyRaw::Supernodal(sn), Some(perm)) if n >= super::kernels::PARALLEL_FROM => {
+                let (fwd, inv) = perm.arrays();
+                let lower = super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv);
+                super::factor::factorize(sn, &super_of_row, &lower, true, &mut factor).map_err(|e| not_pd(format!("pivot {}", e.0)))?;
+            }
+            _ => {
+                let mat = SparseColMatRef::new(pattern.as_ref(), &mval);
+                let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())).map_err(oom)?;
+                symbolic
+                    .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default())
+                    .map_err(|e| not_pd(format!("{e:?}")))?;
+            }
+        }
+        let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
         let dp = match symbolic.perm() {
             Some(p) => p.arrays().0.iter().map(|&v| d[v]).collect(),
             None => d.clone(),

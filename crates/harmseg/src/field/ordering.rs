@@ -16,7 +16,82 @@ pub const LEAF: usize = 64;
 /// `perm[k]` = the vertex eliminated k-th, for the symmetric pattern given by CSC `col_ptr`,
 /// `row_idx` (full: both triangles; the diagonal is ignored). Returns `(perm, inverse)`.
 pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let mut order = Vec::with_capacity(n);
+    let order: Vec<usize> = dissect(n, col_ptr, row_idx, LEAF).into_iter().flat_map(|b| b.vertices).collect();
+    with_inverse(order)
+}
+
+/// Nested dissection down to pieces of at most `leaf` vertices, each piece then ordered by
+/// approximate minimum degree (faer's AMD on the piece's own graph), the pieces on all threads.
+/// Returns `(perm, inverse)` as [`nested_dissection`].
+pub fn dissection_then_amd(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf: usize) -> (Vec<usize>, Vec<usize>) {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::sparse::SymbolicSparseColMatRef;
+    use rayon::prelude::*;
+    let blocks = dissect(n, col_ptr, row_idx, leaf.max(LEAF));
+    // Each vertex's index inside its leaf (the leaves are disjoint).
+    let mut local = vec![u32::MAX; n];
+    for b in blocks.iter().filter(|b| b.leaf) {
+        for (i, &v) in b.vertices.iter().enumerate() {
+            local[v] = i as u32;
+        }
+    }
+    let leaf_of = {
+        let mut of = vec![u32::MAX; n];
+        for (k, b) in blocks.iter().enumerate().filter(|(_, b)| b.leaf) {
+            for &v in &b.vertices {
+                of[v] = k as u32;
+            }
+        }
+        of
+    };
+    let ordered: Vec<Vec<usize>> = blocks
+        .par_iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let m = b.vertices.len();
+            if !b.leaf || m <= LEAF {
+                return b.vertices.clone();
+            }
+            let (mut cp, mut ri) = (Vec::with_capacity(m + 1), Vec::new());
+            cp.push(0usize);
+            for &v in &b.vertices {
+                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
+                    if w != v && leaf_of[w] == k as u32 {
+                        ri.push(local[w] as usize);
+                    }
+                }
+                cp.push(ri.len());
+            }
+            let pat = SymbolicSparseColMatRef::new_unsorted_checked(m, m, &cp, None, &ri);
+            let (mut perm, mut inv) = (vec![0usize; m], vec![0usize; m]);
+            let mut buf = MemBuffer::new(faer::sparse::linalg::amd::order_maybe_unsorted_scratch::<usize>(m, ri.len()));
+            match faer::sparse::linalg::amd::order_maybe_unsorted(&mut perm, &mut inv, pat, Default::default(), MemStack::new(&mut buf)) {
+                Ok(_) => perm.iter().map(|&i| b.vertices[i]).collect(),
+                Err(_) => b.vertices.clone(),
+            }
+        })
+        .collect();
+    with_inverse(ordered.into_iter().flatten().collect())
+}
+
+fn with_inverse(order: Vec<usize>) -> (Vec<usize>, Vec<usize>) {
+    let mut inv = vec![0; order.len()];
+    for (k, &v) in order.iter().enumerate() {
+        inv[v] = k;
+    }
+    (order, inv)
+}
+
+/// A run of the elimination order: a piece left undissected (`leaf`) or a separator.
+struct Block {
+    leaf: bool,
+    vertices: Vec<usize>,
+}
+
+/// The dissection of [`nested_dissection`], pieces of at most `leaf` vertices left whole, as the
+/// blocks of the elimination order.
+fn dissect(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf: usize) -> Vec<Block> {
+    let mut order: Vec<Block> = Vec::new();
     // 0: not yet ordered and in the current piece set; marks reused per BFS via stamps.
     let mut done = vec![false; n];
     let mut stamp = vec![0u32; n];
@@ -58,19 +133,19 @@ pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec
     while let Some(task) = stack.pop() {
         let piece = match task {
             Task::Emit(sep) => {
-                for v in sep {
+                for &v in &sep {
                     done[v] = true;
-                    order.push(v);
                 }
+                order.push(Block { leaf: false, vertices: sep });
                 continue;
             }
             Task::Piece(p) => p,
         };
-        if piece.len() <= LEAF {
-            for v in piece {
+        if piece.len() <= leaf {
+            for &v in &piece {
                 done[v] = true;
-                order.push(v);
             }
+            order.push(Block { leaf: true, vertices: piece });
             continue;
         }
         piece_id += 1;
@@ -103,10 +178,10 @@ pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec
         let by_level = bfs(far, &mut level);
         let depth = level[*by_level.last().unwrap_or(&far)] as usize;
         if depth < 2 {
-            for v in by_level {
+            for &v in &by_level {
                 done[v] = true;
-                order.push(v);
             }
+            order.push(Block { leaf: true, vertices: by_level });
             continue;
         }
         // The level where half the vertices lie below.
@@ -152,9 +227,5 @@ pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec
             stack.push(Task::Piece(p));
         }
     }
-    let mut inv = vec![0; n];
-    for (k, &v) in order.iter().enumerate() {
-        inv[v] = k;
-    }
-    (order, inv)
+    order
 }

@@ -447,10 +447,11 @@ impl Segmenter {
         Ok(s)
     }
 
-    /// [`Segmenter::prepare`] of one region: its proxy and its exact factor. When the part takes
-    /// the one-ring route and neither is cached, the two are built on two threads: they are
-    /// independent, and the proxy's clustering (single-threaded) then overlaps the one-ring
-    /// ordering (single-threaded too). At 885k vertices `prepare` went from 9.1-10.3 s one after
+    /// [`Segmenter::prepare`] of one region: its proxy, its exact factor and, for the snapping
+    /// cut, its face graph. When the part takes the one-ring route and neither the proxy nor the
+    /// factor is cached, they are built on two threads: they are independent, and the proxy's
+    /// clustering and the face graph (single-threaded) then overlap the one-ring ordering
+    /// (single-threaded too). At 885k vertices `prepare` went from 9.1-10.3 s one after
     /// the other to 6.4-7.6 s (docs/BENCHMARKS.md, "Later strokes, previews and prepare at 885k,
     /// second round").
     fn prepare_region(&mut self, region: &Arc<Region>, progress: &Progress) -> Result<()> {
@@ -463,14 +464,24 @@ impl Segmenter {
             && !matches!(self.cache.get(&pkey), Some(Cached::Proxy(_)))
             && !matches!(self.cache.get(&okey), Some(Cached::OneRing(_)));
         if both {
-            // The proxy builds quietly: the bar follows the exact factor's stages.
+            // The proxy builds quietly: the bar follows the exact factor's stages. The snapping
+            // cut's face graph follows the proxy on its thread, while the factor is ordered.
             let quiet = |_: &str, _: f32| {};
             let proxy_progress = Progress { report: &quiet, cancel: progress.cancel };
             let (mesh, size) = (&region.mesh, self.proxy_vertices);
-            let (proxy, one_ring) = rayon::join(
-                || build_proxy(mesh, size, kind, formulation, &proxy_progress),
+            let gkey = CacheKey::FaceGraph(region.key.clone());
+            let graph = matches!(self.boundary, Boundary::Snap(_)) && !matches!(self.cache.get(&gkey), Some(Cached::FaceGraph(_)));
+            let ((proxy, face_graph), one_ring) = rayon::join(
+                || {
+                    let proxy = build_proxy(mesh, size, kind, formulation, &proxy_progress);
+                    (proxy, (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh))))
+                },
                 || OneRingSolver::with_progress(mesh, kind, progress),
             );
+            if let Some(g) = face_graph {
+                let bytes = g.bytes();
+                self.cache.insert(gkey, Cached::FaceGraph(g), bytes);
+            }
             // The proxy is kept even when the factor was cancelled.
             self.store_proxy(pkey, proxy?);
             self.store_one_ring(okey, one_ring)?;
