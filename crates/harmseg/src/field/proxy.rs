@@ -204,6 +204,17 @@ impl Proxy {
                 fs
             })
             .collect();
+        // Each proxy triangle's bounding sphere (its centroid and the farthest corner's distance):
+        // a triangle whose sphere lies farther than the best so far cannot be nearer.
+        let spheres: Vec<([f64; 3], f64)> = proxy
+            .faces()
+            .iter()
+            .map(|t| {
+                let q = t.map(|i| proxy.vertices()[i]);
+                let c = [0, 1, 2].map(|k| (q[0][k] + q[1][k] + q[2][k]) / 3.0);
+                (c, q.iter().map(|&x| norm(sub(x, c))).fold(0.0, f64::max))
+            })
+            .collect();
         let prolong = {
             use rayon::prelude::*;
             (0..n)
@@ -211,17 +222,39 @@ impl Proxy {
                 .with_min_len(4096)
                 .map(|v| {
                     // The nearest point on those triangles of the cell's proxy vertex, by its
-                    // barycentric weights (a linear function on the proxy is reproduced there).
+                    // barycentric weights (a linear function on the proxy is reproduced there):
+                    // the first of `around[o]` at the least distance. The triangles at `o` go
+                    // first, and those others whose sphere is farther than the best are skipped,
+                    // so the choice is the scan's, in fewer steps.
                     let o = map[v] as usize;
-                    let mut best: Option<(f64, [(u32, f32); 3])> = None;
-                    for &f in &around[o] {
-                        let t = proxy.faces()[f];
-                        let (d, w) = closest_on_triangle(vs[v], t.map(|i| proxy.vertices()[i]));
-                        if best.is_none_or(|b| d < b.0) {
-                            best = Some((d, [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))));
+                    let fs = &around[o];
+                    let p = vs[v];
+                    let mut best: Option<(f64, usize)> = None;
+                    let consider = |i: usize, best: &mut Option<(f64, usize)>| {
+                        let t = proxy.faces()[fs[i]];
+                        let (d, _) = closest_on_triangle(p, t.map(|k| proxy.vertices()[k]));
+                        if best.is_none_or(|b| d < b.0 || (d == b.0 && i < b.1)) {
+                            *best = Some((d, i));
                         }
+                    };
+                    let at_o = |i: usize| proxy.faces()[fs[i]].contains(&o);
+                    (0..fs.len()).filter(|&i| at_o(i)).for_each(|i| consider(i, &mut best));
+                    for i in (0..fs.len()).filter(|&i| !at_o(i)) {
+                        if let Some((d, _)) = best {
+                            let (c, r) = spheres[fs[i]];
+                            // A lower bound of the distance, less a margin for rounding.
+                            let lb = ((norm(sub(p, c)) - r) * (1.0 - 1e-9)).max(0.0);
+                            if lb * lb > d {
+                                continue;
+                            }
+                        }
+                        consider(i, &mut best);
                     }
-                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |b| b.1)
+                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |(_, i)| {
+                        let t = proxy.faces()[fs[i]];
+                        let (_, w) = closest_on_triangle(p, t.map(|k| proxy.vertices()[k]));
+                        [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))
+                    })
                 })
                 .collect()
         };
@@ -375,4 +408,45 @@ fn closest_on_triangle(p: [f64; 3], t: [[f64; 3]; 3]) -> (f64, [f64; 3]) {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The prolongation's triangle, by the plain scan of every triangle around the cell's proxy
+    /// vertex and its neighbours (the first at the least distance): the reference of the pruned
+    /// search in [`Proxy::build`].
+    fn scanned(mesh: &Mesh, proxy: &Proxy) -> Vec<[(u32, f32); 3]> {
+        let pm = &proxy.mesh;
+        (0..mesh.n_vertices())
+            .map(|v| {
+                let o = proxy.map[v] as usize;
+                let mut fs: Vec<usize> = std::iter::once(o).chain(pm.neighbours(o).iter().copied()).flat_map(|q| pm.vertex_faces(q)).collect();
+                fs.sort_unstable();
+                fs.dedup();
+                let mut best: Option<(f64, [(u32, f32); 3])> = None;
+                for f in fs {
+                    let t = pm.faces()[f];
+                    let (d, w) = closest_on_triangle(mesh.vertices()[v], t.map(|i| pm.vertices()[i]));
+                    if best.is_none_or(|b| d < b.0) {
+                        best = Some((d, [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))));
+                    }
+                }
+                best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |b| b.1)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_pruned_prolongation_picks_the_plain_scans_triangles() {
+        let tube = crate::mesh::shapes::tube(48, 40, 4.0, true, |t| 1.0 + 0.3 * (6.0 * t).sin());
+        let mesh = crate::mesh::shapes::midpoint_subdivide(&crate::mesh::shapes::midpoint_subdivide(&tube));
+        let proxy = Proxy::build(&mesh, 600).unwrap();
+        assert!(proxy.mesh.n_vertices() > 300 && mesh.n_vertices() > 20 * proxy.mesh.n_vertices());
+        let want = scanned(&mesh, &proxy);
+        let same = |a: &[(u32, f32); 3], b: &[(u32, f32); 3]| a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits());
+        let differ = want.iter().zip(&proxy.prolong).filter(|(a, b)| !same(a, b)).count();
+        assert_eq!(differ, 0, "{differ} of {} vertices", want.len());
+    }
 }
