@@ -3,15 +3,21 @@
 //! value array), so faer's and our solve kernels read it unchanged.
 //!
 //! faer's numeric factorization is left-looking and sequential over the supernodes; its threads
-//! only split the dense products inside a supernode, and on a mesh's many small supernodes they
-//! gained nothing: 3.37 s against 3.16 s on one thread at 885k vertices, 2 cores
-//! (docs/BENCHMARKS.md). Here a supernode's columns depend only on its descendants, so the
-//! elimination tree's independent subtrees are factored at once on all threads (rayon's
-//! fork-join over the children), and the few large supernodes near the root use faer's threaded
-//! dense products. The per-supernode
-//! step is the same left-looking one (the updates of each descendant, then a dense Cholesky and a
-//! triangular solve); the values agree with faer's to rounding.
+//! only split the dense products inside a supernode, and gained little: 2.6-3.4 s against
+//! 3.1-3.4 s on one thread at 885k vertices, 2 cores (docs/BENCHMARKS.md, "prepare at 885k").
+//! The step per supernode here is the same left-looking one (each descendant's update, then a
+//! dense Cholesky of the diagonal block and a triangular solve of the rows below), and:
+//! - a supernode's columns depend only on its descendants, so the elimination tree's independent
+//!   subtrees run at once (rayon's fork-join over the children; subtrees of little work run in
+//!   order on one thread);
+//! - the large supernodes near the root hold most of the work (at 885k, the 77 above the grain
+//!   took about 90% of the time; the root is 2,962 columns wide and takes 4,938 updates). Each
+//!   splits its updates by columns between two threads (no copies, no sums), and its dense steps
+//!   use faer's threads.
+//!
+//! The values agree with faer's to rounding (unit tests).
 
+use super::kernels::Tree;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
 use faer::linalg::matmul::matmul;
@@ -163,7 +169,8 @@ pub fn factorize(
         pool.give(scratch);
         r
     };
-    let tree = if parallel { Tree::new(sn, super_of_row) } else { None };
+    // The work of a supernode's dense steps, about: width times rows squared.
+    let tree = if parallel { Tree::new(sn, |w, h| w * (w + h) * (w + h)) } else { None };
     let Some(tree) = tree else {
         return (0..ns).try_for_each(|s| step(s, Par::Seq));
     };
@@ -178,46 +185,6 @@ pub fn factorize(
     }
     use rayon::prelude::*;
     tree.roots.par_iter().try_for_each(|&r| subtree(&tree, r, grain, &step))
-}
-
-/// The supernodal elimination tree in postorder: each supernode's children, the first supernode
-/// of its subtree (a subtree is a contiguous range) and the subtree's work (multiply-adds of the
-/// dense steps, about).
-struct Tree {
-    children: Vec<Vec<usize>>,
-    roots: Vec<usize>,
-    first: Vec<usize>,
-    work: Vec<usize>,
-    total: usize,
-}
-
-impl Tree {
-    /// `None` when the supernodes are not in postorder.
-    fn new(sn: &SymbolicSupernodalCholesky<usize>, super_of_row: &[u32]) -> Option<Tree> {
-        let ns = sn.n_supernodes();
-        let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
-        let (mut children, mut roots) = (vec![Vec::new(); ns], Vec::new());
-        let (mut first, mut count, mut work): (Vec<usize>, _, _) = ((0..ns).collect(), vec![1usize; ns], vec![0usize; ns]);
-        for s in 0..ns {
-            let (w, h) = (end[s] - begin[s], sn.supernode(s).pattern().len());
-            work[s] += w * (w + h) * (w + h);
-            match sn.supernode(s).pattern().first().map(|&r| super_of_row[r] as usize) {
-                None => roots.push(s),
-                Some(p) if p > s => {
-                    children[p].push(s);
-                    first[p] = first[p].min(first[s]);
-                    count[p] += count[s];
-                    work[p] += work[s];
-                }
-                Some(_) => return None,
-            }
-        }
-        if (0..ns).any(|s| s + 1 - first[s] != count[s]) {
-            return None;
-        }
-        let total = roots.iter().map(|&r| work[r]).sum();
-        Some(Tree { children, roots, first, work, total })
-    }
 }
 
 /// Supernode `s`'s block of the factor: `A`'s columns, minus each descendant's update, then the
@@ -461,7 +428,7 @@ mod tests {
         let widest = (0..ns).map(|s| sn.supernode_end()[s] - sn.supernode_begin()[s]).max().unwrap();
         let root = ns - 1;
         assert!(widest >= 32 && uptr[root + 1] - uptr[root] >= SPLIT_UPDATES, "widest {widest}, root updates {}", uptr[root + 1] - uptr[root]);
-        let tree = Tree::new(sn, &super_of_row).expect("postorder");
+        let tree = Tree::new(sn, |w, h| w * (w + h) * (w + h)).expect("postorder");
         assert!(tree.work.iter().filter(|&&w| w > tree.total / GRAIN).count() > 1, "subtrees above the grain");
         let want = faers(&cp, &ri, &val, &symbolic);
         let scale = want.iter().fold(0.0f64, |a, x| a.max(x.abs()));

@@ -455,6 +455,53 @@ fn backward_supernode<const K: usize>(
     }
 }
 
+/// A supernodal elimination tree in postorder: each supernode's children, the first supernode
+/// of its subtree (a subtree is the contiguous range `first[s]..=s`) and the subtree's work, the
+/// sum of `cost(width, rows below)` over its supernodes. Shared by the split solve
+/// ([`TreeSplit`]) and the threaded factorization (`field/factor.rs`).
+pub(crate) struct Tree {
+    pub children: Vec<Vec<usize>>,
+    pub roots: Vec<usize>,
+    pub first: Vec<usize>,
+    pub work: Vec<usize>,
+    pub total: usize,
+}
+
+impl Tree {
+    /// `sn`'s tree, `None` when its supernodes are not in postorder.
+    pub fn new(sn: &SymbolicSupernodalCholesky<usize>, cost: impl Fn(usize, usize) -> usize) -> Option<Tree> {
+        let ns = sn.n_supernodes();
+        let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
+        let n = if ns == 0 { 0 } else { end[ns - 1] };
+        let mut super_of_row = vec![0usize; n];
+        for s in 0..ns {
+            super_of_row[begin[s]..end[s]].fill(s);
+        }
+        let (mut children, mut roots) = (vec![Vec::new(); ns], Vec::new());
+        let (mut first, mut count, mut work): (Vec<usize>, _, _) = ((0..ns).collect(), vec![1usize; ns], vec![0usize; ns]);
+        for s in 0..ns {
+            let pattern = sn.supernode(s).pattern();
+            work[s] += cost(end[s] - begin[s], pattern.len());
+            match pattern.first().map(|&r| super_of_row[r]) {
+                None => roots.push(s),
+                Some(p) if p > s => {
+                    children[p].push(s);
+                    first[p] = first[p].min(first[s]);
+                    count[p] += count[s];
+                    work[p] += work[s];
+                }
+                Some(_) => return None,
+            }
+        }
+        // Postorder: each subtree is the contiguous range of supernodes below its root.
+        if (0..ns).any(|s| s + 1 - first[s] != count[s]) {
+            return None;
+        }
+        let total = roots.iter().map(|&r| work[r]).sum();
+        Some(Tree { children, roots, first, work, total })
+    }
+}
+
 /// A split of a supernodal elimination tree between two threads, for the solves of each stroke
 /// at a million vertices: disjoint subtrees in two groups of about equal work (factor entries),
 /// and the `top` above them (their ancestors). A subtree's forward solve changes only its own rows
@@ -475,40 +522,14 @@ impl TreeSplit {
     /// The split of `sn`'s tree, `None` when it is not in postorder or has no two groups of at
     /// least a third of the work each.
     pub fn new(sn: &SymbolicSupernodalCholesky<usize>) -> Option<Self> {
-        let ns = sn.n_supernodes();
         let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
-        let n = if ns == 0 { 0 } else { end[ns - 1] };
-        let mut super_of_row = vec![0usize; n];
-        for s in 0..ns {
-            super_of_row[begin[s]..end[s]].fill(s);
-        }
         let pattern = |s: usize| sn.supernode(s).pattern();
         // A supernode's factor entries.
         let own = |s: usize| {
             let w = end[s] - begin[s];
             w * (w + pattern(s).len())
         };
-        let (mut first, mut count, mut work) = ((0..ns).collect::<Vec<_>>(), vec![1usize; ns], vec![0usize; ns]);
-        let mut children = vec![Vec::new(); ns];
-        let mut roots = Vec::new();
-        for s in 0..ns {
-            work[s] += own(s);
-            match pattern(s).first().map(|&r| super_of_row[r]) {
-                None => roots.push(s),
-                Some(p) if p > s => {
-                    children[p].push(s);
-                    first[p] = first[p].min(first[s]);
-                    count[p] += count[s];
-                    work[p] += work[s];
-                }
-                Some(_) => return None,
-            }
-        }
-        // Postorder: each subtree is the contiguous range of supernodes below its root.
-        if (0..ns).any(|s| s + 1 - first[s] != count[s]) {
-            return None;
-        }
-        let total: usize = roots.iter().map(|&r| work[r]).sum();
+        let Tree { children, roots, first, work, total } = Tree::new(sn, |w, h| w * (w + h))?;
         // The frontier's subtrees in two groups, largest first into the lighter group: the groups
         // and the heavier one's work.
         let assign = |frontier: &[usize]| -> ([Vec<usize>; 2], usize) {

@@ -2,9 +2,9 @@
 //! (`weights`, METHOD 2), the Laplacian (`laplacian`, METHOD 3), the strokes and their paths
 //! (`strokes`) and the constrained vertices they give (`constraints`), the system
 //! (`formulation`: least squares or Dirichlet, METHOD 4) and its solvers: the two-ring factor with
-//! its low-rank update per stroke (`solver`), the one-ring factor (`onering`), the kernels they
-//! share (`kernels`) and the one place that picks the route (`route`); `proxy` is a part's coarse
-//! copy whose field previews a cut.
+//! its low-rank update per stroke (`solver`), the one-ring factor (`onering`) and its threaded
+//! numeric factorization (`factor`), the kernels they share (`kernels`) and the one place that
+//! picks the route (`route`); `proxy` is a part's coarse copy whose field previews a cut.
 //!
 //! With the `experiments` feature, `multilevel` and `ordering` hold measured alternatives
 //! (docs/BENCHMARKS.md, "A million vertices: routes measured").
