@@ -43,6 +43,20 @@ fn one_ring(mesh: &Mesh) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
     (cp, ri, val)
 }
 
+/// Multiply-adds of the factorization, about: the squares of the columns' counts below the diagonal.
+fn gflop(sym: &SymbolicCholesky<usize>) -> f64 {
+    let SymbolicCholeskyRaw::Supernodal(sn) = sym.raw() else { return f64::NAN };
+    let mut f = 0.0;
+    for s in 0..sn.n_supernodes() {
+        let (w, p) = (sn.supernode_end()[s] - sn.supernode_begin()[s], sn.supernode(s).pattern().len());
+        for j in 0..w {
+            let below = (w - j - 1 + p) as f64;
+            f += below * below;
+        }
+    }
+    f / 1e9
+}
+
 fn numeric(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &[f64]) -> String {
     let mut out = Vec::new();
     for _ in 0..2 {
@@ -92,7 +106,9 @@ fn main() -> harmseg::Result<()> {
     let t = Instant::now();
     let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default()).unwrap();
     let ta = ms(t);
-    println!("{n} vertices: AMD: factor {} entries, ordering+symbolic {ta:.0} ms, numeric {}", amd.len_val(), numeric(&amd, &pat, &val));
+    let quick = std::env::var("FILL_ONLY").is_ok();
+    let num = |sym: &SymbolicCholesky<usize>| if quick { String::from("-") } else { numeric(sym, &pat, &val) };
+    println!("{n} vertices: AMD: factor {} entries, {:.1} G multiply-adds, ordering+symbolic {ta:.0} ms, numeric {}", amd.len_val(), gflop(&amd), num(&amd));
     drop(amd);
     // 0: nested dissection to the end; otherwise dissection to pieces of that size, then AMD.
     let leaves: Vec<usize> = args[2..].iter().filter_map(|s| s.parse().ok()).collect();
@@ -109,9 +125,10 @@ fn main() -> harmseg::Result<()> {
         let nd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Custom(perm), Default::default()).unwrap();
         let ts = ms(t);
         println!(
-            "{n} vertices: ND leaf {leaf}: factor {} entries, ordering {to:.0} ms, symbolic {ts:.0} ms, numeric {}",
+            "{n} vertices: ND leaf {leaf}: factor {} entries, {:.1} G multiply-adds, ordering {to:.0} ms, symbolic {ts:.0} ms, numeric {}",
             nd.len_val(),
-            numeric(&nd, &pat, &val)
+            gflop(&nd),
+            num(&nd)
         );
     }
     Ok(())

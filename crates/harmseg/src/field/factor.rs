@@ -189,8 +189,8 @@ pub fn factorize(
 
 /// Supernode `s`'s block of the factor: `A`'s columns, minus each descendant's update, then the
 /// dense Cholesky of its diagonal block and the triangular solve of the rows below. With a
-/// threaded `par` and many updates, the updates are split between the threads, each adding into
-/// its own copy of the block, and the copies are summed.
+/// threaded `par` and many updates, two threads apply every update, each to its own columns of
+/// the block (halves of its lower triangle).
 ///
 /// # Safety
 /// `s`'s values are written by this step alone, and every descendant of `s` is finished.
@@ -254,7 +254,7 @@ unsafe fn supernode_step(
     let (mut top, bottom) = lblock.split_at_row_mut(s_ncols);
     if s_ncols == 1 {
         let p = top[(0, 0)];
-        if !(p > 0.0) {
+        if p.is_nan() || p <= 0.0 {
             return Err(NotPositive(s_start));
         }
         let d = p.sqrt();

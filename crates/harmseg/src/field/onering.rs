@@ -175,7 +175,7 @@ impl OneRingSolver {
         let not_pd = |e: String| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e})"));
         match (symbolic.raw(), symbolic.perm()) {
             // From PARALLEL_FROM vertices, on all threads by the elimination tree (field/factor.rs).
-            (SymbolicCholeskyRaw::Supernodal(sn), Some(perm)) if n >= super::kernels::PARALLEL_FROM => {
+            (SymbolicCholeskyRaw::Supernodal(sn), Some(perm)) if n >= super::kernels::PARALLEL_FROM && super_of_row.len() == n => {
                 let (fwd, inv) = perm.arrays();
                 let lower = super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv);
                 super::factor::factorize(sn, &super_of_row, &lower, true, &mut factor).map_err(|e| not_pd(format!("pivot {}", e.0)))?;

@@ -185,8 +185,22 @@ fn dissect(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf: usize) -> Vec<B
             continue;
         }
         // The level where half the vertices lie below.
+        // The smallest level among those with 35-65% of the vertices below them (the median's
+        // where that window holds no other).
+        let mut size = vec![0usize; depth + 1];
+        for &v in &by_level {
+            size[level[v] as usize] += 1;
+        }
         let half = by_level.len() / 2;
-        let mid = (level[by_level[half]] as usize).clamp(1, depth - 1) as u32;
+        let mut mid = (level[by_level[half]] as usize).clamp(1, depth - 1) as u32;
+        let (lo, hi) = (by_level.len() * 35 / 100, by_level.len() * 65 / 100);
+        let mut below = 0;
+        for l in 0..depth {
+            if l >= 1 && below >= lo && below <= hi && size[l] < size[mid as usize] {
+                mid = l as u32;
+            }
+            below += size[l];
+        }
         let sep: Vec<usize> = by_level.iter().copied().filter(|&v| level[v] == mid).collect();
         let sides: Vec<usize> = by_level.iter().copied().filter(|&v| level[v] != mid).collect();
         // Mark the separator so that the sides' pieces do not cross it, then split the sides into
