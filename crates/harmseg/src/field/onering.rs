@@ -266,7 +266,16 @@ impl OneRingSolver {
         for p in self.col_ptr[r]..self.col_ptr[r + 1] {
             y[(self.position(self.row_idx[p]), 1)] = self.kval[p] / dr2;
         }
-        self.psolve(y.as_mut())?;
+        if self.split.is_some() {
+            // Each column on two threads by the tree's split: at 885k vertices, 0.32-0.34 s
+            // against 0.62 s for faer's sequential two-column solve (timed beside a build;
+            // docs/BENCHMARKS.md, "prepare at 885k").
+            for j in 0..2 {
+                self.psolve_one(y.as_mut().subcols_mut(j, 1))?;
+            }
+        } else {
+            self.psolve(y.as_mut())?;
+        }
         self.dscale(y.as_mut());
         Ok(y)
     }
@@ -593,6 +602,12 @@ mod tests {
         let seq = s.solve(&cons, 1.0).unwrap();
         let err = split.iter().zip(&seq).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
         assert!(err <= 1e-9, "{err:e} between the split and the sequential solve");
+        // The root's kept columns, solved by the split at construction, against faer's solve.
+        let fresh = s.root_columns(0).unwrap();
+        let kept = &s.root_y[0];
+        let scale = (0..2).flat_map(|j| fresh.col(j).iter().copied().collect::<Vec<_>>()).fold(0.0f64, |a, x| a.max(x.abs()));
+        let err = (0..2).flat_map(|j| (0..n).map(move |i| (j, i))).fold(0.0f64, |a, (j, i)| a.max((kept[(i, j)] - fresh[(i, j)]).abs()));
+        assert!(scale > 0.0 && err <= 1e-9 * scale, "the root columns: {err:e} (scale {scale:e})");
         let (lo, hi) = seq.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         assert!(lo < 0.2 && hi > 0.8, "the field spans the constraints ({lo}..{hi})");
     }
