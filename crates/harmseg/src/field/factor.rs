@@ -1,5 +1,5 @@
 //! The numeric supernodal Cholesky factorization of the one-ring matrix `M` (METHOD.md 4, through
-//! [`super::OneRingSolver`]) on two threads, into faer's own layout (its symbolic analysis and
+//! [`crate::field::OneRingSolver`]) on two threads, into faer's own layout (its symbolic analysis and
 //! value array), so faer's and our solve kernels read it unchanged.
 //!
 //! faer's numeric factorization is left-looking and sequential over the supernodes; its threads

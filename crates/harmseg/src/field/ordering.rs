@@ -2,11 +2,15 @@
 //! METHOD.md 4 fixes the system, not how it is factored).
 //!
 //! Recursive bisection of the matrix graph by breadth-first level structures: from a
-//! pseudo-peripheral vertex, the BFS level that splits the vertices in half is the separator; the
-//! two sides are ordered first (recursively, each connected piece on its own), the separator
-//! last. Pieces below [`LEAF`] vertices keep their BFS order. On meshes this gives separators
-//! about one level wide, so the dense fronts of the factor grow like sqrt(n) instead of AMD's
-//! larger fronts on the two-ring graph of `L^T L`.
+//! pseudo-peripheral vertex, the smallest BFS level among those with 35-65% of the vertices below
+//! them is the separator; the two sides are ordered first (recursively, each connected piece on
+//! its own), the separator last. Pieces below [`LEAF`](crate::field::ordering::LEAF) vertices
+//! keep their BFS order ([`nested_dissection`](crate::field::ordering::nested_dissection)), or
+//! pieces below a larger size are ordered by AMD
+//! ([`dissection_then_amd`](crate::field::ordering::dissection_then_amd)). At 885k vertices (PSB
+//! 161 subdivided), on the one-ring matrix, this gave 29% fewer multiply-adds than AMD, but the
+//! dissection is sequential and slower to compute (docs/BENCHMARKS.md, "prepare at 885k"), so
+//! the solvers use AMD.
 
 use std::collections::VecDeque;
 

@@ -453,7 +453,8 @@ impl Segmenter {
     /// clustering and the face graph (single-threaded) then overlap the one-ring ordering
     /// (single-threaded too). At 885k vertices `prepare` went from 9.1-10.3 s one after
     /// the other to 6.4-7.6 s (docs/BENCHMARKS.md, "Later strokes, previews and prepare at 885k,
-    /// second round").
+    /// second round"), and with the face graph here and the threaded factorization to 4.5-4.7 s
+    /// from Python ("prepare at 885k").
     fn prepare_region(&mut self, region: &Arc<Region>, progress: &Progress) -> Result<()> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
         let n = region.mesh.n_vertices();
