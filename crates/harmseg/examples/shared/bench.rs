@@ -16,6 +16,7 @@ pub fn peak_mib() -> f64 {
 /// The strokes of benchmarks/bench_speed.py: 8732 -> 13695 (head to body of PSB 161; loop and
 /// midpoint subdivision keep the original vertices first), then the vertex of largest x among
 /// the first 13,826 to the one nearest their centroid.
+#[allow(dead_code)] // not every example proposes the bench's strokes
 pub fn bench_strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
     let n0 = mesh.n_vertices().min(13826);
     let vs = &mesh.vertices()[..n0];
