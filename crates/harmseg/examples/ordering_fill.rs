@@ -10,7 +10,7 @@ use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Par, Side};
-use harmseg::{Mesh, Params};
+use harmseg::Mesh;
 use std::time::Instant;
 
 fn ms(t: Instant) -> f64 {
@@ -99,7 +99,6 @@ fn numeric_with(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>
 fn main() -> harmseg::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let mesh = Mesh::load(args.get(1).expect("MESH.off"))?;
-    let _ = Params::default();
     let n = mesh.n_vertices();
     let (cp, ri, val) = one_ring(&mesh);
     let pat = SymbolicSparseColMat::new_checked(n, n, cp.clone(), None, ri.clone());

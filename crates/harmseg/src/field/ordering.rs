@@ -32,22 +32,14 @@ pub fn dissection_then_amd(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf:
     use faer::sparse::SymbolicSparseColMatRef;
     use rayon::prelude::*;
     let blocks = dissect(n, col_ptr, row_idx, leaf.max(LEAF));
-    // Each vertex's index inside its leaf (the leaves are disjoint).
-    let mut local = vec![u32::MAX; n];
-    for b in blocks.iter().filter(|b| b.leaf) {
+    // Each vertex's leaf and its index there (the leaves are disjoint).
+    let (mut leaf_of, mut local) = (vec![u32::MAX; n], vec![u32::MAX; n]);
+    for (k, b) in blocks.iter().enumerate().filter(|(_, b)| b.leaf) {
         for (i, &v) in b.vertices.iter().enumerate() {
+            leaf_of[v] = k as u32;
             local[v] = i as u32;
         }
     }
-    let leaf_of = {
-        let mut of = vec![u32::MAX; n];
-        for (k, b) in blocks.iter().enumerate().filter(|(_, b)| b.leaf) {
-            for &v in &b.vertices {
-                of[v] = k as u32;
-            }
-        }
-        of
-    };
     let ordered: Vec<Vec<usize>> = blocks
         .par_iter()
         .enumerate()
@@ -188,7 +180,6 @@ fn dissect(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf: usize) -> Vec<B
             order.push(Block { leaf: true, vertices: by_level });
             continue;
         }
-        // The level where half the vertices lie below.
         // The smallest level among those with 35-65% of the vertices below them (the median's
         // where that window holds no other).
         let mut size = vec![0usize; depth + 1];

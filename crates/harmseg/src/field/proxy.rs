@@ -229,18 +229,19 @@ impl Proxy {
                     let o = map[v] as usize;
                     let fs = &around[o];
                     let p = vs[v];
-                    let mut best: Option<(f64, usize)> = None;
-                    let consider = |i: usize, best: &mut Option<(f64, usize)>| {
+                    // (distance, position in `fs`, barycentric weights)
+                    let mut best: Option<(f64, usize, [f64; 3])> = None;
+                    let consider = |i: usize, best: &mut Option<(f64, usize, [f64; 3])>| {
                         let t = proxy.faces()[fs[i]];
-                        let (d, _) = closest_on_triangle(p, t.map(|k| proxy.vertices()[k]));
+                        let (d, w) = closest_on_triangle(p, t.map(|k| proxy.vertices()[k]));
                         if best.is_none_or(|b| d < b.0 || (d == b.0 && i < b.1)) {
-                            *best = Some((d, i));
+                            *best = Some((d, i, w));
                         }
                     };
                     let at_o = |i: usize| proxy.faces()[fs[i]].contains(&o);
                     (0..fs.len()).filter(|&i| at_o(i)).for_each(|i| consider(i, &mut best));
                     for i in (0..fs.len()).filter(|&i| !at_o(i)) {
-                        if let Some((d, _)) = best {
+                        if let Some((d, _, _)) = best {
                             let (c, r) = spheres[fs[i]];
                             // A lower bound of the distance, less a margin for rounding.
                             let lb = ((norm(sub(p, c)) - r) * (1.0 - 1e-9)).max(0.0);
@@ -250,9 +251,8 @@ impl Proxy {
                         }
                         consider(i, &mut best);
                     }
-                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |(_, i)| {
+                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |(_, i, w)| {
                         let t = proxy.faces()[fs[i]];
-                        let (_, w) = closest_on_triangle(p, t.map(|k| proxy.vertices()[k]));
                         [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))
                     })
                 })
