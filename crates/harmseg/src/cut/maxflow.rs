@@ -79,14 +79,16 @@ const TERMINAL: u32 = u32::MAX - 1;
 /// `parent` of a node that lost its parent arc (in the orphan queue).
 const ORPHAN: u32 = u32::MAX - 2;
 
-/// Residual graph: arc `2i` is pair i's `k -> l`, arc `2i + 1` its sister `l -> k`. A tree
-/// node's `parent` is the arc from it to its parent (towards its terminal).
+/// Residual graph, arcs by tail: the arcs leaving node v are `first[v]..first[v + 1]`, in the
+/// order of the pairs, so a node's arcs lie together and a search reads them in one stretch
+/// (with nodes numbered along the mesh, as the snapping cut numbers them, the arrays are read
+/// close together). Arc `a`'s reverse is `sister[a]`. A tree node's `parent` is the arc from it
+/// to its parent (towards its terminal).
 struct Bk {
     head: Vec<u32>,
+    sister: Vec<u32>,
     rcap: Vec<f64>,
-    /// CSR: arcs leaving node v are `out[first[v]..first[v + 1]]`.
     first: Vec<usize>,
-    out: Vec<u32>,
     /// Residual terminal capacity: `> 0` to the source, `< 0` to the sink.
     tr: Vec<f64>,
     parent: Vec<u32>,
@@ -105,15 +107,9 @@ struct Bk {
 impl Bk {
     fn new(terminal: &[f64], pairs: &[(usize, usize, f64)]) -> Bk {
         let n = terminal.len();
-        let mut head = Vec::with_capacity(2 * pairs.len());
-        let mut rcap = Vec::with_capacity(2 * pairs.len());
         let mut first = vec![0usize; n + 1];
         let mut max_cap = terminal.iter().fold(0.0f64, |m, c| m.max(c.abs()));
         for &(k, l, w) in pairs {
-            head.push(l as u32);
-            head.push(k as u32);
-            rcap.push(w);
-            rcap.push(w);
             first[k + 1] += 1;
             first[l + 1] += 1;
             max_cap = max_cap.max(w);
@@ -121,19 +117,22 @@ impl Bk {
         for v in 0..n {
             first[v + 1] += first[v];
         }
+        let n_arcs = first[n];
         let mut fill = first.clone();
-        let mut out = vec![0u32; head.len()];
-        for a in 0..head.len() {
-            let tail = head[a ^ 1] as usize;
-            out[fill[tail]] = a as u32;
-            fill[tail] += 1;
+        let (mut head, mut sister, mut rcap) = (vec![0u32; n_arcs], vec![0u32; n_arcs], vec![0.0f64; n_arcs]);
+        for &(k, l, w) in pairs {
+            let (ak, al) = (fill[k], fill[l]);
+            fill[k] += 1;
+            fill[l] += 1;
+            (head[ak], sister[ak], rcap[ak]) = (l as u32, al as u32, w);
+            (head[al], sister[al], rcap[al]) = (k as u32, ak as u32, w);
         }
         let eps = 1e-13 * max_cap;
         let mut bk = Bk {
             head,
+            sister,
             rcap,
             first,
-            out,
             tr: terminal.to_vec(),
             parent: vec![FREE; n],
             sink: vec![false; n],
@@ -200,17 +199,17 @@ impl Bk {
             // Grow i's tree by one layer; stop at an arc into the other tree.
             let mut middle = None;
             let in_sink = self.sink[iu];
-            for x in self.first[iu]..self.first[iu + 1] {
-                let a = self.out[x] as usize;
+            for a in self.first[iu]..self.first[iu + 1] {
+                let back = self.sister[a] as usize;
                 // The arc the flow would use: i -> j in the source tree, j -> i in the sink's.
-                let along = if in_sink { a ^ 1 } else { a };
+                let along = if in_sink { back } else { a };
                 if self.rcap[along] <= self.eps {
                     continue;
                 }
                 let j = self.head[a] as usize;
                 if self.parent[j] == FREE {
                     self.sink[j] = in_sink;
-                    self.parent[j] = (a ^ 1) as u32;
+                    self.parent[j] = back as u32;
                     self.ts[j] = self.ts[iu];
                     self.dist[j] = self.dist[iu] + 1;
                     self.activate(j as u32);
@@ -219,7 +218,7 @@ impl Bk {
                     break;
                 } else if self.ts[j] <= self.ts[iu] && self.dist[j] > self.dist[iu] {
                     // j is closer to its terminal through i.
-                    self.parent[j] = (a ^ 1) as u32;
+                    self.parent[j] = back as u32;
                     self.ts[j] = self.ts[iu];
                     self.dist[j] = self.dist[iu] + 1;
                 }
@@ -237,10 +236,10 @@ impl Bk {
     /// sink tree); the nodes whose parent arc or terminal link saturates become orphans.
     fn augment(&mut self, middle: usize) {
         let mut b = self.rcap[middle];
-        let mut i = self.head[middle ^ 1] as usize;
+        let mut i = self.head[self.sister[middle] as usize] as usize;
         while self.parent[i] != TERMINAL {
             let a = self.parent[i] as usize;
-            b = b.min(self.rcap[a ^ 1]);
+            b = b.min(self.rcap[self.sister[a] as usize]);
             i = self.head[a] as usize;
         }
         b = b.min(self.tr[i]);
@@ -252,9 +251,9 @@ impl Bk {
         }
         b = b.min(-self.tr[i]);
 
-        self.rcap[middle ^ 1] += b;
+        self.rcap[self.sister[middle] as usize] += b;
         self.rcap[middle] = self.less(self.rcap[middle], b);
-        let mut i = self.head[middle ^ 1] as usize;
+        let mut i = self.head[self.sister[middle] as usize] as usize;
         loop {
             let a = self.parent[i];
             if a == TERMINAL {
@@ -264,10 +263,10 @@ impl Bk {
                 }
                 break;
             }
-            let a = a as usize;
+            let (a, back) = (a as usize, self.sister[a as usize] as usize);
             self.rcap[a] += b;
-            self.rcap[a ^ 1] = self.less(self.rcap[a ^ 1], b);
-            if self.rcap[a ^ 1] == 0.0 {
+            self.rcap[back] = self.less(self.rcap[back], b);
+            if self.rcap[back] == 0.0 {
                 self.orphan(i);
             }
             i = self.head[a] as usize;
@@ -283,7 +282,7 @@ impl Bk {
                 break;
             }
             let a = a as usize;
-            self.rcap[a ^ 1] += b;
+            self.rcap[self.sister[a] as usize] += b;
             self.rcap[a] = self.less(self.rcap[a], b);
             if self.rcap[a] == 0.0 {
                 self.orphan(i);
@@ -304,10 +303,9 @@ impl Bk {
             let i = i as usize;
             let in_sink = self.sink[i];
             let (mut best, mut d_min) = (FREE, u32::MAX);
-            for x in self.first[i]..self.first[i + 1] {
-                let a0 = self.out[x] as usize;
+            for a0 in self.first[i]..self.first[i + 1] {
                 // The arc the flow would use between j and i.
-                let along = if in_sink { a0 } else { a0 ^ 1 };
+                let along = if in_sink { a0 } else { self.sister[a0] as usize };
                 if self.rcap[along] <= self.eps {
                     continue;
                 }
@@ -356,13 +354,12 @@ impl Bk {
                 continue;
             }
             self.parent[i] = FREE;
-            for x in self.first[i]..self.first[i + 1] {
-                let a0 = self.out[x] as usize;
+            for a0 in self.first[i]..self.first[i + 1] {
                 let j = self.head[a0] as usize;
                 if self.sink[j] != in_sink || self.parent[j] == FREE {
                     continue;
                 }
-                let along = if in_sink { a0 } else { a0 ^ 1 };
+                let along = if in_sink { a0 } else { self.sister[a0] as usize };
                 if self.rcap[along] > self.eps {
                     self.activate(j as u32);
                 }

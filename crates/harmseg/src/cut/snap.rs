@@ -47,6 +47,7 @@ use super::boundary::{min_cut, BoundaryGraph};
 use crate::mesh::{Mesh, MinItem, NO_FACE, cross, dot, norm, sub};
 use crate::error::{HarmsegError, Result};
 use super::marks::CutInput;
+use rayon::prelude::*;
 use std::collections::BinaryHeap;
 
 /// The snapping cut's parameters (the fields of [`crate::Boundary::Snap`]).
@@ -112,9 +113,14 @@ pub(crate) struct FaceGraph {
     area: Vec<f64>,
     /// Interior edges.
     edges: Vec<FaceEdge>,
-    /// CSR of each face's interior edges (indices into `edges`).
+    /// CSR of each face's interior edges (indices into `edges`, increasing).
     offs: Vec<usize>,
     adj: Vec<u32>,
+    /// Every face once, in breadth-first order across the interior edges (each component from its
+    /// first face). The cut numbers its free faces in this order, so neighbours get near ids and
+    /// the max flow's arrays are read close together: at 1.77M faces its time halved against
+    /// face order (docs/BENCHMARKS.md).
+    order: Vec<u32>,
 }
 
 impl FaceGraph {
@@ -185,12 +191,33 @@ impl FaceGraph {
             adj[fill[g]] = i as u32;
             fill[g] += 1;
         }
-        FaceGraph { area, edges, offs, adj }
+        let mut g = FaceGraph { area, edges, offs, adj, order: Vec::with_capacity(m) };
+        let mut seen = vec![false; m];
+        for r in 0..m {
+            if seen[r] {
+                continue;
+            }
+            seen[r] = true;
+            let mut head = g.order.len();
+            g.order.push(r as u32);
+            while head < g.order.len() {
+                let f = g.order[head] as usize;
+                head += 1;
+                for &i in &g.adj[g.offs[f]..g.offs[f + 1]] {
+                    let e = &g.edges[i as usize];
+                    let h = if e.f as usize == f { e.g } else { e.f };
+                    if !std::mem::replace(&mut seen[h as usize], true) {
+                        g.order.push(h);
+                    }
+                }
+            }
+        }
+        g
     }
 
     /// Approximate heap size in bytes.
     pub(crate) fn bytes(&self) -> usize {
-        self.area.len() * (8 + 8) + self.edges.len() * (std::mem::size_of::<FaceEdge>() + 8)
+        self.area.len() * (8 + 8 + 4) + self.edges.len() * (std::mem::size_of::<FaceEdge>() + 8)
     }
 
     /// The faces next to `f`, with the interior edge between them.
@@ -290,7 +317,8 @@ pub(crate) fn snap_cut_on(
 
 /// The labelling problem of [`snap_cut`] (see the module doc), before it is solved.
 pub fn snap_graph(mesh: &Mesh, field: &[f64], tau: f64, half_width: f64, input: &CutInput, p: &SnapParams) -> Result<SnapGraph> {
-    snap_graph_on(mesh, None, field, tau, half_width, input, p)
+    let sg = snap_graph_on(mesh, None, field, tau, half_width, input, p)?;
+    Ok(SnapGraph { graph: in_face_order(sg.graph), ..sg })
 }
 
 fn snap_graph_on(
@@ -330,10 +358,10 @@ fn snap_graph_on(
             &built
         }
     };
-    let s: Vec<f64> = faces
-        .iter()
-        .map(|t| (((field[t[0]] + field[t[1]] + field[t[2]]) / 3.0 - tau) / half_width).clamp(-1.0, 1.0))
-        .collect();
+    let s: Vec<f64> = per_face(m, |f| {
+        let t = faces[f];
+        (((field[t[0]] + field[t[1]] + field[t[2]]) / 3.0 - tau) / half_width).clamp(-1.0, 1.0)
+    });
 
     // Hard sides: 1 start, 2 end, 3 both (then neither is imposed).
     let mut vmark = vec![0u8; n];
@@ -349,7 +377,10 @@ fn snap_graph_on(
     for mk in &input.outside {
         mk.iter().for_each(|&v| vmark[v] |= 2);
     }
-    let fmark: Vec<u8> = faces.iter().map(|t| vmark[t[0]] | vmark[t[1]] | vmark[t[2]]).collect();
+    let fmark: Vec<u8> = per_face(m, |f| {
+        let t = faces[f];
+        vmark[t[0]] | vmark[t[1]] | vmark[t[2]]
+    });
     let hard = |f: usize| -> Option<bool> {
         match fmark[f] {
             1 => Some(true),
@@ -360,11 +391,14 @@ fn snap_graph_on(
 
     // The marks' reach: each mark the field puts on the other side takes over the data term
     // around it; `w[f]` is the field's share, `pull[f]` the side of the nearest such mark.
-    let mut w = vec![1.0f64; m];
-    let mut pull = vec![false; m];
+    // Without marks, `w` stays empty: 1 everywhere.
+    let mut w = Vec::new();
+    let mut pull = Vec::new();
     let marks: Vec<(bool, &Vec<usize>)> =
         input.inside.iter().map(|x| (true, x)).chain(input.outside.iter().map(|x| (false, x))).collect();
     if !marks.is_empty() {
+        w = vec![1.0f64; m];
+        pull = vec![false; m];
         // Each mark's faces, and whether the field puts any of them on the other side.
         let marked: Vec<(bool, Vec<usize>)> = marks
             .into_iter()
@@ -396,43 +430,179 @@ fn snap_graph_on(
         }
     }
 
-    // The free faces and the graph on them; the rest keep a side.
-    let fixed_side = |f: usize| hard(f).unwrap_or(s[f] >= 0.0);
-    let free: Vec<bool> = (0..m).map(|f| hard(f).is_none() && (w[f] < 1.0 || s[f].abs() < 1.0)).collect();
-    let mut node = vec![usize::MAX; m];
+    // The free faces and the graph on them; the rest keep a side (free faces their field side).
+    let share = |f: usize| if w.is_empty() { 1.0 } else { w[f] };
+    let side: Vec<bool> = per_face(m, |f| hard(f).unwrap_or(s[f] >= 0.0));
+    let free: Vec<bool> = per_face(m, |f| hard(f).is_none() && (share(f) < 1.0 || s[f].abs() < 1.0));
+    // Nodes in the face graph's breadth-first order (`FaceGraph::order`).
+    let mut node = vec![u32::MAX; m];
     let mut ids = Vec::new();
-    for f in 0..m {
-        if free[f] {
-            node[f] = ids.len();
-            ids.push(f);
+    for &f in &g.order {
+        if free[f as usize] {
+            node[f as usize] = ids.len() as u32;
+            ids.push(f as usize);
         }
     }
-    let mark_cost = |f: usize, start: bool| if pull[f] != start { 1.0 - w[f] } else { 0.0 };
-    let mut cost_start: Vec<f64> =
-        ids.iter().map(|&f| g.area[f] * (w[f] * (-s[f]).max(0.0) + mark_cost(f, true))).collect();
-    let mut cost_end: Vec<f64> = ids.iter().map(|&f| g.area[f] * (w[f] * s[f].max(0.0) + mark_cost(f, false))).collect();
-    let mut pairs = Vec::new();
-    for e in &g.edges {
-        let (f, h) = (e.f as usize, e.g as usize);
-        let c = p.lambda * e.len / (1.0 + p.crease * e.concave);
-        match (free[f], free[h]) {
-            (true, true) => {
-                let (a, b) = (node[f].min(node[h]), node[f].max(node[h]));
-                pairs.push((a, b, c));
-            }
-            (true, false) | (false, true) => {
-                let (k, other) = if free[f] { (node[f], h) } else { (node[h], f) };
-                if fixed_side(other) {
-                    cost_end[k] += c;
-                } else {
-                    cost_start[k] += c;
+    // Each node's costs and its pairs to later nodes, so the pairs come sorted by their first
+    // node; a fixed neighbour's term is folded in the face's edge order, as a pass over the
+    // edges would add it.
+    let costs_of = |k0: usize, chunk: &[usize]| {
+        let (mut start, mut end, mut pairs) = (Vec::with_capacity(chunk.len()), Vec::with_capacity(chunk.len()), Vec::new());
+        for (k, &f) in (k0..).zip(chunk) {
+            let mark_cost = |side: bool| if !pull.is_empty() && pull[f] != side { 1.0 - w[f] } else { 0.0 };
+            let (mut cs, mut ce) =
+                (g.area[f] * (share(f) * (-s[f]).max(0.0) + mark_cost(true)), g.area[f] * (share(f) * s[f].max(0.0) + mark_cost(false)));
+            for (h, e) in g.around(f) {
+                let c = p.lambda * e.len / (1.0 + p.crease * e.concave);
+                match node[h] {
+                    u32::MAX if side[h] => ce += c,
+                    u32::MAX => cs += c,
+                    l if l as usize > k => pairs.push((k, l as usize, c)),
+                    _ => {}
                 }
             }
-            _ => {}
+            start.push(cs);
+            end.push(ce);
         }
-    }
-    pairs.sort_unstable_by_key(|q| (q.0, q.1));
-    let side: Vec<bool> = (0..m).map(fixed_side).collect();
+        (start, end, pairs)
+    };
+    let (cost_start, cost_end, pairs) = if m >= PARALLEL_FACES {
+        let parts: Vec<_> = ids.par_chunks(CHUNK).enumerate().map(|(c, chunk)| costs_of(c * CHUNK, chunk)).collect();
+        let (mut cs, mut ce, mut pairs) = (Vec::with_capacity(ids.len()), Vec::with_capacity(ids.len()), Vec::new());
+        pairs.reserve(parts.iter().map(|p| p.2.len()).sum());
+        for (a, b, c) in parts {
+            cs.extend(a);
+            ce.extend(b);
+            pairs.extend(c);
+        }
+        (cs, ce, pairs)
+    } else {
+        costs_of(0, &ids)
+    };
     let seeds = (0..m).filter(|&f| fmark[f] == 1).collect();
     Ok(SnapGraph { graph: BoundaryGraph { faces: ids, cost_start, cost_end, pairs }, side, seeds })
+}
+
+/// From this many faces the snapping cut's passes over the faces run on rayon's threads, in
+/// chunks of [`CHUNK`].
+const PARALLEL_FACES: usize = 100_000;
+const CHUNK: usize = 16_384;
+
+/// `f(0..m)` collected, on rayon's threads from [`PARALLEL_FACES`].
+fn per_face<T: Send>(m: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    if m >= PARALLEL_FACES {
+        (0..m).into_par_iter().with_min_len(CHUNK).map(f).collect()
+    } else {
+        (0..m).map(f).collect()
+    }
+}
+
+/// `g` with its nodes in increasing face order and its pairs sorted, the form [`snap_graph`]
+/// documents (the cut itself takes the face graph's order: the same minimum, found faster).
+fn in_face_order(g: BoundaryGraph) -> BoundaryGraph {
+    let mut by_face: Vec<usize> = (0..g.faces.len()).collect();
+    by_face.sort_unstable_by_key(|&k| g.faces[k]);
+    let mut new = vec![0usize; by_face.len()];
+    for (i, &k) in by_face.iter().enumerate() {
+        new[k] = i;
+    }
+    let mut pairs: Vec<(usize, usize, f64)> =
+        g.pairs.iter().map(|&(k, l, c)| (new[k].min(new[l]), new[k].max(new[l]), c)).collect();
+    pairs.sort_unstable_by_key(|q| (q.0, q.1));
+    BoundaryGraph {
+        faces: by_face.iter().map(|&k| g.faces[k]).collect(),
+        cost_start: by_face.iter().map(|&k| g.cost_start[k]).collect(),
+        cost_end: by_face.iter().map(|&k| g.cost_end[k]).collect(),
+        pairs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::{midpoint_subdivide, tube};
+
+    /// A necked tube of 128,000 faces (so the passes run on threads), midpoint-subdivided so its
+    /// face order jumps between the four children of each face, and a wavy field along it.
+    fn case() -> (Mesh, Vec<f64>, CutInput) {
+        let m = midpoint_subdivide(&midpoint_subdivide(&tube(40, 100, 4.0, false, |z| 1.0 - 0.3 * (-(z - 2.0) * (z - 2.0) / 0.2).exp())));
+        let u: Vec<f64> = m.vertices().iter().map(|p| (p[2] / 4.0 + 0.04 * (5.0 * p[0]).sin() * (3.0 * p[1]).cos()).clamp(0.0, 1.0)).collect();
+        let input = CutInput::new(vec![vec![0, 100 * 40 + 7]]);
+        (m, u, input)
+    }
+
+    /// The costs and pairs of the snapping cut's graph by a plain pass over the edges in edge
+    /// order (no marks): an oracle for the chunked, renumbered construction.
+    fn by_edges(m: &Mesh, g: &FaceGraph, u: &[f64], tau: f64, h: f64, input: &CutInput, p: &SnapParams) -> (Vec<usize>, Vec<f64>, Vec<f64>, Vec<(usize, usize, f64)>) {
+        let faces = m.faces();
+        let s: Vec<f64> = faces.iter().map(|t| (((u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 - tau) / h).clamp(-1.0, 1.0)).collect();
+        let (a, b) = (input.strokes[0][0], *input.strokes[0].last().unwrap());
+        let hard = |f: usize| {
+            let (x, y) = (faces[f].contains(&a), faces[f].contains(&b));
+            if x != y { Some(x) } else { None }
+        };
+        let free: Vec<bool> = (0..faces.len()).map(|f| hard(f).is_none() && s[f].abs() < 1.0).collect();
+        let ids: Vec<usize> = (0..faces.len()).filter(|&f| free[f]).collect();
+        let mut node = vec![usize::MAX; faces.len()];
+        ids.iter().enumerate().for_each(|(k, &f)| node[f] = k);
+        let mut cs: Vec<f64> = ids.iter().map(|&f| g.area[f] * (-s[f]).max(0.0)).collect();
+        let mut ce: Vec<f64> = ids.iter().map(|&f| g.area[f] * s[f].max(0.0)).collect();
+        let mut pairs = Vec::new();
+        for e in &g.edges {
+            let (f, h) = (e.f as usize, e.g as usize);
+            let c = p.lambda * e.len / (1.0 + p.crease * e.concave);
+            match (free[f], free[h]) {
+                (true, true) => pairs.push((node[f].min(node[h]), node[f].max(node[h]), c)),
+                (true, false) | (false, true) => {
+                    let (k, other) = if free[f] { (node[f], h) } else { (node[h], f) };
+                    if hard(other).unwrap_or(s[other] >= 0.0) { ce[k] += c } else { cs[k] += c }
+                }
+                _ => {}
+            }
+        }
+        pairs.sort_unstable_by_key(|q| (q.0, q.1));
+        (ids, cs, ce, pairs)
+    }
+
+    #[test]
+    fn the_graph_in_the_face_graphs_order_is_the_edge_passes_graph_and_cuts_the_same() {
+        let (m, u, input) = case();
+        assert!(m.n_faces() >= PARALLEL_FACES, "{} faces: the threaded passes would not run", m.n_faces());
+        let g = FaceGraph::new(&m);
+        let (tau, h, p) = (0.47, 3.0 / 16.0, SnapParams::default());
+        let internal = snap_graph_on(&m, Some(&g), &u, tau, h, &input, &p).unwrap();
+        let k = internal.graph.faces.len();
+        assert!(k > 20_000, "{k} free faces");
+        assert!(internal.graph.faces.windows(2).any(|w| w[0] > w[1]), "the nodes are in face order: nothing was renumbered");
+        // The pairs come sorted by their first node.
+        assert!(internal.graph.pairs.windows(2).all(|w| w[0].0 <= w[1].0));
+        let canon = in_face_order(internal.graph.clone());
+        let (ids, cs, ce, pairs) = by_edges(&m, &g, &u, tau, h, &input, &p);
+        assert!(canon.faces == ids, "the free faces differ");
+        // Bit for bit: each folded cost sums the same terms in the same order.
+        let differ = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+        assert_eq!(differ(&canon.cost_start, &cs), 0, "start costs differ");
+        assert_eq!(differ(&canon.cost_end, &ce), 0, "end costs differ");
+        assert_eq!(canon.pairs.len(), pairs.len());
+        assert_eq!(canon.pairs.iter().zip(&pairs).filter(|(x, y)| x != y).count(), 0, "pairs differ");
+        // The same minimum cut, face for face.
+        let (a, ea) = min_cut(&internal.graph);
+        let (b, eb) = min_cut(&canon);
+        let mut start = vec![None; m.n_faces()];
+        internal.graph.faces.iter().zip(&a).for_each(|(&f, &x)| start[f] = Some(x));
+        assert!(canon.faces.iter().zip(&b).all(|(&f, &x)| start[f] == Some(x)));
+        assert!((ea - eb).abs() <= 1e-9 * ea.abs(), "{ea} against {eb}");
+        assert!(a.iter().any(|&x| x) && a.iter().any(|&x| !x), "the cut is trivial");
+    }
+
+    #[test]
+    fn the_breadth_first_order_holds_every_face_once() {
+        let (m, _, _) = case();
+        let g = FaceGraph::new(&m);
+        let mut seen = vec![false; m.n_faces()];
+        for &f in &g.order {
+            assert!(!std::mem::replace(&mut seen[f as usize], true), "face {f} twice");
+        }
+        assert!(seen.iter().all(|&x| x));
+    }
 }
