@@ -5,6 +5,7 @@
 //! kernel refuses, it is a plain zeroed `Vec`.
 
 use std::collections::TryReserveError;
+use std::sync::Mutex;
 
 /// Buffers from this many bytes ask for huge pages (a few of them at least).
 const HUGE_FROM: usize = 8 << 20;
@@ -17,6 +18,82 @@ pub(crate) fn zeroed(len: usize) -> Result<Vec<f64>, TryReserveError> {
     advise_huge(v.as_mut_ptr() as usize, len * std::mem::size_of::<f64>());
     v.resize(len, 0.0);
     Ok(v)
+}
+
+/// Large buffers handed back are kept for the next [`pooled`] while they total at most this:
+/// a later stroke at 885k vertices takes about 190 MB of scratch (the Woodbury columns and the
+/// backward solve's rows), which, faulted in afresh, took 9 ms with huge pages and 89 ms without
+/// for its largest buffer alone; zeroing a kept one takes 6 ms (docs/BENCHMARKS.md).
+const POOL_BYTES: usize = 384 << 20;
+
+/// Kept buffers, at most `limit` bytes in all.
+pub(crate) struct Pool {
+    kept: Mutex<Vec<Vec<f64>>>,
+    limit: usize,
+}
+
+static POOL: Pool = Pool::new(POOL_BYTES);
+
+/// A zeroed buffer from a [`Pool`]; dropped, it goes back to the pool if it is large and fits.
+pub(crate) struct Pooled<'a> {
+    v: Vec<f64>,
+    pool: &'a Pool,
+}
+
+impl std::ops::Deref for Pooled<'_> {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.v
+    }
+}
+
+impl std::ops::DerefMut for Pooled<'_> {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.v
+    }
+}
+
+impl Drop for Pooled<'_> {
+    fn drop(&mut self) {
+        let v = std::mem::take(&mut self.v);
+        let bytes = |v: &Vec<f64>| v.capacity() * std::mem::size_of::<f64>();
+        if bytes(&v) < HUGE_FROM {
+            return;
+        }
+        let mut kept = self.pool.kept.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.iter().map(bytes).sum::<usize>() + bytes(&v) <= self.pool.limit {
+            kept.push(v);
+        }
+    }
+}
+
+impl Pool {
+    pub(crate) const fn new(limit: usize) -> Pool {
+        Pool { kept: Mutex::new(Vec::new()), limit }
+    }
+
+    /// [`zeroed`], or the smallest kept buffer that is large enough, zeroed again (a memset
+    /// instead of fresh pages). Buffers below [`HUGE_FROM`] bytes are always fresh.
+    pub(crate) fn take(&self, len: usize) -> Result<Pooled<'_>, TryReserveError> {
+        if len * std::mem::size_of::<f64>() >= HUGE_FROM {
+            let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
+            let best = (0..kept.len()).filter(|&i| kept[i].capacity() >= len).min_by_key(|&i| kept[i].capacity());
+            if let Some(i) = best {
+                let mut v = kept.swap_remove(i);
+                drop(kept);
+                v.clear();
+                v.resize(len, 0.0);
+                return Ok(Pooled { v, pool: self });
+            }
+        }
+        zeroed(len).map(|v| Pooled { v, pool: self })
+    }
+}
+
+/// A zeroed buffer of `len` from the process's pool ([`Pool::take`]): scratch that every call
+/// needs again.
+pub(crate) fn pooled(len: usize) -> Result<Pooled<'static>, TryReserveError> {
+    POOL.take(len)
 }
 
 /// Asks for huge pages on the whole 2 MiB pages of `[start, start + bytes)` (only advice: a
@@ -52,5 +129,34 @@ mod tests {
             assert!(v.iter().all(|&x| x.to_bits() == 0), "{len}");
         }
         assert!(zeroed(usize::MAX / 16).is_err(), "an impossible size is an error, not an abort");
+    }
+
+    #[test]
+    fn a_pooled_buffer_is_reused_zeroed_and_the_pool_keeps_its_limit() {
+        let len = HUGE_FROM / 8 + 5;
+        let pool = Pool::new(2 * len * 8);
+        let mut a = pool.take(len).unwrap();
+        let ptr = a.as_ptr();
+        a.iter_mut().for_each(|x| *x = 1.5);
+        drop(a);
+        // Smaller than the kept one: the same memory, zeroed, of the asked length.
+        let b = pool.take(len - 3).unwrap();
+        assert_eq!((b.as_ptr(), b.len()), (ptr, len - 3));
+        assert!(b.iter().all(|&x| x.to_bits() == 0));
+        // Taken while `b` holds the kept one: fresh memory.
+        let c = pool.take(len).unwrap();
+        assert!(c.as_ptr() != ptr && c.iter().all(|&x| x.to_bits() == 0));
+        // Larger than anything kept: fresh.
+        drop(b);
+        let d = pool.take(2 * len).unwrap();
+        assert!(d.as_ptr() != ptr && d.len() == 2 * len);
+        // Back come `c` (room left) and `d` (none left: freed).
+        drop((c, d));
+        let kept: Vec<usize> = pool.kept.lock().unwrap().iter().map(|v| v.capacity()).collect();
+        assert_eq!(kept.len(), 2, "the pool kept {kept:?}");
+        assert!(kept.iter().sum::<usize>() * 8 <= pool.limit);
+        // Small buffers are never kept.
+        drop(pool.take(10).unwrap());
+        assert_eq!(pool.kept.lock().unwrap().len(), 2);
     }
 }

@@ -111,8 +111,34 @@ const PARALLEL_LEVEL_SETS_FROM: usize = 50_000;
 /// The binary cut on one (sub)mesh.
 #[derive(Clone)]
 pub(crate) struct BinaryCut {
+    /// The start side of each face; empty when [`Sides::Later`] left it to
+    /// [`BinaryCut::field_side`].
     pub(crate) start_side: Vec<bool>,
     pub(crate) seg: Segmentation,
+}
+
+/// Whether [`cut_from_field`] labels the faces (the field's start side, METHOD.md 7) and fills
+/// the context's maps for the whole mesh, or leaves both to the Segmenter's proposal, which maps
+/// them to the full mesh and usually replaces the side by the snapping cut's: at 885k vertices
+/// the flood and the face-long buffers cost about 40 ms per stroke.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Sides {
+    Here,
+    Later,
+}
+
+impl BinaryCut {
+    /// The start side of METHOD.md 7: the faces above the chosen level connected to a stroke's
+    /// start. An error when it leaves one side empty.
+    pub(crate) fn field_side(mesh: &Mesh, u: &[f64], tau: f64, starts: &[usize]) -> Result<Vec<bool>> {
+        let high: Vec<bool> = mesh.faces().iter().map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
+        let start_side = connected_to_starts(mesh, &high, starts);
+        let n_start = start_side.iter().filter(|&&s| s).count();
+        if n_start == 0 || n_start == start_side.len() {
+            return Err(HarmsegError::Failed(format!("the chosen isoline (u = {tau}) leaves one side of the cut empty")));
+        }
+        Ok(start_side)
+    }
 }
 
 /// The field of `input` on `mesh` (its strokes, and its marks with [`Params::marks_in_field`])
@@ -124,12 +150,13 @@ pub(crate) fn binary_cut(
     input: &CutInput,
     paths: &Arc<[Vec<usize>]>,
     params: &Params,
+    sides: Sides,
     progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
     let constraints = field_constraints(input, paths, params)?;
     let u = solver.solve_with(&constraints, params.formulation, progress)?;
-    cut_from_field(mesh, u, input, paths, params, None, progress)
+    cut_from_field(mesh, u, input, paths, params, None, sides, progress)
 }
 
 /// The path along the edges of each stroke ([`stroke_path`]), checked.
@@ -169,6 +196,7 @@ pub(crate) fn cut_from_field(
     paths: &Arc<[Vec<usize>]>,
     params: &Params,
     row: Option<usize>,
+    sides: Sides,
     progress: &Progress,
 ) -> Result<BinaryCut> {
     params.validate()?;
@@ -247,17 +275,16 @@ pub(crate) fn cut_from_field(
     }
     let tau = values[sc.chosen];
 
-    let faces = mesh.faces();
-    let high: Vec<bool> = faces.iter().map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
     let starts: Vec<usize> = strokes.iter().map(|st| st[0]).collect();
-    let start_side = connected_to_starts(mesh, &high, &starts);
-    let n_start = start_side.iter().filter(|&&s| s).count();
-    if n_start == 0 || n_start == faces.len() {
-        return Err(HarmsegError::Failed(format!(
-            "the chosen isoline (u = {tau}) leaves one side of the cut empty"
-        )));
-    }
-    let labels = start_side.iter().map(|&s| s as usize).collect();
+    let m = mesh.n_faces();
+    let (start_side, labels, to_full_face, base_labels) = match sides {
+        Sides::Here => {
+            let start_side = BinaryCut::field_side(mesh, &u, tau, &starts)?;
+            let labels = start_side.iter().map(|&s| s as usize).collect();
+            (start_side, labels, (0..m).collect(), vec![0; m])
+        }
+        Sides::Later => (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
+    };
     let cut_lines = cuts.swap_remove(sc.chosen);
     let ctx = CutContext {
         mesh: mesh.clone(),
@@ -265,8 +292,8 @@ pub(crate) fn cut_from_field(
         tau,
         starts,
         cut_faces: cut_lines.iter().flat_map(|l| l.faces.iter().copied()).collect(),
-        to_full_face: (0..mesh.n_faces()).collect(),
-        base_labels: Arc::new(vec![0; mesh.n_faces()]),
+        to_full_face,
+        base_labels: Arc::new(base_labels),
         new_label: 1,
         sub_strokes: strokes.to_vec(),
         sub_paths: paths.clone(),
@@ -435,7 +462,7 @@ impl Segmentation {
 pub fn cut_of_field(mesh: &Arc<Mesh>, field: Vec<f64>, strokes: &[Vec<usize>], params: &Params) -> Result<Segmentation> {
     validate_strokes(mesh, strokes)?;
     let paths = stroke_paths(mesh, strokes)?;
-    Ok(cut_from_field(mesh, field, &CutInput::new(strokes.to_vec()), &paths, params, None, &Progress::none())?.seg)
+    Ok(cut_from_field(mesh, field, &CutInput::new(strokes.to_vec()), &paths, params, None, Sides::Here, &Progress::none())?.seg)
 }
 
 /// One binary cut of the whole mesh with all `strokes` constraining one field (METHOD.md 4-7).
@@ -451,11 +478,11 @@ pub fn segment(mesh: &Arc<Mesh>, strokes: &[Vec<usize>], params: &Params) -> Res
     // path (a new solver's default), which factors once, as the update would.
     if SolveMethod::Auto.route(n, params.kind, params.formulation)? == SolveMethod::OneRing {
         match OneRingSolver::with_progress(mesh, params.kind, &none) {
-            Ok(solver) => return Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), &paths, params, &none)?.seg),
+            Ok(solver) => return Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), &paths, params, Sides::Here, &none)?.seg),
             Err(e @ HarmsegError::Cancelled) => return Err(e),
             Err(_) => {}
         }
     }
     let solver = FieldSolver::new(mesh, params.kind, params.formulation)?;
-    Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), &paths, params, &none)?.seg)
+    Ok(binary_cut(mesh, &solver, &CutInput::new(strokes.to_vec()), &paths, params, Sides::Here, &none)?.seg)
 }

@@ -21,6 +21,6 @@ pub use marks::{validate_marks, CutInput};
 pub use params::{Boundary, Params};
 pub use select::{score_isolines, Scores};
 pub use snap::SnapParams;
-pub(crate) use binary::{binary_cut, cut_from_field, field_constraints, stroke_paths, BinaryCut, CutContext};
+pub(crate) use binary::{binary_cut, cut_from_field, field_constraints, stroke_paths, BinaryCut, CutContext, Sides};
 pub(crate) use marks::map_marks;
 pub(crate) use snap::FaceGraph;

@@ -354,7 +354,7 @@ impl OneRingSolver {
             // (`kernels::backward_many`); the forward results are nonzero on their paths only.
             // Rows `w` wide, the columns past `k` zero.
             let w = super::kernels::backward_width(k);
-            let mut x = crate::memory::zeroed(self.n * w).map_err(oom)?;
+            let mut x = crate::memory::pooled(self.n * w).map_err(oom)?;
             for (c, (col, rows)) in cols.iter().zip(&rows).enumerate() {
                 for r in rows.iter().flat_map(|r| r.clone()) {
                     x[r * w + c] = col[r];
@@ -402,9 +402,10 @@ impl OneRingSolver {
         // Y = D M^-1 U with U = [e_c ..., then e_r, a = K e_r / d_r^2 for each covered component];
         // the roots' columns are kept from the factorization.
         let vs: Vec<usize> = cons.iter().map(|c| c.0).collect();
-        // In huge pages where the kernel offers them: at 885k vertices this 127 MB buffer faulted
-        // in 82 ms with 4 KiB pages, 18 ms with 2 MiB ones (`crate::memory`).
-        let mut ybuf = crate::memory::zeroed(n * k).map_err(oom)?;
+        // The last stroke's buffer where it fits (`crate::memory::pooled`), else fresh, in huge
+        // pages where the kernel offers them: at 885k vertices this 71 MB buffer took 6 ms
+        // reused against 9 ms fresh in huge pages and 89 ms in 4 KiB ones.
+        let mut ybuf = crate::memory::pooled(n * k).map_err(oom)?;
         let mut y = MatMut::from_column_major_slice_mut(&mut ybuf, n, k);
         self.minv_units(&vs, y.rb_mut().submatrix_mut(0, 0, n, nc))?;
         self.dscale(y.rb_mut().submatrix_mut(0, 0, n, nc));

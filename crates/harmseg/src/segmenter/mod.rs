@@ -6,7 +6,7 @@ mod cache;
 pub use self::cache::default_budget;
 use self::cache::{CacheKey, LruCache, WeightKey};
 use crate::mesh::{Mesh, PartKey, Region};
-use crate::cut::{BinaryCut, Boundary, CutContext, CutInput, FaceGraph, Params, Segmentation, binary_cut, cut_from_field, field_constraints, stroke_paths};
+use crate::cut::{BinaryCut, Boundary, CutContext, CutInput, FaceGraph, Params, Segmentation, Sides, binary_cut, cut_from_field, field_constraints, stroke_paths};
 use crate::error::{HarmsegError, Result};
 use crate::field::{FieldSolve, FieldSolver, Formulation, OneRingSolver, ProxySolver, SolveMethod, SymbolicSystem, WeightKind, validate_strokes};
 use crate::progress::Progress;
@@ -602,7 +602,7 @@ impl Segmenter {
                     ));
                 }
                 let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
-                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &sub, &ctx.sub_paths, params, row, &none)?;
+                let cut = cut_from_field(&ctx.mesh, ctx.field.clone(), &sub, &ctx.sub_paths, params, row, Sides::Here, &none)?;
                 Ok(cut.seg)
             }
             Some((region, full)) => {
@@ -613,7 +613,7 @@ impl Segmenter {
                 }
                 self.check_owner(seg)?;
                 let sub = CutInput::new(ctx.sub_strokes.clone()).with_marks(ctx.sub_inside.clone(), ctx.sub_outside.clone());
-                let cut = cut_from_field(&region.mesh, ctx.field.clone(), &sub, &ctx.sub_paths, params, row, &none)?;
+                let cut = cut_from_field(&region.mesh, ctx.field.clone(), &sub, &ctx.sub_paths, params, row, Sides::Later, &none)?;
                 let input = CutInput::new(seg.strokes.clone()).with_marks(seg.inside.clone(), seg.outside.clone());
                 finish_proposal(
                     &self.mesh,
@@ -750,7 +750,7 @@ impl Segmenter {
                 let constraints = field_constraints(&sub, &paths, &self.params)?;
                 let cut = px
                     .solve(&constraints, self.params.formulation, progress)
-                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, progress));
+                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, Sides::Later, progress));
                 match cut {
                     Ok(cut) => Some(cut),
                     Err(e @ HarmsegError::Cancelled) => return Err(e),
@@ -776,7 +776,7 @@ impl Segmenter {
             }
             (None, None) => {
                 let solver = self.solver(&region, progress)?;
-                let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &paths, &self.params, progress)?;
+                let cut = binary_cut(&region.mesh, solver.as_ref(), &sub, &paths, &self.params, Sides::Later, progress)?;
                 self.last_cut = Some(LastCut {
                     region: region.clone(),
                     strokes: sub.strokes.clone(),
@@ -965,6 +965,8 @@ fn finish_proposal(
     };
     if let Some(p) = snap {
         cut.start_side = ctx.snap(&p)?;
+    } else if refinement.is_none() && cut.start_side.is_empty() {
+        cut.start_side = BinaryCut::field_side(&ctx.mesh, &ctx.field, ctx.tau, &ctx.starts)?;
     }
     let labels = match &refinement {
         Some(r) => r.original_labels.clone(),
