@@ -312,13 +312,20 @@ impl OneRingSolver {
     }
 
     /// [`OneRingSolver::psolve`] of one column, on two threads by the tree's split where there is
-    /// one ([`super::kernels::solve_split`]).
+    /// one ([`super::kernels::solve_split`]), else by the single-column kernels
+    /// ([`super::kernels::forward_one`], [`super::kernels::backward_one`]): faer's solve calls a
+    /// dense kernel per supernode, most a few columns wide, and took 2.5x longer on PSB 161.
     fn psolve_one(&self, mut x: MatMut<'_, f64>) -> Result<()> {
-        if let (Some(split), SymbolicCholeskyRaw::Supernodal(sn)) = (&self.split, self.symbolic.raw()) {
-            if let Some(col) = x.rb_mut().col_mut(0).try_as_col_major_mut() {
-                super::kernels::solve_split(sn, &self.factor, split, col.as_slice_mut());
-                return Ok(());
+        if let (SymbolicCholeskyRaw::Supernodal(sn), Some(col)) = (self.symbolic.raw(), x.rb_mut().col_mut(0).try_as_col_major_mut()) {
+            let col = col.as_slice_mut();
+            match &self.split {
+                Some(split) => super::kernels::solve_split(sn, &self.factor, split, col),
+                None => {
+                    super::kernels::forward_one(sn, &self.factor, col);
+                    super::kernels::backward_one(sn, &self.factor, col);
+                }
             }
+            return Ok(());
         }
         self.psolve(x)
     }
