@@ -4,6 +4,10 @@
 //! about LEAF vertices, each then ordered by AMD.
 //!
 //!     cargo run --release -p harmseg --features experiments --example ordering_fill -- MESH.off [LEAF...]
+//!
+//! `FILL_ONLY=1` skips the numeric factorizations; `OURS_ONLY=1` times only ours, on all threads,
+//! twice; `RELAX=N:Z,...` (`max` for no bound) sets faer's supernode amalgamation for the AMD
+//! analysis (its default: `4:1.0,16:0.8,48:0.1,max:0.05`).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
@@ -58,6 +62,9 @@ fn gflop(sym: &SymbolicCholesky<usize>) -> f64 {
 }
 
 fn numeric(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &[f64]) -> String {
+    if std::env::var("OURS_ONLY").is_ok() {
+        return format!("ours {:.0} ms, {:.0} ms", ours(sym, pat, val, true), ours(sym, pat, val, true));
+    }
     let mut out = Vec::new();
     for _ in 0..2 {
         out.push(format!(
@@ -103,8 +110,16 @@ fn main() -> harmseg::Result<()> {
     let (cp, ri, val) = one_ring(&mesh);
     let pat = SymbolicSparseColMat::new_checked(n, n, cp.clone(), None, ri.clone());
     let t = Instant::now();
-    let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default()).unwrap();
+    let relax: Option<Vec<(usize, f64)>> = std::env::var("RELAX").ok().map(|r| {
+        r.split(',').map(|p| { let (a, b) = p.split_once(':').unwrap(); (if a == "max" { usize::MAX } else { a.parse().unwrap() }, b.parse().unwrap()) }).collect()
+    });
+    let mut params: faer::sparse::linalg::cholesky::CholeskySymbolicParams<'_> = Default::default();
+    if let Some(r) = &relax {
+        params.supernodal_params = faer::sparse::linalg::SymbolicSupernodalParams { relax: Some(r) };
+    }
+    let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, params).unwrap();
     let ta = ms(t);
+    if let SymbolicCholeskyRaw::Supernodal(sn) = amd.raw() { println!("supernodes {}", sn.n_supernodes()); }
     let quick = std::env::var("FILL_ONLY").is_ok();
     let num = |sym: &SymbolicCholesky<usize>| if quick { String::from("-") } else { numeric(sym, &pat, &val) };
     println!("{n} vertices: AMD: factor {} entries, {:.1} G multiply-adds, ordering+symbolic {ta:.0} ms, numeric {}", amd.len_val(), gflop(&amd), num(&amd));
