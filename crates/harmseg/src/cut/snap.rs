@@ -533,7 +533,7 @@ mod tests {
 
     /// The costs and pairs of the snapping cut's graph by a plain pass over the edges in edge
     /// order (no marks): an oracle for the chunked, renumbered construction.
-    fn by_edges(m: &Mesh, g: &FaceGraph, u: &[f64], tau: f64, h: f64, input: &CutInput, p: &SnapParams) -> (Vec<usize>, Vec<f64>, Vec<f64>, Vec<(usize, usize, f64)>) {
+    fn by_edges(m: &Mesh, g: &FaceGraph, u: &[f64], tau: f64, h: f64, input: &CutInput, p: &SnapParams) -> BoundaryGraph {
         let faces = m.faces();
         let s: Vec<f64> = faces.iter().map(|t| (((u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 - tau) / h).clamp(-1.0, 1.0)).collect();
         let (a, b) = (input.strokes[0][0], *input.strokes[0].last().unwrap());
@@ -561,7 +561,7 @@ mod tests {
             }
         }
         pairs.sort_unstable_by_key(|q| (q.0, q.1));
-        (ids, cs, ce, pairs)
+        BoundaryGraph { faces: ids, cost_start: cs, cost_end: ce, pairs }
     }
 
     #[test]
@@ -577,14 +577,14 @@ mod tests {
         // The pairs come sorted by their first node.
         assert!(internal.graph.pairs.windows(2).all(|w| w[0].0 <= w[1].0));
         let canon = in_face_order(internal.graph.clone());
-        let (ids, cs, ce, pairs) = by_edges(&m, &g, &u, tau, h, &input, &p);
-        assert!(canon.faces == ids, "the free faces differ");
+        let want = by_edges(&m, &g, &u, tau, h, &input, &p);
+        assert!(canon.faces == want.faces, "the free faces differ");
         // Bit for bit: each folded cost sums the same terms in the same order.
         let differ = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x != y).count();
-        assert_eq!(differ(&canon.cost_start, &cs), 0, "start costs differ");
-        assert_eq!(differ(&canon.cost_end, &ce), 0, "end costs differ");
-        assert_eq!(canon.pairs.len(), pairs.len());
-        assert_eq!(canon.pairs.iter().zip(&pairs).filter(|(x, y)| x != y).count(), 0, "pairs differ");
+        assert_eq!(differ(&canon.cost_start, &want.cost_start), 0, "start costs differ");
+        assert_eq!(differ(&canon.cost_end, &want.cost_end), 0, "end costs differ");
+        assert_eq!(canon.pairs.len(), want.pairs.len());
+        assert_eq!(canon.pairs.iter().zip(&want.pairs).filter(|(x, y)| x != y).count(), 0, "pairs differ");
         // The same minimum cut, face for face.
         let (a, ea) = min_cut(&internal.graph);
         let (b, eb) = min_cut(&canon);

@@ -748,9 +748,12 @@ impl Segmenter {
         let coarse = match proxy {
             Some(px) => {
                 let constraints = field_constraints(&sub, &paths, &self.params)?;
+                // A preview without marks keeps the field's side (below), so it is found here,
+                // where a side left empty sends the stroke to the exact proposal.
+                let sides = if input.has_marks() { Sides::Later } else { Sides::Here };
                 let cut = px
                     .solve(&constraints, self.params.formulation, progress)
-                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, Sides::Later, progress));
+                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, sides, progress));
                 match cut {
                     Ok(cut) => Some(cut),
                     Err(e @ HarmsegError::Cancelled) => return Err(e),
