@@ -3,6 +3,10 @@
 //! common default): a fresh 127 MB buffer then faults in 2 MiB pages instead of 4 KiB ones, and
 //! writing it first takes 18 ms instead of 82 ms (docs/BENCHMARKS.md). Elsewhere, or where the
 //! kernel refuses, it is a plain zeroed `Vec`.
+//!
+//! Scratch that every stroke needs again comes from [`pooled`]: a buffer dropped goes back to a
+//! process-wide pool (at most [`POOL_BYTES`] kept) and the next call zeroes it instead of
+//! faulting in fresh pages, which the kernel does not always back with huge ones.
 
 use std::collections::TryReserveError;
 use std::sync::Mutex;
