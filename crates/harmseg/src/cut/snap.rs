@@ -191,27 +191,27 @@ impl FaceGraph {
             adj[fill[g]] = i as u32;
             fill[g] += 1;
         }
-        let mut g = FaceGraph { area, edges, offs, adj, order: Vec::with_capacity(m) };
+        let mut g = FaceGraph { area, edges, offs, adj, order: Vec::new() };
+        let mut order = Vec::with_capacity(m);
         let mut seen = vec![false; m];
         for r in 0..m {
             if seen[r] {
                 continue;
             }
             seen[r] = true;
-            let mut head = g.order.len();
-            g.order.push(r as u32);
-            while head < g.order.len() {
-                let f = g.order[head] as usize;
+            let mut head = order.len();
+            order.push(r as u32);
+            while head < order.len() {
+                let f = order[head] as usize;
                 head += 1;
-                for &i in &g.adj[g.offs[f]..g.offs[f + 1]] {
-                    let e = &g.edges[i as usize];
-                    let h = if e.f as usize == f { e.g } else { e.f };
-                    if !std::mem::replace(&mut seen[h as usize], true) {
-                        g.order.push(h);
+                for (h, _) in g.around(f) {
+                    if !std::mem::replace(&mut seen[h], true) {
+                        order.push(h as u32);
                     }
                 }
             }
         }
+        g.order = order;
         g
     }
 

@@ -958,6 +958,11 @@ fn finish_proposal(
         Boundary::Snap(p) => Some(p),
         _ => None,
     };
+    // The field's side, where `cut_from_field` left it and no snapping cut replaces it (its
+    // error for an empty side comes before any refinement, as it did there).
+    if snap.is_none() && cut.start_side.is_empty() {
+        cut.start_side = BinaryCut::field_side(&ctx.mesh, &ctx.field, ctx.tau, &ctx.starts)?;
+    }
     if boundary != Boundary::AsCut {
         progress.stage("refinement", 0.0)?;
     }
@@ -968,8 +973,6 @@ fn finish_proposal(
     };
     if let Some(p) = snap {
         cut.start_side = ctx.snap(&p)?;
-    } else if refinement.is_none() && cut.start_side.is_empty() {
-        cut.start_side = BinaryCut::field_side(&ctx.mesh, &ctx.field, ctx.tau, &ctx.starts)?;
     }
     let labels = match &refinement {
         Some(r) => r.original_labels.clone(),
