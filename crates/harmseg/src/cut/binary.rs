@@ -139,6 +139,20 @@ impl BinaryCut {
         }
         Ok(start_side)
     }
+
+    /// [`BinaryCut::field_side`]'s refusal alone, mostly without its flood: the side is empty
+    /// when no face around a start lies above the level, and it can be every face only when no
+    /// face lies below it (then the flood decides). [`Sides::Later`] refuses the same strokes.
+    fn check_field_side(mesh: &Mesh, u: &[f64], tau: f64, starts: &[usize]) -> Result<()> {
+        let high = |f: usize| {
+            let t = mesh.faces()[f];
+            (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
+        };
+        if starts.iter().flat_map(|&p| mesh.vertex_faces(p)).any(high) && !(0..mesh.n_faces()).all(high) {
+            return Ok(());
+        }
+        Self::field_side(mesh, u, tau, starts).map(|_| ())
+    }
 }
 
 /// The field of `input` on `mesh` (its strokes, and its marks with [`Params::marks_in_field`])
@@ -283,7 +297,10 @@ pub(crate) fn cut_from_field(
             let labels = start_side.iter().map(|&s| s as usize).collect();
             (start_side, labels, (0..m).collect(), vec![0; m])
         }
-        Sides::Later => (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
+        Sides::Later => {
+            BinaryCut::check_field_side(mesh, &u, tau, &starts)?;
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new())
+        }
     };
     let cut_lines = cuts.swap_remove(sc.chosen);
     let ctx = CutContext {

@@ -498,7 +498,8 @@ fn per_face<T: Send>(m: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
 }
 
 /// `g` with its nodes in increasing face order and its pairs sorted, the form [`snap_graph`]
-/// documents (the cut itself takes the face graph's order: the same minimum, found faster).
+/// documents (the cut itself takes the face graph's order: the same minimum up to rounding near
+/// ties, found faster; docs/EVALUATION.md, "Rechecked after issue 18's seventh stop").
 fn in_face_order(g: BoundaryGraph) -> BoundaryGraph {
     let mut by_face: Vec<usize> = (0..g.faces.len()).collect();
     by_face.sort_unstable_by_key(|&k| g.faces[k]);
