@@ -47,6 +47,37 @@ fn one_ring(mesh: &Mesh) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
     (cp, ri, val)
 }
 
+/// `M * M` (`M` symmetric, CSC with both triangles): the two-ring pattern of the least-squares
+/// normal matrix, for `TWO_RING=1`.
+fn square(n: usize, cp: &[usize], ri: &[usize], val: &[f64]) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+    let (mut ocp, mut ori, mut oval) = (vec![0], Vec::new(), Vec::new());
+    let mut acc = vec![0.0f64; n];
+    let mut mark = vec![usize::MAX; n];
+    let mut cols = Vec::new();
+    for j in 0..n {
+        cols.clear();
+        for p in cp[j]..cp[j + 1] {
+            let (k, a) = (ri[p], val[p]);
+            for q in cp[k]..cp[k + 1] {
+                let i = ri[q];
+                if mark[i] != j {
+                    mark[i] = j;
+                    acc[i] = 0.0;
+                    cols.push(i);
+                }
+                acc[i] += val[q] * a;
+            }
+        }
+        cols.sort_unstable();
+        for &i in &cols {
+            ori.push(i);
+            oval.push(acc[i]);
+        }
+        ocp.push(ori.len());
+    }
+    (ocp, ori, oval)
+}
+
 /// Multiply-adds of the factorization, about: the squares of the columns' counts below the diagonal.
 fn gflop(sym: &SymbolicCholesky<usize>) -> f64 {
     let SymbolicCholeskyRaw::Supernodal(sn) = sym.raw() else { return f64::NAN };
@@ -87,9 +118,13 @@ fn ours(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &
     for s in 0..sn.n_supernodes() {
         super_of_row[sn.supernode_begin()[s]..sn.supernode_end()[s]].fill(s as u32);
     }
+    // Written before the clock starts, as the solver's `memory::zeroed` does: the calloc'd zero
+    // pages would otherwise fault in copy-on-write during the factorization, each fault a TLB
+    // shootdown on both cores.
+    let mut l = vec![0.0; sym.len_val()];
+    l.iter_mut().for_each(|x| *x = std::hint::black_box(0.0));
     let t = Instant::now();
     let lower = harmseg::field::factor::LowerColumns::permuted(pat.col_ptr(), pat.row_idx(), val, fwd, inv);
-    let mut l = vec![0.0; sym.len_val()];
     harmseg::field::factor::factorize(sn, &super_of_row, &lower, parallel, &mut l).unwrap();
     ms(t)
 }
@@ -108,6 +143,7 @@ fn main() -> harmseg::Result<()> {
     let mesh = Mesh::load(args.get(1).expect("MESH.off"))?;
     let n = mesh.n_vertices();
     let (cp, ri, val) = one_ring(&mesh);
+    let (cp, ri, val) = if std::env::var("TWO_RING").is_ok() { square(n, &cp, &ri, &val) } else { (cp, ri, val) };
     let pat = SymbolicSparseColMat::new_checked(n, n, cp.clone(), None, ri.clone());
     let t = Instant::now();
     let relax: Option<Vec<(usize, f64)>> = std::env::var("RELAX").ok().map(|r| {

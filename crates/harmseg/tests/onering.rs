@@ -211,3 +211,28 @@ fn the_one_ring_route_keeps_the_cut_on_the_psb_dev_set() {
     eprintln!("PSB dev set: {compared} strokes compared, max field difference {worst:e}");
     assert!(compared >= 100, "only {compared} strokes gave a cut");
 }
+
+/// From `DISSECTION_FROM` vertices the one-ring factor is ordered by nested dissection
+/// (`field/ordering.rs`) and factored on two threads: the field still equals the two-ring
+/// solve's, on two tubes of 112,000 vertices in all (two components, so the dissection starts
+/// from a forest), one stroke on each.
+#[test]
+fn one_ring_by_nested_dissection_equals_two_ring_on_two_large_tubes() {
+    let (a, b) = (tube(160, 400, 20.0, false, |t| 1.0 + 0.2 * (5.0 * t).sin()), tube(120, 400, 16.0, false, |_| 1.0));
+    let off = a.n_vertices();
+    let mut vertices = a.vertices().to_vec();
+    vertices.extend(b.vertices().iter().map(|p| [p[0] + 10.0, p[1], p[2]]));
+    let mut faces = a.faces().to_vec();
+    faces.extend(b.faces().iter().map(|f| f.map(|v| v + off)));
+    let mesh = Mesh::new(vertices, faces).unwrap();
+    let n = mesh.n_vertices();
+    assert!(n >= harmseg::field::ordering::DISSECTION_FROM && mesh.n_components() == 2, "{n} vertices");
+    let strokes = vec![vec![7, off - 100], vec![off + 3, n - 50]];
+    let cons = stroke_constraints(&strokes);
+    let e = exact(&mesh, WeightKind::Cotangent, &cons, 1000.0);
+    let u = OneRingSolver::new(&mesh, WeightKind::Cotangent).unwrap().solve(&cons, 1000.0).unwrap();
+    let d = max_diff(&u, &e);
+    assert!(d < 1e-8, "max |u - exact| = {d:e}");
+    let (lo, hi) = u.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    assert!(lo < 0.05 && hi > 0.95, "the field spans the constraints ({lo}..{hi})");
+}

@@ -111,15 +111,18 @@ pub struct NotPositive(pub usize);
 struct Scratch {
     /// Row of the factor -> row inside the current supernode's block (below its columns).
     local: Vec<u32>,
-    /// The product of one update.
+    /// The product of one update, and of the other thread's where two share a supernode (kept:
+    /// a buffer of megabytes allocated per step costs page faults and, freed, TLB shootdowns on
+    /// every core).
     prod: Vec<f64>,
+    prod2: Vec<f64>,
     chol: MemBuffer,
     width: usize,
 }
 
 impl Scratch {
     fn new(n: usize) -> Self {
-        Scratch { local: vec![u32::MAX; n], prod: Vec::new(), chol: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY), width: 0 }
+        Scratch { local: vec![u32::MAX; n], prod: Vec::new(), prod2: Vec::new(), chol: MemBuffer::new(faer::dyn_stack::StackReq::EMPTY), width: 0 }
     }
 }
 
@@ -233,15 +236,12 @@ unsafe fn supernode_step(
         let total = lower(s_ncols);
         let cut = (1..s_ncols).find(|&c| 2 * lower(c) >= total).unwrap_or(s_ncols);
         let (left, right) = ls.split_at_mut(cut * s_nrows);
-        let mut prod = std::mem::take(&mut scratch.prod);
+        let (mut prod, mut prod2) = (std::mem::take(&mut scratch.prod), std::mem::take(&mut scratch.prod2));
         rayon::join(
             || ups.iter().for_each(|&d| update(sn, &block, d as usize, descendant(d as usize), left, 0..cut, &mut prod, Par::Seq)),
-            || {
-                let mut prod = Vec::new();
-                ups.iter().for_each(|&d| update(sn, &block, d as usize, descendant(d as usize), right, cut..s_ncols, &mut prod, Par::Seq))
-            },
+            || ups.iter().for_each(|&d| update(sn, &block, d as usize, descendant(d as usize), right, cut..s_ncols, &mut prod2, Par::Seq)),
         );
-        scratch.prod = prod;
+        (scratch.prod, scratch.prod2) = (prod, prod2);
     } else {
         for &d in ups {
             update(sn, &block, d as usize, descendant(d as usize), ls, 0..s_ncols, &mut scratch.prod, par);

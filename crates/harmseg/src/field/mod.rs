@@ -22,8 +22,6 @@ pub mod laplacian;
 #[cfg(feature = "experiments")]
 pub mod multilevel;
 pub mod onering;
-/// Experiment (feature `experiments`): orderings measured against AMD.
-#[cfg(feature = "experiments")]
 pub mod ordering;
 pub mod proxy;
 pub mod route;

@@ -28,7 +28,8 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
 use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+use faer::perm::PermRef;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::reborrow::ReborrowMut;
 use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
@@ -158,8 +159,17 @@ impl OneRingSolver {
         let mu = d.iter().sum::<f64>() / n.max(1) as f64;
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
         progress.stage("ordering", 0.0)?;
-        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, Default::default(), Default::default())
+        // From DISSECTION_FROM vertices nested dissection on both threads (0.5 s at 885k, and a
+        // factor of 35 G multiply-adds) rather than AMD (1.5 s, 57 G): docs/BENCHMARKS.md.
+        let nd = (n >= super::ordering::DISSECTION_FROM)
+            .then(|| super::ordering::dissection_then_amd(n, &col_ptr, &row_idx, super::ordering::SOLVER_LEAF));
+        let ordering = match &nd {
+            Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
+            None => SymmetricOrdering::Amd,
+        };
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, ordering, Default::default())
             .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        drop(nd);
         let mut mval = kval.clone();
         for &r in &component_root {
             let p = (col_ptr[r]..col_ptr[r + 1]).find(|&p| row_idx[p] == r).unwrap();

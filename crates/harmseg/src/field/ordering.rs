@@ -1,76 +1,126 @@
-//! A nested-dissection fill-reducing ordering for the field's Cholesky factor (issue 8, item 4;
-//! METHOD.md 4 fixes the system, not how it is factored).
+//! A nested-dissection fill-reducing ordering for the one-ring factor (`field/onering.rs`) of
+//! large parts (issue 8, item 4; issue 18; METHOD.md 4 fixes the system, not how it is factored).
 //!
 //! Recursive bisection of the matrix graph by breadth-first level structures: from a
-//! pseudo-peripheral vertex, the smallest BFS level among those with 35-65% of the vertices below
-//! them is the separator; the two sides are ordered first (recursively, each connected piece on
-//! its own), the separator last. Pieces below [`LEAF`](crate::field::ordering::LEAF) vertices
-//! keep their BFS order ([`nested_dissection`](crate::field::ordering::nested_dissection)), or
-//! pieces below a larger size are ordered by AMD
-//! ([`dissection_then_amd`](crate::field::ordering::dissection_then_amd)). At 885k vertices (PSB
-//! 161 subdivided), on the one-ring matrix, this gave 29% fewer multiply-adds than AMD, but the
-//! dissection is sequential and slower to compute (docs/BENCHMARKS.md, "prepare at 885k"), so
-//! the solvers use AMD.
+//! pseudo-peripheral vertex (two sweeps), the smallest BFS level among those with 35-65% of the
+//! vertices below them is the separator (the median level where that window holds no smaller
+//! one), less its vertices with no neighbour beyond it (they separate nothing). The two sides
+//! are ordered first, recursively, each connected piece on its own, the separator last. Each
+//! piece is copied into a compact graph of its own, so the two sides of every separator are
+//! ordered on two threads at once (rayon's fork-join) and the searches read memory close
+//! together.
+//!
+//! Pieces of at most a leaf size are ordered by approximate minimum degree (faer's AMD on the
+//! piece's graph): [`dissection_then_amd`], which the one-ring solver uses from
+//! [`DISSECTION_FROM`] vertices. [`nested_dissection`] dissects down to [`LEAF`] vertices and
+//! keeps the leaves in their own order (an experiment). At 885k vertices (PSB 161 subdivided),
+//! on the one-ring matrix, dissection to pieces of 1,000 gave a factor of 78.2M entries and 40.5 G
+//! multiply-adds, against AMD's 90.2M and 56.8 G (docs/BENCHMARKS.md).
 
-use std::collections::VecDeque;
+use rayon::prelude::*;
 
-/// Pieces at most this large are not dissected further.
+/// Pieces at most this large are not dissected further by [`nested_dissection`].
 pub const LEAF: usize = 64;
+
+/// The one-ring solver orders its matrix by [`dissection_then_amd`] from this many vertices
+/// (AMD below; docs/BENCHMARKS.md, "prepare at 885k: nested dissection").
+pub const DISSECTION_FROM: usize = 100_000;
+
+/// The leaf size the one-ring solver dissects down to.
+pub const SOLVER_LEAF: usize = 1_000;
+
+/// Pieces at least this large split their two sides between two threads.
+const PARALLEL_PIECE: usize = 20_000;
 
 /// `perm[k]` = the vertex eliminated k-th, for the symmetric pattern given by CSC `col_ptr`,
 /// `row_idx` (full: both triangles; the diagonal is ignored). Returns `(perm, inverse)`.
 pub fn nested_dissection(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let order: Vec<usize> = dissect(n, col_ptr, row_idx, LEAF).into_iter().flat_map(|b| b.vertices).collect();
-    with_inverse(order)
+    let g = Piece::whole(n, col_ptr, row_idx);
+    let order = order(g, LEAF, &|p: &Piece| p.ids.clone());
+    with_inverse(postorder(col_ptr, row_idx, order))
 }
 
 /// Nested dissection down to pieces of at most `leaf` vertices, each piece then ordered by
-/// approximate minimum degree (faer's AMD on the piece's own graph), the pieces on all threads.
-/// Returns `(perm, inverse)` as [`nested_dissection`].
+/// approximate minimum degree (faer's AMD on the piece's own graph), on all threads. Returns
+/// `(perm, inverse)` as [`nested_dissection`].
 pub fn dissection_then_amd(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf: usize) -> (Vec<usize>, Vec<usize>) {
-    use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::sparse::SymbolicSparseColMatRef;
-    use rayon::prelude::*;
-    let blocks = dissect(n, col_ptr, row_idx, leaf.max(LEAF));
-    // Each vertex's leaf and its index there (the leaves are disjoint).
-    let (mut leaf_of, mut local) = (vec![u32::MAX; n], vec![u32::MAX; n]);
-    for (k, b) in blocks.iter().enumerate().filter(|(_, b)| b.leaf) {
-        for (i, &v) in b.vertices.iter().enumerate() {
-            leaf_of[v] = k as u32;
-            local[v] = i as u32;
-        }
-    }
-    let ordered: Vec<Vec<usize>> = blocks
-        .par_iter()
-        .enumerate()
-        .map(|(k, b)| {
-            let m = b.vertices.len();
-            if !b.leaf || m <= LEAF {
-                return b.vertices.clone();
-            }
-            let (mut cp, mut ri) = (Vec::with_capacity(m + 1), Vec::new());
-            cp.push(0usize);
-            for &v in &b.vertices {
-                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
-                    if w != v && leaf_of[w] == k as u32 {
-                        ri.push(local[w] as usize);
-                    }
-                }
-                cp.push(ri.len());
-            }
-            let pat = SymbolicSparseColMatRef::new_unsorted_checked(m, m, &cp, None, &ri);
-            let (mut perm, mut inv) = (vec![0usize; m], vec![0usize; m]);
-            let mut buf = MemBuffer::new(faer::sparse::linalg::amd::order_maybe_unsorted_scratch::<usize>(m, ri.len()));
-            match faer::sparse::linalg::amd::order_maybe_unsorted(&mut perm, &mut inv, pat, Default::default(), MemStack::new(&mut buf)) {
-                Ok(_) => perm.iter().map(|&i| b.vertices[i]).collect(),
-                Err(_) => b.vertices.clone(),
-            }
-        })
-        .collect();
-    with_inverse(ordered.into_iter().flatten().collect())
+    let g = Piece::whole(n, col_ptr, row_idx);
+    let order = order(g, leaf.max(LEAF), &amd);
+    with_inverse(postorder(col_ptr, row_idx, order))
 }
 
-fn with_inverse(order: Vec<usize>) -> (Vec<usize>, Vec<usize>) {
+/// `order` (the vertex eliminated k-th) renumbered so that its elimination tree is in postorder:
+/// every subtree a contiguous run ending at its root, as the threaded factorization and the split
+/// solves need (`field/kernels.rs`, `Tree`). faer postorders its own AMD, not a given ordering.
+/// Children are visited in increasing order, so an order already in postorder is kept. The tree
+/// by Liu's algorithm (path compression through `ancestor`).
+fn postorder(col_ptr: &[usize], row_idx: &[usize], order: Vec<u32>) -> Vec<u32> {
+    const NONE: u32 = u32::MAX;
+    let n = order.len();
+    let mut inv = vec![0u32; n];
+    for (k, &v) in order.iter().enumerate() {
+        inv[v as usize] = k as u32;
+    }
+    let (mut parent, mut ancestor) = (vec![NONE; n], vec![NONE; n]);
+    for k in 0..n {
+        let v = order[k] as usize;
+        for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
+            let mut r = inv[w];
+            if r as usize >= k {
+                continue;
+            }
+            while ancestor[r as usize] != NONE && ancestor[r as usize] != k as u32 {
+                let next = ancestor[r as usize];
+                ancestor[r as usize] = k as u32;
+                r = next;
+            }
+            if ancestor[r as usize] == NONE {
+                ancestor[r as usize] = k as u32;
+                parent[r as usize] = k as u32;
+            }
+        }
+    }
+    drop(ancestor);
+    // Children lists in increasing order (by counting), then a depth-first walk from each root.
+    let mut head = vec![0u32; n + 1];
+    for &p in &parent {
+        if p != NONE {
+            head[p as usize + 1] += 1;
+        }
+    }
+    for k in 0..n {
+        head[k + 1] += head[k];
+    }
+    let mut next = head.clone();
+    let mut child = vec![0u32; head[n] as usize];
+    for (k, &p) in parent.iter().enumerate() {
+        if p != NONE {
+            child[next[p as usize] as usize] = k as u32;
+            next[p as usize] += 1;
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    // The stack holds (node, its next child's position).
+    let mut stack: Vec<(u32, u32)> = Vec::new();
+    for root in (0..n).filter(|&k| parent[k] == NONE) {
+        stack.push((root as u32, head[root]));
+        while let Some(top) = stack.last_mut() {
+            let (v, c) = *top;
+            if c < head[v as usize + 1] {
+                top.1 += 1;
+                let ch = child[c as usize];
+                stack.push((ch, head[ch as usize]));
+            } else {
+                out.push(order[v as usize]);
+                stack.pop();
+            }
+        }
+    }
+    out
+}
+
+fn with_inverse(order: Vec<u32>) -> (Vec<usize>, Vec<usize>) {
+    let order: Vec<usize> = order.into_iter().map(|v| v as usize).collect();
     let mut inv = vec![0; order.len()];
     for (k, &v) in order.iter().enumerate() {
         inv[v] = k;
@@ -78,163 +128,317 @@ fn with_inverse(order: Vec<usize>) -> (Vec<usize>, Vec<usize>) {
     (order, inv)
 }
 
-/// A run of the elimination order: a piece left undissected (`leaf`) or a separator.
-struct Block {
-    leaf: bool,
-    vertices: Vec<usize>,
+/// A piece of the graph in its own numbering: the neighbours of local vertex `v` are
+/// `adj[xadj[v]..xadj[v + 1]]` (no self loops), and `ids[v]` is its vertex in the whole graph.
+struct Piece {
+    xadj: Vec<u32>,
+    adj: Vec<u32>,
+    ids: Vec<u32>,
 }
 
-/// The dissection of [`nested_dissection`], pieces of at most `leaf` vertices left whole, as the
-/// blocks of the elimination order.
-fn dissect(n: usize, col_ptr: &[usize], row_idx: &[usize], leaf: usize) -> Vec<Block> {
-    let mut order: Vec<Block> = Vec::new();
-    // 0: not yet ordered and in the current piece set; marks reused per BFS via stamps.
-    let mut done = vec![false; n];
-    let mut stamp = vec![0u32; n];
-    let mut level = vec![0u32; n];
-    let mut cur = 0u32;
-    // Work stack of pieces (vertex lists) still to dissect; separators are pushed to be appended
-    // after their sides, so use an explicit stack of tasks.
-    enum Task {
-        Piece(Vec<usize>),
-        Emit(Vec<usize>),
-    }
-    // Connected pieces of the whole graph.
-    let mut stack: Vec<Task> = Vec::new();
-    {
-        let mut seen = vec![false; n];
-        for s in 0..n {
-            if seen[s] {
-                continue;
-            }
-            let mut piece = vec![s];
-            seen[s] = true;
-            let mut i = 0;
-            while i < piece.len() {
-                let v = piece[i];
-                i += 1;
-                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
-                    if !seen[w] {
-                        seen[w] = true;
-                        piece.push(w);
-                    }
-                }
-            }
-            stack.push(Task::Piece(piece));
+impl Piece {
+    fn whole(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Piece {
+        assert!(n < u32::MAX as usize && row_idx.len() < u32::MAX as usize, "the dissection numbers vertices and entries in u32");
+        let mut xadj = Vec::with_capacity(n + 1);
+        let mut adj = Vec::with_capacity(row_idx.len());
+        xadj.push(0);
+        for v in 0..n {
+            adj.extend(row_idx[col_ptr[v]..col_ptr[v + 1]].iter().filter(|&&w| w != v).map(|&w| w as u32));
+            xadj.push(adj.len() as u32);
         }
-        stack.reverse();
+        Piece { xadj, adj, ids: (0..n as u32).collect() }
     }
-    let mut in_piece = vec![0u32; n];
-    let mut piece_id = 0u32;
-    while let Some(task) = stack.pop() {
-        let piece = match task {
-            Task::Emit(sep) => {
-                for &v in &sep {
-                    done[v] = true;
-                }
-                order.push(Block { leaf: false, vertices: sep });
-                continue;
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+    fn neighbours(&self, v: usize) -> &[u32] {
+        &self.adj[self.xadj[v] as usize..self.xadj[v + 1] as usize]
+    }
+    /// The vertices with `keep[v] == part` as a piece of their own (`local`: scratch of `len()`).
+    fn sub(&self, keep: &[u32], part: u32, local: &mut [u32]) -> Piece {
+        let mut ids = Vec::new();
+        for v in 0..self.len() {
+            if keep[v] == part {
+                local[v] = ids.len() as u32;
+                ids.push(self.ids[v]);
             }
-            Task::Piece(p) => p,
+        }
+        let mut xadj = Vec::with_capacity(ids.len() + 1);
+        let mut adj = Vec::new();
+        xadj.push(0);
+        for v in (0..self.len()).filter(|&v| keep[v] == part) {
+            adj.extend(self.neighbours(v).iter().filter(|&&w| keep[w as usize] == part).map(|&w| local[w as usize]));
+            xadj.push(adj.len() as u32);
+        }
+        Piece { xadj, adj, ids }
+    }
+    /// Breadth first from `root` within the vertices not yet `level`led (`u32::MAX`), their
+    /// levels written to `level`; the vertices reached, in the order reached, appended to `queue`.
+    fn bfs(&self, root: usize, level: &mut [u32], queue: &mut Vec<u32>) {
+        let begin = queue.len();
+        level[root] = 0;
+        queue.push(root as u32);
+        let mut i = begin;
+        while i < queue.len() {
+            let v = queue[i] as usize;
+            i += 1;
+            let next = level[v] + 1;
+            for &w in self.neighbours(v) {
+                if level[w as usize] == u32::MAX {
+                    level[w as usize] = next;
+                    queue.push(w);
+                }
+            }
+        }
+    }
+}
+
+/// The elimination order of piece `g` (its vertices in the whole graph's ids), dissected down to
+/// pieces of at most `leaf` vertices, which `leaf_order` orders.
+fn order(g: Piece, leaf: usize, leaf_order: &(dyn Fn(&Piece) -> Vec<u32> + Sync)) -> Vec<u32> {
+    let n = g.len();
+    if n <= leaf {
+        return leaf_order(&g);
+    }
+    let mut level = vec![u32::MAX; n];
+    let mut queue = Vec::with_capacity(n);
+    g.bfs(0, &mut level, &mut queue);
+    if queue.len() < n {
+        // More than one connected piece: each on its own.
+        let mut comp = vec![0u32; n];
+        let mut count = 1u32;
+        for v in 0..n {
+            if level[v] == u32::MAX {
+                let from = queue.len();
+                g.bfs(v, &mut level, &mut queue);
+                for &w in &queue[from..] {
+                    comp[w as usize] = count;
+                }
+                count += 1;
+            }
+        }
+        let mut local = vec![0u32; n];
+        let pieces: Vec<Piece> = (0..count).map(|c| g.sub(&comp, c, &mut local)).collect();
+        drop(g);
+        let ordered: Vec<Vec<u32>> = if n >= PARALLEL_PIECE {
+            pieces.into_par_iter().map(|p| order(p, leaf, leaf_order)).collect()
+        } else {
+            pieces.into_iter().map(|p| order(p, leaf, leaf_order)).collect()
         };
-        if piece.len() <= leaf {
-            for &v in &piece {
-                done[v] = true;
-            }
-            order.push(Block { leaf: true, vertices: piece });
-            continue;
+        return ordered.concat();
+    }
+    let Some(part) = bisect(&g, level, queue) else { return leaf_order(&g) };
+    let mut local = vec![0u32; n];
+    let (a, b) = (g.sub(&part, 0, &mut local), g.sub(&part, 2, &mut local));
+    let sep: Vec<u32> = (0..n).filter(|&v| part[v] == 1).map(|v| g.ids[v]).collect();
+    drop((g, part, local));
+    let (mut oa, ob) = if n >= PARALLEL_PIECE {
+        rayon::join(|| order(a, leaf, leaf_order), || order(b, leaf, leaf_order))
+    } else {
+        (order(a, leaf, leaf_order), order(b, leaf, leaf_order))
+    };
+    oa.extend(ob);
+    oa.extend(sep);
+    oa
+}
+
+/// The separator of connected piece `g` (see the module doc), as each vertex's part: 0 before the
+/// separator, 1 on it, 2 beyond it; no edge joins parts 0 and 2. `level` and `queue` hold the
+/// first sweep from vertex 0 (all reached). `None` where the piece is too shallow to split
+/// (fewer than 3 levels from its pseudo-peripheral vertex).
+fn bisect(g: &Piece, mut level: Vec<u32>, mut queue: Vec<u32>) -> Option<Vec<u32>> {
+    let n = g.len();
+    // The second sweep, from the farthest vertex of the first.
+    let far = *queue.last()? as usize;
+    level.fill(u32::MAX);
+    queue.clear();
+    g.bfs(far, &mut level, &mut queue);
+    let depth = level[*queue.last()? as usize] as usize;
+    if depth < 2 {
+        return None;
+    }
+    let mut size = vec![0usize; depth + 1];
+    for &l in &level {
+        size[l as usize] += 1;
+    }
+    let mut mid = (level[queue[n / 2] as usize] as usize).clamp(1, depth - 1);
+    let (lo, hi) = (n * 35 / 100, n * 65 / 100);
+    let mut below = 0;
+    for (l, &s) in size.iter().enumerate().take(depth) {
+        if l >= 1 && below >= lo && below <= hi && s < size[mid] {
+            mid = l;
         }
-        piece_id += 1;
-        for &v in &piece {
-            in_piece[v] = piece_id;
-        }
-        // BFS inside the piece from `root`; returns the vertices by level.
-        let mut bfs = |root: usize, level: &mut [u32]| -> Vec<usize> {
-            cur += 1;
-            let mut out = Vec::with_capacity(piece.len());
-            let mut q = VecDeque::new();
-            stamp[root] = cur;
-            level[root] = 0;
-            q.push_back(root);
-            while let Some(v) = q.pop_front() {
-                out.push(v);
-                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
-                    if in_piece[w] == piece_id && !done[w] && stamp[w] != cur {
-                        stamp[w] = cur;
-                        level[w] = level[v] + 1;
-                        q.push_back(w);
-                    }
-                }
-            }
-            out
-        };
-        // Pseudo-peripheral root: two sweeps.
-        let first = bfs(piece[0], &mut level);
-        let far = *first.last().unwrap_or(&piece[0]);
-        let by_level = bfs(far, &mut level);
-        let depth = level[*by_level.last().unwrap_or(&far)] as usize;
-        if depth < 2 {
-            for &v in &by_level {
-                done[v] = true;
-            }
-            order.push(Block { leaf: true, vertices: by_level });
-            continue;
-        }
-        // The smallest level among those with 35-65% of the vertices below them (the median's
-        // where that window holds no other).
-        let mut size = vec![0usize; depth + 1];
-        for &v in &by_level {
-            size[level[v] as usize] += 1;
-        }
-        let half = by_level.len() / 2;
-        let mut mid = (level[by_level[half]] as usize).clamp(1, depth - 1) as u32;
-        let (lo, hi) = (by_level.len() * 35 / 100, by_level.len() * 65 / 100);
-        let mut below = 0;
-        for l in 0..depth {
-            if l >= 1 && below >= lo && below <= hi && size[l] < size[mid as usize] {
-                mid = l as u32;
-            }
-            below += size[l];
-        }
-        let sep: Vec<usize> = by_level.iter().copied().filter(|&v| level[v] == mid).collect();
-        let sides: Vec<usize> = by_level.iter().copied().filter(|&v| level[v] != mid).collect();
-        // Mark the separator so that the sides' pieces do not cross it, then split the sides into
-        // connected pieces.
-        for &v in &sep {
-            done[v] = true;
-        }
-        piece_id += 1;
-        for &v in &sides {
-            in_piece[v] = piece_id;
-        }
-        let mut pieces = Vec::new();
-        cur += 1;
-        for &s in &sides {
-            if stamp[s] == cur {
-                continue;
-            }
-            stamp[s] = cur;
-            let mut p = vec![s];
-            let mut i = 0;
-            while i < p.len() {
-                let v = p[i];
-                i += 1;
-                for &w in &row_idx[col_ptr[v]..col_ptr[v + 1]] {
-                    if in_piece[w] == piece_id && !done[w] && stamp[w] != cur {
-                        stamp[w] = cur;
-                        p.push(w);
-                    }
-                }
-            }
-            pieces.push(p);
-        }
-        for &v in &sep {
-            done[v] = false;
-        }
-        stack.push(Task::Emit(sep));
-        for p in pieces {
-            stack.push(Task::Piece(p));
+        below += s;
+    }
+    let mid = mid as u32;
+    // The separator less the vertices with no neighbour beyond it: they join the side before
+    // (no edge then joins the two sides).
+    let mut part: Vec<u32> = level.iter().map(|&l| (l >= mid) as u32 + (l > mid) as u32).collect();
+    for v in 0..n {
+        if part[v] == 1 && !g.neighbours(v).iter().any(|&w| level[w as usize] > mid) {
+            part[v] = 0;
         }
     }
-    order
+    Some(part)
+}
+
+/// A leaf's order by faer's AMD on its own graph (its vertices as given where AMD fails, which
+/// it does only for lack of memory).
+fn amd(p: &Piece) -> Vec<u32> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::sparse::SymbolicSparseColMatRef;
+    let m = p.len();
+    if m <= 2 {
+        return p.ids.clone();
+    }
+    let cp: Vec<usize> = p.xadj.iter().map(|&x| x as usize).collect();
+    let ri: Vec<usize> = p.adj.iter().map(|&x| x as usize).collect();
+    let pat = SymbolicSparseColMatRef::new_unsorted_checked(m, m, &cp, None, &ri);
+    let (mut perm, mut inv) = (vec![0usize; m], vec![0usize; m]);
+    let mut buf = MemBuffer::new(faer::sparse::linalg::amd::order_maybe_unsorted_scratch::<usize>(m, ri.len()));
+    match faer::sparse::linalg::amd::order_maybe_unsorted(&mut perm, &mut inv, pat, Default::default(), MemStack::new(&mut buf)) {
+        Ok(_) => perm.iter().map(|&i| p.ids[i]).collect(),
+        Err(_) => p.ids.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The CSC pattern (both triangles, with the diagonal) of an `a` x `b` grid graph with its
+    /// diagonals (a triangulated square), and of `copies` disjoint copies of it.
+    fn grid(a: usize, b: usize, copies: usize) -> (usize, Vec<usize>, Vec<usize>) {
+        let per = a * b;
+        let (mut cp, mut ri) = (vec![0], Vec::new());
+        for c in 0..copies {
+            for i in 0..a {
+                for j in 0..b {
+                    let mut nb = Vec::new();
+                    for (di, dj) in [(-1i64, -1i64), (-1, 0), (0, -1), (0, 0), (0, 1), (1, 0), (1, 1)] {
+                        let (x, y) = (i as i64 + di, j as i64 + dj);
+                        if x >= 0 && y >= 0 && (x as usize) < a && (y as usize) < b {
+                            nb.push(c * per + x as usize * b + y as usize);
+                        }
+                    }
+                    nb.sort_unstable();
+                    ri.extend(nb);
+                    cp.push(ri.len());
+                }
+            }
+        }
+        (per * copies, cp, ri)
+    }
+
+    /// Fill of the Cholesky factor of the pattern under `perm` (entries of L, with the diagonal),
+    /// by the elimination tree's row counts: a plain symbolic elimination, independent of faer.
+    fn fill(n: usize, cp: &[usize], ri: &[usize], perm: &[usize], inv: &[usize]) -> usize {
+        // Column j of L (in the permuted order) = rows reached by the rows of A's column below j
+        // through the elimination tree; counted by the row subtrees (Gilbert, Ng, Peyton).
+        let mut parent = vec![usize::MAX; n];
+        let mut mark = vec![usize::MAX; n];
+        let mut count = n;
+        for k in 0..n {
+            mark[k] = k;
+            let v = perm[k];
+            for &w in &ri[cp[v]..cp[v + 1]] {
+                let mut i = inv[w];
+                if i >= k {
+                    continue;
+                }
+                // Walk up from i to k, counting the new entries L[k, .].
+                while mark[i] != k {
+                    mark[i] = k;
+                    count += 1;
+                    if parent[i] == usize::MAX {
+                        parent[i] = k;
+                    }
+                    let next = parent[i];
+                    i = next;
+                }
+            }
+        }
+        count
+    }
+
+    fn is_permutation(perm: &[usize], inv: &[usize]) -> bool {
+        let mut seen = vec![false; perm.len()];
+        perm.iter().all(|&v| v < perm.len() && !std::mem::replace(&mut seen[v], true))
+            && perm.iter().enumerate().all(|(k, &v)| inv[v] == k)
+    }
+
+    #[test]
+    fn both_orderings_are_permutations_also_of_disconnected_graphs() {
+        for copies in [1, 3] {
+            let (n, cp, ri) = grid(150, 160, copies);
+            let (p, i) = nested_dissection(n, &cp, &ri);
+            assert!(is_permutation(&p, &i));
+            let (p, i) = dissection_then_amd(n, &cp, &ri, 500);
+            assert!(is_permutation(&p, &i));
+        }
+    }
+
+    #[test]
+    fn the_orderings_elimination_trees_are_in_postorder() {
+        use faer::perm::PermRef;
+        use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+        use faer::sparse::SymbolicSparseColMatRef;
+        // Three disjoint grids, so that the tree is a forest, and leaves in their own order
+        // (nested_dissection), which are not in postorder before `postorder`.
+        let (n, cp, ri) = grid(120, 130, 3);
+        let pat = SymbolicSparseColMatRef::new_checked(n, n, &cp, None, &ri);
+        for (p, i) in [nested_dissection(n, &cp, &ri), dissection_then_amd(n, &cp, &ri, 500)] {
+            let params = faer::sparse::linalg::cholesky::CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            };
+            let sym = factorize_symbolic_cholesky(pat, faer::Side::Lower, SymmetricOrdering::Custom(PermRef::new_checked(&p, &i, n)), params).unwrap();
+            let SymbolicCholeskyRaw::Supernodal(sn) = sym.raw() else { panic!("a supernodal factor") };
+            assert!(crate::field::kernels::Tree::new(sn, |w, h| w * (w + h)).is_some(), "not in postorder");
+            assert!(crate::field::kernels::TreeSplit::new(sn).is_some(), "no split between two threads");
+        }
+    }
+
+    #[test]
+    fn a_grids_separator_splits_it_in_balanced_sides_along_a_short_line() {
+        // A 150 x 400 grid: the separator crosses the long side, about one line of 150.
+        let (n, cp, ri) = grid(150, 400, 1);
+        let g = Piece::whole(n, &cp, &ri);
+        let (mut level, mut queue) = (vec![u32::MAX; n], Vec::new());
+        g.bfs(0, &mut level, &mut queue);
+        let part = bisect(&g, level, queue).expect("a grid splits");
+        for v in 0..n {
+            for &w in g.neighbours(v) {
+                assert!(part[v] + part[w as usize] != 2 || part[v] == 1, "edge {v}-{w} joins the two sides");
+            }
+        }
+        let count = |p: u32| part.iter().filter(|&&x| x == p).count();
+        let (a, s, b) = (count(0), count(1), count(2));
+        assert!(a.min(b) * 100 >= 30 * n, "sides of {a} and {b} of {n}");
+        assert!((150..=200).contains(&s), "a separator of {s} vertices");
+        // Every separator vertex touches both sides (none is there for nothing).
+        for v in (0..n).filter(|&v| part[v] == 1) {
+            let nb: Vec<u32> = g.neighbours(v).iter().map(|&w| part[w as usize]).collect();
+            assert!(nb.contains(&0) && nb.contains(&2), "separator vertex {v} touches {nb:?}");
+        }
+    }
+
+    #[test]
+    fn dissection_then_amd_fills_a_large_grid_less_than_amd_alone() {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::SymbolicSparseColMatRef;
+        let (n, cp, ri) = grid(400, 500, 1);
+        let (p, i) = dissection_then_amd(n, &cp, &ri, 500);
+        let ours = fill(n, &cp, &ri, &p, &i);
+        let pat = SymbolicSparseColMatRef::new_checked(n, n, &cp, None, &ri);
+        let (mut ap, mut ai) = (vec![0usize; n], vec![0usize; n]);
+        let mut buf = MemBuffer::new(faer::sparse::linalg::amd::order_maybe_unsorted_scratch::<usize>(n, ri.len()));
+        faer::sparse::linalg::amd::order_maybe_unsorted(&mut ap, &mut ai, pat, Default::default(), MemStack::new(&mut buf)).unwrap();
+        let amd = fill(n, &cp, &ri, &ap, &ai);
+        // The natural (row by row) order, a banded factor: far more.
+        let nat: Vec<usize> = (0..n).collect();
+        let banded = fill(n, &cp, &ri, &nat, &nat);
+        assert!(ours < amd, "dissection {ours} entries against AMD's {amd}");
+        assert!(amd < banded, "AMD {amd} against the band's {banded}");
+    }
 }
