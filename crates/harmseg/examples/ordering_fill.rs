@@ -118,14 +118,11 @@ fn ours(sym: &SymbolicCholesky<usize>, pat: &SymbolicSparseColMat<usize>, val: &
     for s in 0..sn.n_supernodes() {
         super_of_row[sn.supernode_begin()[s]..sn.supernode_end()[s]].fill(s as u32);
     }
-    // Written before the clock starts, as the solver's `memory::zeroed` does: the calloc'd zero
-    // pages would otherwise fault in copy-on-write during the factorization, each fault a TLB
-    // shootdown on both cores.
-    let mut l = vec![0.0; sym.len_val()];
-    l.iter_mut().for_each(|x| *x = std::hint::black_box(0.0));
     let t = Instant::now();
     let lower = harmseg::field::factor::LowerColumns::permuted(pat.col_ptr(), pat.row_idx(), val, fwd, inv);
-    harmseg::field::factor::factorize(sn, &super_of_row, &lower, parallel, &mut l).unwrap();
+    // Fresh room, faulted in by the factorization's threads as in the solver.
+    let mut l = Vec::with_capacity(sym.len_val());
+    harmseg::field::factor::factorize_into(sn, &super_of_row, &lower, parallel, &mut l).unwrap();
     ms(t)
 }
 

@@ -24,6 +24,18 @@ pub(crate) fn zeroed(len: usize) -> Result<Vec<f64>, TryReserveError> {
     Ok(v)
 }
 
+/// An empty `Vec<f64>` with room for `len`, reserved fallibly and advised for huge pages, its
+/// pages not yet touched: for a writer that fills it on several threads (the factor,
+/// `field::factor::factorize_into`), so that they fault its pages in at once rather than one
+/// thread zeroing all of it first (609 MB at 885k vertices took 1.0-1.6 s on this project's
+/// 2-core VM, where fresh memory faults in slowly).
+pub(crate) fn reserved(len: usize) -> Result<Vec<f64>, TryReserveError> {
+    let mut v: Vec<f64> = Vec::new();
+    v.try_reserve_exact(len)?;
+    advise_huge(v.as_mut_ptr() as usize, len * std::mem::size_of::<f64>());
+    Ok(v)
+}
+
 /// Large buffers handed back are kept for the next [`pooled`] while they total at most this:
 /// a later stroke at 885k vertices takes about 190 MB of scratch (the Woodbury columns and the
 /// backward solve's rows), which, faulted in afresh, took 9 ms with huge pages and 89 ms without

@@ -148,27 +148,52 @@ impl Pool {
 const GRAIN: usize = 256;
 
 /// Factors `a` (the lower triangle in the factor's order) into `l` (faer's value layout for
-/// `sn`, zeroed, `sn.len_val()` long). With `parallel`, independent subtrees of the elimination
-/// tree run on all threads (a supernode starts once its children's subtrees are done) and the
-/// dense products of large supernodes are threaded; otherwise all supernodes run in order on
-/// this thread.
-pub fn factorize(
+/// `sn`), empty with room for `sn.len_val()` values (`memory::reserved`). With `parallel`,
+/// independent subtrees of the elimination tree run on all threads (a supernode starts once its
+/// children's subtrees are done) and the dense products of large supernodes are threaded;
+/// otherwise all supernodes run in order on this thread. Each supernode's step zeroes its own
+/// block first, so the fresh pages fault in on the threads
+/// that use them, and `l` holds the factor (its full length) on success. On an error `l` stays
+/// empty.
+pub fn factorize_into(
     sn: &SymbolicSupernodalCholesky<usize>,
     super_of_row: &[u32],
     a: &LowerColumns,
     parallel: bool,
-    l: &mut [f64],
+    l: &mut Vec<f64>,
 ) -> Result<(), NotPositive> {
-    assert_eq!(l.len(), sn.len_val());
+    assert!(l.is_empty() && l.capacity() >= sn.len_val());
+    let values = Values { ptr: l.as_mut_ptr(), len: sn.len_val() };
+    // SAFETY: `values` covers `l`'s reserved room; every step zeroes its block before it reads
+    // or writes it, and the blocks cover `0..len_val()` (faer's layout: supernode `s` holds
+    // `col_ptr_for_val()[s]..[s + 1]`), so all of it is written when every step has run.
+    unsafe { factorize_values(sn, super_of_row, a, parallel, &values)? };
+    // SAFETY: every value was written (above) and the room was reserved.
+    unsafe { l.set_len(sn.len_val()) };
+    Ok(())
+}
+
+/// # Safety
+/// `values` covers `sn.len_val()` values.
+unsafe fn factorize_values(
+    sn: &SymbolicSupernodalCholesky<usize>,
+    super_of_row: &[u32],
+    a: &LowerColumns,
+    parallel: bool,
+    values: &Values,
+) -> Result<(), NotPositive> {
     let n = sn.nrows();
     let ns = sn.n_supernodes();
     let (uptr, uidx) = updaters(sn, super_of_row);
-    let values = Values { ptr: l.as_mut_ptr(), len: l.len() };
     let pool = Pool { n, free: std::sync::Mutex::new(Vec::new()) };
+    let cpv = sn.col_ptr_for_val();
     let step = |s: usize, par: Par| -> Result<(), NotPositive> {
         let mut scratch = pool.take();
+        // SAFETY: `s`'s own block, inside `values` (the caller's contract), written by this
+        // step alone.
+        unsafe { std::ptr::write_bytes(values.ptr.add(cpv[s]), 0, cpv[s + 1] - cpv[s]) };
         // SAFETY: see `Values`: `s` runs once, after its descendants.
-        let r = unsafe { supernode_step(sn, a, &uptr, &uidx, &values, s, par, &mut scratch) };
+        let r = unsafe { supernode_step(sn, a, &uptr, &uidx, values, s, par, &mut scratch) };
         pool.give(scratch);
         r
     };
@@ -412,8 +437,10 @@ mod tests {
         let (fwd, inv) = symbolic.perm().unwrap().arrays();
         let super_of_row = super::super::kernels::supernode_of_rows(symbolic, fwd.len());
         let lower = LowerColumns::permuted(cp, ri, val, fwd, inv);
-        let mut l = vec![0.0; symbolic.len_val()];
-        factorize(sn, &super_of_row, &lower, parallel, &mut l).map(|_| l)
+        // Garbage in the room (NaN), so that a block a step does not zero shows.
+        let mut l = vec![f64::NAN; symbolic.len_val()];
+        l.clear();
+        factorize_into(sn, &super_of_row, &lower, parallel, &mut l).map(|_| l)
     }
 
     #[test]

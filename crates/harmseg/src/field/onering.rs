@@ -181,23 +181,27 @@ impl OneRingSolver {
             SymbolicCholeskyRaw::Supernodal(sn) if n >= super::kernels::PARALLEL_FROM => super::kernels::TreeSplit::new(sn),
             _ => None,
         };
-        let mut factor = crate::memory::zeroed(symbolic.len_val()).map_err(oom)?;
         let not_pd = |e: String| HarmsegError::Failed(format!("the one-ring matrix is not positive definite ({e})"));
-        match (symbolic.raw(), symbolic.perm()) {
-            // From PARALLEL_FROM vertices, on all threads by the elimination tree (field/factor.rs).
+        let factor = match (symbolic.raw(), symbolic.perm()) {
+            // From PARALLEL_FROM vertices, on all threads by the elimination tree (field/factor.rs),
+            // into fresh memory that the threads fault in as they write it.
             (SymbolicCholeskyRaw::Supernodal(sn), Some(perm)) if n >= super::kernels::PARALLEL_FROM && super_of_row.len() == n => {
                 let (fwd, inv) = perm.arrays();
                 let lower = super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv);
-                super::factor::factorize(sn, &super_of_row, &lower, true, &mut factor).map_err(|e| not_pd(format!("pivot {}", e.0)))?;
+                let mut factor = crate::memory::reserved(symbolic.len_val()).map_err(oom)?;
+                super::factor::factorize_into(sn, &super_of_row, &lower, true, &mut factor).map_err(|e| not_pd(format!("pivot {}", e.0)))?;
+                factor
             }
             _ => {
+                let mut factor = crate::memory::zeroed(symbolic.len_val()).map_err(oom)?;
                 let mat = SparseColMatRef::new(pattern.as_ref(), &mval);
                 let mut buf = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())).map_err(oom)?;
                 symbolic
                     .factorize_numeric_llt(&mut factor, mat, Side::Lower, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default())
                     .map_err(|e| not_pd(format!("{e:?}")))?;
+                factor
             }
-        }
+        };
         let refine_steps = if n < NO_REFINE_FROM { 1 } else { 0 };
         let dp = match symbolic.perm() {
             Some(p) => p.arrays().0.iter().map(|&v| d[v]).collect(),
