@@ -3,11 +3,12 @@
 //! (`strokes`) and the constrained vertices they give (`constraints`), the system
 //! (`formulation`: least squares or Dirichlet, METHOD 4) and its solvers: the two-ring factor with
 //! its low-rank update per stroke (`solver`), the one-ring factor (`onering`) and its threaded
-//! numeric factorization (`factor`), the kernels they share (`kernels`) and the one place that
-//! picks the route (`route`); `proxy` is a part's coarse copy whose field previews a cut.
+//! numeric factorization (`factor`) and fill-reducing ordering (`ordering`, nested dissection on
+//! large parts), the kernels they share (`kernels`) and the one place that picks the route
+//! (`route`); `proxy` is a part's coarse copy whose field previews a cut.
 //!
-//! With the `experiments` feature, `multilevel` and `ordering` hold measured alternatives
-//! (docs/BENCHMARKS.md, "A million vertices: routes measured").
+//! With the `experiments` feature, `multilevel` holds a measured alternative (docs/BENCHMARKS.md,
+//! "A million vertices: routes measured").
 
 pub mod constraints;
 /// Public with the `experiments` feature, for `examples/ordering_fill.rs`.
