@@ -5,7 +5,7 @@
 //!
 //!     cargo run --release -p harmseg --features experiments --example ordering_fill -- MESH.off [LEAF...]
 //!
-//! `FILL_ONLY=1` skips the numeric factorizations; `OURS_ONLY=1` times only ours, on all threads,
+//! `FILL_ONLY=1` skips the numeric factorizations; `ND_ONLY=1` skips AMD; `OURS_ONLY=1` times only ours, on all threads,
 //! twice; `RELAX=N:Z,...` (`max` for no bound) sets faer's supernode amalgamation for the AMD
 //! analysis (its default: `4:1.0,16:0.8,48:0.1,max:0.05`).
 
@@ -150,13 +150,15 @@ fn main() -> harmseg::Result<()> {
     if let Some(r) = &relax {
         params.supernodal_params = faer::sparse::linalg::SymbolicSupernodalParams { relax: Some(r) };
     }
-    let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, params).unwrap();
-    let ta = ms(t);
-    if let SymbolicCholeskyRaw::Supernodal(sn) = amd.raw() { println!("supernodes {}", sn.n_supernodes()); }
     let quick = std::env::var("FILL_ONLY").is_ok();
     let num = |sym: &SymbolicCholesky<usize>| if quick { String::from("-") } else { numeric(sym, &pat, &val) };
-    println!("{n} vertices: AMD: factor {} entries, {:.1} G multiply-adds, ordering+symbolic {ta:.0} ms, numeric {}", amd.len_val(), gflop(&amd), num(&amd));
-    drop(amd);
+    if std::env::var("ND_ONLY").is_err() {
+        let amd = factorize_symbolic_cholesky(pat.as_ref(), Side::Lower, SymmetricOrdering::Amd, params).unwrap();
+        let ta = ms(t);
+        if let SymbolicCholeskyRaw::Supernodal(sn) = amd.raw() { println!("supernodes {}", sn.n_supernodes()); }
+        println!("{n} vertices: AMD: factor {} entries, {:.1} G multiply-adds, ordering+symbolic {ta:.0} ms, numeric {}", amd.len_val(), gflop(&amd), num(&amd));
+        drop(amd);
+    }
     // 0: nested dissection to the end; otherwise dissection to pieces of that size, then AMD.
     let leaves: Vec<usize> = args[2..].iter().filter_map(|s| s.parse().ok()).collect();
     for leaf in leaves {

@@ -2,9 +2,10 @@
 //! large parts (issue 8, item 4; issue 18; METHOD.md 4 fixes the system, not how it is factored).
 //!
 //! Recursive bisection of the matrix graph by breadth-first level structures: from a
-//! pseudo-peripheral vertex (two sweeps), the smallest BFS level among those with 35-65% of the
-//! vertices below them is the separator (the median level where that window holds no smaller
-//! one), less its vertices with no neighbour beyond it (they separate nothing). The two sides
+//! pseudo-peripheral vertex (two sweeps), the separator is the BFS level `S` of least
+//! `|S| / (|A| |B|)` (a ratio cut: `A` the levels before, `B` those beyond) among those with at
+//! least a tenth of the vertices on either side, less its vertices with no neighbour beyond it
+//! (they separate nothing). The two sides
 //! are ordered first, recursively, each connected piece on its own, the separator last. Each
 //! piece is copied into a compact graph of its own, so the two sides of every separator are
 //! ordered on two threads at once (rayon's fork-join) and the searches read memory close
@@ -14,8 +15,10 @@
 //! piece's graph): [`dissection_then_amd`], which the one-ring solver uses from
 //! [`DISSECTION_FROM`] vertices. [`nested_dissection`] dissects down to [`LEAF`] vertices and
 //! keeps the leaves in their own order (an experiment). At 885k vertices (PSB 161 subdivided),
-//! on the one-ring matrix, dissection to pieces of 1,000 gave a factor of 78.2M entries and 40.5 G
-//! multiply-adds, against AMD's 90.2M and 56.8 G (docs/BENCHMARKS.md).
+//! on the one-ring matrix, dissection to pieces of 500 gave a factor of 69.2M entries and 24.8 G
+//! multiply-adds, against AMD's 90.2M and 56.8 G; on 5 of 6 other PSB meshes subdivided twice
+//! (111k-404k vertices) it gave fewer multiply-adds than AMD, on the sixth (PSB 281) 12% more
+//! (docs/BENCHMARKS.md, "prepare at 885k: nested dissection").
 
 use rayon::prelude::*;
 
@@ -23,11 +26,15 @@ use rayon::prelude::*;
 pub const LEAF: usize = 64;
 
 /// The one-ring solver orders its matrix by [`dissection_then_amd`] from this many vertices
-/// (AMD below; docs/BENCHMARKS.md, "prepare at 885k: nested dissection").
+/// (AMD below, where dissection's fill is no better and AMD is fast; docs/BENCHMARKS.md,
+/// "prepare at 885k: nested dissection").
 pub const DISSECTION_FROM: usize = 100_000;
 
 /// The leaf size the one-ring solver dissects down to.
-pub const SOLVER_LEAF: usize = 1_000;
+pub const SOLVER_LEAF: usize = 500;
+
+/// The least share of a piece, in percent, on either side of its separator.
+const MIN_SIDE: usize = 10;
 
 /// Pieces at least this large split their two sides between two threads.
 const PARALLEL_PIECE: usize = 20_000;
@@ -261,12 +268,17 @@ fn bisect(g: &Piece, mut level: Vec<u32>, mut queue: Vec<u32>) -> Option<Vec<u32
     for &l in &level {
         size[l as usize] += 1;
     }
+    // The level of least |S| / (|A| |B|) among those with at least MIN_SIDE of the vertices on
+    // either side (the median's level where none has).
     let mut mid = (level[queue[n / 2] as usize] as usize).clamp(1, depth - 1);
-    let (lo, hi) = (n * 35 / 100, n * 65 / 100);
-    let mut below = 0;
+    let (mut best, mut below) = (f64::INFINITY, 0usize);
     for (l, &s) in size.iter().enumerate().take(depth) {
-        if l >= 1 && below >= lo && below <= hi && s < size[mid] {
-            mid = l;
+        let (a, b) = (below, n - below - s);
+        if l >= 1 && a.min(b) * 100 >= MIN_SIDE * n {
+            let cost = s as f64 / (a as f64 * b as f64);
+            if cost < best {
+                (best, mid) = (cost, l);
+            }
         }
         below += s;
     }
