@@ -152,9 +152,8 @@ const GRAIN: usize = 256;
 /// independent subtrees of the elimination tree run on all threads (a supernode starts once its
 /// children's subtrees are done) and the dense products of large supernodes are threaded;
 /// otherwise all supernodes run in order on this thread. Each supernode's step zeroes its own
-/// block first, so the fresh pages fault in on the threads
-/// that use them, and `l` holds the factor (its full length) on success. On an error `l` stays
-/// empty.
+/// block first, so the fresh pages fault in on the threads that use them, and `l` holds the
+/// factor (its full length) on success. On an error `l` stays empty.
 pub fn factorize_into(
     sn: &SymbolicSupernodalCholesky<usize>,
     super_of_row: &[u32],

@@ -87,9 +87,9 @@ fn oom<E>(_: E) -> HarmsegError {
 
 impl OneRingSolver {
     /// Assembles `K`, orders it (AMD, or nested dissection from
-    /// [`super::ordering::DISSECTION_FROM`] vertices) and factors `M`. Errors when the weights are not symmetric
-    /// (concavity weights: use the two-ring [`crate::FieldSolver`]) or a vertex's weights do not
-    /// sum to a positive number.
+    /// [`super::ordering::DISSECTION_FROM`] vertices) and factors `M`. Errors when the weights
+    /// are not symmetric (concavity weights: use the two-ring [`crate::FieldSolver`]) or a
+    /// vertex's weights do not sum to a positive number.
     pub fn new(mesh: &Mesh, kind: WeightKind) -> Result<Self> {
         Self::with_progress(mesh, kind, &Progress::none())
     }

@@ -235,6 +235,12 @@ fn order(g: Piece, leaf: usize, leaf_order: &(dyn Fn(&Piece) -> Vec<u32> + Sync)
         return ordered.concat();
     }
     let Some(part) = bisect(&g, level, queue) else { return leaf_order(&g) };
+    // A side of more than 95% (a huge level whose vertices mostly touch nothing beyond it, as
+    // around a vertex of very high degree) would shrink the pieces too slowly: the piece is a
+    // leaf then, so that the recursion stays about log(n) deep.
+    if part.iter().filter(|&&p| p == 0).count().max(part.iter().filter(|&&p| p == 2).count()) * 20 > 19 * n {
+        return leaf_order(&g);
+    }
     let mut local = vec![0u32; n];
     let (a, b) = (g.sub(&part, 0, &mut local), g.sub(&part, 2, &mut local));
     let sep: Vec<u32> = (0..n).filter(|&v| part[v] == 1).map(|v| g.ids[v]).collect();
@@ -388,6 +394,47 @@ mod tests {
             let (p, i) = dissection_then_amd(n, &cp, &ri, 500);
             assert!(is_permutation(&p, &i));
         }
+    }
+
+    /// A fan of `k` triangles around vertex 0 whose rim vertices also reach, each, a short
+    /// whisker of 3 more vertices: one BFS level holds almost all vertices, and most of them touch
+    /// nothing beyond it.
+    fn fan_with_whiskers(k: usize) -> (usize, Vec<usize>, Vec<usize>) {
+        let n = 1 + 4 * k;
+        let mut adj = vec![Vec::new(); n];
+        let mut edge = |a: usize, b: usize| {
+            adj[a].push(b);
+            adj[b].push(a);
+        };
+        for i in 0..k {
+            let r = 1 + i;
+            edge(0, r);
+            edge(r, 1 + (i + 1) % k);
+            let w = 1 + k + 3 * i;
+            edge(r, w);
+            edge(w, w + 1);
+            edge(w + 1, w + 2);
+        }
+        let (mut cp, mut ri) = (vec![0], Vec::new());
+        for (v, nb) in adj.iter_mut().enumerate() {
+            nb.push(v);
+            nb.sort_unstable();
+            nb.dedup();
+            ri.extend(nb.iter().copied());
+            cp.push(ri.len());
+        }
+        (n, cp, ri)
+    }
+
+    #[test]
+    fn a_vertex_of_huge_degree_orders_into_a_permutation() {
+        // 120,001 vertices, one of degree 30,000: the first sweep's levels are few and one of
+        // them holds a quarter of the vertices.
+        let (n, cp, ri) = fan_with_whiskers(30_000);
+        let (p, i) = dissection_then_amd(n, &cp, &ri, 500);
+        assert!(is_permutation(&p, &i));
+        let (p, i) = nested_dissection(n, &cp, &ri);
+        assert!(is_permutation(&p, &i));
     }
 
     #[test]
