@@ -5,11 +5,11 @@
 //! pseudo-peripheral vertex (two sweeps), the separator is the BFS level `S` of least
 //! `|S| / (|A| |B|)` (a ratio cut: `A` the levels before, `B` those beyond) among those with at
 //! least a tenth of the vertices on either side, less its vertices with no neighbour beyond it
-//! (they separate nothing). The two sides
-//! are ordered first, recursively, each connected piece on its own, the separator last. Each
-//! piece is copied into a compact graph of its own, so the two sides of every separator are
-//! ordered on two threads at once (rayon's fork-join) and the searches read memory close
-//! together.
+//! (they separate nothing). The two sides are ordered first, recursively, each connected piece
+//! on its own, the separator last; a piece whose bigger side would hold more than 95% of it is
+//! a leaf. Each piece is copied into a compact graph of its own, so the two sides of every
+//! separator are ordered on two threads at once (rayon's fork-join) and the searches read
+//! memory close together. The order is then put in postorder (see [`dissection_then_amd`]).
 //!
 //! Pieces of at most a leaf size are ordered by approximate minimum degree (faer's AMD on the
 //! piece's graph): [`dissection_then_amd`], which the one-ring solver uses from
