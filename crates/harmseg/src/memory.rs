@@ -17,9 +17,7 @@ const HUGE_FROM: usize = 8 << 20;
 /// A zeroed `Vec<f64>` of `len`, its memory reserved fallibly (an `Err` where the allocator
 /// refuses) and advised for huge pages before it is first written.
 pub(crate) fn zeroed(len: usize) -> Result<Vec<f64>, TryReserveError> {
-    let mut v: Vec<f64> = Vec::new();
-    v.try_reserve_exact(len)?;
-    advise_huge(v.as_mut_ptr() as usize, len * std::mem::size_of::<f64>());
+    let mut v = reserved(len)?;
     v.resize(len, 0.0);
     Ok(v)
 }

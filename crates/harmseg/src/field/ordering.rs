@@ -161,23 +161,22 @@ impl Piece {
     fn neighbours(&self, v: usize) -> &[u32] {
         &self.adj[self.xadj[v] as usize..self.xadj[v + 1] as usize]
     }
-    /// The vertices with `keep[v] == part` as a piece of their own (`local`: scratch of `len()`).
-    fn sub(&self, keep: &[u32], part: u32, local: &mut [u32]) -> Piece {
-        let mut ids = Vec::new();
-        for v in 0..self.len() {
-            if keep[v] == part {
-                local[v] = ids.len() as u32;
-                ids.push(self.ids[v]);
-            }
+    /// The pieces of a labelling: piece `c` holds the vertices with `label[v] == c` (`c <
+    /// count`) and the edges between them, in one pass over the vertices for all pieces.
+    fn split(&self, label: &[u32], count: usize) -> Vec<Piece> {
+        let mut local = vec![0u32; self.len()];
+        let mut pieces: Vec<Piece> = (0..count).map(|_| Piece { xadj: vec![0], adj: Vec::new(), ids: Vec::new() }).collect();
+        for (v, &c) in label.iter().enumerate() {
+            let p = &mut pieces[c as usize];
+            local[v] = p.ids.len() as u32;
+            p.ids.push(self.ids[v]);
         }
-        let mut xadj = Vec::with_capacity(ids.len() + 1);
-        let mut adj = Vec::new();
-        xadj.push(0);
-        for v in (0..self.len()).filter(|&v| keep[v] == part) {
-            adj.extend(self.neighbours(v).iter().filter(|&&w| keep[w as usize] == part).map(|&w| local[w as usize]));
-            xadj.push(adj.len() as u32);
+        for (v, &c) in label.iter().enumerate() {
+            let p = &mut pieces[c as usize];
+            p.adj.extend(self.neighbours(v).iter().filter(|&&w| label[w as usize] == c).map(|&w| local[w as usize]));
+            p.xadj.push(p.adj.len() as u32);
         }
-        Piece { xadj, adj, ids }
+        pieces
     }
     /// Breadth first from `root` within the vertices not yet `level`led (`u32::MAX`), their
     /// levels written to `level`; the vertices reached, in the order reached, appended to `queue`.
@@ -224,8 +223,7 @@ fn order(g: Piece, leaf: usize, leaf_order: &(dyn Fn(&Piece) -> Vec<u32> + Sync)
                 count += 1;
             }
         }
-        let mut local = vec![0u32; n];
-        let pieces: Vec<Piece> = (0..count).map(|c| g.sub(&comp, c, &mut local)).collect();
+        let pieces = g.split(&comp, count as usize);
         drop(g);
         let ordered: Vec<Vec<u32>> = if n >= PARALLEL_PIECE {
             pieces.into_par_iter().map(|p| order(p, leaf, leaf_order)).collect()
@@ -235,16 +233,15 @@ fn order(g: Piece, leaf: usize, leaf_order: &(dyn Fn(&Piece) -> Vec<u32> + Sync)
         return ordered.concat();
     }
     let Some(part) = bisect(&g, level, queue) else { return leaf_order(&g) };
+    let [a, sep, b]: [Piece; 3] = g.split(&part, 3).try_into().ok().expect("three parts");
     // A side of more than 95% (a huge level whose vertices mostly touch nothing beyond it, as
     // around a vertex of very high degree) would shrink the pieces too slowly: the piece is a
     // leaf then, so that the recursion stays about log(n) deep.
-    if part.iter().filter(|&&p| p == 0).count().max(part.iter().filter(|&&p| p == 2).count()) * 20 > 19 * n {
+    if a.len().max(b.len()) * 20 > 19 * n {
         return leaf_order(&g);
     }
-    let mut local = vec![0u32; n];
-    let (a, b) = (g.sub(&part, 0, &mut local), g.sub(&part, 2, &mut local));
-    let sep: Vec<u32> = (0..n).filter(|&v| part[v] == 1).map(|v| g.ids[v]).collect();
-    drop((g, part, local));
+    drop((g, part));
+    let sep = sep.ids;
     let (mut oa, ob) = if n >= PARALLEL_PIECE {
         rayon::join(|| order(a, leaf, leaf_order), || order(b, leaf, leaf_order))
     } else {
@@ -387,8 +384,9 @@ mod tests {
 
     #[test]
     fn both_orderings_are_permutations_also_of_disconnected_graphs() {
-        for copies in [1, 3] {
-            let (n, cp, ri) = grid(150, 160, copies);
+        // 1, 3 and 4,000 components (the last: pieces split in one pass, not one per piece).
+        for (a, b, copies) in [(150, 160, 1), (150, 160, 3), (5, 6, 4000)] {
+            let (n, cp, ri) = grid(a, b, copies);
             let (p, i) = nested_dissection(n, &cp, &ri);
             assert!(is_permutation(&p, &i));
             let (p, i) = dissection_then_amd(n, &cp, &ri, 500);
