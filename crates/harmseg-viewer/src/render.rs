@@ -11,6 +11,7 @@ use crate::state::{Side, ViewerState};
 use eframe::egui;
 use eframe::egui_wgpu::{self, wgpu};
 use glam::Mat4;
+use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -229,11 +230,17 @@ pub struct GpuView {
     samples: u32,
     texture_id: Option<egui::TextureId>,
     seen: crate::state::Generations,
+    /// The labels and field last written to the mesh's buffers (kept, so that showing the same
+    /// ones again writes nothing).
+    uploaded: (Option<Arc<Vec<u32>>>, Option<Arc<Vec<f32>>>),
     last: Option<FrameKey>,
     /// Adapter description, for the status bar and tests.
     pub adapter_info: String,
     /// Frames actually rendered (not skipped as unchanged).
     pub frames_rendered: u64,
+    /// How many times the labels and the field were written to the GPU (tests: an accept or an
+    /// undo of a shown proposal writes neither).
+    pub uploads: [u64; 2],
     /// The last frame's time in each step of `render`: labels, field, lines (built and
     /// uploaded), and the draw's encoding and submission (`HARMSEG_VIEWER_FRAME_LOG` prints them).
     pub timing: [std::time::Duration; 4],
@@ -391,6 +398,8 @@ impl GpuView {
             samples,
             texture_id: None,
             seen: crate::state::Generations { mesh: u64::MAX, ..Default::default() },
+            uploaded: (None, None),
+            uploads: [0; 2],
             last: None,
             adapter_info,
             frames_rendered: 0,
@@ -475,6 +484,7 @@ impl GpuView {
         self.seen.labels = u64::MAX;
         self.seen.palette = u64::MAX;
         self.seen.field = u64::MAX;
+        self.uploaded = (None, None);
     }
 
     /// Re-uploads what changed since the last frame.
@@ -487,13 +497,18 @@ impl GpuView {
         let t0 = std::time::Instant::now();
         self.timing = Default::default();
         if self.seen.labels != state.gen.labels {
-            // The proposal's or the accepted labels, ready from the worker.
-            let l: &[u32] = match state.proposal() {
+            // The proposal's or the accepted labels, ready from the worker; not again when the
+            // buffer holds them already (an accept shows the proposal's labels, and the document
+            // that follows shares them).
+            let l = match state.proposal() {
                 Some(p) => &p.gpu_labels,
                 None => state.gpu_labels(),
             };
-            if l.len() == mb.n_faces as usize && !l.is_empty() {
+            let same = self.uploaded.0.as_ref().is_some_and(|u| Arc::ptr_eq(u, l));
+            if !same && l.len() == mb.n_faces as usize && !l.is_empty() {
                 self.queue.write_buffer(&mb.labels, 0, bytemuck::cast_slice(l));
+                self.uploaded.0 = Some(l.clone());
+                self.uploads[0] += 1;
             }
             self.seen.labels = state.gen.labels;
         }
@@ -510,16 +525,20 @@ impl GpuView {
         self.timing[0] = t0.elapsed();
         let t0 = std::time::Instant::now();
         if self.seen.field != state.gen.field {
-            let zeros;
-            let f: &[f32] = match state.proposal() {
-                Some(p) if p.gpu_field.len() == mb.n_vertices => &p.gpu_field,
-                _ => {
-                    zeros = vec![0.0; mb.n_vertices];
-                    &zeros
+            // The shader reads the field only while a proposal is shown (`show_field`), so
+            // without one nothing is written; with one, its field unless the buffer holds it.
+            if let Some(p) = state.proposal() {
+                let f = &p.gpu_field;
+                let same = self.uploaded.1.as_ref().is_some_and(|u| Arc::ptr_eq(u, f));
+                if !same && f.len() == mb.n_vertices && !f.is_empty() {
+                    self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(f));
+                    self.uploaded.1 = Some(f.clone());
+                    self.uploads[1] += 1;
+                } else if !same && mb.n_vertices > 0 {
+                    self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(&vec![0f32; mb.n_vertices]));
+                    self.uploaded.1 = None;
+                    self.uploads[1] += 1;
                 }
-            };
-            if !f.is_empty() {
-                self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(f));
             }
             self.seen.field = state.gen.field;
         }

@@ -59,11 +59,12 @@ pub enum Command {
         row: Option<usize>,
         cancel: Arc<AtomicBool>,
     },
-    /// Applies a cut: exactly the shown segmentation (the library records its row).
-    Accept { seg: Arc<Segmentation> },
-    /// The Segmenter's undo / redo of the last cut.
+    /// Applies a cut: exactly the shown segmentation (the library records its row). `shown`:
+    /// the proposal's GPU labels, which the published document shares when they are the same.
+    Accept { seg: Arc<Segmentation>, shown: Arc<Vec<u32>> },
+    /// The Segmenter's undo / redo of the last cut (`shown` as for `Accept`: the redone cut's).
     Undo,
-    Redo,
+    Redo { shown: Arc<Vec<u32>> },
     /// Renames, recolours or hides a part ([`Segmenter::set_part`]).
     SetPart { label: usize, info: PartInfo },
 }
@@ -443,37 +444,37 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats, pub
                 build_proposal(seg.labels(), seg.n_parts(), strokes, marks, base.params.clone(), s, lines)
             })
         }
-        Command::Accept { seg: s } => {
+        Command::Accept { seg: s, shown } => {
             if let Err(e) = seg.accept(&s) {
                 ctx.send(Reply::Failed { job: None, error: format!("the cut was not accepted: {e}"), invalid_mark: false });
             }
-            publish_document(seg, ctx, published);
+            publish_document(seg, ctx, published, Some(&shown));
         }
         Command::Undo => {
             if !seg.undo() {
                 ctx.send(Reply::Failed { job: None, error: "there was no cut to undo".into(), invalid_mark: false });
             }
-            publish_document(seg, ctx, published);
+            publish_document(seg, ctx, published, None);
         }
-        Command::Redo => {
+        Command::Redo { shown } => {
             if !seg.redo() {
                 ctx.send(Reply::Failed { job: None, error: "there was no cut to redo".into(), invalid_mark: false });
             }
-            publish_document(seg, ctx, published);
+            publish_document(seg, ctx, published, Some(&shown));
         }
         Command::SetPart { label, info } => {
             if let Err(e) = seg.set_part(label, info) {
                 ctx.send(Reply::Failed { job: None, error: e.to_string(), invalid_mark: false });
             }
-            publish_document(seg, ctx, published);
+            publish_document(seg, ctx, published, None);
         }
     }
 }
 
 /// Sends the Segmenter's document with its display data (after an accept, undo, redo or part
-/// change, also a refused one), and keeps it for the next.
-fn publish_document(seg: &Segmenter, ctx: &Ctx, published: &mut Option<Arc<DocumentView>>) {
-    let view = Arc::new(DocumentView::after(published.as_deref(), seg.mesh(), seg.document()));
+/// change, also a refused one), and keeps it for the next; `shown` as in [`DocumentView::after`].
+fn publish_document(seg: &Segmenter, ctx: &Ctx, published: &mut Option<Arc<DocumentView>>, shown: Option<&Arc<Vec<u32>>>) {
+    let view = Arc::new(DocumentView::after(published.as_deref(), seg.mesh(), seg.document(), shown));
     *published = Some(view.clone());
     ctx.send(Reply::Document(view));
 }

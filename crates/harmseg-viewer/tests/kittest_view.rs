@@ -561,7 +561,9 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
     // the UI thread a frozen frame; what the UI thread itself does per frame must not grow with
     // the mesh. Bounds: 12 ms of the UI thread's CPU outside the 3D view (measured 5-7 ms, most
     // of it the panel's text for a new table; one pass over the edges for the outline adds
-    // 10 ms here), and the 50 ms for the view's uploads.
+    // 10 ms here), and the 50 ms for the view's uploads: a proposal's labels and field,
+    // 6-11 ms here. An accept or an undo shows what the GPU holds and writes nothing (when it
+    // wrote the labels and a zero field again, accept took 28 ms here and 61 ms in CI).
     let teddy = harmseg_viewer::sample::teddy();
     let big = (0..3).fold(teddy, |m, _| harmseg::mesh::shapes::midpoint_subdivide(&m));
     let dir = std::env::temp_dir().join(format!("harmseg-kittest-large-{}", std::process::id()));
@@ -607,7 +609,9 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
     }
     assert!(saw_preview, "a part this large previews first");
     stats.slow_exact_ms.store(0, std::sync::atomic::Ordering::SeqCst);
-    // Accept, then undo: each publishes a new document.
+    // Accept, then undo: each publishes a new document. Both show labels and a field the GPU
+    // holds already (the proposal's), so neither writes them again.
+    let uploads = h.state().gpu().unwrap().uploads;
     for (key, mods, phase, parts) in [(Key::Enter, Modifiers::NONE, "accept", 2), (Key::Z, ctrl(), "undo", 1)] {
         h.key_press_modifiers(mods, key);
         let t0 = Instant::now();
@@ -625,6 +629,7 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
             watch(&mut h, phase);
         }
     }
+    assert_eq!(h.state().gpu().unwrap().uploads, uploads, "labels or field written again by accept or undo");
     println!("the longest app work outside the 3D view: {:?} ({}); in it, besides the submission: {:?} ({})", worst[0].0, worst[0].1, worst[1].0, worst[1].1);
     for ((w, phase), (bound, what)) in worst.iter().zip(BOUNDS.iter().zip(["outside the 3D view", "in the 3D view besides the submission"])) {
         assert!(w <= bound, "a frame took {w:?} of app work {what} in the {phase} phase (bound {bound:?})");

@@ -654,15 +654,26 @@ fn a_document_view_reuses_what_unchanged_labels_gave() {
     let mut head = seg.parts()[0].clone();
     head.name = "body".into();
     seg.set_part(0, head).unwrap();
-    let renamed = DocumentView::after(Some(&first), &m, seg.document());
+    let renamed = DocumentView::after(Some(&first), &m, seg.document(), None);
     assert_eq!(renamed.document.parts[0].name, "body");
     assert!(Arc::ptr_eq(&renamed.gpu_labels, &first.gpu_labels));
     assert!(Arc::ptr_eq(&renamed.outline, &first.outline));
     let p = seg.propose(vec![vec![5, m.n_vertices() - 6]]).unwrap();
     seg.accept(&p).unwrap();
-    let cut = DocumentView::after(Some(&renamed), &m, seg.document());
+    let cut = DocumentView::after(Some(&renamed), &m, seg.document(), None);
     assert!(!Arc::ptr_eq(&cut.outline, &first.outline));
     let fresh = DocumentView::of(&m, seg.document());
     assert_eq!((&cut.gpu_labels, &cut.outline, &cut.counts), (&fresh.gpu_labels, &fresh.outline, &fresh.counts));
     assert!(!cut.outline.is_empty() && cut.counts.len() == 2);
+    // The labels the viewer shows meanwhile (the accepted proposal's) are shared when they are
+    // the document's, and only then.
+    let shown = Arc::new(fresh.gpu_labels.to_vec());
+    let same = DocumentView::after(Some(&renamed), &m, seg.document(), Some(&shown));
+    assert!(Arc::ptr_eq(&same.gpu_labels, &shown));
+    let mut other = fresh.gpu_labels.to_vec();
+    other[0] ^= 1;
+    let other = Arc::new(other);
+    let differ = DocumentView::after(Some(&renamed), &m, seg.document(), Some(&other));
+    assert!(!Arc::ptr_eq(&differ.gpu_labels, &other));
+    assert_eq!(differ.gpu_labels, fresh.gpu_labels);
 }

@@ -304,7 +304,7 @@ impl ViewerState {
         }
         // Exactly the shown segmentation: the library records its strokes, marks, parameters,
         // boundary mode and picked row, and publishes the document with the cut.
-        if !self.send_doc(Command::Accept { seg: p.seg.clone() }) {
+        if !self.send_doc(Command::Accept { seg: p.seg.clone(), shown: p.gpu_labels.clone() }) {
             return false;
         }
         let n = p.new_label + 1;
@@ -418,7 +418,7 @@ impl ViewerState {
                 self.set_proposal(None);
             }
             Action::Accept { proposal } => {
-                if !self.send_doc(Command::Redo) {
+                if !self.send_doc(Command::Redo { shown: proposal.gpu_labels.clone() }) {
                     self.redo_stack.push(a);
                     return false;
                 }

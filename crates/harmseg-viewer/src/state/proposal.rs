@@ -199,8 +199,11 @@ pub struct DocumentView {
 
 impl DocumentView {
     /// The view of `document`, reusing what `previous` derived from the labels when they did not
-    /// change (a part renamed or hidden, a refused accept): no second pass over the mesh.
-    pub fn after(previous: Option<&DocumentView>, mesh: &Mesh, document: Document) -> Self {
+    /// change (a part renamed or hidden, a refused accept): no second pass over the mesh. `shown`
+    /// is the GPU labels the viewer shows meanwhile (an accepted or redone proposal's): when the
+    /// document's are the same, the view shares them, and the 3D view, which keeps what it
+    /// uploaded, uploads nothing when the document arrives.
+    pub fn after(previous: Option<&DocumentView>, mesh: &Mesh, document: Document, shown: Option<&Arc<Vec<u32>>>) -> Self {
         match previous {
             Some(p) if p.document.labels == document.labels && p.document.n_parts == document.n_parts => DocumentView {
                 document,
@@ -208,7 +211,13 @@ impl DocumentView {
                 counts: p.counts.clone(),
                 outline: p.outline.clone(),
             },
-            _ => DocumentView::of(mesh, document),
+            _ => {
+                let mut view = DocumentView::of(mesh, document);
+                if let Some(s) = shown.filter(|s| s.as_slice() == view.gpu_labels.as_slice()) {
+                    view.gpu_labels = s.clone();
+                }
+                view
+            }
         }
     }
 

@@ -176,7 +176,7 @@ impl ViewerState {
         &self.doc.document
     }
     /// The accepted labels as the GPU takes them (built on the worker).
-    pub fn gpu_labels(&self) -> &[u32] {
+    pub fn gpu_labels(&self) -> &Arc<Vec<u32>> {
         match &self.accepting {
             Some(p) => &p.gpu_labels,
             None => &self.doc.gpu_labels,
