@@ -114,8 +114,10 @@ pub struct WorkerStats {
     /// Test hook: before each solve the worker sleeps this many milliseconds without watching the
     /// cancel flag (as a factorization runs to its end), to make a solve slow on a small mesh.
     pub slow_solve_ms: AtomicU64,
-    /// Test hook: after a preview is sent the worker sleeps this many milliseconds before the
+    /// Test hook: after a preview is sent the worker waits this many milliseconds before the
     /// exact proposal (without watching the cancel flag), to keep a preview shown on a small mesh.
+    /// It rereads the value while it waits: a test that has seen the preview lowers it to 0 to
+    /// release the exact proposal, however long the frames took.
     pub slow_exact_ms: AtomicU64,
     /// Test hook: a proposal that was cancelled while it ran is sent anyway, as when it finished
     /// just before its flag was set; the UI must drop it by its job id.
@@ -373,9 +375,9 @@ fn handle(seg: &mut Segmenter, cmd: Command, ctx: &Ctx, stats: &WorkerStats, pub
                     let p = build_proposal(seg.labels(), seg.n_parts(), strokes.clone(), marks.clone(), params.clone(), p, None);
                     stats.published.fetch_add(1, Ordering::SeqCst);
                     ctx.send(Reply::Proposal { job, proposal: Box::new(p), started: t0, elapsed: t0.elapsed(), library });
-                    let slow = stats.slow_exact_ms.load(Ordering::SeqCst);
-                    if slow > 0 {
-                        std::thread::sleep(Duration::from_millis(slow));
+                    let held = Instant::now();
+                    while held.elapsed() < Duration::from_millis(stats.slow_exact_ms.load(Ordering::SeqCst)) {
+                        std::thread::sleep(Duration::from_millis(2));
                     }
                     lib::propose_with(seg, input, &pr, stats)
                 }

@@ -531,7 +531,8 @@ fn a_preview_is_marked_in_the_panel_and_enter_waits_for_the_exact_cut() {
         .build_eframe(|cc| ViewerApp::new(cc, StartOptions { preview_from: Some(0), ..StartOptions::default() }));
     wait_idle(&mut h);
     let stats = h.state().state.worker_stats().unwrap().clone();
-    stats.slow_exact_ms.store(1500, std::sync::atomic::Ordering::SeqCst);
+    // The exact proposal is held back until released below (the worker rereads the hook).
+    stats.slow_exact_ms.store(600_000, std::sync::atomic::Ordering::SeqCst);
     harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
     let t0 = Instant::now();
     while h.state().state.proposal().is_none() {
@@ -579,19 +580,25 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
     assert_eq!(h.state().state.mesh().map(|m| m.n_faces()), Some(big.n_faces()), "{:?}", h.state().state.error);
     const BOUNDS: [Duration; 2] = [Duration::from_millis(12), Duration::from_millis(50)];
     let mut worst = [(Duration::ZERO, ""); 2];
+    let mut by_phase: Vec<(&'static str, [Duration; 2])> = Vec::new();
     let mut watch = |h: &mut Harness<'static, ViewerApp>, phase: &'static str| {
-        for (w, d) in worst.iter_mut().zip(h.state_mut().frames.take_worst()) {
+        let took = h.state_mut().frames.take_worst();
+        for (w, &d) in worst.iter_mut().zip(&took) {
             if d > w.0 {
                 *w = (d, phase);
             }
         }
+        match by_phase.iter_mut().find(|p| p.0 == phase) {
+            Some(p) => p.1 = [p.1[0].max(took[0]), p.1[1].max(took[1])],
+            None => by_phase.push((phase, took)),
+        }
     };
-    // A stroke: its preview, then the exact proposal (held back 3 s, so that a frame shows the
-    // preview however long a frame's submission blocks: lavapipe blocked for up to 2 s here
-    // beside the other tests, and with 1 s a faster exact proposal came in the same poll as
-    // the preview, which then was never shown), arrive.
+    // A stroke: its preview, then the exact proposal, arrive. The exact one is held back until
+    // a frame has shown the preview, however long a frame's submission blocks: lavapipe blocked
+    // for up to 2 s here beside the other tests, and with a fixed hold of 3 s the exact
+    // proposal once came in the same poll as the preview, which then was never shown.
     let stats = h.state().state.worker_stats().unwrap().clone();
-    stats.slow_exact_ms.store(3000, std::sync::atomic::Ordering::SeqCst);
+    stats.slow_exact_ms.store(600_000, std::sync::atomic::Ordering::SeqCst);
     h.state_mut().frames.take_worst();
     harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
     let t0 = Instant::now();
@@ -600,15 +607,18 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
         h.step();
         watch(&mut h, "proposal");
         let s = &h.state().state;
-        saw_preview |= s.showing_preview();
+        if s.showing_preview() && !saw_preview {
+            saw_preview = true;
+            stats.slow_exact_ms.store(0, std::sync::atomic::Ordering::SeqCst);
+        }
         if s.proposal().is_some() && !s.showing_preview() && !s.busy() {
             break;
         }
-        assert!(t0.elapsed() < Duration::from_secs(180), "no exact proposal: {}", s.status);
+        let waiting = if saw_preview { "exact proposal" } else { "preview (the exact proposal is held for it)" };
+        assert!(t0.elapsed() < Duration::from_secs(180), "no {waiting}: {}", s.status);
         std::thread::sleep(Duration::from_millis(2));
     }
     assert!(saw_preview, "a part this large previews first");
-    stats.slow_exact_ms.store(0, std::sync::atomic::Ordering::SeqCst);
     // Accept, then undo: each publishes a new document. Both show labels and a field the GPU
     // holds already (the proposal's), so neither writes them again.
     let uploads = h.state().gpu().unwrap().uploads;
@@ -631,6 +641,9 @@ fn a_large_meshs_proposal_accept_and_undo_cost_the_ui_thread_no_long_frame() {
     }
     assert_eq!(h.state().gpu().unwrap().uploads, uploads, "labels or field written again by accept or undo");
     println!("the longest app work outside the 3D view: {:?} ({}); in it, besides the submission: {:?} ({})", worst[0].0, worst[0].1, worst[1].0, worst[1].1);
+    for (phase, [outside, view]) in &by_phase {
+        println!("  {phase}: outside the 3D view {outside:?}, in it besides the submission {view:?}");
+    }
     for ((w, phase), (bound, what)) in worst.iter().zip(BOUNDS.iter().zip(["outside the 3D view", "in the 3D view besides the submission"])) {
         assert!(w <= bound, "a frame took {w:?} of app work {what} in the {phase} phase (bound {bound:?})");
     }
