@@ -5,7 +5,9 @@
 //! pseudo-peripheral vertex (two sweeps), the separator is the BFS level `S` of least
 //! `|S| / (|A| |B|)` (a ratio cut: `A` the levels before, `B` those beyond) among those with at
 //! least a tenth of the vertices on either side, less its vertices with no neighbour beyond it
-//! (they separate nothing). The two sides are ordered first, recursively, each connected piece
+//! (they separate nothing). In pieces of at least [`FM_FROM`] vertices the separator is then
+//! refined by Fiduccia-Mattheyses passes ([`refine`]). The two sides are ordered first,
+//! recursively, each connected piece
 //! on its own, the separator last; a piece whose bigger side would hold more than 95% of it is
 //! a leaf. Each piece is copied into a compact graph of its own, so the two sides of every
 //! separator are ordered on two threads at once (rayon's fork-join) and the searches read
@@ -15,10 +17,11 @@
 //! piece's graph): [`dissection_then_amd`], which the one-ring solver uses from
 //! [`DISSECTION_FROM`] vertices. [`nested_dissection`] dissects down to [`LEAF`] vertices and
 //! keeps the leaves in their own order (an experiment). At 885k vertices (PSB 161 subdivided),
-//! on the one-ring matrix, dissection to pieces of 500 gave a factor of 69.2M entries and 24.8 G
-//! multiply-adds, against AMD's 90.2M and 56.8 G; on 5 of 6 other PSB meshes subdivided twice
-//! (111k-404k vertices) it gave fewer multiply-adds than AMD, on the sixth (PSB 281) 12% more
-//! (docs/BENCHMARKS.md, "prepare at 885k: nested dissection").
+//! on the one-ring matrix, dissection to pieces of 500 gave a factor of 62.5M entries and 16.6 G
+//! multiply-adds (69.2M and 24.8 G without the refinement), against AMD's 90.2M and 56.8 G; on 6
+//! other PSB meshes subdivided twice (111k-404k vertices) it gave fewer entries and
+//! multiply-adds than AMD and than the unrefined dissection (docs/BENCHMARKS.md, "The
+//! dissection's separators refined").
 
 use rayon::prelude::*;
 
@@ -294,7 +297,142 @@ fn bisect(g: &Piece, mut level: Vec<u32>, mut queue: Vec<u32>) -> Option<Vec<u32
             part[v] = 0;
         }
     }
+    if n >= FM_FROM {
+        refine(g, &mut part);
+    }
     Some(part)
+}
+
+/// Pieces at least this large refine their separator ([`refine`]). At 885k vertices refining
+/// every separator gave 60.4M factor entries, from 10,000 vertices 62.5M, from 50,000 64.1M,
+/// never 69.2M; the small pieces' passes cost more ordering time than they save
+/// (docs/BENCHMARKS.md, "The dissection's separators refined").
+const FM_FROM: usize = 10_000;
+/// A refinement pass gives up after `FM_PATIENCE_MIN + n / FM_PATIENCE_PER` moves (a piece of
+/// `n` vertices) that found no better separator.
+const FM_PATIENCE_MIN: usize = 1000;
+const FM_PATIENCE_PER: usize = 20;
+/// At most this many rounds of two passes (a third changed nothing at 885k).
+const FM_ROUNDS: usize = 2;
+/// Neither side of a refined separator grows past this share of the piece, in percent (or its
+/// size before, if larger). 60% gave 64.2M entries at 885k, 80% 61.9M, 90% 65.5M, with the
+/// separator's size as the objective; with the ratio (below) 80% and 90% both 60.4M.
+const FM_MAX_SIDE: usize = 80;
+
+/// Shrinks the separator of `part` (0 and 2 the sides, 1 the separator, no edge joining 0 and
+/// 2) by Fiduccia-Mattheyses passes on the vertex separator. A pass moves separator vertices
+/// into one side, best first, each pulling its neighbours on the other side into the separator
+/// (its gain: 1 less the neighbours it pulls). It lets the separator grow for a while (the
+/// patience above) to climb out of a local minimum, and keeps the prefix of its moves that left
+/// the least `|S| / (|A| |B|)`, the ratio [`bisect`] chose the level by. Passes alternate
+/// between the sides, the smaller side first, until a round changes nothing. Neither side grows
+/// past [`FM_MAX_SIDE`] nor shrinks below [`MIN_SIDE`] percent. Every move keeps the two sides
+/// apart, so the result is a separator.
+fn refine(g: &Piece, part: &mut [u32]) {
+    let n = part.len();
+    let mut size = [0usize; 3];
+    part.iter().for_each(|&p| size[p as usize] += 1);
+    let max_side = size[0].max(size[2]).max(n * FM_MAX_SIDE / 100);
+    let min_side = (n * MIN_SIDE).div_ceil(100);
+    let mut other = vec![0u32; n];
+    let mut heap = std::collections::BinaryHeap::new();
+    let mut moved = vec![false; n];
+    for _round in 0..FM_ROUNDS {
+        let before = size;
+        let first = if size[0] <= size[2] { 0 } else { 2 };
+        for into in [first, 2 - first] {
+            pass(g, part, &mut size, into, max_side, min_side, &mut other, &mut heap, &mut moved);
+        }
+        if size == before {
+            break;
+        }
+    }
+}
+
+/// One pass of [`refine`] moving separator vertices into side `into` (0 or 2). `other[v]`,
+/// `heap` and `moved` are scratch (`moved` all false on entry and on return).
+#[allow(clippy::too_many_arguments)]
+fn pass(
+    g: &Piece,
+    part: &mut [u32],
+    size: &mut [usize; 3],
+    into: u32,
+    max_side: usize,
+    min_side: usize,
+    other: &mut [u32],
+    heap: &mut std::collections::BinaryHeap<(i64, u32)>,
+    moved: &mut [bool],
+) {
+    let from = 2 - into;
+    let count = |part: &[u32], v: usize| g.neighbours(v).iter().filter(|&&w| part[w as usize] == from).count() as u32;
+    heap.clear();
+    for v in 0..part.len() {
+        if part[v] == 1 {
+            other[v] = count(part, v);
+            heap.push((1 - other[v] as i64, v as u32));
+        }
+    }
+    // (the vertex moved, where its pulled neighbours start in `pulled`)
+    let mut moves: Vec<(u32, usize)> = Vec::new();
+    let mut pulled: Vec<u32> = Vec::new();
+    let cost = |size: &[usize; 3]| size[1] as f64 / (size[0] as f64 * size[2] as f64);
+    let (mut best, mut best_len) = (cost(size), 0usize);
+    while let Some((gain, v)) = heap.pop() {
+        let v = v as usize;
+        if part[v] != 1 || moved[v] || gain != 1 - other[v] as i64 {
+            continue;
+        }
+        if size[into as usize] + 1 > max_side {
+            break;
+        }
+        if size[from as usize] < min_side + other[v] as usize {
+            continue;
+        }
+        part[v] = into;
+        moved[v] = true;
+        size[1] -= 1;
+        size[into as usize] += 1;
+        moves.push((v as u32, pulled.len()));
+        for &w in g.neighbours(v) {
+            let w = w as usize;
+            if part[w] != from {
+                continue;
+            }
+            part[w] = 1;
+            size[from as usize] -= 1;
+            size[1] += 1;
+            pulled.push(w as u32);
+            other[w] = count(part, w);
+            heap.push((1 - other[w] as i64, w as u32));
+            for &z in g.neighbours(w) {
+                let z = z as usize;
+                if part[z] == 1 && !moved[z] && z != w {
+                    other[z] -= 1;
+                    heap.push((1 - other[z] as i64, z as u32));
+                }
+            }
+        }
+        if cost(size) < best {
+            (best, best_len) = (cost(size), moves.len());
+        } else if moves.len() - best_len >= FM_PATIENCE_MIN + part.len() / FM_PATIENCE_PER {
+            break;
+        }
+    }
+    // Undo the moves after the best prefix; clear `moved`.
+    for (k, &(v, at)) in moves.iter().enumerate().rev() {
+        let end = moves.get(k + 1).map_or(pulled.len(), |m| m.1);
+        if k >= best_len {
+            for &w in &pulled[at..end] {
+                part[w as usize] = from;
+                size[from as usize] += 1;
+                size[1] -= 1;
+            }
+            part[v as usize] = 1;
+            size[into as usize] -= 1;
+            size[1] += 1;
+        }
+        moved[v as usize] = false;
+    }
 }
 
 /// A leaf's order by faer's AMD on its own graph (its vertices as given where AMD fails, which
@@ -478,6 +616,33 @@ mod tests {
             let nb: Vec<u32> = g.neighbours(v).iter().map(|&w| part[w as usize]).collect();
             assert!(nb.contains(&0) && nb.contains(&2), "separator vertex {v} touches {nb:?}");
         }
+    }
+
+    #[test]
+    fn refinement_straightens_a_staircase_separator_and_keeps_the_sides_apart() {
+        // A 60 x 200 grid cut by a staircase (row i at column 60 + 2i, with what joins the rows):
+        // about 120 vertices, where a straight line across the 60 rows separates it too.
+        let (a, b) = (60usize, 200usize);
+        let (n, cp, ri) = grid(a, b, 1);
+        let g = Piece::whole(n, &cp, &ri);
+        let mut part: Vec<u32> = (0..n).map(|v| (v % b).cmp(&(60 + 2 * (v / b))) as i32 as u32 + 1).collect();
+        for v in 0..n {
+            for &w in g.neighbours(v) {
+                if part[v] == 0 && part[w as usize] == 2 {
+                    part[w as usize] = 1;
+                }
+            }
+        }
+        let seps = |part: &[u32]| part.iter().filter(|&&p| p == 1).count();
+        let apart = |part: &[u32]| (0..n).all(|v| g.neighbours(v).iter().all(|&w| part[v] + part[w as usize] != 2 || part[v] == 1));
+        let before = seps(&part);
+        assert!(apart(&part) && before >= 110, "the staircase: {before} vertices");
+        refine(&g, &mut part);
+        let after = seps(&part);
+        assert!(apart(&part), "an edge joins the two sides after the refinement");
+        let side = |p: u32| part.iter().filter(|&&x| x == p).count();
+        assert!(side(0).min(side(2)) * 100 >= MIN_SIDE * n, "sides of {} and {}", side(0), side(2));
+        assert!(after <= 70, "the refined separator has {after} vertices (the staircase {before}, a straight line 60)");
     }
 
     #[test]
