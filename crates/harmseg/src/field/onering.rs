@@ -160,8 +160,9 @@ impl OneRingSolver {
         let mu = d.iter().sum::<f64>() / n.max(1) as f64;
         let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
         progress.stage("ordering", 0.0)?;
-        // From DISSECTION_FROM vertices nested dissection on both threads (0.5 s at 885k, and a
-        // factor of 25 G multiply-adds) rather than AMD (1.5 s, 57 G): docs/BENCHMARKS.md.
+        // From DISSECTION_FROM vertices nested dissection on both threads (0.5-1.2 s at 885k,
+        // and a factor of 16.6 G multiply-adds) rather than AMD (1.5-2.0 s, 57 G):
+        // docs/BENCHMARKS.md.
         let nd = (n >= super::ordering::DISSECTION_FROM)
             .then(|| super::ordering::dissection_then_amd(n, &col_ptr, &row_idx, super::ordering::SOLVER_LEAF));
         let ordering = match &nd {
