@@ -304,8 +304,8 @@ fn bisect(g: &Piece, mut level: Vec<u32>, mut queue: Vec<u32>) -> Option<Vec<u32
 }
 
 /// Pieces at least this large refine their separator ([`refine`]). At 885k vertices refining
-/// every separator gave 60.4M factor entries, from 10,000 vertices 62.5M, from 50,000 64.1M,
-/// never 69.2M; the small pieces' passes cost more ordering time than they save
+/// every separator gave 60.4M factor entries, from 10,000 vertices 62.5M, from 50,000 64.1M and
+/// none 69.2M; the small pieces' passes cost more ordering time than they save
 /// (docs/BENCHMARKS.md, "The dissection's separators refined").
 const FM_FROM: usize = 10_000;
 /// A refinement pass gives up after `FM_PATIENCE_MIN + n / FM_PATIENCE_PER` moves (a piece of
