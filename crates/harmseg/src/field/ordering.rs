@@ -406,7 +406,7 @@ fn pass(
             heap.push((1 - other[w] as i64, w as u32));
             for &z in g.neighbours(w) {
                 let z = z as usize;
-                if part[z] == 1 && !moved[z] && z != w {
+                if part[z] == 1 && !moved[z] {
                     other[z] -= 1;
                     heap.push((1 - other[z] as i64, z as u32));
                 }
