@@ -44,11 +44,10 @@
 //! ("Side marks").
 
 use super::boundary::{min_cut, BoundaryGraph};
-use crate::mesh::{Mesh, MinItem, NO_FACE, cross, dot, norm, sub};
+use crate::mesh::{Mesh, RadixHeap, NO_FACE, cross, dot, norm, sub};
 use crate::error::{HarmsegError, Result};
 use super::marks::CutInput;
 use rayon::prelude::*;
-use std::collections::BinaryHeap;
 
 /// The snapping cut's parameters (the fields of [`crate::Boundary::Snap`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -113,9 +112,10 @@ pub(crate) struct FaceGraph {
     area: Vec<f64>,
     /// Interior edges.
     edges: Vec<FaceEdge>,
-    /// CSR of each face's interior edges (indices into `edges`, increasing).
+    /// CSR of each face's interior edges: `(the face across, the edge's index into `edges`)`,
+    /// by increasing edge. The face across is kept so that a walk over the faces reads no edge.
     offs: Vec<usize>,
-    adj: Vec<u32>,
+    adj: Vec<[u32; 2]>,
     /// Every face once, in breadth-first order across the interior edges (each component from its
     /// first face). The cut numbers its free faces in this order, so neighbours get near ids and
     /// the max flow's arrays are read close together: at 1.77M faces its time halved against
@@ -183,12 +183,12 @@ impl FaceGraph {
             offs[i + 1] += offs[i];
         }
         let mut fill = offs.clone();
-        let mut adj = vec![0u32; offs[m]];
+        let mut adj = vec![[0u32; 2]; offs[m]];
         for (i, e) in edges.iter().enumerate() {
             let (f, g) = (e.f as usize, e.g as usize);
-            adj[fill[f]] = i as u32;
+            adj[fill[f]] = [e.g, i as u32];
             fill[f] += 1;
-            adj[fill[g]] = i as u32;
+            adj[fill[g]] = [e.f, i as u32];
             fill[g] += 1;
         }
         let mut g = FaceGraph { area, edges, offs, adj, order: Vec::new() };
@@ -204,9 +204,9 @@ impl FaceGraph {
             while head < order.len() {
                 let f = order[head] as usize;
                 head += 1;
-                for (h, _) in g.around(f) {
-                    if !std::mem::replace(&mut seen[h], true) {
-                        order.push(h as u32);
+                for &[h, _] in &g.adj[g.offs[f]..g.offs[f + 1]] {
+                    if !std::mem::replace(&mut seen[h as usize], true) {
+                        order.push(h);
                     }
                 }
             }
@@ -217,15 +217,12 @@ impl FaceGraph {
 
     /// Approximate heap size in bytes.
     pub(crate) fn bytes(&self) -> usize {
-        self.area.len() * (8 + 8 + 4) + self.edges.len() * (std::mem::size_of::<FaceEdge>() + 8)
+        self.area.len() * (8 + 8 + 4) + self.edges.len() * (std::mem::size_of::<FaceEdge>() + 16)
     }
 
     /// The faces next to `f`, with the interior edge between them.
     fn around(&self, f: usize) -> impl Iterator<Item = (usize, &FaceEdge)> + '_ {
-        self.adj[self.offs[f]..self.offs[f + 1]].iter().map(move |&i| {
-            let e = &self.edges[i as usize];
-            (if e.f as usize == f { e.g as usize } else { e.f as usize }, e)
-        })
+        self.adj[self.offs[f]..self.offs[f + 1]].iter().map(move |&[h, i]| (h as usize, &self.edges[i as usize]))
     }
 
     /// Multi-source Dijkstra between face centroids; a step across a concave edge is `1 + wall *
@@ -244,13 +241,17 @@ impl FaceGraph {
         if until.is_some() && left == 0 {
             return d;
         }
-        let mut heap = BinaryHeap::new();
+        let mut heap = RadixHeap::default();
         for &s in sources {
             d[s] = 0.0;
-            heap.push(MinItem(0.0, s));
+            heap.push(0.0, s);
         }
-        while let Some(MinItem(dx, x)) = heap.pop() {
-            if dx > d[x] || dx > limit {
+        // The radix heap pops in increasing distance: past `limit`, every later entry is too.
+        while let Some((dx, x)) = heap.pop() {
+            if dx > limit {
+                break;
+            }
+            if dx > d[x] {
                 continue;
             }
             if until.is_some() && wanted[x] {
@@ -264,7 +265,7 @@ impl FaceGraph {
                 let nd = dx + e.step * (1.0 + wall * e.concave);
                 if nd < d[y] {
                     d[y] = nd;
-                    heap.push(MinItem(nd, y));
+                    heap.push(nd, y);
                 }
             }
         }

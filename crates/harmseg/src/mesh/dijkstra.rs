@@ -8,7 +8,7 @@ use std::collections::BinaryHeap;
 /// A heap entry `(distance, vertex)`; `BinaryHeap` pops the smallest distance first, ties by the
 /// smaller vertex id (the rule of docs/CHOICES.md).
 #[derive(PartialEq)]
-pub(crate) struct MinItem(pub f64, pub usize);
+struct MinItem(f64, usize);
 impl Eq for MinItem {}
 impl PartialOrd for MinItem {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
@@ -95,13 +95,14 @@ fn run_to(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) {
             bound = bound.min(dx + 1e-9 * (dx + h(a)));
             continue;
         }
-        relax(mesh, x, dx, None, ws, &mut heap, |nd, y| nd + h(y));
+        relax(mesh, x, dx, None, ws, |nd, y| heap.push(MinItem(nd + h(y), y)));
     }
 }
 
 /// The edges of `x` (reached at `dx`): a neighbour (of those `allowed`) now reached shorter gets
-/// `x` as its predecessor and goes on the heap at `key(distance, neighbour)`. Shared by Dijkstra
-/// (the key is the distance) and the A* search.
+/// `x` as its predecessor and is handed to `push(distance, neighbour)` for the queue. Shared by
+/// Dijkstra (its radix heap, keyed by the distance) and the A* search (its binary heap, keyed by
+/// the distance plus the heuristic).
 #[inline(always)]
 fn relax(
     mesh: &Mesh,
@@ -109,8 +110,7 @@ fn relax(
     dx: f64,
     allowed: Option<&[bool]>,
     ws: &mut Workspace,
-    heap: &mut BinaryHeap<MinItem>,
-    key: impl Fn(f64, usize) -> f64,
+    mut push: impl FnMut(f64, usize),
 ) {
     let v = mesh.vertices();
     for &y in mesh.neighbours(x) {
@@ -124,7 +124,7 @@ fn relax(
             }
             ws.d[y] = nd;
             ws.pred[y] = x;
-            heap.push(MinItem(key(nd, y), y));
+            push(nd, y);
         }
     }
 }
@@ -188,19 +188,97 @@ fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>) -> (Vec<f64>
     (ws.d, ws.pred)
 }
 
-/// [`search`] into `ws` (reset), recording the vertices it reaches.
+/// [`search`] into `ws` (reset), recording the vertices it reaches. Its queue is a
+/// [`RadixHeap`], which pops in the same `(distance, vertex)` order as [`MinItem`]'s heap.
 fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, ws: &mut Workspace) {
-    let mut heap = BinaryHeap::new();
+    let mut heap = RadixHeap::default();
     for &s in sources {
         ws.d[s] = 0.0;
         ws.touched.push(s);
-        heap.push(MinItem(0.0, s));
+        heap.push(0.0, s);
     }
-    while let Some(MinItem(dx, x)) = heap.pop() {
+    while let Some((dx, x)) = heap.pop() {
         if dx > ws.d[x] {
             continue;
         }
-        relax(mesh, x, dx, allowed, ws, &mut heap, |nd, _| nd);
+        relax(mesh, x, dx, allowed, ws, |nd, y| heap.push(nd, y));
+    }
+}
+
+/// A monotone priority queue of `(distance, vertex)` for Dijkstra's searches over a whole mesh
+/// (a radix heap, Ahuja et al. 1990): each entry is one 128-bit key, the distance's bits (which
+/// order as the non-negative distances do) above the vertex id, kept in the bucket of the highest
+/// bit in which it differs from the last key popped. It pops in the order of [`MinItem`]'s
+/// `BinaryHeap`, smallest distance first, ties by the smaller vertex, at a fraction of the cost
+/// of a binary heap: an entry moves down a few buckets instead of sifting through `log n` levels.
+///
+/// Dijkstra pushes no key below the last popped one, but rounding can: a distance that an edge
+/// too short to change it leaves equal to the current one, at a smaller vertex. Such keys wait in
+/// a binary heap of their own, `below`, and go first, as in one binary heap.
+#[derive(Default)]
+pub(crate) struct RadixHeap {
+    last: u128,
+    buckets: Vec<Vec<u128>>,
+    len: usize,
+    below: BinaryHeap<std::cmp::Reverse<u128>>,
+}
+
+impl RadixHeap {
+    fn key(d: f64, v: usize) -> u128 {
+        debug_assert!(d >= 0.0);
+        (u128::from(d.to_bits()) << 64) | v as u128
+    }
+
+    /// The bucket of a key at or above the last popped one.
+    fn bucket(&self, k: u128) -> usize {
+        128 - (k ^ self.last).leading_zeros() as usize
+    }
+
+    fn split(k: u128) -> (f64, usize) {
+        (f64::from_bits((k >> 64) as u64), k as u64 as usize)
+    }
+
+    pub(crate) fn push(&mut self, d: f64, v: usize) {
+        if self.buckets.is_empty() {
+            self.buckets = vec![Vec::new(); 129];
+        }
+        let k = Self::key(d, v);
+        if k < self.last {
+            self.below.push(std::cmp::Reverse(k));
+            return;
+        }
+        let b = self.bucket(k);
+        self.buckets[b].push(k);
+        self.len += 1;
+    }
+
+    pub(crate) fn pop(&mut self) -> Option<(f64, usize)> {
+        if let Some(std::cmp::Reverse(k)) = self.below.pop() {
+            return Some(Self::split(k));
+        }
+        if self.len == 0 {
+            return None;
+        }
+        if self.buckets[0].is_empty() {
+            // The first non-empty bucket holds the smallest key: it becomes the last, and the
+            // bucket's entries move to lower buckets (each below the one it left).
+            let i = self.buckets.iter().position(|b| !b.is_empty()).expect("len > 0");
+            let moved = std::mem::take(&mut self.buckets[i]);
+            self.last = *moved.iter().min().expect("non-empty");
+            for &k in &moved {
+                let b = self.bucket(k);
+                self.buckets[b].push(k);
+            }
+            // Keep the allocation for the bucket's next entries.
+            let mut moved = moved;
+            moved.clear();
+            if self.buckets[i].is_empty() {
+                self.buckets[i] = moved;
+            }
+        }
+        let k = self.buckets[0].pop().expect("bucket 0 holds the smallest key");
+        self.len -= 1;
+        Some(Self::split(k))
     }
 }
 
@@ -284,5 +362,66 @@ mod tests {
         // A workspace of another mesh's size is rebuilt, not indexed out of range.
         let small = grid_plane(2, 2, 1.0, 1.0);
         assert_eq!(shortest_path_in(&small, 0, 8, &mut ws).map(|p| p.len()), Some(3));
+    }
+
+    /// The multi-source search with `MinItem`'s binary heap, as it was before the radix heap.
+    fn binary_heap_search(m: &Mesh, sources: &[usize]) -> (Vec<f64>, Vec<usize>) {
+        let mut ws = Workspace::new(m.n_vertices());
+        let mut heap = BinaryHeap::new();
+        for &s in sources {
+            ws.d[s] = 0.0;
+            heap.push(MinItem(0.0, s));
+        }
+        while let Some(MinItem(dx, x)) = heap.pop() {
+            if dx > ws.d[x] {
+                continue;
+            }
+            relax(m, x, dx, None, &mut ws, |nd, y| heap.push(MinItem(nd, y)));
+        }
+        (ws.d, ws.pred)
+    }
+
+    #[test]
+    fn the_radix_heap_pops_in_the_binary_heaps_order() {
+        // Dijkstra-like traffic: every push at or above the last pop, many equal distances
+        // (ties go by the vertex), the same entry pushed twice, and zero.
+        let mut radix = RadixHeap::default();
+        let mut binary = BinaryHeap::new();
+        let mut last = 0.0f64;
+        let mut popped = Vec::new();
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as usize
+        };
+        for step in 0..20_000 {
+            if step % 3 != 2 || binary.is_empty() {
+                let (d, v) = (last + [0.0, 0.25, 0.5, 1.0 / 3.0, 1e-300][next() % 5] * (next() % 4) as f64, next() % 500);
+                radix.push(d, v);
+                binary.push(MinItem(d, v));
+            } else {
+                let MinItem(d, v) = binary.pop().unwrap();
+                assert_eq!(radix.pop(), Some((d, v)), "pop {step}");
+                last = d;
+                popped.push((d, v));
+            }
+        }
+        while let Some(MinItem(d, v)) = binary.pop() {
+            assert_eq!(radix.pop(), Some((d, v)));
+        }
+        assert_eq!(radix.pop(), None);
+        assert!(popped.windows(2).any(|w| w[0].0 == w[1].0 && w[0].1 < w[1].1), "the traffic should tie");
+    }
+
+    #[test]
+    fn the_radix_heaps_search_matches_the_binary_heaps_on_meshes_with_ties() {
+        // A regular grid ties often; its sources in several places, as the proxy's seeds are.
+        let grid = midpoint_subdivide(&midpoint_subdivide(&grid_plane(12, 9, 2.0, 1.5)));
+        let n = grid.n_vertices();
+        let sources: Vec<usize> = (0..n).step_by(37).collect();
+        let want = binary_heap_search(&grid, &sources);
+        assert_eq!(search(&grid, &sources, None), want);
+        let one = binary_heap_search(&grid, &[n / 2]);
+        assert_eq!(search(&grid, &[n / 2], None), one);
     }
 }

@@ -17,5 +17,5 @@ pub use origin::{LoadOptions, Origin, RepairReport, NONE};
 pub use repair::{repair, COLLAPSE_RATIO};
 pub use topology::{face_areas, norm_of, Mesh, NO_FACE};
 pub(crate) use topology::{cross, dot, norm, sub};
-pub(crate) use dijkstra::{distances, nearest_source, shortest_path_in, MinItem, Workspace};
+pub(crate) use dijkstra::{distances, nearest_source, shortest_path_in, RadixHeap, Workspace};
 pub(crate) use part::{mesh_bytes, PartKey, Region};
