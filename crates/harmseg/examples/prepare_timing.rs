@@ -3,6 +3,9 @@
 //! the Segmenter's `prepare` (both, on two threads), ROUNDS times each.
 //!
 //!     cargo run --release -p harmseg --example prepare_timing -- MESH.off [ROUNDS]
+//!
+//! With `PROXY_ONLY=1`, only the proxy's clustering, ROUNDS times (its own stage, shorter to
+//! repeat).
 
 use harmseg::field::{OneRingSolver, Proxy};
 use harmseg::{Mesh, Params, Progress, Segmenter};
@@ -20,6 +23,14 @@ fn main() -> harmseg::Result<()> {
     let t = Instant::now();
     let mesh = Arc::new(Mesh::load(path)?);
     println!("mesh {path}: {} vertices, load {:.0} ms", mesh.n_vertices(), t.elapsed().as_secs_f64() * 1e3);
+    if std::env::var("PROXY_ONLY").is_ok_and(|v| v == "1") {
+        for r in 0..rounds {
+            let t = Instant::now();
+            let p = Proxy::build(&mesh, harmseg::field::proxy::PROXY_VERTICES)?;
+            println!("round {r}: proxy clustering {:.0} ms ({} vertices)", t.elapsed().as_secs_f64() * 1e3, p.mesh().n_vertices());
+        }
+        return Ok(());
+    }
     for r in 0..rounds {
         let t0 = Instant::now();
         let log = Mutex::new(Vec::<(String, f64)>::new());
