@@ -503,7 +503,8 @@ impl Mesh {
     }
     /// The face across each of every face's edges ([`NO_FACE_32`] on a boundary), built once.
     /// Face ids fit in `u32`: 2^32 faces would take 96 GiB for their corners alone.
-    fn face_adjacency(&self) -> &[[u32; 3]] {
+    /// `Segmenter::prepare` builds it beside the factor, for the flood that ends each cut.
+    pub(crate) fn face_adjacency(&self) -> &[[u32; 3]] {
         self.face_adjacency.get_or_init(|| {
             (0..self.faces.len())
                 .map(|f| {
@@ -523,8 +524,45 @@ impl Mesh {
     }
     /// The edge-connected pieces of every label's faces (`labels`: one per face), each as its
     /// sorted faces, in the order of their lowest face: the parts' pieces in one pass.
+    ///
+    /// A union-find over the edges, in their order (each set's root is its lowest face), then
+    /// one pass over the faces, which fills each piece in increasing order: no flood and no sort.
+    /// At 885k vertices with one label: 51-68 ms, against 177-215 ms by the flood (once the flood's
+    /// face adjacency was built; 309-365 ms with it).
+    ///
+    /// # Panics
+    /// If `labels` has fewer entries than the mesh has faces.
     pub fn label_pieces(&self, labels: &[usize]) -> Vec<Vec<usize>> {
-        self.pieces_joined(|_| true, |f, g| labels[f] == labels[g])
+        let m = self.faces.len();
+        assert!(labels.len() >= m, "label_pieces: {} labels for {m} faces", labels.len());
+        let mut parent: Vec<u32> = (0..m as u32).collect();
+        fn root(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                let up = parent[parent[x as usize] as usize];
+                parent[x as usize] = up;
+                x = up;
+            }
+            x
+        }
+        for &[f, g] in &self.edge_faces {
+            if g != NO_FACE && labels[f] == labels[g] {
+                let (a, b) = (root(&mut parent, f as u32), root(&mut parent, g as u32));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+        let mut piece_of = vec![u32::MAX; m];
+        let mut out: Vec<Vec<usize>> = Vec::new();
+        for f in 0..m {
+            let r = root(&mut parent, f as u32) as usize;
+            if piece_of[r] == u32::MAX {
+                piece_of[r] = out.len() as u32;
+                out.push(Vec::new());
+            }
+            out[piece_of[r] as usize].push(f);
+        }
+        out
     }
     fn pieces_joined(&self, set: impl Fn(usize) -> bool, join: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
         let mut seen = vec![false; self.faces.len()];
@@ -805,6 +843,38 @@ mod tests {
             }
         }
         reached
+    }
+
+    #[test]
+    fn label_pieces_by_union_find_are_the_floods_pieces() {
+        // Two components (a plane and a tube side by side), labellings from one label to
+        // scattered ones: many pieces per label, pieces of one label on both components.
+        let (a, b) = (grid_plane(30, 20, 3.0, 2.0), tube(24, 30, 3.0, true, |_| 1.0));
+        let mut vs = a.vertices().to_vec();
+        let off = vs.len();
+        vs.extend(b.vertices().iter().map(|p| [p[0] + 10.0, p[1], p[2]]));
+        let mut fs = a.faces().to_vec();
+        fs.extend(b.faces().iter().map(|t| t.map(|v| v + off)));
+        let m = Mesh::new(vs, fs).unwrap();
+        assert_eq!(m.n_components(), 2);
+        let nf = m.n_faces();
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut most = 0;
+        for k in [1u64, 2, 3, 7] {
+            // Blocks of faces share a label, so pieces are larger than one face.
+            let labels: Vec<usize> = (0..nf).map(|f| ((f / 37) as u64 * 7 + next() % 2) as usize % k as usize).collect();
+            let want = m.pieces_joined(|_| true, |f, g| labels[f] == labels[g]);
+            assert_eq!(m.label_pieces(&labels), want, "{k} labels");
+            most = most.max(want.len());
+        }
+        assert!(most > 20, "the labellings should make many pieces, at most {most}");
+        assert_eq!(m.label_pieces(&vec![4; nf]).len(), 2, "one label: the components");
     }
 
     #[test]

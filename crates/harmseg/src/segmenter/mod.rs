@@ -465,8 +465,9 @@ impl Segmenter {
             && !matches!(self.cache.get(&pkey), Some(Cached::Proxy(_)))
             && !matches!(self.cache.get(&okey), Some(Cached::OneRing(_)));
         if both {
-            // The proxy builds quietly: the bar follows the exact factor's stages. The snapping
-            // cut's face graph follows the proxy on its thread, while the factor is ordered.
+            // The proxy builds quietly: the bar follows the exact factor's stages. The face
+            // adjacency and the snapping cut's face graph follow the proxy on its thread, while
+            // the factor is ordered.
             let quiet = |_: &str, _: f32| {};
             let proxy_progress = Progress { report: &quiet, cancel: progress.cancel };
             let (mesh, size) = (&region.mesh, self.proxy_vertices);
@@ -475,6 +476,9 @@ impl Segmenter {
             let ((proxy, face_graph), one_ring) = rayon::join(
                 || {
                     let proxy = build_proxy(mesh, size, kind, formulation, &proxy_progress);
+                    // The flood that ends each cut walks the face adjacency: built here, where
+                    // the thread has time to spare, not in the first stroke.
+                    let _ = mesh.face_adjacency();
                     (proxy, (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh))))
                 },
                 || OneRingSolver::with_progress(mesh, kind, progress),
