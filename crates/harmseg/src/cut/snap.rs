@@ -112,8 +112,8 @@ pub(crate) struct FaceGraph {
     area: Vec<f64>,
     /// Interior edges.
     edges: Vec<FaceEdge>,
-    /// CSR of each face's interior edges: `(the face across, the edge's index into `edges`)`,
-    /// by increasing edge. The face across is kept so that a walk over the faces reads no edge.
+    /// CSR of each face's interior edges, as `[face across, index into edges]` by increasing
+    /// edge: with the face across at hand, a walk over the faces reads no edge.
     offs: Vec<usize>,
     adj: Vec<[u32; 2]>,
     /// Every face once, in breadth-first order across the interior edges (each component from its
