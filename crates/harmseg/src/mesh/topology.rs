@@ -446,21 +446,13 @@ impl Mesh {
         let adj = self.face_adjacency();
         let ins: Vec<bool> = (0..m).map(&inside).collect();
         let mut parent: Vec<u32> = (0..m as u32).collect();
-        fn find(parent: &mut [u32], mut x: u32) -> u32 {
-            while parent[x as usize] != x {
-                let up = parent[parent[x as usize] as usize];
-                parent[x as usize] = up;
-                x = up;
-            }
-            x
-        }
         for f in 0..m {
             if !ins[f] {
                 continue;
             }
             for &g in &adj[f] {
                 if g != NO_FACE_32 && (g as usize) < f && ins[g as usize] {
-                    let (a, b) = (find(&mut parent, f as u32), find(&mut parent, g));
+                    let (a, b) = (union_root(&mut parent, f as u32), union_root(&mut parent, g));
                     if a != b {
                         let (lo, hi) = (a.min(b), a.max(b));
                         parent[hi as usize] = lo;
@@ -471,11 +463,11 @@ impl Mesh {
         let mut keep = vec![false; m];
         for f in seeds {
             if ins[f] {
-                let r = find(&mut parent, f as u32);
+                let r = union_root(&mut parent, f as u32);
                 keep[r as usize] = true;
             }
         }
-        (0..m).map(|f| ins[f] && keep[find(&mut parent, f as u32) as usize]).collect()
+        (0..m).map(|f| ins[f] && keep[union_root(&mut parent, f as u32) as usize]).collect()
     }
 
     /// [`Mesh::flood_faces`] breadth first from the seeds, as it runs below
@@ -536,17 +528,9 @@ impl Mesh {
         let m = self.faces.len();
         assert!(labels.len() >= m, "label_pieces: {} labels for {m} faces", labels.len());
         let mut parent: Vec<u32> = (0..m as u32).collect();
-        fn root(parent: &mut [u32], mut x: u32) -> u32 {
-            while parent[x as usize] != x {
-                let up = parent[parent[x as usize] as usize];
-                parent[x as usize] = up;
-                x = up;
-            }
-            x
-        }
         for &[f, g] in &self.edge_faces {
             if g != NO_FACE && labels[f] == labels[g] {
-                let (a, b) = (root(&mut parent, f as u32), root(&mut parent, g as u32));
+                let (a, b) = (union_root(&mut parent, f as u32), union_root(&mut parent, g as u32));
                 if a != b {
                     parent[a.max(b) as usize] = a.min(b);
                 }
@@ -555,7 +539,7 @@ impl Mesh {
         let mut piece_of = vec![u32::MAX; m];
         let mut out: Vec<Vec<usize>> = Vec::new();
         for f in 0..m {
-            let r = root(&mut parent, f as u32) as usize;
+            let r = union_root(&mut parent, f as u32) as usize;
             if piece_of[r] == u32::MAX {
                 piece_of[r] = out.len() as u32;
                 out.push(Vec::new());
@@ -819,6 +803,17 @@ pub(crate) fn bucketed<T: Ord + Copy + Default, I: Iterator<Item = (usize, T)>>(
     (start, out)
 }
 
+/// The root of `x` in a union-find forest over faces (`parent[r] == r` at a root), halving the
+/// path on the way: shared by the flood and the parts' pieces.
+fn union_root(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let up = parent[parent[x as usize] as usize];
+        parent[x as usize] = up;
+        x = up;
+    }
+    x
+}
+
 #[cfg(test)]
 mod tests {
     use crate::mesh::shapes::{grid_plane, tube};
@@ -845,6 +840,16 @@ mod tests {
         reached
     }
 
+    /// A xorshift generator from `state`: the tests' random masks and labels.
+    fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+
     #[test]
     fn label_pieces_by_union_find_are_the_floods_pieces() {
         // Two components (a plane and a tube side by side), labellings from one label to
@@ -858,13 +863,7 @@ mod tests {
         let m = Mesh::new(vs, fs).unwrap();
         assert_eq!(m.n_components(), 2);
         let nf = m.n_faces();
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         let mut most = 0;
         for k in [1u64, 2, 3, 7] {
             // Blocks of faces share a label, so pieces are larger than one face.
@@ -884,13 +883,7 @@ mod tests {
         // The third is large enough for the union-find flood (the others take the search).
         let meshes = [grid_plane(30, 20, 3.0, 2.0), tube(24, 30, 3.0, true, |_| 1.0), grid_plane(260, 220, 26.0, 22.0)];
         assert!(meshes[1].n_faces() < super::FLOOD_BY_UNION_FROM && meshes[2].n_faces() >= super::FLOOD_BY_UNION_FROM);
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
         let mut pieces_seen = 0;
         for m in &meshes {
             let nf = m.n_faces();
