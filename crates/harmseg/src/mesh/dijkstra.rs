@@ -261,20 +261,17 @@ impl RadixHeap {
         }
         if self.buckets[0].is_empty() {
             // The first non-empty bucket holds the smallest key: it becomes the last, and the
-            // bucket's entries move to lower buckets (each below the one it left).
+            // bucket's entries move to lower buckets (each below the one it left, so bucket `i`
+            // is left empty and gets its allocation back).
             let i = self.buckets.iter().position(|b| !b.is_empty()).expect("len > 0");
-            let moved = std::mem::take(&mut self.buckets[i]);
+            let mut moved = std::mem::take(&mut self.buckets[i]);
             self.last = *moved.iter().min().expect("non-empty");
             for &k in &moved {
                 let b = self.bucket(k);
                 self.buckets[b].push(k);
             }
-            // Keep the allocation for the bucket's next entries.
-            let mut moved = moved;
             moved.clear();
-            if self.buckets[i].is_empty() {
-                self.buckets[i] = moved;
-            }
+            self.buckets[i] = moved;
         }
         let k = self.buckets[0].pop().expect("bucket 0 holds the smallest key");
         self.len -= 1;
