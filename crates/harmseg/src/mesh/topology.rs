@@ -452,11 +452,7 @@ impl Mesh {
             }
             for &g in &adj[f] {
                 if g != NO_FACE_32 && (g as usize) < f && ins[g as usize] {
-                    let (a, b) = (union_root(&mut parent, f as u32), union_root(&mut parent, g));
-                    if a != b {
-                        let (lo, hi) = (a.min(b), a.max(b));
-                        parent[hi as usize] = lo;
-                    }
+                    union(&mut parent, f as u32, g);
                 }
             }
         }
@@ -530,10 +526,7 @@ impl Mesh {
         let mut parent: Vec<u32> = (0..m as u32).collect();
         for &[f, g] in &self.edge_faces {
             if g != NO_FACE && labels[f] == labels[g] {
-                let (a, b) = (union_root(&mut parent, f as u32), union_root(&mut parent, g as u32));
-                if a != b {
-                    parent[a.max(b) as usize] = a.min(b);
-                }
+                union(&mut parent, f as u32, g as u32);
             }
         }
         let mut piece_of = vec![u32::MAX; m];
@@ -812,6 +805,15 @@ fn union_root(parent: &mut [u32], mut x: u32) -> u32 {
         x = up;
     }
     x
+}
+
+/// Joins the sets of `a` and `b`, the larger root under the smaller, so that every set's root
+/// stays its lowest face.
+fn union(parent: &mut [u32], a: u32, b: u32) {
+    let (ra, rb) = (union_root(parent, a), union_root(parent, b));
+    if ra != rb {
+        parent[ra.max(rb) as usize] = ra.min(rb);
+    }
 }
 
 #[cfg(test)]
