@@ -79,3 +79,52 @@ def test_trimesh_round_trip():
     np.testing.assert_array_equal(back.face_attributes["label"], s.labels)
     with pytest.raises(hs.HarmsegError):
         m.to_trimesh([0, 1])
+
+
+def _space_order(V):
+    """numpy reference of the order harmseg gives the vertices of a large clean file: each
+    coordinate quantized to 21 bits in the bounding box's largest side, the bits interleaved
+    (x lowest), ties by id."""
+    lo = V.min(axis=0)
+    scale = ((1 << 21) - 1) / (V.max(axis=0) - lo).max()
+    q = ((V - lo) * scale).astype(np.uint64)
+    code = np.zeros(len(V), dtype=np.uint64)
+    for b in range(21):
+        for a in range(3):
+            code |= ((q[:, a] >> np.uint64(b)) & np.uint64(1)) << np.uint64(3 * b + a)
+    return np.lexsort((np.arange(len(V)), code))
+
+
+def test_a_large_clean_file_is_renumbered_along_space_and_cuts_the_same(tmp_path):
+    V, F = meshes.tube(320, 330)
+    V[:, :2] *= (1.0 - 0.5 * np.exp(-((V[:, 2] - 2.0) ** 2)))[:, None]  # a waist to cut at
+    rng = np.random.default_rng(7)
+    perm = rng.permutation(len(V))
+    new_id = np.empty(len(V), dtype=np.int64)
+    new_id[perm] = np.arange(len(V))
+    Vs, Fs = V[perm], new_id[F][rng.permutation(len(F))]
+    assert len(Vs) >= 100_000
+    path = tmp_path / "tube.off"
+    hs.Mesh(Vs, Fs).save(path)
+    m = hs.Mesh.load(path)
+    # The file's arrays and ids, nothing repaired; the method runs on the renumbered mesh.
+    np.testing.assert_array_equal(m.vertices, Vs)
+    np.testing.assert_array_equal(m.faces, Fs)
+    assert all(v == 0 for k, v in m.repairs.items() if k != "components")
+    order = m.repaired_to_file_vertex
+    np.testing.assert_array_equal(order, _space_order(Vs))
+    np.testing.assert_array_equal(m.file_to_repaired_vertex[order], np.arange(len(Vs)))
+    rank = np.empty(len(Vs), dtype=np.int64)
+    rank[order] = np.arange(len(Vs))
+    np.testing.assert_array_equal(m.repaired_to_file_face, np.argsort(rank[Fs].min(axis=1), kind="stable"))
+    np.testing.assert_array_equal(m.repaired.vertices, Vs[order])
+    np.testing.assert_array_equal(m.repaired.faces, rank[Fs[m.repaired_to_file_face]])
+    # A mesh from the same arrays keeps the caller's order; both cut the same file triangles.
+    arrays = hs.Mesh(Vs, Fs)
+    np.testing.assert_array_equal(arrays.repaired_to_file_vertex, np.arange(len(Vs)))
+    stroke = [int(np.argmin(np.abs(Vs[:, 2] - 1.0))), int(np.argmin(np.abs(Vs[:, 2] - 3.0)))]
+    a, b = hs.Segmenter(m).propose([stroke]), hs.Segmenter(arrays).propose([stroke])
+    assert a.chosen == b.chosen
+    np.testing.assert_array_equal(a.labels, b.labels)
+    assert 0.2 < a.labels.mean() < 0.8, "not a cut across the tube"
+    np.testing.assert_allclose(a.field, b.field, atol=1e-9)

@@ -41,7 +41,10 @@ class Mesh:
     ``vertices`` and ``faces`` are the file's own (a k-gon gives k-2 triangles in fan order); every
     label array has one label per file triangle and every stroke names file vertex ids. The method
     runs on ``repaired`` (welded, degenerate and duplicate triangles set aside, non-manifold edges
-    and vertices split, orientation made consistent); ``repairs`` counts what changed.
+    and vertices split, orientation made consistent); ``repairs`` counts what changed. A clean
+    *file* of 100,000 vertices or more is also renumbered along space on load (vertices in Z-curve
+    order, faces by their lowest vertex), so that neighbours lie close in memory; a mesh from
+    arrays keeps the caller's order when nothing needs repair.
     """
 
     def __init__(self, vertices: npt.ArrayLike, faces: npt.ArrayLike, *, strict: bool = False, weld: bool = True) -> None: ...
@@ -78,7 +81,8 @@ class Mesh:
         components."""
     @property
     def repaired(self) -> Mesh:
-        """The repaired mesh (what the method runs on) as a mesh of its own."""
+        """The repaired mesh (what the method runs on, renumbered along space for a large file) as a
+        mesh of its own."""
     @property
     def file_to_repaired_vertex(self) -> npt.NDArray[np.int64]:
         """(n,) the repaired vertex of each file vertex (-1 when dropped; the first copy when split)."""
@@ -468,9 +472,10 @@ def snap_graph(
     list[int], list[float], list[float], list[tuple[int, int, float]], list[bool], list[int], float, list[bool]
 ]:
     """The snapping cut's labelling problem (``harmseg::cut::snap``) and its exact minimum, all in the
-    ids of ``mesh.repaired`` (the file's when nothing was repaired): ``field`` one value per
-    vertex, ``tau`` the level, ``half_width`` the field's doubt in field units (a Segmenter uses
-    ``band / (n_isolines + 1)``), strokes and marks as vertex ids. Returns (free faces,
+    ids of ``mesh.repaired`` (the file's when nothing was repaired and the mesh is not a large file
+    renumbered along space): ``field`` one value per vertex, ``tau`` the level, ``half_width`` the
+    field's doubt in field units (a Segmenter uses ``band / (n_isolines + 1)``), strokes and marks
+    as vertex ids. Returns (free faces,
     cost_start, cost_end, pairs ``(k, l, weight)`` between free faces ``k < l``, the side of every
     face (True: start; free faces hold their field side), the seed faces (around a stroke start
     or an inside mark), the minimum energy of the free faces' graph, the start labels of the free

@@ -119,7 +119,8 @@ impl PyMesh {
         self.inner.repairs().entries().iter().map(|(k, n)| (k.to_string(), *n)).collect()
     }
     /// The repaired mesh (what the method runs on) as a mesh of its own; the mesh itself when
-    /// nothing was repaired.
+    /// nothing was repaired and it was not renumbered along space (a clean file of at least
+    /// 100,000 vertices is).
     #[getter]
     fn repaired(&self) -> PyMesh {
         PyMesh::wrap(self.inner.without_origin())

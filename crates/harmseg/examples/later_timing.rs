@@ -33,14 +33,16 @@ fn main() -> harmseg::Result<()> {
     let mesh = Arc::new(Mesh::load(path)?);
     println!("mesh {path}: {} vertices, load {:.0} ms", mesh.n_vertices(), t.elapsed().as_secs_f64() * 1e3);
     let [s1, _] = bench_strokes(&mesh);
-    let n0 = mesh.n_vertices().min(13826);
-    let vs = &mesh.vertices()[..n0];
+    // In file ids (the first 13,826 are PSB 161's own in its subdivisions), then on the mesh.
+    let n0 = mesh.n_file_vertices().min(13826);
+    let vs = &mesh.file_vertices()[..n0];
+    let on_mesh = |v: usize| mesh.vertex_from_file(v).expect("a file vertex the mesh keeps");
     let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]).map(|x| x / n0 as f64);
     let d2 = |p: &[f64; 3]| (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>();
     let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).total_cmp(&d2(&vs[b]))).unwrap();
     let extreme = |k: usize, sign: f64| (0..n0).max_by(|&a, &b| (sign * vs[a][k]).total_cmp(&(sign * vs[b][k]))).unwrap();
     let later: Vec<Vec<usize>> =
-        [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0)].iter().map(|&(k, s)| vec![centre, extreme(k, s)]).collect();
+        [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0)].iter().map(|&(k, s)| vec![on_mesh(centre), on_mesh(extreme(k, s))]).collect();
 
     let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
     let t = Instant::now();
@@ -51,6 +53,8 @@ fn main() -> harmseg::Result<()> {
     println!("prepared first stroke {:.1} ms (route {:?})", t.elapsed().as_secs_f64() * 1e3, seg.last_route());
     let mut times = Vec::new();
     let mut hash = 0xcbf29ce484222325u64;
+    // The labels in file order and the choices alone: the same whatever order the mesh has.
+    let mut file_hash = 0xcbf29ce484222325u64;
     for r in 0..rounds {
         let mut round = Vec::new();
         for st in &later {
@@ -61,13 +65,15 @@ fn main() -> harmseg::Result<()> {
                 p.field.iter().for_each(|x| fnv(&mut hash, x.to_bits()));
                 p.labels.iter().for_each(|&l| fnv(&mut hash, l as u64));
                 fnv(&mut hash, p.chosen as u64);
+                mesh.labels_to_file(&p.labels).iter().for_each(|&l| fnv(&mut file_hash, l as u64));
+                fnv(&mut file_hash, p.chosen as u64);
             }
         }
         println!("round {r}: {}", round.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(" "));
         times.extend(round);
     }
     println!("later stroke median {:.2} ms over {} ({} rounds of {})", median(times.clone()), times.len(), rounds, later.len());
-    println!("proposal hash {hash:016x}");
+    println!("proposal hash {hash:016x}, file labels and choices {file_hash:016x}");
     // Where a later stroke's time goes.
     println!("stages (ms from the call): {}", stages(&mut seg, &later[0])?);
     println!("peak resident {:.0} MiB", peak_mib());

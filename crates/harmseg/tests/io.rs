@@ -744,3 +744,99 @@ o second\nv 2 0 0\nv 1 0 0\nf -1 -2 3\n";
     assert_eq!((kept.n_vertices(), kept.repairs().non_manifold_vertices, kept.n_components()), (8, 1, 2));
     cleanup(&dir);
 }
+
+/// A capped tube with a waist, of more than 100,000 vertices (where a clean file is renumbered
+/// along space on load), its vertices and faces shuffled as a file may have them.
+fn shuffled_large_tube() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let m = harmseg::mesh::shapes::tube(320, 330, 8.0, true, |z| 1.0 - 0.5 * (-(z - 4.0) * (z - 4.0)).exp());
+    let n = m.n_vertices();
+    assert!(n > 100_000, "{n} vertices");
+    // A fixed pseudo-random permutation of the vertices, and the faces reversed.
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    for i in (1..n).rev() {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        order.swap(i, (s % (i as u64 + 1)) as usize);
+    }
+    let mut new_id = vec![0; n];
+    for (i, &v) in order.iter().enumerate() {
+        new_id[v] = i;
+    }
+    let v: Vec<[f64; 3]> = order.iter().map(|&o| m.vertices()[o]).collect();
+    let f: Vec<[usize; 3]> = m.faces().iter().rev().map(|t| t.map(|x| new_id[x])).collect();
+    (v, f)
+}
+
+/// The mean of `|a - b|` over the edges of the triangles `f`, over the vertex count: how far
+/// apart in memory the ends of an edge lie (about 1/3 in a random order).
+fn mean_edge_span(f: &[[usize; 3]], n: usize) -> f64 {
+    let sum: usize = f.iter().flat_map(|t| (0..3).map(move |s| t[s].abs_diff(t[(s + 1) % 3]))).sum();
+    sum as f64 / (3 * f.len()) as f64 / n as f64
+}
+
+#[test]
+fn a_large_clean_file_is_renumbered_along_space_and_its_cut_is_the_same_in_file_ids() {
+    let (v, f) = shuffled_large_tube();
+    let n = v.len();
+    let dir = test_dir("space-order");
+    let path = dir.join("tube.off");
+    write_mesh(&path, &v, &f).unwrap();
+    let loaded = harmseg::Mesh::load(&path).unwrap();
+    // Nothing was repaired, but the mesh is renumbered: the file's arrays and both maps are kept.
+    assert!(!loaded.repairs().changed(), "{}", loaded.repairs());
+    let o = loaded.origin().expect("a large clean file keeps its arrays and the maps");
+    assert_eq!((o.file_vertices.as_slice(), o.file_faces.as_slice()), (v.as_slice(), f.as_slice()));
+    assert_eq!((loaded.file_vertices(), loaded.file_faces()), (v.as_slice(), f.as_slice()));
+    let mut seen = vec![false; n];
+    for (i, &fv) in o.vertex_to_file.iter().enumerate() {
+        assert!(!seen[fv], "file vertex {fv} twice");
+        seen[fv] = true;
+        assert_eq!(o.vertex_to_mesh[fv], i);
+        assert_eq!(loaded.vertices()[i], v[fv]);
+    }
+    for (g, &ff) in o.face_to_file.iter().enumerate() {
+        assert_eq!(o.face_to_mesh[ff], g);
+        // The same triangle, in the same rotation (so the same orientation).
+        assert_eq!(loaded.faces()[g], f[ff].map(|x| o.vertex_to_mesh[x]));
+    }
+    let lowest = |t: &[usize; 3]| t[0].min(t[1]).min(t[2]);
+    assert!(loaded.faces().windows(2).all(|w| lowest(&w[0]) <= lowest(&w[1])), "faces not in order of their lowest vertex");
+    // Neighbours lie close together in memory now, and did not in the file.
+    let (before, after) = (mean_edge_span(&f, n), mean_edge_span(loaded.faces(), n));
+    assert!(before > 0.2 && after < 0.01, "mean edge span {before:.4} in the file, {after:.4} renumbered");
+
+    // The same stroke (file ids) cuts the same file triangles as on the mesh built from the
+    // arrays, which keeps the file's order.
+    let arrays = harmseg::Mesh::from_arrays(v.clone(), f.clone(), &Default::default()).unwrap();
+    assert!(arrays.origin().is_none(), "a mesh from arrays keeps the caller's ids");
+    let near = |z: f64| (0..n).min_by(|&a, &b| (v[a][2] - z).abs().total_cmp(&(v[b][2] - z).abs())).unwrap();
+    let stroke = vec![near(2.5), near(5.5)];
+    let cut = |m: harmseg::Mesh| {
+        let m = std::sync::Arc::new(m);
+        let mut seg = harmseg::Segmenter::new(m.clone(), harmseg::Params::default()).unwrap();
+        let on_mesh = m.strokes_from_file(std::slice::from_ref(&stroke)).unwrap();
+        let p = seg.propose(&on_mesh).unwrap();
+        (m.labels_to_file(&p.labels), p.chosen)
+    };
+    let (a, b) = (cut(loaded), cut(arrays));
+    assert_eq!(a.1, b.1, "another candidate chosen");
+    let sides = |l: &[usize]| l.iter().filter(|&&x| x == l[0]).count();
+    assert!(sides(&a.0) > f.len() / 5 && sides(&a.0) < 4 * f.len() / 5, "not a cut through the middle: {}", sides(&a.0));
+    let differ = a.0.iter().zip(&b.0).filter(|(x, y)| x != y).count();
+    assert_eq!((a.0.len(), differ), (f.len(), 0), "the renumbered mesh cut other file triangles");
+    cleanup(&dir);
+}
+
+#[test]
+fn a_small_file_keeps_its_order() {
+    let m = harmseg::mesh::shapes::tube(40, 30, 2.0, true, |_| 1.0);
+    let dir = test_dir("small-order");
+    let path = dir.join("tube.off");
+    write_mesh(&path, m.vertices(), m.faces()).unwrap();
+    let loaded = harmseg::Mesh::load(&path).unwrap();
+    assert!(loaded.origin().is_none());
+    assert_eq!((loaded.vertices(), loaded.faces()), (m.vertices(), m.faces()));
+    cleanup(&dir);
+}

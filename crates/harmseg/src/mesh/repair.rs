@@ -29,7 +29,10 @@
 //!
 //! A file none of these steps would change (most files) takes a fast path, `already_clean`: the
 //! checks that every step would find nothing, on two threads, with the edges built once and kept
-//! for the mesh (docs/BENCHMARKS.md, "Loading a 1M-face mesh").
+//! for the mesh (docs/BENCHMARKS.md, "Loading a 1M-face mesh"). A clean *file* of at least
+//! 100,000 vertices is renumbered along space on that path (`in_space_order`: vertices in Z-curve
+//! order, faces by their lowest vertex), the file kept as the [`Mesh::origin`]: the method's passes
+//! then read neighbours from nearby memory whatever order the file had.
 //!
 //! With [`LoadOptions::strict`] nothing is repaired: the file's triangles (welded if asked) must
 //! pass [`Mesh::new`]'s validation, which refuses every defect above with a message naming it.
@@ -67,12 +70,128 @@ impl Mesh {
     pub fn load_with(path: impl AsRef<Path>, opts: &LoadOptions) -> Result<Self> {
         let path = path.as_ref();
         let (v, f) = crate::io::read_mesh(path)?;
-        Mesh::from_arrays(v, f, opts).map_err(|e| match e {
+        let mesh = if !opts.strict && v.len() >= REORDER_FROM {
+            match in_space_order(v, f, opts.weld)? {
+                Ok(mut mesh) => {
+                    mesh.set_load_options(*opts);
+                    Ok(mesh)
+                }
+                Err((v, f)) => Mesh::from_arrays(v, f, opts),
+            }
+        } else {
+            Mesh::from_arrays(v, f, opts)
+        };
+        mesh.map_err(|e| match e {
             HarmsegError::InvalidMesh(m) => HarmsegError::InvalidMesh(format!("{}: {m}", path.display())),
             other => other,
         })
     }
 
+}
+
+/// Clean files of at least this many vertices are renumbered along space when loaded
+/// ([`in_space_order`]).
+pub(crate) const REORDER_FROM: usize = 100_000;
+
+/// A clean file's mesh with its vertices in Morton (Z-curve) order of their positions and its
+/// faces in order of their lowest vertex, the file's arrays and the maps to them kept as the
+/// [`Mesh::origin`] (labels and strokes cross them as after a repair; the report says nothing
+/// was repaired). Every pass of the method then reads neighbouring vertices and faces from
+/// nearby memory, whatever order the file had: at 885k vertices, a file in a subdivision's order
+/// took `prepare` 4.6-5.3 s and in a random order 8.0-8.6 s, against 3.5-4.6 s in space order
+/// (docs/BENCHMARKS.md). The arrays back when a coordinate is not finite or the file needs a
+/// repair (which keeps the file's order). Only for files: a mesh built from arrays keeps the
+/// caller's ids, which the caller may hold.
+#[allow(clippy::type_complexity)]
+fn in_space_order(
+    vertices: Vec<[f64; 3]>,
+    faces: Vec<[usize; 3]>,
+    weld: bool,
+) -> Result<std::result::Result<Mesh, (Vec<[f64; 3]>, Vec<[usize; 3]>)>> {
+    let n = vertices.len();
+    if faces.is_empty() || faces.iter().any(|t| t.iter().any(|&v| v >= n)) || vertices.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
+        return Ok(Err((vertices, faces)));
+    }
+    let order = morton_order(&vertices);
+    let mut new_id = vec![0u32; n];
+    for (i, &v) in order.iter().enumerate() {
+        new_id[v] = i as u32;
+    }
+    // Faces by their lowest new vertex (a counting sort: stable, so ties keep the file's order),
+    // each keeping its own rotation.
+    use rayon::prelude::*;
+    let relabelled: Vec<[usize; 3]> = faces.par_iter().map(|t| t.map(|v| new_id[v] as usize)).collect();
+    let lowest = |t: &[usize; 3]| t[0].min(t[1]).min(t[2]);
+    let mut start = vec![0usize; n + 1];
+    for t in &relabelled {
+        start[lowest(t) + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let (mut face_to_file, mut pf) = (vec![0usize; faces.len()], vec![[0usize; 3]; faces.len()]);
+    for (f, t) in relabelled.iter().enumerate() {
+        let slot = &mut start[lowest(t)];
+        face_to_file[*slot] = f;
+        pf[*slot] = *t;
+        *slot += 1;
+    }
+    drop(relabelled);
+    let pv: Vec<[f64; 3]> = order.par_iter().map(|&v| vertices[v]).collect();
+    let mut mesh = match already_clean(pv, pf, weld) {
+        Ok(mesh) => mesh?,
+        Err(_) => return Ok(Err((vertices, faces))),
+    };
+    let mut face_to_mesh = vec![0usize; faces.len()];
+    for (g, &f) in face_to_file.iter().enumerate() {
+        face_to_mesh[f] = g;
+    }
+    let report = mesh.repairs();
+    mesh.set_origin(Origin {
+        file_vertices: vertices,
+        file_faces: faces,
+        vertex_to_mesh: new_id.into_iter().map(|v| v as usize).collect(),
+        vertex_to_file: order,
+        label_source: face_to_mesh.clone(),
+        face_to_mesh,
+        face_to_file,
+        report,
+    });
+    Ok(Ok(mesh))
+}
+
+/// The vertices in Morton order: their positions quantized to 21 bits an axis in the bounding
+/// box's largest side, the bits interleaved, ties by id.
+fn morton_order(vertices: &[[f64; 3]]) -> Vec<usize> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in vertices {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let side = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f64, f64::max);
+    let scale = if side > 0.0 && side.is_finite() { ((1u64 << 21) - 1) as f64 / side } else { 0.0 };
+    // The 21 low bits of `x` spread to every third bit.
+    let spread = |x: u64| {
+        let mut x = x & 0x1f_ffff;
+        x = (x | x << 32) & 0x001f_0000_0000_ffff;
+        x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        x = (x | x << 2) & 0x1249_2492_4924_9249;
+        x
+    };
+    let mut keyed: Vec<(u64, usize)> = vertices
+        .iter()
+        .enumerate()
+        .map(|(v, p)| {
+            let q = |a: usize| spread(((p[a] - lo[a]) * scale) as u64);
+            (q(0) | q(1) << 1 | q(2) << 2, v)
+        })
+        .collect();
+    rayon::slice::ParallelSliceMut::par_sort_unstable(keyed.as_mut_slice());
+    keyed.into_iter().map(|(_, v)| v).collect()
 }
 
 /// Builds the repaired mesh from a file's vertices and triangles (see the module docs).
