@@ -97,11 +97,11 @@ pub(crate) const REORDER_FROM: usize = 100_000;
 /// faces in order of their lowest vertex, the file's arrays and the maps to them kept as the
 /// [`Mesh::origin`] (labels and strokes cross them as after a repair; the report says nothing
 /// was repaired). Every pass of the method then reads neighbouring vertices and faces from
-/// nearby memory, whatever order the file had: at 885k vertices, a file in a subdivision's order
-/// took `prepare` 4.6-5.3 s and in a random order 8.0-8.6 s, against 3.5-4.6 s in space order
-/// (docs/BENCHMARKS.md). The arrays back when a coordinate is not finite or the file needs a
-/// repair (which keeps the file's order). Only for files: a mesh built from arrays keeps the
-/// caller's ids, which the caller may hold.
+/// nearby memory, whatever order the file had: at 885k vertices, a file in a random order took
+/// `prepare` 7.6-8.7 s, and 4.0-4.2 s renumbered, as fast as a file already in a good order
+/// (docs/BENCHMARKS.md, "Large files renumbered along space"). The arrays come back when a
+/// coordinate is not finite or the file needs a repair (which keeps the file's order). Only for
+/// files: a mesh built from arrays keeps the caller's ids, which the caller may hold.
 #[allow(clippy::type_complexity)]
 fn in_space_order(
     vertices: Vec<[f64; 3]>,
