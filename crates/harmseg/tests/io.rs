@@ -840,3 +840,33 @@ fn a_small_file_keeps_its_order() {
     assert_eq!((loaded.vertices(), loaded.faces()), (m.vertices(), m.faces()));
     cleanup(&dir);
 }
+
+#[test]
+fn a_large_file_that_needs_a_repair_keeps_the_files_order_and_is_repaired_as_from_arrays() {
+    let m = harmseg::mesh::shapes::tube(320, 330, 8.0, true, |_| 1.0);
+    let (v, f) = (m.vertices().to_vec(), m.faces().to_vec());
+    // A triangle soup (each face its own three corners, as STL stores them), which the early
+    // check sends to the repair, and the clean tube with one vertex doubled past that check's
+    // sample, which the renumbering's own check sends there.
+    let soup_v: Vec<[f64; 3]> = f.iter().flat_map(|t| t.map(|x| v[x])).collect();
+    let soup_f: Vec<[usize; 3]> = (0..f.len()).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+    let (mut late_v, mut late_f) = (v.clone(), f.clone());
+    let last = late_f.len() - 1;
+    late_v.push(v[late_f[last][0]]);
+    late_f[last][0] = late_v.len() - 1;
+    assert!(late_f.len() > 100_000 && late_v.len() > 100_000);
+    let dir = test_dir("large-repair");
+    for (name, v, f, welded) in [("soup", soup_v, soup_f, 3 * f.len() - v.len()), ("late", late_v, late_f, 1)] {
+        let path = dir.join(format!("{name}.off"));
+        write_mesh(&path, &v, &f).unwrap();
+        let loaded = harmseg::Mesh::load(&path).unwrap();
+        let arrays = harmseg::Mesh::from_arrays(v.clone(), f.clone(), &Default::default()).unwrap();
+        assert_eq!(loaded.repairs().welded_vertices, welded, "{name}: {}", loaded.repairs());
+        assert_eq!(loaded.repairs(), arrays.repairs(), "{name}");
+        assert_eq!((loaded.vertices(), loaded.faces()), (arrays.vertices(), arrays.faces()), "{name}: not the repair's mesh");
+        let (o, a) = (loaded.origin().unwrap(), arrays.origin().unwrap());
+        assert_eq!((&o.vertex_to_file, &o.face_to_file), (&a.vertex_to_file, &a.face_to_file), "{name}: not the file's order");
+        assert_eq!((loaded.file_vertices(), loaded.file_faces()), (v.as_slice(), f.as_slice()), "{name}");
+    }
+    cleanup(&dir);
+}

@@ -93,6 +93,10 @@ impl Mesh {
 /// ([`in_space_order`]).
 pub(crate) const REORDER_FROM: usize = 100_000;
 
+/// How many of a large file's first vertices [`in_space_order`] checks for coincident ones before
+/// sorting (a few milliseconds).
+const SOUP_SAMPLE: usize = 1 << 16;
+
 /// A clean file's mesh with its vertices in Morton (Z-curve) order of their positions and its
 /// faces in order of their lowest vertex, the file's arrays and the maps to them kept as the
 /// [`Mesh::origin`] (labels and strokes cross them as after a repair; the report says nothing
@@ -110,6 +114,13 @@ fn in_space_order(
 ) -> Result<std::result::Result<Mesh, (Vec<[f64; 3]>, Vec<[usize; 3]>)>> {
     let n = vertices.len();
     if faces.is_empty() || faces.iter().any(|t| t.iter().any(|&v| v >= n)) || vertices.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
+        return Ok(Err((vertices, faces)));
+    }
+    // A file that needs welding (a triangle soup: STL, an OBJ written face by face) goes to the
+    // repair without the sort: a soup repeats each position about six times, so coincident
+    // vertices show among its first 65,536 whatever its order. (Any other defect is found after
+    // the sort, by `already_clean`.)
+    if weld && !all_distinct(&vertices[..n.min(SOUP_SAMPLE)]) {
         return Ok(Err((vertices, faces)));
     }
     let order = morton_order(&vertices);
@@ -602,11 +613,7 @@ fn already_clean(
     let (points_ok, table) = rayon::join(
         || {
             let finite = vertices.iter().all(|p| p.iter().all(|c| c.is_finite()));
-            let distinct = !weld || {
-                let key = |p: &[f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
-                let mut seen = std::collections::HashSet::with_capacity(vertices.len());
-                vertices.iter().all(|p| seen.insert(key(p)))
-            };
+            let distinct = !weld || all_distinct(&vertices);
             finite && distinct && !faces.iter().any(|t| is_needle(&vertices, t))
         },
         || EdgeTable::build(vertices.len(), &faces).ok().filter(|t| t.manifold_oriented),
@@ -615,6 +622,13 @@ fn already_clean(
         Some(table) if points_ok => Ok(Mesh::from_edge_table(vertices, faces, table)),
         _ => Err((vertices, faces)),
     }
+}
+
+/// Whether no two of `vertices` lie at one position (as the weld sees it: -0 and +0 alike).
+fn all_distinct(vertices: &[[f64; 3]]) -> bool {
+    let key = |p: &[f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+    let mut seen = std::collections::HashSet::with_capacity(vertices.len());
+    vertices.iter().all(|p| seen.insert(key(p)))
 }
 
 /// Twice the area at most `NEEDLE_RATIO` (1e-10) times the squared longest side.
