@@ -55,7 +55,12 @@ impl Mesh {
     /// (or, with `opts.strict`, [`Mesh::new`]'s validation). The result keeps the file's arrays
     /// and the maps to them ([`Mesh::origin`]) whenever it differs from them.
     pub fn from_arrays(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions) -> Result<Self> {
-        let mut mesh = repair(vertices, faces, opts)?;
+        Mesh::built(vertices, faces, opts, false)
+    }
+
+    /// [`Mesh::from_arrays`], a clean mesh renumbered along space when `space_order` (files).
+    fn built(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions, space_order: bool) -> Result<Self> {
+        let mut mesh = repair_in(vertices, faces, opts, space_order)?;
         mesh.set_load_options(*opts);
         Ok(mesh)
     }
@@ -70,18 +75,7 @@ impl Mesh {
     pub fn load_with(path: impl AsRef<Path>, opts: &LoadOptions) -> Result<Self> {
         let path = path.as_ref();
         let (v, f) = crate::io::read_mesh(path)?;
-        let mesh = if !opts.strict && v.len() >= REORDER_FROM {
-            match in_space_order(v, f, opts.weld)? {
-                Ok(mut mesh) => {
-                    mesh.set_load_options(*opts);
-                    Ok(mesh)
-                }
-                Err((v, f)) => Mesh::from_arrays(v, f, opts),
-            }
-        } else {
-            Mesh::from_arrays(v, f, opts)
-        };
-        mesh.map_err(|e| match e {
+        Mesh::built(v, f, opts, true).map_err(|e| match e {
             HarmsegError::InvalidMesh(m) => HarmsegError::InvalidMesh(format!("{}: {m}", path.display())),
             other => other,
         })
@@ -97,61 +91,46 @@ pub(crate) const REORDER_FROM: usize = 100_000;
 /// sorting (a few milliseconds).
 const SOUP_SAMPLE: usize = 1 << 16;
 
-/// A clean file's mesh with its vertices in Morton (Z-curve) order of their positions and its
-/// faces in order of their lowest vertex, the file's arrays and the maps to them kept as the
-/// [`Mesh::origin`] (labels and strokes cross them as after a repair; the report says nothing
-/// was repaired). Every pass of the method then reads neighbouring vertices and faces from
-/// nearby memory, whatever order the file had: at 885k vertices, a file in a random order took
-/// `prepare` 7.6-8.7 s, and 4.0-4.2 s renumbered, as fast as a file already in a good order
-/// (docs/BENCHMARKS.md, "Large files renumbered along space"). The arrays come back when a
-/// coordinate is not finite or the file needs a repair (which keeps the file's order). Only for
-/// files: a mesh built from arrays keeps the caller's ids, which the caller may hold.
+/// [`already_clean`] for a file, renumbered along space: the mesh with its vertices in Morton
+/// (Z-curve) order of their positions and its faces in order of their lowest vertex, the file's
+/// arrays and the maps to them kept as the [`Mesh::origin`] (labels and strokes cross them as
+/// after a repair; the report says nothing was repaired). Every pass of the method then reads
+/// neighbouring vertices and faces from nearby memory, whatever order the file had: at 885k
+/// vertices, a file in a random order took `prepare` 7.6-8.7 s, and 4.0-4.2 s renumbered, as fast
+/// as a file already in a good order (docs/BENCHMARKS.md, "Large files renumbered along space").
+/// A file that needs a repair gets its arrays back in the file's order (the repair keeps it).
+/// Only for files: a mesh built from arrays keeps the caller's ids, which the caller may hold.
+/// Faces' indices must be in range ([`repair_in`] checks them first).
 #[allow(clippy::type_complexity)]
 fn in_space_order(
     vertices: Vec<[f64; 3]>,
     faces: Vec<[usize; 3]>,
     weld: bool,
-) -> Result<std::result::Result<Mesh, (Vec<[f64; 3]>, Vec<[usize; 3]>)>> {
+) -> std::result::Result<Result<Mesh>, (Vec<[f64; 3]>, Vec<[usize; 3]>)> {
     let n = vertices.len();
-    if faces.is_empty() || faces.iter().any(|t| t.iter().any(|&v| v >= n)) || vertices.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
-        return Ok(Err((vertices, faces)));
-    }
     // A file that needs welding (a triangle soup: STL, an OBJ written face by face) goes to the
     // repair without the sort: a soup repeats each position about six times, so coincident
     // vertices show among its first 65,536 whatever its order. (Any other defect is found after
     // the sort, by `already_clean`.)
     if weld && !all_distinct(&vertices[..n.min(SOUP_SAMPLE)]) {
-        return Ok(Err((vertices, faces)));
+        return Err((vertices, faces));
     }
     let order = morton_order(&vertices);
-    let mut new_id = vec![0u32; n];
+    let mut new_id = vec![0usize; n];
     for (i, &v) in order.iter().enumerate() {
-        new_id[v] = i as u32;
+        new_id[v] = i;
     }
-    // Faces by their lowest new vertex (a counting sort: stable, so ties keep the file's order),
-    // each keeping its own rotation.
+    // Faces by their lowest new vertex, ties in the file's order, each keeping its own rotation.
     use rayon::prelude::*;
-    let relabelled: Vec<[usize; 3]> = faces.par_iter().map(|t| t.map(|v| new_id[v] as usize)).collect();
-    let lowest = |t: &[usize; 3]| t[0].min(t[1]).min(t[2]);
-    let mut start = vec![0usize; n + 1];
-    for t in &relabelled {
-        start[lowest(t) + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let (mut face_to_file, mut pf) = (vec![0usize; faces.len()], vec![[0usize; 3]; faces.len()]);
-    for (f, t) in relabelled.iter().enumerate() {
-        let slot = &mut start[lowest(t)];
-        face_to_file[*slot] = f;
-        pf[*slot] = *t;
-        *slot += 1;
-    }
+    let relabelled: Vec<[usize; 3]> = faces.par_iter().map(|t| t.map(|v| new_id[v])).collect();
+    let (_, face_to_file) = bucketed(n, || relabelled.iter().enumerate().map(|(f, t)| (t[0].min(t[1]).min(t[2]), f)));
+    let pf: Vec<[usize; 3]> = face_to_file.par_iter().map(|&f| relabelled[f]).collect();
     drop(relabelled);
     let pv: Vec<[f64; 3]> = order.par_iter().map(|&v| vertices[v]).collect();
     let mut mesh = match already_clean(pv, pf, weld) {
-        Ok(mesh) => mesh?,
-        Err(_) => return Ok(Err((vertices, faces))),
+        Ok(Ok(mesh)) => mesh,
+        Ok(Err(e)) => return Ok(Err(e)),
+        Err(_) => return Err((vertices, faces)),
     };
     let mut face_to_mesh = vec![0usize; faces.len()];
     for (g, &f) in face_to_file.iter().enumerate() {
@@ -161,7 +140,7 @@ fn in_space_order(
     mesh.set_origin(Origin {
         file_vertices: vertices,
         file_faces: faces,
-        vertex_to_mesh: new_id.into_iter().map(|v| v as usize).collect(),
+        vertex_to_mesh: new_id,
         vertex_to_file: order,
         label_source: face_to_mesh.clone(),
         face_to_mesh,
@@ -212,6 +191,12 @@ fn morton_order(vertices: &[[f64; 3]]) -> Vec<usize> {
 /// range, a non-finite coordinate on a vertex some triangle uses, and a file whose every
 /// triangle is degenerate; in strict mode, every defect [`Mesh::new`] refuses.
 pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions) -> Result<Mesh> {
+    repair_in(vertices, faces, opts, false)
+}
+
+/// [`repair`]; with `space_order`, a clean mesh of at least [`REORDER_FROM`] vertices takes
+/// [`in_space_order`] instead of [`already_clean`] (what [`Mesh::load_with`] asks for).
+fn repair_in(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions, space_order: bool) -> Result<Mesh> {
     let bad = |m: String| Err(HarmsegError::InvalidMesh(m));
     let n = vertices.len();
     if faces.is_empty() {
@@ -229,7 +214,8 @@ pub fn repair(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOption
     if opts.strict {
         return repaired(vertices, faces, opts);
     }
-    match already_clean(vertices, faces, opts.weld) {
+    let clean = if space_order && n >= REORDER_FROM { in_space_order(vertices, faces, opts.weld) } else { already_clean(vertices, faces, opts.weld) };
+    match clean {
         Ok(mesh) => mesh,
         Err((vertices, faces)) => repaired(vertices, faces, opts),
     }
