@@ -753,13 +753,7 @@ fn shuffled_large_tube() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
     assert!(n > 100_000, "{n} vertices");
     // A fixed pseudo-random permutation of the vertices, and the faces reversed.
     let mut order: Vec<usize> = (0..n).collect();
-    let mut s = 0x2545_f491_4f6c_dd1du64;
-    for i in (1..n).rev() {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        order.swap(i, (s % (i as u64 + 1)) as usize);
-    }
+    common::shuffle(&mut order, 0x2545_f491_4f6c_dd1d);
     let mut new_id = vec![0; n];
     for (i, &v) in order.iter().enumerate() {
         new_id[v] = i;

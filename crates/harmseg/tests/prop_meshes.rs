@@ -24,6 +24,8 @@
 //! Deterministic (fixed seeds, no failure persistence) and bounded: see the `cases` counts.
 //! `HARMSEG_PROP_CASES` multiplies them for a longer local run.
 
+mod common;
+
 use harmseg::mesh::NONE;
 use harmseg::{
     harmonic_field, segment, Boundary, CutInput, Formulation, HarmsegError, LoadOptions, Mesh, Params, Segmentation, Segmenter, SnapParams, WeightKind,
@@ -330,15 +332,7 @@ fn apply(mut m: Input, defects: &[Defect]) -> Input {
             Defect::Coincide(a, b) => m.v[a % nv] = m.v[b % nv],
             Defect::NonFinite(k, w) => m.v[k % nv][(k / nv) % 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][w as usize],
             Defect::OutOfRange(k, d) => m.f[k % nf][(k / nf) % 3] = nv + d,
-            Defect::Shuffle(seed) => {
-                let mut s = seed | 1;
-                for i in (1..nf).rev() {
-                    s ^= s << 13;
-                    s ^= s >> 7;
-                    s ^= s << 17;
-                    m.f.swap(i, (s % (i as u64 + 1)) as usize);
-                }
-            }
+            Defect::Shuffle(seed) => common::shuffle(&mut m.f, seed | 1),
         }
     }
     if !defects.is_empty() {

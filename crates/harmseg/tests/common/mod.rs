@@ -36,3 +36,15 @@ pub fn two_components() -> (Mesh, usize) {
     faces.extend(b.faces().iter().map(|t| [t[0] + off, t[1] + off, t[2] + off]));
     (Mesh::new(verts, faces).unwrap(), off)
 }
+
+/// Shuffles `items` in place (Fisher-Yates) with a xorshift generator started at `seed`
+/// (nonzero): a fixed pseudo-random order, the same on every run.
+pub fn shuffle<T>(items: &mut [T], seed: u64) {
+    let mut s = seed;
+    for i in (1..items.len()).rev() {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        items.swap(i, (s % (i as u64 + 1)) as usize);
+    }
+}
