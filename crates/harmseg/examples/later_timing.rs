@@ -15,7 +15,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, median, peak_mib, stages};
+use bench::{bench_strokes, median, on_mesh, peak_mib, psb_vertices, stages};
 
 /// FNV-1a over 64-bit words.
 fn fnv(h: &mut u64, x: u64) {
@@ -33,16 +33,13 @@ fn main() -> harmseg::Result<()> {
     let mesh = Arc::new(Mesh::load(path)?);
     println!("mesh {path}: {} vertices, load {:.0} ms", mesh.n_vertices(), t.elapsed().as_secs_f64() * 1e3);
     let [s1, _] = bench_strokes(&mesh);
-    // In file ids (the first 13,826 are PSB 161's own in its subdivisions), then on the mesh.
-    let n0 = mesh.n_file_vertices().min(13826);
-    let vs = &mesh.file_vertices()[..n0];
-    let on_mesh = |v: usize| mesh.vertex_from_file(v).expect("a file vertex the mesh keeps");
-    let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]).map(|x| x / n0 as f64);
-    let d2 = |p: &[f64; 3]| (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>();
-    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).total_cmp(&d2(&vs[b]))).unwrap();
-    let extreme = |k: usize, sign: f64| (0..n0).max_by(|&a, &b| (sign * vs[a][k]).total_cmp(&(sign * vs[b][k]))).unwrap();
-    let later: Vec<Vec<usize>> =
-        [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0)].iter().map(|&(k, s)| vec![on_mesh(centre), on_mesh(extreme(k, s))]).collect();
+    // In file ids among PSB 161's own vertices, then on the mesh.
+    let (vs, centre) = psb_vertices(&mesh);
+    let extreme = |k: usize, sign: f64| (0..vs.len()).max_by(|&a, &b| (sign * vs[a][k]).total_cmp(&(sign * vs[b][k]))).unwrap();
+    let later: Vec<Vec<usize>> = [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0)]
+        .iter()
+        .map(|&(k, s)| vec![on_mesh(&mesh, centre), on_mesh(&mesh, extreme(k, s))])
+        .collect();
 
     let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
     let t = Instant::now();

@@ -13,20 +13,34 @@ pub fn peak_mib() -> f64 {
         / 1024.0
 }
 
-/// The strokes of benchmarks/bench_speed.py: 8732 -> 13695 (head to body of PSB 161; loop and
-/// midpoint subdivision keep the original vertices first), then the vertex of largest x among
-/// the first 13,826 to the one nearest their centroid.
+/// PSB 161's own vertices (the first 13,826 of the file: loop and midpoint subdivision keep the
+/// original vertices first) and the file id of the one nearest their centroid.
 #[allow(dead_code)] // not every example proposes the bench's strokes
-pub fn bench_strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
+pub fn psb_vertices(mesh: &Mesh) -> (&[[f64; 3]], usize) {
     let n0 = mesh.n_file_vertices().min(13826);
     let vs = &mesh.file_vertices()[..n0];
     let c = vs.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
     let c = [c[0] / n0 as f64, c[1] / n0 as f64, c[2] / n0 as f64];
     let d2 = |p: &[f64; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).partial_cmp(&d2(&vs[b])).unwrap()).unwrap();
-    let right = (0..n0).max_by(|&a, &b| vs[a][0].partial_cmp(&vs[b][0]).unwrap()).unwrap();
-    let on_mesh = |v: usize| mesh.vertex_from_file(v).expect("a file vertex the mesh keeps");
-    [vec![on_mesh(8732.min(n0 - 1)), on_mesh(13695.min(n0 - 1))], vec![on_mesh(right), on_mesh(centre)]]
+    let centre = (0..n0).min_by(|&a, &b| d2(&vs[a]).total_cmp(&d2(&vs[b]))).unwrap();
+    (vs, centre)
+}
+
+/// The mesh's vertex for file vertex `v` (the examples name PSB 161's vertices in file ids).
+#[allow(dead_code)] // not every example proposes the bench's strokes
+pub fn on_mesh(mesh: &Mesh, v: usize) -> usize {
+    mesh.vertex_from_file(v).expect("a file vertex the mesh keeps")
+}
+
+/// The strokes of benchmarks/bench_speed.py: 8732 -> 13695 (head to body of PSB 161), then the
+/// vertex of largest x among PSB 161's own (`psb_vertices`) to the one nearest their centroid.
+#[allow(dead_code)] // not every example proposes the bench's strokes
+pub fn bench_strokes(mesh: &Mesh) -> [Vec<usize>; 2] {
+    let (vs, centre) = psb_vertices(mesh);
+    let n0 = vs.len();
+    let right = (0..n0).max_by(|&a, &b| vs[a][0].total_cmp(&vs[b][0])).unwrap();
+    let on = |v: usize| on_mesh(mesh, v);
+    [vec![on(8732.min(n0 - 1)), on(13695.min(n0 - 1))], vec![on(right), on(centre)]]
 }
 
 /// The median of `v` (the upper one of an even count).
