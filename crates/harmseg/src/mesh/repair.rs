@@ -91,6 +91,10 @@ pub(crate) const REORDER_FROM: usize = 100_000;
 /// sorting (a few milliseconds).
 const SOUP_SAMPLE: usize = 1 << 16;
 
+/// What a fast path for clean meshes ([`already_clean`], [`in_space_order`]) answers: the mesh
+/// (or the error building it), or the arrays back, untouched, for the full repair.
+type Clean = std::result::Result<Result<Mesh>, (Vec<[f64; 3]>, Vec<[usize; 3]>)>;
+
 /// [`already_clean`] for a file, renumbered along space: the mesh with its vertices in Morton
 /// (Z-curve) order of their positions and its faces in order of their lowest vertex, the file's
 /// arrays and the maps to them kept as the [`Mesh::origin`] (labels and strokes cross them as
@@ -101,12 +105,7 @@ const SOUP_SAMPLE: usize = 1 << 16;
 /// A file that needs a repair gets its arrays back in the file's order (the repair keeps it).
 /// Only for files: a mesh built from arrays keeps the caller's ids, which the caller may hold.
 /// Faces' indices must be in range ([`repair_in`] checks them first).
-#[allow(clippy::type_complexity)]
-fn in_space_order(
-    vertices: Vec<[f64; 3]>,
-    faces: Vec<[usize; 3]>,
-    weld: bool,
-) -> std::result::Result<Result<Mesh>, (Vec<[f64; 3]>, Vec<[usize; 3]>)> {
+fn in_space_order(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, weld: bool) -> Clean {
     let n = vertices.len();
     // A file that needs welding (a triangle soup: STL, an OBJ written face by face) goes to the
     // repair without the sort: a soup repeats each position about six times, so coincident
@@ -590,12 +589,7 @@ fn repaired(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, opts: &LoadOptions)
 /// and the [`EdgeTable`]'s, built once and kept for the mesh: every vertex used, every edge
 /// manifold, no duplicate triangle, one consistently oriented fan at every vertex. (One fan at every
 /// vertex rules out the bow tie [`Mesh::new`] refuses, so its result is the mesh.)
-#[allow(clippy::type_complexity)]
-fn already_clean(
-    vertices: Vec<[f64; 3]>,
-    faces: Vec<[usize; 3]>,
-    weld: bool,
-) -> std::result::Result<Result<Mesh>, (Vec<[f64; 3]>, Vec<[usize; 3]>)> {
+fn already_clean(vertices: Vec<[f64; 3]>, faces: Vec<[usize; 3]>, weld: bool) -> Clean {
     let (points_ok, table) = rayon::join(
         || {
             let finite = vertices.iter().all(|p| p.iter().all(|c| c.is_finite()));
