@@ -1,7 +1,8 @@
 //! Later strokes on a prepared Segmenter: the interactive case the viewer and Python meet after
 //! the first cut. Loads MESH, prepares once, proposes the first bench stroke, then times ROUNDS
 //! rounds of 5 later strokes (each against the same prepared state). Prints the median later
-//! stroke, where the last one's time went, a hash of every proposal's field, candidates and labels
+//! stroke, the median of each stage (the library's progress stages: the paths before the solve,
+//! then solve, isolines, refinement), where the last one's time went, a hash of every proposal's field, candidates and labels
 //! (equal across builds that should agree bit for bit), and the peak resident memory.
 //!
 //!     cargo run --release -p harmseg --example later_timing -- MESH.off [ROUNDS]
@@ -15,7 +16,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, median, on_mesh, peak_mib, psb_vertices, stages};
+use bench::{bench_strokes, median, on_mesh, peak_mib, propose_staged, psb_vertices, stages};
 
 /// FNV-1a over 64-bit words.
 fn fnv(h: &mut u64, x: u64) {
@@ -49,15 +50,26 @@ fn main() -> harmseg::Result<()> {
     seg.propose(std::slice::from_ref(&s1))?;
     println!("prepared first stroke {:.1} ms (route {:?})", t.elapsed().as_secs_f64() * 1e3, seg.last_route());
     let mut times = Vec::new();
+    // Each stage's times over the timed strokes, and the time before the first stage (the paths).
+    let mut spans: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut before = Vec::new();
     let mut hash = 0xcbf29ce484222325u64;
     // The labels in file order and the choices alone: the same whatever order the mesh has.
     let mut file_hash = 0xcbf29ce484222325u64;
     for r in 0..rounds {
         let mut round = Vec::new();
         for st in &later {
-            let t = Instant::now();
-            let p = seg.propose(std::slice::from_ref(st))?;
-            round.push(t.elapsed().as_secs_f64() * 1e3);
+            let (p, log, end) = propose_staged(&mut seg, st)?;
+            round.push(end);
+            // Each stage's time: from its start to the next one's (the last one's to the end).
+            for (i, (name, at)) in log.iter().enumerate() {
+                let next = log.get(i + 1).map_or(end, |x| x.1);
+                match spans.iter_mut().find(|(n, _)| n == name) {
+                    Some((_, v)) => v.push(next - at),
+                    None => spans.push((name.clone(), vec![next - at])),
+                }
+            }
+            before.push(log.first().map_or(end, |x| x.1));
             if r == 0 {
                 p.field.iter().for_each(|x| fnv(&mut hash, x.to_bits()));
                 p.labels.iter().for_each(|&l| fnv(&mut hash, l as u64));
@@ -70,6 +82,8 @@ fn main() -> harmseg::Result<()> {
         times.extend(round);
     }
     println!("later stroke median {:.2} ms over {} ({} rounds of {})", median(times.clone()), times.len(), rounds, later.len());
+    let spans: Vec<String> = spans.into_iter().map(|(n, v)| format!("{n} {:.2}", median(v))).collect();
+    println!("stage medians (ms): before the solve {:.2}, {}", median(before), spans.join(", "));
     println!("proposal hash {hash:016x}, file labels and choices {file_hash:016x}");
     // Where a later stroke's time goes.
     println!("stages (ms from the call): {}", stages(&mut seg, &later[0])?);

@@ -50,10 +50,14 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Proposes `stroke` on `seg` and says when each stage began (ms from the call) and when it
-/// ended: "solve @ 0.10, isolines @ 3.50, ... ; end @ 7.30".
+/// A proposal, when each of its stages began (ms from the call, in the order the library reported
+/// them) and when the call ended.
 #[allow(dead_code)] // not every example reports stages
-pub fn stages(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<String> {
+pub type Staged = (harmseg::Segmentation, Vec<(String, f64)>, f64);
+
+/// Proposes `stroke` on `seg`, with its stages' times.
+#[allow(dead_code)] // not every example reports stages
+pub fn propose_staged(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<Staged> {
     let t0 = Instant::now();
     let log = std::sync::Mutex::new(Vec::<(String, f64)>::new());
     let report = |st: &str, _f: f32| {
@@ -63,9 +67,16 @@ pub fn stages(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<String> 
         }
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);
-    seg.propose_with(&[stroke.to_vec()], &Progress { report: &report, cancel: &cancel })?;
+    let p = seg.propose_with(&[stroke.to_vec()], &Progress { report: &report, cancel: &cancel })?;
     let end = t0.elapsed().as_secs_f64() * 1e3;
-    let l = log.into_inner().unwrap();
+    Ok((p, log.into_inner().unwrap(), end))
+}
+
+/// Proposes `stroke` on `seg` and says when each stage began (ms from the call) and when it
+/// ended: "solve @ 0.10, isolines @ 3.50, ... ; end @ 7.30".
+#[allow(dead_code)] // not every example reports stages
+pub fn stages(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<String> {
+    let (_, l, end) = propose_staged(seg, stroke)?;
     let stages: Vec<String> = l.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
     Ok(format!("{} ; end @ {end:.2}", stages.join(", ")))
 }

@@ -263,11 +263,46 @@ const ROWS: usize = 8;
 /// updates its columns from the rows below it 4 columns at a time, in registers, compiled for
 /// AVX2 where the processor has it (no fused multiply-add: the same bits on every processor).
 pub(crate) fn backward_many(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64], k: usize) {
+    let all = || (0..sn.n_supernodes()).rev();
     match k {
         0 => {}
-        1..=4 => padded::<4>(sn, l, x, k),
-        _ => padded::<8>(sn, l, x, k),
+        1..=4 => padded::<4>(x, k, |x| backward_dispatch::<4>(sn, l, all(), x)),
+        _ => padded::<8>(x, k, |x| backward_dispatch::<8>(sn, l, all(), x)),
     }
+}
+
+/// [`backward_many`] on two threads by the tree's `split` ([`TreeSplit`]): the top first, then
+/// each group, the second on its own copy of the rows it reads (the top's and its own), so each
+/// thread streams half of the factor with all the columns at once. At 885k vertices the columns in
+/// two halves, one per thread, each streamed the whole factor: 8 columns took 125-190 ms that way
+/// (docs/BENCHMARKS.md, "One pass over the factor for the Woodbury columns"). Every row's values
+/// come from the same operations in the same order as in [`backward_many`]: the same bits.
+pub(crate) fn backward_many_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64], k: usize) {
+    match k {
+        0 => {}
+        1..=4 => padded::<4>(x, k, |x| backward_split::<4>(sn, l, split, x)),
+        _ => padded::<8>(x, k, |x| backward_split::<8>(sn, l, split, x)),
+    }
+}
+
+/// The body of [`backward_many_split`] on rows `K` wide.
+fn backward_split<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
+    backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x);
+    // Only the rows the second group reads hold values in its copy: the top's and its own.
+    let mut xb = match crate::memory::pooled(x.len()) {
+        Ok(b) => b,
+        // No memory for the copy: the groups one after the other on this thread.
+        Err(_) => return backward_dispatch::<K>(sn, l, split.groups.iter().flat_map(|g| g.iter().rev().flat_map(|r| r.clone().rev())), x),
+    };
+    for &r in &split.top_rows {
+        xb[r * K..(r + 1) * K].copy_from_slice(&x[r * K..(r + 1) * K]);
+    }
+    take_group_rows(sn, &split.groups[1], x, &mut xb, K);
+    rayon::join(
+        || backward_dispatch::<K>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x),
+        || backward_dispatch::<K>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut xb),
+    );
+    take_group_rows(sn, &split.groups[1], &xb, x, K);
 }
 
 /// The row width [`backward_many`] solves `k` columns in without copying them (`k` padded with
@@ -280,12 +315,12 @@ pub(crate) fn backward_width(k: usize) -> usize {
     }
 }
 
-/// [`backward_many`] for `k` columns in `K`-wide rows (`k <= K`: padded with zeros, which stay
-/// zero; `k > K`: `K` columns at a time).
-fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64], k: usize) {
-    let all = || (0..sn.n_supernodes()).rev();
+/// `solve` (a backward solve of rows `K` wide) on `x`'s `k` columns: in place where `k == K`,
+/// else through `K`-wide copies (`k < K`: padded with zeros, which stay zero; `k > K`: `K`
+/// columns at a time).
+fn padded<const K: usize>(x: &mut [f64], k: usize, solve: impl Fn(&mut [f64])) {
     if k == K {
-        return backward_dispatch::<K>(sn, l, all(), x);
+        return solve(x);
     }
     let n = x.len() / k;
     let mut p = vec![0.0; n * K];
@@ -295,7 +330,7 @@ fn padded<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: 
             row[..w].copy_from_slice(&src[c0..c0 + w]);
             row[w..].fill(0.0);
         }
-        backward_dispatch::<K>(sn, l, all(), &mut p);
+        solve(&mut p);
         for (row, dst) in p.chunks_exact(K).zip(x.chunks_exact_mut(k)) {
             dst[c0..c0 + w].copy_from_slice(&row[..w]);
         }
@@ -413,10 +448,10 @@ fn backward_supernode<const K: usize>(
         let cs: [&[f64]; J] = std::array::from_fn(|b| if b < jb { &cm.col(j0 + b).as_slice()[size..size + p] } else { &[][..] });
         let mut acc = [[0.0f64; K]; J];
         if jb == J {
-            for (i, &r) in pattern.iter().enumerate() {
-                let xr: [f64; K] = std::array::from_fn(|t| x[r * K + t]);
-                for b in 0..J {
-                    let c = cs[b][i];
+            let [c0, c1, c2, c3] = cs;
+            for ((((&r, &a0), &a1), &a2), &a3) in pattern.iter().zip(c0).zip(c1).zip(c2).zip(c3) {
+                let xr = row::<K>(x, r);
+                for (b, c) in [a0, a1, a2, a3].into_iter().enumerate() {
                     for t in 0..K {
                         acc[b][t] += c * xr[t];
                     }
@@ -425,14 +460,15 @@ fn backward_supernode<const K: usize>(
         } else {
             for (b, cb) in cs.iter().enumerate().take(jb) {
                 for (&c, &r) in cb.iter().zip(pattern) {
+                    let xr = row::<K>(x, r);
                     for t in 0..K {
-                        acc[b][t] += c * x[r * K + t];
+                        acc[b][t] += c * xr[t];
                     }
                 }
             }
         }
         for (b, a) in acc.iter().enumerate().take(jb) {
-            let xj = &mut x[(start + j0 + b) * K..(start + j0 + b + 1) * K];
+            let xj = row_mut::<K>(x, start + j0 + b);
             for t in 0..K {
                 xj[t] -= a[t];
             }
@@ -442,17 +478,31 @@ fn backward_supernode<const K: usize>(
     for j in (0..size).rev() {
         let c = cm.col(j).as_slice();
         let mut acc = [0.0f64; K];
-        for r in j + 1..size {
+        for (r, &cr) in c.iter().enumerate().take(size).skip(j + 1) {
+            let xr = row::<K>(x, start + r);
             for t in 0..K {
-                acc[t] += c[r] * x[(start + r) * K + t];
+                acc[t] += cr * xr[t];
             }
         }
         let d = c[j];
-        let xj = &mut x[(start + j) * K..(start + j + 1) * K];
+        let xj = row_mut::<K>(x, start + j);
         for t in 0..K {
             xj[t] = (xj[t] - acc[t]) / d;
         }
     }
+}
+
+/// Row `r` of `x`, row-major `K` wide: one bounds check, and the compiler loads it as vectors
+/// (indexing each value apart had it gather them one by one).
+#[inline(always)]
+fn row<const K: usize>(x: &[f64], r: usize) -> &[f64; K] {
+    x[r * K..(r + 1) * K].try_into().expect("K values")
+}
+
+/// [`row`], mutable.
+#[inline(always)]
+fn row_mut<const K: usize>(x: &mut [f64], r: usize) -> &mut [f64; K] {
+    (&mut x[r * K..(r + 1) * K]).try_into().expect("K values")
 }
 
 /// A supernodal elimination tree in postorder: each supernode's children, the first supernode
@@ -593,7 +643,7 @@ pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], spl
         || forward_dispatch(sn, l, split.groups[0].iter().flat_map(|r| r.clone()), x),
         || forward_dispatch(sn, l, split.groups[1].iter().flat_map(|r| r.clone()), &mut xb),
     );
-    take_group_rows(sn, &split.groups[1], &xb, x);
+    take_group_rows(sn, &split.groups[1], &xb, x, 1);
     for (&r, &v0) in split.top_rows.iter().zip(&x0) {
         x[r] += xb[r] - v0;
     }
@@ -605,14 +655,14 @@ pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], spl
         || backward_dispatch::<1>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x),
         || backward_dispatch::<1>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut xb),
     );
-    take_group_rows(sn, &split.groups[1], &xb, x);
+    take_group_rows(sn, &split.groups[1], &xb, x, 1);
 }
 
-/// `to`'s rows of the subtrees `group` (ranges of supernodes) from `from`.
-fn take_group_rows(sn: &SymbolicSupernodalCholesky<usize>, group: &[std::ops::Range<usize>], from: &[f64], to: &mut [f64]) {
+/// `to`'s rows of the subtrees `group` (ranges of supernodes) from `from`, rows `width` wide.
+fn take_group_rows(sn: &SymbolicSupernodalCholesky<usize>, group: &[std::ops::Range<usize>], from: &[f64], to: &mut [f64], width: usize) {
     let (begin, end) = (sn.supernode_begin(), sn.supernode_end());
     for r in group {
-        let rows = begin[r.start]..end[r.end - 1];
+        let rows = begin[r.start] * width..end[r.end - 1] * width;
         to[rows.clone()].copy_from_slice(&from[rows]);
     }
 }
@@ -833,6 +883,25 @@ mod tests {
             let scale = (0..n).fold(0.0f64, |a, r| a.max(want[(r, 0)].abs()));
             let err = (0..n).fold(0.0f64, |a, r| a.max((x[r] - want[(r, 0)]).abs()));
             assert!(err <= 1e-12 * scale, "forward {forward}: {err:e} from faer's solve (scale {scale:e})");
+        }
+    }
+
+    #[test]
+    fn the_split_multi_column_backward_solve_is_the_sequential_one_bit_for_bit() {
+        let (l, symbolic, super_of_row) = grid_factor();
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
+        let n = super_of_row.len();
+        let split = TreeSplit::new(sn).expect("the grid's tree splits");
+        assert!(split.groups.iter().all(|g| !g.is_empty()) && !split.top.is_empty());
+        // Padded to 4 and to 8, exactly 4 and 8, and past 8 (8 at a time).
+        for k in [1, 3, 4, 6, 8, 11] {
+            let b: Vec<f64> = (0..n * k).map(|i| ((i * 29) as f64 * 0.618).fract() - 0.5).collect();
+            let (mut want, mut got) = (b.clone(), b.clone());
+            backward_many(sn, &l, &mut want, k);
+            backward_many_split(sn, &l, &split, &mut got, k);
+            let same = want.iter().zip(&got).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{k} columns: the split solve differs from the sequential one");
+            assert!(got != b, "{k} columns: nothing was solved");
         }
     }
 

@@ -349,10 +349,13 @@ impl OneRingSolver {
     /// `M^-1 [e_v ...]` of the vertices `vs` into `y` (zero, n by `vs.len()`), in the factor's
     /// order: a sparse forward solve up the elimination tree for each (only the supernodes on its
     /// path), then one multi-column backward solve with the columns interleaved row by row
-    /// ([`super::kernels::backward_many`]); a full solve for a simplicial factor. From
-    /// [`super::kernels::PARALLEL_FROM`] vertices the columns go in two halves on two threads
-    /// (a 14-column backward solve took 450 ms on one thread, 340 ms as two halves, at 885k
-    /// vertices, 2 cores; docs/BENCHMARKS.md).
+    /// ([`super::kernels::backward_many`]); a full solve for a simplicial factor. Where the
+    /// factor's tree splits between two threads (from [`super::kernels::PARALLEL_FROM`]
+    /// vertices), that backward solve runs on both by the split
+    /// ([`super::kernels::backward_many_split`]), each thread streaming half of the factor; where
+    /// it does not, from that size, the columns go in two halves, one per thread, each streaming
+    /// all of it (a 14-column backward solve took 450 ms on one thread, 340 ms as two halves, at
+    /// 885k vertices, 2 cores; docs/BENCHMARKS.md).
     fn minv_units(&self, vs: &[usize], y: MatMut<'_, f64>) -> Result<()> {
         let sn = match self.symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(sn) if self.super_of_row.len() == self.n => sn,
@@ -364,7 +367,7 @@ impl OneRingSolver {
                 return self.psolve(y);
             }
         };
-        let half = |mut y: MatMut<'_, f64>, vs: &[usize]| -> Result<()> {
+        let units = |mut y: MatMut<'_, f64>, vs: &[usize], split: Option<&super::kernels::TreeSplit>| -> Result<()> {
             let k = vs.len();
             let starts: Vec<usize> = vs.iter().map(|&v| self.position(v)).collect();
             let mut cols = Vec::with_capacity(k);
@@ -383,21 +386,28 @@ impl OneRingSolver {
                     x[r * w + c] = col[r];
                 }
             }
-            super::kernels::backward_many(sn, &self.factor, &mut x, w);
-            for (c, col) in cols.iter_mut().enumerate() {
-                for (o, row) in col.iter_mut().zip(x.chunks_exact(w)) {
-                    *o = row[c];
+            match split {
+                Some(split) => super::kernels::backward_many_split(sn, &self.factor, split, &mut x, w),
+                None => super::kernels::backward_many(sn, &self.factor, &mut x, w),
+            }
+            // One pass over the rows for all the columns (a pass per column read every row `k`
+            // times).
+            for (r, row) in x.chunks_exact(w).enumerate() {
+                for (col, &v) in cols.iter_mut().zip(row) {
+                    col[r] = v;
                 }
             }
             Ok(())
         };
-        if self.n >= super::kernels::PARALLEL_FROM && vs.len() >= 2 {
+        if let Some(split) = &self.split {
+            units(y, vs, Some(split))
+        } else if self.n >= super::kernels::PARALLEL_FROM && vs.len() >= 2 {
             let h = vs.len() / 2;
             let (a, b) = y.split_at_col_mut(h);
-            let (ra, rb) = rayon::join(|| half(a, &vs[..h]), || half(b, &vs[h..]));
+            let (ra, rb) = rayon::join(|| units(a, &vs[..h], None), || units(b, &vs[h..], None));
             ra.and(rb)
         } else {
-            half(y, vs)
+            units(y, vs, None)
         }
     }
 
