@@ -7,6 +7,8 @@
 //!
 //!     cargo run --release -p harmseg --example later_timing -- MESH.off [ROUNDS]
 //!
+//! `ROUTE=update|onering|fresh` forces the field's route (`Segmenter::set_solve_method`).
+//!
 //! The strokes: from the centre-most of the first 13,826 vertices (PSB 161's own, which loop and
 //! midpoint subdivision keep first) to the extreme one along +x, -x, +y, -y and +z.
 
@@ -43,6 +45,10 @@ fn main() -> harmseg::Result<()> {
         .collect();
 
     let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
+    // `ROUTE=update|onering|fresh` forces the field's route (default: the Segmenter's choice).
+    if let Ok(route) = std::env::var("ROUTE") {
+        seg.set_solve_method(harmseg::field::SolveMethod::parse(&route)?);
+    }
     let t = Instant::now();
     seg.prepare(None, &Progress::none())?;
     println!("prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
