@@ -89,13 +89,27 @@ impl Pool {
     /// [`zeroed`], or the smallest kept buffer that is large enough, zeroed again (a memset
     /// instead of fresh pages). Buffers below [`HUGE_FROM`] bytes are always fresh.
     pub(crate) fn take(&self, len: usize) -> Result<Pooled<'_>, TryReserveError> {
+        self.take_with(len, true)
+    }
+
+    /// [`Pool::take`] without zeroing a kept buffer: its values are what its last user left
+    /// (only a tail past them is zeroed), for scratch that is written before it is read.
+    pub(crate) fn take_scratch(&self, len: usize) -> Result<Pooled<'_>, TryReserveError> {
+        self.take_with(len, false)
+    }
+
+    fn take_with(&self, len: usize, zero: bool) -> Result<Pooled<'_>, TryReserveError> {
         if len * std::mem::size_of::<f64>() >= HUGE_FROM {
             let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
             let best = (0..kept.len()).filter(|&i| kept[i].capacity() >= len).min_by_key(|&i| kept[i].capacity());
             if let Some(i) = best {
                 let mut v = kept.swap_remove(i);
                 drop(kept);
-                v.clear();
+                if zero {
+                    v.clear();
+                } else {
+                    v.truncate(len);
+                }
                 v.resize(len, 0.0);
                 return Ok(Pooled { v, pool: self });
             }
@@ -108,6 +122,13 @@ impl Pool {
 /// needs again.
 pub(crate) fn pooled(len: usize) -> Result<Pooled<'static>, TryReserveError> {
     POOL.take(len)
+}
+
+/// [`pooled`] not zeroed again ([`Pool::take_scratch`]): for scratch its user writes before
+/// reading (the 57 MB copy of `field::kernels::backward_many_split` at 885k vertices, which
+/// would otherwise be zeroed for every stroke).
+pub(crate) fn pooled_scratch(len: usize) -> Result<Pooled<'static>, TryReserveError> {
+    POOL.take_scratch(len)
 }
 
 /// Asks for huge pages on the whole 2 MiB pages of `[start, start + bytes)` (only advice: a
@@ -172,5 +193,29 @@ mod tests {
         // Small buffers are never kept.
         drop(pool.take(10).unwrap());
         assert_eq!(pool.kept.lock().unwrap().len(), 2);
+    }
+
+    #[test]
+    fn a_scratch_buffer_is_reused_as_its_last_user_left_it_past_which_it_is_zero() {
+        let len = HUGE_FROM / 8 + 5;
+        let pool = Pool::new(2 * len * 8);
+        let mut a = pool.take(len).unwrap();
+        let ptr = a.as_ptr();
+        a.iter_mut().enumerate().for_each(|(i, x)| *x = i as f64);
+        drop(a);
+        // Shorter: the same memory and values.
+        let b = pool.take_scratch(len - 3).unwrap();
+        assert_eq!((b.as_ptr(), b.len()), (ptr, len - 3));
+        assert!(b.iter().enumerate().all(|(i, &x)| x == i as f64));
+        drop(b);
+        // Longer than what its last user left: those values, then zeros.
+        let c = pool.take_scratch(len).unwrap();
+        assert_eq!((c.as_ptr(), c.len()), (ptr, len));
+        assert!(c[..len - 3].iter().enumerate().all(|(i, &x)| x == i as f64));
+        assert!(c[len - 3..].iter().all(|&x| x.to_bits() == 0));
+        drop(c);
+        // `take` still zeroes it.
+        let d = pool.take(len).unwrap();
+        assert!(d.as_ptr() == ptr && d.iter().all(|&x| x.to_bits() == 0));
     }
 }

@@ -273,9 +273,10 @@ pub(crate) fn backward_many(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x
 
 /// [`backward_many`] on two threads by the tree's `split` ([`TreeSplit`]): the top first, then
 /// each group, the second on its own copy of the rows it reads (the top's and its own), so each
-/// thread streams half of the factor with all the columns at once. At 885k vertices the columns in
-/// two halves, one per thread, each streamed the whole factor: 8 columns took 125-190 ms that way
-/// (docs/BENCHMARKS.md, "One pass over the factor for the Woodbury columns"). Every row's values
+/// thread streams half of the factor with all the columns at once. At 885k vertices, with the
+/// columns in two halves instead, one per thread, each streaming the whole factor, a stroke's 8
+/// columns took 165 ms against 103 ms now (medians, with the forward solves;
+/// docs/BENCHMARKS.md, "One pass over the factor for the Woodbury columns"). Every row's values
 /// come from the same operations in the same order as in [`backward_many`]: the same bits.
 pub(crate) fn backward_many_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64], k: usize) {
     match k {
@@ -288,8 +289,9 @@ pub(crate) fn backward_many_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f
 /// The body of [`backward_many_split`] on rows `K` wide.
 fn backward_split<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
     backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x);
-    // Only the rows the second group reads hold values in its copy: the top's and its own.
-    let mut xb = match crate::memory::pooled(x.len()) {
+    // Only the rows the second group reads hold values in its copy: the top's and its own (the
+    // rest is whatever the pool's last user left there).
+    let mut xb = match crate::memory::pooled_scratch(x.len()) {
         Ok(b) => b,
         // No memory for the copy: the groups one after the other on this thread.
         Err(_) => return backward_dispatch::<K>(sn, l, split.groups.iter().flat_map(|g| g.iter().rev().flat_map(|r| r.clone().rev())), x),
