@@ -325,14 +325,25 @@ fn padded<const K: usize>(x: &mut [f64], k: usize, solve: impl Fn(&mut [f64])) {
         return solve(x);
     }
     let n = x.len() / k;
-    let mut p = vec![0.0; n * K];
+    // Every value of `p` is written before it is read.
+    let (mut kept, mut fresh);
+    let p: &mut [f64] = match crate::memory::pooled_scratch(n * K) {
+        Ok(b) => {
+            kept = b;
+            &mut kept
+        }
+        Err(_) => {
+            fresh = vec![0.0; n * K];
+            &mut fresh
+        }
+    };
     for c0 in (0..k).step_by(K) {
         let w = K.min(k - c0);
         for (row, src) in p.chunks_exact_mut(K).zip(x.chunks_exact(k)) {
             row[..w].copy_from_slice(&src[c0..c0 + w]);
             row[w..].fill(0.0);
         }
-        solve(&mut p);
+        solve(p);
         for (row, dst) in p.chunks_exact(K).zip(x.chunks_exact_mut(k)) {
             dst[c0..c0 + w].copy_from_slice(&row[..w]);
         }
