@@ -52,9 +52,9 @@ fn main() -> harmseg::Result<()> {
     let t = Instant::now();
     seg.prepare(None, &Progress::none())?;
     println!("prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
-    let t = Instant::now();
-    seg.propose(std::slice::from_ref(&s1))?;
-    println!("prepared first stroke {:.1} ms (route {:?})", t.elapsed().as_secs_f64() * 1e3, seg.last_route());
+    let (_, log, end) = propose_staged(&mut seg, &s1)?;
+    let log: Vec<String> = log.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
+    println!("prepared first stroke {end:.1} ms (route {:?}; {} ; end)", seg.last_route(), log.join(", "));
     let mut times = Vec::new();
     // Each stage's times over the timed strokes, and the time before the first stage (the paths).
     let mut spans: Vec<(String, Vec<f64>)> = Vec::new();

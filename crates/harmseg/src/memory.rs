@@ -196,6 +196,21 @@ mod tests {
     }
 
     #[test]
+    fn the_one_ring_solvers_warm_scratch_leaves_a_strokes_buffers_in_the_pool() {
+        // 8 constrained columns and a root's 2 (n x 10), the backward solve's rows and their copy
+        // (n x 8 each): of a size no other unit test pools.
+        let n = 150_001;
+        crate::field::OneRingSolver::warm_scratch(n);
+        let kept: Vec<usize> = POOL.kept.lock().unwrap().iter().map(|v| v.capacity()).collect();
+        let at_least = |len: usize| kept.iter().filter(|&&c| c >= len).count();
+        assert!(at_least(n * 10) >= 1 && at_least(n * 8) >= 3, "the pool keeps {kept:?}");
+        // A stroke takes them without fresh memory: the columns' buffer is one of them.
+        let ptrs: Vec<*const f64> = POOL.kept.lock().unwrap().iter().map(|v| v.as_ptr()).collect();
+        let y = pooled(n * 10).unwrap();
+        assert!(ptrs.contains(&y.as_ptr()), "the columns' buffer is fresh memory");
+    }
+
+    #[test]
     fn a_scratch_buffer_is_reused_as_its_last_user_left_it_past_which_it_is_zero() {
         let len = HUGE_FROM / 8 + 5;
         let pool = Pool::new(2 * len * 8);

@@ -305,6 +305,20 @@ impl OneRingSolver {
         }
     }
 
+    /// Faults in the scratch that a one-stroke solve on `n` vertices takes from the process's
+    /// pool (`crate::memory::pooled`: the stroke's Woodbury columns, the backward solve's rows and
+    /// their second thread's copy) and hands it back to the pool, so that the first stroke finds
+    /// it there. `Segmenter::prepare` calls it on the thread that built the proxy, which finishes
+    /// before the factor: at 885k vertices the first stroke's solve took about 250 ms more than a
+    /// later one's, faulting in these 185 MB (docs/BENCHMARKS.md, "The first stroke's scratch").
+    pub(crate) fn warm_scratch(n: usize) {
+        let cols = 2 * (1 + super::constraints::MAX_PER_END);
+        let rows = super::kernels::backward_width(cols);
+        // Held at once, so that each is a buffer of its own in the pool.
+        let held = [crate::memory::pooled(n * (cols + 2)), crate::memory::pooled(n * rows), crate::memory::pooled(n * rows)];
+        drop(held);
+    }
+
     /// Entries of the one-ring Cholesky factor.
     pub fn factor_len(&self) -> usize {
         self.symbolic.len_val()

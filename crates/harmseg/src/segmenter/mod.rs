@@ -466,8 +466,8 @@ impl Segmenter {
             && !matches!(self.cache.get(&okey), Some(Cached::OneRing(_)));
         if both {
             // The proxy builds quietly: the bar follows the exact factor's stages. The face
-            // adjacency and the snapping cut's face graph follow the proxy on its thread, while
-            // the factor is ordered.
+            // adjacency, the snapping cut's face graph and the first stroke's scratch follow the
+            // proxy on its thread, while the factor is ordered.
             let quiet = |_: &str, _: f32| {};
             let proxy_progress = Progress { report: &quiet, cancel: progress.cancel };
             let (mesh, size) = (&region.mesh, self.proxy_vertices);
@@ -479,7 +479,12 @@ impl Segmenter {
                     // The flood that ends each cut walks the face adjacency: built here, where
                     // the thread has time to spare, not in the first stroke.
                     let _ = mesh.face_adjacency();
-                    (proxy, (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh))))
+                    let graph = (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh)));
+                    // And the first stroke's scratch, faulted in here rather than in the stroke.
+                    if progress.check().is_ok() {
+                        OneRingSolver::warm_scratch(mesh.n_vertices());
+                    }
+                    (proxy, graph)
                 },
                 || OneRingSolver::with_progress(mesh, kind, progress),
             );
