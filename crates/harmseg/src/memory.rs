@@ -98,6 +98,13 @@ impl Pool {
         self.take_with(len, false)
     }
 
+    /// Takes buffers of `lens` at once (each a buffer of its own, its pages faulted in by the
+    /// zeroing) and hands them back, so that later takes find them kept (those that fit).
+    pub(crate) fn warm(&self, lens: &[usize]) {
+        let held: Vec<_> = lens.iter().map(|&len| self.take(len)).collect();
+        drop(held);
+    }
+
     fn take_with(&self, len: usize, zero: bool) -> Result<Pooled<'_>, TryReserveError> {
         if len * std::mem::size_of::<f64>() >= HUGE_FROM {
             let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
@@ -122,6 +129,11 @@ impl Pool {
 /// needs again.
 pub(crate) fn pooled(len: usize) -> Result<Pooled<'static>, TryReserveError> {
     POOL.take(len)
+}
+
+/// Puts buffers of `lens` in the process's pool ([`Pool::warm`]).
+pub(crate) fn warm(lens: &[usize]) {
+    POOL.warm(lens);
 }
 
 /// [`pooled`] not zeroed again ([`Pool::take_scratch`]): for scratch its user writes before
@@ -196,18 +208,21 @@ mod tests {
     }
 
     #[test]
-    fn the_one_ring_solvers_warm_scratch_leaves_a_strokes_buffers_in_the_pool() {
+    fn warming_the_pool_for_a_one_ring_stroke_leaves_its_buffers_there() {
         // 8 constrained columns and a root's 2 (n x 10), the backward solve's rows and their copy
-        // (n x 8 each): of a size no other unit test pools.
+        // (n x 8 each).
         let n = 150_001;
-        crate::field::OneRingSolver::warm_scratch(n);
-        let kept: Vec<usize> = POOL.kept.lock().unwrap().iter().map(|v| v.capacity()).collect();
-        let at_least = |len: usize| kept.iter().filter(|&&c| c >= len).count();
-        assert!(at_least(n * 10) >= 1 && at_least(n * 8) >= 3, "the pool keeps {kept:?}");
-        // A stroke takes them without fresh memory: the columns' buffer is one of them.
-        let ptrs: Vec<*const f64> = POOL.kept.lock().unwrap().iter().map(|v| v.as_ptr()).collect();
-        let y = pooled(n * 10).unwrap();
-        assert!(ptrs.contains(&y.as_ptr()), "the columns' buffer is fresh memory");
+        let lens = crate::field::OneRingSolver::stroke_scratch(n);
+        assert_eq!(lens, [n * 10, n * 8, n * 8]);
+        let pool = Pool::new(POOL_BYTES);
+        pool.warm(&lens);
+        let mut kept: Vec<usize> = pool.kept.lock().unwrap().iter().map(|v| v.capacity()).collect();
+        kept.sort_unstable();
+        assert_eq!(kept, [n * 8, n * 8, n * 10], "the pool keeps {kept:?}");
+        // A stroke takes them without fresh memory.
+        let ptrs: Vec<*const f64> = pool.kept.lock().unwrap().iter().map(|v| v.as_ptr()).collect();
+        let taken: Vec<Pooled> = lens.iter().map(|&len| pool.take(len).unwrap()).collect();
+        assert!(taken.iter().all(|b| ptrs.contains(&b.as_ptr())), "a stroke's buffer is fresh memory");
     }
 
     #[test]

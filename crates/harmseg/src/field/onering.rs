@@ -312,11 +312,16 @@ impl OneRingSolver {
     /// before the factor: at 885k vertices the first stroke's solve took about 250 ms more than a
     /// later one's, faulting in these 185 MB (docs/BENCHMARKS.md, "The first stroke's scratch").
     pub(crate) fn warm_scratch(n: usize) {
+        crate::memory::warm(&Self::stroke_scratch(n));
+    }
+
+    /// The lengths of [`OneRingSolver::warm_scratch`]'s buffers: a stroke's constrained columns
+    /// (two ends and at most [`super::constraints::MAX_PER_END`] path vertices after each) and
+    /// its component's two root columns, then the backward solve's rows twice.
+    pub(crate) fn stroke_scratch(n: usize) -> [usize; 3] {
         let cols = 2 * (1 + super::constraints::MAX_PER_END);
         let rows = super::kernels::backward_width(cols);
-        // Held at once, so that each is a buffer of its own in the pool.
-        let held = [crate::memory::pooled(n * (cols + 2)), crate::memory::pooled(n * rows), crate::memory::pooled(n * rows)];
-        drop(held);
+        [n * (cols + 2), n * rows, n * rows]
     }
 
     /// Entries of the one-ring Cholesky factor.
