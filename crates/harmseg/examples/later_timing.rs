@@ -7,7 +7,9 @@
 //!
 //!     cargo run --release -p harmseg --example later_timing -- MESH.off [ROUNDS]
 //!
-//! `ROUTE=update|onering|fresh` forces the field's route (`Segmenter::set_solve_method`).
+//! `ROUTE=update|onering|fresh` forces the field's route (`Segmenter::set_solve_method`);
+//! `ARRAYS=1` builds the mesh from the file's arrays in their order (`Mesh::from_arrays`, as
+//! Python's `hs.Mesh(V, F)`) instead of loading it (which renumbers a large file along space).
 //!
 //! The strokes: from the centre-most of the first 13,826 vertices (PSB 161's own, which loop and
 //! midpoint subdivision keep first) to the extreme one along +x, -x, +y, -y and +z.
@@ -33,7 +35,14 @@ fn main() -> harmseg::Result<()> {
     let path = args.get(1).expect("usage: later_timing MESH.off [ROUNDS]");
     let rounds: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(2);
     let t = Instant::now();
-    let mesh = Arc::new(Mesh::load(path)?);
+    // `ARRAYS=1`: the mesh from the file's arrays, in their order (`Mesh::from_arrays`, as
+    // Python's `hs.Mesh(V, F)`), not renumbered along space as `Mesh::load` does a large file.
+    let mesh = Arc::new(if std::env::var("ARRAYS").is_ok_and(|v| v == "1") {
+        let (v, f) = harmseg::io::read_mesh(std::path::Path::new(path))?;
+        Mesh::from_arrays(v, f, &harmseg::LoadOptions::default())?
+    } else {
+        Mesh::load(path)?
+    });
     println!("mesh {path}: {} vertices, load {:.0} ms", mesh.n_vertices(), t.elapsed().as_secs_f64() * 1e3);
     let [s1, _] = bench_strokes(&mesh);
     // In file ids among PSB 161's own vertices, then on the mesh.
