@@ -20,7 +20,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, median, on_mesh, peak_mib, propose_staged, psb_vertices, stages};
+use bench::{bench_strokes, median, on_mesh, peak_mib, propose_staged, psb_vertices, stage_line, stages};
 
 /// FNV-1a over 64-bit words.
 fn fnv(h: &mut u64, x: u64) {
@@ -62,8 +62,7 @@ fn main() -> harmseg::Result<()> {
     seg.prepare(None, &Progress::none())?;
     println!("prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
     let (_, log, end) = propose_staged(&mut seg, &s1)?;
-    let log: Vec<String> = log.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
-    println!("prepared first stroke {end:.1} ms (route {:?}; {} ; end)", seg.last_route(), log.join(", "));
+    println!("prepared first stroke {end:.1} ms (route {:?}; {})", seg.last_route(), stage_line(&log, end));
     let mut times = Vec::new();
     // Each stage's times over the timed strokes, and the time before the first stage (the paths).
     let mut spans: Vec<(String, Vec<f64>)> = Vec::new();

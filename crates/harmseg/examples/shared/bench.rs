@@ -77,6 +77,12 @@ pub fn propose_staged(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<
 #[allow(dead_code)] // not every example reports stages
 pub fn stages(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<String> {
     let (_, l, end) = propose_staged(seg, stroke)?;
-    let stages: Vec<String> = l.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
-    Ok(format!("{} ; end @ {end:.2}", stages.join(", ")))
+    Ok(stage_line(&l, end))
+}
+
+/// "solve @ 0.10, isolines @ 3.50, ... ; end @ 7.30" for a [`propose_staged`] log and its end.
+#[allow(dead_code)] // not every example reports stages
+pub fn stage_line(log: &[(String, f64)], end: f64) -> String {
+    let stages: Vec<String> = log.iter().map(|(n, t)| format!("{n} @ {t:.2}")).collect();
+    format!("{} ; end @ {end:.2}", stages.join(", "))
 }

@@ -286,25 +286,31 @@ pub(crate) fn backward_many_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f
     }
 }
 
-/// The body of [`backward_many_split`] on rows `K` wide.
+/// The body of [`backward_many_split`] on rows `K` wide: [`backward_split_in`] with the second
+/// group's copy from the scratch pool.
 fn backward_split<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
-    backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x);
-    // Only the rows the second group reads hold values in its copy: the top's and its own (the
-    // rest is whatever the pool's last user left there).
-    let mut xb = match crate::memory::pooled_scratch(x.len()) {
-        Ok(b) => b,
+    match crate::memory::pooled_scratch(x.len()) {
+        Ok(mut xb) => backward_split_in::<K>(sn, l, split, x, &mut xb),
         // No memory for the copy: the groups one after the other on this thread.
-        Err(_) => return backward_dispatch::<K>(sn, l, split.groups.iter().flat_map(|g| g.iter().rev().flat_map(|r| r.clone().rev())), x),
-    };
+        Err(_) => {
+            backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x);
+            backward_dispatch::<K>(sn, l, split.backward(0).chain(split.backward(1)), x)
+        }
+    }
+}
+
+/// `X <- L^-T X` (rows `K` wide) on two threads by `split`: the top first, then each group, the
+/// second on `xb` (as long as `x`), into which only the rows it reads are copied (the top's and
+/// its own; the rest of `xb` is never read), its rows copied back after. The same bits as the
+/// solve on one thread.
+fn backward_split_in<const K: usize>(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64], xb: &mut [f64]) {
+    backward_dispatch::<K>(sn, l, split.top.iter().rev().copied(), x);
     for &r in &split.top_rows {
         xb[r * K..(r + 1) * K].copy_from_slice(&x[r * K..(r + 1) * K]);
     }
-    take_group_rows(sn, &split.groups[1], x, &mut xb, K);
-    rayon::join(
-        || backward_dispatch::<K>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x),
-        || backward_dispatch::<K>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut xb),
-    );
-    take_group_rows(sn, &split.groups[1], &xb, x, K);
+    take_group_rows(sn, &split.groups[1], x, xb, K);
+    rayon::join(|| backward_dispatch::<K>(sn, l, split.backward(0), x), || backward_dispatch::<K>(sn, l, split.backward(1), xb));
+    take_group_rows(sn, &split.groups[1], xb, x, K);
 }
 
 /// The row width [`backward_many`] solves `k` columns in without copying them (`k` padded with
@@ -582,6 +588,16 @@ pub(crate) struct TreeSplit {
 }
 
 impl TreeSplit {
+    /// Group `g`'s supernodes in a forward solve's order (each before its ancestors).
+    fn forward(&self, g: usize) -> impl Iterator<Item = usize> + '_ {
+        self.groups[g].iter().flat_map(|r| r.clone())
+    }
+
+    /// Group `g`'s supernodes in a backward solve's order (each after its ancestors).
+    fn backward(&self, g: usize) -> impl Iterator<Item = usize> + '_ {
+        self.groups[g].iter().rev().flat_map(|r| r.clone().rev())
+    }
+
     /// The split of `sn`'s tree, `None` when it is not in postorder or has no two groups of at
     /// least a third of the work each.
     pub fn new(sn: &SymbolicSupernodalCholesky<usize>) -> Option<Self> {
@@ -652,23 +668,14 @@ impl TreeSplit {
 pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
     let x0: Vec<f64> = split.top_rows.iter().map(|&r| x[r]).collect();
     let mut xb = x.to_vec();
-    rayon::join(
-        || forward_dispatch(sn, l, split.groups[0].iter().flat_map(|r| r.clone()), x),
-        || forward_dispatch(sn, l, split.groups[1].iter().flat_map(|r| r.clone()), &mut xb),
-    );
+    rayon::join(|| forward_dispatch(sn, l, split.forward(0), x), || forward_dispatch(sn, l, split.forward(1), &mut xb));
     take_group_rows(sn, &split.groups[1], &xb, x, 1);
     for (&r, &v0) in split.top_rows.iter().zip(&x0) {
         x[r] += xb[r] - v0;
     }
     forward_dispatch(sn, l, split.top.iter().copied(), x);
     // Backward: the top, then the groups.
-    backward_dispatch::<1>(sn, l, split.top.iter().rev().copied(), x);
-    xb.copy_from_slice(x);
-    rayon::join(
-        || backward_dispatch::<1>(sn, l, split.groups[0].iter().rev().flat_map(|r| r.clone().rev()), x),
-        || backward_dispatch::<1>(sn, l, split.groups[1].iter().rev().flat_map(|r| r.clone().rev()), &mut xb),
-    );
-    take_group_rows(sn, &split.groups[1], &xb, x, 1);
+    backward_split_in::<1>(sn, l, split, x, &mut xb);
 }
 
 /// `to`'s rows of the subtrees `group` (ranges of supernodes) from `from`, rows `width` wide.
