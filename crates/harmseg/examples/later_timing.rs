@@ -52,6 +52,8 @@ fn main() -> harmseg::Result<()> {
         .iter()
         .map(|&(k, s)| vec![on_mesh(&mesh, centre), on_mesh(&mesh, extreme(k, s))])
         .collect();
+    // A mesh smaller than PSB 161 (the bench's first stroke names its vertices): the first later one.
+    let s1 = if mesh.n_file_vertices() < 13_826 { later[0].clone() } else { s1 };
 
     let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
     // `ROUTE=update|onering|fresh` forces the field's route (default: the Segmenter's choice).

@@ -105,8 +105,12 @@ pub struct Segmentation {
     pub(crate) ctx: Option<Arc<CutContext>>,
 }
 
-/// Parts with at least this many faces trace their candidate level sets in parallel.
-const PARALLEL_LEVEL_SETS_FROM: usize = 50_000;
+/// Parts with at least this many faces trace their candidate level sets in parallel. Measured
+/// (later strokes, alternated rounds in one process): on PSB 161 (27,648 faces) 5.02-5.14 ms
+/// against 5.21-5.37 ms on one thread, on PSB 143 (18.5k) 3.67 against 3.86 ms, on PSB 83 (12.7k)
+/// 1.54 against 1.60 ms; on PSB 341 (3.3k) the same (docs/BENCHMARKS.md, "The two-ring route's
+/// solves on two threads").
+const PARALLEL_LEVEL_SETS_FROM: usize = 10_000;
 
 /// The binary cut on one (sub)mesh.
 #[derive(Clone)]

@@ -577,6 +577,7 @@ impl Tree {
 /// and the top's; its backward solve reads only those and writes only its own. So the two groups
 /// run at once, each on its own copy of the column, and the top runs alone (after them forward,
 /// before them backward). faer's threaded solve gained nothing on 2 cores (docs/BENCHMARKS.md).
+#[derive(Debug)]
 pub(crate) struct TreeSplit {
     /// The top's supernodes, increasing.
     top: Vec<usize>,
@@ -662,20 +663,33 @@ impl TreeSplit {
 }
 
 /// `x <- L^-T L^-1 x` (a full solve of one column, in the factor's order) on two threads by the
-/// tree's `split`. Forward, each group runs on its own copy of `x` and the top's rows add up both
-/// groups' updates (`x + x' - x0`); backward, the top first, then each group on its own copy.
-/// The result is faer's to rounding, not bit for bit.
+/// tree's `split`: [`forward_split_in`], then [`backward_split_in`] on the same copy. The result
+/// is faer's to rounding, not bit for bit.
 pub(crate) fn solve_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
-    let x0: Vec<f64> = split.top_rows.iter().map(|&r| x[r]).collect();
     let mut xb = x.to_vec();
-    rayon::join(|| forward_dispatch(sn, l, split.forward(0), x), || forward_dispatch(sn, l, split.forward(1), &mut xb));
-    take_group_rows(sn, &split.groups[1], &xb, x, 1);
+    forward_split_in(sn, l, split, x, &mut xb);
+    backward_split_in::<1>(sn, l, split, x, &mut xb);
+}
+
+/// `x <- L^-1 x` for one dense column on two threads by `split` (the forward half of the
+/// two-ring route's refinement step; see [`backward_one_split`]). Not bit for bit
+/// [`forward_one`]: the top's rows add up both groups' updates.
+pub(crate) fn forward_one_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
+    let mut xb = x.to_vec();
+    forward_split_in(sn, l, split, x, &mut xb);
+}
+
+/// The forward solve of one column on two threads by `split`, `xb` a copy of `x`: each group runs
+/// on its own copy, the top's rows add up both groups' updates (`x + x' - x0`), then the top
+/// runs alone. Leaves `x` solved (`xb` is scratch).
+fn forward_split_in(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64], xb: &mut [f64]) {
+    let x0: Vec<f64> = split.top_rows.iter().map(|&r| x[r]).collect();
+    rayon::join(|| forward_dispatch(sn, l, split.forward(0), x), || forward_dispatch(sn, l, split.forward(1), xb));
+    take_group_rows(sn, &split.groups[1], xb, x, 1);
     for (&r, &v0) in split.top_rows.iter().zip(&x0) {
         x[r] += xb[r] - v0;
     }
     forward_dispatch(sn, l, split.top.iter().copied(), x);
-    // Backward: the top, then the groups.
-    backward_split_in::<1>(sn, l, split, x, &mut xb);
 }
 
 /// `to`'s rows of the subtrees `group` (ranges of supernodes) from `from`, rows `width` wide.
@@ -688,9 +702,9 @@ fn take_group_rows(sn: &SymbolicSupernodalCholesky<usize>, group: &[std::ops::Ra
 }
 
 /// `x <- L^-1 x` for one dense column, in the factor's order (every supernode; the zero entries
-/// skip their columns): the forward half of the two-ring route's solves below
-/// [`PARALLEL_FROM`] vertices. faer's `l_solve` calls a dense kernel per supernode, most of which
-/// are a few columns wide.
+/// skip their columns): the forward half of the two-ring route's refinement step where its tree
+/// does not split ([`forward_one_split`] where it does). faer's `l_solve` calls a dense kernel per
+/// supernode, most of which are a few columns wide.
 pub(crate) fn forward_one(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
     forward_dispatch(sn, l, 0..sn.n_supernodes(), x)
 }
@@ -699,6 +713,15 @@ pub(crate) fn forward_one(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: 
 /// column wide.
 pub(crate) fn backward_one(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], x: &mut [f64]) {
     backward_dispatch::<1>(sn, l, (0..sn.n_supernodes()).rev(), x)
+}
+
+/// [`backward_one`] on two threads by the tree's `split` ([`backward_many_split`] one column
+/// wide): the same bits. The two-ring route's field at every size where the tree splits (later
+/// strokes, alternated rounds in one process): on PSB 161 (13.8k vertices) 4.3-4.9 against
+/// 4.7-5.4 ms, at 55k 18-20 against 21 ms, at 111k 39 against 44-45 ms (docs/BENCHMARKS.md,
+/// "The two-ring route's solves on two threads").
+pub(crate) fn backward_one_split(sn: &SymbolicSupernodalCholesky<usize>, l: &[f64], split: &TreeSplit, x: &mut [f64]) {
+    backward_split::<1>(sn, l, split, x)
 }
 
 /// The forward step of the supernodes `order` on a dense column, compiled for AVX2 where the
@@ -923,6 +946,28 @@ mod tests {
             assert!(same, "{k} columns: the split solve differs from the sequential one");
             assert!(got != b, "{k} columns: nothing was solved");
         }
+    }
+
+    #[test]
+    fn the_split_one_column_solves_are_the_sequential_ones() {
+        let (l, symbolic, super_of_row) = grid_factor();
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("not supernodal") };
+        let n = super_of_row.len();
+        let split = TreeSplit::new(sn).expect("the grid's tree splits");
+        let b: Vec<f64> = (0..n).map(|i| ((i * 41) as f64 * 0.618).fract() - 0.5).collect();
+        // Backward: bit for bit.
+        let (mut want, mut got) = (b.clone(), b.clone());
+        backward_one(sn, &l, &mut want);
+        backward_one_split(sn, &l, &split, &mut got);
+        assert!(want.iter().zip(&got).all(|(a, b)| a.to_bits() == b.to_bits()), "the split backward solve differs");
+        assert!(got != b, "nothing was solved backward");
+        // Forward: to rounding (the top's rows add up both groups' updates).
+        let (mut want, mut got) = (b.clone(), b.clone());
+        forward_one(sn, &l, &mut want);
+        forward_one_split(sn, &l, &split, &mut got);
+        let scale = want.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let err = want.iter().zip(&got).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(err <= 1e-13 * scale && got != b, "the split forward solve is {err:e} off (scale {scale:e})");
     }
 
     #[test]

@@ -29,13 +29,16 @@ use super::laplacian::laplacian;
 use crate::progress::Progress;
 use super::constraints::{check_constraints, stroke_constraints, Constraint};
 use super::formulation::{FieldSolve, Formulation, FormulationKind};
-use super::kernels::{penalty_residual, sparse_forward_many, supernode_of_rows, HalfColumn, PARALLEL_FROM, REFINE_FROM};
+use super::kernels::{
+    backward_one, backward_one_split, forward_one, forward_one_split, penalty_residual, sparse_forward_many, supernode_of_rows, HalfColumn,
+    TreeSplit, PARALLEL_FROM, REFINE_FROM,
+};
 use super::route::SolveMethod;
 use crate::mesh::Mesh;
 use super::weights::{edge_weight_values, WeightKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::supernodal::{SupernodalLltRef, SymbolicSupernodalCholesky};
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
@@ -88,6 +91,9 @@ struct BaseFactor {
     super_of_row: Vec<u32>,
     /// The penalty on each component's pinned vertex.
     mu: f64,
+    /// The elimination tree split between two threads for the single-column solves (`None`: a
+    /// simplicial factor, or a tree without two balanced groups).
+    split: Option<TreeSplit>,
 }
 
 /// An assembled field system for one mesh, weight kind and formulation, with its symbolic
@@ -100,8 +106,9 @@ pub struct FieldSolver {
     sym: Arc<SymbolicSystem>,
     /// The system's stroke-independent values, on `sym`'s pattern.
     values: Vec<f64>,
-    /// Threads for the numeric factorization and the solves: sequential below [`PARALLEL_FROM`]
-    /// vertices, where the supernodes are too small for threads to pay (see docs/BENCHMARKS.md).
+    /// Threads for faer's numeric factorization and its solves (the fresh path, a simplicial
+    /// factor): sequential below [`PARALLEL_FROM`] vertices, where the supernodes are too small
+    /// for threads to pay (see docs/BENCHMARKS.md). The update's own solves split by the tree.
     par: Par,
     /// Lowest vertex of each connected component, and each vertex's component.
     component_root: Vec<usize>,
@@ -304,7 +311,11 @@ impl FieldSolver {
             .is_ok();
         drop(vals);
         let super_of_row = supernode_of_rows(&sym.symbolic, self.n);
-        let _ = self.base.set(if ok { Some(BaseFactor { l, mu, super_of_row }) } else { None });
+        let split = match sym.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) if ok => super::kernels::TreeSplit::new(sn),
+            _ => None,
+        };
+        let _ = self.base.set(if ok { Some(BaseFactor { l, mu, super_of_row, split }) } else { None });
         progress.stage("factorization", 1.0)?;
         Ok(self.base.get().and_then(|b| b.as_ref()))
     }
@@ -603,14 +614,6 @@ impl<'a> Halves<'a> {
         Halves { s, base, sn }
     }
 
-    /// Whether the single-column solves go through our kernels (`kernels::forward_one`,
-    /// `backward_one`): below [`PARALLEL_FROM`] vertices, where the field's update took 2.18-2.25
-    /// ms with them against 2.47-2.55 ms with faer's (PSB 161, alternated in one process;
-    /// docs/BENCHMARKS.md); from there faer's threaded solves.
-    fn own_kernels(&self) -> bool {
-        self.s.n < PARALLEL_FROM
-    }
-
     fn perm(&self) -> Option<(&'a [usize], &'a [usize])> {
         self.s.sym.symbolic.perm().map(|p| p.arrays())
     }
@@ -632,7 +635,12 @@ impl<'a> Halves<'a> {
         Ok(sparse_forward_many(sn, &self.base.l, &self.base.super_of_row, &starts))
     }
 
-    /// `left(x)`.
+    /// `left(x)`: with the supernodal factor, our kernels (`kernels::forward_one`, or
+    /// `forward_one_split` on two threads where the tree splits). They replaced faer's solves,
+    /// first below 100,000 vertices (PSB 161's update took 2.18-2.25 ms with them against
+    /// 2.47-2.55 ms), then at every size once the split ran the backward half on two threads (at
+    /// 111k vertices a later stroke took 39 against 44-45 ms with faer's threaded solves;
+    /// docs/BENCHMARKS.md, "The two-ring route's solves on two threads").
     fn left(&self, x: Vec<f64>) -> Result<Vec<f64>> {
         let n = self.s.n;
         let Some(sn) = self.sn else {
@@ -640,45 +648,31 @@ impl<'a> Halves<'a> {
             self.s.llt_solve(&self.base.l, m.as_mut())?;
             return Ok(m.col(0).iter().copied().collect());
         };
-        if self.own_kernels() {
-            let mut m: Vec<f64> = match self.perm() {
-                Some((fwd, _)) => fwd.iter().map(|&v| x[v]).collect(),
-                None => x,
-            };
-            super::kernels::forward_one(sn, &self.base.l, &mut m);
-            return Ok(m);
-        }
-        let mut m = match self.perm() {
-            Some((fwd, _)) => Mat::<f64>::from_fn(n, 1, |i, _| x[fwd[i]]),
-            None => Mat::<f64>::from_fn(n, 1, |i, _| x[i]),
+        let mut m: Vec<f64> = match self.perm() {
+            Some((fwd, _)) => fwd.iter().map(|&v| x[v]).collect(),
+            None => x,
         };
-        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
-        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(1, self.s.par)).map_err(oom)?;
-        llt.l_solve_with_conj(Conj::No, m.as_mut(), self.s.par, MemStack::new(&mut buf));
-        Ok(m.col(0).iter().copied().collect())
+        match &self.base.split {
+            Some(split) => forward_one_split(sn, &self.base.l, split, &mut m),
+            None => forward_one(sn, &self.base.l, &mut m),
+        }
+        Ok(m)
     }
 
-    /// `right(v)`.
+    /// `right(v)`: `kernels::backward_one`, or `backward_one_split` (the same bits) where the
+    /// tree splits.
     fn right(&self, v: Vec<f64>) -> Result<Vec<f64>> {
-        let n = self.s.n;
         let Some(sn) = self.sn else {
             return Ok(v);
         };
-        if self.own_kernels() {
-            let mut v = v;
-            super::kernels::backward_one(sn, &self.base.l, &mut v);
-            return Ok(match self.perm() {
-                Some((_, inv)) => inv.iter().map(|&k| v[k]).collect(),
-                None => v,
-            });
+        let mut v = v;
+        match &self.base.split {
+            Some(split) => backward_one_split(sn, &self.base.l, split, &mut v),
+            None => backward_one(sn, &self.base.l, &mut v),
         }
-        let mut m = Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
-        let llt = SupernodalLltRef::<usize, f64>::new(sn, &self.base.l);
-        let mut buf = MemBuffer::try_new(sn.solve_in_place_scratch::<f64>(1, self.s.par)).map_err(oom)?;
-        llt.l_transpose_solve_with_conj(Conj::No, m.as_mut(), self.s.par, MemStack::new(&mut buf));
         Ok(match self.perm() {
-            Some((_, inv)) => (0..n).map(|i| m[(inv[i], 0)]).collect(),
-            None => m.col(0).iter().copied().collect(),
+            Some((_, inv)) => inv.iter().map(|&k| v[k]).collect(),
+            None => v,
         })
     }
 
