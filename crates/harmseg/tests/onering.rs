@@ -236,3 +236,39 @@ fn one_ring_by_nested_dissection_equals_two_ring_on_two_large_tubes() {
     let (lo, hi) = u.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
     assert!(lo < 0.05 && hi > 0.95, "the field spans the constraints ({lo}..{hi})");
 }
+
+/// `OneRingSolver::with_beside` on a part large enough for the dissection (100,000 vertices and
+/// more), where the caller's work and the factor's lower columns run beside faer's symbolic
+/// analysis: the work runs once, and the factor is the one the field needs (the exact two-ring
+/// field to rounding). Cancelled before the analysis, the work does not run.
+#[test]
+fn the_work_beside_the_symbolic_analysis_runs_once_and_the_factor_is_right() {
+    use harmseg::Progress;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let mesh = grid_plane(330, 320, 3.3, 3.2);
+    assert!(mesh.n_vertices() >= harmseg::field::ordering::DISSECTION_FROM, "{} vertices", mesh.n_vertices());
+    let runs = AtomicUsize::new(0);
+    let (solver, got) = OneRingSolver::with_beside(&mesh, WeightKind::Uniform, &Progress::none(), || {
+        runs.fetch_add(1, Ordering::SeqCst);
+        7
+    });
+    assert_eq!((got, runs.load(Ordering::SeqCst)), (Some(7), 1));
+    let cons = stroke_constraints(&[vec![331 * 40 + 20, 331 * 300 + 310]]);
+    let u = solver.unwrap().solve(&cons, 1000.0).unwrap();
+    let e = exact(&mesh, WeightKind::Uniform, &cons, 1000.0);
+    // 8e-7 measured: both fields carry the rounding of L^T L's condition on a regular grid of
+    // this size (the field spans 0-1); a factor of a wrongly permuted matrix is off by O(1).
+    let d = max_diff(&u, &e);
+    assert!(d < 1e-5, "max |u - exact| = {d:e}");
+    // Cancelled from the start: an error, and the work never ran.
+    let cancel = AtomicBool::new(true);
+    let quiet = |_: &str, _: f32| {};
+    let (solver, got) = OneRingSolver::with_beside(&mesh, WeightKind::Uniform, &Progress { report: &quiet, cancel: &cancel }, || {
+        runs.fetch_add(1, Ordering::SeqCst);
+        7
+    });
+    assert!(solver.is_err() && got.is_none() && runs.load(Ordering::SeqCst) == 1);
+    // A small part: the work runs too (before the solver, not beside anything).
+    let (solver, got) = OneRingSolver::with_beside(&grid_plane(20, 20, 1.0, 1.0), WeightKind::Uniform, &Progress::none(), || 8);
+    assert!(solver.is_ok() && got == Some(8));
+}

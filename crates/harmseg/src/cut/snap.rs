@@ -127,53 +127,55 @@ impl FaceGraph {
     pub(crate) fn new(mesh: &Mesh) -> FaceGraph {
         let (v, faces) = (mesh.vertices(), mesh.faces());
         let m = faces.len();
-        let mut area = Vec::with_capacity(m);
-        let mut centroid = Vec::with_capacity(m);
-        let mut normal = Vec::with_capacity(m);
-        for t in faces {
+        // Each face's area, centroid and unit normal (`None` for a degenerate face).
+        let geometry: Vec<(f64, [f64; 3], Option<[f64; 3]>)> = per_face(m, |f| {
+            let t = faces[f];
             let (a, b, c) = (v[t[0]], v[t[1]], v[t[2]]);
             let n = cross(sub(b, a), sub(c, a));
             let len = norm(n);
-            area.push(0.5 * len);
-            centroid.push([(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0, (a[2] + b[2] + c[2]) / 3.0]);
-            normal.push(if len > 0.0 && len.is_finite() { Some([n[0] / len, n[1] / len, n[2] / len]) } else { None });
-        }
+            let centroid = [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0, (a[2] + b[2] + c[2]) / 3.0];
+            (0.5 * len, centroid, (len > 0.0 && len.is_finite()).then(|| [n[0] / len, n[1] / len, n[2] / len]))
+        });
+        let mut area: Vec<f64> = geometry.iter().map(|g| g.0).collect();
         let mean_area = area.iter().sum::<f64>() / m.max(1) as f64;
         if mean_area > 0.0 {
             area.iter_mut().for_each(|a| *a /= mean_area);
         }
-        let mut edges = Vec::new();
-        for (e, &[f, g]) in mesh.edge_faces().iter().enumerate() {
+        // The interior edges, first with their raw length and `d` (negated on a convex or flat
+        // edge), then scaled by the means, summed in edge order as before.
+        let edge_faces = mesh.edge_faces();
+        let edge = |e: usize| -> Option<FaceEdge> {
+            let [f, g] = edge_faces[e];
             if g == NO_FACE || f == NO_FACE || f == g {
-                continue;
+                return None;
             }
             let [a, b] = mesh.edges()[e];
-            let len = norm(sub(v[a], v[b]));
-            let (d, concave) = match (normal[f], normal[g]) {
+            let (cf, cg) = (geometry[f].1, geometry[g].1);
+            let signed_d = match (geometry[f].2, geometry[g].2) {
                 (Some(nf), Some(ng)) => {
                     let dn = sub(nf, ng);
                     let d = (0.5 * dot(dn, dn)).clamp(0.0, 2.0);
                     // Concave: each face's neighbour rises above its plane.
-                    let rise = dot(nf, sub(centroid[g], centroid[f])) + dot(ng, sub(centroid[f], centroid[g]));
-                    (d, rise > 0.0)
+                    let rise = dot(nf, sub(cg, cf)) + dot(ng, sub(cf, cg));
+                    if rise > 0.0 { d } else { -d }
                 }
-                _ => (0.0, false),
+                _ => -0.0,
             };
-            edges.push((f, g, len, d, concave));
-        }
+            Some(FaceEdge { f: f as u32, g: g as u32, len: norm(sub(v[a], v[b])), concave: signed_d, step: norm(sub(cg, cf)) })
+        };
+        let mut edges: Vec<FaceEdge> = if m >= PARALLEL_FACES {
+            (0..edge_faces.len()).into_par_iter().with_min_len(CHUNK).filter_map(edge).collect()
+        } else {
+            (0..edge_faces.len()).filter_map(edge).collect()
+        };
+        drop(geometry);
         let k = edges.len().max(1) as f64;
-        let mean_len = edges.iter().map(|e| e.2).sum::<f64>() / k;
-        let avg_d = edges.iter().map(|e| e.3).sum::<f64>() / k;
-        let edges: Vec<FaceEdge> = edges
-            .into_iter()
-            .map(|(f, g, len, d, concave)| FaceEdge {
-                f: f as u32,
-                g: g as u32,
-                len: if mean_len > 0.0 { len / mean_len } else { 1.0 },
-                concave: if concave && avg_d > 1e-12 { d / avg_d } else { 0.0 },
-                step: norm(sub(centroid[g], centroid[f])),
-            })
-            .collect();
+        let mean_len = edges.iter().map(|e| e.len).sum::<f64>() / k;
+        let avg_d = edges.iter().map(|e| e.concave.abs()).sum::<f64>() / k;
+        for e in &mut edges {
+            e.len = if mean_len > 0.0 { e.len / mean_len } else { 1.0 };
+            e.concave = if e.concave > 0.0 && avg_d > 1e-12 { e.concave / avg_d } else { 0.0 };
+        }
         let mut offs = vec![0usize; m + 1];
         for e in &edges {
             offs[e.f as usize + 1] += 1;

@@ -104,6 +104,36 @@ impl OneRingSolver {
     /// `progress` (the stages of [`crate::FieldSolver`]) and stopping with
     /// [`HarmsegError::Cancelled`] between them.
     pub fn with_progress(mesh: &Mesh, kind: WeightKind, progress: &Progress) -> Result<Self> {
+        Self::with_beside(mesh, kind, progress, || ()).0
+    }
+
+    /// [`OneRingSolver::with_progress`], running `beside` on a second thread while faer's
+    /// symbolic analysis (single-threaded) runs, where a large part leaves that thread idle: from
+    /// [`super::ordering::DISSECTION_FROM`] vertices the dissection has both threads just before.
+    /// `Segmenter::prepare` builds the snapping cut's face graph there (docs/BENCHMARKS.md,
+    /// "prepare at 885k: the idle thread of the symbolic analysis"). Elsewhere `beside` runs
+    /// first. Its result is `None` when the solver stopped before it ran (cancelled, or an error).
+    pub fn with_beside<T: Send>(mesh: &Mesh, kind: WeightKind, progress: &Progress, beside: impl FnOnce() -> T + Send) -> (Result<Self>, Option<T>) {
+        let mut beside = Some(beside);
+        let mut out = None;
+        let s = Self::build(mesh, kind, progress, &mut |f: &mut (dyn FnMut() + Send)| {
+            let b = beside.take();
+            let ((), r) = rayon::join(f, || b.map(|b| b()));
+            out = r;
+        });
+        if let Some(b) = beside {
+            // Not run beside anything: small parts, or the solver stopped before the analysis.
+            if s.is_ok() {
+                out = Some(b());
+            }
+        }
+        (s, out)
+    }
+
+    /// The body of [`OneRingSolver::with_beside`]: `beside(f)` runs `f` (faer's symbolic analysis
+    /// and the factor's lower columns, from [`super::ordering::DISSECTION_FROM`] vertices) beside
+    /// the caller's work.
+    fn build(mesh: &Mesh, kind: WeightKind, progress: &Progress, beside: &mut dyn FnMut(&mut (dyn FnMut() + Send))) -> Result<Self> {
         let n = mesh.n_vertices();
         if !symmetric(kind) {
             return Err(HarmsegError::InvalidParameter(format!(
@@ -169,14 +199,34 @@ impl OneRingSolver {
             Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
             None => SymmetricOrdering::Amd,
         };
-        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, ordering, Default::default())
-            .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))?;
-        drop(nd);
         let mut mval = kval.clone();
         for &r in &component_root {
             let p = (col_ptr[r]..col_ptr[r + 1]).find(|&p| row_idx[p] == r).unwrap();
             mval[p] += mu;
         }
+        let analyse = || {
+            factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, ordering, Default::default())
+                .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))
+        };
+        // With the dissection's order, the threaded factorization's lower columns need only that
+        // order: they are permuted beside the symbolic analysis (single-threaded), and with them
+        // the caller's `beside` work.
+        let (symbolic, lower) = match &nd {
+            Some((fwd, inv)) if n >= super::kernels::PARALLEL_FROM => {
+                let (mut symbolic, mut lower) = (None, None);
+                beside(&mut || {
+                    let (s, l) = rayon::join(analyse, || super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv));
+                    (symbolic, lower) = (Some(s), Some(l));
+                });
+                let symbolic = symbolic.expect("the analysis ran")?;
+                // faer keeps a custom order as it is; were it ever to change it, the columns are
+                // permuted again below.
+                let same = symbolic.perm().is_some_and(|p| p.arrays().0 == fwd.as_slice());
+                (symbolic, lower.filter(|_| same))
+            }
+            _ => (analyse()?, None),
+        };
+        drop(nd);
         progress.stage("factorization", 0.0)?;
         let super_of_row = super::kernels::supernode_of_rows(&symbolic, n);
         let split = match symbolic.raw() {
@@ -189,7 +239,7 @@ impl OneRingSolver {
             // into fresh memory that the threads fault in as they write it.
             (SymbolicCholeskyRaw::Supernodal(sn), Some(perm)) if n >= super::kernels::PARALLEL_FROM && super_of_row.len() == n => {
                 let (fwd, inv) = perm.arrays();
-                let lower = super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv);
+                let lower = lower.unwrap_or_else(|| super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv));
                 let mut factor = crate::memory::reserved(symbolic.len_val()).map_err(oom)?;
                 super::factor::factorize_into(sn, &super_of_row, &lower, true, &mut factor).map_err(|e| not_pd(format!("pivot {}", e.0)))?;
                 factor

@@ -473,20 +473,26 @@ impl Segmenter {
             let (mesh, size) = (&region.mesh, self.proxy_vertices);
             let gkey = CacheKey::FaceGraph(region.key.clone());
             let graph = matches!(self.boundary, Boundary::Snap(_)) && !matches!(self.cache.get(&gkey), Some(Cached::FaceGraph(_)));
-            let ((proxy, face_graph), one_ring) = rayon::join(
+            let (proxy, (one_ring, face_graph)) = rayon::join(
                 || {
                     let proxy = build_proxy(mesh, size, kind, formulation, &proxy_progress);
                     // The flood that ends each cut walks the face adjacency: built here, where
                     // the thread has time to spare, not in the first stroke.
                     let _ = mesh.face_adjacency();
-                    let graph = (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh)));
                     // And the first stroke's scratch, faulted in here rather than in the stroke.
                     if progress.check().is_ok() {
                         OneRingSolver::warm_scratch(mesh.n_vertices());
                     }
-                    (proxy, graph)
+                    proxy
                 },
-                || OneRingSolver::with_progress(mesh, kind, progress),
+                // The face graph beside the factor's symbolic analysis, which leaves a thread
+                // idle (on the proxy's thread it slowed the dissection instead).
+                || {
+                    let (one_ring, graph) = OneRingSolver::with_beside(mesh, kind, progress, || {
+                        (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh)))
+                    });
+                    (one_ring, graph.flatten())
+                },
             );
             if let Some(g) = face_graph {
                 let bytes = g.bytes();
