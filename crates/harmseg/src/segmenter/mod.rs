@@ -342,6 +342,18 @@ impl Segmenter {
         Ok(r)
     }
 
+    /// Whether the snapping cut will need the face graph of `key` and the cache has none.
+    fn needs_face_graph(&mut self, key: &CacheKey) -> bool {
+        matches!(self.boundary, Boundary::Snap(_)) && !matches!(self.cache.get(key), Some(Cached::FaceGraph(_)))
+    }
+
+    fn store_face_graph(&mut self, key: CacheKey, graph: Option<Arc<FaceGraph>>) {
+        if let Some(g) = graph {
+            let bytes = g.bytes();
+            self.cache.insert(key, Cached::FaceGraph(g), bytes);
+        }
+    }
+
     /// The part's face graph for the snapping cut, kept in the cache.
     fn face_graph(&mut self, region: &Region) -> Arc<FaceGraph> {
         let key = CacheKey::FaceGraph(region.key.clone());
@@ -367,7 +379,13 @@ impl Segmenter {
             };
             let built = match cached {
                 Some(s) => s,
-                None => self.store_one_ring(okey, OneRingSolver::with_progress(&region.mesh, kind, progress))?,
+                None => {
+                    let gkey = CacheKey::FaceGraph(region.key.clone());
+                    let graph = self.needs_face_graph(&gkey);
+                    let (built, face_graph) = one_ring_with_graph(&region.mesh, kind, progress, graph);
+                    self.store_face_graph(gkey, face_graph);
+                    self.store_one_ring(okey, built)?
+                }
             };
             // (A cached `None` comes from `Auto` only: `OneRing` returned the error above, and
             // changing the method empties the cache.)
@@ -450,11 +468,11 @@ impl Segmenter {
     /// [`Segmenter::prepare`] of one region: its proxy, its exact factor and, for the snapping
     /// cut, its face graph. When the part takes the one-ring route and neither the proxy nor the
     /// factor is cached, they are built on two threads: they are independent, and the proxy's
-    /// clustering and the face graph (single-threaded) then overlap the one-ring ordering
-    /// (single-threaded too). At 885k vertices `prepare` went from 9.1-10.3 s one after
-    /// the other to 6.4-7.6 s (docs/BENCHMARKS.md, "Later strokes, previews and prepare at 885k,
-    /// second round"), and with the face graph here and the threaded factorization to 4.5-4.7 s
-    /// from Python ("prepare at 885k").
+    /// clustering (single-threaded) then overlaps the one-ring ordering. At 885k vertices
+    /// `prepare` went from 9.1-10.3 s one after the other to 6.4-7.6 s (docs/BENCHMARKS.md,
+    /// "Later strokes, previews and prepare at 885k, second round"), and with the threaded
+    /// factorization to 4.5-4.7 s from Python ("prepare at 885k"); the face graph then moved
+    /// beside the symbolic analysis ("prepare at 885k: the idle thread of the symbolic analysis").
     fn prepare_region(&mut self, region: &Arc<Region>, progress: &Progress) -> Result<()> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
         let n = region.mesh.n_vertices();
@@ -466,38 +484,18 @@ impl Segmenter {
             && !matches!(self.cache.get(&okey), Some(Cached::OneRing(_)));
         if both {
             // The proxy builds quietly: the bar follows the exact factor's stages. The face
-            // adjacency, the snapping cut's face graph and the first stroke's scratch follow the
-            // proxy on its thread, while the factor is ordered.
+            // graph, the face adjacency and the first stroke's scratch go beside the factor's
+            // symbolic analysis (`one_ring_with_graph`).
             let quiet = |_: &str, _: f32| {};
             let proxy_progress = Progress { report: &quiet, cancel: progress.cancel };
             let (mesh, size) = (&region.mesh, self.proxy_vertices);
             let gkey = CacheKey::FaceGraph(region.key.clone());
-            let graph = matches!(self.boundary, Boundary::Snap(_)) && !matches!(self.cache.get(&gkey), Some(Cached::FaceGraph(_)));
+            let graph = self.needs_face_graph(&gkey);
             let (proxy, (one_ring, face_graph)) = rayon::join(
-                || {
-                    let proxy = build_proxy(mesh, size, kind, formulation, &proxy_progress);
-                    // The flood that ends each cut walks the face adjacency: built here, where
-                    // the thread has time to spare, not in the first stroke.
-                    let _ = mesh.face_adjacency();
-                    // And the first stroke's scratch, faulted in here rather than in the stroke.
-                    if progress.check().is_ok() {
-                        OneRingSolver::warm_scratch(mesh.n_vertices());
-                    }
-                    proxy
-                },
-                // The face graph beside the factor's symbolic analysis, which leaves a thread
-                // idle (on the proxy's thread it slowed the dissection instead).
-                || {
-                    let (one_ring, graph) = OneRingSolver::with_beside(mesh, kind, progress, || {
-                        (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh)))
-                    });
-                    (one_ring, graph.flatten())
-                },
+                || build_proxy(mesh, size, kind, formulation, &proxy_progress),
+                || one_ring_with_graph(mesh, kind, progress, graph),
             );
-            if let Some(g) = face_graph {
-                let bytes = g.bytes();
-                self.cache.insert(gkey, Cached::FaceGraph(g), bytes);
-            }
+            self.store_face_graph(gkey, face_graph);
             // The proxy is kept even when the factor was cancelled.
             self.store_proxy(pkey, proxy?);
             self.store_one_ring(okey, one_ring)?;
@@ -920,6 +918,24 @@ impl Segmenter {
         self.n_parts = after.n_parts;
         true
     }
+}
+
+/// The one-ring factor of `mesh`, with the work that the first stroke would otherwise do on its
+/// part run beside the factor's symbolic analysis, on the thread it leaves idle
+/// (`OneRingSolver::with_beside`): the snapping cut's face graph (with `graph`), the face adjacency
+/// the flood that ends each cut walks, and the first stroke's scratch, faulted in. At 885k
+/// vertices the face graph took 0.35 s on the proxy's thread, where it slowed the dissection
+/// (docs/BENCHMARKS.md, "prepare at 885k: the idle thread of the symbolic analysis").
+fn one_ring_with_graph(mesh: &Mesh, kind: WeightKind, progress: &Progress, graph: bool) -> (Result<OneRingSolver>, Option<Arc<FaceGraph>>) {
+    let (solver, face_graph) = OneRingSolver::with_beside(mesh, kind, progress, || {
+        let g = (graph && progress.check().is_ok()).then(|| Arc::new(FaceGraph::new(mesh)));
+        if progress.check().is_ok() {
+            let _ = mesh.face_adjacency();
+            OneRingSolver::warm_scratch(mesh.n_vertices());
+        }
+        g
+    });
+    (solver, face_graph.flatten())
 }
 
 /// The proxy of `mesh` for previews with its factor; `None` when the clustering gives no usable
