@@ -8,6 +8,7 @@
 //!     cargo run --release -p harmseg --example later_timing -- MESH.off [ROUNDS]
 //!
 //! `ROUTE=update|onering|fresh` forces the field's route (`Segmenter::set_solve_method`);
+//! `COLD=1` skips `prepare`, so the first stroke is a cold one (it builds the factor);
 //! `ARRAYS=1` builds the mesh from the file's arrays in their order (`Mesh::from_arrays`, as
 //! Python's `hs.Mesh(V, F)`) instead of loading it (which renumbers a large file along space).
 //!
@@ -60,11 +61,16 @@ fn main() -> harmseg::Result<()> {
     if let Ok(route) = std::env::var("ROUTE") {
         seg.set_solve_method(harmseg::field::SolveMethod::parse(&route)?);
     }
-    let t = Instant::now();
-    seg.prepare(None, &Progress::none())?;
-    println!("prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
+    // `COLD=1`: no `prepare`; the first stroke builds the factor (a cold first stroke).
+    let cold = std::env::var("COLD").is_ok_and(|v| v == "1");
+    if !cold {
+        let t = Instant::now();
+        seg.prepare(None, &Progress::none())?;
+        println!("prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
+    }
     let (_, log, end) = propose_staged(&mut seg, &s1)?;
-    println!("prepared first stroke {end:.1} ms (route {:?}; {})", seg.last_route(), stage_line(&log, end));
+    let first = if cold { "cold first stroke" } else { "prepared first stroke" };
+    println!("{first} {end:.1} ms (route {:?}; {})", seg.last_route(), stage_line(&log, end));
     let mut times = Vec::new();
     // Each stage's times over the timed strokes, and the time before the first stage (the paths).
     let mut spans: Vec<(String, Vec<f64>)> = Vec::new();

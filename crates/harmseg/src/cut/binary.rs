@@ -12,7 +12,7 @@ use super::params::{Boundary, Params};
 use crate::progress::Progress;
 use super::refine::{band, labels_to_parent, refine_band, split_exact, Refined};
 use super::select::score_isolines;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 use std::sync::Arc;
 
 /// A cut's boundary after optimization or the exact split: the refined mesh of the part that was
@@ -226,7 +226,7 @@ pub(crate) fn cut_from_field(
         )));
     }
     let strokes = &input.strokes[..];
-    let mut edge_strokes: HashMap<usize, Vec<usize>> = HashMap::new();
+    let mut edge_strokes: FxHashMap<usize, Vec<usize>> = FxHashMap::default();
     if paths.len() != strokes.len() {
         return Err(HarmsegError::Failed("internal: one path per stroke expected".into()));
     }

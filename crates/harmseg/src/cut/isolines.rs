@@ -3,7 +3,7 @@
 
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{norm, sub, Mesh, NO_FACE};
-use std::collections::HashSet;
+use rustc_hash::FxHashSet;
 
 /// One connected component of the level set `u = value`.
 #[derive(Debug, Clone, PartialEq)]
@@ -143,7 +143,7 @@ fn trace(mesh: &Mesh, u: &[f64], tau: f64, starts: impl Iterator<Item = usize>) 
     };
     // The faces walked so far: only faces the level straddles, a few thousand of a mesh's
     // millions, so a set rather than a flag per face (15 levels cleared 26 MB at 885k vertices).
-    let mut visited: HashSet<usize> = HashSet::new();
+    let mut visited: FxHashSet<usize> = FxHashSet::default();
     let mut out = Vec::new();
     for f0 in starts {
         if visited.contains(&f0) {

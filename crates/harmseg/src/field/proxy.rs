@@ -26,7 +26,7 @@ use super::weights::WeightKind;
 use crate::error::{HarmsegError, Result};
 use crate::mesh::{cross, dot, nearest_source, norm, sub, LoadOptions, Mesh};
 use crate::progress::Progress;
-use std::collections::{HashMap, HashSet};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 /// A part's coarse mesh, the map of its vertices to the proxy and the prolongation (see the
 /// module's doc).
@@ -72,7 +72,7 @@ impl Proxy {
                 lo[k] = lo[k].min(v[k]);
             }
         }
-        let mut best: HashMap<[i64; 3], (f64, usize)> = HashMap::with_capacity(2 * target);
+        let mut best: HashMap<[i64; 3], (f64, usize)> = HashMap::with_capacity_and_hasher(2 * target, Default::default());
         for (i, v) in vs.iter().enumerate() {
             let mut key = [0i64; 3];
             let mut d2 = 0.0;
@@ -117,8 +117,8 @@ impl Proxy {
         }
         // 3. The dual triangles.
         let mut tris: Vec<[usize; 3]> = Vec::new();
-        let mut seen: HashSet<[u32; 3]> = HashSet::new();
-        let mut edge_use: HashMap<[u32; 2], u8> = HashMap::new();
+        let mut seen: HashSet<[u32; 3]> = HashSet::default();
+        let mut edge_use: HashMap<[u32; 2], u8> = HashMap::default();
         for t in mesh.faces() {
             let c = [cell[t[0]], cell[t[1]], cell[t[2]]];
             if c[0] == c[1] || c[1] == c[2] || c[0] == c[2] {

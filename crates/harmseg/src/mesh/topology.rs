@@ -471,19 +471,22 @@ impl Mesh {
     #[doc(hidden)]
     pub fn flood_faces_bfs(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
         let mut reached = vec![false; self.faces.len()];
-        let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
+        // A queue as a list and its head: each face goes in once.
+        let mut queue: Vec<u32> = Vec::new();
         for f in seeds {
             if inside(f) && !reached[f] {
                 reached[f] = true;
-                queue.push_back(f as u32);
+                queue.push(f as u32);
             }
         }
         let adj = self.face_adjacency();
-        while let Some(f) = queue.pop_front() {
+        let mut head = 0;
+        while let Some(&f) = queue.get(head) {
+            head += 1;
             for &g in &adj[f as usize] {
                 if g != NO_FACE_32 && !reached[g as usize] && inside(g as usize) {
                     reached[g as usize] = true;
-                    queue.push_back(g);
+                    queue.push(g);
                 }
             }
         }
