@@ -9,6 +9,7 @@
 //!
 //! `ROUTE=update|onering|fresh` forces the field's route (`Segmenter::set_solve_method`);
 //! `COLD=1` skips `prepare`, so the first stroke is a cold one (it builds the factor);
+//! `PREVIEWS=1` also times the strokes' previews after the proposals;
 //! `ARRAYS=1` builds the mesh from the file's arrays in their order (`Mesh::from_arrays`, as
 //! Python's `hs.Mesh(V, F)`) instead of loading it (which renumbers a large file along space).
 //!
@@ -109,6 +110,18 @@ fn main() -> harmseg::Result<()> {
     println!("proposal hash {hash:016x}, file labels and choices {file_hash:016x}");
     // Where a later stroke's time goes.
     println!("stages (ms from the call): {}", stages(&mut seg, &later[0])?);
+    // `PREVIEWS=1`: then the same strokes' previews (on the part's proxy, from 100,000 vertices).
+    if std::env::var("PREVIEWS").is_ok_and(|v| v == "1") {
+        let mut pt = Vec::new();
+        for _ in 0..rounds {
+            for st in &later {
+                let t = Instant::now();
+                seg.preview(vec![st.clone()])?;
+                pt.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        println!("preview median {:.2} ms over {}", median(pt.clone()), pt.len());
+    }
     println!("peak resident {:.0} MiB", peak_mib());
     Ok(())
 }
