@@ -111,8 +111,9 @@ impl OneRingSolver {
     /// symbolic analysis (single-threaded) runs, where a large part leaves that thread idle: from
     /// [`super::ordering::DISSECTION_FROM`] vertices the dissection has both threads just before.
     /// `Segmenter::prepare` builds the snapping cut's face graph there (docs/BENCHMARKS.md,
-    /// "prepare at 885k: the idle thread of the symbolic analysis"). Elsewhere `beside` runs
-    /// first. Its result is `None` when the solver stopped before it ran (cancelled, or an error).
+    /// "prepare at 885k: the idle thread of the symbolic analysis"). On a smaller part `beside`
+    /// runs after the solver is built. Its result is `None` when the solver stopped before it ran
+    /// (cancelled, or an error).
     pub fn with_beside<T: Send>(mesh: &Mesh, kind: WeightKind, progress: &Progress, beside: impl FnOnce() -> T + Send) -> (Result<Self>, Option<T>) {
         let mut beside = Some(beside);
         let mut out = None;
