@@ -359,9 +359,10 @@ impl OneRingSolver {
     /// Faults in the scratch that a one-stroke solve on `n` vertices takes from the process's
     /// pool (`crate::memory::pooled`: the stroke's Woodbury columns, the backward solve's rows and
     /// their second thread's copy) and hands it back to the pool, so that the first stroke finds
-    /// it there. `Segmenter::prepare` calls it on the thread that built the proxy, which finishes
-    /// before the factor: at 885k vertices the first stroke's solve took about 250 ms more than a
-    /// later one's, faulting in these 185 MB (docs/BENCHMARKS.md, "The first stroke's scratch").
+    /// it there. The Segmenter calls it beside the factor's symbolic analysis
+    /// (`segmenter::one_ring_with_graph`): at 885k vertices the first stroke's solve took about
+    /// 250 ms more than a later one's, faulting in these 185 MB (docs/BENCHMARKS.md, "The first
+    /// stroke's scratch").
     pub(crate) fn warm_scratch(n: usize) {
         crate::memory::warm(&Self::stroke_scratch(n));
     }

@@ -312,7 +312,7 @@ impl FieldSolver {
         drop(vals);
         let super_of_row = supernode_of_rows(&sym.symbolic, self.n);
         let split = match sym.symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sn) if ok => super::kernels::TreeSplit::new(sn),
+            SymbolicCholeskyRaw::Supernodal(sn) if ok => TreeSplit::new(sn),
             _ => None,
         };
         let _ = self.base.set(if ok { Some(BaseFactor { l, mu, super_of_row, split }) } else { None });
@@ -661,11 +661,10 @@ impl<'a> Halves<'a> {
 
     /// `right(v)`: `kernels::backward_one`, or `backward_one_split` (the same bits) where the
     /// tree splits.
-    fn right(&self, v: Vec<f64>) -> Result<Vec<f64>> {
+    fn right(&self, mut v: Vec<f64>) -> Result<Vec<f64>> {
         let Some(sn) = self.sn else {
             return Ok(v);
         };
-        let mut v = v;
         match &self.base.split {
             Some(split) => backward_one_split(sn, &self.base.l, split, &mut v),
             None => backward_one(sn, &self.base.l, &mut v),

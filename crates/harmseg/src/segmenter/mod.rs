@@ -361,7 +361,7 @@ impl Segmenter {
             return g;
         }
         let g = Arc::new(FaceGraph::new(&region.mesh));
-        self.cache.insert(key, Cached::FaceGraph(g.clone()), g.bytes());
+        self.store_face_graph(key, Some(g.clone()));
         g
     }
 
