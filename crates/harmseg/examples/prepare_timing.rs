@@ -5,7 +5,8 @@
 //!     cargo run --release -p harmseg --example prepare_timing -- MESH.off [ROUNDS]
 //!
 //! With `PROXY_ONLY=1`, only the proxy's clustering, ROUNDS times (its own stage, shorter to
-//! repeat).
+//! repeat). With `PREPARE_ONLY=1`, only the Segmenter's `prepare`, ROUNDS times (for a profile
+//! of it alone).
 
 use harmseg::field::{OneRingSolver, Proxy};
 use harmseg::{Mesh, Params, Progress, Segmenter};
@@ -29,6 +30,16 @@ fn main() -> harmseg::Result<()> {
             let p = Proxy::build(&mesh, harmseg::field::proxy::PROXY_VERTICES)?;
             println!("round {r}: proxy clustering {:.0} ms ({} vertices)", t.elapsed().as_secs_f64() * 1e3, p.mesh().n_vertices());
         }
+        return Ok(());
+    }
+    if std::env::var("PREPARE_ONLY").is_ok_and(|v| v == "1") {
+        for r in 0..rounds {
+            let mut seg = Segmenter::new(mesh.clone(), Params::default())?;
+            let t = Instant::now();
+            seg.prepare(None, &Progress::none())?;
+            println!("round {r}: Segmenter::prepare {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
+        println!("peak resident {:.0} MiB", peak_mib());
         return Ok(());
     }
     for r in 0..rounds {

@@ -81,6 +81,45 @@ fn symmetric(kind: WeightKind) -> bool {
     matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
 }
 
+/// The rows and values of `K = D - W` by columns (`col_ptr[i] = offs[i] + i`: `N(i)` and the
+/// diagonal, in ascending order), filled in blocks of vertices on all threads.
+fn column_entries(mesh: &Mesh, col_ptr: &[usize], w: &[f64], d: &[f64]) -> (Vec<usize>, Vec<f64>) {
+    use rayon::prelude::*;
+    const BLOCK: usize = 16_384;
+    let n = mesh.n_vertices();
+    let offs = mesh.neighbour_offsets();
+    let mut row_idx = vec![0usize; col_ptr[n]];
+    let mut kval = vec![0.0f64; col_ptr[n]];
+    let mut blocks = Vec::with_capacity(n.div_ceil(BLOCK));
+    let (mut rows, mut vals) = (row_idx.as_mut_slice(), kval.as_mut_slice());
+    for lo in (0..n).step_by(BLOCK) {
+        let hi = (lo + BLOCK).min(n);
+        let len = col_ptr[hi] - col_ptr[lo];
+        let (r, rest_r) = std::mem::take(&mut rows).split_at_mut(len);
+        let (v, rest_v) = std::mem::take(&mut vals).split_at_mut(len);
+        (rows, vals) = (rest_r, rest_v);
+        blocks.push((lo..hi, r, v));
+    }
+    blocks.into_par_iter().for_each(|(range, rows, vals)| {
+        let base = col_ptr[range.start];
+        for i in range {
+            let (wi, nb) = (&w[offs[i]..offs[i + 1]], mesh.neighbours(i));
+            let at = col_ptr[i] - base;
+            let (rows, vals) = (&mut rows[at..at + nb.len() + 1], &mut vals[at..at + nb.len() + 1]);
+            // The diagonal goes before the first neighbour above `i`.
+            let diag = nb.partition_point(|&j| j < i);
+            for (slot, (&j, &wij)) in nb.iter().zip(wi).enumerate() {
+                let k = slot + usize::from(slot >= diag);
+                rows[k] = j;
+                vals[k] = -wij;
+            }
+            rows[diag] = i;
+            vals[diag] = d[i];
+        }
+    });
+    (row_idx, kval)
+}
+
 fn oom<E>(_: E) -> HarmsegError {
     HarmsegError::Failed("out of memory for the one-ring Cholesky factor".into())
 }
@@ -146,37 +185,12 @@ impl OneRingSolver {
         progress.stage("assembly", 0.0)?;
         let offs = mesh.neighbour_offsets();
         let d = super::laplacian::weight_sums(mesh, kind, &w)?;
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::with_capacity(offs[n] + n);
-        let mut kval = Vec::with_capacity(offs[n] + n);
-        col_ptr.push(0);
-        for i in 0..n {
-            let (wi, di) = (&w[offs[i]..offs[i + 1]], d[i]);
-            let nb = mesh.neighbours(i);
-            let mut put_diag = false;
-            for (slot, &j) in nb.iter().enumerate() {
-                let k = mesh.neighbours(j).binary_search(&i).map_err(|_| HarmsegError::Failed("internal: one-ring is not symmetric".into()))?;
-                let wji = w[offs[j] + k];
-                let wij = wi[slot];
-                if (wij - wji).abs() > 1e-12 * (wij.abs() + wji.abs()) {
-                    return Err(HarmsegError::InvalidParameter(format!(
-                        "the one-ring solver needs symmetric weights ({kind:?}: w_{i}{j} = {wij}, w_{j}{i} = {wji})"
-                    )));
-                }
-                if !put_diag && j > i {
-                    row_idx.push(i);
-                    kval.push(di);
-                    put_diag = true;
-                }
-                row_idx.push(j);
-                kval.push(-wij);
-            }
-            if !put_diag {
-                row_idx.push(i);
-                kval.push(di);
-            }
-            col_ptr.push(row_idx.len());
-        }
+        // `K`'s full pattern, column `i` the sorted `N(i)` and `i` itself. Uniform and cotangent
+        // weights are one value per edge (`edge_weight_values`), so `w_ij = w_ji` to the bit and
+        // `K` is symmetric by construction: the columns are filled on all threads, each from its
+        // own vertex's row of `w`.
+        let col_ptr: Vec<usize> = (0..=n).map(|i| offs[i] + i).collect();
+        let (row_idx, kval) = column_entries(mesh, &col_ptr, &w, &d);
         let vertex_component = mesh.vertex_component().to_vec();
         // Each component's root is its vertex of largest `d`: the root's correction has the
         // entry `mu^2 / d_r^2`, which a vertex of tiny `d` (a sliver's corner) would blow up and

@@ -192,18 +192,27 @@ impl Proxy {
                 mesh.n_components()
             )));
         }
-        // For each proxy vertex, the triangles around it and its neighbours (once each).
-        let around: Vec<Vec<usize>> = (0..proxy.n_vertices())
-            .map(|o| {
-                let mut fs: Vec<usize> = std::iter::once(o)
-                    .chain(proxy.neighbours(o).iter().copied())
-                    .flat_map(|q| proxy.vertex_faces(q))
-                    .collect();
-                fs.sort_unstable();
-                fs.dedup();
-                fs
-            })
-            .collect();
+        // For each proxy vertex `o`, the triangles around it and its neighbours (once each, in
+        // ascending order: a triangle's position there breaks ties), those at `o` first, in one
+        // list of `(triangle, position)` per proxy vertex.
+        let mut around_at = Vec::with_capacity(proxy.n_vertices() + 1);
+        let mut around: Vec<(u32, u32)> = Vec::new();
+        around_at.push(0);
+        let mut fs: Vec<usize> = Vec::new();
+        for o in 0..proxy.n_vertices() {
+            fs.clear();
+            for q in std::iter::once(o).chain(proxy.neighbours(o).iter().copied()) {
+                let faces = proxy.neighbour_edges(q).iter().flat_map(|&e| proxy.edge_faces()[e]);
+                fs.extend(faces.filter(|&f| f != crate::mesh::NO_FACE));
+            }
+            fs.sort_unstable();
+            fs.dedup();
+            let at_o = |f: usize| proxy.faces()[f].contains(&o);
+            let ranked = fs.iter().enumerate().map(|(i, &f)| (f as u32, i as u32));
+            around.extend(ranked.clone().filter(|&(f, _)| at_o(f as usize)));
+            around.extend(ranked.filter(|&(f, _)| !at_o(f as usize)));
+            around_at.push(around.len());
+        }
         // Each proxy triangle's bounding sphere (its centroid and the farthest corner's distance):
         // a triangle whose sphere lies farther than the best so far cannot be nearer.
         let spheres: Vec<([f64; 3], f64)> = proxy
@@ -223,36 +232,30 @@ impl Proxy {
                 .map(|v| {
                     // The nearest point on those triangles of the cell's proxy vertex, by its
                     // barycentric weights (a linear function on the proxy is reproduced there):
-                    // the first of `around[o]` at the least distance. The triangles at `o` go
-                    // first, and those others whose sphere is farther than the best are skipped,
-                    // so the choice is the scan's, in fewer steps.
+                    // the first in ascending order at the least distance. The triangles at `o`
+                    // go first; after the first, one whose sphere lies farther than the best is
+                    // skipped, so the choice is the plain scan's, in fewer steps.
                     let o = map[v] as usize;
-                    let fs = &around[o];
                     let p = vs[v];
-                    // (distance, position in `fs`, barycentric weights)
-                    let mut best: Option<(f64, usize, [f64; 3])> = None;
-                    let consider = |i: usize, best: &mut Option<(f64, usize, [f64; 3])>| {
-                        let t = proxy.faces()[fs[i]];
-                        let (d, w) = closest_on_triangle(p, t.map(|k| proxy.vertices()[k]));
-                        if best.is_none_or(|b| d < b.0 || (d == b.0 && i < b.1)) {
-                            *best = Some((d, i, w));
-                        }
-                    };
-                    let at_o = |i: usize| proxy.faces()[fs[i]].contains(&o);
-                    (0..fs.len()).filter(|&i| at_o(i)).for_each(|i| consider(i, &mut best));
-                    for i in (0..fs.len()).filter(|&i| !at_o(i)) {
-                        if let Some((d, _, _)) = best {
-                            let (c, r) = spheres[fs[i]];
+                    // (squared distance, position, barycentric weights, triangle)
+                    let mut best: Option<(f64, u32, [f64; 3], usize)> = None;
+                    for &(f, i) in &around[around_at[o]..around_at[o + 1]] {
+                        let f = f as usize;
+                        if let Some((d, _, _, _)) = best {
+                            let (c, r) = spheres[f];
                             // A lower bound of the distance, less a margin for rounding.
                             let lb = ((norm(sub(p, c)) - r) * (1.0 - 1e-9)).max(0.0);
                             if lb * lb > d {
                                 continue;
                             }
                         }
-                        consider(i, &mut best);
+                        let (d, w) = closest_on_triangle(p, proxy.faces()[f].map(|k| proxy.vertices()[k]));
+                        if best.is_none_or(|b| d < b.0 || (d == b.0 && i < b.1)) {
+                            best = Some((d, i, w, f));
+                        }
                     }
-                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |(_, i, w)| {
-                        let t = proxy.faces()[fs[i]];
+                    best.map_or([(o as u32, 1.0), (o as u32, 0.0), (o as u32, 0.0)], |(_, _, w, f)| {
+                        let t = proxy.faces()[f];
                         [0, 1, 2].map(|k| (t[k] as u32, w[k] as f32))
                     })
                 })

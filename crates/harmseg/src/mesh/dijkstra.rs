@@ -95,29 +95,32 @@ fn run_to(mesh: &Mesh, a: usize, b: usize, ws: &mut Workspace) {
             bound = bound.min(dx + 1e-9 * (dx + h(a)));
             continue;
         }
-        relax(mesh, x, dx, None, ws, |nd, y| heap.push(MinItem(nd + h(y), y)));
+        relax(mesh, x, dx, None, None, ws, |nd, y| heap.push(MinItem(nd + h(y), y)));
     }
 }
 
 /// The edges of `x` (reached at `dx`): a neighbour (of those `allowed`) now reached shorter gets
 /// `x` as its predecessor and is handed to `push(distance, neighbour)` for the queue. Shared by
-/// Dijkstra (its radix heap, keyed by the distance) and the A* search (its binary heap, keyed by
-/// the distance plus the heuristic).
+/// Dijkstra (its radix heap, keyed by the distance, with the edge lengths computed beforehand)
+/// and the A* search (its binary heap, keyed by the distance plus the heuristic, with the lengths
+/// computed as it goes). `lengths`, where given, are `x`'s edge lengths in the one-ring's order
+/// ([`half_edge_lengths`]).
 #[inline(always)]
 fn relax(
     mesh: &Mesh,
     x: usize,
     dx: f64,
     allowed: Option<&[bool]>,
+    lengths: Option<&[f64]>,
     ws: &mut Workspace,
     mut push: impl FnMut(f64, usize),
 ) {
     let v = mesh.vertices();
-    for &y in mesh.neighbours(x) {
+    for (slot, &y) in mesh.neighbours(x).iter().enumerate() {
         if allowed.is_some_and(|a| !a[y]) {
             continue;
         }
-        let nd = dx + norm(sub(v[y], v[x]));
+        let nd = dx + lengths.map_or_else(|| norm(sub(v[y], v[x])), |l| l[slot]);
         if nd < ws.d[y] {
             if ws.d[y] == f64::INFINITY {
                 ws.touched.push(y);
@@ -191,6 +194,13 @@ fn search(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>) -> (Vec<f64>
 /// [`search`] into `ws` (reset), recording the vertices it reaches. Its queue is a
 /// [`RadixHeap`], which pops in the same `(distance, vertex)` order as [`MinItem`]'s heap.
 fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, ws: &mut Workspace) {
+    // Over the whole mesh, the edge lengths in the one-ring's order are computed first, in one
+    // pass on all threads: the search then reads a settled vertex's lengths beside its
+    // neighbours, not each neighbour's position (the proxy's clustering at 885k vertices:
+    // 0.68-0.89 s against 0.78-0.97 s). A search held to `allowed` vertices computes them as it
+    // goes.
+    let offs = mesh.neighbour_offsets();
+    let lengths = allowed.is_none().then(|| half_edge_lengths(mesh));
     let mut heap = RadixHeap::default();
     for &s in sources {
         ws.d[s] = 0.0;
@@ -201,8 +211,34 @@ fn run(mesh: &Mesh, sources: &[usize], allowed: Option<&[bool]>, ws: &mut Worksp
         if dx > ws.d[x] {
             continue;
         }
-        relax(mesh, x, dx, allowed, ws, |nd, y| heap.push(nd, y));
+        let l = lengths.as_ref().map(|l| &l[offs[x]..offs[x + 1]]);
+        relax(mesh, x, dx, allowed, l, ws, |nd, y| heap.push(nd, y));
     }
+}
+
+/// `|v_y - v_x|` for every `y` in `N(x)`, aligned with [`Mesh::neighbours`] (the same values
+/// [`relax`] computes).
+fn half_edge_lengths(mesh: &Mesh) -> Vec<f64> {
+    use rayon::prelude::*;
+    let (v, offs) = (mesh.vertices(), mesh.neighbour_offsets());
+    let mut out = vec![0.0; offs[mesh.n_vertices()]];
+    let mut rest = out.as_mut_slice();
+    let mut blocks = Vec::new();
+    for lo in (0..mesh.n_vertices()).step_by(16_384) {
+        let hi = (lo + 16_384).min(mesh.n_vertices());
+        let (b, r) = std::mem::take(&mut rest).split_at_mut(offs[hi] - offs[lo]);
+        rest = r;
+        blocks.push((lo..hi, b));
+    }
+    blocks.into_par_iter().for_each(|(range, b)| {
+        let base = offs[range.start];
+        for x in range {
+            for (slot, &y) in mesh.neighbours(x).iter().enumerate() {
+                b[offs[x] - base + slot] = norm(sub(v[y], v[x]));
+            }
+        }
+    });
+    out
 }
 
 /// A monotone priority queue of `(distance, vertex)` for Dijkstra's searches over a whole mesh
@@ -373,7 +409,7 @@ mod tests {
             if dx > ws.d[x] {
                 continue;
             }
-            relax(m, x, dx, None, &mut ws, |nd, y| heap.push(MinItem(nd, y)));
+            relax(m, x, dx, None, None, &mut ws, |nd, y| heap.push(MinItem(nd, y)));
         }
         (ws.d, ws.pred)
     }
