@@ -9,7 +9,8 @@
 //!
 //! `ROUTE=update|onering|fresh` forces the field's route (`Segmenter::set_solve_method`);
 //! `COLD=1` skips `prepare`, so the first stroke is a cold one (it builds the factor);
-//! `PREVIEWS=1` also times the strokes' previews after the proposals;
+//! `PREVIEWS=1` also times the strokes' previews after the proposals (with their stages and a
+//! hash of them);
 //! `ARRAYS=1` builds the mesh from the file's arrays in their order (`Mesh::from_arrays`, as
 //! Python's `hs.Mesh(V, F)`) instead of loading it (which renumbers a large file along space).
 //!
@@ -22,7 +23,7 @@ use std::time::Instant;
 
 #[path = "shared/bench.rs"]
 mod bench;
-use bench::{bench_strokes, median, on_mesh, peak_mib, propose_staged, psb_vertices, stage_line, stages};
+use bench::{bench_strokes, median, on_mesh, peak_mib, preview_staged, propose_staged, psb_vertices, stage_line, stages};
 
 /// FNV-1a over 64-bit words.
 fn fnv(h: &mut u64, x: u64) {
@@ -112,15 +113,30 @@ fn main() -> harmseg::Result<()> {
     println!("stages (ms from the call): {}", stages(&mut seg, &later[0])?);
     // `PREVIEWS=1`: then the same strokes' previews (on the part's proxy, from 100,000 vertices).
     if std::env::var("PREVIEWS").is_ok_and(|v| v == "1") {
-        let mut pt = Vec::new();
-        for _ in 0..rounds {
+        let (mut pt, mut spans, mut hash) = (Vec::new(), Vec::<(String, Vec<f64>)>::new(), 0xcbf29ce484222325u64);
+        for r in 0..rounds {
             for st in &later {
-                let t = Instant::now();
-                seg.preview(vec![st.clone()])?;
-                pt.push(t.elapsed().as_secs_f64() * 1e3);
+                let (p, log, end) = preview_staged(&mut seg, st)?;
+                if std::env::var_os("PREVIEW_STAGES").is_some() {
+                    println!("preview {}", stage_line(&log, end));
+                }
+                pt.push(end);
+                for (i, (name, at)) in log.iter().enumerate() {
+                    let next = log.get(i + 1).map_or(end, |x| x.1);
+                    match spans.iter_mut().find(|(n, _)| n == name) {
+                        Some((_, v)) => v.push(next - at),
+                        None => spans.push((name.clone(), vec![next - at])),
+                    }
+                }
+                if r == 0 {
+                    p.field.iter().for_each(|x| fnv(&mut hash, x.to_bits()));
+                    p.labels.iter().for_each(|&l| fnv(&mut hash, l as u64));
+                    fnv(&mut hash, p.chosen as u64);
+                }
             }
         }
-        println!("preview median {:.2} ms over {}", median(pt.clone()), pt.len());
+        let spans: Vec<String> = spans.into_iter().map(|(n, v)| format!("{n} {:.2}", median(v))).collect();
+        println!("preview median {:.2} ms over {} (stage medians: {}), preview hash {hash:016x}", median(pt.clone()), pt.len(), spans.join(", "));
     }
     println!("peak resident {:.0} MiB", peak_mib());
     Ok(())

@@ -58,6 +58,16 @@ pub type Staged = (harmseg::Segmentation, Vec<(String, f64)>, f64);
 /// Proposes `stroke` on `seg`, with its stages' times.
 #[allow(dead_code)] // not every example reports stages
 pub fn propose_staged(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<Staged> {
+    staged(seg, stroke, false)
+}
+
+/// [`propose_staged`] for the stroke's preview ([`Segmenter::preview_with`]).
+#[allow(dead_code)] // not every example times previews
+pub fn preview_staged(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<Staged> {
+    staged(seg, stroke, true)
+}
+
+fn staged(seg: &mut Segmenter, stroke: &[usize], preview: bool) -> harmseg::Result<Staged> {
     let t0 = Instant::now();
     let log = std::sync::Mutex::new(Vec::<(String, f64)>::new());
     let report = |st: &str, _f: f32| {
@@ -67,7 +77,9 @@ pub fn propose_staged(seg: &mut Segmenter, stroke: &[usize]) -> harmseg::Result<
         }
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);
-    let p = seg.propose_with(&[stroke.to_vec()], &Progress { report: &report, cancel: &cancel })?;
+    let progress = Progress { report: &report, cancel: &cancel };
+    let strokes = vec![stroke.to_vec()];
+    let p = if preview { seg.preview_with(strokes, &progress)? } else { seg.propose_with(&strokes, &progress)? };
     let end = t0.elapsed().as_secs_f64() * 1e3;
     Ok((p, log.into_inner().unwrap(), end))
 }

@@ -45,7 +45,7 @@ pub(crate) struct CutContext {
     /// The faces of the chosen isoline's counted components (ids of `mesh`).
     pub(crate) cut_faces: Vec<usize>,
     /// Full-mesh face id of each face of `mesh`.
-    pub(crate) to_full_face: Vec<usize>,
+    pub(crate) to_full_face: Arc<[usize]>,
     /// Full-mesh labels before the cut, and the label of the start side.
     pub(crate) base_labels: Arc<Vec<usize>>,
     pub(crate) new_label: usize,
@@ -135,7 +135,8 @@ impl BinaryCut {
     /// The start side of METHOD.md 7: the faces above the chosen level connected to a stroke's
     /// start. An error when it leaves one side empty.
     pub(crate) fn field_side(mesh: &Mesh, u: &[f64], tau: f64, starts: &[usize]) -> Result<Vec<bool>> {
-        let high: Vec<bool> = mesh.faces().iter().map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
+        use rayon::prelude::*;
+        let high: Vec<bool> = mesh.faces().par_iter().with_min_len(1 << 14).map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
         let start_side = connected_to_starts(mesh, &high, starts);
         let n_start = start_side.iter().filter(|&&s| s).count();
         if n_start == 0 || n_start == start_side.len() {
@@ -303,7 +304,7 @@ pub(crate) fn cut_from_field(
         }
         Sides::Later => {
             BinaryCut::check_field_side(mesh, &u, tau, &starts)?;
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new())
+            (Vec::new(), Vec::new(), Arc::from([]), Vec::new())
         }
     };
     let cut_lines = cuts.swap_remove(sc.chosen);

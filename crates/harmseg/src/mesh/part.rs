@@ -26,6 +26,10 @@ impl PartKey {
     pub(crate) fn faces(&self) -> &[usize] {
         &self.faces
     }
+    /// The faces, shared (a proposal's context keeps them without a copy).
+    pub(crate) fn faces_shared(&self) -> Arc<[usize]> {
+        self.faces.clone()
+    }
 }
 
 impl PartialEq for PartKey {

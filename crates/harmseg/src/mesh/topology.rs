@@ -437,24 +437,48 @@ impl Mesh {
     /// lower root, with path halving), then the pieces of the seeds are kept. Two passes over the
     /// faces in memory order, where a breadth-first search jumps through the adjacency: half of
     /// 1,769,472 faces took 26 ms against 55 ms; on PSB 161 (27,648 faces) the search is as fast
-    /// (0.21 against 0.25 ms: it visits the reached faces only) and stays.
-    pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool) -> Vec<bool> {
+    /// (0.21 against 0.25 ms: it visits the reached faces only) and stays. The two halves of the
+    /// faces are joined on two threads, then the edges between them.
+    pub fn flood_faces(&self, seeds: impl IntoIterator<Item = usize>, inside: impl Fn(usize) -> bool + Sync) -> Vec<bool> {
+        use rayon::prelude::*;
         if self.faces.len() < FLOOD_BY_UNION_FROM {
             return self.flood_faces_bfs(seeds, inside);
         }
         let m = self.faces.len();
         let adj = self.face_adjacency();
-        let ins: Vec<bool> = (0..m).map(&inside).collect();
+        let ins: Vec<bool> = (0..m).into_par_iter().with_min_len(1 << 14).map(&inside).collect();
         let mut parent: Vec<u32> = (0..m as u32).collect();
-        for f in 0..m {
-            if !ins[f] {
-                continue;
-            }
-            for &g in &adj[f] {
-                if g != NO_FACE_32 && (g as usize) < f && ins[g as usize] {
-                    union(&mut parent, f as u32, g);
+        // The two halves of the faces on two threads, each joining its own faces (the roots of
+        // one half stay in it: a root is its set's lowest face); then the edges between the
+        // halves, which the second half kept (few: a large mesh is numbered along space).
+        let h = m / 2;
+        let (lo, hi) = parent.split_at_mut(h);
+        let join_within = |half: &mut [u32], base: usize, cross: &mut Vec<(u32, u32)>| {
+            for f in base..base + half.len() {
+                if !ins[f] {
+                    continue;
+                }
+                for &g in &adj[f] {
+                    if g != NO_FACE_32 && (g as usize) < f && ins[g as usize] {
+                        if (g as usize) < base {
+                            cross.push((f as u32, g));
+                        } else {
+                            union_in(half, base as u32, f as u32, g);
+                        }
+                    }
                 }
             }
+        };
+        let ((), cross) = rayon::join(
+            || join_within(lo, 0, &mut Vec::new()),
+            || {
+                let mut cross = Vec::new();
+                join_within(hi, h, &mut cross);
+                cross
+            },
+        );
+        for (f, g) in cross {
+            union(&mut parent, f, g);
         }
         let mut keep = vec![false; m];
         for f in seeds {
@@ -463,7 +487,8 @@ impl Mesh {
                 keep[r as usize] = true;
             }
         }
-        (0..m).map(|f| ins[f] && keep[union_root(&mut parent, f as u32) as usize]).collect()
+        let parent = &parent;
+        (0..m).into_par_iter().with_min_len(1 << 14).map(|f| ins[f] && keep[find_root(parent, f as u32) as usize]).collect()
     }
 
     /// [`Mesh::flood_faces`] breadth first from the seeds, as it runs below
@@ -817,6 +842,31 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
     if ra != rb {
         parent[ra.max(rb) as usize] = ra.min(rb);
     }
+}
+
+/// [`union`] on the slice of the sets of faces `base..base + parent.len()` (the parent of face
+/// `f` at `parent[f - base]`, every parent within the slice).
+fn union_in(parent: &mut [u32], base: u32, a: u32, b: u32) {
+    let root = |parent: &mut [u32], mut x: u32| {
+        while parent[(x - base) as usize] != x {
+            let up = parent[(parent[(x - base) as usize] - base) as usize];
+            parent[(x - base) as usize] = up;
+            x = up;
+        }
+        x
+    };
+    let (ra, rb) = (root(parent, a), root(parent, b));
+    if ra != rb {
+        parent[(ra.max(rb) - base) as usize] = ra.min(rb);
+    }
+}
+
+/// The root of `x`'s set, without shortening the path (for lookups on all threads).
+fn find_root(parent: &[u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        x = parent[x as usize];
+    }
+    x
 }
 
 #[cfg(test)]

@@ -761,12 +761,13 @@ impl Segmenter {
         let coarse = match proxy {
             Some(px) => {
                 let constraints = field_constraints(&sub, &paths, &self.params)?;
-                // A preview without marks keeps the field's side (below), so it is found here,
-                // where a side left empty sends the stroke to the exact proposal.
-                let sides = if input.has_marks() { Sides::Later } else { Sides::Here };
+                // The side is left to `finish_proposal` (a preview without marks keeps the
+                // field's, the others take the snapping cut's); a level that would leave a side
+                // empty is refused here all the same, which sends the stroke to the exact
+                // proposal.
                 let cut = px
                     .solve(&constraints, self.params.formulation, progress)
-                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, sides, progress));
+                    .and_then(|u| cut_from_field(&region.mesh, u, &sub, &paths, &self.params, None, Sides::Later, progress));
                 match cut {
                     Ok(cut) => Some(cut),
                     Err(e @ HarmsegError::Cancelled) => return Err(e),
@@ -974,7 +975,7 @@ fn finish_proposal(
     // The context in full-mesh terms, so refinement labels land on the right faces.
     let ctx = match cut.seg.ctx.take() {
         Some(c) => Arc::new(CutContext {
-            to_full_face: region.faces().to_vec(),
+            to_full_face: region.key.faces_shared(),
             base_labels: base_labels.clone(),
             new_label: n_parts,
             boundary,
