@@ -135,9 +135,11 @@ impl BinaryCut {
     /// The start side of METHOD.md 7: the faces above the chosen level connected to a stroke's
     /// start. An error when it leaves one side empty.
     pub(crate) fn field_side(mesh: &Mesh, u: &[f64], tau: f64, starts: &[usize]) -> Result<Vec<bool>> {
-        use rayon::prelude::*;
-        let high: Vec<bool> = mesh.faces().par_iter().with_min_len(1 << 14).map(|t| (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau).collect();
-        let start_side = connected_to_starts(mesh, &high, starts);
+        let high = |f: usize| {
+            let t = mesh.faces()[f];
+            (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
+        };
+        let start_side = connected_to_starts(mesh, high, starts);
         let n_start = start_side.iter().filter(|&&s| s).count();
         if n_start == 0 || n_start == start_side.len() {
             return Err(HarmsegError::Failed(format!("the chosen isoline (u = {tau}) leaves one side of the cut empty")));
@@ -351,12 +353,12 @@ pub(crate) fn cut_from_field(
     })
 }
 
-/// The faces with `high[f]` connected through such faces to a face that uses a stroke start
+/// The faces with `high(f)` connected through such faces to a face that uses a stroke start
 /// (METHOD.md 7's start side).
-pub(crate) fn connected_to_starts(mesh: &Mesh, high: &[bool], starts: &[usize]) -> Vec<bool> {
+pub(crate) fn connected_to_starts(mesh: &Mesh, high: impl Fn(usize) -> bool + Sync, starts: &[usize]) -> Vec<bool> {
     // The faces around each start, from its one-ring (not a pass over every face).
     let seeds = starts.iter().flat_map(|&p| mesh.vertex_faces(p));
-    mesh.flood_faces(seeds, |f| high[f])
+    mesh.flood_faces(seeds, high)
 }
 
 impl CutContext {
@@ -381,7 +383,7 @@ impl CutContext {
         let m = &r.mesh;
         let high: Vec<bool> =
             m.faces().iter().map(|t| (r.field[t[0]] + r.field[t[1]] + r.field[t[2]]) / 3.0 >= self.tau).collect();
-        let side = connected_to_starts(m, &high, &self.starts);
+        let side = connected_to_starts(m, |f| high[f], &self.starts);
         // The energy's band: the band of the refined mesh, kept to the neighbourhood of the
         // chosen isoline's components (a loop elsewhere must not pull faces across).
         let mut near = vec![false; self.mesh.n_faces()];
@@ -400,7 +402,7 @@ impl CutContext {
         }
         let opt = super::boundary::optimize_boundary(m, &r.field, self.tau, &b, &side, eta, lambda)?;
         // Keep the start side connected to the strokes' starts.
-        let start = connected_to_starts(m, &opt, &self.starts);
+        let start = connected_to_starts(m, |f| opt[f], &self.starts);
         if !start.iter().any(|&x| x) || start.iter().all(|&x| x) {
             return Err(HarmsegError::Failed("the optimized boundary leaves one side empty".into()));
         }
@@ -422,7 +424,7 @@ impl CutContext {
     /// METHOD.md 8.3 on this cut.
     pub(crate) fn exact(&self) -> Result<Refinement> {
         let (r, above) = split_exact(&self.mesh, &self.field, self.tau)?;
-        let start = connected_to_starts(&r.mesh, &above, &self.starts);
+        let start = connected_to_starts(&r.mesh, |f| above[f], &self.starts);
         Ok(self.finish(r, start))
     }
 }

@@ -447,7 +447,7 @@ impl Mesh {
         let m = self.faces.len();
         let adj = self.face_adjacency();
         let ins: Vec<bool> = (0..m).into_par_iter().with_min_len(1 << 14).map(&inside).collect();
-        let mut parent: Vec<u32> = (0..m as u32).collect();
+        let mut parent: Vec<u32> = (0..m as u32).into_par_iter().with_min_len(1 << 14).collect();
         // The two halves of the faces on two threads, each joining its own faces (the roots of
         // one half stay in it: a root is its set's lowest face); then the edges between the
         // halves, which the second half kept (few: a large mesh is numbered along space).
