@@ -120,6 +120,21 @@ fn column_entries(mesh: &Mesh, col_ptr: &[usize], w: &[f64], d: &[f64]) -> (Vec<
     (row_idx, kval)
 }
 
+/// `M` and what the solver keeps of its assembly, between the ordering and the factorization.
+struct Assembled {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    kval: Vec<f64>,
+    /// `M`'s values (`K` plus `mu` at each component's root), in `K`'s pattern.
+    mval: Vec<f64>,
+    d: Vec<f64>,
+    mu: f64,
+    vertex_component: Vec<usize>,
+    component_root: Vec<usize>,
+    pattern: SymbolicSparseColMat<usize>,
+}
+
 fn oom<E>(_: E) -> HarmsegError {
     HarmsegError::Failed("out of memory for the one-ring Cholesky factor".into())
 }
@@ -146,13 +161,14 @@ impl OneRingSolver {
         Self::with_beside(mesh, kind, progress, || ()).0
     }
 
-    /// [`OneRingSolver::with_progress`], running `beside` on a second thread while faer's
-    /// symbolic analysis (single-threaded) runs, where a large part leaves that thread idle: from
+    /// [`OneRingSolver::with_progress`], running `beside` on a second thread from faer's symbolic
+    /// analysis (single-threaded) on, where a large part leaves that thread idle: from
     /// [`super::ordering::DISSECTION_FROM`] vertices the dissection has both threads just before.
-    /// `Segmenter::prepare` builds the snapping cut's face graph there (docs/BENCHMARKS.md,
-    /// "prepare at 885k: the idle thread of the symbolic analysis"). On a smaller part `beside`
-    /// runs after the solver is built. Its result is `None` when the solver stopped before it ran
-    /// (cancelled, or an error).
+    /// The numeric factorization starts as soon as the analysis ends and takes the second thread
+    /// back when `beside` is done. `Segmenter::prepare` builds the snapping cut's face graph there
+    /// (docs/BENCHMARKS.md, "prepare at 885k: the idle thread of the symbolic analysis"). On a
+    /// smaller part `beside` runs after the solver is built. Its result is `None` when the solver
+    /// stopped before it ran (cancelled, or an error).
     pub fn with_beside<T: Send>(mesh: &Mesh, kind: WeightKind, progress: &Progress, beside: impl FnOnce() -> T + Send) -> (Result<Self>, Option<T>) {
         let mut beside = Some(beside);
         let mut out = None;
@@ -170,9 +186,9 @@ impl OneRingSolver {
         (s, out)
     }
 
-    /// The body of [`OneRingSolver::with_beside`]: `beside(f)` runs `f` (faer's symbolic analysis
-    /// and the factor's lower columns, from [`super::ordering::DISSECTION_FROM`] vertices) beside
-    /// the caller's work.
+    /// The body of [`OneRingSolver::with_beside`]: `beside(f)` runs `f` (faer's symbolic analysis,
+    /// the factor's lower columns and the numeric factorization, from
+    /// [`super::ordering::DISSECTION_FROM`] vertices) beside the caller's work.
     fn build(mesh: &Mesh, kind: WeightKind, progress: &Progress, beside: &mut dyn FnMut(&mut (dyn FnMut() + Send))) -> Result<Self> {
         let n = mesh.n_vertices();
         if !symmetric(kind) {
@@ -219,29 +235,43 @@ impl OneRingSolver {
             let p = (col_ptr[r]..col_ptr[r + 1]).find(|&p| row_idx[p] == r).unwrap();
             mval[p] += mu;
         }
-        let analyse = || {
-            factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, ordering, Default::default())
+        let a = Assembled { n, col_ptr, row_idx, kval, mval, d, mu, vertex_component, component_root, pattern };
+        let analyse = |a: &Assembled| {
+            factorize_symbolic_cholesky(a.pattern.as_ref(), Side::Lower, ordering, Default::default())
                 .map_err(|e| HarmsegError::Failed(format!("symbolic Cholesky analysis failed: {e:?}")))
         };
-        // With the dissection's order, the threaded factorization's lower columns need only that
-        // order: they are permuted beside the symbolic analysis (single-threaded), and with them
-        // the caller's `beside` work.
-        let (symbolic, lower) = match &nd {
+        match &nd {
+            // With the dissection's order, the threaded factorization's lower columns need only
+            // that order: they are permuted beside the symbolic analysis (single-threaded). The
+            // caller's `beside` work runs beside both and then beside the numeric factorization,
+            // which takes the second thread back when it is done.
             Some((fwd, inv)) if n >= super::kernels::PARALLEL_FROM => {
-                let (mut symbolic, mut lower) = (None, None);
+                let (mut a, mut out) = (Some(a), None);
                 beside(&mut || {
-                    let (s, l) = rayon::join(analyse, || super::factor::LowerColumns::permuted(&col_ptr, &row_idx, &mval, fwd, inv));
-                    (symbolic, lower) = (Some(s), Some(l));
+                    let Some(a) = a.take() else { return };
+                    let (symbolic, lower) =
+                        rayon::join(|| analyse(&a), || super::factor::LowerColumns::permuted(&a.col_ptr, &a.row_idx, &a.mval, fwd, inv));
+                    out = Some(symbolic.and_then(|symbolic| {
+                        // faer keeps a custom order as it is; were it ever to change it, the
+                        // columns are permuted again there.
+                        let same = symbolic.perm().is_some_and(|p| p.arrays().0 == fwd.as_slice());
+                        Self::factorize(a, symbolic, Some(lower).filter(|_| same), progress)
+                    }));
                 });
-                let symbolic = symbolic.expect("the analysis ran")?;
-                // faer keeps a custom order as it is; were it ever to change it, the columns are
-                // permuted again below.
-                let same = symbolic.perm().is_some_and(|p| p.arrays().0 == fwd.as_slice());
-                (symbolic, lower.filter(|_| same))
+                out.expect("the factorization ran")
             }
-            _ => (analyse()?, None),
-        };
-        drop(nd);
+            _ => {
+                let symbolic = analyse(&a)?;
+                drop(nd);
+                Self::factorize(a, symbolic, None, progress)
+            }
+        }
+    }
+
+    /// The numeric factorization of `a`'s `M` by `symbolic` (with `lower`, its lower columns in
+    /// the factor's order, when they were permuted beforehand), and the solver.
+    fn factorize(a: Assembled, symbolic: SymbolicCholesky<usize>, lower: Option<super::factor::LowerColumns>, progress: &Progress) -> Result<Self> {
+        let Assembled { n, col_ptr, row_idx, kval, mval, d, mu, vertex_component, component_root, pattern } = a;
         progress.stage("factorization", 0.0)?;
         let super_of_row = super::kernels::supernode_of_rows(&symbolic, n);
         let split = match symbolic.raw() {
@@ -373,8 +403,8 @@ impl OneRingSolver {
     /// Faults in the scratch that a one-stroke solve on `n` vertices takes from the process's
     /// pool (`crate::memory::pooled`: the stroke's Woodbury columns, the backward solve's rows and
     /// their second thread's copy) and hands it back to the pool, so that the first stroke finds
-    /// it there. The Segmenter calls it beside the factor's symbolic analysis
-    /// (`segmenter::one_ring_with_graph`): at 885k vertices the first stroke's solve took about
+    /// it there. The Segmenter calls it beside the factor's symbolic analysis and numeric
+    /// factorization (`segmenter::one_ring_with_graph`): at 885k vertices the first stroke's solve took about
     /// 250 ms more than a later one's, faulting in these 185 MB (docs/BENCHMARKS.md, "The first
     /// stroke's scratch").
     pub(crate) fn warm_scratch(n: usize) {

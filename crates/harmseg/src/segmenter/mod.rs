@@ -472,7 +472,8 @@ impl Segmenter {
     /// `prepare` went from 9.1-10.3 s one after the other to 6.4-7.6 s (docs/BENCHMARKS.md,
     /// "Later strokes, previews and prepare at 885k, second round"), and with the threaded
     /// factorization to 4.5-4.7 s from Python ("prepare at 885k"); the face graph then moved
-    /// beside the symbolic analysis ("prepare at 885k: the idle thread of the symbolic analysis").
+    /// beside the symbolic analysis ("prepare at 885k: the idle thread of the symbolic analysis"),
+    /// and on beside the numeric factorization where it takes longer.
     fn prepare_region(&mut self, region: &Arc<Region>, progress: &Progress) -> Result<()> {
         let (kind, formulation) = (self.params.kind, self.params.formulation);
         let n = region.mesh.n_vertices();
@@ -485,7 +486,7 @@ impl Segmenter {
         if both {
             // The proxy builds quietly: the bar follows the exact factor's stages. The face
             // graph, the face adjacency and the first stroke's scratch go beside the factor's
-            // symbolic analysis (`one_ring_with_graph`).
+            // symbolic analysis and on beside its numeric factorization (`one_ring_with_graph`).
             let quiet = |_: &str, _: f32| {};
             let proxy_progress = Progress { report: &quiet, cancel: progress.cancel };
             let (mesh, size) = (&region.mesh, self.proxy_vertices);
@@ -922,8 +923,8 @@ impl Segmenter {
 }
 
 /// The one-ring factor of `mesh`, with the work that the first stroke would otherwise do on its
-/// part run beside the factor's symbolic analysis, on the thread it leaves idle
-/// (`OneRingSolver::with_beside`): the snapping cut's face graph (with `graph`), the face adjacency
+/// part run beside the factor's symbolic analysis, on the thread it leaves idle, and on beside
+/// the numeric factorization until done (`OneRingSolver::with_beside`): the snapping cut's face graph (with `graph`), the face adjacency
 /// the flood that ends each cut walks, and the first stroke's scratch, faulted in. At 885k
 /// vertices the face graph took 0.35 s on the proxy's thread, where it slowed the dissection
 /// (docs/BENCHMARKS.md, "prepare at 885k: the idle thread of the symbolic analysis").
