@@ -85,19 +85,10 @@ fn main() -> harmseg::Result<()> {
         for st in &later {
             let (p, log, end) = propose_staged(&mut seg, st)?;
             round.push(end);
-            // Each stage's time: from its start to the next one's (the last one's to the end).
-            for (i, (name, at)) in log.iter().enumerate() {
-                let next = log.get(i + 1).map_or(end, |x| x.1);
-                match spans.iter_mut().find(|(n, _)| n == name) {
-                    Some((_, v)) => v.push(next - at),
-                    None => spans.push((name.clone(), vec![next - at])),
-                }
-            }
+            add_spans(&mut spans, &log, end);
             before.push(log.first().map_or(end, |x| x.1));
             if r == 0 {
-                p.field.iter().for_each(|x| fnv(&mut hash, x.to_bits()));
-                p.labels.iter().for_each(|&l| fnv(&mut hash, l as u64));
-                fnv(&mut hash, p.chosen as u64);
+                hash_proposal(&mut hash, &p);
                 mesh.labels_to_file(&p.labels).iter().for_each(|&l| fnv(&mut file_hash, l as u64));
                 fnv(&mut file_hash, p.chosen as u64);
             }
@@ -121,17 +112,9 @@ fn main() -> harmseg::Result<()> {
                     println!("preview {}", stage_line(&log, end));
                 }
                 pt.push(end);
-                for (i, (name, at)) in log.iter().enumerate() {
-                    let next = log.get(i + 1).map_or(end, |x| x.1);
-                    match spans.iter_mut().find(|(n, _)| n == name) {
-                        Some((_, v)) => v.push(next - at),
-                        None => spans.push((name.clone(), vec![next - at])),
-                    }
-                }
+                add_spans(&mut spans, &log, end);
                 if r == 0 {
-                    p.field.iter().for_each(|x| fnv(&mut hash, x.to_bits()));
-                    p.labels.iter().for_each(|&l| fnv(&mut hash, l as u64));
-                    fnv(&mut hash, p.chosen as u64);
+                    hash_proposal(&mut hash, &p);
                 }
             }
         }
@@ -140,4 +123,23 @@ fn main() -> harmseg::Result<()> {
     }
     println!("peak resident {:.0} MiB", peak_mib());
     Ok(())
+}
+
+/// Each stage's time in `log` (from its start to the next one's, the last one's to `end`), added
+/// to its list in `spans`.
+fn add_spans(spans: &mut Vec<(String, Vec<f64>)>, log: &[(String, f64)], end: f64) {
+    for (i, (name, at)) in log.iter().enumerate() {
+        let next = log.get(i + 1).map_or(end, |x| x.1);
+        match spans.iter_mut().find(|(n, _)| n == name) {
+            Some((_, v)) => v.push(next - at),
+            None => spans.push((name.clone(), vec![next - at])),
+        }
+    }
+}
+
+/// A proposal's field, labels and choice into `hash`.
+fn hash_proposal(hash: &mut u64, p: &harmseg::Segmentation) {
+    p.field.iter().for_each(|x| fnv(hash, x.to_bits()));
+    p.labels.iter().for_each(|&l| fnv(hash, l as u64));
+    fnv(hash, p.chosen as u64);
 }
