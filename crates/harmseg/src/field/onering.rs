@@ -77,6 +77,9 @@ pub(crate) const NO_REFINE_FROM: usize = 500_000;
 pub(crate) const CACHED_COMPONENTS: usize = 4;
 
 /// Whether `kind`'s weights are symmetric (`w_ij = w_ji`): uniform and cotangent, not concavity.
+/// Both are one value per edge (`edge_weight_values`), so they agree to the bit, which the
+/// assembly relies on ([`column_entries`] fills each column from its own vertex's row alone); a
+/// kind added here must be too.
 fn symmetric(kind: WeightKind) -> bool {
     matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
 }
@@ -258,7 +261,7 @@ impl OneRingSolver {
                         Self::factorize(a, symbolic, Some(lower).filter(|_| same), progress)
                     }));
                 });
-                out.expect("the factorization ran")
+                out.unwrap_or_else(|| Err(HarmsegError::Failed("internal: the factorization did not run".into())))
             }
             _ => {
                 let symbolic = analyse(&a)?;
@@ -404,9 +407,9 @@ impl OneRingSolver {
     /// pool (`crate::memory::pooled`: the stroke's Woodbury columns, the backward solve's rows and
     /// their second thread's copy) and hands it back to the pool, so that the first stroke finds
     /// it there. The Segmenter calls it beside the factor's symbolic analysis and numeric
-    /// factorization (`segmenter::one_ring_with_graph`): at 885k vertices the first stroke's solve took about
-    /// 250 ms more than a later one's, faulting in these 185 MB (docs/BENCHMARKS.md, "The first
-    /// stroke's scratch").
+    /// factorization (`segmenter::one_ring_with_graph`): at 885k vertices the first stroke's solve
+    /// took about 250 ms more than a later one's, faulting in these 185 MB (docs/BENCHMARKS.md,
+    /// "The first stroke's scratch").
     pub(crate) fn warm_scratch(n: usize) {
         crate::memory::warm(&Self::stroke_scratch(n));
     }
