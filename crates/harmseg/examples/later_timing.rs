@@ -97,8 +97,7 @@ fn main() -> harmseg::Result<()> {
         times.extend(round);
     }
     println!("later stroke median {:.2} ms over {} ({} rounds of {})", median(times.clone()), times.len(), rounds, later.len());
-    let spans: Vec<String> = spans.into_iter().map(|(n, v)| format!("{n} {:.2}", median(v))).collect();
-    println!("stage medians (ms): before the solve {:.2}, {}", median(before), spans.join(", "));
+    println!("stage medians (ms): before the solve {:.2}, {}", median(before), span_medians(spans));
     println!("proposal hash {hash:016x}, file labels and choices {file_hash:016x}");
     // Where a later stroke's time goes.
     println!("stages (ms from the call): {}", stages(&mut seg, &later[0])?);
@@ -118,8 +117,7 @@ fn main() -> harmseg::Result<()> {
                 }
             }
         }
-        let spans: Vec<String> = spans.into_iter().map(|(n, v)| format!("{n} {:.2}", median(v))).collect();
-        println!("preview median {:.2} ms over {} (stage medians: {}), preview hash {hash:016x}", median(pt.clone()), pt.len(), spans.join(", "));
+        println!("preview median {:.2} ms over {} (stage medians: {}), preview hash {hash:016x}", median(pt.clone()), pt.len(), span_medians(spans));
     }
     println!("peak resident {:.0} MiB", peak_mib());
     Ok(())
@@ -135,6 +133,12 @@ fn add_spans(spans: &mut Vec<(String, Vec<f64>)>, log: &[(String, f64)], end: f6
             None => spans.push((name.clone(), vec![next - at])),
         }
     }
+}
+
+/// "name median, ..." over [`add_spans`]' lists.
+fn span_medians(spans: Vec<(String, Vec<f64>)>) -> String {
+    let spans: Vec<String> = spans.into_iter().map(|(n, v)| format!("{n} {:.2}", median(v))).collect();
+    spans.join(", ")
 }
 
 /// A proposal's field, labels and choice into `hash`.

@@ -135,11 +135,7 @@ impl BinaryCut {
     /// The start side of METHOD.md 7: the faces above the chosen level connected to a stroke's
     /// start. An error when it leaves one side empty.
     pub(crate) fn field_side(mesh: &Mesh, u: &[f64], tau: f64, starts: &[usize]) -> Result<Vec<bool>> {
-        let high = |f: usize| {
-            let t = mesh.faces()[f];
-            (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
-        };
-        let start_side = connected_to_starts(mesh, high, starts);
+        let start_side = connected_to_starts(mesh, above_level(mesh, u, tau), starts);
         let n_start = start_side.iter().filter(|&&s| s).count();
         if n_start == 0 || n_start == start_side.len() {
             return Err(HarmsegError::Failed(format!("the chosen isoline (u = {tau}) leaves one side of the cut empty")));
@@ -151,10 +147,7 @@ impl BinaryCut {
     /// when no face around a start lies above the level, and it can be every face only when no
     /// face lies below it (then the flood decides). [`Sides::Later`] refuses the same strokes.
     fn check_field_side(mesh: &Mesh, u: &[f64], tau: f64, starts: &[usize]) -> Result<()> {
-        let high = |f: usize| {
-            let t = mesh.faces()[f];
-            (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
-        };
+        let high = above_level(mesh, u, tau);
         if starts.iter().flat_map(|&p| mesh.vertex_faces(p)).any(high) && !(0..mesh.n_faces()).all(high) {
             return Ok(());
         }
@@ -353,6 +346,15 @@ pub(crate) fn cut_from_field(
     })
 }
 
+/// Whether face `f` lies on the start side of level `tau`: the mean of its corners' `u` at or
+/// above it (METHOD.md 7).
+fn above_level<'a>(mesh: &'a Mesh, u: &'a [f64], tau: f64) -> impl Fn(usize) -> bool + Sync + Copy + 'a {
+    move |f| {
+        let t = mesh.faces()[f];
+        (u[t[0]] + u[t[1]] + u[t[2]]) / 3.0 >= tau
+    }
+}
+
 /// The faces with `high(f)` connected through such faces to a face that uses a stroke start
 /// (METHOD.md 7's start side).
 pub(crate) fn connected_to_starts(mesh: &Mesh, high: impl Fn(usize) -> bool + Sync, starts: &[usize]) -> Vec<bool> {
@@ -381,9 +383,7 @@ impl CutContext {
         Boundary::Optimize { levels, eta, lambda }.validate()?;
         let r = refine_band(&self.mesh, &self.field, self.tau, levels)?;
         let m = &r.mesh;
-        let high: Vec<bool> =
-            m.faces().iter().map(|t| (r.field[t[0]] + r.field[t[1]] + r.field[t[2]]) / 3.0 >= self.tau).collect();
-        let side = connected_to_starts(m, |f| high[f], &self.starts);
+        let side = connected_to_starts(m, above_level(m, &r.field, self.tau), &self.starts);
         // The energy's band: the band of the refined mesh, kept to the neighbourhood of the
         // chosen isoline's components (a loop elsewhere must not pull faces across).
         let mut near = vec![false; self.mesh.n_faces()];

@@ -826,36 +826,32 @@ pub(crate) fn bucketed<T: Ord + Copy + Default, I: Iterator<Item = (usize, T)>>(
 
 /// The root of `x` in a union-find forest over faces (`parent[r] == r` at a root), halving the
 /// path on the way: shared by the flood and the parts' pieces.
-fn union_root(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
-    }
-    x
+fn union_root(parent: &mut [u32], x: u32) -> u32 {
+    root_in(parent, 0, x)
 }
 
 /// Joins the sets of `a` and `b`, the larger root under the smaller, so that every set's root
 /// stays its lowest face.
 fn union(parent: &mut [u32], a: u32, b: u32) {
-    let (ra, rb) = (union_root(parent, a), union_root(parent, b));
-    if ra != rb {
-        parent[ra.max(rb) as usize] = ra.min(rb);
-    }
+    union_in(parent, 0, a, b)
 }
 
-/// [`union`] on the slice of the sets of faces `base..base + parent.len()` (the parent of face
-/// `f` at `parent[f - base]`, every parent within the slice).
+/// [`union_root`] in the forest of faces `base..base + parent.len()` (the parent of face `f` at
+/// `parent[f - base]`, every parent within the slice).
+#[inline]
+fn root_in(parent: &mut [u32], base: u32, mut x: u32) -> u32 {
+    while parent[(x - base) as usize] != x {
+        let up = parent[(parent[(x - base) as usize] - base) as usize];
+        parent[(x - base) as usize] = up;
+        x = up;
+    }
+    x
+}
+
+/// [`union`] in the forest of faces `base..base + parent.len()` (as [`root_in`]).
+#[inline]
 fn union_in(parent: &mut [u32], base: u32, a: u32, b: u32) {
-    let root = |parent: &mut [u32], mut x: u32| {
-        while parent[(x - base) as usize] != x {
-            let up = parent[(parent[(x - base) as usize] - base) as usize];
-            parent[(x - base) as usize] = up;
-            x = up;
-        }
-        x
-    };
-    let (ra, rb) = (root(parent, a), root(parent, b));
+    let (ra, rb) = (root_in(parent, base, a), root_in(parent, base, b));
     if ra != rb {
         parent[(ra.max(rb) - base) as usize] = ra.min(rb);
     }

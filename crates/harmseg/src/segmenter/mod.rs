@@ -924,8 +924,9 @@ impl Segmenter {
 
 /// The one-ring factor of `mesh`, with the work that the first stroke would otherwise do on its
 /// part run beside the factor's symbolic analysis, on the thread it leaves idle, and on beside
-/// the numeric factorization until done (`OneRingSolver::with_beside`): the snapping cut's face graph (with `graph`), the face adjacency
-/// the flood that ends each cut walks, and the first stroke's scratch, faulted in. At 885k
+/// the numeric factorization until done (`OneRingSolver::with_beside`): the snapping cut's face
+/// graph (with `graph`), the face adjacency the flood that ends each cut walks, and the first
+/// stroke's scratch, faulted in. At 885k
 /// vertices the face graph took 0.35 s on the proxy's thread, where it slowed the dissection
 /// (docs/BENCHMARKS.md, "prepare at 885k: the idle thread of the symbolic analysis").
 fn one_ring_with_graph(mesh: &Mesh, kind: WeightKind, progress: &Progress, graph: bool) -> (Result<OneRingSolver>, Option<Arc<FaceGraph>>) {
