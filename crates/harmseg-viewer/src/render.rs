@@ -15,6 +15,26 @@ use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// Vertices per draw call of the mesh on a CPU adapter (Mesa's lavapipe or llvmpipe): whole faces
+/// (a multiple of 3) in whole vectors of llvmpipe's vertex shader (a multiple of 8), below its
+/// draw module's segment of 4,095 vertices.
+///
+/// Mesa's draw module shades a draw in segments of at most 4,095 vertices, 8 at a time. A segment
+/// whose count is not a multiple of 8 ends in lanes that are not vertices, and its clip test
+/// counts them as clipped (Mesa's `draw_llvm.c` says so: "might run the pipeline for nothing").
+/// Every segment of one long draw then goes through the clipping pipeline, whose vertex buffer
+/// resets the ids of all 4,095 vertices at each of its flushes. At 885k vertices this took about
+/// half of lavapipe's time, and a frame 1-4 s. In runs of 4,080 vertices none of the mesh's
+/// segments goes there (docs/VIEWER_LATENCY.md, "The mesh drawn in runs on a CPU adapter").
+pub const CPU_DRAW_RUN: u32 = 4080;
+
+/// The vertex ranges of a draw of `total` vertices: runs of `run` vertices (the last one shorter),
+/// or one range for all of them when `run` is `None`.
+pub fn draw_runs(total: u32, run: Option<u32>) -> impl Iterator<Item = std::ops::Range<u32>> {
+    let step = run.unwrap_or(total).max(1);
+    (0..total.div_ceil(step)).map(move |i| i * step..((i + 1) * step).min(total))
+}
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 const SHADER: &str = r#"
@@ -110,10 +130,19 @@ struct LineOut {
     @location(0) color: vec4<f32>,
 };
 
+// The overlay's segments, 11 floats each (`LineSeg`: a, b, color, width), each drawn as two
+// triangles (6 vertices) by plain draws rather than one instance per segment: on a CPU adapter
+// every instance would be a draw of its own.
+@group(0) @binding(7) var<storage, read> segs: array<f32>;
+
 @vertex
-fn vs_line(@builtin(vertex_index) vi: u32,
-           @location(0) a: vec3<f32>, @location(1) b: vec3<f32>,
-           @location(2) color: vec4<f32>, @location(3) width: f32) -> LineOut {
+fn vs_line(@builtin(vertex_index) index: u32) -> LineOut {
+    let k = 11u * (index / 6u);
+    let vi = index % 6u;
+    let a = vec3<f32>(segs[k], segs[k + 1u], segs[k + 2u]);
+    let b = vec3<f32>(segs[k + 3u], segs[k + 4u], segs[k + 5u]);
+    let color = vec4<f32>(segs[k + 6u], segs[k + 7u], segs[k + 8u], segs[k + 9u]);
+    let width = segs[k + 10u];
     var ts = array<f32, 6>(0.0, 1.0, 1.0, 0.0, 1.0, 0.0);
     var ss = array<f32, 6>(-1.0, -1.0, 1.0, -1.0, 1.0, 1.0);
     let t = ts[vi];
@@ -221,13 +250,17 @@ pub struct GpuView {
     queue: wgpu::Queue,
     renderer: std::sync::Arc<egui::mutex::RwLock<egui_wgpu::Renderer>>,
     layout: wgpu::BindGroupLayout,
+    line_layout: wgpu::BindGroupLayout,
     mesh_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
     mesh: Option<MeshBuffers>,
-    lines: Option<(wgpu::Buffer, u32)>,
+    /// The overlay's segments (their bind group, which holds their buffer) and how many.
+    lines: Option<(wgpu::BindGroup, u32)>,
     targets: Option<Targets>,
     samples: u32,
+    /// Vertices per draw call of the mesh (`Some(CPU_DRAW_RUN)` on a CPU adapter, else one draw).
+    mesh_run: Option<u32>,
     texture_id: Option<egui::TextureId>,
     seen: crate::state::Generations,
     /// The labels and field last written to the mesh's buffers (kept, so that showing the same
@@ -344,19 +377,36 @@ impl GpuView {
             multiview_mask: None,
             cache: None,
         });
-        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32];
+        // The lines read the globals and their own segments (binding 7), in a layout of their own.
+        let line_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("harmseg lines layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(7),
+            ],
+        });
+        let line_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("harmseg lines pipeline layout"),
+            bind_group_layouts: &[Some(&line_layout)],
+            immediate_size: 0,
+        });
         let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("harmseg lines"),
-            layout: Some(&pl),
+            layout: Some(&line_pl),
             vertex: wgpu::VertexState {
                 module: &shader,
                 entry_point: Some("vs_line"),
                 compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<LineSeg>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &line_attrs,
-                })],
+                buffers: &[],
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
@@ -389,6 +439,7 @@ impl GpuView {
             queue: rs.queue.clone(),
             renderer: rs.renderer.clone(),
             layout,
+            line_layout,
             mesh_pipeline,
             line_pipeline,
             globals,
@@ -396,6 +447,7 @@ impl GpuView {
             lines: None,
             targets: None,
             samples,
+            mesh_run: (info.device_type == wgpu::DeviceType::Cpu).then_some(CPU_DRAW_RUN),
             texture_id: None,
             seen: crate::state::Generations { mesh: u64::MAX, ..Default::default() },
             uploaded: (None, None),
@@ -547,15 +599,29 @@ impl GpuView {
         let line_key = state.gen.lines ^ ((opts.show_candidates as u64) << 63) ^ ((ppp.to_bits() as u64) << 20);
         if self.seen.lines != line_key {
             let segs = line_segments(state, opts, ppp);
+            // At most what the device's storage binding and one draw's vertex count can hold.
+            let limits = self.device.limits();
+            let max = ((limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size)
+                / std::mem::size_of::<LineSeg>() as u64)
+                .min(u64::from(u32::MAX / 6)) as usize;
+            let segs = &segs[..segs.len().min(max)];
             self.lines = if segs.is_empty() {
                 None
             } else {
                 let buf = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("harmseg lines"),
-                    contents: bytemuck::cast_slice(&segs),
-                    usage: wgpu::BufferUsages::VERTEX,
+                    contents: bytemuck::cast_slice(segs),
+                    usage: wgpu::BufferUsages::STORAGE,
                 });
-                Some((buf, segs.len() as u32))
+                let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("harmseg lines bind group"),
+                    layout: &self.line_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: self.globals.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 7, resource: buf.as_entire_binding() },
+                    ],
+                });
+                Some((bind_group, segs.len() as u32))
             };
             self.seen.lines = line_key;
         }
@@ -687,12 +753,15 @@ impl GpuView {
             if let Some(mb) = &self.mesh {
                 pass.set_pipeline(&self.mesh_pipeline);
                 pass.set_bind_group(0, &mb.bind_group, &[]);
-                pass.draw(0..3 * mb.n_faces, 0..1);
-                if let Some((buf, n)) = &self.lines {
+                for run in draw_runs(3 * mb.n_faces, self.mesh_run) {
+                    pass.draw(run, 0..1);
+                }
+                if let Some((bind_group, n)) = &self.lines {
                     pass.set_pipeline(&self.line_pipeline);
-                    pass.set_bind_group(0, &mb.bind_group, &[]);
-                    pass.set_vertex_buffer(0, buf.slice(..));
-                    pass.draw(0..6, 0..*n);
+                    pass.set_bind_group(0, bind_group, &[]);
+                    for run in draw_runs(6 * n, self.mesh_run) {
+                        pass.draw(run, 0..1);
+                    }
                 }
             }
         }
@@ -815,6 +884,31 @@ fn mark_segments(out: &mut Vec<LineSeg>, m: &harmseg::Mesh, mark: &[usize], colo
         }
         for &v in &mark {
             out.push(LineSeg { a: p(v), b: p(v), color: c, width: dot * ppp });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cpu_draw_runs_cover_every_face_once_in_whole_vectors() {
+        assert!(CPU_DRAW_RUN % 24 == 0 && CPU_DRAW_RUN < 4095);
+        for total in [0, 3, 4077, 4080, 4083, 3 * 1_769_472] {
+            let runs: Vec<_> = draw_runs(total, Some(CPU_DRAW_RUN)).collect();
+            let mut next = 0;
+            for (i, r) in runs.iter().enumerate() {
+                assert_eq!(r.start, next);
+                assert!(r.end > r.start);
+                if i + 1 < runs.len() {
+                    assert_eq!(r.len() as u32, CPU_DRAW_RUN);
+                }
+                next = r.end;
+            }
+            assert_eq!(next, total);
+            let one: Vec<_> = draw_runs(total, None).collect();
+            assert_eq!(one, if total == 0 { vec![] } else { vec![0..total] });
         }
     }
 }
