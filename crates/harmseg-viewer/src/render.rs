@@ -486,7 +486,7 @@ impl GpuView {
         // bind rather than fail validation (which would abort).
         let limits = self.device.limits();
         let need = (m.n_faces() as u64 * 12).max(m.n_vertices() as u64 * 12);
-        let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if need > max {
             self.mesh = None;
             self.upload_error = Some(format!(
@@ -601,7 +601,7 @@ impl GpuView {
             let segs = line_segments(state, opts, ppp);
             // At most what the device's storage binding and one draw's vertex count can hold.
             let limits = self.device.limits();
-            let max = ((limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size)
+            let max = (limits.max_storage_buffer_binding_size.min(limits.max_buffer_size)
                 / std::mem::size_of::<LineSeg>() as u64)
                 .min(u64::from(u32::MAX / 6)) as usize;
             let segs = &segs[..segs.len().min(max)];
