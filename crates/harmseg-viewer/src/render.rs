@@ -172,6 +172,21 @@ fn vs_line(@builtin(vertex_index) index: u32) -> LineOut {
 fn fs_line(i: LineOut) -> @location(0) vec4<f32> {
     return i.color;
 }
+
+// The mesh's last image, under the overlay: one triangle over the whole target.
+@group(0) @binding(8) var mesh_image: texture_2d<f32>;
+
+@vertex
+fn vs_blit(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let x = f32((i << 1u) & 2u);
+    let y = f32(i & 2u);
+    return vec4<f32>(2.0 * x - 1.0, 1.0 - 2.0 * y, 0.0, 1.0);
+}
+
+@fragment
+fn fs_blit(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureLoad(mesh_image, vec2<i32>(p.xy), 0);
+}
 "#;
 
 #[repr(C)]
@@ -217,6 +232,9 @@ struct Targets {
     depth: wgpu::TextureView,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
+    /// The mesh alone, resolved: what the overlay is drawn on when only the overlay changed.
+    mesh_image: wgpu::TextureView,
+    blit_group: wgpu::BindGroup,
 }
 
 /// View options the panel toggles.
@@ -244,6 +262,18 @@ struct FrameKey {
     ppp: u32,
 }
 
+/// What the mesh's own image depends on: the overlay lines (strokes, marks, candidates) are
+/// drawn over a kept image of it, so a stroke being drawn does not draw the mesh again.
+#[derive(Clone, Copy, PartialEq)]
+struct MeshKey {
+    gens: [u64; 4],
+    size: [u32; 2],
+    view_proj: [f32; 16],
+    wireframe: bool,
+    show_field: bool,
+    background: [u32; 3],
+}
+
 /// The GPU side of the 3D view.
 pub struct GpuView {
     device: wgpu::Device,
@@ -253,6 +283,8 @@ pub struct GpuView {
     line_layout: wgpu::BindGroupLayout,
     mesh_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    blit_layout: wgpu::BindGroupLayout,
+    blit_pipeline: wgpu::RenderPipeline,
     globals: wgpu::Buffer,
     mesh: Option<MeshBuffers>,
     /// The overlay's segments (their bind group, which holds their buffer) and how many.
@@ -267,10 +299,15 @@ pub struct GpuView {
     /// ones again writes nothing).
     uploaded: (Option<Arc<Vec<u32>>>, Option<Arc<Vec<f32>>>),
     last: Option<FrameKey>,
+    /// The mesh image kept in the targets (`None`: none yet, or the targets are new).
+    last_mesh: Option<MeshKey>,
     /// Adapter description, for the status bar and tests.
     pub adapter_info: String,
     /// Frames actually rendered (not skipped as unchanged).
     pub frames_rendered: u64,
+    /// Of them, the frames that drew the mesh (the others drew only the overlay over its kept
+    /// image: tests check that drawing a stroke does not draw the mesh).
+    pub mesh_renders: u64,
     /// How many times the labels and the field were written to the GPU (tests: an accept or an
     /// undo of a shown proposal writes neither).
     pub uploads: [u64; 2],
@@ -428,6 +465,53 @@ impl GpuView {
             multiview_mask: None,
             cache: None,
         });
+        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("harmseg blit layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 8,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let blit_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("harmseg blit pipeline layout"),
+            bind_group_layouts: &[Some(&blit_layout)],
+            immediate_size: 0,
+        });
+        // Writes the kept mesh image into every sample of the target and leaves the kept depth
+        // as it is, for the lines to be tested against.
+        let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("harmseg blit"),
+            layout: Some(&blit_pl),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_blit"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            multisample: ms,
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_blit"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState { format: COLOR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("harmseg globals"),
             size: std::mem::size_of::<Globals>() as u64,
@@ -442,6 +526,8 @@ impl GpuView {
             line_layout,
             mesh_pipeline,
             line_pipeline,
+            blit_layout,
+            blit_pipeline,
             globals,
             mesh: None,
             lines: None,
@@ -453,8 +539,10 @@ impl GpuView {
             uploaded: (None, None),
             uploads: [0; 2],
             last: None,
+            last_mesh: None,
             adapter_info,
             frames_rendered: 0,
+            mesh_renders: 0,
             timing: Default::default(),
             upload_error: None,
         })
@@ -664,6 +752,19 @@ impl GpuView {
         let depth = tex("harmseg view depth", DEPTH_FORMAT, self.samples, wgpu::TextureUsages::RENDER_ATTACHMENT, &[])
             .create_view(&Default::default());
         let resolve_view = resolve.create_view(&Default::default());
+        let mesh_image = tex(
+            "harmseg view mesh image",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            &[],
+        )
+        .create_view(&Default::default());
+        let blit_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("harmseg blit bind group"),
+            layout: &self.blit_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::TextureView(&mesh_image) }],
+        });
         let egui_view = resolve.create_view(&wgpu::TextureViewDescriptor {
             format: Some(wgpu::TextureFormat::Rgba8Unorm),
             ..Default::default()
@@ -680,8 +781,9 @@ impl GpuView {
                 }
             }
         }
-        self.targets = Some(Targets { size, msaa, depth, resolve, resolve_view });
+        self.targets = Some(Targets { size, msaa, depth, resolve, resolve_view, mesh_image, blit_group });
         self.last = None;
+        self.last_mesh = None;
     }
 
     /// Renders the view for a `size` (physical pixels) target if anything changed; returns the
@@ -724,50 +826,81 @@ impl GpuView {
         let t = self.targets.as_ref()?;
         let mut enc =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("harmseg view") });
-        {
+        let mesh_key = MeshKey {
+            gens: [state.gen.mesh, state.gen.labels, state.gen.palette, state.gen.field],
+            size,
+            view_proj: vp.to_cols_array(),
+            wireframe: opts.wireframe,
+            show_field,
+            background: opts.background.map(f32::to_bits),
+        };
+        let attachment = |view, resolve_target, load| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+            })
+        };
+        let depth = |load| wgpu::RenderPassDepthStencilAttachment {
+            view: &t.depth,
+            depth_ops: Some(wgpu::Operations { load, store: wgpu::StoreOp::Store }),
+            stencil_ops: None,
+        };
+        // The mesh, when what it shows changed: into the kept image and depth.
+        if self.last_mesh != Some(mesh_key) {
             let bg = opts.background.map(|c| srgb_to_linear(c) as f64);
+            let clear = wgpu::LoadOp::Clear(wgpu::Color { r: bg[0], g: bg[1], b: bg[2], a: 1.0 });
             let (view, resolve_target) = match &t.msaa {
-                Some(m) => (m, Some(&t.resolve_view)),
-                None => (&t.resolve_view, None),
+                Some(m) => (m, Some(&t.mesh_image)),
+                None => (&t.mesh_image, None),
             };
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("harmseg view pass"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0], g: bg[1], b: bg[2], a: 1.0 }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &t.depth,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                    stencil_ops: None,
-                }),
+                label: Some("harmseg mesh pass"),
+                color_attachments: &[attachment(view, resolve_target, clear)],
+                depth_stencil_attachment: Some(depth(wgpu::LoadOp::Clear(1.0))),
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            self.mesh_renders += 1;
             if let Some(mb) = &self.mesh {
                 pass.set_pipeline(&self.mesh_pipeline);
                 pass.set_bind_group(0, &mb.bind_group, &[]);
                 for run in draw_runs(3 * mb.n_faces, self.mesh_run) {
                     pass.draw(run, 0..1);
                 }
-                if let Some((bind_group, n)) = &self.lines {
-                    pass.set_pipeline(&self.line_pipeline);
-                    pass.set_bind_group(0, bind_group, &[]);
-                    for run in draw_runs(6 * n, self.mesh_run) {
-                        pass.draw(run, 0..1);
-                    }
+            }
+        }
+        // The kept mesh image, then the lines over it (tested against the kept depth).
+        {
+            let (view, resolve_target) = match &t.msaa {
+                Some(m) => (m, Some(&t.resolve_view)),
+                None => (&t.resolve_view, None),
+            };
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("harmseg overlay pass"),
+                color_attachments: &[attachment(view, resolve_target, wgpu::LoadOp::Clear(wgpu::Color::BLACK))],
+                depth_stencil_attachment: Some(depth(wgpu::LoadOp::Load)),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.blit_pipeline);
+            pass.set_bind_group(0, &t.blit_group, &[]);
+            pass.draw(0..3, 0..1);
+            if let (Some(_), Some((bind_group, n))) = (&self.mesh, &self.lines) {
+                pass.set_pipeline(&self.line_pipeline);
+                pass.set_bind_group(0, bind_group, &[]);
+                for run in draw_runs(6 * n, self.mesh_run) {
+                    pass.draw(run, 0..1);
                 }
             }
         }
         self.queue.submit([enc.finish()]);
         self.timing[3] = t_draw.elapsed();
         self.last = Some(key);
+        self.last_mesh = Some(mesh_key);
         self.frames_rendered += 1;
         self.texture_id
     }

@@ -210,6 +210,36 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
 }
 
 #[test]
+fn drawing_a_stroke_draws_the_overlay_over_the_kept_mesh_image() {
+    // The stroke's line changes every frame of the drag; the mesh is drawn again only when what
+    // it shows changes (here: the proposal's labels), not for the overlay.
+    let mut h = harness();
+    let a = h.state().screen_pos(landmarks::HEAD).expect("head on screen");
+    let b = h.state().screen_pos([0.0, 0.15, 0.0]).expect("body on screen");
+    let gpu = |h: &Harness<'static, ViewerApp>| {
+        let g = h.state().gpu().unwrap();
+        (g.frames_rendered, g.mesh_renders)
+    };
+    h.hover_at(a);
+    h.step();
+    h.drag_at(a);
+    h.step();
+    let (frames0, meshes0) = gpu(&h);
+    for k in 1..=8 {
+        h.hover_at(a + (b - a) * (k as f32 / 8.0));
+        h.step();
+    }
+    let (frames1, meshes1) = gpu(&h);
+    assert!(frames1 >= frames0 + 8, "each move of the stroke rendered the view ({frames0} -> {frames1})");
+    assert_eq!(meshes1, meshes0, "the mesh was drawn again for the stroke's line");
+    h.drop_at(b);
+    h.step();
+    wait_idle(&mut h);
+    assert!(h.state().state.proposal().is_some(), "status: {}", h.state().state.status);
+    assert!(gpu(&h).1 > meshes1, "the proposal's labels were not drawn");
+}
+
+#[test]
 fn quitting_with_unsaved_cuts_asks() {
     let mut h = harness();
     harmseg_viewer::app::demo_stroke(&mut h.state_mut().state);
