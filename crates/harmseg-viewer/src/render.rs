@@ -5,6 +5,10 @@
 //! The mesh is uploaded once: positions, normals and faces as storage buffers that the vertex
 //! shader reads by `vertex_index` (3 per face). After a cut only the per-face label buffer, the
 //! palette (colors, visibility) and the per-vertex field change.
+//!
+//! A frame is two passes: the mesh into a kept image and depth, only when what the mesh shows
+//! changed (`MeshKey`); then that image and the overlay lines (strokes, marks, isolines,
+//! outlines) over it, tested against the kept depth. Drawing a stroke redraws only the overlay.
 
 use crate::palette;
 use crate::state::{Side, ViewerState};
@@ -15,6 +19,7 @@ use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Vertices per draw call of the mesh on a CPU adapter (Mesa's lavapipe or llvmpipe): whole faces
 /// (a multiple of 3) in whole vectors of llvmpipe's vertex shader (a multiple of 8), below its
@@ -35,7 +40,6 @@ pub fn draw_runs(total: u32, run: Option<u32>) -> impl Iterator<Item = std::ops:
     let step = run.unwrap_or(total).max(1);
     (0..total.div_ceil(step)).map(move |i| i * step..((i + 1) * step).min(total))
 }
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 const SHADER: &str = r#"
 struct Globals {
