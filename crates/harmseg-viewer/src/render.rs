@@ -33,6 +33,7 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// half of lavapipe's time, and a frame 1-4 s. In runs of 4,080 vertices none of the mesh's
 /// segments goes there (docs/VIEWER_LATENCY.md, "The mesh drawn in runs on a CPU adapter").
 pub const CPU_DRAW_RUN: u32 = 4080;
+const _: () = assert!(CPU_DRAW_RUN.is_multiple_of(24) && CPU_DRAW_RUN < 4095);
 
 /// The vertex ranges of a draw of `total` vertices: runs of `run` vertices (the last one shorter),
 /// or one range for all of them when `run` is `None`.
@@ -1031,7 +1032,6 @@ mod tests {
 
     #[test]
     fn the_cpu_draw_runs_cover_every_face_once_in_whole_vectors() {
-        assert!(CPU_DRAW_RUN % 24 == 0 && CPU_DRAW_RUN < 4095);
         for total in [0, 3, 4077, 4080, 4083, 3 * 1_769_472] {
             let runs: Vec<_> = draw_runs(total, Some(CPU_DRAW_RUN)).collect();
             let mut next = 0;
