@@ -1044,8 +1044,8 @@ mod tests {
                 next = r.end;
             }
             assert_eq!(next, total);
-            let one: Vec<_> = draw_runs(total, None).collect();
-            assert_eq!(one, if total == 0 { vec![] } else { vec![0..total] });
+            let one: Vec<_> = draw_runs(total, None).map(|r| (r.start, r.end)).collect();
+            assert_eq!(one, if total == 0 { vec![] } else { vec![(0, total)] });
         }
     }
 }
