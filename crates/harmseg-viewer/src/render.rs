@@ -271,7 +271,8 @@ struct FrameKey {
 /// drawn over a kept image of it, so a stroke being drawn does not draw the mesh again.
 #[derive(Clone, Copy, PartialEq)]
 struct MeshKey {
-    gens: [u64; 4],
+    /// [`GpuView::written`] when the image was drawn.
+    written: u64,
     size: [u32; 2],
     view_proj: [f32; 16],
     wireframe: bool,
@@ -303,6 +304,12 @@ pub struct GpuView {
     /// The labels and field last written to the mesh's buffers (kept, so that showing the same
     /// ones again writes nothing).
     uploaded: (Option<Arc<Vec<u32>>>, Option<Arc<Vec<f32>>>),
+    /// The palette last written (an accept or an undo often asks for the same one again).
+    palette_written: Vec<[f32; 4]>,
+    /// Counts the writes that change what the mesh shows (a mesh, labels, palette, field): the
+    /// kept mesh image is drawn again only after one, so an accept or an undo that shows what
+    /// the GPU holds draws only the overlay.
+    written: u64,
     last: Option<FrameKey>,
     /// The mesh image kept in the targets (`None`: none yet, or the targets are new).
     last_mesh: Option<MeshKey>,
@@ -476,6 +483,8 @@ impl GpuView {
             texture_id: None,
             seen: crate::state::Generations { mesh: u64::MAX, ..Default::default() },
             uploaded: (None, None),
+            palette_written: Vec::new(),
+            written: 0,
             uploads: [0; 2],
             last: None,
             last_mesh: None,
@@ -564,6 +573,7 @@ impl GpuView {
         self.seen.palette = u64::MAX;
         self.seen.field = u64::MAX;
         self.uploaded = (None, None);
+        self.palette_written.clear();
     }
 
     /// Re-uploads what changed since the last frame.
@@ -571,6 +581,7 @@ impl GpuView {
         if self.seen.mesh != state.gen.mesh {
             self.upload_mesh(state);
             self.seen.mesh = state.gen.mesh;
+            self.written += 1;
         }
         let Some(mb) = &self.mesh else { return };
         let t0 = std::time::Instant::now();
@@ -588,6 +599,7 @@ impl GpuView {
                 self.queue.write_buffer(&mb.labels, 0, bytemuck::cast_slice(l));
                 self.uploaded.0 = Some(l.clone());
                 self.uploads[0] += 1;
+                self.written += 1;
             }
             self.seen.labels = state.gen.labels;
         }
@@ -598,7 +610,11 @@ impl GpuView {
                 let vis = state.part_visible(i) || state.proposal().is_some_and(|p| p.new_label == i);
                 *c = [rgb[0], rgb[1], rgb[2], if vis { 1.0 } else { 0.0 }];
             }
-            self.queue.write_buffer(&mb.palette, 0, bytemuck::cast_slice(&pal));
+            if pal != self.palette_written {
+                self.queue.write_buffer(&mb.palette, 0, bytemuck::cast_slice(&pal));
+                self.palette_written = pal;
+                self.written += 1;
+            }
             self.seen.palette = state.gen.palette;
         }
         self.timing[0] = t0.elapsed();
@@ -613,10 +629,12 @@ impl GpuView {
                     self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(f));
                     self.uploaded.1 = Some(f.clone());
                     self.uploads[1] += 1;
+                    self.written += 1;
                 } else if !same && mb.n_vertices > 0 {
                     self.queue.write_buffer(&mb.field, 0, bytemuck::cast_slice(&vec![0f32; mb.n_vertices]));
                     self.uploaded.1 = None;
                     self.uploads[1] += 1;
+                    self.written += 1;
                 }
             }
             self.seen.field = state.gen.field;
@@ -766,7 +784,7 @@ impl GpuView {
         let mut enc =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("harmseg view") });
         let mesh_key = MeshKey {
-            gens: [state.gen.mesh, state.gen.labels, state.gen.palette, state.gen.field],
+            written: self.written,
             size,
             view_proj: vp.to_cols_array(),
             wireframe: opts.wireframe,

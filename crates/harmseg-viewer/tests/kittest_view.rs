@@ -210,7 +210,7 @@ fn stroke_head_to_body_accept_undo_redo_and_corrupt_file() {
 }
 
 #[test]
-fn drawing_a_stroke_draws_the_overlay_over_the_kept_mesh_image() {
+fn a_stroke_an_accept_and_an_undo_draw_the_overlay_over_the_kept_mesh_image() {
     // The stroke's line changes every frame of the drag; the mesh is drawn again only when what
     // it shows changes (here: the proposal's labels), not for the overlay.
     let mut h = harness();
@@ -236,7 +236,18 @@ fn drawing_a_stroke_draws_the_overlay_over_the_kept_mesh_image() {
     h.step();
     wait_idle(&mut h);
     assert!(h.state().state.proposal().is_some(), "status: {}", h.state().state.status);
-    assert!(gpu(&h).1 > meshes1, "the proposal's labels were not drawn");
+    let meshes2 = gpu(&h).1;
+    assert!(meshes2 > meshes1, "the proposal's labels were not drawn");
+    // Accepting shows the proposal's labels, which the GPU holds, and the cut's outline: only the
+    // overlay is drawn again. So is an undo, which shows the proposal again.
+    for (key, mods, parts) in [(Key::Enter, Modifiers::NONE, 2), (Key::Z, ctrl(), 1)] {
+        let frames = gpu(&h).0;
+        h.key_press_modifiers(mods, key);
+        wait_idle(&mut h);
+        assert_eq!(h.state().state.n_parts(), parts);
+        assert!(gpu(&h).0 > frames, "the view was not rendered after {key:?}");
+        assert_eq!(gpu(&h).1, meshes2, "the mesh was drawn again after {key:?}");
+    }
 }
 
 #[test]
