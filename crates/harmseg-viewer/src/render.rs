@@ -21,9 +21,10 @@ use wgpu::util::DeviceExt;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// Vertices per draw call of the mesh on a CPU adapter (Mesa's lavapipe or llvmpipe): whole faces
-/// (a multiple of 3) in whole vectors of llvmpipe's vertex shader (a multiple of 8), below its
-/// draw module's segment of 4,095 vertices.
+/// Vertices per draw call of the mesh (and of the overlay lines) on a CPU adapter (Mesa's lavapipe
+/// or llvmpipe): whole faces (a multiple of 3; the lines' 6 vertices per segment too) in whole
+/// vectors of llvmpipe's vertex shader (a multiple of 8), below its draw module's segment of 4,095
+/// vertices.
 ///
 /// Mesa's draw module shades a draw in segments of at most 4,095 vertices, 8 at a time. A segment
 /// whose count is not a multiple of 8 ends in lanes that are not vertices, and its clip test
@@ -297,8 +298,9 @@ pub struct GpuView {
     lines: Option<(wgpu::BindGroup, u32)>,
     targets: Option<Targets>,
     samples: u32,
-    /// Vertices per draw call of the mesh (`Some(CPU_DRAW_RUN)` on a CPU adapter, else one draw).
-    mesh_run: Option<u32>,
+    /// Vertices per draw call of the mesh and of the lines (`Some(CPU_DRAW_RUN)` on a CPU
+    /// adapter, else one draw each).
+    draw_run: Option<u32>,
     texture_id: Option<egui::TextureId>,
     seen: crate::state::Generations,
     /// The labels and field last written to the mesh's buffers (kept, so that showing the same
@@ -479,7 +481,7 @@ impl GpuView {
             lines: None,
             targets: None,
             samples,
-            mesh_run: (info.device_type == wgpu::DeviceType::Cpu).then_some(CPU_DRAW_RUN),
+            draw_run: (info.device_type == wgpu::DeviceType::Cpu).then_some(CPU_DRAW_RUN),
             texture_id: None,
             seen: crate::state::Generations { mesh: u64::MAX, ..Default::default() },
             uploaded: (None, None),
@@ -824,7 +826,7 @@ impl GpuView {
             if let Some(mb) = &self.mesh {
                 pass.set_pipeline(&self.mesh_pipeline);
                 pass.set_bind_group(0, &mb.bind_group, &[]);
-                for run in draw_runs(3 * mb.n_faces, self.mesh_run) {
+                for run in draw_runs(3 * mb.n_faces, self.draw_run) {
                     pass.draw(run, 0..1);
                 }
             }
@@ -849,7 +851,7 @@ impl GpuView {
             if let (Some(_), Some((bind_group, n))) = (&self.mesh, &self.lines) {
                 pass.set_pipeline(&self.line_pipeline);
                 pass.set_bind_group(0, bind_group, &[]);
-                for run in draw_runs(6 * n, self.mesh_run) {
+                for run in draw_runs(6 * n, self.draw_run) {
                     pass.draw(run, 0..1);
                 }
             }
